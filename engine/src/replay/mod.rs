@@ -1,0 +1,227 @@
+//! MCAP replays: byte-identical for the same scenario and seed.
+//!
+//! Everything that reaches the bytes is pinned here: the header's library string (sortie's
+//! replay format, never the mcap crate's version), zstd at a fixed level with no worker
+//! threads, a fixed chunk size, channels registered in one fixed order, log_time =
+//! publish_time = sim time, and no wall clock anywhere. The scenario's RON text is attached
+//! and the seed is in the metadata, so `sortie verify` can re-simulate from the file alone.
+
+pub mod foxglove;
+pub mod read;
+pub mod record;
+
+use std::collections::BTreeMap;
+use std::io::Cursor;
+
+use mcap::records::{MessageHeader, Metadata};
+use mcap::{Attachment, Compression, WriteOptions, Writer};
+
+/// Version of sortie's replay layout (channels, schemas, metadata keys). Bump it whenever
+/// a change makes old replays differ from what this build writes.
+pub const REPLAY_FORMAT: u32 = 1;
+
+/// The header's `library` string.
+pub fn library_string() -> String {
+    format!("sortie replay format {REPLAY_FORMAT}")
+}
+
+/// Attachment name of the embedded scenario text.
+pub const SCENARIO_ATTACHMENT: &str = "scenario.ron";
+/// Metadata record describing the run (seed, versions).
+pub const RUN_METADATA: &str = "sortie.run";
+/// Metadata record written last: how the run ended.
+pub const END_METADATA: &str = "sortie.end";
+
+/// Zstd level and chunk size: part of the replay format.
+const ZSTD_LEVEL: u32 = 3;
+const CHUNK_SIZE: u64 = 256 * 1024;
+
+/// sortie's channels, in registration order (which fixes their ids).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Topic {
+    /// Bounds and obstacles, once at t = 0.
+    World,
+    /// UAV bodies, headings, sensor footprints (frame-locked to `uav/<id>`) and goals.
+    Uavs,
+    /// world → `uav/<id>` transforms, every recorded tick.
+    Transforms,
+    /// Flown trails, a segment every `trail_every` recorded ticks.
+    Trails,
+    /// Planned paths, whenever a planner replans.
+    Plans,
+    /// Radar and ray-fan hit points, every recorded tick.
+    Detections,
+    /// Per-UAV state, every recorded tick.
+    State,
+    /// Events (crash, arrival, replan…), as they happen.
+    Events,
+    /// Final metrics, once at the end.
+    Metrics,
+}
+
+impl Topic {
+    pub const ALL: [Topic; 9] = [
+        Topic::World,
+        Topic::Uavs,
+        Topic::Transforms,
+        Topic::Trails,
+        Topic::Plans,
+        Topic::Detections,
+        Topic::State,
+        Topic::Events,
+        Topic::Metrics,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Topic::World => "/world",
+            Topic::Uavs => "/uavs",
+            Topic::Transforms => "/tf",
+            Topic::Trails => "/trails",
+            Topic::Plans => "/plans",
+            Topic::Detections => "/detections",
+            Topic::State => "/sortie/state",
+            Topic::Events => "/sortie/events",
+            Topic::Metrics => "/sortie/metrics",
+        }
+    }
+
+    /// Schema name and JSON Schema text.
+    pub fn schema(self) -> (&'static str, &'static str) {
+        const SCENE: &str = include_str!("schemas/foxglove.SceneUpdate.json");
+        const TF: &str = include_str!("schemas/foxglove.FrameTransforms.json");
+        match self {
+            Topic::World | Topic::Uavs | Topic::Trails | Topic::Plans | Topic::Detections => {
+                ("foxglove.SceneUpdate", SCENE)
+            }
+            Topic::Transforms => ("foxglove.FrameTransforms", TF),
+            Topic::State => (
+                "sortie.UavStates",
+                include_str!("schemas/sortie.UavStates.json"),
+            ),
+            Topic::Events => ("sortie.Event", include_str!("schemas/sortie.Event.json")),
+            Topic::Metrics => (
+                "sortie.RunReport",
+                include_str!("schemas/sortie.RunReport.json"),
+            ),
+        }
+    }
+}
+
+/// One message on its way into the file.
+#[derive(Debug, Clone)]
+pub struct OutMessage {
+    pub topic: Topic,
+    pub log_time_ns: u64,
+    pub data: Vec<u8>,
+}
+
+impl OutMessage {
+    /// Serialises `value` as JSON. Serialising sortie's own types cannot fail (no maps with
+    /// non-string keys, no non-finite floats once the integrate phase has checked them).
+    pub fn json(topic: Topic, log_time_ns: u64, value: &impl serde::Serialize) -> Self {
+        let data = serde_json::to_vec(value).expect("replay messages serialise to JSON");
+        Self {
+            topic,
+            log_time_ns,
+            data,
+        }
+    }
+}
+
+/// What goes into the run metadata record.
+#[derive(Debug, Clone)]
+pub struct RunInfo {
+    pub scenario_name: String,
+    pub scenario_text: String,
+    pub seed: u64,
+    pub dt_ns: u64,
+}
+
+/// Errors from writing a replay.
+#[derive(Debug, thiserror::Error)]
+pub enum ReplayError {
+    #[error("MCAP: {0}")]
+    Mcap(#[from] mcap::McapError),
+    #[error("not a sortie replay: {0}")]
+    NotSortie(String),
+}
+
+/// Writes one replay into memory; the caller puts the bytes on disk atomically.
+pub struct ReplayWriter {
+    writer: Writer<Cursor<Vec<u8>>>,
+    channels: BTreeMap<Topic, u16>,
+    sequences: BTreeMap<Topic, u32>,
+}
+
+impl ReplayWriter {
+    pub fn new(info: &RunInfo) -> Result<Self, ReplayError> {
+        let options = WriteOptions::new()
+            .library(library_string())
+            .profile("")
+            .compression(Some(Compression::Zstd))
+            .compression_level(ZSTD_LEVEL)
+            .compression_threads(0)
+            .chunk_size(Some(CHUNK_SIZE));
+        let mut writer = options.create(Cursor::new(Vec::new()))?;
+        let mut channels = BTreeMap::new();
+        for topic in Topic::ALL {
+            let (schema_name, schema_text) = topic.schema();
+            let schema_id = writer.add_schema(schema_name, "jsonschema", schema_text.as_bytes())?;
+            let id = writer.add_channel(schema_id, topic.name(), "json", &BTreeMap::new())?;
+            channels.insert(topic, id);
+        }
+        writer.write_metadata(&Metadata {
+            name: RUN_METADATA.to_owned(),
+            metadata: BTreeMap::from([
+                ("scenario".to_owned(), info.scenario_name.clone()),
+                ("seed".to_owned(), info.seed.to_string()),
+                ("dt_ns".to_owned(), info.dt_ns.to_string()),
+                (
+                    "sortie_version".to_owned(),
+                    env!("CARGO_PKG_VERSION").to_owned(),
+                ),
+                ("replay_format".to_owned(), REPLAY_FORMAT.to_string()),
+            ]),
+        })?;
+        writer.attach(&Attachment {
+            log_time: 0,
+            create_time: 0,
+            name: SCENARIO_ATTACHMENT.to_owned(),
+            media_type: "text/x-ron".to_owned(),
+            data: info.scenario_text.as_bytes().into(),
+        })?;
+        Ok(Self {
+            writer,
+            channels,
+            sequences: BTreeMap::new(),
+        })
+    }
+
+    pub fn write(&mut self, m: &OutMessage) -> Result<(), ReplayError> {
+        let seq = self.sequences.entry(m.topic).or_insert(0);
+        *seq += 1;
+        let header = MessageHeader {
+            channel_id: self.channels[&m.topic],
+            sequence: *seq,
+            log_time: m.log_time_ns,
+            publish_time: m.log_time_ns,
+        };
+        self.writer.write_to_known_channel(&header, &m.data)?;
+        Ok(())
+    }
+
+    /// Writes the end record and returns the file's bytes. `outcome` is `complete` for a run
+    /// that ended by its end condition, otherwise the fault.
+    pub fn finish(mut self, outcome: &str, ticks: u64) -> Result<Vec<u8>, ReplayError> {
+        self.writer.write_metadata(&Metadata {
+            name: END_METADATA.to_owned(),
+            metadata: BTreeMap::from([
+                ("outcome".to_owned(), outcome.to_owned()),
+                ("ticks".to_owned(), ticks.to_string()),
+            ]),
+        })?;
+        self.writer.finish()?;
+        Ok(self.writer.into_inner().into_inner())
+    }
+}

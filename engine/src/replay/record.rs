@@ -1,0 +1,544 @@
+//! The record phase: ECS systems that turn the world's state into replay messages.
+//!
+//! They append to [`ReplayBuffer`]; the run loop moves the buffer into the MCAP writer after
+//! every tick, so the writer itself never lives in the ECS. Every query result is sorted by
+//! UAV id (and sensor index) before it becomes bytes, and no `Entity` is ever written.
+
+use std::collections::BTreeMap;
+
+use bevy_ecs::prelude::*;
+use bevy_ecs::system::SystemParam;
+use glam::DVec2;
+use serde::Serialize;
+
+use super::foxglove::{self as fg, *};
+use super::{OutMessage, Topic};
+use crate::components::Pose;
+use crate::components::*;
+use crate::events::EventLog;
+use crate::geometry::ObstacleShape;
+
+/// Messages produced this tick, plus what the recorder remembers between ticks.
+#[derive(Resource, Debug, Default)]
+pub struct ReplayBuffer {
+    pub messages: Vec<OutMessage>,
+    /// Points flown since the last trail segment, per UAV.
+    trail_pending: BTreeMap<u32, Vec<DVec2>>,
+    trail_segments: BTreeMap<u32, u32>,
+    plan_revisions: BTreeMap<u32, u32>,
+    statuses: BTreeMap<u32, FlightStatus>,
+    recorded_ticks: u64,
+}
+
+impl ReplayBuffer {
+    pub fn take(&mut self) -> Vec<OutMessage> {
+        std::mem::take(&mut self.messages)
+    }
+
+    /// Publishes every pending trail point (called once more when the run ends).
+    pub fn flush_trails(&mut self, time_ns: u64) {
+        let ids: Vec<u32> = self.trail_pending.keys().copied().collect();
+        let mut update = SceneUpdate::default();
+        for id in ids {
+            self.trail_segment(id, time_ns, &mut update);
+        }
+        if !update.entities.is_empty() {
+            self.messages
+                .push(OutMessage::json(Topic::Trails, time_ns, &update));
+        }
+    }
+
+    fn trail_segment(&mut self, id: u32, time_ns: u64, update: &mut SceneUpdate) {
+        let Some(points) = self.trail_pending.get_mut(&id) else {
+            return;
+        };
+        if points.len() < 2 {
+            return;
+        }
+        let k = self.trail_segments.entry(id).or_insert(0);
+        let mut e = SceneEntity::new(time_ns, WORLD_FRAME, format!("trail/{id}/{k}"));
+        *k += 1;
+        e.lines.push(LinePrimitive::planar(
+            LineType::Strip,
+            points,
+            0.5,
+            2.0,
+            TRAIL,
+        ));
+        update.entities.push(e);
+        let last = *points.last().expect("at least two points");
+        points.clear();
+        points.push(last);
+    }
+}
+
+pub const WORLD_FRAME: &str = "world";
+const OBSTACLE: Color = Color::rgba(0.55, 0.55, 0.6, 0.9);
+const BOUNDS: Color = Color::rgba(0.9, 0.9, 0.9, 1.0);
+const UAV_FLYING: Color = Color::rgba(0.2, 0.6, 1.0, 1.0);
+const UAV_ARRIVED: Color = Color::rgba(0.2, 0.85, 0.3, 1.0);
+const UAV_CRASHED: Color = Color::rgba(1.0, 0.2, 0.2, 1.0);
+const TRAIL: Color = Color::rgba(0.2, 0.6, 1.0, 0.8);
+const PLAN: Color = Color::rgba(1.0, 0.75, 0.1, 0.9);
+const SENSOR: Color = Color::rgba(0.6, 1.0, 0.6, 0.35);
+const BEAM: Color = Color::rgba(1.0, 0.4, 0.8, 0.7);
+const GOAL: Color = Color::rgba(0.2, 0.85, 0.3, 0.8);
+
+/// The frame of a UAV in `/tf` and in its frame-locked entities.
+pub fn uav_frame(id: u32) -> String {
+    format!("uav/{id}")
+}
+
+/// Everything the per-tick recorder reads.
+#[derive(SystemParam)]
+pub struct RecordInputs<'w, 's> {
+    clock: Res<'w, SimClock>,
+    options: Res<'w, RecordingOptions>,
+    events: ResMut<'w, EventLog>,
+    buffer: ResMut<'w, ReplayBuffer>,
+    uavs: Query<
+        'w,
+        's,
+        (
+            &'static Uav,
+            &'static Pose,
+            &'static Control,
+            &'static FlightStatus,
+            Option<&'static PlannedPath>,
+        ),
+    >,
+    radars: Query<'w, 's, (&'static Sensor, &'static Radar, &'static RadarScan)>,
+    fans: Query<'w, 's, (&'static Sensor, &'static RayFan, &'static RayFanScan)>,
+}
+
+#[derive(Serialize)]
+struct UavStateMsg {
+    id: u32,
+    x: f64,
+    y: f64,
+    heading: f64,
+    speed: f64,
+    turn_rate: f64,
+    status: FlightStatus,
+}
+
+#[derive(Serialize)]
+struct UavStatesMsg {
+    tick: u64,
+    uavs: Vec<UavStateMsg>,
+}
+
+/// Bake phase: the static world (bounds, obstacles, goals, UAV bodies and sensor
+/// footprints) at t = 0.
+pub fn record_world(
+    bounds: Res<WorldBounds>,
+    obstacles: Query<&Obstacle>,
+    uavs: Query<(&Uav, &Goal, &Children)>,
+    sensors: Query<(&Sensor, Option<&RangeDisc>, Option<&Radar>, Option<&RayFan>)>,
+    mut buffer: ResMut<ReplayBuffer>,
+) {
+    let mut world = SceneUpdate::default();
+    let mut b = SceneEntity::new(0, WORLD_FRAME, "bounds");
+    let corners = [
+        bounds.min,
+        DVec2::new(bounds.max.x, bounds.min.y),
+        bounds.max,
+        DVec2::new(bounds.min.x, bounds.max.y),
+    ];
+    b.lines.push(LinePrimitive::planar(
+        LineType::Loop,
+        &corners,
+        0.0,
+        2.0,
+        BOUNDS,
+    ));
+    world.entities.push(b);
+    let mut obs: Vec<&Obstacle> = obstacles.iter().collect();
+    obs.sort_by_key(|o| o.id);
+    for o in obs {
+        world.entities.push(obstacle_entity(o));
+    }
+    buffer
+        .messages
+        .push(OutMessage::json(Topic::World, 0, &world));
+
+    let mut fleet: Vec<(&Uav, &Goal, &Children)> = uavs.iter().collect();
+    fleet.sort_by_key(|(u, _, _)| u.id);
+    let mut update = SceneUpdate::default();
+    for (uav, goal, children) in fleet {
+        let mut footprints = Vec::new();
+        let mut mounted: Vec<_> = children
+            .iter()
+            .filter_map(|c| sensors.get(c).ok())
+            .collect();
+        mounted.sort_by_key(|(s, ..)| s.index);
+        for (_, disc, radar, fan) in mounted {
+            if let Some(d) = disc {
+                footprints.push(LinePrimitive::planar(
+                    LineType::Loop,
+                    &circle(DVec2::ZERO, d.range_m, 48),
+                    0.2,
+                    1.0,
+                    SENSOR,
+                ));
+            }
+            if let Some(r) = radar {
+                footprints.push(LinePrimitive::planar(
+                    LineType::Loop,
+                    &wedge(r.range_m, r.fov_rad),
+                    0.2,
+                    1.0,
+                    SENSOR,
+                ));
+            }
+            if let Some(f) = fan {
+                footprints.push(LinePrimitive::planar(
+                    LineType::Loop,
+                    &wedge(f.range_m, f.fov_rad),
+                    0.2,
+                    1.0,
+                    SENSOR,
+                ));
+            }
+        }
+        update
+            .entities
+            .push(uav_entity(0, uav, FlightStatus::Flying, footprints));
+        let mut g = SceneEntity::new(0, WORLD_FRAME, format!("goal/{}", uav.id));
+        g.lines.push(LinePrimitive::planar(
+            LineType::Loop,
+            &circle(goal.position, goal.tolerance, 24),
+            0.1,
+            2.0,
+            GOAL,
+        ));
+        g.arrows.push(ArrowPrimitive {
+            pose: fg::Pose::planar(goal.position, goal.heading_rad, 0.1),
+            shaft_length: goal.tolerance,
+            shaft_diameter: goal.tolerance * 0.1,
+            head_length: goal.tolerance * 0.4,
+            head_diameter: goal.tolerance * 0.3,
+            color: GOAL,
+        });
+        update.entities.push(g);
+    }
+    buffer
+        .messages
+        .push(OutMessage::json(Topic::Uavs, 0, &update));
+}
+
+/// Bake phase: the state at t = 0 (after the bake planned).
+pub fn record_initial_state(inputs: RecordInputs) {
+    record_state(inputs, 0, 0);
+}
+
+/// Record phase of every tick.
+pub fn record_tick(inputs: RecordInputs) {
+    let (done, t) = (inputs.clock.tick + 1, inputs.clock.next_ns());
+    record_state(inputs, done, t);
+}
+
+fn record_state(mut inp: RecordInputs, ticks_done: u64, t: u64) {
+    // Events are recorded as they happen, whatever the recording rate.
+    for e in inp.events.drain_sorted() {
+        inp.buffer
+            .messages
+            .push(OutMessage::json(Topic::Events, t, &e));
+    }
+
+    let mut fleet: Vec<_> = inp.uavs.iter().collect();
+    fleet.sort_by_key(|(u, ..)| u.id);
+
+    // Status changes (crash, arrival) recolour the body at once.
+    let mut recolour = SceneUpdate::default();
+    for (uav, _, _, status, _) in &fleet {
+        let prev = inp.buffer.statuses.insert(uav.id, **status);
+        if prev.is_some_and(|p| p != **status) {
+            recolour
+                .entities
+                .push(uav_entity(t, uav, **status, Vec::new()));
+        }
+    }
+
+    let k = u64::from(inp.options.0.every_k_ticks);
+    let on_rate = ticks_done % k == 0;
+    if on_rate || !recolour.entities.is_empty() {
+        let transforms = fleet
+            .iter()
+            .map(|(u, pose, ..)| FrameTransform {
+                timestamp: Time::from_ns(t),
+                parent_frame_id: WORLD_FRAME.to_owned(),
+                child_frame_id: uav_frame(u.id),
+                translation: Vector3::xy(pose.position, 0.0),
+                rotation: Quaternion::yaw(pose.heading_rad),
+            })
+            .collect();
+        inp.buffer.messages.push(OutMessage::json(
+            Topic::Transforms,
+            t,
+            &FrameTransforms { transforms },
+        ));
+        let uavs = fleet
+            .iter()
+            .map(|(u, p, c, s, _)| UavStateMsg {
+                id: u.id,
+                x: p.position.x,
+                y: p.position.y,
+                heading: p.heading_rad,
+                speed: c.speed_mps,
+                turn_rate: c.turn_rate_radps,
+                status: **s,
+            })
+            .collect();
+        inp.buffer.messages.push(OutMessage::json(
+            Topic::State,
+            t,
+            &UavStatesMsg {
+                tick: ticks_done,
+                uavs,
+            },
+        ));
+    }
+    if !recolour.entities.is_empty() {
+        inp.buffer
+            .messages
+            .push(OutMessage::json(Topic::Uavs, t, &recolour));
+    }
+
+    // Planned paths, when they change.
+    let mut plans = SceneUpdate::default();
+    for (uav, _, _, _, plan) in &fleet {
+        let Some(plan) = plan else { continue };
+        if inp.buffer.plan_revisions.get(&uav.id) != Some(&plan.revision) {
+            inp.buffer.plan_revisions.insert(uav.id, plan.revision);
+            let mut e = SceneEntity::new(t, WORLD_FRAME, format!("plan/{}", uav.id));
+            e.lines.push(LinePrimitive::planar(
+                LineType::Strip,
+                &plan.points,
+                0.3,
+                2.0,
+                PLAN,
+            ));
+            plans.entities.push(e);
+        }
+    }
+    if !plans.entities.is_empty() {
+        inp.buffer
+            .messages
+            .push(OutMessage::json(Topic::Plans, t, &plans));
+    }
+
+    if !on_rate {
+        return;
+    }
+    inp.buffer.recorded_ticks += 1;
+    let publish_trails = inp.buffer.recorded_ticks % u64::from(inp.options.0.trail_every) == 0;
+    let mut trails = SceneUpdate::default();
+    for (uav, pose, _, status, _) in &fleet {
+        let settled = **status != FlightStatus::Flying;
+        let pending = inp.buffer.trail_pending.entry(uav.id).or_default();
+        if settled && pending.len() == 1 {
+            continue; // already flushed at the moment it settled
+        }
+        pending.push(pose.position);
+        if publish_trails || settled {
+            inp.buffer.trail_segment(uav.id, t, &mut trails);
+        }
+    }
+    if !trails.entities.is_empty() {
+        inp.buffer
+            .messages
+            .push(OutMessage::json(Topic::Trails, t, &trails));
+    }
+
+    if inp.options.0.detections {
+        record_detections(&inp.radars, &inp.fans, &mut inp.buffer, &fleet, t);
+    }
+}
+
+fn record_detections(
+    radars: &Query<(&Sensor, &Radar, &RadarScan)>,
+    fans: &Query<(&Sensor, &RayFan, &RayFanScan)>,
+    buffer: &mut ReplayBuffer,
+    fleet: &[(&Uav, &Pose, &Control, &FlightStatus, Option<&PlannedPath>)],
+    t: u64,
+) {
+    let pose_of = |id: u32| {
+        fleet
+            .iter()
+            .find(|(u, ..)| u.id == id)
+            .map(|(_, p, ..)| **p)
+    };
+    let mut beams: Vec<(u32, u32, Vec<DVec2>)> = Vec::new();
+    for (s, _, scan) in radars.iter() {
+        let Some(p) = pose_of(s.uav_id) else { continue };
+        let pts = scan
+            .returns
+            .iter()
+            .flat_map(|r| {
+                [
+                    p.position,
+                    p.position + beam_direction(p.heading_rad, r.azimuth_rad) * r.range_m,
+                ]
+            })
+            .collect();
+        beams.push((s.uav_id, s.index, pts));
+    }
+    for (s, fan, scan) in fans.iter() {
+        let Some(p) = pose_of(s.uav_id) else { continue };
+        let n = scan.ranges_m.len() as u32;
+        let pts = scan
+            .ranges_m
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| **r < fan.range_m)
+            .flat_map(|(i, r)| {
+                let a = beam_azimuth(i as u32, n, fan.fov_rad);
+                [
+                    p.position,
+                    p.position + beam_direction(p.heading_rad, a) * *r,
+                ]
+            })
+            .collect();
+        beams.push((s.uav_id, s.index, pts));
+    }
+    if beams.is_empty() {
+        return;
+    }
+    beams.sort_by_key(|(u, i, _)| (*u, *i));
+    let mut update = SceneUpdate::default();
+    for (uav, index, pts) in beams {
+        let mut e = SceneEntity::new(t, WORLD_FRAME, format!("detections/{uav}/{index}"));
+        e.lines
+            .push(LinePrimitive::planar(LineType::List, &pts, 0.4, 1.0, BEAM));
+        update.entities.push(e);
+    }
+    buffer
+        .messages
+        .push(OutMessage::json(Topic::Detections, t, &update));
+}
+
+fn uav_entity(
+    t: u64,
+    uav: &Uav,
+    status: FlightStatus,
+    footprints: Vec<LinePrimitive>,
+) -> SceneEntity {
+    let color = match status {
+        FlightStatus::Flying => UAV_FLYING,
+        FlightStatus::Arrived => UAV_ARRIVED,
+        FlightStatus::Crashed => UAV_CRASHED,
+    };
+    let r = uav.radius;
+    let mut e = SceneEntity::new(t, uav_frame(uav.id), format!("uav/{}", uav.id));
+    e.frame_locked = true;
+    e.cylinders.push(CylinderPrimitive {
+        pose: fg::Pose::planar(DVec2::ZERO, 0.0, 0.0),
+        size: Vector3 {
+            x: 2.0 * r,
+            y: 2.0 * r,
+            z: 0.5 * r,
+        },
+        bottom_scale: 1.0,
+        top_scale: 1.0,
+        color,
+    });
+    let len = (4.0 * r).max(5.0);
+    e.arrows.push(ArrowPrimitive {
+        pose: fg::Pose::planar(DVec2::ZERO, 0.0, 0.5 * r),
+        shaft_length: len * 0.7,
+        shaft_diameter: len * 0.08,
+        head_length: len * 0.3,
+        head_diameter: len * 0.2,
+        color,
+    });
+    e.texts.push(TextPrimitive {
+        pose: fg::Pose::planar(DVec2::new(0.0, 2.0 * r), 0.0, r),
+        billboard: true,
+        font_size: 12.0,
+        scale_invariant: true,
+        color,
+        text: format!("UAV {}", uav.id),
+    });
+    e.lines = footprints;
+    e.metadata.push(KeyValuePair {
+        key: "status".to_owned(),
+        value: format!("{status:?}").to_lowercase(),
+    });
+    e
+}
+
+fn obstacle_entity(o: &Obstacle) -> SceneEntity {
+    let mut e = SceneEntity::new(0, WORLD_FRAME, format!("obstacle/{}", o.id));
+    const H: f64 = 10.0;
+    match &o.shape {
+        ObstacleShape::Circle { center, radius } => e.cylinders.push(CylinderPrimitive {
+            pose: fg::Pose::planar(*center, 0.0, H * 0.5),
+            size: Vector3 {
+                x: 2.0 * radius,
+                y: 2.0 * radius,
+                z: H,
+            },
+            bottom_scale: 1.0,
+            top_scale: 1.0,
+            color: OBSTACLE,
+        }),
+        ObstacleShape::Rect {
+            center,
+            half_extents,
+            angle,
+        } => e.cubes.push(CubePrimitive {
+            pose: fg::Pose::planar(*center, *angle, H * 0.5),
+            size: Vector3 {
+                x: 2.0 * half_extents.x,
+                y: 2.0 * half_extents.y,
+                z: H,
+            },
+            color: OBSTACLE,
+        }),
+        ObstacleShape::Polygon { points } => {
+            let fan: Vec<Vector3> = (1..points.len() - 1)
+                .flat_map(|i| [points[0], points[i], points[i + 1]])
+                .map(|p| Vector3::xy(p, 0.0))
+                .collect();
+            e.triangles.push(TriangleListPrimitive {
+                pose: fg::Pose::IDENTITY,
+                points: fan,
+                color: OBSTACLE,
+                colors: Vec::new(),
+                indices: Vec::new(),
+            });
+        }
+    }
+    e.lines.push(LinePrimitive::planar(
+        LineType::Loop,
+        &o.shape.outline(48),
+        0.05,
+        1.5,
+        OBSTACLE,
+    ));
+    e.metadata.push(KeyValuePair {
+        key: "obstacle_id".to_owned(),
+        value: o.id.to_string(),
+    });
+    e
+}
+
+fn circle(c: DVec2, r: f64, n: usize) -> Vec<DVec2> {
+    ObstacleShape::Circle {
+        center: c,
+        radius: r,
+    }
+    .outline(n)
+}
+
+/// A sensor's field-of-view outline in the UAV frame (+x = heading).
+fn wedge(range: f64, fov: f64) -> Vec<DVec2> {
+    if fov >= std::f64::consts::TAU - 1e-9 {
+        return circle(DVec2::ZERO, range, 48);
+    }
+    let n = 24;
+    let mut pts = vec![DVec2::ZERO];
+    pts.extend((0..=n).map(|i| beam_direction(0.0, beam_azimuth(i, n + 1, fov)) * range));
+    pts
+}

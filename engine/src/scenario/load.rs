@@ -1,0 +1,140 @@
+//! Reading a scenario: RON text → typed [`Scenario`] → validated, with errors that point at
+//! the file, line and column (parse) or the field path (validation).
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use ron::extensions::Extensions;
+use serde::de::DeserializeOwned;
+
+use super::model::Scenario;
+use super::validate::{FieldIssue, PlannerChoice, validate};
+
+/// A scenario with the text it was read from; the text goes into the replay verbatim.
+#[derive(Debug, Clone)]
+pub struct ScenarioSource<P> {
+    /// Where it came from, as the user named it (or `<built-in demo>`).
+    pub origin: String,
+    /// The RON text.
+    pub text: String,
+    /// The parsed, validated scenario.
+    pub scenario: Scenario<P>,
+}
+
+/// Why a scenario could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    #[error("{path}: cannot read scenario: {source}")]
+    Read {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{origin}:{line}:{col}: {message}")]
+    Parse {
+        origin: String,
+        line: usize,
+        col: usize,
+        message: String,
+        excerpt: String,
+    },
+    #[error("{origin}: {} invalid field(s)", issues.len())]
+    Invalid {
+        origin: String,
+        issues: Vec<FieldIssue>,
+    },
+}
+
+impl ScenarioError {
+    /// The full, human-readable report: one screen, with the offending line for parse errors
+    /// and every invalid field for validation errors.
+    pub fn report(&self) -> String {
+        Report(self).to_string()
+    }
+}
+
+struct Report<'a>(&'a ScenarioError);
+
+impl fmt::Display for Report<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.0 {
+            ScenarioError::Parse { excerpt, .. } => write!(f, "{}\n{excerpt}", self.0),
+            ScenarioError::Invalid { issues, .. } => {
+                writeln!(f, "{}:", self.0)?;
+                for issue in issues.iter().take(20) {
+                    writeln!(f, "  {issue}")?;
+                }
+                if issues.len() > 20 {
+                    writeln!(f, "  … and {} more", issues.len() - 20)?;
+                }
+                Ok(())
+            }
+            ScenarioError::Read { .. } => write!(f, "{}", self.0),
+        }
+    }
+}
+
+/// RON options used everywhere sortie reads RON: `Some(x)` may be written `x`, and a
+/// variant's single struct may be written without a second pair of parentheses
+/// (`Direct(cruise_speed: 20)`).
+pub fn ron_options() -> ron::Options {
+    ron::Options::default()
+        .with_default_extension(Extensions::IMPLICIT_SOME | Extensions::UNWRAP_VARIANT_NEWTYPES)
+}
+
+/// Parses RON into any type, turning RON's span into a [`ScenarioError::Parse`].
+pub fn parse_ron<T: DeserializeOwned>(origin: &str, text: &str) -> Result<T, ScenarioError> {
+    ron_options().from_str(text).map_err(|e| {
+        let (line, col) = (e.span.start.line, e.span.start.col);
+        ScenarioError::Parse {
+            origin: origin.to_owned(),
+            line,
+            col,
+            message: e.code.to_string(),
+            excerpt: excerpt(text, line, col),
+        }
+    })
+}
+
+/// The offending line with a caret under the column, like a compiler's.
+fn excerpt(text: &str, line: usize, col: usize) -> String {
+    let Some(src) = text.lines().nth(line.saturating_sub(1)) else {
+        return String::new();
+    };
+    let gutter = format!("{line:>4} | ");
+    let pad: String = src
+        .chars()
+        .take(col.saturating_sub(1))
+        .map(|c| if c == '\t' { '\t' } else { ' ' })
+        .collect();
+    format!("{gutter}{src}\n{:>w$}{pad}^", "| ", w = gutter.len())
+}
+
+impl<P: PlannerChoice> ScenarioSource<P> {
+    /// Parses and validates RON text.
+    pub fn from_text(
+        origin: impl Into<String>,
+        text: impl Into<String>,
+    ) -> Result<Self, ScenarioError> {
+        let (origin, text) = (origin.into(), text.into());
+        let scenario: Scenario<P> = parse_ron(&origin, &text)?;
+        let issues = validate(&scenario);
+        if !issues.is_empty() {
+            return Err(ScenarioError::Invalid { origin, issues });
+        }
+        Ok(Self {
+            origin,
+            text,
+            scenario,
+        })
+    }
+
+    /// Reads, parses and validates a scenario file.
+    pub fn from_file(path: &Path) -> Result<Self, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
+            path: path.to_owned(),
+            source,
+        })?;
+        Self::from_text(path.display().to_string(), text)
+    }
+}

@@ -1,0 +1,11 @@
+//! Scenarios: the RON model, loading with located errors, validation, obstacle resolution.
+
+pub mod load;
+pub mod model;
+pub mod resolve;
+pub mod validate;
+
+pub use load::{ScenarioError, ScenarioSource, parse_ron, ron_options};
+pub use model::*;
+pub use resolve::{PlacementError, resolve_obstacles};
+pub use validate::{FieldIssue, Issues, PlannerChoice, validate};

@@ -1,0 +1,251 @@
+//! The scenario model: what one RON file says about a whole run.
+//!
+//! Every struct is `deny_unknown_fields`; defaults come from the papers' tables and are named
+//! beside each field. Units are SI throughout (metres, seconds, radians) unless the world's
+//! `length_unit` label says otherwise; the engine never converts units, it only labels them.
+
+use serde::{Deserialize, Serialize};
+
+/// A point in world coordinates, written `(x, y)` in RON.
+pub type Point = (f64, f64);
+
+/// One run: world, obstacles, UAVs with their sensors and planners, recording options.
+///
+/// `P` is the planner choice; the `systems` crate supplies the enum of planners, so the engine
+/// never depends on any planner.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, bound(deserialize = "P: Deserialize<'de>"))]
+pub struct Scenario<P> {
+    /// Short name, used in file names and reports.
+    pub name: String,
+    /// Free text for people.
+    #[serde(default)]
+    pub description: String,
+    /// Root of every random stream in the run (overridable from the CLI).
+    #[serde(default)]
+    pub seed: u64,
+    /// Fixed time step in seconds; stored as integer nanoseconds (paper 000 Table 6: 0.1 s).
+    #[serde(default = "defaults::dt")]
+    pub dt: f64,
+    /// When the run stops.
+    #[serde(default)]
+    pub end: EndCondition,
+    /// World bounds and units.
+    pub world: WorldSpec,
+    /// Obstacles placed by hand.
+    #[serde(default)]
+    pub obstacles: Vec<ObstacleSpec>,
+    /// Circular obstacles placed from the scenario seed (stream `obstacles/random`).
+    #[serde(default)]
+    pub random_obstacles: Option<RandomObstacles>,
+    /// The fleet.
+    pub uavs: Vec<UavSpec<P>>,
+    /// What goes into the replay.
+    #[serde(default)]
+    pub recording: RecordingSpec,
+}
+
+/// When a run ends: at `max_ticks`, or earlier as the flags say.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EndCondition {
+    /// Hard limit on the number of ticks.
+    pub max_ticks: u64,
+    /// Stop once every UAV has arrived or crashed.
+    pub when_all_done: bool,
+    /// Stop at the first crash.
+    pub on_first_crash: bool,
+}
+
+impl Default for EndCondition {
+    fn default() -> Self {
+        Self {
+            max_ticks: 10_000,
+            when_all_done: true,
+            on_first_crash: false,
+        }
+    }
+}
+
+/// The world rectangle and the label of its length unit.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WorldSpec {
+    /// Lower-left corner.
+    pub min: Point,
+    /// Upper-right corner.
+    pub max: Point,
+    /// Label for lengths in tables and plots (the engine does not convert).
+    #[serde(default = "defaults::length_unit")]
+    pub length_unit: String,
+    /// Whether two UAVs touching counts as a crash for both.
+    #[serde(default = "defaults::yes")]
+    pub uav_collisions: bool,
+}
+
+/// An obstacle shape in world coordinates.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum ObstacleSpec {
+    /// A disc.
+    Circle { center: Point, radius: f64 },
+    /// An axis-aligned rectangle from `min` to `max`.
+    Rect { min: Point, max: Point },
+    /// A rectangle of half extents `half_extents` turned by `angle` radians about `center`.
+    RotatedRect {
+        center: Point,
+        half_extents: Point,
+        angle: f64,
+    },
+    /// A convex polygon, vertices in order (either winding).
+    Polygon { points: Vec<Point> },
+}
+
+/// Circular obstacles drawn uniformly inside the bounds from the scenario seed.
+///
+/// Placement is rejection sampling: a candidate is kept when it leaves `clearance` free
+/// around every UAV start and goal and does not overlap an obstacle already placed.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RandomObstacles {
+    /// How many circles.
+    pub count: u32,
+    /// Radius range `(min, max)`, drawn uniformly.
+    pub radius: (f64, f64),
+    /// Free distance kept around every start and goal, and between circles.
+    #[serde(default = "defaults::clearance")]
+    pub clearance: f64,
+    /// Candidates tried per circle before the scenario is declared impossible.
+    #[serde(default = "defaults::attempts")]
+    pub attempts_per_obstacle: u32,
+}
+
+/// A pose `(x, y, heading)`, heading in radians counter-clockwise from +x.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PoseSpec {
+    pub x: f64,
+    pub y: f64,
+    #[serde(default)]
+    pub heading: f64,
+}
+
+/// One UAV.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, bound(deserialize = "P: Deserialize<'de>"))]
+pub struct UavSpec<P> {
+    /// Stable id: sorts the fleet, keys random streams, names frames. Unique.
+    pub id: u32,
+    /// Start pose.
+    pub start: PoseSpec,
+    /// Goal pose (the heading is used by planners that honour it, e.g. Dubins).
+    pub goal: PoseSpec,
+    /// Arrival when the UAV's centre is within this distance of the goal position.
+    #[serde(default = "defaults::goal_tolerance")]
+    pub goal_tolerance: f64,
+    /// Body radius for collisions and clearance.
+    #[serde(default = "defaults::body_radius")]
+    pub radius: f64,
+    /// Speed at tick 0; defaults to `limits.speed_min`.
+    #[serde(default)]
+    pub initial_speed: Option<f64>,
+    /// Kinematic limits, clamped every tick.
+    #[serde(default)]
+    pub limits: LimitsSpec,
+    /// Sensors mounted on this UAV.
+    #[serde(default)]
+    pub sensors: Vec<SensorSpec>,
+    /// The planner and its parameters.
+    pub planner: P,
+}
+
+/// Kinematic limits of the unicycle (paper 000 §2; defaults are Table 6).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct LimitsSpec {
+    /// Minimum forward speed v_min, m/s (Table 6: 10).
+    pub speed_min: f64,
+    /// Maximum forward speed v_max, m/s (Table 6: 80).
+    pub speed_max: f64,
+    /// Maximum |ω|, rad/s (Table 6: 0.6).
+    pub turn_rate_max: f64,
+    /// Maximum |dv/dt|, m/s² (Table 6: 20).
+    pub accel_max: f64,
+    /// Maximum |dω/dt|, rad/s² (Table 6: 0.3).
+    pub turn_accel_max: f64,
+    /// Optional maximum bank angle θ_max, rad: adds ω ≤ g·tan θ_max / v (paper 000 §2).
+    pub bank_max: Option<f64>,
+}
+
+impl Default for LimitsSpec {
+    fn default() -> Self {
+        Self {
+            speed_min: 10.0,
+            speed_max: 80.0,
+            turn_rate_max: 0.6,
+            accel_max: 20.0,
+            turn_accel_max: 0.3,
+            bank_max: None,
+        }
+    }
+}
+
+/// A sensor mounted at the UAV's centre, looking along its heading.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum SensorSpec {
+    /// Every obstacle within `range` of the UAV: id, distance and closest boundary point
+    /// (paper 000 §4.1's R_sensor; paper 003 Definition 3's sensory range).
+    RangeDisc { range: f64 },
+    /// `beams` rays over `fov` radians centred on the heading; each ray that hits an obstacle
+    /// boundary returns range and azimuth (paper 004 §2.2).
+    Radar { range: f64, fov: f64, beams: u32 },
+    /// `rays` rays over `fov` radians; every ray returns a range (`range` when nothing is hit).
+    RayFan { range: f64, fov: f64, rays: u32 },
+}
+
+/// What is recorded.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RecordingSpec {
+    /// Record state every k-th tick (1 = every tick).
+    pub every_k_ticks: u32,
+    /// Publish a trail segment every this many recorded ticks.
+    pub trail_every: u32,
+    /// Record sensor detections (radar and ray-fan hit points).
+    pub detections: bool,
+}
+
+impl Default for RecordingSpec {
+    fn default() -> Self {
+        Self {
+            every_k_ticks: 1,
+            trail_every: 10,
+            detections: true,
+        }
+    }
+}
+
+mod defaults {
+    pub fn dt() -> f64 {
+        0.1
+    }
+    pub fn length_unit() -> String {
+        "m".to_owned()
+    }
+    pub fn yes() -> bool {
+        true
+    }
+    pub fn clearance() -> f64 {
+        20.0
+    }
+    pub fn attempts() -> u32 {
+        1000
+    }
+    pub fn goal_tolerance() -> f64 {
+        10.0
+    }
+    pub fn body_radius() -> f64 {
+        1.0
+    }
+}

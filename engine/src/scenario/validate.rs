@@ -1,0 +1,359 @@
+//! The validation pass run after parsing: everything serde cannot say (finite numbers, ranges,
+//! geometry, uniqueness), reported as a list of `field.path: what was expected`.
+
+use std::collections::BTreeSet;
+use std::fmt;
+
+use glam::DVec2;
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+
+use super::model::{ObstacleSpec, Scenario, SensorSpec, UavSpec};
+use super::resolve::resolve_obstacles;
+use crate::geometry::{ObstacleShape, is_convex};
+
+/// One invalid field.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FieldIssue {
+    /// Field path, e.g. `uavs[2].sensors[0].range`.
+    pub path: String,
+    /// What was expected, and what was found.
+    pub message: String,
+}
+
+impl fmt::Display for FieldIssue {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: {}", self.path, self.message)
+    }
+}
+
+/// Collects issues under a field path.
+#[derive(Debug, Default)]
+pub struct Issues {
+    list: Vec<FieldIssue>,
+}
+
+impl Issues {
+    pub fn push(&mut self, path: impl Into<String>, message: impl Into<String>) {
+        self.list.push(FieldIssue {
+            path: path.into(),
+            message: message.into(),
+        });
+    }
+
+    /// `value` must be a finite number.
+    pub fn finite(&mut self, path: &str, value: f64) -> bool {
+        if value.is_finite() {
+            true
+        } else {
+            self.push(path, format!("expected a finite number, found {value}"));
+            false
+        }
+    }
+
+    /// `value` must be finite and > 0.
+    pub fn positive(&mut self, path: &str, value: f64) {
+        if self.finite(path, value) && value <= 0.0 {
+            self.push(path, format!("expected a number > 0, found {value}"));
+        }
+    }
+
+    /// `value` must be finite and ≥ 0.
+    pub fn non_negative(&mut self, path: &str, value: f64) {
+        if self.finite(path, value) && value < 0.0 {
+            self.push(path, format!("expected a number ≥ 0, found {value}"));
+        }
+    }
+
+    /// `value` must be finite and within [lo, hi].
+    pub fn within(&mut self, path: &str, value: f64, lo: f64, hi: f64) {
+        if self.finite(path, value) && !(lo..=hi).contains(&value) {
+            self.push(
+                path,
+                format!("expected a number in [{lo}, {hi}], found {value}"),
+            );
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.list.is_empty()
+    }
+
+    pub fn into_vec(self) -> Vec<FieldIssue> {
+        self.list
+    }
+}
+
+/// What the engine needs of the planner choice that the `systems` crate defines.
+pub trait PlannerChoice:
+    Clone + std::fmt::Debug + Send + Sync + Serialize + DeserializeOwned + 'static
+{
+    /// The planner's registered name (`direct`, `pso_dubins`, …).
+    fn name(&self) -> &'static str;
+    /// Checks the planner's parameters; `path` is e.g. `uavs[0].planner`.
+    fn validate(&self, path: &str, issues: &mut Issues);
+}
+
+/// Validates a parsed scenario. An empty list means valid.
+pub fn validate<P: PlannerChoice>(s: &Scenario<P>) -> Vec<FieldIssue> {
+    let mut is = Issues::default();
+    if s.name.trim().is_empty() {
+        is.push("name", "expected a non-empty name");
+    }
+    is.positive("dt", s.dt);
+    if s.dt.is_finite() && s.dt > 0.0 {
+        let ns = s.dt * 1e9;
+        if (ns - libm::round(ns)).abs() > 1e-3 || ns < 1.0 || ns > 1e12 {
+            is.push(
+                "dt",
+                format!(
+                    "expected a whole number of nanoseconds between 1 ns and 1000 s, found {}",
+                    s.dt
+                ),
+            );
+        }
+    }
+    if s.end.max_ticks == 0 {
+        is.push("end.max_ticks", "expected at least 1 tick");
+    }
+    let (wmin, wmax) = (s.world.min, s.world.max);
+    let bounds_ok = [
+        ("world.min.0", wmin.0),
+        ("world.min.1", wmin.1),
+        ("world.max.0", wmax.0),
+        ("world.max.1", wmax.1),
+    ]
+    .iter()
+    .all(|(p, v)| is.finite(p, *v));
+    if bounds_ok && (wmin.0 >= wmax.0 || wmin.1 >= wmax.1) {
+        is.push(
+            "world",
+            format!("expected min < max on both axes, found min {wmin:?}, max {wmax:?}"),
+        );
+    }
+    let inside = |x: f64, y: f64| x >= wmin.0 && x <= wmax.0 && y >= wmin.1 && y <= wmax.1;
+
+    let mut shapes_ok = true;
+    for (i, o) in s.obstacles.iter().enumerate() {
+        shapes_ok &= validate_obstacle(&format!("obstacles[{i}]"), o, &mut is);
+    }
+    if let Some(r) = &s.random_obstacles {
+        is.positive("random_obstacles.radius.0", r.radius.0);
+        is.positive("random_obstacles.radius.1", r.radius.1);
+        if r.radius.0 > r.radius.1 {
+            is.push(
+                "random_obstacles.radius",
+                format!("expected min ≤ max, found {:?}", r.radius),
+            );
+        }
+        is.non_negative("random_obstacles.clearance", r.clearance);
+        if r.attempts_per_obstacle == 0 {
+            is.push(
+                "random_obstacles.attempts_per_obstacle",
+                "expected at least 1",
+            );
+        }
+    }
+    if s.recording.every_k_ticks == 0 {
+        is.push("recording.every_k_ticks", "expected at least 1");
+    }
+    if s.recording.trail_every == 0 {
+        is.push("recording.trail_every", "expected at least 1");
+    }
+
+    if s.uavs.is_empty() {
+        is.push("uavs", "expected at least one UAV");
+    }
+    let mut ids = BTreeSet::new();
+    for (i, u) in s.uavs.iter().enumerate() {
+        let p = format!("uavs[{i}]");
+        if !ids.insert(u.id) {
+            is.push(
+                format!("{p}.id"),
+                format!("expected a unique id, {} is used twice", u.id),
+            );
+        }
+        validate_uav(&p, u, &mut is);
+        for (name, pose) in [("start", u.start), ("goal", u.goal)] {
+            if pose.x.is_finite() && pose.y.is_finite() && bounds_ok && !inside(pose.x, pose.y) {
+                is.push(
+                    format!("{p}.{name}"),
+                    format!(
+                        "expected a point inside the world bounds, found ({}, {})",
+                        pose.x, pose.y
+                    ),
+                );
+            }
+        }
+    }
+
+    // Geometry that needs every number to be sane first.
+    if is.is_empty() && shapes_ok {
+        match resolve_obstacles(s, s.seed) {
+            Err(e) => is.push("random_obstacles", e.to_string()),
+            Ok(obstacles) => check_clear_of_obstacles(s, &obstacles, &mut is),
+        }
+    }
+    is.into_vec()
+}
+
+fn check_clear_of_obstacles<P>(s: &Scenario<P>, obstacles: &[ObstacleShape], is: &mut Issues) {
+    for (i, u) in s.uavs.iter().enumerate() {
+        for (name, pose) in [("start", u.start), ("goal", u.goal)] {
+            let at = DVec2::new(pose.x, pose.y);
+            for (k, o) in obstacles.iter().enumerate() {
+                let d = o.signed_distance(at);
+                if d < u.radius {
+                    let which = if k < s.obstacles.len() {
+                        format!("obstacles[{k}]")
+                    } else {
+                        format!("random obstacle #{}", k - s.obstacles.len())
+                    };
+                    let how = if d < 0.0 { "inside" } else { "touching" };
+                    is.push(format!("uavs[{i}].{name}"), format!("expected a pose clear of obstacles, found it {how} {which} (clearance {d:.3}, body radius {})", u.radius));
+                }
+            }
+        }
+    }
+}
+
+fn validate_obstacle(p: &str, o: &ObstacleSpec, is: &mut Issues) -> bool {
+    let before = is.list.len();
+    match o {
+        ObstacleSpec::Circle { center, radius } => {
+            is.finite(&format!("{p}.center.0"), center.0);
+            is.finite(&format!("{p}.center.1"), center.1);
+            is.positive(&format!("{p}.radius"), *radius);
+        }
+        ObstacleSpec::Rect { min, max } => {
+            for (n, v) in [
+                ("min.0", min.0),
+                ("min.1", min.1),
+                ("max.0", max.0),
+                ("max.1", max.1),
+            ] {
+                is.finite(&format!("{p}.{n}"), v);
+            }
+            if min.0 >= max.0 || min.1 >= max.1 {
+                is.push(
+                    p,
+                    format!("expected min < max on both axes, found min {min:?}, max {max:?}"),
+                );
+            }
+        }
+        ObstacleSpec::RotatedRect {
+            center,
+            half_extents,
+            angle,
+        } => {
+            is.finite(&format!("{p}.center.0"), center.0);
+            is.finite(&format!("{p}.center.1"), center.1);
+            is.positive(&format!("{p}.half_extents.0"), half_extents.0);
+            is.positive(&format!("{p}.half_extents.1"), half_extents.1);
+            is.finite(&format!("{p}.angle"), *angle);
+        }
+        ObstacleSpec::Polygon { points } => {
+            let mut finite = true;
+            for (k, v) in points.iter().enumerate() {
+                finite &= is.finite(&format!("{p}.points[{k}].0"), v.0);
+                finite &= is.finite(&format!("{p}.points[{k}].1"), v.1);
+            }
+            let pts: Vec<DVec2> = points.iter().map(|v| DVec2::new(v.0, v.1)).collect();
+            if points.len() < 3 {
+                is.push(
+                    format!("{p}.points"),
+                    format!("expected at least 3 vertices, found {}", points.len()),
+                );
+            } else if finite && !is_convex(&pts) {
+                is.push(format!("{p}.points"), "expected a strictly convex polygon (split concave obstacles into convex parts)");
+            }
+        }
+    }
+    is.list.len() == before
+}
+
+fn validate_uav<P: PlannerChoice>(p: &str, u: &UavSpec<P>, is: &mut Issues) {
+    for (name, pose) in [("start", u.start), ("goal", u.goal)] {
+        is.finite(&format!("{p}.{name}.x"), pose.x);
+        is.finite(&format!("{p}.{name}.y"), pose.y);
+        is.finite(&format!("{p}.{name}.heading"), pose.heading);
+    }
+    is.positive(&format!("{p}.goal_tolerance"), u.goal_tolerance);
+    is.positive(&format!("{p}.radius"), u.radius);
+    let l = &u.limits;
+    let lp = format!("{p}.limits");
+    is.non_negative(&format!("{lp}.speed_min"), l.speed_min);
+    is.positive(&format!("{lp}.speed_max"), l.speed_max);
+    is.positive(&format!("{lp}.turn_rate_max"), l.turn_rate_max);
+    is.positive(&format!("{lp}.accel_max"), l.accel_max);
+    is.positive(&format!("{lp}.turn_accel_max"), l.turn_accel_max);
+    if l.speed_min.is_finite() && l.speed_max.is_finite() && l.speed_min > l.speed_max {
+        is.push(
+            format!("{lp}"),
+            format!(
+                "expected speed_min ≤ speed_max, found {} > {}",
+                l.speed_min, l.speed_max
+            ),
+        );
+    }
+    if let Some(b) = l.bank_max {
+        if is.finite(&format!("{lp}.bank_max"), b) && !(b > 0.0 && b < std::f64::consts::FRAC_PI_2)
+        {
+            is.push(
+                format!("{lp}.bank_max"),
+                format!("expected a bank angle in (0, π/2) rad, found {b}"),
+            );
+        }
+    }
+    if let Some(v0) = u.initial_speed {
+        if is.finite(&format!("{p}.initial_speed"), v0)
+            && !(l.speed_min..=l.speed_max).contains(&v0)
+        {
+            is.push(
+                format!("{p}.initial_speed"),
+                format!(
+                    "expected a speed within [speed_min, speed_max] = [{}, {}], found {v0}",
+                    l.speed_min, l.speed_max
+                ),
+            );
+        }
+    }
+    for (k, s) in u.sensors.iter().enumerate() {
+        let sp = format!("{p}.sensors[{k}]");
+        match s {
+            SensorSpec::RangeDisc { range } => is.positive(&format!("{sp}.range"), *range),
+            SensorSpec::Radar {
+                range,
+                fov,
+                beams: n,
+            }
+            | SensorSpec::RayFan {
+                range,
+                fov,
+                rays: n,
+            } => {
+                is.positive(&format!("{sp}.range"), *range);
+                let field = if matches!(s, SensorSpec::Radar { .. }) {
+                    "beams"
+                } else {
+                    "rays"
+                };
+                if is.finite(&format!("{sp}.fov"), *fov)
+                    && !(*fov > 0.0 && *fov <= std::f64::consts::TAU)
+                {
+                    is.push(
+                        format!("{sp}.fov"),
+                        format!("expected a field of view in (0, 2π] rad, found {fov}"),
+                    );
+                }
+                if *n == 0 || *n > 4096 {
+                    is.push(
+                        format!("{sp}.{field}"),
+                        format!("expected 1 to 4096, found {n}"),
+                    );
+                }
+            }
+        }
+    }
+    u.planner.validate(&format!("{p}.planner"), is);
+}

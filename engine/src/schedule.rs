@@ -1,0 +1,92 @@
+//! The phases of a tick and of the bake, as bevy system sets in a fixed, explicit order.
+
+use bevy_ecs::prelude::*;
+use bevy_ecs::schedule::{LogLevel, ScheduleBuildSettings, ScheduleLabel};
+
+/// The phases of one tick, run in this order (chained).
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum TickSet {
+    /// Sensors read the world as the last collide phase left it.
+    Sense,
+    /// Messages between UAVs are delivered (one tick of latency).
+    Communicate,
+    /// Planners turn readings into `ControlCommand`s and `PlannedPath`s.
+    Plan,
+    /// Commands are clamped to the UAV's limits and become `Control`.
+    Control,
+    /// The unicycle model advances every flying UAV by dt.
+    Integrate,
+    /// rapier detects contacts and bounds exits; crashes become events.
+    Collide,
+    /// Metrics, arrivals and end-of-run conditions.
+    Measure,
+    /// State and events become replay messages.
+    Record,
+}
+
+impl TickSet {
+    pub const ALL: [TickSet; 8] = [
+        TickSet::Sense,
+        TickSet::Communicate,
+        TickSet::Plan,
+        TickSet::Control,
+        TickSet::Integrate,
+        TickSet::Collide,
+        TickSet::Measure,
+        TickSet::Record,
+    ];
+}
+
+/// The phases of the bake, run once before tick 0.
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum BakeSet {
+    /// Offline planners (PSO-Dubins, CACHHO) compute their whole path.
+    Plan,
+    /// The initial world and poses become replay messages at time 0.
+    Record,
+}
+
+/// The schedule run once per tick.
+#[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
+pub struct Tick;
+
+/// The schedule run once before tick 0.
+#[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
+pub struct Bake;
+
+/// Build settings that make every order explicit: an ambiguity (two systems with conflicting
+/// access and no order between them) is a build error, not a warning.
+pub fn strict_build_settings() -> ScheduleBuildSettings {
+    ScheduleBuildSettings {
+        ambiguity_detection: LogLevel::Error,
+        ..Default::default()
+    }
+}
+
+/// A tick schedule with the phases chained and strict build settings.
+pub fn new_tick_schedule() -> Schedule {
+    let mut s = Schedule::new(Tick);
+    s.set_build_settings(strict_build_settings());
+    s.configure_sets(
+        (
+            TickSet::Sense,
+            TickSet::Communicate,
+            TickSet::Plan,
+            TickSet::Control,
+            TickSet::Integrate,
+            TickSet::Collide,
+            TickSet::Measure,
+            TickSet::Record,
+        )
+            .chain(),
+    );
+    s
+}
+
+/// A bake schedule with its phases chained and strict build settings.
+pub fn new_bake_schedule() -> Schedule {
+    let mut s = Schedule::new(Bake);
+    s.set_build_settings(strict_build_settings());
+    s.configure_sets((BakeSet::Plan, BakeSet::Record).chain());
+    s
+}

@@ -1,0 +1,273 @@
+//! `sortie`: the command line. Parses arguments, reads files, adds context to errors once,
+//! prints tables. All simulation lives in the library crates.
+
+mod output;
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use sortie_engine::replay::read::{Replay, first_divergence, sha256_hex};
+use sortie_engine::scenario::ScenarioError;
+use sortie_systems::{RunOptions, Source, simulate};
+
+/// The built-in default scenario, run by `cargo run --release` with no arguments.
+const DEMO: &str = include_str!("../scenarios/demo.ron");
+
+#[derive(Parser)]
+#[command(
+    name = "sortie",
+    version,
+    about = "Deterministic fixed-step simulation for UAV path-planning research",
+    long_about = "Deterministic fixed-step simulation for UAV path-planning research.\n\n\
+        A scenario (RON) goes in; a fixed-step bevy_ecs schedule advances the world; an MCAP \
+        replay comes out that is byte-identical for the same scenario and seed on any machine. \
+        Open replays in Foxglove Studio.\n\n\
+        With no command, runs the built-in demo scenario and writes out/demo.mcap.",
+    after_help = "Exit codes: 0 success; 1 a run faulted or a replay did not verify; 2 bad input (scenario, file, arguments)."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run one scenario, write its replay, print a per-UAV summary.
+    Run(RunArgs),
+    /// Validate scenario files without running them.
+    Check {
+        /// Scenario files (RON).
+        #[arg(required = true)]
+        scenarios: Vec<PathBuf>,
+    },
+    /// Re-simulate a replay from its embedded scenario and seed; exit 0 when the bytes match.
+    Verify {
+        /// A replay written by `sortie run`.
+        replay: PathBuf,
+        /// Threads for the re-simulation (the bytes must not depend on it).
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+    },
+    /// Describe a replay: header, run metadata, channels, attachments, digests.
+    Info {
+        /// A replay written by `sortie run`.
+        replay: PathBuf,
+    },
+}
+
+#[derive(clap::Args)]
+struct RunArgs {
+    /// Scenario file (RON). `demo` runs the built-in demo.
+    scenario: PathBuf,
+    /// Seed for every random stream (overrides the scenario's `seed`).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Replay file to write [default: out/<scenario name>.mcap].
+    #[arg(long, value_name = "FILE.mcap")]
+    out: Option<PathBuf>,
+    /// Also write the final metrics as JSON.
+    #[arg(long, value_name = "FILE.json")]
+    metrics: Option<PathBuf>,
+    /// Threads for bevy's executor: 1 runs single-threaded. Results never depend on it.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=256))]
+    threads: u16,
+    /// Do not write a replay.
+    #[arg(long)]
+    no_replay: bool,
+    /// Print nothing but errors.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+/// An error with its exit code.
+struct Failure {
+    code: u8,
+    message: String,
+}
+
+impl From<anyhow::Error> for Failure {
+    fn from(e: anyhow::Error) -> Self {
+        // Scenario errors carry their own full report; other errors print with their chain.
+        match e.downcast_ref::<ScenarioError>() {
+            Some(se) => Failure {
+                code: 2,
+                message: se.report(),
+            },
+            None => Failure {
+                code: 2,
+                message: format!("{e:#}"),
+            },
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        None => run(RunArgs {
+            scenario: PathBuf::from("demo"),
+            seed: None,
+            out: Some(PathBuf::from("out/demo.mcap")),
+            metrics: None,
+            threads: 1,
+            no_replay: false,
+            quiet: false,
+        }),
+        Some(Command::Run(args)) => run(args),
+        Some(Command::Check { scenarios }) => check(&scenarios),
+        Some(Command::Verify { replay, threads }) => verify(&replay, threads),
+        Some(Command::Info { replay }) => info(&replay),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(f) => {
+            eprintln!("error: {}", f.message.trim_end());
+            ExitCode::from(f.code)
+        }
+    }
+}
+
+fn load(path: &Path) -> Result<Source> {
+    if path.as_os_str() == "demo" && !path.exists() {
+        return Ok(Source::from_text("<built-in demo>", DEMO)?);
+    }
+    Ok(Source::from_file(path)?)
+}
+
+fn run(args: RunArgs) -> Result<(), Failure> {
+    let src = load(&args.scenario)?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(format!("{}.mcap", src.scenario.name)));
+    let opts = RunOptions {
+        seed: args.seed,
+        threads: usize::from(args.threads),
+        record: !args.no_replay,
+    };
+    let max_ticks = src.scenario.end.max_ticks;
+    let mut bar =
+        output::LazyProgress::new(max_ticks, !args.quiet && std::io::stderr().is_terminal());
+    let result =
+        simulate(&src, &opts, &mut |done, _| bar.update(done)).context("simulation failed")?;
+    bar.finish();
+
+    if let Some(bytes) = &result.replay {
+        output::write_atomically(&out, bytes)
+            .with_context(|| format!("cannot write replay {}", out.display()))?;
+    }
+    if let Some(path) = &args.metrics {
+        let json = serde_json::to_vec_pretty(&result.report).context("metrics to JSON")?;
+        output::write_atomically(path, &json)
+            .with_context(|| format!("cannot write metrics {}", path.display()))?;
+    }
+    if !args.quiet {
+        println!("{}", output::summary_table(&result.report));
+        let wrote = if result.replay.is_some() {
+            format!(", replay {}", out.display())
+        } else {
+            String::new()
+        };
+        println!(
+            "{} ticks, {:.1} s simulated, bake {:.1} ms, run {:.1} ms{wrote}",
+            result.report.ticks,
+            result.report.sim_time_s,
+            result.bake_wall.as_secs_f64() * 1e3,
+            result.run_wall.as_secs_f64() * 1e3
+        );
+    }
+    match result.fault {
+        None => Ok(()),
+        Some(f) => Err(Failure {
+            code: 1,
+            message: format!("run stopped: {f} (the replay is marked incomplete)"),
+        }),
+    }
+}
+
+fn check(paths: &[PathBuf]) -> Result<(), Failure> {
+    let mut bad = 0;
+    for p in paths {
+        match Source::from_file(p) {
+            Ok(src) => println!(
+                "ok   {} ({}, {} UAVs)",
+                p.display(),
+                src.scenario.name,
+                src.scenario.uavs.len()
+            ),
+            Err(e) => {
+                bad += 1;
+                eprintln!("{}", e.report().trim_end());
+            }
+        }
+    }
+    if bad > 0 {
+        return Err(Failure {
+            code: 2,
+            message: format!("{bad} of {} scenario(s) invalid", paths.len()),
+        });
+    }
+    Ok(())
+}
+
+fn read_replay(path: &Path) -> Result<(Vec<u8>, Replay)> {
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let replay = Replay::parse(&bytes)
+        .with_context(|| format!("{} is not a readable sortie replay", path.display()))?;
+    Ok((bytes, replay))
+}
+
+fn verify(path: &Path, threads: usize) -> Result<(), Failure> {
+    let (bytes, recorded) = read_replay(path)?;
+    let text = recorded.scenario_text().context("cannot re-simulate")?;
+    let seed = recorded.seed().context("cannot re-simulate")?;
+    let origin = format!("{}#scenario.ron", path.display());
+    let src = Source::from_text(origin, text).map_err(anyhow::Error::from)?;
+    let started = Instant::now();
+    let result = simulate(
+        &src,
+        &RunOptions {
+            seed: Some(seed),
+            threads,
+            record: true,
+        },
+        &mut |_, _| {},
+    )
+    .context("re-simulation failed")?;
+    let fresh = result.replay.expect("recording was requested");
+    if fresh == bytes {
+        println!(
+            "ok: {} re-simulates byte for byte ({} bytes, sha256 {}, {:.2} s)",
+            path.display(),
+            bytes.len(),
+            sha256_hex(&bytes),
+            started.elapsed().as_secs_f64()
+        );
+        return Ok(());
+    }
+    let again = Replay::parse(&fresh).context("re-simulated replay unreadable")?;
+    let why = first_divergence(&recorded, &again, recorded.dt_ns().ok()).map_or_else(
+        || sortie_engine::replay::read::Divergence::Encoding.to_string(),
+        |d| d.to_string(),
+    );
+    Err(Failure {
+        code: 1,
+        message: format!("{} does not verify: {why}", path.display()),
+    })
+}
+
+fn info(path: &Path) -> Result<(), Failure> {
+    let (bytes, r) = read_replay(path)?;
+    print!("{}", output::replay_info(path, &bytes, &r));
+    if r.outcome().is_none() {
+        return Err(Failure {
+            code: 1,
+            message: "the replay has no end record: the run did not finish".to_owned(),
+        });
+    }
+    Ok(())
+}

@@ -1,0 +1,194 @@
+//! Dynamics: the discrete unicycle of paper 000 §2 and the per-tick limit clamp.
+
+use bevy_ecs::prelude::*;
+use glam::DVec2;
+use sortie_engine::components::{
+    Control, ControlCommand, Fault, FaultKind, FlightStatus, Limits, Pose, PreviousPose, SimClock,
+    Uav,
+};
+
+/// Wraps an angle to (−π, π].
+pub fn wrap_angle(a: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    let r = (a + PI).rem_euclid(TAU) - PI;
+    if r == -PI { PI } else { r }
+}
+
+/// Paper 000 §2, eq. (3): X_{k+1} = X_k + Δt·[v cos(θ_k + ωΔt), v sin(θ_k + ωΔt), ω]ᵀ.
+/// The heading turns first, then the UAV moves along the new heading.
+pub fn unicycle_step(pose: Pose, control: Control, dt_s: f64) -> Pose {
+    let theta = pose.heading_rad + control.turn_rate_radps * dt_s;
+    let step = DVec2::new(libm::cos(theta), libm::sin(theta)) * (control.speed_mps * dt_s);
+    Pose {
+        position: pose.position + step,
+        heading_rad: wrap_angle(theta),
+    }
+}
+
+/// Clamps a command to the limits: speed to [v_min, v_max] and by the acceleration limit
+/// from the previous control; turn rate by its rate limit and then by ω_max at the new speed
+/// (which includes the bank-angle bound when one is given).
+pub fn clamp_command(cmd: ControlCommand, prev: Control, limits: &Limits, dt_s: f64) -> Control {
+    let l = &limits.0;
+    let dv = l.accel_max * dt_s;
+    let speed = cmd
+        .speed_mps
+        .clamp(l.speed_min, l.speed_max)
+        .clamp(prev.speed_mps - dv, prev.speed_mps + dv)
+        .clamp(l.speed_min, l.speed_max);
+    let dw = l.turn_accel_max * dt_s;
+    let w_max = limits.turn_rate_max_at(speed);
+    let turn = cmd
+        .turn_rate_radps
+        .clamp(prev.turn_rate_radps - dw, prev.turn_rate_radps + dw)
+        .clamp(-w_max, w_max);
+    Control {
+        speed_mps: speed,
+        turn_rate_radps: turn,
+    }
+}
+
+/// Control phase: command → applied control, within the limits.
+pub fn apply_limits(
+    clock: Res<SimClock>,
+    mut q: Query<(&ControlCommand, &Limits, &FlightStatus, &mut Control)>,
+) {
+    let dt = clock.dt_s();
+    for (cmd, limits, status, mut control) in &mut q {
+        if *status == FlightStatus::Flying {
+            *control = clamp_command(*cmd, *control, limits, dt);
+        } else {
+            *control = Control::default();
+        }
+    }
+}
+
+/// Integrate phase: advances every flying UAV by one step. A non-finite pose raises a fault
+/// that stops the run (the replay is then not marked complete).
+pub fn integrate_unicycle(
+    clock: Res<SimClock>,
+    mut fault: ResMut<Fault>,
+    mut q: Query<(&Uav, &Control, &FlightStatus, &mut Pose, &mut PreviousPose)>,
+) {
+    let dt = clock.dt_s();
+    // The lowest UAV id is reported, whatever order the query yields.
+    let mut bad: Option<(u32, &'static str)> = None;
+    let mut report =
+        |id: u32, what: &'static str| bad = Some(bad.map_or((id, what), |b| b.min((id, what))));
+    for (uav, control, status, mut pose, mut prev) in &mut q {
+        prev.0 = *pose;
+        if *status != FlightStatus::Flying {
+            continue;
+        }
+        if !(control.speed_mps.is_finite() && control.turn_rate_radps.is_finite()) {
+            report(uav.id, "control");
+            continue;
+        }
+        let next = unicycle_step(*pose, *control, dt);
+        if !(next.position.is_finite() && next.heading_rad.is_finite()) {
+            report(uav.id, "pose");
+            continue;
+        }
+        *pose = next;
+    }
+    if let Some((uav_id, quantity)) = bad {
+        fault.raise(FaultKind::NonFinite {
+            tick: clock.tick,
+            uav_id,
+            quantity,
+        });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sortie_engine::scenario::LimitsSpec;
+
+    fn pose(x: f64, y: f64, h: f64) -> Pose {
+        Pose {
+            position: DVec2::new(x, y),
+            heading_rad: h,
+        }
+    }
+
+    /// Paper 000 eq. (3) by hand: θ=0, v=10, ω=0.5, Δt=0.1 → θ' = 0.05,
+    /// x' = 10·0.1·cos 0.05, y' = 10·0.1·sin 0.05.
+    #[test]
+    fn unicycle_matches_paper_000_equation_3() {
+        let next = unicycle_step(
+            pose(0.0, 0.0, 0.0),
+            Control {
+                speed_mps: 10.0,
+                turn_rate_radps: 0.5,
+            },
+            0.1,
+        );
+        assert!((next.heading_rad - 0.05).abs() < 1e-15);
+        assert!((next.position.x - libm::cos(0.05)).abs() < 1e-15);
+        assert!((next.position.y - libm::sin(0.05)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn heading_wraps_into_minus_pi_pi() {
+        use std::f64::consts::PI;
+        assert!((wrap_angle(3.0 * PI) - PI).abs() < 1e-12);
+        assert!((wrap_angle(-PI) - PI).abs() < 1e-12);
+        assert!((wrap_angle(0.5) - 0.5).abs() < 1e-15);
+        assert!((wrap_angle(-0.5 - 2.0 * PI) + 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn clamp_respects_every_limit() {
+        let limits = Limits(LimitsSpec {
+            speed_min: 10.0,
+            speed_max: 80.0,
+            turn_rate_max: 0.6,
+            accel_max: 20.0,
+            turn_accel_max: 0.3,
+            bank_max: None,
+        });
+        let prev = Control {
+            speed_mps: 20.0,
+            turn_rate_radps: 0.0,
+        };
+        let c = clamp_command(
+            ControlCommand {
+                speed_mps: 100.0,
+                turn_rate_radps: 5.0,
+            },
+            prev,
+            &limits,
+            0.1,
+        );
+        assert_eq!(c.speed_mps, 22.0); // +a_max·dt
+        assert!((c.turn_rate_radps - 0.03).abs() < 1e-15); // +α_max·dt
+        let c = clamp_command(
+            ControlCommand {
+                speed_mps: 0.0,
+                turn_rate_radps: 0.0,
+            },
+            Control {
+                speed_mps: 11.0,
+                turn_rate_radps: 0.6,
+            },
+            &limits,
+            0.1,
+        );
+        assert_eq!(c.speed_mps, 10.0); // v_min wins over the deceleration allowance
+        assert!((c.turn_rate_radps - 0.57).abs() < 1e-12);
+    }
+
+    /// Paper 000 §2: with a bank limit, ω ≤ g·tan θ_max / v.
+    #[test]
+    fn bank_angle_bounds_turn_rate() {
+        let limits = Limits(LimitsSpec {
+            bank_max: Some(0.5),
+            turn_rate_max: 10.0,
+            ..LimitsSpec::default()
+        });
+        let w = limits.turn_rate_max_at(40.0);
+        assert!((w - Limits::G * libm::tan(0.5) / 40.0).abs() < 1e-15);
+        assert!((limits.min_turn_radius_at(40.0) - 40.0 / w).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,14 @@
+//! sortie's behaviour: sensing, dynamics, collision, metrics and planners as bevy systems,
+//! and the run loop that assembles them around the engine's data model.
+//!
+//! Architecture invariant: planner cores (`planners/*/core.rs`) never import bevy_ecs.
+
+pub mod dynamics;
+pub mod measure;
+pub mod physics;
+pub mod planners;
+pub mod sensing;
+pub mod sim;
+
+pub use planners::PlannerConfig;
+pub use sim::{RunOptions, RunResult, SimError, Simulation, Source, simulate};

@@ -1,0 +1,351 @@
+//! Assembly and the run loop: scenario → `World` + bake and tick schedules → replay bytes
+//! and a report.
+
+use std::time::{Duration, Instant};
+
+use bevy_ecs::prelude::*;
+use bevy_ecs::schedule::{MultiThreadedExecutor, SingleThreadedExecutor};
+use glam::DVec2;
+use sortie_engine::components::*;
+use sortie_engine::events::EventLog;
+use sortie_engine::metrics::{FlightMetrics, PlannerMetrics, RunReport, UavReport};
+use sortie_engine::replay::record::{
+    ReplayBuffer, record_initial_state, record_tick, record_world,
+};
+use sortie_engine::replay::{OutMessage, ReplayError, ReplayWriter, RunInfo, Topic};
+use sortie_engine::scenario::{
+    PlacementError, PlannerChoice, ScenarioSource, SensorSpec, resolve_obstacles,
+};
+use sortie_engine::schedule::{BakeSet, TickSet, new_bake_schedule, new_tick_schedule};
+
+use crate::dynamics::{apply_limits, integrate_unicycle};
+use crate::measure::{RunState, check_end_condition, measure_flight, measure_separation};
+use crate::physics::{PhysicsWorld, detect_collisions};
+use crate::planners::{PlannerConfig, register_all};
+use crate::sensing::{cast_radar, cast_ray_fans, sense_range_discs};
+
+/// A scenario whose planner choice is sortie's planner enum.
+pub type Source = ScenarioSource<PlannerConfig>;
+
+/// How to run.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Overrides the scenario's seed.
+    pub seed: Option<u64>,
+    /// 1: single-threaded executor; more: bevy's multi-threaded executor on that many
+    /// threads (the pool is process-wide and set by the first run that needs it).
+    pub threads: usize,
+    /// Build the replay.
+    pub record: bool,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self {
+            seed: None,
+            threads: 1,
+            record: true,
+        }
+    }
+}
+
+/// Why a run could not start or finish (bad input or a bug; outcomes are data).
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    #[error("with seed {seed}: {source}")]
+    Placement {
+        seed: u64,
+        #[source]
+        source: PlacementError,
+    },
+    #[error("schedule: {0}")]
+    Schedule(String),
+    #[error("replay: {0}")]
+    Replay(#[from] ReplayError),
+}
+
+/// What a run produced.
+#[derive(Debug)]
+pub struct RunResult {
+    pub report: RunReport,
+    /// The replay bytes, when recording.
+    pub replay: Option<Vec<u8>>,
+    /// Set when a fault stopped the run; the replay's end record says so too.
+    pub fault: Option<FaultKind>,
+    /// Wall time of the bake and of the ticks; never part of the replay.
+    pub bake_wall: Duration,
+    pub run_wall: Duration,
+}
+
+/// A built simulation, ready to run.
+pub struct Simulation {
+    world: World,
+    bake: Schedule,
+    tick: Schedule,
+    writer: Option<ReplayWriter>,
+    scenario_name: String,
+    seed: u64,
+    max_ticks: u64,
+}
+
+impl Simulation {
+    pub fn new(src: &Source, opts: &RunOptions) -> Result<Self, SimError> {
+        let s = &src.scenario;
+        let seed = opts.seed.unwrap_or(s.seed);
+        let obstacles =
+            resolve_obstacles(s, seed).map_err(|source| SimError::Placement { seed, source })?;
+        let dt_ns = libm::round(s.dt * 1e9) as u64;
+
+        let mut world = World::new();
+        world.insert_resource(SimClock { tick: 0, dt_ns });
+        world.insert_resource(WorldBounds {
+            min: DVec2::new(s.world.min.0, s.world.min.1),
+            max: DVec2::new(s.world.max.0, s.world.max.1),
+            length_unit: s.world.length_unit.clone(),
+            uav_collisions: s.world.uav_collisions,
+        });
+        world.insert_resource(RunSeed(seed));
+        world.insert_resource(RecordingOptions(s.recording.clone()));
+        world.insert_resource(Fault::default());
+        world.insert_resource(EventLog::default());
+        world.insert_resource(ReplayBuffer::default());
+        world.insert_resource(PlannerMetrics::default());
+        world.insert_resource(RunState {
+            end: s.end.clone(),
+            finished: false,
+        });
+
+        for (id, shape) in obstacles.iter().enumerate() {
+            world.spawn(Obstacle {
+                id: id as u32,
+                shape: shape.clone(),
+            });
+        }
+        let mut bodies = Vec::with_capacity(s.uavs.len());
+        for u in &s.uavs {
+            let pose = Pose {
+                position: DVec2::new(u.start.x, u.start.y),
+                heading_rad: crate::dynamics::wrap_angle(u.start.heading),
+            };
+            let v0 = u.initial_speed.unwrap_or(u.limits.speed_min);
+            let mut e = world.spawn((
+                Uav {
+                    id: u.id,
+                    radius: u.radius,
+                },
+                pose,
+                PreviousPose(pose),
+                StartPose(pose),
+                Control {
+                    speed_mps: v0,
+                    turn_rate_radps: 0.0,
+                },
+                ControlCommand {
+                    speed_mps: v0,
+                    turn_rate_radps: 0.0,
+                },
+                Limits(u.limits),
+                Goal {
+                    position: DVec2::new(u.goal.x, u.goal.y),
+                    heading_rad: u.goal.heading,
+                    tolerance: u.goal_tolerance,
+                },
+                FlightStatus::Flying,
+                FlightMetrics::default(),
+                PlannedPath::default(),
+                PlannerName(u.planner.name()),
+            ));
+            u.planner.attach(&mut e);
+            let uav = e.id();
+            for (index, spec) in u.sensors.iter().enumerate() {
+                let sensor = Sensor {
+                    uav_id: u.id,
+                    index: index as u32,
+                };
+                let parent = bevy_ecs::hierarchy::ChildOf(uav);
+                match *spec {
+                    SensorSpec::RangeDisc { range } => world.spawn((
+                        sensor,
+                        parent,
+                        RangeDisc { range_m: range },
+                        RangeReading::default(),
+                    )),
+                    SensorSpec::Radar { range, fov, beams } => world.spawn((
+                        sensor,
+                        parent,
+                        Radar {
+                            range_m: range,
+                            fov_rad: fov,
+                            beams,
+                        },
+                        RadarScan::default(),
+                    )),
+                    SensorSpec::RayFan { range, fov, rays } => world.spawn((
+                        sensor,
+                        parent,
+                        RayFan {
+                            range_m: range,
+                            fov_rad: fov,
+                            rays,
+                        },
+                        RayFanScan::default(),
+                    )),
+                };
+            }
+            bodies.push((u.id, u.radius, pose));
+        }
+        world.insert_resource(PhysicsWorld::new(
+            &obstacles,
+            &bodies,
+            s.world.uav_collisions,
+        ));
+
+        let (mut tick, mut bake) = (new_tick_schedule(), new_bake_schedule());
+        tick.add_systems((sense_range_discs, cast_radar, cast_ray_fans).in_set(TickSet::Sense));
+        tick.add_systems(apply_limits.in_set(TickSet::Control));
+        tick.add_systems(integrate_unicycle.in_set(TickSet::Integrate));
+        tick.add_systems(detect_collisions.in_set(TickSet::Collide));
+        tick.add_systems(
+            (measure_flight, measure_separation, check_end_condition)
+                .chain()
+                .in_set(TickSet::Measure),
+        );
+        tick.add_systems(record_tick.in_set(TickSet::Record));
+        bake.add_systems(
+            (record_world, record_initial_state)
+                .chain()
+                .in_set(BakeSet::Record),
+        );
+        register_all(&mut tick, &mut bake);
+        if opts.threads <= 1 {
+            tick.set_executor(SingleThreadedExecutor::new());
+            bake.set_executor(SingleThreadedExecutor::new());
+        } else {
+            let n = opts.threads;
+            bevy_tasks::ComputeTaskPool::get_or_init(|| {
+                bevy_tasks::TaskPoolBuilder::new().num_threads(n).build()
+            });
+            tick.set_executor(MultiThreadedExecutor::new());
+            bake.set_executor(MultiThreadedExecutor::new());
+        }
+        for schedule in [&mut tick, &mut bake] {
+            if let Err(e) = schedule.initialize(&mut world) {
+                return Err(SimError::Schedule(e.to_string(schedule.graph(), &world)));
+            }
+        }
+
+        let writer = if opts.record {
+            Some(ReplayWriter::new(&RunInfo {
+                scenario_name: s.name.clone(),
+                scenario_text: src.text.clone(),
+                seed,
+                dt_ns,
+            })?)
+        } else {
+            None
+        };
+        Ok(Self {
+            world,
+            bake,
+            tick,
+            writer,
+            scenario_name: s.name.clone(),
+            seed,
+            max_ticks: s.end.max_ticks,
+        })
+    }
+
+    /// Runs the bake and the ticks. `progress(ticks_done, max_ticks)` is called after each tick.
+    pub fn run(mut self, progress: &mut dyn FnMut(u64, u64)) -> Result<RunResult, SimError> {
+        let started = Instant::now();
+        self.bake.run(&mut self.world);
+        let bake_wall = started.elapsed();
+        self.drain()?;
+        let mut ticks = 0;
+        let mut fault = self.world.resource_mut::<Fault>().0.take();
+        while fault.is_none() && ticks < self.max_ticks {
+            self.world.resource_mut::<SimClock>().tick = ticks;
+            self.tick.run(&mut self.world);
+            ticks += 1;
+            self.drain()?;
+            progress(ticks, self.max_ticks);
+            fault = self.world.resource_mut::<Fault>().0.take();
+            if self.world.resource::<RunState>().finished {
+                break;
+            }
+        }
+        let run_wall = started.elapsed() - bake_wall;
+        let end_ns = ticks * self.world.resource::<SimClock>().dt_ns;
+        let outcome = fault
+            .as_ref()
+            .map_or_else(|| "complete".to_owned(), |f| format!("fault: {f}"));
+        let report = self.report(ticks, end_ns, &outcome);
+        self.world
+            .resource_mut::<ReplayBuffer>()
+            .flush_trails(end_ns);
+        self.drain()?;
+        let replay = match self.writer.take() {
+            Some(mut w) => {
+                w.write(&OutMessage::json(Topic::Metrics, end_ns, &report))?;
+                Some(w.finish(&outcome, ticks)?)
+            }
+            None => None,
+        };
+        Ok(RunResult {
+            report,
+            replay,
+            fault,
+            bake_wall,
+            run_wall,
+        })
+    }
+
+    fn drain(&mut self) -> Result<(), ReplayError> {
+        let messages = self.world.resource_mut::<ReplayBuffer>().take();
+        if let Some(w) = self.writer.as_mut() {
+            for m in &messages {
+                w.write(m)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn report(&mut self, ticks: u64, end_ns: u64, outcome: &str) -> RunReport {
+        let mut q = self
+            .world
+            .query::<(&Uav, &FlightStatus, &FlightMetrics, &PlannerName)>();
+        let mut uavs: Vec<UavReport> = Vec::new();
+        for (uav, status, m, name) in q.iter(&self.world) {
+            uavs.push(UavReport {
+                id: uav.id,
+                planner: name.0.to_owned(),
+                status: *status,
+                arrived: *status == FlightStatus::Arrived,
+                metrics: m.into(),
+            });
+        }
+        uavs.sort_by_key(|u| u.id);
+        RunReport {
+            scenario: self.scenario_name.clone(),
+            seed: self.seed,
+            ticks,
+            sim_time_s: end_ns as f64 * 1e-9,
+            outcome: outcome.to_owned(),
+            uavs,
+            planner_metrics: self.world.resource::<PlannerMetrics>().sorted(),
+        }
+    }
+}
+
+/// The registered name of a UAV's planner, for reports.
+#[derive(Component, Debug, Clone, Copy)]
+pub struct PlannerName(pub &'static str);
+
+/// Runs a scenario to completion.
+pub fn simulate(
+    src: &Source,
+    opts: &RunOptions,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<RunResult, SimError> {
+    Simulation::new(src, opts)?.run(progress)
+}
