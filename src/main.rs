@@ -93,14 +93,8 @@ impl From<anyhow::Error> for Failure {
     fn from(e: anyhow::Error) -> Self {
         // Scenario errors carry their own full report; other errors print with their chain.
         match e.downcast_ref::<ScenarioError>() {
-            Some(se) => Failure {
-                code: 2,
-                message: se.report(),
-            },
-            None => Failure {
-                code: 2,
-                message: format!("{e:#}"),
-            },
+            Some(se) => Failure { code: 2, message: se.report() },
+            None => Failure { code: 2, message: format!("{e:#}") },
         }
     }
 }
@@ -140,38 +134,23 @@ fn load(path: &Path) -> Result<Source> {
 
 fn run(args: RunArgs) -> Result<(), Failure> {
     let src = load(&args.scenario)?;
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("out").join(format!("{}.mcap", src.scenario.name)));
-    let opts = RunOptions {
-        seed: args.seed,
-        threads: usize::from(args.threads),
-        record: !args.no_replay,
-    };
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(format!("{}.mcap", src.scenario.name)));
+    let opts = RunOptions { seed: args.seed, threads: usize::from(args.threads), record: !args.no_replay };
     let max_ticks = src.scenario.end.max_ticks;
-    let mut bar =
-        output::LazyProgress::new(max_ticks, !args.quiet && std::io::stderr().is_terminal());
-    let result =
-        simulate(&src, &opts, &mut |done, _| bar.update(done)).context("simulation failed")?;
+    let mut bar = output::LazyProgress::new(max_ticks, !args.quiet && std::io::stderr().is_terminal());
+    let result = simulate(&src, &opts, &mut |done, _| bar.update(done)).context("simulation failed")?;
     bar.finish();
 
     if let Some(bytes) = &result.replay {
-        output::write_atomically(&out, bytes)
-            .with_context(|| format!("cannot write replay {}", out.display()))?;
+        output::write_atomically(&out, bytes).with_context(|| format!("cannot write replay {}", out.display()))?;
     }
     if let Some(path) = &args.metrics {
         let json = serde_json::to_vec_pretty(&result.report).context("metrics to JSON")?;
-        output::write_atomically(path, &json)
-            .with_context(|| format!("cannot write metrics {}", path.display()))?;
+        output::write_atomically(path, &json).with_context(|| format!("cannot write metrics {}", path.display()))?;
     }
     if !args.quiet {
         println!("{}", output::summary_table(&result.report));
-        let wrote = if result.replay.is_some() {
-            format!(", replay {}", out.display())
-        } else {
-            String::new()
-        };
+        let wrote = if result.replay.is_some() { format!(", replay {}", out.display()) } else { String::new() };
         println!(
             "{} ticks, {:.1} s simulated, bake {:.1} ms, run {:.1} ms{wrote}",
             result.report.ticks,
@@ -182,10 +161,7 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     }
     match result.fault {
         None => Ok(()),
-        Some(f) => Err(Failure {
-            code: 1,
-            message: format!("run stopped: {f} (the replay is marked incomplete)"),
-        }),
+        Some(f) => Err(Failure { code: 1, message: format!("run stopped: {f} (the replay is marked incomplete)") }),
     }
 }
 
@@ -193,12 +169,7 @@ fn check(paths: &[PathBuf]) -> Result<(), Failure> {
     let mut bad = 0;
     for p in paths {
         match Source::from_file(p) {
-            Ok(src) => println!(
-                "ok   {} ({}, {} UAVs)",
-                p.display(),
-                src.scenario.name,
-                src.scenario.uavs.len()
-            ),
+            Ok(src) => println!("ok   {} ({}, {} UAVs)", p.display(), src.scenario.name, src.scenario.uavs.len()),
             Err(e) => {
                 bad += 1;
                 eprintln!("{}", e.report().trim_end());
@@ -206,18 +177,15 @@ fn check(paths: &[PathBuf]) -> Result<(), Failure> {
         }
     }
     if bad > 0 {
-        return Err(Failure {
-            code: 2,
-            message: format!("{bad} of {} scenario(s) invalid", paths.len()),
-        });
+        return Err(Failure { code: 2, message: format!("{bad} of {} scenario(s) invalid", paths.len()) });
     }
     Ok(())
 }
 
 fn read_replay(path: &Path) -> Result<(Vec<u8>, Replay)> {
     let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let replay = Replay::parse(&bytes)
-        .with_context(|| format!("{} is not a readable sortie replay", path.display()))?;
+    let replay =
+        Replay::parse(&bytes).with_context(|| format!("{} is not a readable sortie replay", path.display()))?;
     Ok((bytes, replay))
 }
 
@@ -228,16 +196,8 @@ fn verify(path: &Path, threads: usize) -> Result<(), Failure> {
     let origin = format!("{}#scenario.ron", path.display());
     let src = Source::from_text(origin, text).map_err(anyhow::Error::from)?;
     let started = Instant::now();
-    let result = simulate(
-        &src,
-        &RunOptions {
-            seed: Some(seed),
-            threads,
-            record: true,
-        },
-        &mut |_, _| {},
-    )
-    .context("re-simulation failed")?;
+    let result = simulate(&src, &RunOptions { seed: Some(seed), threads, record: true }, &mut |_, _| {})
+        .context("re-simulation failed")?;
     let fresh = result.replay.expect("recording was requested");
     if fresh == bytes {
         println!(
@@ -250,24 +210,16 @@ fn verify(path: &Path, threads: usize) -> Result<(), Failure> {
         return Ok(());
     }
     let again = Replay::parse(&fresh).context("re-simulated replay unreadable")?;
-    let why = first_divergence(&recorded, &again, recorded.dt_ns().ok()).map_or_else(
-        || sortie_engine::replay::read::Divergence::Encoding.to_string(),
-        |d| d.to_string(),
-    );
-    Err(Failure {
-        code: 1,
-        message: format!("{} does not verify: {why}", path.display()),
-    })
+    let why = first_divergence(&recorded, &again, recorded.dt_ns().ok())
+        .map_or_else(|| sortie_engine::replay::read::Divergence::Encoding.to_string(), |d| d.to_string());
+    Err(Failure { code: 1, message: format!("{} does not verify: {why}", path.display()) })
 }
 
 fn info(path: &Path) -> Result<(), Failure> {
     let (bytes, r) = read_replay(path)?;
     print!("{}", output::replay_info(path, &bytes, &r));
     if r.outcome().is_none() {
-        return Err(Failure {
-            code: 1,
-            message: "the replay has no end record: the run did not finish".to_owned(),
-        });
+        return Err(Failure { code: 1, message: "the replay has no end record: the run did not finish".to_owned() });
     }
     Ok(())
 }

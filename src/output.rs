@@ -13,15 +13,9 @@ use sortie_engine::replay::read::{Replay, sha256_hex};
 /// Writes `bytes` to `path` via a temporary file in the same folder and a rename, so a
 /// reader never sees half a file and a failed run leaves no partial output.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let dir = path
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir)?;
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
@@ -46,17 +40,7 @@ pub fn summary_table(r: &RunReport) -> String {
     let _ = writeln!(
         s,
         "{:>5}  {:<10} {:<8} {:>9} {:>10} {:>11} {:>11} {:>7} {:>8} {:>8} {:>6}",
-        "uav",
-        "planner",
-        "arrived",
-        "time_s",
-        "length",
-        "clearance",
-        "separation",
-        "crashes",
-        "GS",
-        "LS",
-        "PT"
+        "uav", "planner", "arrived", "time_s", "length", "clearance", "separation", "crashes", "GS", "LS", "PT"
     );
     for u in &r.uavs {
         let m = &u.metrics;
@@ -85,17 +69,9 @@ pub fn replay_info(path: &Path, bytes: &[u8], r: &Replay) -> String {
     let _ = writeln!(s, "{}", path.display());
     let _ = writeln!(s, "  size        {} bytes", bytes.len());
     let _ = writeln!(s, "  sha256      {}", sha256_hex(bytes));
-    let _ = writeln!(
-        s,
-        "  records     {} (digest of decoded records)",
-        r.records_digest()
-    );
+    let _ = writeln!(s, "  records     {} (digest of decoded records)", r.records_digest());
     let _ = writeln!(s, "  library     {}", r.library);
-    let _ = writeln!(
-        s,
-        "  outcome     {}",
-        r.outcome().unwrap_or("missing: the run did not finish")
-    );
+    let _ = writeln!(s, "  outcome     {}", r.outcome().unwrap_or("missing: the run did not finish"));
     for (name, kv) in &r.metadata {
         let _ = writeln!(s, "  metadata    {name}");
         for (k, v) in kv {
@@ -145,12 +121,7 @@ impl LazyProgress {
     const DELAY: Duration = Duration::from_millis(400);
 
     pub fn new(total: u64, enabled: bool) -> Self {
-        Self {
-            total,
-            enabled,
-            started: Instant::now(),
-            bar: None,
-        }
+        Self { total, enabled, started: Instant::now(), bar: None }
     }
 
     pub fn update(&mut self, done: u64) {
@@ -160,10 +131,8 @@ impl LazyProgress {
         if self.bar.is_none() && self.started.elapsed() >= Self::DELAY {
             let bar = ProgressBar::new(self.total);
             bar.set_style(
-                ProgressStyle::with_template(
-                    "{spinner} {bar:40} {pos}/{len} ticks  {per_sec}  eta {eta}",
-                )
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+                ProgressStyle::with_template("{spinner} {bar:40} {pos}/{len} ticks  {per_sec}  eta {eta}")
+                    .unwrap_or_else(|_| ProgressStyle::default_bar()),
             );
             self.bar = Some(bar);
         }

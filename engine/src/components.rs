@@ -49,10 +49,7 @@ impl Limits {
     /// bank angle is given (paper 000 §2, r_min ≤ v / (g tan θ_max) read as ω ≤ g tan θ_max / v).
     pub fn turn_rate_max_at(&self, speed_mps: f64) -> f64 {
         match self.0.bank_max {
-            Some(bank) if speed_mps > 0.0 => self
-                .0
-                .turn_rate_max
-                .min(Self::G * libm::tan(bank) / speed_mps),
+            Some(bank) if speed_mps > 0.0 => self.0.turn_rate_max.min(Self::G * libm::tan(bank) / speed_mps),
             _ => self.0.turn_rate_max,
         }
     }
@@ -232,17 +229,9 @@ pub struct Fault(pub Option<FaultKind>);
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum FaultKind {
     #[error("non-finite {quantity} for UAV {uav_id} at tick {tick}")]
-    NonFinite {
-        tick: u64,
-        uav_id: u32,
-        quantity: &'static str,
-    },
+    NonFinite { tick: u64, uav_id: u32, quantity: &'static str },
     #[error("planner {planner} failed for UAV {uav_id}: {message}")]
-    Planner {
-        uav_id: u32,
-        planner: &'static str,
-        message: String,
-    },
+    Planner { uav_id: u32, planner: &'static str, message: String },
 }
 
 impl Fault {
@@ -257,11 +246,7 @@ impl Fault {
 /// clockwise from the heading): from −fov/2 (leftmost) to +fov/2 (rightmost); a single beam
 /// looks straight ahead. Shared by sensing and recording so both agree on every ray.
 pub fn beam_azimuth(i: u32, n: u32, fov_rad: f64) -> f64 {
-    if n <= 1 {
-        0.0
-    } else {
-        fov_rad * (f64::from(i) / f64::from(n - 1) - 0.5)
-    }
+    if n <= 1 { 0.0 } else { fov_rad * (f64::from(i) / f64::from(n - 1) - 0.5) }
 }
 
 /// World direction of a ray at `azimuth` (clockwise) from `heading`: γ = β − α (paper 004

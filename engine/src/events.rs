@@ -25,11 +25,7 @@ pub enum EventKind {
     /// A planner produced a new path; `reason` says why.
     Replanned { planner: String, reason: String },
     /// A planner's outcome that is data, not an error (e.g. no path within the budget).
-    PlanStatus {
-        planner: String,
-        status: String,
-        detail: String,
-    },
+    PlanStatus { planner: String, status: String, detail: String },
     /// Planner-specific state change (e.g. a formation state machine).
     Note { source: String, text: String },
 }

@@ -32,24 +32,13 @@ impl ObstacleShape {
     pub fn from_spec(spec: &ObstacleSpec) -> Self {
         let v = |p: (f64, f64)| DVec2::new(p.0, p.1);
         match spec {
-            ObstacleSpec::Circle { center, radius } => Self::Circle {
-                center: v(*center),
-                radius: *radius,
-            },
-            ObstacleSpec::Rect { min, max } => Self::Rect {
-                center: (v(*min) + v(*max)) * 0.5,
-                half_extents: (v(*max) - v(*min)) * 0.5,
-                angle: 0.0,
-            },
-            ObstacleSpec::RotatedRect {
-                center,
-                half_extents,
-                angle,
-            } => Self::Rect {
-                center: v(*center),
-                half_extents: v(*half_extents),
-                angle: *angle,
-            },
+            ObstacleSpec::Circle { center, radius } => Self::Circle { center: v(*center), radius: *radius },
+            ObstacleSpec::Rect { min, max } => {
+                Self::Rect { center: (v(*min) + v(*max)) * 0.5, half_extents: (v(*max) - v(*min)) * 0.5, angle: 0.0 }
+            }
+            ObstacleSpec::RotatedRect { center, half_extents, angle } => {
+                Self::Rect { center: v(*center), half_extents: v(*half_extents), angle: *angle }
+            }
             ObstacleSpec::Polygon { points } => {
                 let mut pts: Vec<DVec2> = points.iter().map(|p| v(*p)).collect();
                 if signed_area(&pts) < 0.0 {
@@ -63,22 +52,14 @@ impl ObstacleShape {
     /// The parry shape and its pose in the world.
     pub fn to_parry(&self) -> (Pose, SharedShape) {
         match self {
-            Self::Circle { center, radius } => {
-                (Pose::from_translation(*center), SharedShape::ball(*radius))
+            Self::Circle { center, radius } => (Pose::from_translation(*center), SharedShape::ball(*radius)),
+            Self::Rect { center, half_extents, angle } => {
+                (Pose::new(*center, *angle), SharedShape::cuboid(half_extents.x, half_extents.y))
             }
-            Self::Rect {
-                center,
-                half_extents,
-                angle,
-            } => (
-                Pose::new(*center, *angle),
-                SharedShape::cuboid(half_extents.x, half_extents.y),
-            ),
             Self::Polygon { points } => {
                 let c = centroid(points);
                 let local: Vec<DVec2> = points.iter().map(|p| *p - c).collect();
-                let shape =
-                    SharedShape::convex_polyline(local).unwrap_or_else(|| SharedShape::ball(0.0));
+                let shape = SharedShape::convex_polyline(local).unwrap_or_else(|| SharedShape::ball(0.0));
                 (Pose::from_translation(c), shape)
             }
         }
@@ -86,10 +67,14 @@ impl ObstacleShape {
 
     /// Signed distance from `p` to the boundary: negative inside.
     pub fn signed_distance(&self, p: DVec2) -> f64 {
-        let (pose, shape) = self.to_parry();
-        let proj = shape.project_point(&pose, p, false);
-        let d = (proj.point - p).length();
-        if proj.is_inside { -d } else { d }
+        match self {
+            // Analytic: parry projects a ball's exact centre to NaN (see below).
+            Self::Circle { center, radius } => p.distance(*center) - radius,
+            _ => {
+                let (pose, shape) = self.to_parry();
+                signed_distance_to_shape(&*shape, &pose, p)
+            }
+        }
     }
 
     /// The boundary as a closed polyline (for recording and plots); circles use `segments`.
@@ -101,18 +86,12 @@ impl ObstacleShape {
                     *center + DVec2::new(libm::cos(a), libm::sin(a)) * *radius
                 })
                 .collect(),
-            Self::Rect {
-                center,
-                half_extents,
-                angle,
-            } => {
+            Self::Rect { center, half_extents, angle } => {
                 let (c, s) = (libm::cos(*angle), libm::sin(*angle));
                 let rot = |p: DVec2| DVec2::new(c * p.x - s * p.y, s * p.x + c * p.y);
                 [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
                     .iter()
-                    .map(|&(sx, sy)| {
-                        *center + rot(DVec2::new(sx * half_extents.x, sy * half_extents.y))
-                    })
+                    .map(|&(sx, sy)| *center + rot(DVec2::new(sx * half_extents.x, sy * half_extents.y)))
                     .collect()
             }
             Self::Polygon { points } => points.clone(),
@@ -120,13 +99,27 @@ impl ObstacleShape {
     }
 }
 
+/// Signed distance from `p` to a parry shape's boundary, negative inside.
+///
+/// parry 0.31 projects a point at a ball's exact centre (non-solid projection) to
+/// `(NaN, NaN)`; balls are therefore done analytically, and any other non-finite projection
+/// is read as "inside, depth unknown" (−0), never as NaN.
+pub fn signed_distance_to_shape(shape: &dyn parry2d_f64::shape::Shape, pose: &Pose, p: DVec2) -> f64 {
+    if let Some(ball) = shape.as_ball() {
+        return p.distance(pose.translation) - ball.radius;
+    }
+    let proj = shape.project_point(pose, p, false);
+    if !proj.point.is_finite() {
+        return -0.0;
+    }
+    let d = (proj.point - p).length();
+    if proj.is_inside { -d } else { d }
+}
+
 /// Signed area of a closed polygon: positive when counter-clockwise.
 pub fn signed_area(points: &[DVec2]) -> f64 {
     let n = points.len();
-    (0..n)
-        .map(|i| points[i].perp_dot(points[(i + 1) % n]))
-        .sum::<f64>()
-        * 0.5
+    (0..n).map(|i| points[i].perp_dot(points[(i + 1) % n])).sum::<f64>() * 0.5
 }
 
 /// Whether the polygon is strictly convex (every turn has the same sign, none collinear).
@@ -157,28 +150,28 @@ mod tests {
 
     #[test]
     fn signed_distance_is_negative_inside_and_exact_outside() {
-        let c = ObstacleShape::Circle {
-            center: DVec2::new(10.0, 0.0),
-            radius: 2.0,
-        };
+        let c = ObstacleShape::Circle { center: DVec2::new(10.0, 0.0), radius: 2.0 };
         assert!((c.signed_distance(DVec2::ZERO) - 8.0).abs() < 1e-12);
         assert!((c.signed_distance(DVec2::new(10.5, 0.0)) + 1.5).abs() < 1e-12);
-        let r = ObstacleShape::from_spec(&ObstacleSpec::Rect {
-            min: (0.0, 0.0),
-            max: (4.0, 2.0),
-        });
+        let r = ObstacleShape::from_spec(&ObstacleSpec::Rect { min: (0.0, 0.0), max: (4.0, 2.0) });
         assert!((r.signed_distance(DVec2::new(7.0, 1.0)) - 3.0).abs() < 1e-12);
         assert!(r.signed_distance(DVec2::new(2.0, 1.0)) < 0.0);
     }
 
+    /// Regression: a start placed exactly at a circle's centre was accepted, because parry's
+    /// projection of that point is NaN and `NaN < radius` is false.
+    #[test]
+    fn point_at_circle_centre_is_inside() {
+        let c = ObstacleShape::Circle { center: DVec2::new(500.0, 190.0), radius: 45.0 };
+        assert_eq!(c.signed_distance(DVec2::new(500.0, 190.0)), -45.0);
+        let (pose, shape) = c.to_parry();
+        assert_eq!(signed_distance_to_shape(&*shape, &pose, DVec2::new(500.0, 190.0)), -45.0);
+    }
+
     #[test]
     fn polygon_winding_is_normalised_and_convexity_detected() {
-        let cw = ObstacleSpec::Polygon {
-            points: vec![(0.0, 0.0), (0.0, 1.0), (1.0, 1.0), (1.0, 0.0)],
-        };
-        let ObstacleShape::Polygon { points } = ObstacleShape::from_spec(&cw) else {
-            unreachable!()
-        };
+        let cw = ObstacleSpec::Polygon { points: vec![(0.0, 0.0), (0.0, 1.0), (1.0, 1.0), (1.0, 0.0)] };
+        let ObstacleShape::Polygon { points } = ObstacleShape::from_spec(&cw) else { unreachable!() };
         assert!(signed_area(&points) > 0.0);
         assert!(is_convex(&points));
         let dart = [(0.0, 0.0), (2.0, 1.0), (0.0, 2.0), (0.5, 1.0)].map(|(x, y)| DVec2::new(x, y));

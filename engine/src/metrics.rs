@@ -135,17 +135,9 @@ pub struct PlannerMetrics(pub Vec<PlannerMetric>);
 
 impl PlannerMetrics {
     pub fn set(&mut self, uav_id: u32, name: &str, value: f64) {
-        match self
-            .0
-            .iter_mut()
-            .find(|m| m.uav_id == uav_id && m.name == name)
-        {
+        match self.0.iter_mut().find(|m| m.uav_id == uav_id && m.name == name) {
             Some(m) => m.value = value,
-            None => self.0.push(PlannerMetric {
-                uav_id,
-                name: name.to_owned(),
-                value,
-            }),
+            None => self.0.push(PlannerMetric { uav_id, name: name.to_owned(), value }),
         }
     }
 

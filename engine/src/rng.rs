@@ -23,9 +23,7 @@ impl RandomStream {
         let s1 = splitmix64(s0);
         let state = (u128::from(s0) << 64) | u128::from(s1);
         let stream = (u128::from(k) << 64) | u128::from(splitmix64(k));
-        Self {
-            rng: Pcg64::new(state, stream),
-        }
+        Self { rng: Pcg64::new(state, stream) }
     }
 
     /// The stream of one UAV's consumer, keyed `uav/<id>/<name>`.

@@ -57,10 +57,7 @@ pub struct Bake;
 /// Build settings that make every order explicit: an ambiguity (two systems with conflicting
 /// access and no order between them) is a build error, not a warning.
 pub fn strict_build_settings() -> ScheduleBuildSettings {
-    ScheduleBuildSettings {
-        ambiguity_detection: LogLevel::Error,
-        ..Default::default()
-    }
+    ScheduleBuildSettings { ambiguity_detection: LogLevel::Error, ..Default::default() }
 }
 
 /// A tick schedule with the phases chained and strict build settings.
@@ -89,4 +86,36 @@ pub fn new_bake_schedule() -> Schedule {
     s.set_build_settings(strict_build_settings());
     s.configure_sets((BakeSet::Plan, BakeSet::Record).chain());
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Resource, Default)]
+    struct Counter(u32);
+
+    fn bump_a(mut c: ResMut<Counter>) {
+        c.0 += 1;
+    }
+    fn bump_b(mut c: ResMut<Counter>) {
+        c.0 *= 2;
+    }
+
+    /// Two systems that write the same resource with no order between them must not build:
+    /// their order would be up to the executor, and so would the result.
+    #[test]
+    fn ambiguous_systems_are_a_build_error() {
+        let mut world = World::new();
+        world.init_resource::<Counter>();
+        let mut s = new_tick_schedule();
+        s.add_systems((bump_a, bump_b).in_set(TickSet::Plan));
+        assert!(s.initialize(&mut world).is_err());
+
+        let mut ordered = new_tick_schedule();
+        ordered.add_systems((bump_a, bump_b).chain().in_set(TickSet::Plan));
+        assert!(ordered.initialize(&mut world).is_ok());
+        ordered.run(&mut world);
+        assert_eq!(world.resource::<Counter>().0, 2);
+    }
 }

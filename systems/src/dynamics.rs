@@ -3,8 +3,7 @@
 use bevy_ecs::prelude::*;
 use glam::DVec2;
 use sortie_engine::components::{
-    Control, ControlCommand, Fault, FaultKind, FlightStatus, Limits, Pose, PreviousPose, SimClock,
-    Uav,
+    Control, ControlCommand, Fault, FaultKind, FlightStatus, Limits, Pose, PreviousPose, SimClock, Uav,
 };
 
 /// Wraps an angle to (−π, π].
@@ -19,10 +18,7 @@ pub fn wrap_angle(a: f64) -> f64 {
 pub fn unicycle_step(pose: Pose, control: Control, dt_s: f64) -> Pose {
     let theta = pose.heading_rad + control.turn_rate_radps * dt_s;
     let step = DVec2::new(libm::cos(theta), libm::sin(theta)) * (control.speed_mps * dt_s);
-    Pose {
-        position: pose.position + step,
-        heading_rad: wrap_angle(theta),
-    }
+    Pose { position: pose.position + step, heading_rad: wrap_angle(theta) }
 }
 
 /// Clamps a command to the limits: speed to [v_min, v_max] and by the acceleration limit
@@ -38,21 +34,12 @@ pub fn clamp_command(cmd: ControlCommand, prev: Control, limits: &Limits, dt_s: 
         .clamp(l.speed_min, l.speed_max);
     let dw = l.turn_accel_max * dt_s;
     let w_max = limits.turn_rate_max_at(speed);
-    let turn = cmd
-        .turn_rate_radps
-        .clamp(prev.turn_rate_radps - dw, prev.turn_rate_radps + dw)
-        .clamp(-w_max, w_max);
-    Control {
-        speed_mps: speed,
-        turn_rate_radps: turn,
-    }
+    let turn = cmd.turn_rate_radps.clamp(prev.turn_rate_radps - dw, prev.turn_rate_radps + dw).clamp(-w_max, w_max);
+    Control { speed_mps: speed, turn_rate_radps: turn }
 }
 
 /// Control phase: command → applied control, within the limits.
-pub fn apply_limits(
-    clock: Res<SimClock>,
-    mut q: Query<(&ControlCommand, &Limits, &FlightStatus, &mut Control)>,
-) {
+pub fn apply_limits(clock: Res<SimClock>, mut q: Query<(&ControlCommand, &Limits, &FlightStatus, &mut Control)>) {
     let dt = clock.dt_s();
     for (cmd, limits, status, mut control) in &mut q {
         if *status == FlightStatus::Flying {
@@ -73,8 +60,7 @@ pub fn integrate_unicycle(
     let dt = clock.dt_s();
     // The lowest UAV id is reported, whatever order the query yields.
     let mut bad: Option<(u32, &'static str)> = None;
-    let mut report =
-        |id: u32, what: &'static str| bad = Some(bad.map_or((id, what), |b| b.min((id, what))));
+    let mut report = |id: u32, what: &'static str| bad = Some(bad.map_or((id, what), |b| b.min((id, what))));
     for (uav, control, status, mut pose, mut prev) in &mut q {
         prev.0 = *pose;
         if *status != FlightStatus::Flying {
@@ -92,11 +78,7 @@ pub fn integrate_unicycle(
         *pose = next;
     }
     if let Some((uav_id, quantity)) = bad {
-        fault.raise(FaultKind::NonFinite {
-            tick: clock.tick,
-            uav_id,
-            quantity,
-        });
+        fault.raise(FaultKind::NonFinite { tick: clock.tick, uav_id, quantity });
     }
 }
 
@@ -106,24 +88,14 @@ mod tests {
     use sortie_engine::scenario::LimitsSpec;
 
     fn pose(x: f64, y: f64, h: f64) -> Pose {
-        Pose {
-            position: DVec2::new(x, y),
-            heading_rad: h,
-        }
+        Pose { position: DVec2::new(x, y), heading_rad: h }
     }
 
     /// Paper 000 eq. (3) by hand: θ=0, v=10, ω=0.5, Δt=0.1 → θ' = 0.05,
     /// x' = 10·0.1·cos 0.05, y' = 10·0.1·sin 0.05.
     #[test]
     fn unicycle_matches_paper_000_equation_3() {
-        let next = unicycle_step(
-            pose(0.0, 0.0, 0.0),
-            Control {
-                speed_mps: 10.0,
-                turn_rate_radps: 0.5,
-            },
-            0.1,
-        );
+        let next = unicycle_step(pose(0.0, 0.0, 0.0), Control { speed_mps: 10.0, turn_rate_radps: 0.5 }, 0.1);
         assert!((next.heading_rad - 0.05).abs() < 1e-15);
         assert!((next.position.x - libm::cos(0.05)).abs() < 1e-15);
         assert!((next.position.y - libm::sin(0.05)).abs() < 1e-15);
@@ -148,30 +120,13 @@ mod tests {
             turn_accel_max: 0.3,
             bank_max: None,
         });
-        let prev = Control {
-            speed_mps: 20.0,
-            turn_rate_radps: 0.0,
-        };
-        let c = clamp_command(
-            ControlCommand {
-                speed_mps: 100.0,
-                turn_rate_radps: 5.0,
-            },
-            prev,
-            &limits,
-            0.1,
-        );
+        let prev = Control { speed_mps: 20.0, turn_rate_radps: 0.0 };
+        let c = clamp_command(ControlCommand { speed_mps: 100.0, turn_rate_radps: 5.0 }, prev, &limits, 0.1);
         assert_eq!(c.speed_mps, 22.0); // +a_max·dt
         assert!((c.turn_rate_radps - 0.03).abs() < 1e-15); // +α_max·dt
         let c = clamp_command(
-            ControlCommand {
-                speed_mps: 0.0,
-                turn_rate_radps: 0.0,
-            },
-            Control {
-                speed_mps: 11.0,
-                turn_rate_radps: 0.6,
-            },
+            ControlCommand { speed_mps: 0.0, turn_rate_radps: 0.0 },
+            Control { speed_mps: 11.0, turn_rate_radps: 0.6 },
             &limits,
             0.1,
         );
@@ -182,13 +137,39 @@ mod tests {
     /// Paper 000 §2: with a bank limit, ω ≤ g·tan θ_max / v.
     #[test]
     fn bank_angle_bounds_turn_rate() {
-        let limits = Limits(LimitsSpec {
-            bank_max: Some(0.5),
-            turn_rate_max: 10.0,
-            ..LimitsSpec::default()
-        });
+        let limits = Limits(LimitsSpec { bank_max: Some(0.5), turn_rate_max: 10.0, ..LimitsSpec::default() });
         let w = limits.turn_rate_max_at(40.0);
         assert!((w - Limits::G * libm::tan(0.5) / 40.0).abs() < 1e-15);
         assert!((limits.min_turn_radius_at(40.0) - 40.0 / w).abs() < 1e-12);
+    }
+}
+
+#[cfg(test)]
+mod system_tests {
+    use bevy_ecs::prelude::*;
+    use bevy_ecs::system::RunSystemOnce;
+    use sortie_engine::scenario::LimitsSpec;
+
+    use super::*;
+
+    /// A non-finite control raises a named fault instead of spreading NaN into the replay.
+    #[test]
+    fn non_finite_control_raises_a_fault() {
+        let mut world = World::new();
+        world.insert_resource(SimClock { tick: 4, dt_ns: 100_000_000 });
+        world.insert_resource(Fault::default());
+        let pose = Pose { position: DVec2::ZERO, heading_rad: 0.0 };
+        world.spawn((
+            Uav { id: 9, radius: 1.0 },
+            Control { speed_mps: f64::NAN, turn_rate_radps: 0.0 },
+            FlightStatus::Flying,
+            pose,
+            PreviousPose(pose),
+            Limits(LimitsSpec::default()),
+        ));
+        world.run_system_once(integrate_unicycle).unwrap();
+        assert_eq!(world.resource::<Fault>().0, Some(FaultKind::NonFinite { tick: 4, uav_id: 9, quantity: "control" }));
+        let mut q = world.query::<&Pose>();
+        assert_eq!(*q.single(&world).unwrap(), pose, "the pose is left as it was");
     }
 }

@@ -21,15 +21,7 @@ pub fn measure_flight(
     clock: Res<SimClock>,
     physics: Res<PhysicsWorld>,
     mut log: ResMut<EventLog>,
-    mut q: Query<(
-        &Uav,
-        &Pose,
-        &PreviousPose,
-        &Goal,
-        &ControlCommand,
-        &mut FlightStatus,
-        &mut FlightMetrics,
-    )>,
+    mut q: Query<(&Uav, &Pose, &PreviousPose, &Goal, &ControlCommand, &mut FlightStatus, &mut FlightMetrics)>,
 ) {
     let obstacles = physics.obstacles();
     for (uav, pose, prev, goal, cmd, mut status, mut m) in &mut q {
@@ -102,11 +94,7 @@ pub fn nearest_separations(sorted: &[(u32, DVec2, f64)]) -> Vec<f64> {
 }
 
 /// Sets `RunState::finished` once the end condition holds.
-pub fn check_end_condition(
-    clock: Res<SimClock>,
-    mut state: ResMut<RunState>,
-    q: Query<&FlightStatus>,
-) {
+pub fn check_end_condition(clock: Res<SimClock>, mut state: ResMut<RunState>, q: Query<&FlightStatus>) {
     let all_done = q.iter().all(|s| *s != FlightStatus::Flying);
     let any_crash = q.iter().any(|s| *s == FlightStatus::Crashed);
     state.finished = clock.tick + 1 >= state.end.max_ticks
@@ -122,13 +110,7 @@ mod tests {
     fn sweep_separation_equals_brute_force() {
         let mut rng = sortie_engine::rng::RandomStream::new(3, "test/separation");
         let mut pts: Vec<(u32, DVec2, f64)> = (0..300)
-            .map(|i| {
-                (
-                    i,
-                    DVec2::new(rng.uniform(0.0, 1000.0), rng.uniform(0.0, 1000.0)),
-                    rng.uniform(0.5, 3.0),
-                )
-            })
+            .map(|i| (i, DVec2::new(rng.uniform(0.0, 1000.0), rng.uniform(0.0, 1000.0)), rng.uniform(0.5, 3.0)))
             .collect();
         pts.sort_by(|a, b| a.1.x.total_cmp(&b.1.x));
         let fast = nearest_separations(&pts);

@@ -18,7 +18,7 @@ use rapier2d_f64::parry::query::ShapeCastOptions;
 use rapier2d_f64::prelude::*;
 use sortie_engine::components::{FlightStatus, Pose as UavPose, SimClock, Uav, WorldBounds};
 use sortie_engine::events::{CrashCause, EventKind, EventLog};
-use sortie_engine::geometry::ObstacleShape;
+use sortie_engine::geometry::{ObstacleShape, signed_distance_to_shape};
 
 /// What a collider stands for, stored in its `user_data`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -71,26 +71,14 @@ impl EventHandler for StartedContacts {
         _: Option<&ContactPair>,
     ) {
         if let CollisionEvent::Started(a, b, _) = event {
-            let owner = |h| {
-                colliders
-                    .get(h)
-                    .and_then(|c: &Collider| Owner::decode(c.user_data))
-            };
+            let owner = |h| colliders.get(h).and_then(|c: &Collider| Owner::decode(c.user_data));
             if let (Some(a), Some(b)) = (owner(a), owner(b)) {
                 self.0.lock().expect("collision event lock").push((a, b));
             }
         }
     }
 
-    fn handle_contact_force_event(
-        &self,
-        _: Real,
-        _: &RigidBodySet,
-        _: &ColliderSet,
-        _: &ContactPair,
-        _: Real,
-    ) {
-    }
+    fn handle_contact_force_event(&self, _: Real, _: &RigidBodySet, _: &ColliderSet, _: &ContactPair, _: Real) {}
 
     fn handle_soft_body_tear_event(&self, _: &SoftBodySet, _: &SoftBodyTearEvent) {}
 }
@@ -98,11 +86,7 @@ impl EventHandler for StartedContacts {
 impl PhysicsWorld {
     /// Builds the world: obstacles, then UAVs at their start poses, then one collision step
     /// so the broad phase (and so every query) sees everything before tick 0.
-    pub fn new(
-        obstacles: &[ObstacleShape],
-        uavs: &[(u32, f64, UavPose)],
-        uav_collisions: bool,
-    ) -> Self {
+    pub fn new(obstacles: &[ObstacleShape], uavs: &[(u32, f64, UavPose)], uav_collisions: bool) -> Self {
         let mut w = Self {
             bodies: RigidBodySet::new(),
             colliders: ColliderSet::new(),
@@ -114,10 +98,7 @@ impl PhysicsWorld {
         };
         for (id, o) in obstacles.iter().enumerate() {
             let (pose, shape) = o.to_parry();
-            let c = ColliderBuilder::new(shape)
-                .position(pose)
-                .user_data(Owner::Obstacle(id as u32).encode())
-                .build();
+            let c = ColliderBuilder::new(shape).position(pose).user_data(Owner::Obstacle(id as u32).encode()).build();
             w.colliders.insert(c);
         }
         let mut types = ActiveCollisionTypes::KINEMATIC_FIXED;
@@ -125,9 +106,7 @@ impl PhysicsWorld {
             types |= ActiveCollisionTypes::KINEMATIC_KINEMATIC;
         }
         for &(id, radius, pose) in uavs {
-            let body = RigidBodyBuilder::kinematic_position_based()
-                .pose(to_rapier(pose))
-                .build();
+            let body = RigidBodyBuilder::kinematic_position_based().pose(to_rapier(pose)).build();
             let bh = w.bodies.insert(body);
             let c = ColliderBuilder::ball(radius)
                 .active_collision_types(types)
@@ -213,12 +192,7 @@ pub struct ObstacleQuery<'a> {
 
 impl ObstacleQuery<'_> {
     fn owner(&self, h: ColliderHandle) -> Option<u32> {
-        match self
-            .pipeline
-            .colliders
-            .get(h)
-            .and_then(|c| Owner::decode(c.user_data))
-        {
+        match self.pipeline.colliders.get(h).and_then(|c| Owner::decode(c.user_data)) {
             Some(Owner::Obstacle(id)) => Some(id),
             _ => None,
         }
@@ -236,12 +210,10 @@ impl ObstacleQuery<'_> {
     /// (negative inside), closest boundary point).
     pub fn nearest(&self, p: DVec2, max_dist: f64) -> Option<(u32, f64, DVec2)> {
         let (h, proj) = self.pipeline.project_point(p, max_dist, false)?;
-        let d = (proj.point - p).length();
-        Some((
-            self.owner(h)?,
-            if proj.is_inside { -d } else { d },
-            proj.point,
-        ))
+        let c = self.pipeline.colliders.get(h)?;
+        let d = signed_distance_to_shape(c.shape(), c.position(), p);
+        let closest = if proj.point.is_finite() { proj.point } else { p };
+        Some((self.owner(h)?, d, closest))
     }
 
     /// Every obstacle whose surface is within `radius` of `p`, sorted by id: (id, distance
@@ -255,12 +227,9 @@ impl ObstacleQuery<'_> {
             .filter_map(|(h, c)| {
                 let id = self.owner(h)?;
                 let proj = c.shape().project_point(c.position(), p, false);
-                let d = if proj.is_inside {
-                    0.0
-                } else {
-                    (proj.point - p).length()
-                };
-                Some((id, d, proj.point))
+                let d = signed_distance_to_shape(c.shape(), c.position(), p).max(0.0);
+                let closest = if proj.point.is_finite() { proj.point } else { p };
+                Some((id, d, closest))
             })
             .collect();
         out.sort_by_key(|(id, ..)| *id);
@@ -278,24 +247,15 @@ impl ObstacleQuery<'_> {
     pub fn swept_disc_hit(&self, a: DVec2, b: DVec2, radius: f64) -> Option<(u32, f64)> {
         let d = b - a;
         let pose = rapier2d_f64::math::Pose::from_translation(a);
-        let opts = ShapeCastOptions {
-            max_time_of_impact: 1.0,
-            stop_at_penetration: true,
-            ..Default::default()
-        };
+        let opts = ShapeCastOptions { max_time_of_impact: 1.0, stop_at_penetration: true, ..Default::default() };
         if radius <= 0.0 {
             let len = d.length();
             if len == 0.0 {
-                return self
-                    .nearest(a, 0.0)
-                    .filter(|(_, s, _)| *s <= 0.0)
-                    .map(|(id, ..)| (id, 0.0));
+                return self.nearest(a, 0.0).filter(|(_, s, _)| *s <= 0.0).map(|(id, ..)| (id, 0.0));
             }
             return self.cast_ray(a, d / len, len).map(|(id, t)| (id, t / len));
         }
-        let (h, hit) = self
-            .pipeline
-            .cast_shape(&pose, d, &Ball::new(radius), opts)?;
+        let (h, hit) = self.pipeline.cast_shape(&pose, d, &Ball::new(radius), opts)?;
         Some((self.owner(h)?, hit.time_of_impact))
     }
 }
@@ -308,30 +268,23 @@ pub fn detect_collisions(
     bounds: Res<WorldBounds>,
     mut physics: ResMut<PhysicsWorld>,
     mut log: ResMut<EventLog>,
-    mut uavs: Query<(
-        &Uav,
-        &UavPose,
-        &sortie_engine::components::PreviousPose,
-        &mut FlightStatus,
-    )>,
+    mut uavs: Query<(&Uav, &mut UavPose, &sortie_engine::components::PreviousPose, &mut FlightStatus)>,
 ) {
     let mut fleet: Vec<_> = uavs.iter_mut().collect();
     fleet.sort_by_key(|(u, ..)| u.id);
     let mut crashes: BTreeMap<u32, CrashCause> = BTreeMap::new();
     {
         let q = physics.obstacles();
-        for (uav, pose, prev, status) in &fleet {
+        for (uav, pose, prev, status) in fleet.iter_mut() {
             if **status != FlightStatus::Flying {
                 continue;
             }
             if !bounds.contains(pose.position) {
                 crashes.entry(uav.id).or_insert(CrashCause::OutOfBounds);
-            } else if let Some((obstacle_id, _)) =
-                q.swept_disc_hit(prev.0.position, pose.position, uav.radius)
-            {
-                crashes
-                    .entry(uav.id)
-                    .or_insert(CrashCause::Obstacle { obstacle_id });
+            } else if let Some((obstacle_id, t)) = q.swept_disc_hit(prev.0.position, pose.position, uav.radius) {
+                // The crash happened part-way through the step: the UAV stops where it touched.
+                pose.position = prev.0.position.lerp(pose.position, t);
+                crashes.entry(uav.id).or_insert(CrashCause::Obstacle { obstacle_id });
             }
         }
     }
@@ -356,5 +309,54 @@ pub fn detect_collisions(
             **status = FlightStatus::Crashed;
             log.push(clock.tick, uav.id, EventKind::Crash { cause: *cause });
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn at(x: f64, y: f64) -> UavPose {
+        UavPose { position: DVec2::new(x, y), heading_rad: 0.0 }
+    }
+
+    /// PITFALLS.md: rapier's default collision types leave KINEMATIC_FIXED out. This test
+    /// talks to rapier alone (no swept check), so it fails if the flags regress.
+    #[test]
+    fn uav_flying_into_obstacle_crashes() {
+        let wall = ObstacleShape::Rect { center: DVec2::new(10.0, 0.0), half_extents: DVec2::new(1.0, 5.0), angle: 0.0 };
+        let mut w = PhysicsWorld::new(&[wall], &[(7, 0.5, at(0.0, 0.0))], true);
+        w.move_uav(7, at(5.0, 0.0));
+        assert!(w.step().is_empty(), "no contact while clear of the wall");
+        w.move_uav(7, at(9.8, 0.0));
+        assert_eq!(w.step(), vec![(7, Owner::Obstacle(0))]);
+    }
+
+    #[test]
+    fn uavs_touching_each_other_both_report_only_when_enabled() {
+        for enabled in [true, false] {
+            let mut w = PhysicsWorld::new(&[], &[(1, 1.0, at(0.0, 0.0)), (2, 1.0, at(10.0, 0.0))], enabled);
+            w.move_uav(2, at(1.5, 0.0));
+            let expected = if enabled { vec![(1, Owner::Uav(2)), (2, Owner::Uav(1))] } else { vec![] };
+            assert_eq!(w.step(), expected, "uav_collisions = {enabled}");
+        }
+    }
+
+    #[test]
+    fn queries_see_obstacles_and_ignore_uavs() {
+        let disc = ObstacleShape::Circle { center: DVec2::new(20.0, 0.0), radius: 5.0 };
+        let w = PhysicsWorld::new(&[disc], &[(1, 1.0, at(5.0, 0.0))], true);
+        let q = w.obstacles();
+        let (id, d) = q.cast_ray(DVec2::ZERO, DVec2::X, 100.0).expect("ray hits the disc, not the UAV");
+        assert_eq!((id, d), (0, 15.0));
+        let (_, s, p) = q.nearest(DVec2::new(20.0, 10.0), f64::MAX).unwrap();
+        assert!((s - 5.0).abs() < 1e-9 && (p - DVec2::new(20.0, 5.0)).length() < 1e-9);
+        assert_eq!(q.within(DVec2::ZERO, 14.0), vec![]);
+        assert_eq!(q.within(DVec2::ZERO, 16.0).len(), 1);
+        assert!(!q.segment_clear(DVec2::ZERO, DVec2::new(40.0, 0.0), 0.0));
+        assert!(q.segment_clear(DVec2::new(0.0, 7.0), DVec2::new(40.0, 7.0), 1.0));
+        assert!(!q.segment_clear(DVec2::new(0.0, 7.0), DVec2::new(40.0, 7.0), 2.5));
+        let (_, t) = q.swept_disc_hit(DVec2::ZERO, DVec2::new(40.0, 0.0), 1.0).unwrap();
+        assert!((t - 14.0 / 40.0).abs() < 1e-9);
     }
 }

@@ -29,15 +29,11 @@ pub fn sense_range_discs(
         let Ok((pose, FlightStatus::Flying)) = uavs.get(parent.parent()) else {
             continue;
         };
-        reading
-            .detections
-            .extend(q.within(pose.position, disc.range_m).into_iter().map(
-                |(obstacle_id, distance_m, closest)| ObstacleDetection {
-                    obstacle_id,
-                    distance_m,
-                    closest,
-                },
-            ));
+        reading.detections.extend(
+            q.within(pose.position, disc.range_m)
+                .into_iter()
+                .map(|(obstacle_id, distance_m, closest)| ObstacleDetection { obstacle_id, distance_m, closest }),
+        );
     }
 }
 
@@ -57,10 +53,7 @@ pub fn cast_radar(
             let azimuth_rad = beam_azimuth(i, radar.beams, radar.fov_rad);
             let dir = beam_direction(pose.heading_rad, azimuth_rad);
             if let Some((_, range_m)) = q.cast_ray(pose.position, dir, radar.range_m) {
-                scan.returns.push(RadarReturn {
-                    range_m,
-                    azimuth_rad,
-                });
+                scan.returns.push(RadarReturn { range_m, azimuth_rad });
             }
         }
     }
@@ -80,8 +73,7 @@ pub fn cast_ray_fans(
         };
         scan.ranges_m.extend((0..fan.rays).map(|i| {
             let dir = beam_direction(pose.heading_rad, beam_azimuth(i, fan.rays, fan.fov_rad));
-            q.cast_ray(pose.position, dir, fan.range_m)
-                .map_or(fan.range_m, |(_, d)| d)
+            q.cast_ray(pose.position, dir, fan.range_m).map_or(fan.range_m, |(_, d)| d)
         }));
     }
 }
@@ -94,27 +86,12 @@ mod tests {
     /// v_y = v_x tan γ, γ = β − α. The direct rotation must give the same point.
     #[test]
     fn radar_return_matches_paper_004_eq_2_10() {
-        for &(beta, alpha, d) in &[
-            (0.3, 0.2, 50.0),
-            (1.0, -0.4, 12.0),
-            (-2.0, 0.7, 80.0),
-            (2.5, 0.1, 5.0),
-        ] {
+        for &(beta, alpha, d) in &[(0.3, 0.2, 50.0), (1.0, -0.4, 12.0), (-2.0, 0.7, 80.0), (2.5, 0.1, 5.0)] {
             let gamma: f64 = beta - alpha;
             let vx = d * libm::cos(alpha) / (libm::cos(beta) + libm::tan(gamma) * libm::sin(beta));
             let vy = vx * libm::tan(gamma);
-            let p = radar_target_world(
-                DVec2::new(3.0, -4.0),
-                beta,
-                RadarReturn {
-                    range_m: d,
-                    azimuth_rad: alpha,
-                },
-            );
-            assert!(
-                (p - DVec2::new(3.0 + vx, -4.0 + vy)).length() < 1e-9,
-                "β={beta} α={alpha}"
-            );
+            let p = radar_target_world(DVec2::new(3.0, -4.0), beta, RadarReturn { range_m: d, azimuth_rad: alpha });
+            assert!((p - DVec2::new(3.0 + vx, -4.0 + vy)).length() < 1e-9, "β={beta} α={alpha}");
         }
     }
 

@@ -9,13 +9,9 @@ use glam::DVec2;
 use sortie_engine::components::*;
 use sortie_engine::events::EventLog;
 use sortie_engine::metrics::{FlightMetrics, PlannerMetrics, RunReport, UavReport};
-use sortie_engine::replay::record::{
-    ReplayBuffer, record_initial_state, record_tick, record_world,
-};
+use sortie_engine::replay::record::{ReplayBuffer, record_initial_state, record_tick, record_world};
 use sortie_engine::replay::{OutMessage, ReplayError, ReplayWriter, RunInfo, Topic};
-use sortie_engine::scenario::{
-    PlacementError, PlannerChoice, ScenarioSource, SensorSpec, resolve_obstacles,
-};
+use sortie_engine::scenario::{PlacementError, PlannerChoice, ScenarioSource, SensorSpec, resolve_obstacles};
 use sortie_engine::schedule::{BakeSet, TickSet, new_bake_schedule, new_tick_schedule};
 
 use crate::dynamics::{apply_limits, integrate_unicycle};
@@ -41,11 +37,7 @@ pub struct RunOptions {
 
 impl Default for RunOptions {
     fn default() -> Self {
-        Self {
-            seed: None,
-            threads: 1,
-            record: true,
-        }
+        Self { seed: None, threads: 1, record: true }
     }
 }
 
@@ -92,8 +84,7 @@ impl Simulation {
     pub fn new(src: &Source, opts: &RunOptions) -> Result<Self, SimError> {
         let s = &src.scenario;
         let seed = opts.seed.unwrap_or(s.seed);
-        let obstacles =
-            resolve_obstacles(s, seed).map_err(|source| SimError::Placement { seed, source })?;
+        let obstacles = resolve_obstacles(s, seed).map_err(|source| SimError::Placement { seed, source })?;
         let dt_ns = libm::round(s.dt * 1e9) as u64;
 
         let mut world = World::new();
@@ -110,16 +101,10 @@ impl Simulation {
         world.insert_resource(EventLog::default());
         world.insert_resource(ReplayBuffer::default());
         world.insert_resource(PlannerMetrics::default());
-        world.insert_resource(RunState {
-            end: s.end.clone(),
-            finished: false,
-        });
+        world.insert_resource(RunState { end: s.end.clone(), finished: false });
 
         for (id, shape) in obstacles.iter().enumerate() {
-            world.spawn(Obstacle {
-                id: id as u32,
-                shape: shape.clone(),
-            });
+            world.spawn(Obstacle { id: id as u32, shape: shape.clone() });
         }
         let mut bodies = Vec::with_capacity(s.uavs.len());
         for u in &s.uavs {
@@ -129,21 +114,12 @@ impl Simulation {
             };
             let v0 = u.initial_speed.unwrap_or(u.limits.speed_min);
             let mut e = world.spawn((
-                Uav {
-                    id: u.id,
-                    radius: u.radius,
-                },
+                Uav { id: u.id, radius: u.radius },
                 pose,
                 PreviousPose(pose),
                 StartPose(pose),
-                Control {
-                    speed_mps: v0,
-                    turn_rate_radps: 0.0,
-                },
-                ControlCommand {
-                    speed_mps: v0,
-                    turn_rate_radps: 0.0,
-                },
+                Control { speed_mps: v0, turn_rate_radps: 0.0 },
+                ControlCommand { speed_mps: v0, turn_rate_radps: 0.0 },
                 Limits(u.limits),
                 Goal {
                     position: DVec2::new(u.goal.x, u.goal.y),
@@ -158,73 +134,45 @@ impl Simulation {
             u.planner.attach(&mut e);
             let uav = e.id();
             for (index, spec) in u.sensors.iter().enumerate() {
-                let sensor = Sensor {
-                    uav_id: u.id,
-                    index: index as u32,
-                };
+                let sensor = Sensor { uav_id: u.id, index: index as u32 };
                 let parent = bevy_ecs::hierarchy::ChildOf(uav);
                 match *spec {
-                    SensorSpec::RangeDisc { range } => world.spawn((
-                        sensor,
-                        parent,
-                        RangeDisc { range_m: range },
-                        RangeReading::default(),
-                    )),
+                    SensorSpec::RangeDisc { range } => {
+                        world.spawn((sensor, parent, RangeDisc { range_m: range }, RangeReading::default()))
+                    }
                     SensorSpec::Radar { range, fov, beams } => world.spawn((
                         sensor,
                         parent,
-                        Radar {
-                            range_m: range,
-                            fov_rad: fov,
-                            beams,
-                        },
+                        Radar { range_m: range, fov_rad: fov, beams },
                         RadarScan::default(),
                     )),
                     SensorSpec::RayFan { range, fov, rays } => world.spawn((
                         sensor,
                         parent,
-                        RayFan {
-                            range_m: range,
-                            fov_rad: fov,
-                            rays,
-                        },
+                        RayFan { range_m: range, fov_rad: fov, rays },
                         RayFanScan::default(),
                     )),
                 };
             }
             bodies.push((u.id, u.radius, pose));
         }
-        world.insert_resource(PhysicsWorld::new(
-            &obstacles,
-            &bodies,
-            s.world.uav_collisions,
-        ));
+        world.insert_resource(PhysicsWorld::new(&obstacles, &bodies, s.world.uav_collisions));
 
         let (mut tick, mut bake) = (new_tick_schedule(), new_bake_schedule());
         tick.add_systems((sense_range_discs, cast_radar, cast_ray_fans).in_set(TickSet::Sense));
         tick.add_systems(apply_limits.in_set(TickSet::Control));
         tick.add_systems(integrate_unicycle.in_set(TickSet::Integrate));
         tick.add_systems(detect_collisions.in_set(TickSet::Collide));
-        tick.add_systems(
-            (measure_flight, measure_separation, check_end_condition)
-                .chain()
-                .in_set(TickSet::Measure),
-        );
+        tick.add_systems((measure_flight, measure_separation, check_end_condition).chain().in_set(TickSet::Measure));
         tick.add_systems(record_tick.in_set(TickSet::Record));
-        bake.add_systems(
-            (record_world, record_initial_state)
-                .chain()
-                .in_set(BakeSet::Record),
-        );
+        bake.add_systems((record_world, record_initial_state).chain().in_set(BakeSet::Record));
         register_all(&mut tick, &mut bake);
         if opts.threads <= 1 {
             tick.set_executor(SingleThreadedExecutor::new());
             bake.set_executor(SingleThreadedExecutor::new());
         } else {
             let n = opts.threads;
-            bevy_tasks::ComputeTaskPool::get_or_init(|| {
-                bevy_tasks::TaskPoolBuilder::new().num_threads(n).build()
-            });
+            bevy_tasks::ComputeTaskPool::get_or_init(|| bevy_tasks::TaskPoolBuilder::new().num_threads(n).build());
             tick.set_executor(MultiThreadedExecutor::new());
             bake.set_executor(MultiThreadedExecutor::new());
         }
@@ -244,15 +192,7 @@ impl Simulation {
         } else {
             None
         };
-        Ok(Self {
-            world,
-            bake,
-            tick,
-            writer,
-            scenario_name: s.name.clone(),
-            seed,
-            max_ticks: s.end.max_ticks,
-        })
+        Ok(Self { world, bake, tick, writer, scenario_name: s.name.clone(), seed, max_ticks: s.end.max_ticks })
     }
 
     /// Runs the bake and the ticks. `progress(ticks_done, max_ticks)` is called after each tick.
@@ -276,13 +216,9 @@ impl Simulation {
         }
         let run_wall = started.elapsed() - bake_wall;
         let end_ns = ticks * self.world.resource::<SimClock>().dt_ns;
-        let outcome = fault
-            .as_ref()
-            .map_or_else(|| "complete".to_owned(), |f| format!("fault: {f}"));
+        let outcome = fault.as_ref().map_or_else(|| "complete".to_owned(), |f| format!("fault: {f}"));
         let report = self.report(ticks, end_ns, &outcome);
-        self.world
-            .resource_mut::<ReplayBuffer>()
-            .flush_trails(end_ns);
+        self.world.resource_mut::<ReplayBuffer>().flush_trails(end_ns);
         self.drain()?;
         let replay = match self.writer.take() {
             Some(mut w) => {
@@ -291,13 +227,7 @@ impl Simulation {
             }
             None => None,
         };
-        Ok(RunResult {
-            report,
-            replay,
-            fault,
-            bake_wall,
-            run_wall,
-        })
+        Ok(RunResult { report, replay, fault, bake_wall, run_wall })
     }
 
     fn drain(&mut self) -> Result<(), ReplayError> {
@@ -311,9 +241,7 @@ impl Simulation {
     }
 
     fn report(&mut self, ticks: u64, end_ns: u64, outcome: &str) -> RunReport {
-        let mut q = self
-            .world
-            .query::<(&Uav, &FlightStatus, &FlightMetrics, &PlannerName)>();
+        let mut q = self.world.query::<(&Uav, &FlightStatus, &FlightMetrics, &PlannerName)>();
         let mut uavs: Vec<UavReport> = Vec::new();
         for (uav, status, m, name) in q.iter(&self.world) {
             uavs.push(UavReport {
@@ -342,10 +270,6 @@ impl Simulation {
 pub struct PlannerName(pub &'static str);
 
 /// Runs a scenario to completion.
-pub fn simulate(
-    src: &Source,
-    opts: &RunOptions,
-    progress: &mut dyn FnMut(u64, u64),
-) -> Result<RunResult, SimError> {
+pub fn simulate(src: &Source, opts: &RunOptions, progress: &mut dyn FnMut(u64, u64)) -> Result<RunResult, SimError> {
     Simulation::new(src, opts)?.run(progress)
 }

@@ -13,10 +13,7 @@ pub struct Time {
 
 impl Time {
     pub fn from_ns(ns: u64) -> Self {
-        Self {
-            sec: ns / 1_000_000_000,
-            nsec: (ns % 1_000_000_000) as u32,
-        }
+        Self { sec: ns / 1_000_000_000, nsec: (ns % 1_000_000_000) as u32 }
     }
 }
 
@@ -42,21 +39,11 @@ pub struct Quaternion {
 }
 
 impl Quaternion {
-    pub const IDENTITY: Self = Self {
-        x: 0.0,
-        y: 0.0,
-        z: 0.0,
-        w: 1.0,
-    };
+    pub const IDENTITY: Self = Self { x: 0.0, y: 0.0, z: 0.0, w: 1.0 };
 
     /// Rotation by `yaw` radians about +z.
     pub fn yaw(yaw: f64) -> Self {
-        Self {
-            x: 0.0,
-            y: 0.0,
-            z: libm::sin(yaw * 0.5),
-            w: libm::cos(yaw * 0.5),
-        }
+        Self { x: 0.0, y: 0.0, z: libm::sin(yaw * 0.5), w: libm::cos(yaw * 0.5) }
     }
 }
 
@@ -67,20 +54,10 @@ pub struct Pose {
 }
 
 impl Pose {
-    pub const IDENTITY: Self = Self {
-        position: Vector3 {
-            x: 0.0,
-            y: 0.0,
-            z: 0.0,
-        },
-        orientation: Quaternion::IDENTITY,
-    };
+    pub const IDENTITY: Self = Self { position: Vector3 { x: 0.0, y: 0.0, z: 0.0 }, orientation: Quaternion::IDENTITY };
 
     pub fn planar(p: DVec2, yaw: f64, z: f64) -> Self {
-        Self {
-            position: Vector3::xy(p, z),
-            orientation: Quaternion::yaw(yaw),
-        }
+        Self { position: Vector3::xy(p, z), orientation: Quaternion::yaw(yaw) }
     }
 }
 
@@ -166,13 +143,7 @@ pub struct LinePrimitive {
 
 impl LinePrimitive {
     /// A world-frame polyline at height `z`, thickness in pixels.
-    pub fn planar(
-        kind: LineType,
-        points: &[DVec2],
-        z: f64,
-        thickness_px: f64,
-        color: Color,
-    ) -> Self {
+    pub fn planar(kind: LineType, points: &[DVec2], z: f64, thickness_px: f64, color: Color) -> Self {
         Self {
             kind,
             pose: Pose::IDENTITY,

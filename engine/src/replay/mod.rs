@@ -95,15 +95,9 @@ impl Topic {
                 ("foxglove.SceneUpdate", SCENE)
             }
             Topic::Transforms => ("foxglove.FrameTransforms", TF),
-            Topic::State => (
-                "sortie.UavStates",
-                include_str!("schemas/sortie.UavStates.json"),
-            ),
+            Topic::State => ("sortie.UavStates", include_str!("schemas/sortie.UavStates.json")),
             Topic::Events => ("sortie.Event", include_str!("schemas/sortie.Event.json")),
-            Topic::Metrics => (
-                "sortie.RunReport",
-                include_str!("schemas/sortie.RunReport.json"),
-            ),
+            Topic::Metrics => ("sortie.RunReport", include_str!("schemas/sortie.RunReport.json")),
         }
     }
 }
@@ -121,11 +115,7 @@ impl OutMessage {
     /// non-string keys, no non-finite floats once the integrate phase has checked them).
     pub fn json(topic: Topic, log_time_ns: u64, value: &impl serde::Serialize) -> Self {
         let data = serde_json::to_vec(value).expect("replay messages serialise to JSON");
-        Self {
-            topic,
-            log_time_ns,
-            data,
-        }
+        Self { topic, log_time_ns, data }
     }
 }
 
@@ -177,10 +167,7 @@ impl ReplayWriter {
                 ("scenario".to_owned(), info.scenario_name.clone()),
                 ("seed".to_owned(), info.seed.to_string()),
                 ("dt_ns".to_owned(), info.dt_ns.to_string()),
-                (
-                    "sortie_version".to_owned(),
-                    env!("CARGO_PKG_VERSION").to_owned(),
-                ),
+                ("sortie_version".to_owned(), env!("CARGO_PKG_VERSION").to_owned()),
                 ("replay_format".to_owned(), REPLAY_FORMAT.to_string()),
             ]),
         })?;
@@ -191,11 +178,7 @@ impl ReplayWriter {
             media_type: "text/x-ron".to_owned(),
             data: info.scenario_text.as_bytes().into(),
         })?;
-        Ok(Self {
-            writer,
-            channels,
-            sequences: BTreeMap::new(),
-        })
+        Ok(Self { writer, channels, sequences: BTreeMap::new() })
     }
 
     pub fn write(&mut self, m: &OutMessage) -> Result<(), ReplayError> {

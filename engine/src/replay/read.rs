@@ -34,13 +34,10 @@ impl Replay {
         let library = match mcap::read::LinearReader::new(bytes)?.next() {
             Some(Ok(mcap::records::Record::Header(h))) => h.library,
             _ => {
-                return Err(ReplayError::NotSortie(
-                    "the file does not start with an MCAP header".into(),
-                ));
+                return Err(ReplayError::NotSortie("the file does not start with an MCAP header".into()));
             }
         };
-        let summary = Summary::read(bytes)?
-            .ok_or_else(|| ReplayError::NotSortie("no summary section".into()))?;
+        let summary = Summary::read(bytes)?.ok_or_else(|| ReplayError::NotSortie("no summary section".into()))?;
         let mut metadata = BTreeMap::new();
         for idx in &summary.metadata_indexes {
             let m = mcap::read::metadata(bytes, idx)?;
@@ -53,11 +50,7 @@ impl Replay {
         }
         let mut channels = BTreeMap::new();
         for ch in summary.channels.values() {
-            let schema = ch
-                .schema
-                .as_ref()
-                .map(|s| s.name.clone())
-                .unwrap_or_default();
+            let schema = ch.schema.as_ref().map(|s| s.name.clone()).unwrap_or_default();
             channels.insert(ch.topic.clone(), schema);
         }
         let mut messages = Vec::new();
@@ -71,13 +64,7 @@ impl Replay {
                 data: m.data.into_owned(),
             });
         }
-        Ok(Self {
-            library,
-            metadata,
-            attachments,
-            messages,
-            channels,
-        })
+        Ok(Self { library, metadata, attachments, messages, channels })
     }
 
     fn run_field(&self, key: &str) -> Result<&str, ReplayError> {
@@ -85,9 +72,7 @@ impl Replay {
             .get(RUN_METADATA)
             .and_then(|m| m.get(key))
             .map(String::as_str)
-            .ok_or_else(|| {
-                ReplayError::NotSortie(format!("metadata `{RUN_METADATA}` has no `{key}`"))
-            })
+            .ok_or_else(|| ReplayError::NotSortie(format!("metadata `{RUN_METADATA}` has no `{key}`")))
     }
 
     /// The scenario text the run was made from.
@@ -96,31 +81,21 @@ impl Replay {
             .attachments
             .iter()
             .find(|(n, ..)| n == SCENARIO_ATTACHMENT)
-            .ok_or_else(|| {
-                ReplayError::NotSortie(format!("no `{SCENARIO_ATTACHMENT}` attachment"))
-            })?;
-        String::from_utf8(data.clone())
-            .map_err(|_| ReplayError::NotSortie("scenario attachment is not UTF-8".into()))
+            .ok_or_else(|| ReplayError::NotSortie(format!("no `{SCENARIO_ATTACHMENT}` attachment")))?;
+        String::from_utf8(data.clone()).map_err(|_| ReplayError::NotSortie("scenario attachment is not UTF-8".into()))
     }
 
     pub fn seed(&self) -> Result<u64, ReplayError> {
-        self.run_field("seed")?
-            .parse()
-            .map_err(|_| ReplayError::NotSortie("seed is not a number".into()))
+        self.run_field("seed")?.parse().map_err(|_| ReplayError::NotSortie("seed is not a number".into()))
     }
 
     pub fn dt_ns(&self) -> Result<u64, ReplayError> {
-        self.run_field("dt_ns")?
-            .parse()
-            .map_err(|_| ReplayError::NotSortie("dt_ns is not a number".into()))
+        self.run_field("dt_ns")?.parse().map_err(|_| ReplayError::NotSortie("dt_ns is not a number".into()))
     }
 
     /// `complete`, a fault, or `None` when the end record is missing.
     pub fn outcome(&self) -> Option<&str> {
-        self.metadata
-            .get(END_METADATA)
-            .and_then(|m| m.get("outcome"))
-            .map(String::as_str)
+        self.metadata.get(END_METADATA).and_then(|m| m.get("outcome")).map(String::as_str)
     }
 
     /// SHA-256 over the decoded records (metadata, attachments, messages in file order),
@@ -161,13 +136,7 @@ pub enum Divergence {
     /// The same messages but different metadata or attachments.
     Header { what: String },
     /// Message `index` differs (or exists in only one file).
-    Message {
-        index: usize,
-        topic: String,
-        log_time: u64,
-        tick: Option<u64>,
-        detail: String,
-    },
+    Message { index: usize, topic: String, log_time: u64, tick: Option<u64>, detail: String },
     /// Messages and records agree; only the encoding of the file differs (compression,
     /// chunking, library version).
     Encoding,
@@ -179,33 +148,17 @@ impl std::fmt::Display for Divergence {
             Divergence::Header { what } => {
                 write!(f, "records differ before the first message: {what}")
             }
-            Divergence::Message {
-                index,
-                topic,
-                tick,
-                log_time,
-                detail,
-            } => {
+            Divergence::Message { index, topic, tick, log_time, detail } => {
                 let at = tick.map_or(format!("log_time {log_time} ns"), |t| format!("tick {t}"));
-                write!(
-                    f,
-                    "first diverging message: #{index} on channel {topic} at {at}: {detail}"
-                )
+                write!(f, "first diverging message: #{index} on channel {topic} at {at}: {detail}")
             }
-            Divergence::Encoding => write!(
-                f,
-                "decoded records are identical; only the file encoding differs"
-            ),
+            Divergence::Encoding => write!(f, "decoded records are identical; only the file encoding differs"),
         }
     }
 }
 
 /// Compares `expected` with `actual`; `None` when the decoded records are identical.
-pub fn first_divergence(
-    expected: &Replay,
-    actual: &Replay,
-    dt_ns: Option<u64>,
-) -> Option<Divergence> {
+pub fn first_divergence(expected: &Replay, actual: &Replay, dt_ns: Option<u64>) -> Option<Divergence> {
     let tick = |t: u64| dt_ns.filter(|d| *d > 0).map(|d| t / d);
     let n = expected.messages.len().max(actual.messages.len());
     for i in 0..n {
@@ -213,17 +166,11 @@ pub fn first_divergence(
             (Some(a), Some(b)) if a == b => continue,
             (Some(a), Some(b)) => {
                 let detail = if a.topic != b.topic {
-                    format!(
-                        "expected a message on {}, found one on {}",
-                        a.topic, b.topic
-                    )
+                    format!("expected a message on {}, found one on {}", a.topic, b.topic)
                 } else if a.log_time != b.log_time {
                     format!("expected log_time {}, found {}", a.log_time, b.log_time)
                 } else {
-                    format!(
-                        "payload differs at byte {}",
-                        first_byte_diff(&a.data, &b.data)
-                    )
+                    format!("payload differs at byte {}", first_byte_diff(&a.data, &b.data))
                 };
                 return Some(Divergence::Message {
                     index: i,
@@ -255,28 +202,19 @@ pub fn first_divergence(
         }
     }
     if expected.metadata != actual.metadata {
-        return Some(Divergence::Header {
-            what: "metadata".into(),
-        });
+        return Some(Divergence::Header { what: "metadata".into() });
     }
     if expected.attachments != actual.attachments {
-        return Some(Divergence::Header {
-            what: "attachments".into(),
-        });
+        return Some(Divergence::Header { what: "attachments".into() });
     }
     if expected.library != actual.library {
-        return Some(Divergence::Header {
-            what: format!("library `{}` vs `{}`", expected.library, actual.library),
-        });
+        return Some(Divergence::Header { what: format!("library `{}` vs `{}`", expected.library, actual.library) });
     }
     None
 }
 
 fn first_byte_diff(a: &[u8], b: &[u8]) -> usize {
-    a.iter()
-        .zip(b)
-        .position(|(x, y)| x != y)
-        .unwrap_or(a.len().min(b.len()))
+    a.iter().zip(b).position(|(x, y)| x != y).unwrap_or(a.len().min(b.len()))
 }
 
 /// Lower-case hex.
@@ -287,4 +225,28 @@ pub fn hex(bytes: &[u8]) -> String {
 /// SHA-256 of raw bytes, hex.
 pub fn sha256_hex(bytes: &[u8]) -> String {
     hex(&Sha256::digest(bytes))
+}
+
+/// The readable summary kept beside a golden replay: per channel, message count, first and
+/// last time and a digest of the payloads, so a reviewer sees what a re-bless changed.
+pub fn golden_summary(name: &str, bytes: &[u8], r: &Replay) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::new();
+    let _ = writeln!(s, "golden replay {name}.mcap");
+    let _ = writeln!(s, "bytes    {}", bytes.len());
+    let _ = writeln!(s, "sha256   {}", sha256_hex(bytes));
+    let _ = writeln!(s, "records  {}", r.records_digest());
+    let _ = writeln!(s, "outcome  {}", r.outcome().unwrap_or("missing"));
+    let _ = writeln!(s, "{:<18} {:>8} {:>12} {:>12}  payload sha256 (first 16)", "channel", "messages", "first_s", "last_s");
+    for topic in r.channels.keys() {
+        let msgs: Vec<&ReadMessage> = r.messages.iter().filter(|m| &m.topic == topic).collect();
+        let mut h = Sha256::new();
+        for m in &msgs {
+            h.update(&m.data);
+        }
+        let first = msgs.first().map_or(0, |m| m.log_time) as f64 * 1e-9;
+        let last = msgs.last().map_or(0, |m| m.log_time) as f64 * 1e-9;
+        let _ = writeln!(s, "{topic:<18} {:>8} {first:>12.3} {last:>12.3}  {}", msgs.len(), &hex(&h.finalize())[..16]);
+    }
+    s
 }

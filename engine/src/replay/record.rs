@@ -43,8 +43,7 @@ impl ReplayBuffer {
             self.trail_segment(id, time_ns, &mut update);
         }
         if !update.entities.is_empty() {
-            self.messages
-                .push(OutMessage::json(Topic::Trails, time_ns, &update));
+            self.messages.push(OutMessage::json(Topic::Trails, time_ns, &update));
         }
     }
 
@@ -58,13 +57,7 @@ impl ReplayBuffer {
         let k = self.trail_segments.entry(id).or_insert(0);
         let mut e = SceneEntity::new(time_ns, WORLD_FRAME, format!("trail/{id}/{k}"));
         *k += 1;
-        e.lines.push(LinePrimitive::planar(
-            LineType::Strip,
-            points,
-            0.5,
-            2.0,
-            TRAIL,
-        ));
+        e.lines.push(LinePrimitive::planar(LineType::Strip, points, 0.5, 2.0, TRAIL));
         update.entities.push(e);
         let last = *points.last().expect("at least two points");
         points.clear();
@@ -99,13 +92,7 @@ pub struct RecordInputs<'w, 's> {
     uavs: Query<
         'w,
         's,
-        (
-            &'static Uav,
-            &'static Pose,
-            &'static Control,
-            &'static FlightStatus,
-            Option<&'static PlannedPath>,
-        ),
+        (&'static Uav, &'static Pose, &'static Control, &'static FlightStatus, Option<&'static PlannedPath>),
     >,
     radars: Query<'w, 's, (&'static Sensor, &'static Radar, &'static RadarScan)>,
     fans: Query<'w, 's, (&'static Sensor, &'static RayFan, &'static RayFanScan)>,
@@ -139,38 +126,23 @@ pub fn record_world(
 ) {
     let mut world = SceneUpdate::default();
     let mut b = SceneEntity::new(0, WORLD_FRAME, "bounds");
-    let corners = [
-        bounds.min,
-        DVec2::new(bounds.max.x, bounds.min.y),
-        bounds.max,
-        DVec2::new(bounds.min.x, bounds.max.y),
-    ];
-    b.lines.push(LinePrimitive::planar(
-        LineType::Loop,
-        &corners,
-        0.0,
-        2.0,
-        BOUNDS,
-    ));
+    let corners =
+        [bounds.min, DVec2::new(bounds.max.x, bounds.min.y), bounds.max, DVec2::new(bounds.min.x, bounds.max.y)];
+    b.lines.push(LinePrimitive::planar(LineType::Loop, &corners, 0.0, 2.0, BOUNDS));
     world.entities.push(b);
     let mut obs: Vec<&Obstacle> = obstacles.iter().collect();
     obs.sort_by_key(|o| o.id);
     for o in obs {
         world.entities.push(obstacle_entity(o));
     }
-    buffer
-        .messages
-        .push(OutMessage::json(Topic::World, 0, &world));
+    buffer.messages.push(OutMessage::json(Topic::World, 0, &world));
 
     let mut fleet: Vec<(&Uav, &Goal, &Children)> = uavs.iter().collect();
     fleet.sort_by_key(|(u, _, _)| u.id);
     let mut update = SceneUpdate::default();
     for (uav, goal, children) in fleet {
         let mut footprints = Vec::new();
-        let mut mounted: Vec<_> = children
-            .iter()
-            .filter_map(|c| sensors.get(c).ok())
-            .collect();
+        let mut mounted: Vec<_> = children.iter().filter_map(|c| sensors.get(c).ok()).collect();
         mounted.sort_by_key(|(s, ..)| s.index);
         for (_, disc, radar, fan) in mounted {
             if let Some(d) = disc {
@@ -183,35 +155,15 @@ pub fn record_world(
                 ));
             }
             if let Some(r) = radar {
-                footprints.push(LinePrimitive::planar(
-                    LineType::Loop,
-                    &wedge(r.range_m, r.fov_rad),
-                    0.2,
-                    1.0,
-                    SENSOR,
-                ));
+                footprints.push(LinePrimitive::planar(LineType::Loop, &wedge(r.range_m, r.fov_rad), 0.2, 1.0, SENSOR));
             }
             if let Some(f) = fan {
-                footprints.push(LinePrimitive::planar(
-                    LineType::Loop,
-                    &wedge(f.range_m, f.fov_rad),
-                    0.2,
-                    1.0,
-                    SENSOR,
-                ));
+                footprints.push(LinePrimitive::planar(LineType::Loop, &wedge(f.range_m, f.fov_rad), 0.2, 1.0, SENSOR));
             }
         }
-        update
-            .entities
-            .push(uav_entity(0, uav, FlightStatus::Flying, footprints));
+        update.entities.push(uav_entity(0, uav, FlightStatus::Flying, footprints));
         let mut g = SceneEntity::new(0, WORLD_FRAME, format!("goal/{}", uav.id));
-        g.lines.push(LinePrimitive::planar(
-            LineType::Loop,
-            &circle(goal.position, goal.tolerance, 24),
-            0.1,
-            2.0,
-            GOAL,
-        ));
+        g.lines.push(LinePrimitive::planar(LineType::Loop, &circle(goal.position, goal.tolerance, 24), 0.1, 2.0, GOAL));
         g.arrows.push(ArrowPrimitive {
             pose: fg::Pose::planar(goal.position, goal.heading_rad, 0.1),
             shaft_length: goal.tolerance,
@@ -222,9 +174,7 @@ pub fn record_world(
         });
         update.entities.push(g);
     }
-    buffer
-        .messages
-        .push(OutMessage::json(Topic::Uavs, 0, &update));
+    buffer.messages.push(OutMessage::json(Topic::Uavs, 0, &update));
 }
 
 /// Bake phase: the state at t = 0 (after the bake planned).
@@ -241,9 +191,7 @@ pub fn record_tick(inputs: RecordInputs) {
 fn record_state(mut inp: RecordInputs, ticks_done: u64, t: u64) {
     // Events are recorded as they happen, whatever the recording rate.
     for e in inp.events.drain_sorted() {
-        inp.buffer
-            .messages
-            .push(OutMessage::json(Topic::Events, t, &e));
+        inp.buffer.messages.push(OutMessage::json(Topic::Events, t, &e));
     }
 
     let mut fleet: Vec<_> = inp.uavs.iter().collect();
@@ -254,9 +202,7 @@ fn record_state(mut inp: RecordInputs, ticks_done: u64, t: u64) {
     for (uav, _, _, status, _) in &fleet {
         let prev = inp.buffer.statuses.insert(uav.id, **status);
         if prev.is_some_and(|p| p != **status) {
-            recolour
-                .entities
-                .push(uav_entity(t, uav, **status, Vec::new()));
+            recolour.entities.push(uav_entity(t, uav, **status, Vec::new()));
         }
     }
 
@@ -273,11 +219,7 @@ fn record_state(mut inp: RecordInputs, ticks_done: u64, t: u64) {
                 rotation: Quaternion::yaw(pose.heading_rad),
             })
             .collect();
-        inp.buffer.messages.push(OutMessage::json(
-            Topic::Transforms,
-            t,
-            &FrameTransforms { transforms },
-        ));
+        inp.buffer.messages.push(OutMessage::json(Topic::Transforms, t, &FrameTransforms { transforms }));
         let uavs = fleet
             .iter()
             .map(|(u, p, c, s, _)| UavStateMsg {
@@ -290,19 +232,10 @@ fn record_state(mut inp: RecordInputs, ticks_done: u64, t: u64) {
                 status: **s,
             })
             .collect();
-        inp.buffer.messages.push(OutMessage::json(
-            Topic::State,
-            t,
-            &UavStatesMsg {
-                tick: ticks_done,
-                uavs,
-            },
-        ));
+        inp.buffer.messages.push(OutMessage::json(Topic::State, t, &UavStatesMsg { tick: ticks_done, uavs }));
     }
     if !recolour.entities.is_empty() {
-        inp.buffer
-            .messages
-            .push(OutMessage::json(Topic::Uavs, t, &recolour));
+        inp.buffer.messages.push(OutMessage::json(Topic::Uavs, t, &recolour));
     }
 
     // Planned paths, when they change.
@@ -312,20 +245,12 @@ fn record_state(mut inp: RecordInputs, ticks_done: u64, t: u64) {
         if inp.buffer.plan_revisions.get(&uav.id) != Some(&plan.revision) {
             inp.buffer.plan_revisions.insert(uav.id, plan.revision);
             let mut e = SceneEntity::new(t, WORLD_FRAME, format!("plan/{}", uav.id));
-            e.lines.push(LinePrimitive::planar(
-                LineType::Strip,
-                &plan.points,
-                0.3,
-                2.0,
-                PLAN,
-            ));
+            e.lines.push(LinePrimitive::planar(LineType::Strip, &plan.points, 0.3, 2.0, PLAN));
             plans.entities.push(e);
         }
     }
     if !plans.entities.is_empty() {
-        inp.buffer
-            .messages
-            .push(OutMessage::json(Topic::Plans, t, &plans));
+        inp.buffer.messages.push(OutMessage::json(Topic::Plans, t, &plans));
     }
 
     if !on_rate {
@@ -346,9 +271,7 @@ fn record_state(mut inp: RecordInputs, ticks_done: u64, t: u64) {
         }
     }
     if !trails.entities.is_empty() {
-        inp.buffer
-            .messages
-            .push(OutMessage::json(Topic::Trails, t, &trails));
+        inp.buffer.messages.push(OutMessage::json(Topic::Trails, t, &trails));
     }
 
     if inp.options.0.detections {
@@ -363,24 +286,14 @@ fn record_detections(
     fleet: &[(&Uav, &Pose, &Control, &FlightStatus, Option<&PlannedPath>)],
     t: u64,
 ) {
-    let pose_of = |id: u32| {
-        fleet
-            .iter()
-            .find(|(u, ..)| u.id == id)
-            .map(|(_, p, ..)| **p)
-    };
+    let pose_of = |id: u32| fleet.iter().find(|(u, ..)| u.id == id).map(|(_, p, ..)| **p);
     let mut beams: Vec<(u32, u32, Vec<DVec2>)> = Vec::new();
     for (s, _, scan) in radars.iter() {
         let Some(p) = pose_of(s.uav_id) else { continue };
         let pts = scan
             .returns
             .iter()
-            .flat_map(|r| {
-                [
-                    p.position,
-                    p.position + beam_direction(p.heading_rad, r.azimuth_rad) * r.range_m,
-                ]
-            })
+            .flat_map(|r| [p.position, p.position + beam_direction(p.heading_rad, r.azimuth_rad) * r.range_m])
             .collect();
         beams.push((s.uav_id, s.index, pts));
     }
@@ -394,10 +307,7 @@ fn record_detections(
             .filter(|(_, r)| **r < fan.range_m)
             .flat_map(|(i, r)| {
                 let a = beam_azimuth(i as u32, n, fan.fov_rad);
-                [
-                    p.position,
-                    p.position + beam_direction(p.heading_rad, a) * *r,
-                ]
+                [p.position, p.position + beam_direction(p.heading_rad, a) * *r]
             })
             .collect();
         beams.push((s.uav_id, s.index, pts));
@@ -409,21 +319,13 @@ fn record_detections(
     let mut update = SceneUpdate::default();
     for (uav, index, pts) in beams {
         let mut e = SceneEntity::new(t, WORLD_FRAME, format!("detections/{uav}/{index}"));
-        e.lines
-            .push(LinePrimitive::planar(LineType::List, &pts, 0.4, 1.0, BEAM));
+        e.lines.push(LinePrimitive::planar(LineType::List, &pts, 0.4, 1.0, BEAM));
         update.entities.push(e);
     }
-    buffer
-        .messages
-        .push(OutMessage::json(Topic::Detections, t, &update));
+    buffer.messages.push(OutMessage::json(Topic::Detections, t, &update));
 }
 
-fn uav_entity(
-    t: u64,
-    uav: &Uav,
-    status: FlightStatus,
-    footprints: Vec<LinePrimitive>,
-) -> SceneEntity {
+fn uav_entity(t: u64, uav: &Uav, status: FlightStatus, footprints: Vec<LinePrimitive>) -> SceneEntity {
     let color = match status {
         FlightStatus::Flying => UAV_FLYING,
         FlightStatus::Arrived => UAV_ARRIVED,
@@ -434,11 +336,7 @@ fn uav_entity(
     e.frame_locked = true;
     e.cylinders.push(CylinderPrimitive {
         pose: fg::Pose::planar(DVec2::ZERO, 0.0, 0.0),
-        size: Vector3 {
-            x: 2.0 * r,
-            y: 2.0 * r,
-            z: 0.5 * r,
-        },
+        size: Vector3 { x: 2.0 * r, y: 2.0 * r, z: 0.5 * r },
         bottom_scale: 1.0,
         top_scale: 1.0,
         color,
@@ -461,10 +359,7 @@ fn uav_entity(
         text: format!("UAV {}", uav.id),
     });
     e.lines = footprints;
-    e.metadata.push(KeyValuePair {
-        key: "status".to_owned(),
-        value: format!("{status:?}").to_lowercase(),
-    });
+    e.metadata.push(KeyValuePair { key: "status".to_owned(), value: format!("{status:?}").to_lowercase() });
     e
 }
 
@@ -474,26 +369,14 @@ fn obstacle_entity(o: &Obstacle) -> SceneEntity {
     match &o.shape {
         ObstacleShape::Circle { center, radius } => e.cylinders.push(CylinderPrimitive {
             pose: fg::Pose::planar(*center, 0.0, H * 0.5),
-            size: Vector3 {
-                x: 2.0 * radius,
-                y: 2.0 * radius,
-                z: H,
-            },
+            size: Vector3 { x: 2.0 * radius, y: 2.0 * radius, z: H },
             bottom_scale: 1.0,
             top_scale: 1.0,
             color: OBSTACLE,
         }),
-        ObstacleShape::Rect {
-            center,
-            half_extents,
-            angle,
-        } => e.cubes.push(CubePrimitive {
+        ObstacleShape::Rect { center, half_extents, angle } => e.cubes.push(CubePrimitive {
             pose: fg::Pose::planar(*center, *angle, H * 0.5),
-            size: Vector3 {
-                x: 2.0 * half_extents.x,
-                y: 2.0 * half_extents.y,
-                z: H,
-            },
+            size: Vector3 { x: 2.0 * half_extents.x, y: 2.0 * half_extents.y, z: H },
             color: OBSTACLE,
         }),
         ObstacleShape::Polygon { points } => {
@@ -510,26 +393,13 @@ fn obstacle_entity(o: &Obstacle) -> SceneEntity {
             });
         }
     }
-    e.lines.push(LinePrimitive::planar(
-        LineType::Loop,
-        &o.shape.outline(48),
-        0.05,
-        1.5,
-        OBSTACLE,
-    ));
-    e.metadata.push(KeyValuePair {
-        key: "obstacle_id".to_owned(),
-        value: o.id.to_string(),
-    });
+    e.lines.push(LinePrimitive::planar(LineType::Loop, &o.shape.outline(48), 0.05, 1.5, OBSTACLE));
+    e.metadata.push(KeyValuePair { key: "obstacle_id".to_owned(), value: o.id.to_string() });
     e
 }
 
 fn circle(c: DVec2, r: f64, n: usize) -> Vec<DVec2> {
-    ObstacleShape::Circle {
-        center: c,
-        radius: r,
-    }
-    .outline(n)
+    ObstacleShape::Circle { center: c, radius: r }.outline(n)
 }
 
 /// A sensor's field-of-view outline in the UAV frame (+x = heading).

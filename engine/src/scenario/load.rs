@@ -31,18 +31,9 @@ pub enum ScenarioError {
         source: std::io::Error,
     },
     #[error("{origin}:{line}:{col}: {message}")]
-    Parse {
-        origin: String,
-        line: usize,
-        col: usize,
-        message: String,
-        excerpt: String,
-    },
+    Parse { origin: String, line: usize, col: usize, message: String, excerpt: String },
     #[error("{origin}: {} invalid field(s)", issues.len())]
-    Invalid {
-        origin: String,
-        issues: Vec<FieldIssue>,
-    },
+    Invalid { origin: String, issues: Vec<FieldIssue> },
 }
 
 impl ScenarioError {
@@ -78,8 +69,7 @@ impl fmt::Display for Report<'_> {
 /// variant's single struct may be written without a second pair of parentheses
 /// (`Direct(cruise_speed: 20)`).
 pub fn ron_options() -> ron::Options {
-    ron::Options::default()
-        .with_default_extension(Extensions::IMPLICIT_SOME | Extensions::UNWRAP_VARIANT_NEWTYPES)
+    ron::Options::default().with_default_extension(Extensions::IMPLICIT_SOME | Extensions::UNWRAP_VARIANT_NEWTYPES)
 }
 
 /// Parses RON into any type, turning RON's span into a [`ScenarioError::Parse`].
@@ -102,39 +92,26 @@ fn excerpt(text: &str, line: usize, col: usize) -> String {
         return String::new();
     };
     let gutter = format!("{line:>4} | ");
-    let pad: String = src
-        .chars()
-        .take(col.saturating_sub(1))
-        .map(|c| if c == '\t' { '\t' } else { ' ' })
-        .collect();
+    let pad: String = src.chars().take(col.saturating_sub(1)).map(|c| if c == '\t' { '\t' } else { ' ' }).collect();
     format!("{gutter}{src}\n{:>w$}{pad}^", "| ", w = gutter.len())
 }
 
 impl<P: PlannerChoice> ScenarioSource<P> {
     /// Parses and validates RON text.
-    pub fn from_text(
-        origin: impl Into<String>,
-        text: impl Into<String>,
-    ) -> Result<Self, ScenarioError> {
+    pub fn from_text(origin: impl Into<String>, text: impl Into<String>) -> Result<Self, ScenarioError> {
         let (origin, text) = (origin.into(), text.into());
         let scenario: Scenario<P> = parse_ron(&origin, &text)?;
         let issues = validate(&scenario);
         if !issues.is_empty() {
             return Err(ScenarioError::Invalid { origin, issues });
         }
-        Ok(Self {
-            origin,
-            text,
-            scenario,
-        })
+        Ok(Self { origin, text, scenario })
     }
 
     /// Reads, parses and validates a scenario file.
     pub fn from_file(path: &Path) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
-            path: path.to_owned(),
-            source,
-        })?;
+        let text =
+            std::fs::read_to_string(path).map_err(|source| ScenarioError::Read { path: path.to_owned(), source })?;
         Self::from_text(path.display().to_string(), text)
     }
 }

@@ -59,11 +59,7 @@ pub struct EndCondition {
 
 impl Default for EndCondition {
     fn default() -> Self {
-        Self {
-            max_ticks: 10_000,
-            when_all_done: true,
-            on_first_crash: false,
-        }
+        Self { max_ticks: 10_000, when_all_done: true, on_first_crash: false }
     }
 }
 
@@ -92,11 +88,7 @@ pub enum ObstacleSpec {
     /// An axis-aligned rectangle from `min` to `max`.
     Rect { min: Point, max: Point },
     /// A rectangle of half extents `half_extents` turned by `angle` radians about `center`.
-    RotatedRect {
-        center: Point,
-        half_extents: Point,
-        angle: f64,
-    },
+    RotatedRect { center: Point, half_extents: Point, angle: f64 },
     /// A convex polygon, vertices in order (either winding).
     Polygon { points: Vec<Point> },
 }
@@ -218,11 +210,7 @@ pub struct RecordingSpec {
 
 impl Default for RecordingSpec {
     fn default() -> Self {
-        Self {
-            every_k_ticks: 1,
-            trail_every: 10,
-            detections: true,
-        }
+        Self { every_k_ticks: 1, trail_every: 10, detections: true }
     }
 }
 

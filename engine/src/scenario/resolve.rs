@@ -23,10 +23,7 @@ pub struct PlacementError {
 /// Random circles: centre uniform in the bounds shrunk by the radius, radius uniform in the
 /// range; a candidate is rejected when it comes within `clearance` of a UAV start or goal
 /// (plus the UAV's body radius) or of an obstacle already placed.
-pub fn resolve_obstacles<P>(
-    s: &Scenario<P>,
-    seed: u64,
-) -> Result<Vec<ObstacleShape>, PlacementError> {
+pub fn resolve_obstacles<P>(s: &Scenario<P>, seed: u64) -> Result<Vec<ObstacleShape>, PlacementError> {
     let mut out: Vec<ObstacleShape> = s.obstacles.iter().map(ObstacleShape::from_spec).collect();
     let Some(r) = &s.random_obstacles else {
         return Ok(out);
@@ -35,32 +32,18 @@ pub fn resolve_obstacles<P>(
     let keep_clear: Vec<(DVec2, f64)> = s
         .uavs
         .iter()
-        .flat_map(|u| {
-            [
-                (DVec2::new(u.start.x, u.start.y), u.radius),
-                (DVec2::new(u.goal.x, u.goal.y), u.radius),
-            ]
-        })
+        .flat_map(|u| [(DVec2::new(u.start.x, u.start.y), u.radius), (DVec2::new(u.goal.x, u.goal.y), u.radius)])
         .collect();
-    let (lo, hi) = (
-        DVec2::new(s.world.min.0, s.world.min.1),
-        DVec2::new(s.world.max.0, s.world.max.1),
-    );
+    let (lo, hi) = (DVec2::new(s.world.min.0, s.world.min.1), DVec2::new(s.world.max.0, s.world.max.1));
     for placed in 0..r.count {
         let mut ok = false;
         for _ in 0..r.attempts_per_obstacle {
             let radius = rng.uniform(r.radius.0, r.radius.1);
-            let center = DVec2::new(
-                rng.uniform(lo.x + radius, hi.x - radius),
-                rng.uniform(lo.y + radius, hi.y - radius),
-            );
+            let center =
+                DVec2::new(rng.uniform(lo.x + radius, hi.x - radius), rng.uniform(lo.y + radius, hi.y - radius));
             let candidate = ObstacleShape::Circle { center, radius };
-            let clear_of_uavs = keep_clear
-                .iter()
-                .all(|(p, body)| candidate.signed_distance(*p) >= r.clearance + body);
-            let clear_of_obstacles = out
-                .iter()
-                .all(|o| o.signed_distance(center) >= radius + r.clearance);
+            let clear_of_uavs = keep_clear.iter().all(|(p, body)| candidate.signed_distance(*p) >= r.clearance + body);
+            let clear_of_obstacles = out.iter().all(|o| o.signed_distance(center) >= radius + r.clearance);
             if clear_of_uavs && clear_of_obstacles {
                 out.push(candidate);
                 ok = true;
@@ -68,11 +51,7 @@ pub fn resolve_obstacles<P>(
             }
         }
         if !ok {
-            return Err(PlacementError {
-                placed,
-                count: r.count,
-                attempts: r.attempts_per_obstacle,
-            });
+            return Err(PlacementError { placed, count: r.count, attempts: r.attempts_per_obstacle });
         }
     }
     Ok(out)

@@ -35,10 +35,7 @@ pub struct Issues {
 
 impl Issues {
     pub fn push(&mut self, path: impl Into<String>, message: impl Into<String>) {
-        self.list.push(FieldIssue {
-            path: path.into(),
-            message: message.into(),
-        });
+        self.list.push(FieldIssue { path: path.into(), message: message.into() });
     }
 
     /// `value` must be a finite number.
@@ -68,10 +65,7 @@ impl Issues {
     /// `value` must be finite and within [lo, hi].
     pub fn within(&mut self, path: &str, value: f64, lo: f64, hi: f64) {
         if self.finite(path, value) && !(lo..=hi).contains(&value) {
-            self.push(
-                path,
-                format!("expected a number in [{lo}, {hi}], found {value}"),
-            );
+            self.push(path, format!("expected a number in [{lo}, {hi}], found {value}"));
         }
     }
 
@@ -85,9 +79,7 @@ impl Issues {
 }
 
 /// What the engine needs of the planner choice that the `systems` crate defines.
-pub trait PlannerChoice:
-    Clone + std::fmt::Debug + Send + Sync + Serialize + DeserializeOwned + 'static
-{
+pub trait PlannerChoice: Clone + std::fmt::Debug + Send + Sync + Serialize + DeserializeOwned + 'static {
     /// The planner's registered name (`direct`, `pso_dubins`, …).
     fn name(&self) -> &'static str;
     /// Checks the planner's parameters; `path` is e.g. `uavs[0].planner`.
@@ -104,32 +96,19 @@ pub fn validate<P: PlannerChoice>(s: &Scenario<P>) -> Vec<FieldIssue> {
     if s.dt.is_finite() && s.dt > 0.0 {
         let ns = s.dt * 1e9;
         if (ns - libm::round(ns)).abs() > 1e-3 || ns < 1.0 || ns > 1e12 {
-            is.push(
-                "dt",
-                format!(
-                    "expected a whole number of nanoseconds between 1 ns and 1000 s, found {}",
-                    s.dt
-                ),
-            );
+            is.push("dt", format!("expected a whole number of nanoseconds between 1 ns and 1000 s, found {}", s.dt));
         }
     }
     if s.end.max_ticks == 0 {
         is.push("end.max_ticks", "expected at least 1 tick");
     }
     let (wmin, wmax) = (s.world.min, s.world.max);
-    let bounds_ok = [
-        ("world.min.0", wmin.0),
-        ("world.min.1", wmin.1),
-        ("world.max.0", wmax.0),
-        ("world.max.1", wmax.1),
-    ]
-    .iter()
-    .all(|(p, v)| is.finite(p, *v));
+    let bounds_ok =
+        [("world.min.0", wmin.0), ("world.min.1", wmin.1), ("world.max.0", wmax.0), ("world.max.1", wmax.1)]
+            .iter()
+            .all(|(p, v)| is.finite(p, *v));
     if bounds_ok && (wmin.0 >= wmax.0 || wmin.1 >= wmax.1) {
-        is.push(
-            "world",
-            format!("expected min < max on both axes, found min {wmin:?}, max {wmax:?}"),
-        );
+        is.push("world", format!("expected min < max on both axes, found min {wmin:?}, max {wmax:?}"));
     }
     let inside = |x: f64, y: f64| x >= wmin.0 && x <= wmax.0 && y >= wmin.1 && y <= wmax.1;
 
@@ -141,17 +120,11 @@ pub fn validate<P: PlannerChoice>(s: &Scenario<P>) -> Vec<FieldIssue> {
         is.positive("random_obstacles.radius.0", r.radius.0);
         is.positive("random_obstacles.radius.1", r.radius.1);
         if r.radius.0 > r.radius.1 {
-            is.push(
-                "random_obstacles.radius",
-                format!("expected min ≤ max, found {:?}", r.radius),
-            );
+            is.push("random_obstacles.radius", format!("expected min ≤ max, found {:?}", r.radius));
         }
         is.non_negative("random_obstacles.clearance", r.clearance);
         if r.attempts_per_obstacle == 0 {
-            is.push(
-                "random_obstacles.attempts_per_obstacle",
-                "expected at least 1",
-            );
+            is.push("random_obstacles.attempts_per_obstacle", "expected at least 1");
         }
     }
     if s.recording.every_k_ticks == 0 {
@@ -168,20 +141,14 @@ pub fn validate<P: PlannerChoice>(s: &Scenario<P>) -> Vec<FieldIssue> {
     for (i, u) in s.uavs.iter().enumerate() {
         let p = format!("uavs[{i}]");
         if !ids.insert(u.id) {
-            is.push(
-                format!("{p}.id"),
-                format!("expected a unique id, {} is used twice", u.id),
-            );
+            is.push(format!("{p}.id"), format!("expected a unique id, {} is used twice", u.id));
         }
         validate_uav(&p, u, &mut is);
         for (name, pose) in [("start", u.start), ("goal", u.goal)] {
             if pose.x.is_finite() && pose.y.is_finite() && bounds_ok && !inside(pose.x, pose.y) {
                 is.push(
                     format!("{p}.{name}"),
-                    format!(
-                        "expected a point inside the world bounds, found ({}, {})",
-                        pose.x, pose.y
-                    ),
+                    format!("expected a point inside the world bounds, found ({}, {})", pose.x, pose.y),
                 );
             }
         }
@@ -226,26 +193,14 @@ fn validate_obstacle(p: &str, o: &ObstacleSpec, is: &mut Issues) -> bool {
             is.positive(&format!("{p}.radius"), *radius);
         }
         ObstacleSpec::Rect { min, max } => {
-            for (n, v) in [
-                ("min.0", min.0),
-                ("min.1", min.1),
-                ("max.0", max.0),
-                ("max.1", max.1),
-            ] {
+            for (n, v) in [("min.0", min.0), ("min.1", min.1), ("max.0", max.0), ("max.1", max.1)] {
                 is.finite(&format!("{p}.{n}"), v);
             }
             if min.0 >= max.0 || min.1 >= max.1 {
-                is.push(
-                    p,
-                    format!("expected min < max on both axes, found min {min:?}, max {max:?}"),
-                );
+                is.push(p, format!("expected min < max on both axes, found min {min:?}, max {max:?}"));
             }
         }
-        ObstacleSpec::RotatedRect {
-            center,
-            half_extents,
-            angle,
-        } => {
+        ObstacleSpec::RotatedRect { center, half_extents, angle } => {
             is.finite(&format!("{p}.center.0"), center.0);
             is.finite(&format!("{p}.center.1"), center.1);
             is.positive(&format!("{p}.half_extents.0"), half_extents.0);
@@ -260,12 +215,12 @@ fn validate_obstacle(p: &str, o: &ObstacleSpec, is: &mut Issues) -> bool {
             }
             let pts: Vec<DVec2> = points.iter().map(|v| DVec2::new(v.0, v.1)).collect();
             if points.len() < 3 {
+                is.push(format!("{p}.points"), format!("expected at least 3 vertices, found {}", points.len()));
+            } else if finite && !is_convex(&pts) {
                 is.push(
                     format!("{p}.points"),
-                    format!("expected at least 3 vertices, found {}", points.len()),
+                    "expected a strictly convex polygon (split concave obstacles into convex parts)",
                 );
-            } else if finite && !is_convex(&pts) {
-                is.push(format!("{p}.points"), "expected a strictly convex polygon (split concave obstacles into convex parts)");
             }
         }
     }
@@ -288,27 +243,15 @@ fn validate_uav<P: PlannerChoice>(p: &str, u: &UavSpec<P>, is: &mut Issues) {
     is.positive(&format!("{lp}.accel_max"), l.accel_max);
     is.positive(&format!("{lp}.turn_accel_max"), l.turn_accel_max);
     if l.speed_min.is_finite() && l.speed_max.is_finite() && l.speed_min > l.speed_max {
-        is.push(
-            format!("{lp}"),
-            format!(
-                "expected speed_min ≤ speed_max, found {} > {}",
-                l.speed_min, l.speed_max
-            ),
-        );
+        is.push(format!("{lp}"), format!("expected speed_min ≤ speed_max, found {} > {}", l.speed_min, l.speed_max));
     }
     if let Some(b) = l.bank_max {
-        if is.finite(&format!("{lp}.bank_max"), b) && !(b > 0.0 && b < std::f64::consts::FRAC_PI_2)
-        {
-            is.push(
-                format!("{lp}.bank_max"),
-                format!("expected a bank angle in (0, π/2) rad, found {b}"),
-            );
+        if is.finite(&format!("{lp}.bank_max"), b) && !(b > 0.0 && b < std::f64::consts::FRAC_PI_2) {
+            is.push(format!("{lp}.bank_max"), format!("expected a bank angle in (0, π/2) rad, found {b}"));
         }
     }
     if let Some(v0) = u.initial_speed {
-        if is.finite(&format!("{p}.initial_speed"), v0)
-            && !(l.speed_min..=l.speed_max).contains(&v0)
-        {
+        if is.finite(&format!("{p}.initial_speed"), v0) && !(l.speed_min..=l.speed_max).contains(&v0) {
             is.push(
                 format!("{p}.initial_speed"),
                 format!(
@@ -322,35 +265,14 @@ fn validate_uav<P: PlannerChoice>(p: &str, u: &UavSpec<P>, is: &mut Issues) {
         let sp = format!("{p}.sensors[{k}]");
         match s {
             SensorSpec::RangeDisc { range } => is.positive(&format!("{sp}.range"), *range),
-            SensorSpec::Radar {
-                range,
-                fov,
-                beams: n,
-            }
-            | SensorSpec::RayFan {
-                range,
-                fov,
-                rays: n,
-            } => {
+            SensorSpec::Radar { range, fov, beams: n } | SensorSpec::RayFan { range, fov, rays: n } => {
                 is.positive(&format!("{sp}.range"), *range);
-                let field = if matches!(s, SensorSpec::Radar { .. }) {
-                    "beams"
-                } else {
-                    "rays"
-                };
-                if is.finite(&format!("{sp}.fov"), *fov)
-                    && !(*fov > 0.0 && *fov <= std::f64::consts::TAU)
-                {
-                    is.push(
-                        format!("{sp}.fov"),
-                        format!("expected a field of view in (0, 2π] rad, found {fov}"),
-                    );
+                let field = if matches!(s, SensorSpec::Radar { .. }) { "beams" } else { "rays" };
+                if is.finite(&format!("{sp}.fov"), *fov) && !(*fov > 0.0 && *fov <= std::f64::consts::TAU) {
+                    is.push(format!("{sp}.fov"), format!("expected a field of view in (0, 2π] rad, found {fov}"));
                 }
                 if *n == 0 || *n > 4096 {
-                    is.push(
-                        format!("{sp}.{field}"),
-                        format!("expected 1 to 4096, found {n}"),
-                    );
+                    is.push(format!("{sp}.{field}"), format!("expected 1 to 4096, found {n}"));
                 }
             }
         }

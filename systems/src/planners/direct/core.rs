@@ -12,10 +12,7 @@ pub fn direct_command(pose: Pose, goal: DVec2, p: &DirectParams) -> ControlComma
     let to_goal = goal - pose.position;
     let bearing = libm::atan2(to_goal.y, to_goal.x);
     let error = wrap_angle(bearing - pose.heading_rad);
-    ControlCommand {
-        speed_mps: p.cruise_speed,
-        turn_rate_radps: p.heading_gain * error,
-    }
+    ControlCommand { speed_mps: p.cruise_speed, turn_rate_radps: p.heading_gain * error }
 }
 
 #[cfg(test)]
@@ -25,32 +22,11 @@ mod tests {
     #[test]
     fn turns_toward_the_goal_on_the_shorter_side() {
         let p = DirectParams::default();
-        let left = direct_command(
-            Pose {
-                position: DVec2::ZERO,
-                heading_rad: 0.0,
-            },
-            DVec2::new(10.0, 10.0),
-            &p,
-        );
+        let left = direct_command(Pose { position: DVec2::ZERO, heading_rad: 0.0 }, DVec2::new(10.0, 10.0), &p);
         assert!(left.turn_rate_radps > 0.0);
-        let right = direct_command(
-            Pose {
-                position: DVec2::ZERO,
-                heading_rad: 0.0,
-            },
-            DVec2::new(10.0, -10.0),
-            &p,
-        );
+        let right = direct_command(Pose { position: DVec2::ZERO, heading_rad: 0.0 }, DVec2::new(10.0, -10.0), &p);
         assert!(right.turn_rate_radps < 0.0);
-        let ahead = direct_command(
-            Pose {
-                position: DVec2::ZERO,
-                heading_rad: 0.0,
-            },
-            DVec2::new(10.0, 0.0),
-            &p,
-        );
+        let ahead = direct_command(Pose { position: DVec2::ZERO, heading_rad: 0.0 }, DVec2::new(10.0, 0.0), &p);
         assert_eq!(ahead.turn_rate_radps, 0.0);
         assert_eq!(ahead.speed_mps, p.cruise_speed);
     }

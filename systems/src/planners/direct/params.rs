@@ -15,10 +15,7 @@ pub struct DirectParams {
 
 impl Default for DirectParams {
     fn default() -> Self {
-        Self {
-            cruise_speed: 20.0,
-            heading_gain: 2.0,
-        }
+        Self { cruise_speed: 20.0, heading_gain: 2.0 }
     }
 }
 

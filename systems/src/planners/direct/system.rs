@@ -18,15 +18,7 @@ pub fn bake_direct(mut q: Query<(&StartPose, &Goal, &mut PlannedPath), With<Dire
 }
 
 /// Plan phase: one command per flying UAV.
-pub fn plan_direct(
-    mut q: Query<(
-        &DirectPlanner,
-        &Pose,
-        &Goal,
-        &FlightStatus,
-        &mut ControlCommand,
-    )>,
-) {
+pub fn plan_direct(mut q: Query<(&DirectPlanner, &Pose, &Goal, &FlightStatus, &mut ControlCommand)>) {
     for (planner, pose, goal, status, mut cmd) in &mut q {
         if *status == FlightStatus::Flying {
             *cmd = direct_command(*pose, goal.position, &planner.0);

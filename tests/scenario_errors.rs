@@ -1,0 +1,73 @@
+//! Bad scenarios: every one gets a short message with file:line:col or a field path, a
+//! non-zero exit, and no replay on disk.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn demo() -> String {
+    std::fs::read_to_string(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/demo.ron")).unwrap()
+}
+
+/// Writes `text` as a scenario, runs it, and returns (exit code, stderr, replay exists).
+fn run_text(name: &str, text: &str) -> (Option<i32>, String, bool) {
+    let dir = std::env::temp_dir().join(format!("sortie-errors-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scenario = dir.join(format!("{name}.ron"));
+    let out = dir.join(format!("{name}.mcap"));
+    std::fs::write(&scenario, text).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_sortie")).arg("run").arg(&scenario).arg("--out").arg(&out).output().unwrap();
+    (o.status.code(), String::from_utf8_lossy(&o.stderr).into_owned(), out.exists())
+}
+
+fn assert_rejected(name: &str, text: String, expect: &[&str]) {
+    assert_ne!(text, demo(), "{name}: the edit did not apply");
+    let (code, stderr, wrote) = run_text(name, &text);
+    assert_eq!(code, Some(2), "{name}: exit code; stderr:\n{stderr}");
+    assert!(!wrote, "{name}: no replay may be written");
+    for e in expect {
+        assert!(stderr.contains(e), "{name}: expected {e:?} in:\n{stderr}");
+    }
+    assert!(stderr.lines().count() <= 24, "{name}: keep it to one screen:\n{stderr}");
+}
+
+#[test]
+fn syntax_error_names_line_and_column() {
+    assert_rejected("syntax", demo().replace("radius: 45),", "radius: 45)"), &["syntax.ron:13:9", "Expected comma", "^"]);
+}
+
+#[test]
+fn unknown_field_names_line_column_and_the_expected_fields() {
+    let text = demo().replace("beams: 31", "beams: 31, colour: 3");
+    assert_rejected("unknown", text, &["unknown.ron:22:", "colour", "`range`, `fov`, or `beams`"]);
+}
+
+#[test]
+fn negative_radius_names_the_field_path() {
+    assert_rejected("negative", demo().replace("radius: 45", "radius: -45"), &["obstacles[0].radius", "expected a number > 0"]);
+}
+
+#[test]
+fn start_inside_an_obstacle_is_rejected() {
+    // Exactly at the circle's centre: the case where parry's projection is NaN.
+    let text = demo().replace("start: (x: 50, y: 100, heading: 0.0)", "start: (x: 500, y: 190, heading: 0.0)");
+    assert_rejected("inside", text, &["uavs[0].start", "inside obstacles[0]"]);
+}
+
+#[test]
+fn nan_and_infinity_are_rejected_by_validation() {
+    assert_rejected("nan", demo().replace("cruise_speed: 28", "cruise_speed: NaN"), &["uavs[2].planner.Direct.cruise_speed", "finite"]);
+    assert_rejected("inf", demo().replace("range: 120", "range: inf"), &["uavs[1].sensors[0].range", "finite"]);
+}
+
+#[test]
+fn limits_must_be_ordered_and_ids_unique() {
+    let text = demo().replace("id: 3,", "id: 2,\n            limits: (speed_min: 50, speed_max: 20),");
+    assert_rejected("limits", text, &["uavs[2].id", "used twice", "uavs[2].limits", "speed_min ≤ speed_max"]);
+}
+
+#[test]
+fn a_missing_file_is_a_clear_error() {
+    let o = Command::new(env!("CARGO_BIN_EXE_sortie")).args(["run", "no/such/file.ron"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no/such/file.ron: cannot read scenario"));
+}
