@@ -125,7 +125,7 @@ impl LazyProgress {
     }
 
     pub fn update(&mut self, done: u64) {
-        if !self.enabled || (done % 64 != 0 && self.bar.is_none()) {
+        if !self.enabled || (!done.is_multiple_of(64) && self.bar.is_none()) {
             return;
         }
         if self.bar.is_none() && self.started.elapsed() >= Self::DELAY {

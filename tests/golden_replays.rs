@@ -44,16 +44,18 @@ fn golden_replays_match() {
     let bless = std::env::var("SORTIE_BLESS").is_ok_and(|v| v == "1");
     let replays = root().join("replays");
     let manifest_path = replays.join("manifest.json");
-    let manifest: BTreeMap<String, Entry> = std::fs::read(&manifest_path)
-        .ok()
-        .and_then(|b| serde_json::from_slice(&b).ok())
-        .unwrap_or_default();
+    let manifest: BTreeMap<String, Entry> =
+        std::fs::read(&manifest_path).ok().and_then(|b| serde_json::from_slice(&b).ok()).unwrap_or_default();
     let mut fresh_manifest = BTreeMap::new();
     let mut failures = Vec::new();
 
     for scenario in golden_scenarios() {
         let (name, bytes) = simulate_file(&scenario);
-        assert!(bytes.len() < 1024 * 1024, "{name}: a golden replay must stay under 1 MiB, this one is {} bytes", bytes.len());
+        assert!(
+            bytes.len() < 1024 * 1024,
+            "{name}: a golden replay must stay under 1 MiB, this one is {} bytes",
+            bytes.len()
+        );
         let fresh = Replay::parse(&bytes).expect("fresh replay parses");
         let golden_path = replays.join(format!("{name}.mcap"));
         let entry = Entry {

@@ -15,7 +15,8 @@ fn run_text(name: &str, text: &str) -> (Option<i32>, String, bool) {
     let scenario = dir.join(format!("{name}.ron"));
     let out = dir.join(format!("{name}.mcap"));
     std::fs::write(&scenario, text).unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_sortie")).arg("run").arg(&scenario).arg("--out").arg(&out).output().unwrap();
+    let o =
+        Command::new(env!("CARGO_BIN_EXE_sortie")).arg("run").arg(&scenario).arg("--out").arg(&out).output().unwrap();
     (o.status.code(), String::from_utf8_lossy(&o.stderr).into_owned(), out.exists())
 }
 
@@ -32,7 +33,11 @@ fn assert_rejected(name: &str, text: String, expect: &[&str]) {
 
 #[test]
 fn syntax_error_names_line_and_column() {
-    assert_rejected("syntax", demo().replace("radius: 45),", "radius: 45)"), &["syntax.ron:13:9", "Expected comma", "^"]);
+    assert_rejected(
+        "syntax",
+        demo().replace("radius: 45),", "radius: 45)"),
+        &["syntax.ron:13:9", "Expected comma", "^"],
+    );
 }
 
 #[test]
@@ -43,7 +48,11 @@ fn unknown_field_names_line_column_and_the_expected_fields() {
 
 #[test]
 fn negative_radius_names_the_field_path() {
-    assert_rejected("negative", demo().replace("radius: 45", "radius: -45"), &["obstacles[0].radius", "expected a number > 0"]);
+    assert_rejected(
+        "negative",
+        demo().replace("radius: 45", "radius: -45"),
+        &["obstacles[0].radius", "expected a number > 0"],
+    );
 }
 
 #[test]
@@ -55,7 +64,11 @@ fn start_inside_an_obstacle_is_rejected() {
 
 #[test]
 fn nan_and_infinity_are_rejected_by_validation() {
-    assert_rejected("nan", demo().replace("cruise_speed: 28", "cruise_speed: NaN"), &["uavs[2].planner.Direct.cruise_speed", "finite"]);
+    assert_rejected(
+        "nan",
+        demo().replace("cruise_speed: 28", "cruise_speed: NaN"),
+        &["uavs[2].planner.Direct.cruise_speed", "finite"],
+    );
     assert_rejected("inf", demo().replace("range: 120", "range: inf"), &["uavs[1].sensors[0].range", "finite"]);
 }
 

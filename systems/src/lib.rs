@@ -7,6 +7,7 @@ pub mod dynamics;
 pub mod measure;
 pub mod physics;
 pub mod planners;
+pub mod scenes;
 pub mod sensing;
 pub mod sim;
 

@@ -29,10 +29,10 @@ pub fn measure_flight(
         if *status == FlightStatus::Crashed {
             m.crashes = m.crashes.max(1);
         }
-        if pose.position != prev.0.position || clock.tick == 0 {
-            if let Some((_, d, _)) = obstacles.nearest(pose.position, f64::MAX) {
-                m.min_clearance = m.min_clearance.min(d - uav.radius);
-            }
+        if (pose.position != prev.0.position || clock.tick == 0)
+            && let Some((_, d, _)) = obstacles.nearest(pose.position, f64::MAX)
+        {
+            m.min_clearance = m.min_clearance.min(d - uav.radius);
         }
         if *status != FlightStatus::Flying {
             continue;

@@ -56,6 +56,50 @@ pub struct PhysicsWorld {
     pipeline: CollisionPipeline,
     /// UAV id → (body, collider). Ordered, so iteration never depends on hashing.
     uavs: BTreeMap<u32, (RigidBodyHandle, ColliderHandle)>,
+    /// Obstacles alone, for queries. Obstacles never move, so this BVH is built once and
+    /// sensor, clearance and line-of-sight queries never walk past the fleet's leaves.
+    static_obstacles: StaticObstacles,
+}
+
+/// A collider set and BVH holding only the obstacles.
+struct StaticObstacles {
+    bodies: RigidBodySet,
+    colliders: ColliderSet,
+    broad_phase: BroadPhaseBvh,
+    narrow_phase: NarrowPhase,
+}
+
+impl StaticObstacles {
+    fn new(obstacles: &[ObstacleShape]) -> Self {
+        let mut w = Self {
+            bodies: RigidBodySet::new(),
+            colliders: ColliderSet::new(),
+            broad_phase: BroadPhaseBvh::new(),
+            narrow_phase: NarrowPhase::new(),
+        };
+        for c in obstacle_colliders(obstacles) {
+            w.colliders.insert(c);
+        }
+        // One collision step builds the BVH.
+        CollisionPipeline::new().step(
+            0.0,
+            &mut IslandManager::new(),
+            &mut w.broad_phase,
+            &mut w.narrow_phase,
+            &mut w.bodies,
+            &mut w.colliders,
+            &(),
+            &(),
+        );
+        w
+    }
+}
+
+fn obstacle_colliders(obstacles: &[ObstacleShape]) -> impl Iterator<Item = Collider> + '_ {
+    obstacles.iter().enumerate().map(|(id, o)| {
+        let (pose, shape) = o.to_parry();
+        ColliderBuilder::new(shape).position(pose).user_data(Owner::Obstacle(id as u32).encode()).build()
+    })
 }
 
 /// Collects `Started` collision events during a step.
@@ -95,10 +139,9 @@ impl PhysicsWorld {
             islands: IslandManager::new(),
             pipeline: CollisionPipeline::new(),
             uavs: BTreeMap::new(),
+            static_obstacles: StaticObstacles::new(obstacles),
         };
-        for (id, o) in obstacles.iter().enumerate() {
-            let (pose, shape) = o.to_parry();
-            let c = ColliderBuilder::new(shape).position(pose).user_data(Owner::Obstacle(id as u32).encode()).build();
+        for c in obstacle_colliders(obstacles) {
             w.colliders.insert(c);
         }
         let mut types = ActiveCollisionTypes::KINEMATIC_FIXED;
@@ -149,30 +192,31 @@ impl PhysicsWorld {
     }
 
     fn move_uav(&mut self, id: u32, pose: UavPose) {
-        if let Some(&(bh, _)) = self.uavs.get(&id) {
-            if let Some(b) = self.bodies.get_mut(bh) {
-                b.set_position(to_rapier(pose), true);
-            }
+        if let Some(&(bh, _)) = self.uavs.get(&id)
+            && let Some(b) = self.bodies.get_mut(bh)
+        {
+            b.set_position(to_rapier(pose), true);
         }
     }
 
     /// Takes a settled UAV out of collisions.
     fn retire_uav(&mut self, id: u32) {
-        if let Some(&(_, ch)) = self.uavs.get(&id) {
-            if let Some(c) = self.colliders.get_mut(ch) {
-                c.set_enabled(false);
-            }
+        if let Some(&(_, ch)) = self.uavs.get(&id)
+            && let Some(c) = self.colliders.get_mut(ch)
+        {
+            c.set_enabled(false);
         }
     }
 
-    /// Spatial queries against obstacles only (UAVs are kinematic and excluded).
+    /// Spatial queries against obstacles only.
     pub fn obstacles(&self) -> ObstacleQuery<'_> {
+        let o = &self.static_obstacles;
         ObstacleQuery {
-            pipeline: self.broad_phase.as_query_pipeline(
-                self.narrow_phase.query_dispatcher(),
-                &self.bodies,
-                &self.colliders,
-                QueryFilter::exclude_kinematic(),
+            pipeline: o.broad_phase.as_query_pipeline(
+                o.narrow_phase.query_dispatcher(),
+                &o.bodies,
+                &o.colliders,
+                QueryFilter::default(),
             ),
         }
     }
@@ -324,7 +368,8 @@ mod tests {
     /// talks to rapier alone (no swept check), so it fails if the flags regress.
     #[test]
     fn uav_flying_into_obstacle_crashes() {
-        let wall = ObstacleShape::Rect { center: DVec2::new(10.0, 0.0), half_extents: DVec2::new(1.0, 5.0), angle: 0.0 };
+        let wall =
+            ObstacleShape::Rect { center: DVec2::new(10.0, 0.0), half_extents: DVec2::new(1.0, 5.0), angle: 0.0 };
         let mut w = PhysicsWorld::new(&[wall], &[(7, 0.5, at(0.0, 0.0))], true);
         w.move_uav(7, at(5.0, 0.0));
         assert!(w.step().is_empty(), "no contact while clear of the wall");

@@ -78,6 +78,7 @@ pub struct Simulation {
     scenario_name: String,
     seed: u64,
     max_ticks: u64,
+    ticks: u64,
 }
 
 impl Simulation {
@@ -164,8 +165,14 @@ impl Simulation {
         tick.add_systems(integrate_unicycle.in_set(TickSet::Integrate));
         tick.add_systems(detect_collisions.in_set(TickSet::Collide));
         tick.add_systems((measure_flight, measure_separation, check_end_condition).chain().in_set(TickSet::Measure));
-        tick.add_systems(record_tick.in_set(TickSet::Record));
-        bake.add_systems((record_world, record_initial_state).chain().in_set(BakeSet::Record));
+        if opts.record {
+            tick.add_systems(record_tick.in_set(TickSet::Record));
+            bake.add_systems((record_world, record_initial_state).chain().in_set(BakeSet::Record));
+        } else {
+            // Nothing is recorded, so nothing is serialised: events are only dropped.
+            tick.add_systems(discard_events.in_set(TickSet::Record));
+            bake.add_systems(discard_events.in_set(BakeSet::Record));
+        }
         register_all(&mut tick, &mut bake);
         if opts.threads <= 1 {
             tick.set_executor(SingleThreadedExecutor::new());
@@ -192,29 +199,34 @@ impl Simulation {
         } else {
             None
         };
-        Ok(Self { world, bake, tick, writer, scenario_name: s.name.clone(), seed, max_ticks: s.end.max_ticks })
+        Ok(Self {
+            world,
+            bake,
+            tick,
+            writer,
+            scenario_name: s.name.clone(),
+            seed,
+            max_ticks: s.end.max_ticks,
+            ticks: 0,
+        })
     }
 
     /// Runs the bake and the ticks. `progress(ticks_done, max_ticks)` is called after each tick.
     pub fn run(mut self, progress: &mut dyn FnMut(u64, u64)) -> Result<RunResult, SimError> {
         let started = Instant::now();
-        self.bake.run(&mut self.world);
+        self.bake()?;
         let bake_wall = started.elapsed();
-        self.drain()?;
-        let mut ticks = 0;
         let mut fault = self.world.resource_mut::<Fault>().0.take();
-        while fault.is_none() && ticks < self.max_ticks {
-            self.world.resource_mut::<SimClock>().tick = ticks;
-            self.tick.run(&mut self.world);
-            ticks += 1;
-            self.drain()?;
-            progress(ticks, self.max_ticks);
+        while fault.is_none() && self.ticks < self.max_ticks {
+            let finished = self.step()?;
+            progress(self.ticks, self.max_ticks);
             fault = self.world.resource_mut::<Fault>().0.take();
-            if self.world.resource::<RunState>().finished {
+            if finished {
                 break;
             }
         }
         let run_wall = started.elapsed() - bake_wall;
+        let ticks = self.ticks;
         let end_ns = ticks * self.world.resource::<SimClock>().dt_ns;
         let outcome = fault.as_ref().map_or_else(|| "complete".to_owned(), |f| format!("fault: {f}"));
         let report = self.report(ticks, end_ns, &outcome);
@@ -228,6 +240,22 @@ impl Simulation {
             None => None,
         };
         Ok(RunResult { report, replay, fault, bake_wall, run_wall })
+    }
+
+    /// Runs the bake schedule (once, before the first tick).
+    pub fn bake(&mut self) -> Result<(), SimError> {
+        self.bake.run(&mut self.world);
+        self.drain()?;
+        Ok(())
+    }
+
+    /// Runs one tick; returns whether the end condition now holds.
+    pub fn step(&mut self) -> Result<bool, SimError> {
+        self.world.resource_mut::<SimClock>().tick = self.ticks;
+        self.tick.run(&mut self.world);
+        self.ticks += 1;
+        self.drain()?;
+        Ok(self.world.resource::<RunState>().finished)
     }
 
     fn drain(&mut self) -> Result<(), ReplayError> {
@@ -263,6 +291,11 @@ impl Simulation {
             planner_metrics: self.world.resource::<PlannerMetrics>().sorted(),
         }
     }
+}
+
+/// The record phase when not recording.
+fn discard_events(mut log: ResMut<EventLog>) {
+    log.drain_sorted();
 }
 
 /// The registered name of a UAV's planner, for reports.

@@ -237,7 +237,11 @@ pub fn golden_summary(name: &str, bytes: &[u8], r: &Replay) -> String {
     let _ = writeln!(s, "sha256   {}", sha256_hex(bytes));
     let _ = writeln!(s, "records  {}", r.records_digest());
     let _ = writeln!(s, "outcome  {}", r.outcome().unwrap_or("missing"));
-    let _ = writeln!(s, "{:<18} {:>8} {:>12} {:>12}  payload sha256 (first 16)", "channel", "messages", "first_s", "last_s");
+    let _ = writeln!(
+        s,
+        "{:<18} {:>8} {:>12} {:>12}  payload sha256 (first 16)",
+        "channel", "messages", "first_s", "last_s"
+    );
     for topic in r.channels.keys() {
         let msgs: Vec<&ReadMessage> = r.messages.iter().filter(|m| &m.topic == topic).collect();
         let mut h = Sha256::new();

@@ -207,7 +207,7 @@ fn record_state(mut inp: RecordInputs, ticks_done: u64, t: u64) {
     }
 
     let k = u64::from(inp.options.0.every_k_ticks);
-    let on_rate = ticks_done % k == 0;
+    let on_rate = ticks_done.is_multiple_of(k);
     if on_rate || !recolour.entities.is_empty() {
         let transforms = fleet
             .iter()
@@ -257,7 +257,7 @@ fn record_state(mut inp: RecordInputs, ticks_done: u64, t: u64) {
         return;
     }
     inp.buffer.recorded_ticks += 1;
-    let publish_trails = inp.buffer.recorded_ticks % u64::from(inp.options.0.trail_every) == 0;
+    let publish_trails = inp.buffer.recorded_ticks.is_multiple_of(u64::from(inp.options.0.trail_every));
     let mut trails = SceneUpdate::default();
     for (uav, pose, _, status, _) in &fleet {
         let settled = **status != FlightStatus::Flying;

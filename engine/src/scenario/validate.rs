@@ -95,7 +95,7 @@ pub fn validate<P: PlannerChoice>(s: &Scenario<P>) -> Vec<FieldIssue> {
     is.positive("dt", s.dt);
     if s.dt.is_finite() && s.dt > 0.0 {
         let ns = s.dt * 1e9;
-        if (ns - libm::round(ns)).abs() > 1e-3 || ns < 1.0 || ns > 1e12 {
+        if (ns - libm::round(ns)).abs() > 1e-3 || !(1.0..=1e12).contains(&ns) {
             is.push("dt", format!("expected a whole number of nanoseconds between 1 ns and 1000 s, found {}", s.dt));
         }
     }
@@ -243,23 +243,22 @@ fn validate_uav<P: PlannerChoice>(p: &str, u: &UavSpec<P>, is: &mut Issues) {
     is.positive(&format!("{lp}.accel_max"), l.accel_max);
     is.positive(&format!("{lp}.turn_accel_max"), l.turn_accel_max);
     if l.speed_min.is_finite() && l.speed_max.is_finite() && l.speed_min > l.speed_max {
-        is.push(format!("{lp}"), format!("expected speed_min ≤ speed_max, found {} > {}", l.speed_min, l.speed_max));
+        is.push(lp.clone(), format!("expected speed_min ≤ speed_max, found {} > {}", l.speed_min, l.speed_max));
     }
-    if let Some(b) = l.bank_max {
-        if is.finite(&format!("{lp}.bank_max"), b) && !(b > 0.0 && b < std::f64::consts::FRAC_PI_2) {
-            is.push(format!("{lp}.bank_max"), format!("expected a bank angle in (0, π/2) rad, found {b}"));
-        }
+    if let Some(b) = l.bank_max
+        && is.finite(&format!("{lp}.bank_max"), b)
+        && !(b > 0.0 && b < std::f64::consts::FRAC_PI_2)
+    {
+        is.push(format!("{lp}.bank_max"), format!("expected a bank angle in (0, π/2) rad, found {b}"));
     }
-    if let Some(v0) = u.initial_speed {
-        if is.finite(&format!("{p}.initial_speed"), v0) && !(l.speed_min..=l.speed_max).contains(&v0) {
-            is.push(
-                format!("{p}.initial_speed"),
-                format!(
-                    "expected a speed within [speed_min, speed_max] = [{}, {}], found {v0}",
-                    l.speed_min, l.speed_max
-                ),
-            );
-        }
+    if let Some(v0) = u.initial_speed
+        && is.finite(&format!("{p}.initial_speed"), v0)
+        && !(l.speed_min..=l.speed_max).contains(&v0)
+    {
+        is.push(
+            format!("{p}.initial_speed"),
+            format!("expected a speed within [speed_min, speed_max] = [{}, {}], found {v0}", l.speed_min, l.speed_max),
+        );
     }
     for (k, s) in u.sensors.iter().enumerate() {
         let sp = format!("{p}.sensors[{k}]");

@@ -1,0 +1,20 @@
+//! Runs the benchmark fleet for a while, for profilers: `cargo run --release --example
+//! profile_fleet -- 1000 200` (UAVs, ticks).
+
+use sortie_systems::scenes::benchmark_fleet;
+use sortie_systems::{RunOptions, Simulation};
+
+fn main() {
+    let mut args = std::env::args().skip(1);
+    let uavs: u32 = args.next().and_then(|a| a.parse().ok()).unwrap_or(1000);
+    let ticks: u64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(200);
+    let src = benchmark_fleet(uavs, 100, 1, 100_000);
+    let mut sim = Simulation::new(&src, &RunOptions { seed: None, threads: 1, record: false }).expect("builds");
+    sim.bake().expect("bakes");
+    let t = std::time::Instant::now();
+    for _ in 0..ticks {
+        sim.step().expect("steps");
+    }
+    let s = t.elapsed().as_secs_f64();
+    println!("{uavs} UAVs × {ticks} ticks in {s:.3} s: {:.0} UAV-ticks/s", f64::from(uavs) * ticks as f64 / s);
+}
