@@ -1,0 +1,111 @@
+//! Every golden replay, and a fresh one, must pass the independent MCAP checker
+//! (`../shared/tools/mcap_check.py`, built on the official Python `mcap` package) in strict
+//! mode with Foxglove's published schemas: CRCs, indexes, summary, and every JSON message
+//! valid against its channel's schema.
+//!
+//! The checker's venv is created under `target/mcap-check-venv` on first use, from
+//! `../shared/tools/requirements.txt`, so `cargo test` needs no set-up beyond Python 3.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn shared_tools() -> PathBuf {
+    let p = root().join("../shared/tools");
+    assert!(p.join("mcap_check.py").exists(), "the independent checker is expected at {}", p.display());
+    p
+}
+
+/// The venv's python, created (once per process; tests run on parallel threads) with the
+/// checker's pinned requirements.
+fn checker_python() -> PathBuf {
+    static PYTHON: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    PYTHON.get_or_init(make_venv).clone()
+}
+
+fn make_venv() -> PathBuf {
+    let venv = root().join("target/mcap-check-venv");
+    let python = venv.join("bin/python");
+    let stamp = venv.join(".requirements-installed");
+    if !stamp.exists() {
+        let ok = Command::new("python3").arg("-m").arg("venv").arg(&venv).status().is_ok_and(|s| s.success());
+        assert!(ok, "python3 -m venv {} failed: Python 3 with venv is needed for this test", venv.display());
+        let ok = Command::new(&python)
+            .args(["-m", "pip", "install", "-q", "-r"])
+            .arg(shared_tools().join("requirements.txt"))
+            .status()
+            .is_ok_and(|s| s.success());
+        assert!(ok, "pip install of the checker's requirements failed");
+        std::fs::write(&stamp, "").unwrap();
+    }
+    python
+}
+
+fn check(file: &Path) {
+    let out = Command::new(checker_python())
+        .arg(shared_tools().join("mcap_check.py"))
+        .args(["--quiet", "--strict", "--foxglove-schemas"])
+        .arg(root().join("../shared/foxglove-schemas"))
+        .arg(file)
+        .output()
+        .expect("checker runs");
+    assert!(
+        out.status.success(),
+        "mcap_check.py rejected {}:\n{}{}",
+        file.display(),
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn golden_and_fresh_replays_pass_the_independent_checker() {
+    let mut goldens: Vec<PathBuf> = std::fs::read_dir(root().join("replays"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "mcap"))
+        .collect();
+    goldens.sort();
+    assert!(!goldens.is_empty(), "replays/ holds no golden replay");
+    for g in &goldens {
+        check(g);
+    }
+
+    // A fresh replay with every recording rate path exercised (k = 3, trails every 2).
+    let dir = std::env::temp_dir().join(format!("sortie-indep-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(root().join("scenarios/demo.ron"))
+        .unwrap()
+        .replace("end: (max_ticks: 1500),", "end: (max_ticks: 1500),\n    recording: (every_k_ticks: 3, trail_every: 2),");
+    let scenario = dir.join("demo_k3.ron");
+    std::fs::write(&scenario, text).unwrap();
+    let out = dir.join("demo_k3.mcap");
+    let status =
+        Command::new(env!("CARGO_BIN_EXE_sortie")).arg("run").arg(&scenario).arg("--out").arg(&out).arg("-q").status().unwrap();
+    assert!(status.success());
+    check(&out);
+}
+
+/// A checker that accepted anything would make the test above worthless: a replay with a
+/// flipped byte inside a chunk must be rejected.
+#[test]
+fn the_checker_rejects_a_corrupted_replay() {
+    let bytes = std::fs::read(root().join("replays/crash_wall.mcap")).unwrap();
+    let mut bad = bytes.clone();
+    let i = bad.len() / 3;
+    bad[i] ^= 0x55;
+    let dir = std::env::temp_dir().join(format!("sortie-indep-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("corrupt.mcap");
+    std::fs::write(&file, bad).unwrap();
+    let out = Command::new(checker_python())
+        .arg(shared_tools().join("mcap_check.py"))
+        .args(["--quiet", "--strict"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(!out.status.success(), "a corrupted replay passed the checker");
+}
