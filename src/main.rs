@@ -1,7 +1,7 @@
 //! `sortie`: the command line. Parses arguments, reads files, adds context to errors once,
 //! prints tables. All simulation lives in the library crates.
 
-mod output;
+use sortie::output;
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -57,6 +57,64 @@ enum Command {
         /// A replay written by `sortie run`.
         replay: PathBuf,
     },
+    /// Run an experiment (scenarios × seeds × variants) headless, in parallel, resumably.
+    #[command(long_about = "Run an experiment (scenarios × seeds × variants) headless, in parallel, resumably.\n\n\
+        Each finished run appends one line to OUT/results.jsonl; a killed batch resumed with \
+        --resume ends with exactly the lines an uninterrupted one would have. Results do not \
+        depend on --jobs. --shard K/N runs the runs whose index is K mod N (0 ≤ K < N), for a \
+        Slurm array or a Kubernetes Indexed Job; `sortie report` merges the shard folders.")]
+    Batch(BatchArgs),
+    /// Tabulate one or more batch output folders (merged): mean, std, min, max, success, n.
+    Report {
+        /// Folders written by `sortie batch --out`.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output format.
+        #[arg(long, value_enum, default_value_t = Format::Md)]
+        format: Format,
+        /// Also write SVG figures (one per metric) into this folder [default: <first dir>/plots].
+        #[arg(long, num_args = 0..=1, value_name = "DIR")]
+        plots: Option<Option<PathBuf>>,
+    },
+    /// Draw a replay as SVG: world, obstacles, trails, planned paths, sensor footprints, crashes.
+    Plot {
+        /// A replay written by `sortie run` or `sortie batch --record`.
+        replay: PathBuf,
+        /// SVG file to write.
+        #[arg(long, value_name = "FILE.svg")]
+        out: PathBuf,
+        /// Ticks at which to draw sensor footprints [default: first, middle, last].
+        #[arg(long, value_delimiter = ',', value_name = "TICK,...")]
+        at: Option<Vec<u64>>,
+    },
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum Format {
+    Md,
+    Csv,
+    Json,
+}
+
+#[derive(clap::Args)]
+struct BatchArgs {
+    /// Experiment file (RON).
+    experiment: PathBuf,
+    /// Output folder: results.jsonl, experiment.ron, replays/.
+    #[arg(long)]
+    out: PathBuf,
+    /// Parallel runs [default: number of cores].
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Run only slice K of N (0-based), e.g. --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<sortie::batch::Shard>,
+    /// Continue a batch in OUT: skip runs already in results.jsonl.
+    #[arg(long)]
+    resume: bool,
+    /// Also write every run's replay under OUT/replays/.
+    #[arg(long)]
+    record: bool,
 }
 
 #[derive(clap::Args)]
@@ -115,6 +173,9 @@ fn main() -> ExitCode {
         Some(Command::Check { scenarios }) => check(&scenarios),
         Some(Command::Verify { replay, threads }) => verify(&replay, threads),
         Some(Command::Info { replay }) => info(&replay),
+        Some(Command::Batch(args)) => batch(args),
+        Some(Command::Report { dirs, format, plots }) => report(&dirs, format, plots),
+        Some(Command::Plot { replay, out, at }) => plot(&replay, &out, at.as_deref()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -221,5 +282,70 @@ fn info(path: &Path) -> Result<(), Failure> {
     if r.outcome().is_none() {
         return Err(Failure { code: 1, message: "the replay has no end record: the run did not finish".to_owned() });
     }
+    Ok(())
+}
+
+fn batch(args: BatchArgs) -> Result<(), Failure> {
+    let plan =
+        sortie::experiment::Plan::load(&args.experiment).map_err(|e| Failure { code: 2, message: e.report() })?;
+    let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let opts = sortie::batch::BatchOptions {
+        out: args.out.clone(),
+        jobs,
+        shard: args.shard,
+        resume: args.resume,
+        record: args.record,
+    };
+    let mut progress = output::BatchProgress::new(std::io::stderr().is_terminal());
+    let summary = sortie::batch::run_batch(&plan, &opts, &mut |d, t, f| progress.update(d, t, f))
+        .with_context(|| format!("batch into {}", args.out.display()))?;
+    progress.finish();
+    println!(
+        "{}: {} runs in this slice, {} already done, {} run now in {:.1} s ({} jobs), {} failed; results in {}",
+        plan.experiment.name,
+        summary.total,
+        summary.skipped,
+        summary.ran,
+        summary.wall_s,
+        jobs,
+        summary.failed,
+        args.out.join("results.jsonl").display()
+    );
+    if summary.failed > 0 {
+        return Err(Failure {
+            code: 1,
+            message: format!(
+                "{} run(s) failed; their messages are in results.jsonl (`sortie report` lists them)",
+                summary.failed
+            ),
+        });
+    }
+    Ok(())
+}
+
+fn report(dirs: &[PathBuf], format: Format, plots: Option<Option<PathBuf>>) -> Result<(), Failure> {
+    let r = sortie::report::build(dirs).map_err(|e| Failure { code: 2, message: e.to_string() })?;
+    match format {
+        Format::Md => print!("{}", sortie::report::markdown(&r)),
+        Format::Csv => print!("{}", sortie::report::csv(&r)),
+        Format::Json => println!("{}", serde_json::to_string_pretty(&r).context("report to JSON")?),
+    }
+    if let Some(dir) = plots {
+        let dir = dir.unwrap_or_else(|| dirs[0].join("plots"));
+        for (name, svg) in sortie::plot::plot_report(&r) {
+            let path = dir.join(name);
+            output::write_atomically(&path, svg.as_bytes())
+                .with_context(|| format!("cannot write {}", path.display()))?;
+            eprintln!("wrote {}", path.display());
+        }
+    }
+    Ok(())
+}
+
+fn plot(path: &Path, out: &Path, at: Option<&[u64]>) -> Result<(), Failure> {
+    let (_, replay) = read_replay(path)?;
+    let svg = sortie::plot::plot_replay(&replay, at).with_context(|| format!("cannot plot {}", path.display()))?;
+    output::write_atomically(out, svg.as_bytes()).with_context(|| format!("cannot write {}", out.display()))?;
+    println!("wrote {}", out.display());
     Ok(())
 }

@@ -147,3 +147,45 @@ impl LazyProgress {
         }
     }
 }
+
+/// Batch progress: a bar with runs, failures and ETA on a terminal; a plain line every few
+/// seconds otherwise (logs of cluster jobs).
+pub struct BatchProgress {
+    bar: Option<ProgressBar>,
+    last_line: Instant,
+}
+
+impl BatchProgress {
+    pub fn new(terminal: bool) -> Self {
+        let bar = terminal.then(|| {
+            let b = ProgressBar::new(0);
+            b.set_style(
+                ProgressStyle::with_template("{bar:40} {pos}/{len} runs  {msg}  {per_sec}  eta {eta}")
+                    .unwrap_or_else(|_| ProgressStyle::default_bar()),
+            );
+            b
+        });
+        Self { bar, last_line: Instant::now() }
+    }
+
+    pub fn update(&mut self, done: usize, total: usize, failed: usize) {
+        match &self.bar {
+            Some(b) => {
+                b.set_length(total as u64);
+                b.set_position(done as u64);
+                b.set_message(format!("{failed} failed"));
+            }
+            None if done == total || self.last_line.elapsed() >= Duration::from_secs(5) => {
+                self.last_line = Instant::now();
+                eprintln!("progress: {done}/{total} runs, {failed} failed");
+            }
+            None => {}
+        }
+    }
+
+    pub fn finish(&mut self) {
+        if let Some(b) = self.bar.take() {
+            b.finish_and_clear();
+        }
+    }
+}

@@ -77,14 +77,21 @@ fn golden_and_fresh_replays_pass_the_independent_checker() {
     // A fresh replay with every recording rate path exercised (k = 3, trails every 2).
     let dir = std::env::temp_dir().join(format!("sortie-indep-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let text = std::fs::read_to_string(root().join("scenarios/demo.ron"))
-        .unwrap()
-        .replace("end: (max_ticks: 1500),", "end: (max_ticks: 1500),\n    recording: (every_k_ticks: 3, trail_every: 2),");
+    let text = std::fs::read_to_string(root().join("scenarios/demo.ron")).unwrap().replace(
+        "end: (max_ticks: 1500),",
+        "end: (max_ticks: 1500),\n    recording: (every_k_ticks: 3, trail_every: 2),",
+    );
     let scenario = dir.join("demo_k3.ron");
     std::fs::write(&scenario, text).unwrap();
     let out = dir.join("demo_k3.mcap");
-    let status =
-        Command::new(env!("CARGO_BIN_EXE_sortie")).arg("run").arg(&scenario).arg("--out").arg(&out).arg("-q").status().unwrap();
+    let status = Command::new(env!("CARGO_BIN_EXE_sortie"))
+        .arg("run")
+        .arg(&scenario)
+        .arg("--out")
+        .arg(&out)
+        .arg("-q")
+        .status()
+        .unwrap();
     assert!(status.success());
     check(&out);
 }

@@ -23,6 +23,9 @@ use crate::sensing::{cast_radar, cast_ray_fans, sense_range_discs};
 /// A scenario whose planner choice is sortie's planner enum.
 pub type Source = ScenarioSource<PlannerConfig>;
 
+/// A scenario whose planner choice is sortie's planner enum.
+pub type ScenarioOf = sortie_engine::scenario::Scenario<PlannerConfig>;
+
 /// How to run.
 #[derive(Debug, Clone)]
 pub struct RunOptions {

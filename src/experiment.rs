@@ -1,0 +1,488 @@
+//! Experiments: scenarios × seeds × variants, as RON, expanded into a canonical run list.
+//!
+//! A variant is a set of overrides of scenario fields by path (`uavs[*].planner.Direct.
+//! cruise_speed`). Overrides are applied to the typed scenario serialised as JSON (where
+//! enum variants stay named: `{"Direct": {...}}`), then the result is written back as RON
+//! and parsed and validated like any scenario file. The replay of a batch run therefore
+//! embeds the overridden scenario, and `sortie verify` works on it unchanged.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use sortie_engine::scenario::{ScenarioError, parse_ron};
+use sortie_systems::Source;
+
+/// An experiment file.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Experiment {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    /// Scenario files or globs (`*`, `?`), relative to the experiment file's folder.
+    pub scenarios: Vec<String>,
+    /// Seeds for every (scenario, variant).
+    pub seeds: Seeds,
+    /// Override axes, combined as a grid. None: one variant, `base`.
+    #[serde(default)]
+    pub variants: Vec<Axis>,
+    /// Metrics to tabulate (see `crate::batch::RUN_METRICS`); default: all.
+    #[serde(default)]
+    pub metrics: Vec<String>,
+    /// The paper's reported values, shown beside sortie's.
+    #[serde(default)]
+    pub reference: Vec<Reference>,
+}
+
+/// Which seeds.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum Seeds {
+    /// `List([1, 2, 3])`.
+    List(Vec<u64>),
+    /// `Range(start: 0, count: 10)`: start, start + 1, …
+    Range { start: u64, count: u64 },
+}
+
+impl Seeds {
+    pub fn expand(&self) -> Vec<u64> {
+        match self {
+            Seeds::List(v) => v.clone(),
+            Seeds::Range { start, count } => (0..*count).map(|i| start + i).collect(),
+        }
+    }
+}
+
+/// One override axis: a field path and the values it takes.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Axis {
+    /// `uavs[*].planner.Direct.cruise_speed`; `[*]` matches every element, `[2]` one.
+    pub path: String,
+    /// Short name for labels; default: the path's last field.
+    #[serde(default)]
+    pub name: Option<String>,
+    pub values: Vec<ron::Value>,
+}
+
+impl Axis {
+    pub fn label(&self) -> String {
+        self.name.clone().unwrap_or_else(|| self.path.rsplit('.').next().unwrap_or(&self.path).to_owned())
+    }
+}
+
+/// A paper's number for one cell of a table.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Reference {
+    /// Scenario name (its `name` field).
+    pub scenario: String,
+    /// Variant label as reports print it (`base`, `cruise_speed=20`); default `base`.
+    #[serde(default = "base")]
+    pub variant: String,
+    pub metric: String,
+    pub value: f64,
+    /// Where the number comes from (`paper 000 Table 3`).
+    #[serde(default)]
+    pub source: String,
+}
+
+fn base() -> String {
+    "base".to_owned()
+}
+
+/// One run of the expanded experiment.
+#[derive(Debug, Clone)]
+pub struct RunSpec {
+    /// Position in the canonical run order (scenario, variant, seed); shards split on it.
+    pub index: usize,
+    pub scenario_path: String,
+    pub scenario_name: String,
+    pub variant: String,
+    pub seed: u64,
+    /// The overridden scenario, or why the overrides made it invalid (a failing run).
+    pub source: Result<Source, String>,
+}
+
+impl RunSpec {
+    /// The run's identity in `results.jsonl`.
+    pub fn key(&self) -> RunKey {
+        RunKey { scenario: self.scenario_path.clone(), variant: self.variant.clone(), seed: self.seed }
+    }
+}
+
+/// What identifies a run across resumes and shards.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub struct RunKey {
+    pub scenario: String,
+    pub variant: String,
+    pub seed: u64,
+}
+
+impl fmt::Display for RunKey {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{} [{}] seed {}", self.scenario, self.variant, self.seed)
+    }
+}
+
+/// Why an experiment cannot run.
+#[derive(Debug, thiserror::Error)]
+pub enum ExperimentError {
+    #[error("{0}")]
+    Parse(#[from] ScenarioError),
+    #[error("{origin}: {field}: {message}")]
+    Invalid { origin: String, field: String, message: String },
+    #[error("{origin}: scenario `{pattern}` matches no file (resolved against {dir})")]
+    NoScenario { origin: String, pattern: String, dir: String },
+    #[error("{origin}: variants[{axis}].path `{path}` matches nothing in {scenario}{why}")]
+    PathMatchesNothing { origin: String, axis: usize, path: String, scenario: String, why: String },
+    #[error("{origin}: variants[{axis}].path `{path}`: {message}")]
+    BadPath { origin: String, axis: usize, path: String, message: String },
+}
+
+impl ExperimentError {
+    pub fn report(&self) -> String {
+        match self {
+            ExperimentError::Parse(e) => e.report(),
+            other => other.to_string(),
+        }
+    }
+}
+
+/// A loaded experiment with its expanded run list.
+#[derive(Debug)]
+pub struct Plan {
+    pub experiment: Experiment,
+    pub origin: String,
+    /// The experiment file's text, kept beside the results.
+    pub text: String,
+    pub runs: Vec<RunSpec>,
+}
+
+impl Plan {
+    pub fn load(path: &Path) -> Result<Self, ExperimentError> {
+        let origin = path.display().to_string();
+        let text =
+            std::fs::read_to_string(path).map_err(|source| ScenarioError::Read { path: path.to_owned(), source })?;
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        Self::from_text(&origin, &text, &dir, Some(path))
+    }
+
+    /// `itself`: the experiment file, which a glob such as `*.ron` must not pick up.
+    pub fn from_text(origin: &str, text: &str, dir: &Path, itself: Option<&Path>) -> Result<Self, ExperimentError> {
+        let itself = itself.and_then(|p| p.canonicalize().ok());
+        let experiment: Experiment = parse_ron(origin, text)?;
+        let invalid = |field: &str, message: String| ExperimentError::Invalid {
+            origin: origin.to_owned(),
+            field: field.to_owned(),
+            message,
+        };
+        if experiment.scenarios.is_empty() {
+            return Err(invalid("scenarios", "expected at least one scenario".into()));
+        }
+        let seeds = experiment.seeds.expand();
+        if seeds.is_empty() {
+            return Err(invalid("seeds", "expected at least one seed".into()));
+        }
+        for (i, a) in experiment.variants.iter().enumerate() {
+            if a.values.is_empty() {
+                return Err(invalid(&format!("variants[{i}].values"), "expected at least one value".into()));
+            }
+        }
+        for (i, m) in experiment.metrics.iter().enumerate() {
+            if !crate::batch::is_known_metric(m) {
+                return Err(invalid(
+                    &format!("metrics[{i}]"),
+                    format!(
+                        "unknown metric `{m}`; expected one of {}, or pm.<planner metric>",
+                        crate::batch::RUN_METRICS.join(", ")
+                    ),
+                ));
+            }
+        }
+        // (name relative to the experiment's folder, the file): the relative name keys runs, so
+        // shards started from different working directories agree on them.
+        let mut files: Vec<(String, PathBuf)> = Vec::new();
+        for pattern in &experiment.scenarios {
+            let mut found = glob(dir, pattern);
+            found.retain(|(_, p)| itself.is_none() || p.canonicalize().ok() != itself);
+            if found.is_empty() {
+                return Err(ExperimentError::NoScenario {
+                    origin: origin.to_owned(),
+                    pattern: pattern.clone(),
+                    dir: if dir.as_os_str().is_empty() { ".".into() } else { dir.display().to_string() },
+                });
+            }
+            files.extend(found);
+        }
+        files.dedup();
+
+        let grid = variant_grid(&experiment.variants);
+        let mut runs = Vec::new();
+        for (display, file) in &files {
+            let base = Source::from_file(file)?;
+            for (label, choices) in &grid {
+                let source = apply_overrides(&base, &experiment.variants, choices).map_err(|e| match e {
+                    OverrideError::NoMatch { axis, why } => ExperimentError::PathMatchesNothing {
+                        origin: origin.to_owned(),
+                        axis,
+                        path: experiment.variants[axis].path.clone(),
+                        scenario: display.clone(),
+                        why,
+                    },
+                    OverrideError::BadPath { axis, message } => ExperimentError::BadPath {
+                        origin: origin.to_owned(),
+                        axis,
+                        path: experiment.variants[axis].path.clone(),
+                        message,
+                    },
+                })?;
+                for &seed in &seeds {
+                    runs.push(RunSpec {
+                        index: runs.len(),
+                        scenario_path: display.clone(),
+                        scenario_name: base.scenario.name.clone(),
+                        variant: label.clone(),
+                        seed,
+                        source: source.clone(),
+                    });
+                }
+            }
+        }
+        Ok(Self { experiment, origin: origin.to_owned(), text: text.to_owned(), runs })
+    }
+}
+
+/// Every combination of axis values: (label, value index per axis), in axis order.
+fn variant_grid(axes: &[Axis]) -> Vec<(String, Vec<usize>)> {
+    let mut grid: Vec<Vec<usize>> = vec![Vec::new()];
+    for a in axes {
+        grid = grid.into_iter().flat_map(|g| (0..a.values.len()).map(move |i| [g.clone(), vec![i]].concat())).collect();
+    }
+    grid.into_iter()
+        .map(|choice| {
+            if axes.is_empty() {
+                return ("base".to_owned(), choice);
+            }
+            let label = axes
+                .iter()
+                .zip(&choice)
+                .map(|(a, &i)| format!("{}={}", a.label(), value_label(&a.values[i])))
+                .collect::<Vec<_>>()
+                .join(",");
+            (label, choice)
+        })
+        .collect()
+}
+
+fn value_label(v: &ron::Value) -> String {
+    ron::to_string(v).unwrap_or_else(|_| "?".into())
+}
+
+enum OverrideError {
+    NoMatch { axis: usize, why: String },
+    BadPath { axis: usize, message: String },
+}
+
+/// Applies one value of every axis. `Ok(Err(msg))`: the overrides apply but make the
+/// scenario invalid, which is a failing run, not a broken experiment.
+fn apply_overrides(base: &Source, axes: &[Axis], choice: &[usize]) -> Result<Result<Source, String>, OverrideError> {
+    if axes.is_empty() {
+        return Ok(Ok(base.clone()));
+    }
+    let mut doc = serde_json::to_value(&base.scenario).expect("scenarios serialise to JSON");
+    for (axis, (a, &i)) in axes.iter().zip(choice).enumerate() {
+        let path = parse_path(&a.path).map_err(|message| OverrideError::BadPath { axis, message })?;
+        let value =
+            serde_json::to_value(&a.values[i]).map_err(|e| OverrideError::BadPath { axis, message: e.to_string() })?;
+        let mut hits = 0;
+        let mut why = String::new();
+        set_path(&mut doc, &path, &value, &mut hits, &mut why);
+        if hits == 0 {
+            return Err(OverrideError::NoMatch { axis, why });
+        }
+    }
+    let scenario: sortie_systems::sim::ScenarioOf = match serde_json::from_value(doc) {
+        Ok(s) => s,
+        Err(e) => return Ok(Err(format!("override gives an ill-typed scenario: {e}"))),
+    };
+    let config = ron::ser::PrettyConfig::default()
+        .extensions(ron::extensions::Extensions::IMPLICIT_SOME | ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES);
+    let text = ron::ser::to_string_pretty(&scenario, config).expect("scenarios serialise to RON");
+    let origin = format!("{} (overridden)", base.origin);
+    Ok(Source::from_text(origin, text).map_err(|e| match e {
+        // One line per failure in results.jsonl: the field paths, not the file header.
+        ScenarioError::Invalid { issues, .. } => issues.iter().map(ToString::to_string).collect::<Vec<_>>().join("; "),
+        other => other.to_string(),
+    }))
+}
+
+#[derive(Debug, Clone, PartialEq)]
+enum Segment {
+    Field(String),
+    Index(usize),
+    All,
+}
+
+fn parse_path(path: &str) -> Result<Vec<Segment>, String> {
+    let mut out = Vec::new();
+    for part in path.split('.') {
+        let (name, mut rest) = match part.find('[') {
+            Some(i) => (&part[..i], &part[i..]),
+            None => (part, ""),
+        };
+        if name.is_empty() {
+            return Err(format!("empty field name in `{part}`"));
+        }
+        out.push(Segment::Field(name.to_owned()));
+        while !rest.is_empty() {
+            let close = rest.find(']').ok_or_else(|| format!("unclosed `[` in `{part}`"))?;
+            let inner = &rest[1..close];
+            out.push(if inner == "*" {
+                Segment::All
+            } else {
+                Segment::Index(inner.parse().map_err(|_| format!("`[{inner}]` is neither an index nor `*`"))?)
+            });
+            rest = &rest[close + 1..];
+            if !rest.is_empty() && !rest.starts_with('[') {
+                return Err(format!("unexpected `{rest}` in `{part}`"));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Sets every match of `path` to `value`, counting hits; `why` collects the first miss.
+fn set_path(
+    doc: &mut serde_json::Value,
+    path: &[Segment],
+    value: &serde_json::Value,
+    hits: &mut usize,
+    why: &mut String,
+) {
+    let Some((head, tail)) = path.split_first() else {
+        *doc = value.clone();
+        *hits += 1;
+        return;
+    };
+    let mut miss = |what: String| {
+        if why.is_empty() {
+            *why = format!(" ({what})");
+        }
+    };
+    match (head, doc) {
+        (Segment::Field(name), serde_json::Value::Object(map)) => match map.get_mut(name) {
+            Some(v) => set_path(v, tail, value, hits, why),
+            None => {
+                let keys: Vec<&str> = map.keys().map(String::as_str).collect();
+                miss(format!("no field `{name}` here; fields: {}", keys.join(", ")));
+            }
+        },
+        (Segment::Index(i), serde_json::Value::Array(items)) => match items.get_mut(*i) {
+            Some(v) => set_path(v, tail, value, hits, why),
+            None => miss(format!("index {i} out of range (length {})", items.len())),
+        },
+        (Segment::All, serde_json::Value::Array(items)) => {
+            for v in items {
+                set_path(v, tail, value, hits, why);
+            }
+        }
+        (seg, serde_json::Value::Null) => miss(format!("`{seg:?}` is under a field that is not set")),
+        (seg, other) => miss(format!("`{seg:?}` does not apply to {}", kind(other))),
+    }
+}
+
+fn kind(v: &serde_json::Value) -> &'static str {
+    match v {
+        serde_json::Value::Null => "an unset value",
+        serde_json::Value::Bool(_) => "a boolean",
+        serde_json::Value::Number(_) => "a number",
+        serde_json::Value::String(_) => "a string",
+        serde_json::Value::Array(_) => "a list",
+        serde_json::Value::Object(_) => "a struct",
+    }
+}
+
+/// Files in `dir` matching `pattern` (`*` and `?` in the last component), sorted, each as
+/// (its name relative to `dir`, its path).
+fn glob(dir: &Path, pattern: &str) -> Vec<(String, PathBuf)> {
+    let full = dir.join(pattern);
+    let name = full.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    if !name.contains(['*', '?']) {
+        return if full.is_file() { vec![(pattern.to_owned(), full)] } else { Vec::new() };
+    }
+    let prefix = &pattern[..pattern.len() - name.len()];
+    let parent =
+        full.parent().map(Path::to_path_buf).filter(|p| !p.as_os_str().is_empty()).unwrap_or(PathBuf::from("."));
+    let entries: Vec<PathBuf> =
+        std::fs::read_dir(&parent).map(|rd| rd.filter_map(|e| e.ok().map(|e| e.path())).collect()).unwrap_or_default();
+    let mut out: Vec<(String, PathBuf)> = entries
+        .into_iter()
+        .filter(|p| p.is_file())
+        .filter_map(|p| {
+            let n = p.file_name()?.to_string_lossy().into_owned();
+            wildcard(&name, &n).then(|| (format!("{prefix}{n}"), p))
+        })
+        .collect();
+    out.sort();
+    out
+}
+
+fn wildcard(pattern: &str, name: &str) -> bool {
+    fn go(p: &[char], n: &[char]) -> bool {
+        match (p.first(), n.first()) {
+            (None, None) => true,
+            (Some('*'), _) => go(&p[1..], n) || (!n.is_empty() && go(p, &n[1..])),
+            (Some('?'), Some(_)) => go(&p[1..], &n[1..]),
+            (Some(a), Some(b)) if a == b => go(&p[1..], &n[1..]),
+            _ => false,
+        }
+    }
+    go(&pattern.chars().collect::<Vec<_>>(), &name.chars().collect::<Vec<_>>())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paths_parse() {
+        assert_eq!(
+            parse_path("uavs[*].planner.Direct.cruise_speed").unwrap(),
+            vec![
+                Segment::Field("uavs".into()),
+                Segment::All,
+                Segment::Field("planner".into()),
+                Segment::Field("Direct".into()),
+                Segment::Field("cruise_speed".into())
+            ]
+        );
+        assert_eq!(parse_path("a[2]").unwrap(), vec![Segment::Field("a".into()), Segment::Index(2)]);
+        assert!(parse_path("a[x]").is_err());
+        assert!(parse_path("a..b").is_err());
+    }
+
+    #[test]
+    fn wildcards_match() {
+        assert!(wildcard("*.ron", "demo.ron"));
+        assert!(wildcard("t?ble*.ron", "table3.ron"));
+        assert!(!wildcard("*.ron", "demo.mcap"));
+    }
+
+    #[test]
+    fn grid_is_the_cartesian_product_in_axis_order() {
+        let axes = vec![
+            Axis { path: "a.x".into(), name: None, values: vec![ron::Value::Bool(true), ron::Value::Bool(false)] },
+            Axis {
+                path: "b".into(),
+                name: Some("n".into()),
+                values: vec![ron::Value::Unit, ron::Value::Unit, ron::Value::Unit],
+            },
+        ];
+        let g = variant_grid(&axes);
+        assert_eq!(g.len(), 6);
+        assert_eq!(g[0].0, "x=true,n=()");
+        assert_eq!(g[5].1, vec![1, 2]);
+    }
+}

@@ -1,0 +1,9 @@
+//! The `sortie` package's library half: experiments and batch runs, reports, figures, and
+//! the CLI's file output. The binary (`main.rs`) is argument parsing on top of it.
+
+pub mod batch;
+pub mod experiment;
+pub mod output;
+pub mod plot;
+pub mod report;
+pub mod svg;

@@ -1,0 +1,297 @@
+//! Figures: `sortie plot` (one replay's world, trails, plans, sensor footprints, crashes) and
+//! `sortie report --plots` (per-metric bars across variants).
+
+use std::collections::BTreeMap;
+
+use glam::DVec2;
+use serde::Deserialize;
+use sortie_engine::components::{beam_azimuth, beam_direction};
+use sortie_engine::geometry::ObstacleShape;
+use sortie_engine::replay::read::Replay;
+use sortie_engine::scenario::{SensorSpec, resolve_obstacles};
+use sortie_systems::Source;
+
+use crate::report::Report;
+use crate::svg::{Style, Svg};
+
+/// What can go wrong reading a replay for plotting.
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    #[error("{0}")]
+    Replay(#[from] sortie_engine::replay::ReplayError),
+    #[error("embedded scenario: {0}")]
+    Scenario(String),
+    #[error("message on {topic} at {log_time} ns is not what sortie writes: {message}")]
+    Message { topic: String, log_time: u64, message: String },
+}
+
+#[derive(Deserialize)]
+struct StateMsg {
+    tick: u64,
+    uavs: Vec<UavStateMsg>,
+}
+
+#[derive(Deserialize)]
+struct UavStateMsg {
+    id: u32,
+    x: f64,
+    y: f64,
+    heading: f64,
+    status: String,
+}
+
+#[derive(Deserialize)]
+struct EventMsg {
+    tick: u64,
+    uav_id: u32,
+    kind: String,
+}
+
+#[derive(Deserialize)]
+struct SceneMsg {
+    entities: Vec<EntityMsg>,
+}
+
+#[derive(Deserialize)]
+struct EntityMsg {
+    id: String,
+    lines: Vec<LineMsg>,
+}
+
+#[derive(Deserialize)]
+struct LineMsg {
+    points: Vec<PointMsg>,
+}
+
+#[derive(Deserialize)]
+struct PointMsg {
+    x: f64,
+    y: f64,
+}
+
+const PALETTE: [&str; 8] = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b", "#e377c2"];
+
+/// Maps world coordinates into the picture (y up in the world, down in SVG).
+struct View {
+    min: DVec2,
+    max: DVec2,
+    scale: f64,
+    left: f64,
+    top: f64,
+}
+
+impl View {
+    fn p(&self, w: DVec2) -> (f64, f64) {
+        (self.left + (w.x - self.min.x) * self.scale, self.top + (self.max.y - w.y) * self.scale)
+    }
+    fn pts(&self, ws: &[DVec2]) -> Vec<(f64, f64)> {
+        ws.iter().map(|w| self.p(*w)).collect()
+    }
+}
+
+fn parse<T: for<'de> Deserialize<'de>>(m: &sortie_engine::replay::read::ReadMessage) -> Result<T, PlotError> {
+    serde_json::from_slice(&m.data).map_err(|e| PlotError::Message {
+        topic: m.topic.clone(),
+        log_time: m.log_time,
+        message: e.to_string(),
+    })
+}
+
+/// Draws a replay. `at_ticks`: where to draw sensor footprints (default: first, middle, last).
+pub fn plot_replay(replay: &Replay, at_ticks: Option<&[u64]>) -> Result<String, PlotError> {
+    let src =
+        Source::from_text("scenario.ron", replay.scenario_text()?).map_err(|e| PlotError::Scenario(e.report()))?;
+    let seed = replay.seed()?;
+    let s = &src.scenario;
+    let obstacles = resolve_obstacles(s, seed).map_err(|e| PlotError::Scenario(e.to_string()))?;
+
+    // Trails and poses by tick.
+    let mut trails: BTreeMap<u32, Vec<DVec2>> = BTreeMap::new();
+    let mut poses: BTreeMap<u64, Vec<(u32, DVec2, f64, String)>> = BTreeMap::new();
+    let mut plans: BTreeMap<u32, Vec<DVec2>> = BTreeMap::new();
+    let mut crashes: Vec<(u64, u32)> = Vec::new();
+    for m in &replay.messages {
+        match m.topic.as_str() {
+            "/sortie/state" => {
+                let st: StateMsg = parse(m)?;
+                let row = poses.entry(st.tick).or_default();
+                for u in st.uavs {
+                    let p = DVec2::new(u.x, u.y);
+                    let trail = trails.entry(u.id).or_default();
+                    if trail.last() != Some(&p) {
+                        trail.push(p);
+                    }
+                    row.push((u.id, p, u.heading, u.status));
+                }
+            }
+            "/plans" => {
+                let scene: SceneMsg = parse(m)?;
+                for e in scene.entities {
+                    if let (Some(id), Some(line)) =
+                        (e.id.strip_prefix("plan/").and_then(|i| i.parse().ok()), e.lines.first())
+                    {
+                        plans.insert(id, line.points.iter().map(|p| DVec2::new(p.x, p.y)).collect());
+                    }
+                }
+            }
+            "/sortie/events" => {
+                let ev: EventMsg = parse(m)?;
+                if ev.kind == "crash" {
+                    crashes.push((ev.tick, ev.uav_id));
+                }
+            }
+            _ => {}
+        }
+    }
+
+    let (wmin, wmax) = (DVec2::new(s.world.min.0, s.world.min.1), DVec2::new(s.world.max.0, s.world.max.1));
+    let (margin, title) = (40.0, 30.0);
+    let scale = 1000.0 / (wmax.x - wmin.x).max(wmax.y - wmin.y);
+    let (plot_w, plot_h) = ((wmax.x - wmin.x) * scale, (wmax.y - wmin.y) * scale);
+    let (width, height) = (plot_w + 2.0 * margin, plot_h + 2.0 * margin + title);
+    let v = View { min: wmin, max: wmax, scale, left: margin, top: margin + title };
+    let mut svg = Svg::new(width, height);
+    svg.text((margin, 30.0), 16.0, "start", "#222", &format!("{} — seed {}", s.name, seed));
+    svg.polygon(
+        &v.pts(&[wmin, DVec2::new(wmax.x, wmin.y), wmax, DVec2::new(wmin.x, wmax.y)]),
+        Style::stroke("#444", 1.5),
+    );
+    // Everything in the world is clipped to its bounds (sensor footprints reach past them).
+    svg.begin_clip("world", v.left, v.top, plot_w, plot_h);
+    for o in &obstacles {
+        match o {
+            ObstacleShape::Circle { center, radius } => {
+                svg.circle(v.p(*center), radius * scale, Style::stroke("#555", 1.0).with_fill("#bbbbc4"));
+            }
+            _ => svg.polygon(&v.pts(&o.outline(4)), Style::stroke("#555", 1.0).with_fill("#bbbbc4")),
+        }
+    }
+
+    let color = |id: u32| {
+        let i = s.uavs.iter().position(|u| u.id == id).unwrap_or(0);
+        PALETTE[i % PALETTE.len()]
+    };
+    // Sensor footprints at chosen ticks.
+    let ticks: Vec<u64> = match at_ticks {
+        Some(t) => t.to_vec(),
+        None => {
+            let last = poses.keys().next_back().copied().unwrap_or(0);
+            vec![0, last / 2, last]
+        }
+    };
+    for t in &ticks {
+        let Some((_, row)) = poses.range(..=*t).next_back() else { continue };
+        for (id, p, heading, _) in row {
+            let Some(spec) = s.uavs.iter().find(|u| u.id == *id) else { continue };
+            for sensor in &spec.sensors {
+                let style = Style::stroke(color(*id), 0.8).with_fill(color(*id)).opacity(0.15);
+                match *sensor {
+                    SensorSpec::RangeDisc { range } => svg.circle(v.p(*p), range * scale, style),
+                    SensorSpec::Radar { range, fov, .. } | SensorSpec::RayFan { range, fov, .. } => {
+                        let mut w = vec![*p];
+                        w.extend((0..=24).map(|i| *p + beam_direction(*heading, beam_azimuth(i, 25, fov)) * range));
+                        svg.polygon(&v.pts(&w), style);
+                    }
+                }
+            }
+        }
+    }
+
+    for (id, plan) in &plans {
+        svg.polyline(&v.pts(plan), Style::stroke(color(*id), 1.2).dashed("6 4").opacity(0.8));
+    }
+    for u in &s.uavs {
+        let goal = DVec2::new(u.goal.x, u.goal.y);
+        svg.circle(v.p(goal), (u.goal_tolerance * scale).max(3.0), Style::stroke(color(u.id), 1.5));
+        svg.circle(v.p(DVec2::new(u.start.x, u.start.y)), 3.5, Style::fill(color(u.id)));
+    }
+    for (id, trail) in &trails {
+        svg.polyline(&v.pts(trail), Style::stroke(color(*id), 2.0));
+    }
+    for (tick, id) in &crashes {
+        let Some((_, row)) = poses.range(..=*tick + 1).next_back() else { continue };
+        if let Some((_, p, ..)) = row.iter().find(|(i, ..)| i == id) {
+            let (x, y) = v.p(*p);
+            let st = Style::stroke("#d00", 2.5);
+            svg.line((x - 7.0, y - 7.0), (x + 7.0, y + 7.0), st);
+            svg.line((x - 7.0, y + 7.0), (x + 7.0, y - 7.0), st);
+        }
+    }
+    svg.end_group();
+    // Legend.
+    let mut lx = margin + 320.0;
+    for u in &s.uavs {
+        svg.line((lx, 25.0), (lx + 18.0, 25.0), Style::stroke(color(u.id), 2.5));
+        svg.text((lx + 22.0, 30.0), 12.0, "start", "#222", &format!("UAV {}", u.id));
+        lx += 75.0;
+    }
+    let ticks_label = ticks.iter().map(u64::to_string).collect::<Vec<_>>().join(", ");
+    svg.text(
+        (width - margin, 30.0),
+        11.0,
+        "end",
+        "#555",
+        &format!("— trail  - - plan  shaded: sensors at ticks {ticks_label}  ✕ crash"),
+    );
+    Ok(svg.finish())
+}
+
+/// One bar chart per metric: a bar per (scenario, variant) at the mean, std as an error
+/// bar, min and max as dots, the paper's value as a diamond.
+pub fn plot_report(report: &Report) -> Vec<(String, String)> {
+    let mut metrics: Vec<&str> = report.rows.iter().map(|r| r.metric.as_str()).collect();
+    metrics.dedup();
+    let mut seen = std::collections::BTreeSet::new();
+    metrics.retain(|m| seen.insert(*m));
+    let mut out = Vec::new();
+    for metric in metrics {
+        let rows: Vec<_> = report.rows.iter().filter(|r| r.metric == metric && r.stats.is_some()).collect();
+        if rows.is_empty() {
+            continue;
+        }
+        let (w, h, left, bottom, top) = (140.0 + 90.0 * rows.len() as f64, 420.0, 80.0, 120.0, 40.0);
+        let hi = rows
+            .iter()
+            .map(|r| r.stats.as_ref().map_or(0.0, |s| s.max.max(s.mean + s.std)).max(r.paper.unwrap_or(0.0)))
+            .fold(0.0, f64::max);
+        let lo = rows.iter().map(|r| r.stats.as_ref().map_or(0.0, |s| s.min)).fold(0.0, f64::min);
+        let span = if hi - lo > 0.0 { hi - lo } else { 1.0 };
+        let y = |v: f64| top + (h - top - bottom) * (1.0 - (v - lo) / span);
+        let mut svg = Svg::new(w, h);
+        svg.text((w / 2.0, 24.0), 15.0, "middle", "#222", &format!("{} — {}", report.experiment, metric));
+        svg.line((left, top), (left, h - bottom), Style::stroke("#333", 1.0));
+        svg.line((left, y(0.0)), (w - 20.0, y(0.0)), Style::stroke("#333", 1.0));
+        for k in 0..=4 {
+            let val = lo + span * f64::from(k) / 4.0;
+            svg.line((left - 4.0, y(val)), (left, y(val)), Style::stroke("#333", 1.0));
+            svg.text((left - 6.0, y(val) + 4.0), 10.0, "end", "#333", &format!("{val:.3}"));
+        }
+        svg.text_rotated((18.0, (top + h - bottom) / 2.0), 12.0, -90.0, metric);
+        for (i, r) in rows.iter().enumerate() {
+            let st = r.stats.as_ref().expect("filtered on stats");
+            let cx = left + 50.0 + 90.0 * i as f64;
+            let color = PALETTE[i % PALETTE.len()];
+            let (y0, ym) = (y(0.0_f64.max(lo)), y(st.mean));
+            svg.rect(cx - 22.0, ym.min(y0), 44.0, (y0 - ym).abs(), Style::fill(color).opacity(0.75));
+            svg.line((cx, y(st.mean - st.std)), (cx, y(st.mean + st.std)), Style::stroke("#111", 1.5));
+            for v in [st.mean - st.std, st.mean + st.std] {
+                svg.line((cx - 8.0, y(v)), (cx + 8.0, y(v)), Style::stroke("#111", 1.5));
+            }
+            svg.circle((cx + 14.0, y(st.min)), 2.5, Style::fill("#111"));
+            svg.circle((cx + 14.0, y(st.max)), 2.5, Style::fill("#111"));
+            if let Some(p) = r.paper {
+                let py = y(p);
+                svg.polygon(
+                    &[(cx, py - 6.0), (cx + 6.0, py), (cx, py + 6.0), (cx - 6.0, py)],
+                    Style::stroke("#000", 1.0).with_fill("#ffd700"),
+                );
+            }
+            svg.text_rotated((cx, h - bottom + 50.0), 10.0, -35.0, &format!("{} [{}]", r.scenario, r.variant));
+            svg.text((cx, h - 8.0), 9.0, "middle", "#555", &format!("n={}", st.n));
+        }
+        svg.text((w - 20.0, top - 10.0), 10.0, "end", "#555", "bar: mean, |: ±std, •: min/max, ◆: paper");
+        let file = metric.replace(['.', '/'], "_");
+        out.push((format!("{file}.svg"), svg.finish()));
+    }
+    out
+}

@@ -1,0 +1,265 @@
+//! `sortie report`: merges result folders (the shards of one experiment, or several runs of
+//! it) and tabulates per (scenario, variant): n, mean, std, min, max, success rate, and the
+//! paper's number beside sortie's where the experiment gives one.
+//!
+//! The table is a pure function of the set of result lines: lines are de-duplicated by run
+//! key and every sum runs in run-key order, so line order, `--jobs` and sharding cannot move
+//! a digit.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use crate::batch::{RUN_METRICS, ResultLine, read_results};
+use crate::experiment::{Experiment, Reference, RunKey};
+
+/// Metrics a report shows when the experiment names none: everything but wall times, which
+/// differ from run to run by nature.
+pub fn default_metrics() -> Vec<String> {
+    RUN_METRICS.iter().filter(|m| !m.ends_with("_wall_s")).map(|m| m.to_string()).collect()
+}
+
+/// Summary statistics of one metric in one group.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Stats {
+    pub n: usize,
+    pub mean: f64,
+    /// Sample standard deviation (n − 1); 0 for a single value.
+    pub std: f64,
+    pub min: f64,
+    pub max: f64,
+}
+
+impl Stats {
+    pub fn of(values: &[f64]) -> Option<Self> {
+        if values.is_empty() {
+            return None;
+        }
+        let n = values.len();
+        let mean = values.iter().sum::<f64>() / n as f64;
+        let var =
+            if n > 1 { values.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (n - 1) as f64 } else { 0.0 };
+        Some(Self {
+            n,
+            mean,
+            std: var.sqrt(),
+            min: values.iter().copied().fold(f64::INFINITY, f64::min),
+            max: values.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        })
+    }
+}
+
+/// One row: a metric of a group.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Row {
+    pub scenario: String,
+    pub variant: String,
+    pub metric: String,
+    pub runs: usize,
+    pub failed: usize,
+    pub success_rate: f64,
+    pub stats: Option<Stats>,
+    pub paper: Option<f64>,
+    pub paper_source: Option<String>,
+    /// sortie's mean / the paper's value.
+    pub ratio: Option<f64>,
+}
+
+/// A merged report.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    pub experiment: String,
+    pub runs: usize,
+    pub failed: usize,
+    pub rows: Vec<Row>,
+    /// Failure messages, by run.
+    pub failures: Vec<(String, String)>,
+    /// Per-run values behind each (scenario, variant, metric), in run-key order (for plots).
+    #[serde(skip)]
+    pub samples: BTreeMap<(String, String, String), Vec<f64>>,
+}
+
+/// Why a report could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    #[error("{0}: no results.jsonl (is this a `sortie batch --out` folder?)")]
+    NoResults(PathBuf),
+    #[error("{0}")]
+    Io(#[from] std::io::Error),
+    #[error("{path}: {message}")]
+    Experiment { path: PathBuf, message: String },
+}
+
+/// Reads and merges `dirs`.
+pub fn build(dirs: &[PathBuf]) -> Result<Report, ReportError> {
+    let mut lines: BTreeMap<RunKey, ResultLine> = BTreeMap::new();
+    let mut experiment: Option<Experiment> = None;
+    for dir in dirs {
+        let results = dir.join("results.jsonl");
+        if !results.exists() {
+            return Err(ReportError::NoResults(dir.clone()));
+        }
+        for line in read_results(&results)? {
+            lines.entry(line.key()).or_insert(line);
+        }
+        if experiment.is_none() {
+            experiment = load_experiment(&dir.join("experiment.ron"))?;
+        }
+    }
+    let metrics =
+        experiment.as_ref().map(|e| e.metrics.clone()).filter(|m| !m.is_empty()).unwrap_or_else(default_metrics);
+    let references: Vec<Reference> = experiment.as_ref().map(|e| e.reference.clone()).unwrap_or_default();
+    let name = experiment
+        .as_ref()
+        .map(|e| e.name.clone())
+        .or_else(|| lines.values().next().map(|l| l.experiment.clone()))
+        .unwrap_or_default();
+
+    // Group in run-key order; BTreeMap keys sort the groups.
+    let mut groups: BTreeMap<(String, String), Vec<&ResultLine>> = BTreeMap::new();
+    for line in lines.values() {
+        groups.entry((line.scenario_name.clone(), line.variant.clone())).or_default().push(line);
+    }
+    let mut rows = Vec::new();
+    let mut samples = BTreeMap::new();
+    for ((scenario, variant), runs) in &groups {
+        let failed = runs.iter().filter(|l| l.status != "ok").count();
+        let successes: f64 = runs.iter().map(|l| l.metrics.get("success").copied().flatten().unwrap_or(0.0)).sum();
+        for metric in &metrics {
+            let values: Vec<f64> = runs.iter().filter_map(|l| l.metrics.get(metric).copied().flatten()).collect();
+            let paper =
+                references.iter().find(|r| &r.scenario == scenario && &r.variant == variant && &r.metric == metric);
+            let stats = Stats::of(&values);
+            rows.push(Row {
+                scenario: scenario.clone(),
+                variant: variant.clone(),
+                metric: metric.clone(),
+                runs: runs.len(),
+                failed,
+                success_rate: successes / runs.len() as f64,
+                ratio: match (&stats, paper) {
+                    (Some(s), Some(p)) if p.value != 0.0 => Some(s.mean / p.value),
+                    _ => None,
+                },
+                stats,
+                paper: paper.map(|p| p.value),
+                paper_source: paper.map(|p| p.source.clone()).filter(|s| !s.is_empty()),
+            });
+            samples.insert((scenario.clone(), variant.clone(), metric.clone()), values);
+        }
+    }
+    let failures = lines
+        .values()
+        .filter(|l| l.status != "ok")
+        .map(|l| (l.key().to_string(), l.error.clone().unwrap_or_else(|| l.status.clone())))
+        .collect::<Vec<_>>();
+    Ok(Report { experiment: name, runs: lines.len(), failed: failures.len(), rows, failures, samples })
+}
+
+fn load_experiment(path: &Path) -> Result<Option<Experiment>, ReportError> {
+    let Ok(text) = std::fs::read_to_string(path) else { return Ok(None) };
+    sortie_engine::scenario::parse_ron::<Experiment>(&path.display().to_string(), &text)
+        .map(Some)
+        .map_err(|e| ReportError::Experiment { path: path.to_owned(), message: e.report() })
+}
+
+fn num(v: f64) -> String {
+    if v == 0.0 || (v.abs() >= 0.01 && v.abs() < 1e6) { format!("{v:.3}") } else { format!("{v:.3e}") }
+}
+
+fn opt(v: Option<f64>) -> String {
+    v.map_or_else(|| "—".into(), num)
+}
+
+/// Markdown tables, one per (scenario, variant) group.
+pub fn markdown(r: &Report) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# {} — {} runs, {} failed\n", r.experiment, r.runs, r.failed);
+    let mut current = None;
+    for row in &r.rows {
+        let group = (&row.scenario, &row.variant);
+        if current != Some(group) {
+            current = Some(group);
+            let _ = writeln!(
+                s,
+                "\n## {} [{}] — {} runs, {} failed, success {:.0} %\n",
+                row.scenario,
+                row.variant,
+                row.runs,
+                row.failed,
+                row.success_rate * 100.0
+            );
+            let _ = writeln!(s, "| metric | n | mean | std | min | max | paper | sortie / paper |");
+            let _ = writeln!(s, "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |");
+        }
+        let st = row.stats.as_ref();
+        let paper = match (&row.paper, &row.paper_source) {
+            (Some(v), Some(src)) => format!("{} ({src})", num(*v)),
+            (Some(v), None) => num(*v),
+            _ => "—".into(),
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} |",
+            row.metric,
+            st.map_or(0, |x| x.n),
+            opt(st.map(|x| x.mean)),
+            opt(st.map(|x| x.std)),
+            opt(st.map(|x| x.min)),
+            opt(st.map(|x| x.max)),
+            paper,
+            opt(row.ratio)
+        );
+    }
+    if !r.failures.is_empty() {
+        let _ = writeln!(s, "\n## Failures\n");
+        for (run, why) in &r.failures {
+            let _ = writeln!(s, "- {run}: {}", why.lines().next().unwrap_or(""));
+        }
+    }
+    s
+}
+
+/// One CSV line per row.
+pub fn csv(r: &Report) -> String {
+    let mut s = String::from("scenario,variant,metric,runs,failed,success_rate,n,mean,std,min,max,paper,ratio\n");
+    let q = |x: &str| if x.contains([',', '"']) { format!("\"{}\"", x.replace('"', "\"\"")) } else { x.to_owned() };
+    let o = |v: Option<f64>| v.map(|v| v.to_string()).unwrap_or_default();
+    for row in &r.rows {
+        let st = row.stats.as_ref();
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            q(&row.scenario),
+            q(&row.variant),
+            q(&row.metric),
+            row.runs,
+            row.failed,
+            row.success_rate,
+            st.map_or(0, |x| x.n),
+            o(st.map(|x| x.mean)),
+            o(st.map(|x| x.std)),
+            o(st.map(|x| x.min)),
+            o(st.map(|x| x.max)),
+            o(row.paper),
+            o(row.ratio)
+        );
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stats_are_the_textbook_ones() {
+        let s = Stats::of(&[2.0, 4.0, 4.0, 4.0, 5.0, 5.0, 7.0, 9.0]).unwrap();
+        assert_eq!((s.n, s.mean, s.min, s.max), (8, 5.0, 2.0, 9.0));
+        assert!((s.std - (32.0f64 / 7.0).sqrt()).abs() < 1e-12);
+        assert_eq!(Stats::of(&[3.0]).unwrap().std, 0.0);
+        assert!(Stats::of(&[]).is_none());
+    }
+}

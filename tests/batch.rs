@@ -1,0 +1,251 @@
+//! `sortie batch` and `sortie report` through the binary: results independent of --jobs,
+//! shards that merge to the unsharded report, a SIGKILLed batch resumed to the same result
+//! set, failures recorded while other runs are kept, recorded replays that verify.
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn sortie(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_sortie")).args(args).output().expect("sortie runs")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sortie-batch-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// The result set without what legitimately differs between two runs of a run (wall times),
+/// as sorted JSON lines.
+fn result_set(dir: &Path) -> BTreeSet<String> {
+    let text = std::fs::read_to_string(dir.join("results.jsonl")).unwrap();
+    assert!(text.ends_with('\n'), "no torn last line");
+    text.lines()
+        .map(|l| {
+            let mut v: serde_json::Value = serde_json::from_str(l).expect("every line is complete JSON");
+            let m = v["metrics"].as_object_mut().unwrap();
+            m.remove("bake_wall_s");
+            m.remove("run_wall_s");
+            v.to_string()
+        })
+        .collect()
+}
+
+fn line_count(dir: &Path) -> usize {
+    std::fs::read_to_string(dir.join("results.jsonl")).map_or(0, |t| t.lines().count())
+}
+
+fn report(dirs: &[&Path]) -> String {
+    let mut args = vec!["report"];
+    args.extend(dirs.iter().map(|d| s(d)));
+    let o = sortie(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8(o.stdout).unwrap()
+}
+
+const SMOKE: &str = "scenarios/experiments/engine_smoke.ron";
+
+#[test]
+fn jobs_do_not_change_results_or_report() {
+    let exp = root().join(SMOKE);
+    let (a, b) = (tmp("jobs1"), tmp("jobs2"));
+    for (dir, jobs) in [(&a, "1"), (&b, "2")] {
+        let o = sortie(&["batch", s(&exp), "--out", s(dir), "--jobs", jobs]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    // 3 scenarios × 10 seeds × 2 variants.
+    assert_eq!(line_count(&a), 60);
+    assert_eq!(result_set(&a), result_set(&b));
+    assert_eq!(report(&[&a]), report(&[&b]));
+}
+
+#[test]
+fn two_shards_merge_to_the_unsharded_report() {
+    let exp = root().join(SMOKE);
+    let (all, s0, s1) = (tmp("all"), tmp("shard0"), tmp("shard1"));
+    let o = sortie(&["batch", s(&exp), "--out", s(&all), "--jobs", "2"]);
+    assert!(o.status.success());
+    // Two separate processes, as two array tasks would be.
+    let mut c0 = Command::new(env!("CARGO_BIN_EXE_sortie"));
+    let mut c1 = Command::new(env!("CARGO_BIN_EXE_sortie"));
+    let p0 = c0.args(["batch", s(&exp), "--out", s(&s0), "--jobs", "1", "--shard", "0/2"]).spawn().unwrap();
+    let p1 = c1.args(["batch", s(&exp), "--out", s(&s1), "--jobs", "1", "--shard", "1/2"]).spawn().unwrap();
+    assert!(p0.wait_with_output().unwrap().status.success());
+    assert!(p1.wait_with_output().unwrap().status.success());
+    let (r0, r1) = (result_set(&s0), result_set(&s1));
+    assert_eq!(r0.len() + r1.len(), 60);
+    assert!(r0.is_disjoint(&r1), "shards overlap");
+    assert_eq!(r0.union(&r1).cloned().collect::<BTreeSet<_>>(), result_set(&all));
+    assert_eq!(report(&[&s0, &s1]), report(&[&all]));
+}
+
+/// A scenario slow enough (a long flight) that a batch of it can be killed mid-way.
+fn slow_experiment(dir: &Path) -> PathBuf {
+    std::fs::write(
+        dir.join("long_flight.ron"),
+        r#"(
+    name: "long_flight",
+    dt: 0.1,
+    end: (max_ticks: 20000),
+    world: (min: (0, 0), max: (30000, 400)),
+    random_obstacles: (count: 6, radius: (10, 30), clearance: 60),
+    uavs: [(id: 1, start: (x: 10, y: 200), goal: (x: 29990, y: 200), sensors: [RangeDisc(range: 80)], planner: Direct(cruise_speed: 20))],
+)"#,
+    )
+    .unwrap();
+    let exp = dir.join("slow.ron");
+    std::fs::write(&exp, r#"(name: "slow", scenarios: ["long_flight.ron"], seeds: Range(start: 0, count: 24))"#)
+        .unwrap();
+    exp
+}
+
+#[test]
+fn a_killed_batch_resumes_to_the_uninterrupted_result_set() {
+    let work = tmp("kill");
+    let exp = slow_experiment(&work);
+    let (killed, whole) = (work.join("killed"), work.join("whole"));
+
+    let mut child = Command::new(env!("CARGO_BIN_EXE_sortie"))
+        .args(["batch", s(&exp), "--out", s(&killed), "--jobs", "1"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(120);
+    while line_count(&killed) < 6 {
+        assert!(Instant::now() < deadline, "batch made no progress");
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the batch finished before it could be killed; make the scenario slower"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let partial = line_count(&killed);
+    assert!(partial < 24, "killed halfway, not at the end ({partial} lines)");
+
+    // Without --resume the folder is refused, not overwritten.
+    let o = sortie(&["batch", s(&exp), "--out", s(&killed)]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--resume"));
+
+    let o = sortie(&["batch", s(&exp), "--out", s(&killed), "--jobs", "2", "--resume"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = sortie(&["batch", s(&exp), "--out", s(&whole), "--jobs", "2"]);
+    assert!(o.status.success());
+    assert_eq!(line_count(&killed), 24, "no duplicated lines");
+    assert_eq!(result_set(&killed), result_set(&whole));
+}
+
+#[test]
+fn a_torn_last_line_is_cut_off_by_resume() {
+    let work = tmp("torn");
+    let exp = slow_experiment(&work);
+    let out = work.join("out");
+    let o = sortie(&["batch", s(&exp), "--out", s(&out), "--jobs", "2"]);
+    assert!(o.status.success());
+    let full = std::fs::read_to_string(out.join("results.jsonl")).unwrap();
+    // Simulate a crash mid-write: drop the last two lines and leave half of one.
+    let lines: Vec<&str> = full.lines().collect();
+    let mut torn = lines[..lines.len() - 2].join("\n");
+    torn.push('\n');
+    torn.push_str(&lines[lines.len() - 2][..40]);
+    std::fs::write(out.join("results.jsonl"), torn).unwrap();
+    // The report ignores the torn line; resume removes it and re-runs both missing runs.
+    assert!(report(&[&out]).contains("22 runs"));
+    let o = sortie(&["batch", s(&exp), "--out", s(&out), "--resume"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(line_count(&out), 24);
+}
+
+#[test]
+fn failing_runs_are_recorded_and_the_batch_goes_on() {
+    let work = tmp("fail");
+    for f in ["demo.ron", "crash_wall.ron"] {
+        std::fs::copy(root().join("scenarios").join(f), work.join(f)).unwrap();
+    }
+    let exp = work.join("exp.ron");
+    std::fs::write(
+        &exp,
+        r#"(name: "badv", scenarios: ["*.ron"], seeds: List([1, 2]), variants: [(path: "uavs[0].radius", values: [1.0, -2.0])])"#,
+    )
+    .unwrap();
+    let out = work.join("out");
+    let o = sortie(&["batch", s(&exp), "--out", s(&out), "--jobs", "2"]);
+    assert_eq!(o.status.code(), Some(1), "a failed run makes the batch exit non-zero");
+    let text = std::fs::read_to_string(out.join("results.jsonl")).unwrap();
+    let lines: Vec<serde_json::Value> = text.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(lines.len(), 8, "every run has its line");
+    let failed: Vec<_> = lines.iter().filter(|l| l["status"] == "failed").collect();
+    assert_eq!(failed.len(), 4);
+    assert!(failed.iter().all(|l| l["error"].as_str().unwrap().contains("uavs[0].radius: expected a number > 0")));
+    assert!(report(&[&out]).contains("## Failures"));
+}
+
+#[test]
+fn bad_experiments_are_refused_with_the_place() {
+    let work = tmp("badexp");
+    std::fs::copy(root().join("scenarios/demo.ron"), work.join("demo.ron")).unwrap();
+    let cases = [
+        (
+            r#"(name: "x", scenarios: ["demo.ron"], seeds: List([1]), variants: [(path: "uavs[*].planner.Nope.x", values: [1])])"#,
+            "variants[0].path `uavs[*].planner.Nope.x` matches nothing in demo.ron",
+        ),
+        (r#"(name: "x", scenarios: ["demo.ron"], seeds: List([1]) )  junk"#, "exp.ron:1:"),
+        (r#"(name: "x", scenarios: ["missing*.ron"], seeds: List([1]))"#, "matches no file"),
+        (r#"(name: "x", scenarios: ["demo.ron"], seeds: List([1]), metrics: ["speed_of_light"])"#, "metrics[0]"),
+        (r#"(name: "x", scenarios: ["demo.ron"], seeds: List([]))"#, "seeds"),
+    ];
+    for (text, expect) in cases {
+        std::fs::write(work.join("exp.ron"), text).unwrap();
+        let out = work.join("out");
+        let o = sortie(&["batch", s(&work.join("exp.ron")), "--out", s(&out)]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{text}\n{err}");
+        assert!(err.contains(expect), "expected {expect:?} in {err}");
+        assert!(!out.join("results.jsonl").exists(), "nothing written for a bad experiment");
+    }
+}
+
+#[test]
+fn recorded_replays_verify_and_plot() {
+    let work = tmp("record");
+    std::fs::copy(root().join("scenarios/demo.ron"), work.join("demo.ron")).unwrap();
+    let exp = work.join("exp.ron");
+    std::fs::write(
+        &exp,
+        r#"(name: "rec", scenarios: ["demo.ron"], seeds: List([3]), variants: [(path: "uavs[0].planner.Direct.cruise_speed", values: [15.0])])"#,
+    )
+    .unwrap();
+    let out = work.join("out");
+    assert!(sortie(&["batch", s(&exp), "--out", s(&out), "--record"]).status.success());
+    let replay = out.join("replays/demo__cruise_speed_15.0__seed3.mcap");
+    let o = sortie(&["verify", s(&replay)]);
+    assert!(
+        o.status.success(),
+        "a batch replay embeds its overridden scenario: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+
+    let svg = work.join("demo.svg");
+    let o = sortie(&["plot", s(&replay), "--out", s(&svg), "--at", "0,200"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.starts_with("<svg"));
+    // 1 circle obstacle, 3 other obstacle polygons, 3 trails, 3 planned paths, sensor footprints.
+    assert!(text.matches("<polyline").count() >= 6, "trails and plans");
+    assert!(text.matches("<polygon").count() >= 4, "bounds and obstacles");
+    assert!(text.contains("demo — seed 3"));
+}
