@@ -264,7 +264,14 @@ pub fn plot_report(report: &Report) -> Vec<(String, String)> {
         for k in 0..=4 {
             let val = lo + span * f64::from(k) / 4.0;
             svg.line((left - 4.0, y(val)), (left, y(val)), Style::stroke("#333", 1.0));
-            svg.text((left - 6.0, y(val) + 4.0), 10.0, "end", "#333", &format!("{val:.3}"));
+            let digits = if span >= 100.0 {
+                0
+            } else if span >= 1.0 {
+                2
+            } else {
+                4
+            };
+            svg.text((left - 6.0, y(val) + 4.0), 10.0, "end", "#333", &format!("{val:.digits$}"));
         }
         svg.text_rotated((18.0, (top + h - bottom) / 2.0), 12.0, -90.0, metric);
         for (i, r) in rows.iter().enumerate() {
