@@ -277,7 +277,10 @@ fn variant_grid(axes: &[Axis]) -> Vec<(String, Vec<usize>)> {
 }
 
 fn value_label(v: &ron::Value) -> String {
-    ron::to_string(v).unwrap_or_else(|_| "?".into())
+    match v {
+        ron::Value::String(s) => s.clone(),
+        other => ron::to_string(other).unwrap_or_else(|_| "?".into()),
+    }
 }
 
 enum OverrideError {

@@ -15,12 +15,24 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// `scenarios/*.ron` and `scenarios/paper*/*.ron` (experiments and bench workloads are not
+/// goldens).
 fn golden_scenarios() -> Vec<PathBuf> {
-    let mut v: Vec<PathBuf> = std::fs::read_dir(root().join("scenarios"))
-        .expect("scenarios/ exists")
-        .map(|e| e.expect("dir entry").path())
-        .filter(|p| p.extension().is_some_and(|e| e == "ron"))
-        .collect();
+    let ron_files = |dir: &Path| -> Vec<PathBuf> {
+        std::fs::read_dir(dir)
+            .expect("scenario folder exists")
+            .map(|e| e.expect("dir entry").path())
+            .filter(|p| p.is_file() && p.extension().is_some_and(|e| e == "ron"))
+            .collect()
+    };
+    let scenarios = root().join("scenarios");
+    let mut v = ron_files(&scenarios);
+    for entry in std::fs::read_dir(&scenarios).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() && path.file_name().is_some_and(|n| n.to_string_lossy().starts_with("paper")) {
+            v.extend(ron_files(&path));
+        }
+    }
     v.sort();
     v
 }
@@ -59,7 +71,7 @@ fn golden_replays_match() {
         let fresh = Replay::parse(&bytes).expect("fresh replay parses");
         let golden_path = replays.join(format!("{name}.mcap"));
         let entry = Entry {
-            scenario: format!("scenarios/{}", scenario.file_name().unwrap().to_string_lossy()),
+            scenario: scenario.strip_prefix(root()).unwrap_or(&scenario).display().to_string(),
             bytes: bytes.len(),
             sha256: sha256_hex(&bytes),
             records_sha256: fresh.records_digest(),

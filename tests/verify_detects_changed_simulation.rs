@@ -15,7 +15,7 @@ fn verify_names_channel_and_tick_of_a_changed_simulation() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/crash_wall.ron");
     let original = Source::from_file(&path).expect("scenario loads");
     let mut changed = original.clone();
-    let PlannerConfig::Direct(p) = &mut changed.scenario.uavs[0].planner;
+    let PlannerConfig::Direct(p) = &mut changed.scenario.uavs[0].planner else { panic!("crash_wall flies `direct`") };
     p.cruise_speed += 1.0;
     let bytes = simulate(&changed, &RunOptions::default(), &mut |_, _| {}).unwrap().replay.unwrap();
 

@@ -259,3 +259,18 @@ pub fn beam_direction(heading_rad: f64, azimuth_rad: f64) -> DVec2 {
 /// The pose before this tick's integration (for swept collision tests and path length).
 #[derive(Component, Debug, Clone, Copy)]
 pub struct PreviousPose(pub Pose);
+
+/// A pose a planner has placed the UAV at for the end of this tick, bypassing the unicycle:
+/// for planners that fly a baked curve exactly ("takes the pose on the curve", paper 000
+/// §3). The integrate phase applies and clears it; the control phase then passes the
+/// planner's command through unclamped, since the curve already respects the turning radius.
+#[derive(Component, Debug, Clone, Copy, Default)]
+pub struct PoseOverride(pub Option<Pose>);
+
+/// A planner's intermediate paths (e.g. RRT, pruned, smoothed), recorded on their own
+/// channel so they can be shown side by side. `revision` increases on every change.
+#[derive(Component, Debug, Clone, Default)]
+pub struct StagePaths {
+    pub stages: Vec<(String, Vec<DVec2>)>,
+    pub revision: u32,
+}

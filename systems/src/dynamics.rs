@@ -3,7 +3,7 @@
 use bevy_ecs::prelude::*;
 use glam::DVec2;
 use sortie_engine::components::{
-    Control, ControlCommand, Fault, FaultKind, FlightStatus, Limits, Pose, PreviousPose, SimClock, Uav,
+    Control, ControlCommand, Fault, FaultKind, FlightStatus, Limits, Pose, PoseOverride, PreviousPose, SimClock, Uav,
 };
 
 /// Wraps an angle to (−π, π].
@@ -39,10 +39,16 @@ pub fn clamp_command(cmd: ControlCommand, prev: Control, limits: &Limits, dt_s: 
 }
 
 /// Control phase: command → applied control, within the limits.
-pub fn apply_limits(clock: Res<SimClock>, mut q: Query<(&ControlCommand, &Limits, &FlightStatus, &mut Control)>) {
+pub fn apply_limits(
+    clock: Res<SimClock>,
+    mut q: Query<(&ControlCommand, &Limits, &FlightStatus, Option<&PoseOverride>, &mut Control)>,
+) {
     let dt = clock.dt_s();
-    for (cmd, limits, status, mut control) in &mut q {
-        if *status == FlightStatus::Flying {
+    for (cmd, limits, status, pinned, mut control) in &mut q {
+        if *status == FlightStatus::Flying && pinned.is_some_and(|p| p.0.is_some()) {
+            // A curve follower: the pose comes from the curve, the command reports it.
+            *control = Control { speed_mps: cmd.speed_mps, turn_rate_radps: cmd.turn_rate_radps };
+        } else if *status == FlightStatus::Flying {
             *control = clamp_command(*cmd, *control, limits, dt);
         } else {
             *control = Control::default();
@@ -55,15 +61,24 @@ pub fn apply_limits(clock: Res<SimClock>, mut q: Query<(&ControlCommand, &Limits
 pub fn integrate_unicycle(
     clock: Res<SimClock>,
     mut fault: ResMut<Fault>,
-    mut q: Query<(&Uav, &Control, &FlightStatus, &mut Pose, &mut PreviousPose)>,
+    mut q: Query<(&Uav, &Control, &FlightStatus, &mut Pose, &mut PreviousPose, Option<&mut PoseOverride>)>,
 ) {
     let dt = clock.dt_s();
     // The lowest UAV id is reported, whatever order the query yields.
     let mut bad: Option<(u32, &'static str)> = None;
     let mut report = |id: u32, what: &'static str| bad = Some(bad.map_or((id, what), |b| b.min((id, what))));
-    for (uav, control, status, mut pose, mut prev) in &mut q {
+    for (uav, control, status, mut pose, mut prev, pinned) in &mut q {
         prev.0 = *pose;
+        let pinned = pinned.and_then(|mut p| p.0.take());
         if *status != FlightStatus::Flying {
+            continue;
+        }
+        if let Some(next) = pinned {
+            if next.position.is_finite() && next.heading_rad.is_finite() {
+                *pose = Pose { position: next.position, heading_rad: wrap_angle(next.heading_rad) };
+            } else {
+                report(uav.id, "pose");
+            }
             continue;
         }
         if !(control.speed_mps.is_finite() && control.turn_rate_radps.is_finite()) {

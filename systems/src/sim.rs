@@ -133,6 +133,7 @@ impl Simulation {
                 FlightStatus::Flying,
                 FlightMetrics::default(),
                 PlannedPath::default(),
+                StagePaths::default(),
                 PlannerName(u.planner.name()),
             ));
             u.planner.attach(&mut e);

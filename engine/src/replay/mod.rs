@@ -18,7 +18,7 @@ use mcap::{Attachment, Compression, WriteOptions, Writer};
 
 /// Version of sortie's replay layout (channels, schemas, metadata keys). Bump it whenever
 /// a change makes old replays differ from what this build writes.
-pub const REPLAY_FORMAT: u32 = 1;
+pub const REPLAY_FORMAT: u32 = 2;
 
 /// The header's `library` string.
 pub fn library_string() -> String {
@@ -49,6 +49,8 @@ pub enum Topic {
     Trails,
     /// Planned paths, whenever a planner replans.
     Plans,
+    /// A planner's intermediate stages (e.g. RRT, pruned, final), when they change.
+    Stages,
     /// Radar and ray-fan hit points, every recorded tick.
     Detections,
     /// Per-UAV state, every recorded tick.
@@ -60,12 +62,13 @@ pub enum Topic {
 }
 
 impl Topic {
-    pub const ALL: [Topic; 9] = [
+    pub const ALL: [Topic; 10] = [
         Topic::World,
         Topic::Uavs,
         Topic::Transforms,
         Topic::Trails,
         Topic::Plans,
+        Topic::Stages,
         Topic::Detections,
         Topic::State,
         Topic::Events,
@@ -79,6 +82,7 @@ impl Topic {
             Topic::Transforms => "/tf",
             Topic::Trails => "/trails",
             Topic::Plans => "/plans",
+            Topic::Stages => "/plans/stages",
             Topic::Detections => "/detections",
             Topic::State => "/sortie/state",
             Topic::Events => "/sortie/events",
@@ -91,7 +95,7 @@ impl Topic {
         const SCENE: &str = include_str!("schemas/foxglove.SceneUpdate.json");
         const TF: &str = include_str!("schemas/foxglove.FrameTransforms.json");
         match self {
-            Topic::World | Topic::Uavs | Topic::Trails | Topic::Plans | Topic::Detections => {
+            Topic::World | Topic::Uavs | Topic::Trails | Topic::Plans | Topic::Stages | Topic::Detections => {
                 ("foxglove.SceneUpdate", SCENE)
             }
             Topic::Transforms => ("foxglove.FrameTransforms", TF),

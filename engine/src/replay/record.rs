@@ -26,6 +26,7 @@ pub struct ReplayBuffer {
     trail_pending: BTreeMap<u32, Vec<DVec2>>,
     trail_segments: BTreeMap<u32, u32>,
     plan_revisions: BTreeMap<u32, u32>,
+    stage_revisions: BTreeMap<u32, u32>,
     statuses: BTreeMap<u32, FlightStatus>,
     recorded_ticks: u64,
 }
@@ -75,6 +76,12 @@ const TRAIL: Color = Color::rgba(0.2, 0.6, 1.0, 0.8);
 const PLAN: Color = Color::rgba(1.0, 0.75, 0.1, 0.9);
 const SENSOR: Color = Color::rgba(0.6, 1.0, 0.6, 0.35);
 const BEAM: Color = Color::rgba(1.0, 0.4, 0.8, 0.7);
+const STAGES: [Color; 4] = [
+    Color::rgba(0.85, 0.3, 0.3, 0.8),
+    Color::rgba(0.3, 0.7, 0.3, 0.9),
+    Color::rgba(1.0, 0.75, 0.1, 1.0),
+    Color::rgba(0.6, 0.4, 0.9, 0.9),
+];
 const GOAL: Color = Color::rgba(0.2, 0.85, 0.3, 0.8);
 
 /// The frame of a UAV in `/tf` and in its frame-locked entities.
@@ -96,6 +103,7 @@ pub struct RecordInputs<'w, 's> {
     >,
     radars: Query<'w, 's, (&'static Sensor, &'static Radar, &'static RadarScan)>,
     fans: Query<'w, 's, (&'static Sensor, &'static RayFan, &'static RayFanScan)>,
+    stages: Query<'w, 's, (&'static Uav, &'static StagePaths)>,
 }
 
 #[derive(Serialize)]
@@ -251,6 +259,32 @@ fn record_state(mut inp: RecordInputs, ticks_done: u64, t: u64) {
     }
     if !plans.entities.is_empty() {
         inp.buffer.messages.push(OutMessage::json(Topic::Plans, t, &plans));
+    }
+
+    // Planner stages, when they change.
+    let mut staged: Vec<(&Uav, &StagePaths)> = inp.stages.iter().collect();
+    staged.sort_by_key(|(u, _)| u.id);
+    let mut stage_update = SceneUpdate::default();
+    for (uav, st) in staged {
+        if st.stages.is_empty() || inp.buffer.stage_revisions.get(&uav.id) == Some(&st.revision) {
+            continue;
+        }
+        inp.buffer.stage_revisions.insert(uav.id, st.revision);
+        for (k, (name, points)) in st.stages.iter().enumerate() {
+            let mut e = SceneEntity::new(t, WORLD_FRAME, format!("stage/{}/{name}", uav.id));
+            e.lines.push(LinePrimitive::planar(
+                LineType::Strip,
+                points,
+                0.2 + 0.05 * k as f64,
+                1.5,
+                STAGES[k % STAGES.len()],
+            ));
+            e.metadata.push(KeyValuePair { key: "stage".to_owned(), value: name.clone() });
+            stage_update.entities.push(e);
+        }
+    }
+    if !stage_update.entities.is_empty() {
+        inp.buffer.messages.push(OutMessage::json(Topic::Stages, t, &stage_update));
     }
 
     if !on_rate {

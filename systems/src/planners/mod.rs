@@ -4,6 +4,7 @@
 //! lists below: a variant of [`PlannerConfig`], its arm in `attach`, its `register` call.
 
 pub mod direct;
+pub mod pso_dubins;
 
 use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -15,18 +16,22 @@ use sortie_engine::scenario::{Issues, PlannerChoice};
 pub enum PlannerConfig {
     /// Turn toward the goal, fly at cruise speed (engine baseline).
     Direct(#[serde(default)] direct::DirectParams),
+    /// Paper 000 §3: RRT → pruning → Dubins + PSO, baked before tick 0 (and its baselines).
+    PsoDubins(#[serde(default)] pso_dubins::PsoDubinsParams),
 }
 
 impl PlannerChoice for PlannerConfig {
     fn name(&self) -> &'static str {
         match self {
             PlannerConfig::Direct(_) => "direct",
+            PlannerConfig::PsoDubins(_) => "pso_dubins",
         }
     }
 
     fn validate(&self, path: &str, issues: &mut Issues) {
         match self {
             PlannerConfig::Direct(p) => p.validate(&format!("{path}.Direct"), issues),
+            PlannerConfig::PsoDubins(p) => p.validate(&format!("{path}.PsoDubins"), issues),
         }
     }
 }
@@ -38,12 +43,26 @@ impl PlannerConfig {
             PlannerConfig::Direct(p) => {
                 uav.insert(direct::DirectPlanner(p.clone()));
             }
+            PlannerConfig::PsoDubins(p) => {
+                let planner = pso_dubins::PsoDubinsPlanner { params: p.clone(), track: None, travelled: 0.0 };
+                uav.insert((planner, sortie_engine::components::PoseOverride::default()));
+            }
         }
     }
 }
 
+/// Each planner's systems run in a slot of their own; slots are chained in registration
+/// order, so two planners' systems (which write the same component types, on different
+/// UAVs) always run in the same order and the strict schedule has no ambiguity.
+#[derive(bevy_ecs::schedule::SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct PlannerSlot(pub u8);
+
 /// Adds every planner's systems to the schedules (a planner's systems do nothing when no
 /// UAV carries its component).
 pub fn register_all(tick: &mut Schedule, bake: &mut Schedule) {
-    direct::register(tick, bake);
+    direct::register(tick, bake, PlannerSlot(0));
+    pso_dubins::register(tick, bake, PlannerSlot(1));
+    let slots = (PlannerSlot(0), PlannerSlot(1));
+    tick.configure_sets(slots.chain().in_set(sortie_engine::schedule::TickSet::Plan));
+    bake.configure_sets(slots.chain().in_set(sortie_engine::schedule::BakeSet::Plan));
 }

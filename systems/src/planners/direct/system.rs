@@ -26,7 +26,7 @@ pub fn plan_direct(mut q: Query<(&DirectPlanner, &Pose, &Goal, &FlightStatus, &m
     }
 }
 
-pub fn register(tick: &mut Schedule, bake: &mut Schedule) {
-    bake.add_systems(bake_direct.in_set(BakeSet::Plan));
-    tick.add_systems(plan_direct.in_set(TickSet::Plan));
+pub fn register(tick: &mut Schedule, bake: &mut Schedule, slot: crate::planners::PlannerSlot) {
+    bake.add_systems(bake_direct.in_set(BakeSet::Plan).in_set(slot));
+    tick.add_systems(plan_direct.in_set(TickSet::Plan).in_set(slot));
 }

@@ -1,0 +1,284 @@
+//! The bake of paper 000 §3: RRT → greedy pruning → Dubins curves → PSO, and the baselines.
+//! Pure: no bevy; the free space comes in through [`FreeSpace`].
+
+use dubins_paths::PathType;
+use dubins_paths::f64::DubinsPath;
+use glam::DVec2;
+use sortie_engine::rng::RandomStream;
+
+use super::bspline::{REPAIR, control_points, sample_clamped_cubic};
+use super::dubins::{CSC, PoseXY, shortest, word, word_from_turns};
+use super::params::{Method, PsoDubinsParams, WordChoice};
+use super::pso::{PsoSettings, minimize};
+use super::rrt::{FreeSpace, RrtSettings, TreeOutcome, length, prune, rrt, rrt_star};
+use super::track::Track;
+use crate::dynamics::wrap_angle;
+
+/// What the bake needs of the world beyond the free space.
+pub trait Clearance {
+    /// Distance from `p` to the nearest obstacle surface (negative inside).
+    fn clearance(&self, p: DVec2) -> f64;
+    /// Whether `a`→`b` keeps the free-space margin plus `extra` from obstacles and bounds.
+    fn segment_clear(&self, a: DVec2, b: DVec2, extra: f64) -> bool;
+}
+
+/// Everything the bake produced.
+#[derive(Debug, Clone)]
+pub struct Baked {
+    pub rrt: Vec<DVec2>,
+    pub pruned: Vec<DVec2>,
+    /// The path flown.
+    pub track: Track,
+    /// Dense samples of the flown path, for recording.
+    pub flown_preview: Vec<DVec2>,
+    /// PSO's global best per iteration (DubinsPso only).
+    pub convergence: Vec<f64>,
+    pub evaluations: u64,
+}
+
+/// A bake that could not produce a path: data for the replay, not a panic.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BakeFailure {
+    pub stage: &'static str,
+    pub detail: String,
+}
+
+/// Infeasible fitness values start here, above any feasible length (paper 000 §3.4 says the
+/// fitness is L_total "provided the path remains collision-free"; sortie's penalty keeps every
+/// infeasible particle worse than every feasible one: `PENALTY + violations`).
+pub const PENALTY: f64 = 1e12;
+
+/// Arc chords are checked with the margin grown by their sagitta; this angle bounds it.
+const CHORD_ANGLE: f64 = 0.25;
+
+/// The bake. `r_min` is the UAV's minimum turning radius at cruise speed.
+pub fn bake(
+    space: &(impl FreeSpace + Clearance),
+    start: PoseXY,
+    goal: PoseXY,
+    r_min: f64,
+    p: &PsoDubinsParams,
+    rng: &mut RandomStream,
+) -> Result<Baked, BakeFailure> {
+    let settings = RrtSettings {
+        step: p.rrt_step,
+        goal_bias: p.rrt_goal_bias,
+        max_samples: p.rrt_max_samples,
+        goal_tolerance: p.rrt_goal_tolerance,
+    };
+    let tree = match p.method {
+        Method::RrtStar => rrt_star(space, start.p, goal.p, &settings, p.rrt_star_radius, rng),
+        _ => rrt(space, start.p, goal.p, &settings, rng),
+    };
+    let raw = match tree {
+        TreeOutcome::Found { path, .. } => path,
+        TreeOutcome::NoPath { samples, nodes } => {
+            return Err(BakeFailure {
+                stage: "rrt",
+                detail: format!("no path to the goal within {samples} samples ({nodes} tree nodes)"),
+            });
+        }
+    };
+    let pruned = prune(space, &raw);
+    let (track, convergence, evaluations) = match p.method {
+        Method::Rrt => (Track::polyline(raw.clone()), Vec::new(), 0),
+        Method::Pruned => (Track::polyline(pruned.clone()), Vec::new(), 0),
+        Method::BSpline | Method::RrtStar => (bspline_track(space, &pruned, start, goal, r_min)?, Vec::new(), 0),
+        Method::DubinsPso => {
+            let (segments, history, evals) = dubins_pso(space, &pruned, start, goal, r_min, p, rng)?;
+            (Track::Dubins(segments), history, evals)
+        }
+    };
+    let flown_preview = track.sample(5.0).into_iter().map(|q| q.p).collect();
+    Ok(Baked { rrt: raw, pruned, track, flown_preview, convergence, evaluations })
+}
+
+fn bspline_track(
+    space: &impl Clearance,
+    pruned: &[DVec2],
+    start: PoseXY,
+    goal: PoseXY,
+    r_min: f64,
+) -> Result<Track, BakeFailure> {
+    for (multiplicity, spacing) in REPAIR {
+        let handle = r_min.min(spacing);
+        let c = control_points(pruned, start.heading, goal.heading, handle, multiplicity, spacing);
+        let n = ((length(&c) / 2.0).ceil() as usize).max(8);
+        let pts = sample_clamped_cubic(&c, n);
+        if pts.windows(2).all(|w| space.segment_clear(w[0], w[1], 0.0)) {
+            return Ok(Track::polyline(pts));
+        }
+    }
+    Err(BakeFailure {
+        stage: "bspline",
+        detail: "the smoothed curve stays inside the safety margin even with control points 3 m apart".into(),
+    })
+}
+
+/// Decision vector layout (paper 000 §3.4): for each intermediate pose i = 2..N'−1, (r, φ, δ):
+/// position P_i + r(cos φ, sin φ) with r ≤ R_p,i, heading = direction to the next waypoint
+/// plus δ, |δ| ≤ window; then for each curve j, (ξ_s, ξ_g, R): the turn directions (PSO
+/// word choice only) and the radius in [lo·r_min, hi·r_min].
+struct Layout {
+    inner: usize,
+    pso_words: bool,
+}
+
+impl Layout {
+    fn per_curve(&self) -> usize {
+        if self.pso_words { 3 } else { 1 }
+    }
+    fn dims(&self) -> usize {
+        3 * self.inner + self.per_curve() * (self.inner + 1)
+    }
+}
+
+fn heading_to(a: DVec2, b: DVec2) -> f64 {
+    let d = b - a;
+    libm::atan2(d.y, d.x)
+}
+
+/// Builds the curves a particle encodes; `None` marks an infeasible word.
+fn decode(
+    x: &[f64],
+    l: &Layout,
+    pruned: &[DVec2],
+    start: PoseXY,
+    goal: PoseXY,
+    words: &[PathType],
+) -> Vec<Option<DubinsPath>> {
+    let mut poses = vec![start];
+    for i in 0..l.inner {
+        let (r, phi, delta) = (x[3 * i], x[3 * i + 1], x[3 * i + 2]);
+        let base = pruned[i + 1];
+        let p = base + DVec2::new(libm::cos(phi), libm::sin(phi)) * r;
+        let heading = wrap_angle(heading_to(base, pruned[i + 2]) + delta);
+        poses.push(PoseXY { p, heading });
+    }
+    poses.push(goal);
+    let off = 3 * l.inner;
+    (0..=l.inner)
+        .map(|j| {
+            let v = &x[off + l.per_curve() * j..off + l.per_curve() * (j + 1)];
+            if l.pso_words {
+                word(poses[j], poses[j + 1], v[2], word_from_turns(v[0], v[1]))
+            } else {
+                shortest(poses[j], poses[j + 1], v[0], words)
+            }
+        })
+        .collect()
+}
+
+/// Counts the places a curve comes closer than the margin: straights by one swept segment,
+/// arcs by chords with the margin grown by the chord's sagitta.
+fn violations(space: &impl Clearance, path: &DubinsPath) -> u32 {
+    let mut bad = 0;
+    let mut s0 = 0.0;
+    for (i, seg) in path.path_type.to_segment_types().iter().enumerate() {
+        let len = path.segment_length(i);
+        let (n, sagitta) = match seg {
+            dubins_paths::SegmentType::S => (1, 0.0),
+            _ => {
+                let angle = len / path.rho;
+                let n = (angle / CHORD_ANGLE).ceil().max(1.0);
+                (n as usize, path.rho * (1.0 - libm::cos(angle / n / 2.0)))
+            }
+        };
+        let mut a = super::dubins::pose_at(path, s0).p;
+        for k in 1..=n {
+            let b = super::dubins::pose_at(path, s0 + len * k as f64 / n as f64).p;
+            if !space.segment_clear(a, b, sagitta) {
+                bad += 1;
+            }
+            a = b;
+        }
+        s0 += len;
+    }
+    bad
+}
+
+type DubinsOutcome = (Vec<DubinsPath>, Vec<f64>, u64);
+
+fn dubins_pso(
+    space: &(impl FreeSpace + Clearance),
+    pruned: &[DVec2],
+    start: PoseXY,
+    goal: PoseXY,
+    r_min: f64,
+    p: &PsoDubinsParams,
+    rng: &mut RandomStream,
+) -> Result<DubinsOutcome, BakeFailure> {
+    let words: Vec<PathType> = if p.allow_ccc { PathType::ALL.to_vec() } else { CSC.to_vec() };
+    let l = Layout { inner: pruned.len().saturating_sub(2), pso_words: p.word_choice == WordChoice::Pso };
+    let (rlo, rhi) = (p.radius_range.0 * r_min, p.radius_range.1 * r_min);
+    let mut bounds = Vec::with_capacity(l.dims());
+    for _ in 0..l.inner {
+        bounds.extend([
+            (0.0, p.position_radius),
+            (-std::f64::consts::PI, std::f64::consts::PI),
+            (-p.heading_window, p.heading_window),
+        ]);
+    }
+    for _ in 0..=l.inner {
+        if l.pso_words {
+            bounds.extend([(-1.0, 1.0), (-1.0, 1.0)]);
+        }
+        bounds.push((rlo, rhi));
+    }
+    let mut fitness = |x: &[f64]| -> f64 {
+        let curves = decode(x, &l, pruned, start, goal, &words);
+        let mut bad = 0u32;
+        let mut total = 0.0;
+        for c in &curves {
+            match c {
+                None => bad += 1_000,
+                Some(c) => {
+                    total += c.length();
+                    bad += violations(space, c);
+                }
+            }
+        }
+        if bad > 0 { PENALTY + f64::from(bad) } else { total }
+    };
+    // Seed particle: the pruned waypoints unmoved, headings toward the next waypoint,
+    // radius r_min, and (for PSO words) the turn directions of the shortest word.
+    let mut seed = Vec::with_capacity(l.dims());
+    for _ in 0..l.inner {
+        seed.extend([0.0, 0.0, 0.0]);
+    }
+    let seed_poses: Vec<PoseXY> = std::iter::once(start)
+        .chain((0..l.inner).map(|i| PoseXY { p: pruned[i + 1], heading: heading_to(pruned[i + 1], pruned[i + 2]) }))
+        .chain(std::iter::once(goal))
+        .collect();
+    for j in 0..=l.inner {
+        if l.pso_words {
+            let w = shortest(seed_poses[j], seed_poses[j + 1], rlo, &words).map_or(PathType::LSL, |c| c.path_type);
+            let (xs, xg) = match w {
+                PathType::LSL => (1.0, 1.0),
+                PathType::LSR => (1.0, -1.0),
+                PathType::RSL => (-1.0, 1.0),
+                _ => (-1.0, -1.0),
+            };
+            seed.extend([xs, xg]);
+        }
+        seed.push(rlo);
+    }
+    let settings =
+        PsoSettings { particles: p.particles, iterations: p.iterations, inertia: p.inertia, c1: p.c1, c2: p.c2 };
+    let result = minimize(&mut fitness, &bounds, &[seed], &settings, rng);
+    if result.best_fitness >= PENALTY {
+        return Err(BakeFailure {
+            stage: "pso",
+            detail: format!(
+                "no collision-free Dubins path with radius ≥ r_min = {r_min:.1} m after {} evaluations (best has {} violations): the corridor may be too narrow for the turning radius",
+                result.evaluations,
+                result.best_fitness - PENALTY
+            ),
+        });
+    }
+    let curves: Vec<DubinsPath> = decode(&result.best, &l, pruned, start, goal, &words)
+        .into_iter()
+        .map(|c| c.expect("best particle is feasible"))
+        .collect();
+    Ok((curves, result.history, result.evaluations))
+}

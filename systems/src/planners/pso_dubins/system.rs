@@ -1,0 +1,174 @@
+//! The ECS wrapper of `pso_dubins`: bake before tick 0, then fly the baked curve.
+
+use bevy_ecs::prelude::*;
+use glam::DVec2;
+use sortie_engine::components::*;
+use sortie_engine::events::{EventKind, EventLog};
+use sortie_engine::metrics::PlannerMetrics;
+use sortie_engine::rng::RandomStream;
+use sortie_engine::schedule::{BakeSet, TickSet};
+
+use super::PsoDubinsParams;
+use super::core::{Clearance, bake};
+use super::dubins::PoseXY;
+use super::rrt::{FreeSpace, length};
+use super::track::Track;
+use crate::physics::{ObstacleQuery, PhysicsWorld};
+
+/// Marks a UAV flown by `pso_dubins`: its parameters, and once baked, the curve and the arc
+/// length flown so far.
+#[derive(Component, Debug, Clone)]
+pub struct PsoDubinsPlanner {
+    pub params: PsoDubinsParams,
+    pub track: Option<Track>,
+    pub travelled: f64,
+}
+
+/// The free space of the bake: obstacles inflated by d_min + body radius, inside the bounds
+/// shrunk by the body radius. The paper's bake assumes a known map, so it reads the world's
+/// obstacles, not a sensor.
+struct Space<'a> {
+    q: ObstacleQuery<'a>,
+    margin: f64,
+    lo: DVec2,
+    hi: DVec2,
+}
+
+impl Space<'_> {
+    fn inside(&self, p: DVec2) -> bool {
+        p.x >= self.lo.x && p.y >= self.lo.y && p.x <= self.hi.x && p.y <= self.hi.y
+    }
+}
+
+impl FreeSpace for Space<'_> {
+    fn segment_free(&self, a: DVec2, b: DVec2) -> bool {
+        self.segment_clear(a, b, 0.0)
+    }
+    fn bounds(&self) -> (DVec2, DVec2) {
+        (self.lo, self.hi)
+    }
+}
+
+impl Clearance for Space<'_> {
+    fn clearance(&self, p: DVec2) -> f64 {
+        self.q.nearest(p, f64::MAX).map_or(f64::INFINITY, |(_, d, _)| d)
+    }
+    fn segment_clear(&self, a: DVec2, b: DVec2, extra: f64) -> bool {
+        self.inside(a) && self.inside(b) && self.q.segment_clear(a, b, self.margin + extra)
+    }
+}
+
+/// Bake phase: plan every `pso_dubins` UAV's path. A UAV whose bake fails gets a
+/// `plan_status` event and a planner fault, which stops the run with a non-zero exit.
+pub fn bake_pso_dubins(
+    seed: Res<RunSeed>,
+    bounds: Res<WorldBounds>,
+    physics: Res<PhysicsWorld>,
+    mut log: ResMut<EventLog>,
+    mut metrics: ResMut<PlannerMetrics>,
+    mut fault: ResMut<Fault>,
+    mut q: Query<(&Uav, &StartPose, &Goal, &Limits, &mut PsoDubinsPlanner, &mut PlannedPath, &mut StagePaths)>,
+) {
+    let mut fleet: Vec<_> = q.iter_mut().collect();
+    fleet.sort_by_key(|(u, ..)| u.id);
+    for (uav, start, goal, limits, planner, plan, stages) in fleet {
+        let p = planner.params.clone();
+        let speed = p.cruise_speed.clamp(limits.0.speed_min, limits.0.speed_max);
+        let r_min = limits.min_turn_radius_at(speed);
+        let r = uav.radius;
+        let space = Space {
+            q: physics.obstacles(),
+            margin: p.safety_distance + r,
+            lo: bounds.min + DVec2::splat(r),
+            hi: bounds.max - DVec2::splat(r),
+        };
+        let from = PoseXY { p: start.0.position, heading: start.0.heading_rad };
+        let to = PoseXY { p: goal.position, heading: goal.heading_rad };
+        let mut rng = RandomStream::for_uav(seed.0, uav.id, "pso_dubins");
+        match bake(&space, from, to, r_min, &p, &mut rng) {
+            Err(e) => {
+                let status = format!("failed_{}", e.stage);
+                log.push(
+                    0,
+                    uav.id,
+                    EventKind::PlanStatus { planner: "pso_dubins".into(), status, detail: e.detail.clone() },
+                );
+                fault.raise(FaultKind::Planner {
+                    uav_id: uav.id,
+                    planner: "pso_dubins",
+                    message: format!("{}: {}", e.stage, e.detail),
+                });
+            }
+            Ok(b) => {
+                let (kappa, jump) = b.track.shape_figures(1.0);
+                let samples = b.track.sample(2.0);
+                let clearance = samples.iter().map(|s| space.clearance(s.p) - r).fold(f64::INFINITY, f64::min);
+                let (first, last) = (b.track.pose_at(0.0), b.track.pose_at(b.track.length()));
+                let pose_error = |q: PoseXY, want: PoseXY| {
+                    (q.p.distance(want.p), crate::dynamics::wrap_angle(q.heading - want.heading).abs())
+                };
+                let (start_d, start_h) = pose_error(first, from);
+                let (end_d, end_h) = pose_error(last, to);
+                for (name, value) in [
+                    ("rrt_waypoints", b.rrt.len() as f64),
+                    ("rrt_length", length(&b.rrt)),
+                    ("pruned_waypoints", b.pruned.len() as f64),
+                    ("pruned_length", length(&b.pruned)),
+                    ("final_length", b.track.length()),
+                    ("path_min_clearance", clearance),
+                    ("max_curvature", kappa),
+                    ("curvature_limit", 1.0 / r_min),
+                    ("max_heading_jump", jump),
+                    ("pso_evaluations", b.evaluations as f64),
+                    ("start_position_error", start_d),
+                    ("start_heading_error", start_h),
+                    ("end_position_error", end_d),
+                    ("end_heading_error", end_h),
+                ] {
+                    metrics.set(uav.id, name, value);
+                }
+                log.push(
+                    0,
+                    uav.id,
+                    EventKind::PlanStatus {
+                        planner: "pso_dubins".into(),
+                        status: "found".into(),
+                        detail: format!("{:?}: length {:.1} m", p.method, b.track.length()),
+                    },
+                );
+                let (mut planner, mut plan, mut stages) = (planner, plan, stages);
+                plan.replace(b.flown_preview.clone());
+                stages.stages =
+                    vec![("rrt".into(), b.rrt), ("pruned".into(), b.pruned), ("final".into(), b.flown_preview)];
+                stages.revision += 1;
+                planner.track = Some(b.track);
+            }
+        }
+    }
+}
+
+/// Plan phase: advance v·dt along the baked curve and take the pose there, with the turn rate
+/// of the curve at that point (±v/R on arcs, 0 on straights).
+pub fn follow_baked_track(
+    clock: Res<SimClock>,
+    mut q: Query<(&mut PsoDubinsPlanner, &Limits, &FlightStatus, &mut ControlCommand, &mut PoseOverride)>,
+) {
+    let dt = clock.dt_s();
+    for (mut planner, limits, status, mut cmd, mut pinned) in &mut q {
+        if *status != FlightStatus::Flying {
+            continue;
+        }
+        let speed = planner.params.cruise_speed.clamp(limits.0.speed_min, limits.0.speed_max);
+        let Some(track) = planner.track.as_ref() else { continue };
+        let s = (planner.travelled + speed * dt).min(track.length());
+        let q = track.pose_at(s);
+        *cmd = ControlCommand { speed_mps: speed, turn_rate_radps: track.curvature_at(s) * speed };
+        pinned.0 = Some(Pose { position: q.p, heading_rad: q.heading });
+        planner.travelled = s;
+    }
+}
+
+pub fn register(tick: &mut Schedule, bake: &mut Schedule, slot: crate::planners::PlannerSlot) {
+    bake.add_systems(bake_pso_dubins.in_set(BakeSet::Plan).in_set(slot));
+    tick.add_systems(follow_baked_track.in_set(TickSet::Plan).in_set(slot));
+}

@@ -1,0 +1,105 @@
+//! What a UAV flies: a baked curve parametrised by arc length, the same for every method
+//! (Dubins segments exactly; polylines and B-splines as dense polylines).
+
+use dubins_paths::f64::DubinsPath;
+use glam::DVec2;
+
+use super::dubins::{PoseXY, curvature_at, pose_at};
+use crate::dynamics::wrap_angle;
+
+/// A flyable curve.
+#[derive(Debug, Clone)]
+pub enum Track {
+    /// Consecutive Dubins curves (the method of paper 000 §3.3–3.4).
+    Dubins(Vec<DubinsPath>),
+    /// A polyline with cumulative arc length (RRT, pruned, B-spline samples).
+    Polyline { points: Vec<DVec2>, cumulative: Vec<f64> },
+}
+
+impl Track {
+    pub fn polyline(points: Vec<DVec2>) -> Self {
+        let mut cumulative = vec![0.0];
+        for w in points.windows(2) {
+            let last = *cumulative.last().expect("non-empty");
+            cumulative.push(last + w[0].distance(w[1]));
+        }
+        Track::Polyline { points, cumulative }
+    }
+
+    pub fn length(&self) -> f64 {
+        match self {
+            Track::Dubins(segs) => segs.iter().map(DubinsPath::length).sum(),
+            Track::Polyline { cumulative, .. } => *cumulative.last().unwrap_or(&0.0),
+        }
+    }
+
+    /// The pose at arc length `s` (clamped to [0, length]).
+    pub fn pose_at(&self, s: f64) -> PoseXY {
+        let s = s.clamp(0.0, self.length());
+        match self {
+            Track::Dubins(segs) => {
+                let mut rest = s;
+                for (i, seg) in segs.iter().enumerate() {
+                    if rest <= seg.length() || i == segs.len() - 1 {
+                        return pose_at(seg, rest);
+                    }
+                    rest -= seg.length();
+                }
+                PoseXY { p: DVec2::ZERO, heading: 0.0 }
+            }
+            Track::Polyline { points, cumulative } => {
+                let i = cumulative.partition_point(|c| *c < s).clamp(1, points.len() - 1);
+                let (a, b) = (points[i - 1], points[i]);
+                let span = cumulative[i] - cumulative[i - 1];
+                let t = if span > 0.0 { (s - cumulative[i - 1]) / span } else { 0.0 };
+                let d = b - a;
+                PoseXY { p: a.lerp(b, t), heading: libm::atan2(d.y, d.x) }
+            }
+        }
+    }
+
+    /// Signed curvature at `s` (Dubins exactly; polylines 0, their corners are not curves).
+    pub fn curvature_at(&self, s: f64) -> f64 {
+        match self {
+            Track::Dubins(segs) => {
+                let mut rest = s.clamp(0.0, self.length());
+                for (i, seg) in segs.iter().enumerate() {
+                    if rest <= seg.length() || i == segs.len() - 1 {
+                        return curvature_at(seg, rest);
+                    }
+                    rest -= seg.length();
+                }
+                0.0
+            }
+            Track::Polyline { .. } => 0.0,
+        }
+    }
+
+    /// Points every `step` of arc length, ends included.
+    pub fn sample(&self, step: f64) -> Vec<PoseXY> {
+        let n = (self.length() / step).ceil().max(1.0) as usize;
+        (0..=n).map(|i| self.pose_at(self.length() * i as f64 / n as f64)).collect()
+    }
+
+    /// Geometry of the curve from dense samples: (max |curvature| by the three-point
+    /// circumcircle, max heading jump between consecutive samples).
+    pub fn shape_figures(&self, step: f64) -> (f64, f64) {
+        let pts = self.sample(step);
+        let mut kappa: f64 = match self {
+            Track::Dubins(segs) => segs.iter().map(|s| 1.0 / s.rho).fold(0.0, f64::max),
+            Track::Polyline { .. } => 0.0,
+        };
+        if matches!(self, Track::Polyline { .. }) {
+            for w in pts.windows(3) {
+                let (a, b, c) = (w[0].p, w[1].p, w[2].p);
+                let area2 = (b - a).perp_dot(c - a).abs();
+                let den = a.distance(b) * b.distance(c) * c.distance(a);
+                if den > 1e-12 {
+                    kappa = kappa.max(2.0 * area2 / den);
+                }
+            }
+        }
+        let jump = pts.windows(2).map(|w| wrap_angle(w[1].heading - w[0].heading).abs()).fold(0.0, f64::max);
+        (kappa, jump)
+    }
+}
