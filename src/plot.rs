@@ -109,6 +109,7 @@ pub fn plot_replay(replay: &Replay, at_ticks: Option<&[u64]>) -> Result<String, 
     let mut trails: BTreeMap<u32, Vec<DVec2>> = BTreeMap::new();
     let mut poses: BTreeMap<u64, Vec<(u32, DVec2, f64, String)>> = BTreeMap::new();
     let mut plans: BTreeMap<u32, Vec<DVec2>> = BTreeMap::new();
+    let mut stages: BTreeMap<(u32, String), Vec<DVec2>> = BTreeMap::new();
     let mut crashes: Vec<(u64, u32)> = Vec::new();
     for m in &replay.messages {
         match m.topic.as_str() {
@@ -131,6 +132,18 @@ pub fn plot_replay(replay: &Replay, at_ticks: Option<&[u64]>) -> Result<String, 
                         (e.id.strip_prefix("plan/").and_then(|i| i.parse().ok()), e.lines.first())
                     {
                         plans.insert(id, line.points.iter().map(|p| DVec2::new(p.x, p.y)).collect());
+                    }
+                }
+            }
+            "/plans/stages" => {
+                let scene: SceneMsg = parse(m)?;
+                for e in scene.entities {
+                    let mut parts = e.id.splitn(3, '/').skip(1);
+                    if let (Some(Ok(id)), Some(name), Some(line)) =
+                        (parts.next().map(str::parse), parts.next(), e.lines.first())
+                    {
+                        stages
+                            .insert((id, name.to_owned()), line.points.iter().map(|p| DVec2::new(p.x, p.y)).collect());
                     }
                 }
             }
@@ -197,6 +210,15 @@ pub fn plot_replay(replay: &Replay, at_ticks: Option<&[u64]>) -> Result<String, 
         }
     }
 
+    // Planner stages (e.g. RRT and pruned), under the flown path.
+    for ((_, name), pts) in &stages {
+        let style = match name.as_str() {
+            "rrt" => Style::stroke("#c0392b", 1.0).opacity(0.7),
+            "pruned" => Style::stroke("#27ae60", 1.5).dashed("10 5"),
+            _ => continue,
+        };
+        svg.polyline(&v.pts(pts), style);
+    }
     for (id, plan) in &plans {
         svg.polyline(&v.pts(plan), Style::stroke(color(*id), 1.2).dashed("6 4").opacity(0.8));
     }
@@ -226,12 +248,13 @@ pub fn plot_replay(replay: &Replay, at_ticks: Option<&[u64]>) -> Result<String, 
         lx += 75.0;
     }
     let ticks_label = ticks.iter().map(u64::to_string).collect::<Vec<_>>().join(", ");
+    let stage_label = if stages.is_empty() { "" } else { "  red: RRT  green - -: pruned" };
     svg.text(
         (width - margin, 30.0),
         11.0,
         "end",
         "#555",
-        &format!("— trail  - - plan  shaded: sensors at ticks {ticks_label}  ✕ crash"),
+        &format!("— trail  - - plan{stage_label}  shaded: sensors at ticks {ticks_label}  ✕ crash"),
     );
     Ok(svg.finish())
 }

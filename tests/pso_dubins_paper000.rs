@@ -1,0 +1,116 @@
+//! `pso_dubins` against paper 000's claims, through the real pipeline: every seed of the
+//! Table 5 experiment gives a collision-free path with clearance ≥ d_min, curvature within
+//! 1/r_min, continuous heading, and the scenario's end poses; lengths fall stage by stage;
+//! the flown path matches the baked one; impossible scenarios end with a clear error.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use sortie::batch::{BatchOptions, ResultLine, read_results, run_batch};
+use sortie::experiment::Plan;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn run_experiment(name: &str) -> Vec<ResultLine> {
+    let plan = Plan::load(&root().join("scenarios/experiments").join(name)).expect("experiment loads");
+    let out = std::env::temp_dir().join(format!("sortie-p000-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let opts = BatchOptions { out: out.clone(), jobs: 2, shard: None, resume: false, record: false };
+    run_batch(&plan, &opts, &mut |_, _, _| {}).expect("batch runs");
+    read_results(&out.join("results.jsonl")).unwrap()
+}
+
+fn metric(l: &ResultLine, name: &str) -> f64 {
+    l.metrics.get(name).copied().flatten().unwrap_or_else(|| panic!("{} has no {name}", l.key()))
+}
+
+#[test]
+fn table5_dubins_paths_meet_every_constraint_on_every_seed() {
+    let lines = run_experiment("paper000_table5.ron");
+    assert_eq!(lines.len(), 90);
+    let dubins: Vec<&ResultLine> = lines.iter().filter(|l| l.variant.ends_with("method=DubinsPso")).collect();
+    assert_eq!(dubins.len(), 30);
+    for l in dubins {
+        let k = l.key();
+        assert_eq!(l.status, "ok", "{k}: {:?}", l.error);
+        assert_eq!(metric(l, "success"), 1.0, "{k}: arrived without a crash");
+        assert!(
+            metric(l, "pm.path_min_clearance") >= 5.0 - 1e-9,
+            "{k}: clearance {}",
+            metric(l, "pm.path_min_clearance")
+        );
+        assert!(metric(l, "pm.max_curvature") <= metric(l, "pm.curvature_limit") * (1.0 + 1e-9), "{k}: curvature");
+        // Heading continuity: at 1 m spacing a curve of curvature ≤ 1/r_min turns ≤ 0.03 rad.
+        assert!(metric(l, "pm.max_heading_jump") <= metric(l, "pm.curvature_limit") * 1.0 + 1e-6, "{k}: heading jump");
+        for end in ["start", "end"] {
+            assert!(metric(l, &format!("pm.{end}_position_error")) < 1e-6, "{k}: {end} position");
+            assert!(metric(l, &format!("pm.{end}_heading_error")) < 1e-6, "{k}: {end} heading");
+        }
+    }
+    // The baselines fly too (they are compared, not dropped).
+    assert!(lines.iter().all(|l| l.status == "ok"), "every baseline run completes");
+}
+
+#[test]
+fn lengths_fall_stage_by_stage_and_the_flight_matches_the_bake() {
+    for l in run_experiment("paper000_table3.ron") {
+        let k = l.key();
+        assert!(metric(&l, "pm.rrt_length") >= metric(&l, "pm.pruned_length") - 1e-9, "{k}: RRT ≥ pruned");
+        assert!(metric(&l, "pm.rrt_waypoints") >= metric(&l, "pm.pruned_waypoints"), "{k}");
+        // Flown vs baked: the UAV advances 20 m/s × 0.1 s per tick and arrives within 0.5 m.
+        let (flown, baked) = (metric(&l, "path_length"), metric(&l, "pm.final_length"));
+        assert!((baked - flown).abs() <= 2.0 + 0.5, "{k}: flown {flown} vs baked {baked}");
+    }
+}
+
+fn run_scenario(name: &str, text: &str) -> (Option<i32>, String, PathBuf) {
+    let dir = std::env::temp_dir().join(format!("sortie-impossible-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join(format!("{name}.ron"));
+    std::fs::write(&file, text).unwrap();
+    let out = dir.join(format!("{name}.mcap"));
+    let o = Command::new(env!("CARGO_BIN_EXE_sortie")).arg("run").arg(&file).arg("--out").arg(&out).output().unwrap();
+    (o.status.code(), String::from_utf8_lossy(&o.stderr).into_owned(), out)
+}
+
+fn events(replay: &Path) -> Vec<serde_json::Value> {
+    let r = sortie_engine::replay::read::Replay::parse(&std::fs::read(replay).unwrap()).unwrap();
+    assert!(r.outcome().unwrap().starts_with("fault"), "the replay is marked incomplete");
+    r.messages
+        .iter()
+        .filter(|m| m.topic == "/sortie/events")
+        .map(|m| serde_json::from_slice(&m.data).unwrap())
+        .collect()
+}
+
+#[test]
+fn an_enclosed_goal_ends_the_bake_with_an_error_event_and_exit_1() {
+    let (code, err, out) = run_scenario(
+        "enclosed",
+        r#"(name: "enclosed", world: (min: (0, 0), max: (1000, 1000)),
+            obstacles: [Rect(min: (400, 400), max: (600, 420)), Rect(min: (400, 580), max: (600, 600)),
+                        Rect(min: (400, 400), max: (420, 600)), Rect(min: (580, 400), max: (600, 600))],
+            uavs: [(id: 1, start: (x: 50, y: 50), goal: (x: 500, y: 500), planner: PsoDubins(rrt_max_samples: 2000))])"#,
+    );
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("pso_dubins") && err.contains("rrt: no path to the goal within 2000 samples"), "{err}");
+    let ev = events(&out);
+    assert!(ev.iter().any(|e| e["kind"] == "plan_status" && e["status"] == "failed_rrt"), "{ev:?}");
+}
+
+#[test]
+fn a_turning_radius_too_large_for_the_corridor_ends_the_bake_with_an_error() {
+    // Start and goal face opposite ways in a 200 m corridor; at 0.05 rad/s and 20 m/s the
+    // turning radius is 400 m, so no Dubins curve fits inside the bounds.
+    let (code, err, out) = run_scenario(
+        "corridor",
+        r#"(name: "corridor", world: (min: (0, 0), max: (1000, 200)),
+            uavs: [(id: 1, start: (x: 100, y: 100, heading: 0), goal: (x: 900, y: 100, heading: 3.14159),
+                    limits: (turn_rate_max: 0.05), planner: PsoDubins(particles: 20, iterations: 20))])"#,
+    );
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("pso: no collision-free Dubins path with radius ≥ r_min = 400.0 m"), "{err}");
+    assert!(events(&out).iter().any(|e| e["status"] == "failed_pso"));
+}
