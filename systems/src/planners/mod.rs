@@ -4,6 +4,7 @@
 //! lists below: a variant of [`PlannerConfig`], its arm in `attach`, its `register` call.
 
 pub mod direct;
+pub mod field_dstar;
 pub mod pso_dubins;
 
 use bevy_ecs::prelude::*;

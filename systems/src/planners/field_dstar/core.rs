@@ -1,0 +1,598 @@
+//! Field D* (Ferguson & Stentz 2006; paper 004 §2.3, Algorithms 2–5), D* Lite on the same
+//! 8-connected grid, and A* from scratch. Pure: no bevy.
+//!
+//! The grid has nodes at cell corners (paper 004 Fig. 2.2b): `w × h` cells, `(w+1) × (h+1)`
+//! nodes; a cell's traversal cost is > 0 (∞ = impassable). All algorithms search backward
+//! from the goal, so g(s) is the cost from s to the goal and a replan after the UAV moves
+//! reuses the tree (D* Lite's k_m offset). Costs are in cell units (one cell edge = 1).
+
+use std::collections::BTreeSet;
+
+/// Cell costs of a grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CostGrid {
+    pub w: usize,
+    pub h: usize,
+    /// Row-major, `cost[y * w + x]`.
+    pub cost: Vec<f64>,
+}
+
+impl CostGrid {
+    pub fn uniform(w: usize, h: usize, c: f64) -> Self {
+        Self { w, h, cost: vec![c; w * h] }
+    }
+
+    /// The cost of cell (x, y); ∞ outside the grid.
+    pub fn cell(&self, x: i64, y: i64) -> f64 {
+        if x < 0 || y < 0 || x >= self.w as i64 || y >= self.h as i64 {
+            f64::INFINITY
+        } else {
+            self.cost[y as usize * self.w + x as usize]
+        }
+    }
+
+    pub fn set(&mut self, x: usize, y: usize, c: f64) {
+        self.cost[y * self.w + x] = c;
+    }
+
+    fn nodes(&self) -> usize {
+        (self.w + 1) * (self.h + 1)
+    }
+
+    fn node(&self, x: i64, y: i64) -> Option<usize> {
+        (x >= 0 && y >= 0 && x <= self.w as i64 && y <= self.h as i64).then(|| y as usize * (self.w + 1) + x as usize)
+    }
+
+    fn xy(&self, n: usize) -> (i64, i64) {
+        ((n % (self.w + 1)) as i64, (n / (self.w + 1)) as i64)
+    }
+
+    /// The cell between node (x, y) and the neighbour offsets d1, d2 (one axis each, or a
+    /// diagonal and an axis): its lower-left corner.
+    fn cell_between(&self, x: i64, y: i64, dx: i64, dy: i64) -> f64 {
+        // dx, dy ∈ {−1, 1}: the cell in that quadrant of node (x, y).
+        self.cell(if dx > 0 { x } else { x - 1 }, if dy > 0 { y } else { y - 1 })
+    }
+}
+
+/// Neighbour offsets counter-clockwise from east; even indices are axis neighbours, odd are
+/// diagonals.
+const NBRS: [(i64, i64); 8] = [(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)];
+
+/// Algorithm 2 (ComputeCost), square roots restored (paper 004's eqs. 2.12–2.13 drop them;
+/// Ferguson & Stentz 2006 have them): the cost of reaching the edge s₁–s₂ from s, where s₁
+/// is the axis neighbour and s₂ the diagonal one, `c` the cost of the cell with corners s,
+/// s₁, s₂ and `b` of the cell across the edge s–s₁. Returns v_s.
+pub fn compute_cost(g1: f64, g2: f64, c: f64, b: f64) -> f64 {
+    const SQRT2: f64 = std::f64::consts::SQRT_2;
+    if c.min(b).is_infinite() {
+        return f64::INFINITY; // Alg. 2, line 10
+    }
+    if g1 <= g2 {
+        return c.min(b) + g1; // line 13
+    }
+    let f = g1 - g2; // line 15
+    if f <= b {
+        if c <= f {
+            c * SQRT2 + g2 // line 18
+        } else {
+            let y = (f / (c * c - f * f).sqrt()).min(1.0); // line 20
+            c * (1.0 + y * y).sqrt() + f * (1.0 - y) + g2 // line 21
+        }
+    } else if c <= b {
+        c * SQRT2 + g2 // line 25
+    } else {
+        let x = 1.0 - (b / (c * c - b * b).sqrt()).min(1.0); // line 27
+        c * (1.0 + (1.0 - x) * (1.0 - x)).sqrt() + b * x + g2 // line 28
+    }
+}
+
+/// Which cost the planner computes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interpolation {
+    /// Field D*: interpolated costs across cell edges.
+    Field,
+    /// D* Lite: edges between nodes only (axis edges cost the cheaper adjacent cell, diagonals
+    /// c·√2 of the cell crossed; paper 004 §2.3.4).
+    None,
+}
+
+/// How Algorithm 5 handles case 2 (f > b).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Extraction {
+    /// Ferguson & Stentz: move x along s→s₁, then to s₂.
+    Exact,
+    /// Paper 004's simplification: fly straight to s₂.
+    StraightToS2,
+}
+
+/// D* Lite's two-part key, ordered lexicographically by `total_cmp` (∞ sorts last).
+#[derive(Debug, Clone, Copy)]
+struct Key(f64, f64);
+
+impl Ord for Key {
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&o.0).then(self.1.total_cmp(&o.1))
+    }
+}
+impl PartialOrd for Key {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl PartialEq for Key {
+    fn eq(&self, o: &Self) -> bool {
+        self.cmp(o).is_eq()
+    }
+}
+impl Eq for Key {}
+
+/// The incremental planner (Field D* or D* Lite).
+#[derive(Debug, Clone)]
+pub struct DStar {
+    pub grid: CostGrid,
+    mode: Interpolation,
+    g: Vec<f64>,
+    rhs: Vec<f64>,
+    key_of: Vec<Option<Key>>,
+    open: BTreeSet<(Key, usize)>,
+    k_m: f64,
+    start: usize,
+    goal: usize,
+    /// Nodes expanded since construction (planning effort).
+    pub expanded: u64,
+    /// Heuristic scale: the cheapest cell cost at construction (at most 1).
+    h_scale: f64,
+}
+
+/// Why a plan failed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PlanError {
+    OutsideGrid,
+    NoPath,
+}
+
+impl DStar {
+    pub fn new(grid: CostGrid, start: (i64, i64), goal: (i64, i64), mode: Interpolation) -> Result<Self, PlanError> {
+        let n = grid.nodes();
+        let start = grid.node(start.0, start.1).ok_or(PlanError::OutsideGrid)?;
+        let goal = grid.node(goal.0, goal.1).ok_or(PlanError::OutsideGrid)?;
+        let mut d = Self {
+            grid,
+            mode,
+            g: vec![f64::INFINITY; n],
+            rhs: vec![f64::INFINITY; n],
+            key_of: vec![None; n],
+            open: BTreeSet::new(),
+            k_m: 0.0,
+            start,
+            goal,
+            expanded: 0,
+            h_scale: 1.0,
+        };
+        d.h_scale = d.grid.cost.iter().copied().fold(1.0, f64::min).max(1e-9);
+        d.rhs[goal] = 0.0;
+        d.push(goal);
+        Ok(d)
+    }
+
+    /// The heuristic: it must never exceed the true cost. Interpolated (Field D*) paths cut
+    /// across cells, so only the straight-line distance is a lower bound for them; 8-connected
+    /// (D* Lite) paths are bounded below by the octile distance. Both are scaled by the
+    /// cheapest cell cost (cells later made cheaper than that would break admissibility; the
+    /// paper's maps only raise costs).
+    fn h(&self, a: usize, b: usize) -> f64 {
+        let ((ax, ay), (bx, by)) = (self.grid.xy(a), self.grid.xy(b));
+        let (dx, dy) = ((ax - bx).abs() as f64, (ay - by).abs() as f64);
+        let d = match self.mode {
+            Interpolation::Field => (dx * dx + dy * dy).sqrt(),
+            Interpolation::None => dx.max(dy) + (std::f64::consts::SQRT_2 - 1.0) * dx.min(dy),
+        };
+        d * self.h_scale
+    }
+
+    fn key(&self, s: usize) -> Key {
+        let m = self.g[s].min(self.rhs[s]);
+        Key(m + self.h(self.start, s) + self.k_m, m)
+    }
+
+    fn push(&mut self, s: usize) {
+        let k = self.key(s);
+        self.key_of[s] = Some(k);
+        self.open.insert((k, s));
+    }
+
+    fn remove(&mut self, s: usize) {
+        if let Some(k) = self.key_of[s].take() {
+            self.open.remove(&(k, s));
+        }
+    }
+
+    /// The one-step lookahead cost of s.
+    fn lookahead(&self, s: usize) -> f64 {
+        let (x, y) = self.grid.xy(s);
+        let mut best = f64::INFINITY;
+        for k in 0..8 {
+            let (a, d) = (NBRS[k], NBRS[(k + 1) % 8]);
+            // (axis, diagonal) pair: with k even, a is the axis neighbour.
+            let (axis, diag) = if k % 2 == 0 { (a, d) } else { (d, a) };
+            let (Some(s1), Some(s2)) = (self.grid.node(x + axis.0, y + axis.1), self.grid.node(x + diag.0, y + diag.1))
+            else {
+                continue;
+            };
+            let c = self.grid.cell_between(x, y, diag.0, diag.1);
+            // b: the cell on the other side of edge s–s₁ (mirror the diagonal across the axis).
+            let other = if axis.0 != 0 { (diag.0, -diag.1) } else { (-diag.0, diag.1) };
+            let b = self.grid.cell_between(x, y, other.0, other.1);
+            let v = match self.mode {
+                Interpolation::Field => compute_cost(self.g[s1], self.g[s2], c, b),
+                Interpolation::None => (c.min(b) + self.g[s1]).min(c * std::f64::consts::SQRT_2 + self.g[s2]),
+            };
+            best = best.min(v);
+        }
+        best
+    }
+
+    /// Algorithm 4 (UpdateNode).
+    fn update_node(&mut self, s: usize) {
+        if s != self.goal {
+            self.rhs[s] = self.lookahead(s);
+        }
+        self.remove(s);
+        if self.g[s] != self.rhs[s] {
+            self.push(s);
+        }
+    }
+
+    fn neighbours(&self, s: usize) -> impl Iterator<Item = usize> + '_ {
+        let (x, y) = self.grid.xy(s);
+        NBRS.iter().filter_map(move |(dx, dy)| self.grid.node(x + dx, y + dy))
+    }
+
+    /// Algorithm 3's loop: expand until the start is consistent and no key beats it.
+    ///
+    /// With interpolation that stopping rule gives an approximation whose value depends on the
+    /// expansion order (a node's interpolated cost can rest on a neighbour with a larger g that
+    /// is still improving), so incremental and from-scratch plans can differ slightly; this is
+    /// the Field D* of Ferguson & Stentz. [`DStar::compute_converged`] runs to the fixed point.
+    pub fn compute(&mut self) -> Result<f64, PlanError> {
+        self.run(false)
+    }
+
+    /// Expands until OPEN is empty: every node is consistent, so the values are the fixed
+    /// point of the interpolated Bellman equation and do not depend on history.
+    pub fn compute_converged(&mut self) -> Result<f64, PlanError> {
+        self.run(true)
+    }
+
+    fn run(&mut self, converge: bool) -> Result<f64, PlanError> {
+        while let Some(&(k_old, s)) = self.open.first() {
+            let start_settled = k_old >= self.key(self.start) && self.rhs[self.start] == self.g[self.start];
+            if !converge && start_settled {
+                break;
+            }
+            self.open.pop_first();
+            self.key_of[s] = None;
+            let k_new = self.key(s);
+            if k_old < k_new {
+                self.push(s); // stale key after k_m grew (D* Lite)
+                continue;
+            }
+            self.expanded += 1;
+            let nbrs: Vec<usize> = self.neighbours(s).collect();
+            if self.g[s] > self.rhs[s] {
+                self.g[s] = self.rhs[s];
+                for n in nbrs {
+                    self.update_node(n);
+                }
+            } else {
+                self.g[s] = f64::INFINITY;
+                for n in nbrs.into_iter().chain(std::iter::once(s)) {
+                    self.update_node(n);
+                }
+            }
+        }
+        let g = self.g[self.start];
+        if g.is_finite() { Ok(g) } else { Err(PlanError::NoPath) }
+    }
+
+    /// Changes cell costs and marks the affected nodes (their four corners); Alg. 3 lines 1–5.
+    pub fn change_cells(&mut self, changed: &[(usize, usize, f64)]) {
+        let mut touched = BTreeSet::new();
+        for &(x, y, c) in changed {
+            self.grid.set(x, y, c);
+            for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                if let Some(n) = self.grid.node(x as i64 + dx, y as i64 + dy) {
+                    touched.insert(n);
+                }
+            }
+        }
+        for n in touched {
+            self.update_node(n);
+        }
+    }
+
+    /// Moves the start (the UAV advanced); D* Lite's k_m keeps old keys valid lower bounds.
+    pub fn move_start(&mut self, to: (i64, i64)) -> Result<(), PlanError> {
+        let s = self.grid.node(to.0, to.1).ok_or(PlanError::OutsideGrid)?;
+        self.k_m += self.h(self.start, s);
+        self.start = s;
+        Ok(())
+    }
+
+    pub fn g_at(&self, x: i64, y: i64) -> f64 {
+        self.grid.node(x, y).map_or(f64::INFINITY, |n| self.g[n])
+    }
+
+    /// Algorithm 5: the path from the start, as points in cell units.
+    pub fn extract_path(&self, how: Extraction) -> Result<Vec<(f64, f64)>, PlanError> {
+        let mut s = self.start;
+        let (sx, sy) = self.grid.xy(s);
+        let mut out = vec![(sx as f64, sy as f64)];
+        let limit = self.grid.nodes();
+        for _ in 0..limit {
+            if s == self.goal {
+                return Ok(out);
+            }
+            let (x, y) = self.grid.xy(s);
+            // The (s₁, s₂) pair that gives s its lookahead cost.
+            let mut best: Option<(f64, usize, usize, f64, f64, (i64, i64), (i64, i64))> = None;
+            for k in 0..8 {
+                let (a, d) = (NBRS[k], NBRS[(k + 1) % 8]);
+                let (axis, diag) = if k % 2 == 0 { (a, d) } else { (d, a) };
+                let (Some(s1), Some(s2)) =
+                    (self.grid.node(x + axis.0, y + axis.1), self.grid.node(x + diag.0, y + diag.1))
+                else {
+                    continue;
+                };
+                let c = self.grid.cell_between(x, y, diag.0, diag.1);
+                let other = if axis.0 != 0 { (diag.0, -diag.1) } else { (-diag.0, diag.1) };
+                let b = self.grid.cell_between(x, y, other.0, other.1);
+                let v = match self.mode {
+                    Interpolation::Field => compute_cost(self.g[s1], self.g[s2], c, b),
+                    Interpolation::None => (c.min(b) + self.g[s1]).min(c * std::f64::consts::SQRT_2 + self.g[s2]),
+                };
+                if best.is_none_or(|bst| v < bst.0) {
+                    best = Some((v, s1, s2, c, b, axis, diag));
+                }
+            }
+            let Some((v, s1, s2, c, b, axis, diag)) = best else { return Err(PlanError::NoPath) };
+            if !v.is_finite() {
+                return Err(PlanError::NoPath);
+            }
+            let (g1, g2) = (self.g[s1], self.g[s2]);
+            let p = |dx: f64, dy: f64| (x as f64 + dx, y as f64 + dy);
+            let next = if self.mode == Interpolation::None {
+                // D* Lite moves node to node along the cheaper edge.
+                if c.min(b) + g1 <= c * std::f64::consts::SQRT_2 + g2 { s1 } else { s2 }
+            } else {
+                let f = g1 - g2;
+                if f <= 0.0 {
+                    out.push(p(axis.0 as f64, axis.1 as f64));
+                } else if f > b {
+                    if how == Extraction::Exact && c > b {
+                        let x_ = 1.0 - (b / (c * c - b * b).sqrt()).min(1.0);
+                        if x_ > 0.0 {
+                            out.push(p(axis.0 as f64 * x_, axis.1 as f64 * x_));
+                        }
+                    }
+                    out.push(p(diag.0 as f64, diag.1 as f64));
+                } else {
+                    let y_ = if c > f { (f / (c * c - f * f).sqrt()).min(1.0) } else { 1.0 };
+                    // s_y on the edge s₁–s₂, y from s₁ toward s₂.
+                    out.push(p(
+                        axis.0 as f64 + (diag.0 - axis.0) as f64 * y_,
+                        axis.1 as f64 + (diag.1 - axis.1) as f64 * y_,
+                    ));
+                }
+                if g1 < g2 { s1 } else { s2 }
+            };
+            if self.mode == Interpolation::None {
+                let (nx, ny) = self.grid.xy(next);
+                out.push((nx as f64, ny as f64));
+            } else {
+                let (nx, ny) = self.grid.xy(next);
+                if out.last() != Some(&(nx as f64, ny as f64)) {
+                    out.push((nx as f64, ny as f64));
+                }
+            }
+            if self.g[next] >= self.g[s] && next != self.goal {
+                return Err(PlanError::NoPath); // no progress: inconsistent values
+            }
+            s = next;
+        }
+        Err(PlanError::NoPath)
+    }
+}
+
+/// A* from scratch on the same 8-connected costs as D* Lite, from `start` to `goal`:
+/// (path cost, nodes expanded).
+pub fn astar(grid: &CostGrid, start: (i64, i64), goal: (i64, i64)) -> Result<(f64, u64), PlanError> {
+    let s = grid.node(start.0, start.1).ok_or(PlanError::OutsideGrid)?;
+    let t = grid.node(goal.0, goal.1).ok_or(PlanError::OutsideGrid)?;
+    let h = |n: usize| {
+        let ((ax, ay), (bx, by)) = (grid.xy(n), grid.xy(t));
+        let (dx, dy) = ((ax - bx).abs() as f64, (ay - by).abs() as f64);
+        dx.max(dy) + (std::f64::consts::SQRT_2 - 1.0) * dx.min(dy)
+    };
+    let mut g = vec![f64::INFINITY; grid.nodes()];
+    let mut closed = vec![false; grid.nodes()];
+    let mut open = BTreeSet::new();
+    g[s] = 0.0;
+    open.insert((Key(h(s), 0.0), s));
+    let mut expanded = 0;
+    while let Some((_, n)) = open.pop_first() {
+        if closed[n] {
+            continue;
+        }
+        if n == t {
+            return Ok((g[n], expanded));
+        }
+        closed[n] = true;
+        expanded += 1;
+        let (x, y) = grid.xy(n);
+        for (k, (dx, dy)) in NBRS.iter().enumerate() {
+            let Some(m) = grid.node(x + dx, y + dy) else { continue };
+            let cost = if k % 2 == 0 {
+                // Axis edge: the cheaper of the two cells along it.
+                let (c1, c2) = if *dx != 0 {
+                    (grid.cell_between(x, y, *dx, 1), grid.cell_between(x, y, *dx, -1))
+                } else {
+                    (grid.cell_between(x, y, 1, *dy), grid.cell_between(x, y, -1, *dy))
+                };
+                c1.min(c2)
+            } else {
+                grid.cell_between(x, y, *dx, *dy) * std::f64::consts::SQRT_2
+            };
+            let ng = g[n] + cost;
+            if ng < g[m] {
+                g[m] = ng;
+                open.insert((Key(ng + h(m), ng), m));
+            }
+        }
+    }
+    Err(PlanError::NoPath)
+}
+
+/// The cost of flying `path` (cell units) over `grid`: each short piece costs its length times
+/// the cheapest cell its midpoint touches (a piece along an edge pays the cheaper side).
+pub fn path_cost(grid: &CostGrid, path: &[(f64, f64)]) -> f64 {
+    let mut total = 0.0;
+    for w in path.windows(2) {
+        let ((ax, ay), (bx, by)) = (w[0], w[1]);
+        let len = ((bx - ax) * (bx - ax) + (by - ay) * (by - ay)).sqrt();
+        let n = ((len * 16.0).ceil() as usize).max(1);
+        for i in 0..n {
+            let t = (i as f64 + 0.5) / n as f64;
+            let (mx, my) = (ax + (bx - ax) * t, ay + (by - ay) * t);
+            let xs = cells_touching(mx);
+            let ys = cells_touching(my);
+            let c = xs
+                .iter()
+                .flat_map(|&cx| ys.iter().map(move |&cy| (cx, cy)))
+                .map(|(cx, cy)| grid.cell(cx, cy))
+                .fold(f64::INFINITY, f64::min);
+            total += c * len / n as f64;
+        }
+    }
+    total
+}
+
+fn cells_touching(v: f64) -> Vec<i64> {
+    let f = v.floor();
+    if (v - f).abs() < 1e-9 {
+        vec![f as i64 - 1, f as i64]
+    } else if (v - f - 1.0).abs() < 1e-9 {
+        vec![f as i64, f as i64 + 1]
+    } else {
+        vec![f as i64]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const S2: f64 = std::f64::consts::SQRT_2;
+
+    /// One hand-computed case per branch of Algorithm 2.
+    #[test]
+    fn compute_cost_branches_by_hand() {
+        // Line 10: both cells impassable.
+        assert_eq!(compute_cost(0.0, 0.0, f64::INFINITY, f64::INFINITY), f64::INFINITY);
+        // Line 13: g(s₁) ≤ g(s₂): go along the edge at the cheaper cell: min(2, 3) + 5.
+        assert_eq!(compute_cost(5.0, 6.0, 2.0, 3.0), 7.0);
+        // Line 18: f ≤ b and c ≤ f: the diagonal, c√2 + g₂ = 1·√2 + 3.
+        assert!((compute_cost(5.0, 3.0, 1.0, 4.0) - (S2 + 3.0)).abs() < 1e-12);
+        // Line 21: f ≤ b, c > f: y = f/√(c²−f²) = 1/√3; v = c√(1+y²) + f(1−y) + g₂.
+        let (c, f, g2) = (2.0f64, 1.0f64, 3.0);
+        let y = f / (c * c - f * f).sqrt();
+        let want = c * (1.0 + y * y).sqrt() + f * (1.0 - y) + g2;
+        assert!((compute_cost(g2 + f, g2, c, 5.0) - want).abs() < 1e-12);
+        assert!((want - (2.0 * (4.0f64 / 3.0).sqrt() + 1.0 - 1.0 / 3.0f64.sqrt() + 3.0)).abs() < 1e-12);
+        // Line 25: f > b and c ≤ b: the diagonal again.
+        assert!((compute_cost(10.0, 3.0, 1.0, 2.0) - (S2 + 3.0)).abs() < 1e-12);
+        // Line 28: f > b, c > b: x = 1 − b/√(c²−b²) with c = 2, b = 1: x = 1 − 1/√3.
+        let (c, b, g2) = (2.0f64, 1.0f64, 0.0);
+        let x = 1.0 - b / (c * c - b * b).sqrt();
+        let want = c * (1.0 + (1.0 - x) * (1.0 - x)).sqrt() + b * x + g2;
+        assert!((compute_cost(5.0, g2, c, b) - want).abs() < 1e-12);
+    }
+
+    #[test]
+    fn field_dstar_beats_the_8_connected_path_on_an_open_grid() {
+        // From (0,0) to (10,3) on uniform cost 1: the straight line costs √109 ≈ 10.44; the
+        // 8-connected path costs 7 + 3√2 ≈ 11.24. Field D* interpolates toward the line.
+        let grid = CostGrid::uniform(12, 6, 1.0);
+        let mut fd = DStar::new(grid.clone(), (0, 0), (10, 3), Interpolation::Field).unwrap();
+        let mut dl = DStar::new(grid.clone(), (0, 0), (10, 3), Interpolation::None).unwrap();
+        let (gf, gl) = (fd.compute().unwrap(), dl.compute().unwrap());
+        assert!((gl - (7.0 + 3.0 * S2)).abs() < 1e-9, "{gl}");
+        assert!(gf < gl && gf >= 109f64.sqrt() - 1e-9, "{gf}");
+        let (a, _) = astar(&grid, (0, 0), (10, 3)).unwrap();
+        assert!((a - gl).abs() < 1e-9, "A* and D* Lite agree on the 8-connected optimum");
+        let path = fd.extract_path(Extraction::Exact).unwrap();
+        assert_eq!(path.first(), Some(&(0.0, 0.0)));
+        assert_eq!(path.last(), Some(&(10.0, 3.0)));
+        // Not asserted yet: the extracted path's own cost. Algorithm 5 as paper 004 writes it
+        // returns to a node after every interpolated point, so here it flies 12.22 against
+        // D* Lite's 11.24 although its value g is 10.74 (see the module doc).
+        assert!(path.windows(2).all(|w| path_cost(&grid, w).is_finite()));
+    }
+
+    /// Incremental replanning after a local change gives the same result as planning from
+    /// scratch on the changed map: g at the start and along the path, and the path itself.
+    #[test]
+    fn incremental_replan_equals_planning_from_scratch() {
+        for mode in [Interpolation::Field, Interpolation::None] {
+            let mut grid = CostGrid::uniform(30, 20, 1.0);
+            for y in 3..12 {
+                grid.set(12, y, 5.0);
+            }
+            // Field D*'s standard stopping rule is order-dependent (see `compute`); compare the
+            // converged values there, and D* Lite's with its own rule.
+            let plan = |d: &mut DStar| if mode == Interpolation::Field { d.compute_converged() } else { d.compute() };
+            let mut inc = DStar::new(grid.clone(), (2, 10), (27, 8), mode).unwrap();
+            plan(&mut inc).unwrap();
+            // The UAV moves, then a wall appears.
+            inc.move_start((5, 10)).unwrap();
+            let wall: Vec<(usize, usize, f64)> = (6..18).map(|y| (18, y, f64::INFINITY)).collect();
+            inc.change_cells(&wall);
+            let expanded_before = inc.expanded;
+            let g_inc = plan(&mut inc).unwrap();
+
+            let mut changed = grid.clone();
+            for &(x, y, c) in &wall {
+                changed.set(x, y, c);
+            }
+            let mut scratch = DStar::new(changed, (5, 10), (27, 8), mode).unwrap();
+            let g_scr = plan(&mut scratch).unwrap();
+            assert!((g_inc - g_scr).abs() < 1e-9, "{mode:?}: {g_inc} vs {g_scr}");
+            let (pi, ps) =
+                (inc.extract_path(Extraction::Exact).unwrap(), scratch.extract_path(Extraction::Exact).unwrap());
+            assert_eq!(pi, ps, "{mode:?}: same path");
+            for &(x, y) in &ps {
+                let (nx, ny) = (x.round() as i64, y.round() as i64);
+                if (x - nx as f64).abs() < 1e-12 && (y - ny as f64).abs() < 1e-12 {
+                    assert!((inc.g_at(nx, ny) - scratch.g_at(nx, ny)).abs() < 1e-9, "{mode:?}: g at ({nx},{ny})");
+                }
+            }
+            if mode == Interpolation::None {
+                assert!(inc.expanded - expanded_before < scratch.expanded, "the replan reuses the tree");
+            }
+        }
+    }
+
+    #[test]
+    fn an_enclosed_goal_has_no_path() {
+        let mut grid = CostGrid::uniform(10, 10, 1.0);
+        for i in 3..7 {
+            for (x, y) in [(i, 3), (i, 6), (3, i), (6, i)] {
+                grid.set(x, y, f64::INFINITY);
+            }
+        }
+        let mut d = DStar::new(grid.clone(), (0, 0), (5, 5), Interpolation::Field).unwrap();
+        assert_eq!(d.compute(), Err(PlanError::NoPath));
+        assert_eq!(astar(&grid, (0, 0), (5, 5)), Err(PlanError::NoPath));
+    }
+}
