@@ -26,10 +26,16 @@ fn bench(c: &mut Criterion) {
     let wall: Vec<(usize, usize, f64)> = (97..103).map(|y| (100, y, f64::INFINITY)).collect();
     let mut group = c.benchmark_group("field_dstar_200x200");
     group.sample_size(20);
+    // The full plan is made on the changed map, from the UAV's new position: the work a
+    // planner without memory would redo.
+    let mut changed = grid.clone();
+    for &(x, y, c) in &wall {
+        changed.set(x, y, c);
+    }
     for (name, mode) in [("field_dstar", Interpolation::Field), ("dstar_lite", Interpolation::None)] {
         group.bench_function(format!("{name}/full_plan"), |b| {
             b.iter(|| {
-                let mut d = DStar::new(grid.clone(), (5, 100), (195, 100), mode).unwrap();
+                let mut d = DStar::new(changed.clone(), (8, 100), (195, 100), mode).unwrap();
                 d.compute().unwrap()
             })
         });
@@ -47,7 +53,7 @@ fn bench(c: &mut Criterion) {
             )
         });
     }
-    group.bench_function("astar/full_plan", |b| b.iter(|| astar(&grid, (5, 100), (195, 100)).unwrap()));
+    group.bench_function("astar/full_plan", |b| b.iter(|| astar(&changed, (8, 100), (195, 100)).unwrap()));
     group.finish();
 }
 
