@@ -58,6 +58,9 @@ pub struct ResultLine {
     /// The full report (per UAV), for anything the table does not show.
     #[serde(default)]
     pub report: Option<serde_json::Value>,
+    /// Per-iteration series planners reported (e.g. `pso_best_length`), for convergence plots.
+    #[serde(default)]
+    pub curves: Vec<sortie_engine::metrics::PlannerCurve>,
 }
 
 impl ResultLine {
@@ -208,6 +211,7 @@ fn execute(experiment: &str, run: &RunSpec, record_dir: Option<&Path>) -> Result
         error: None,
         metrics: BTreeMap::new(),
         report: None,
+        curves: Vec::new(),
     };
     let src = match &run.source {
         Ok(s) => s,
@@ -228,6 +232,7 @@ fn execute(experiment: &str, run: &RunSpec, record_dir: Option<&Path>) -> Result
         Ok(Ok(result)) => {
             line.metrics = run_metrics(&result.report, result.bake_wall.as_secs_f64(), result.run_wall.as_secs_f64());
             line.report = serde_json::to_value(&result.report).ok();
+            line.curves = result.curves.clone();
             line.status = if result.fault.is_some() { "fault".into() } else { "ok".into() };
             line.error = result.fault.map(|f| f.to_string());
             if let (Some(dir), Some(bytes)) = (record_dir, result.replay) {

@@ -323,5 +323,66 @@ pub fn plot_report(report: &Report) -> Vec<(String, String)> {
         let file = metric.replace(['.', '/'], "_");
         out.push((format!("{file}.svg"), svg.finish()));
     }
+    out.extend(plot_curves(report));
+    out
+}
+
+/// One line chart per reported curve name: the mean curve of each (scenario, variant).
+fn plot_curves(report: &Report) -> Vec<(String, String)> {
+    let mut names: Vec<&str> = report.curves.keys().map(|(n, _, _)| n.as_str()).collect();
+    names.dedup();
+    let mut out = Vec::new();
+    for name in names {
+        let one_scenario = report
+            .curves
+            .keys()
+            .filter(|(n, ..)| n == name)
+            .map(|(_, s, _)| s)
+            .collect::<std::collections::BTreeSet<_>>()
+            .len()
+            == 1;
+        let series: Vec<(String, &Vec<f64>)> = report
+            .curves
+            .iter()
+            .filter(|((n, _, _), v)| n == name && v.iter().any(|x| x.is_finite()))
+            .map(|((_, s, var), v)| (if one_scenario { var.clone() } else { format!("{s} [{var}]") }, v))
+            .collect();
+        if series.is_empty() {
+            continue;
+        }
+        let (w, h, left, right, top, bottom) = (900.0, 460.0, 90.0, 280.0, 40.0, 50.0);
+        let len = series.iter().map(|(_, v)| v.len()).max().unwrap_or(1).max(2);
+        let finite = || series.iter().flat_map(|(_, v)| v.iter()).copied().filter(|x| x.is_finite());
+        let lo = finite().fold(f64::INFINITY, f64::min);
+        let hi = finite().fold(f64::NEG_INFINITY, f64::max);
+        let span = if hi > lo { hi - lo } else { 1.0 };
+        let px = |i: usize| left + (w - left - right) * i as f64 / (len - 1) as f64;
+        let py = |v: f64| top + (h - top - bottom) * (1.0 - (v - lo) / span);
+        let mut svg = Svg::new(w, h);
+        svg.text(
+            (w / 2.0, 24.0),
+            15.0,
+            "middle",
+            "#222",
+            &format!("{} — {name} (mean over the runs feasible at each iteration)", report.experiment),
+        );
+        svg.line((left, top), (left, h - bottom), Style::stroke("#333", 1.0));
+        svg.line((left, h - bottom), (w - right, h - bottom), Style::stroke("#333", 1.0));
+        for k in 0..=4 {
+            let v = lo + span * f64::from(k) / 4.0;
+            svg.text((left - 6.0, py(v) + 4.0), 10.0, "end", "#333", &format!("{v:.1}"));
+        }
+        svg.text((left + (w - left - right) / 2.0, h - 14.0), 11.0, "middle", "#333", "iteration");
+        for (i, (label, v)) in series.iter().enumerate() {
+            let color = PALETTE[i % PALETTE.len()];
+            let pts: Vec<(f64, f64)> =
+                v.iter().enumerate().filter(|(_, y)| y.is_finite()).map(|(k, y)| (px(k), py(*y))).collect();
+            svg.polyline(&pts, Style::stroke(color, 2.0));
+            let ly = top + 16.0 * i as f64;
+            svg.line((w - right + 12.0, ly), (w - right + 30.0, ly), Style::stroke(color, 2.5));
+            svg.text((w - right + 34.0, ly + 4.0), 10.0, "start", "#222", label);
+        }
+        out.push((format!("curve_{}.svg", name.replace(['.', '/'], "_")), svg.finish()));
+    }
     out
 }

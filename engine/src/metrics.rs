@@ -129,20 +129,44 @@ pub struct PlannerMetric {
     pub value: f64,
 }
 
+/// A per-iteration series a planner reports (e.g. PSO's global best), for convergence plots;
+/// `None` where the iteration has no value (e.g. no feasible solution yet). Curves go to batch
+/// results, not into the replay.
+#[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq)]
+pub struct PlannerCurve {
+    pub uav_id: u32,
+    pub name: String,
+    pub values: Vec<Option<f64>>,
+}
+
 /// Planner figures collected during the run.
 #[derive(Resource, Debug, Default)]
-pub struct PlannerMetrics(pub Vec<PlannerMetric>);
+pub struct PlannerMetrics {
+    figures: Vec<PlannerMetric>,
+    curves: Vec<PlannerCurve>,
+}
 
 impl PlannerMetrics {
     pub fn set(&mut self, uav_id: u32, name: &str, value: f64) {
-        match self.0.iter_mut().find(|m| m.uav_id == uav_id && m.name == name) {
+        match self.figures.iter_mut().find(|m| m.uav_id == uav_id && m.name == name) {
             Some(m) => m.value = value,
-            None => self.0.push(PlannerMetric { uav_id, name: name.to_owned(), value }),
+            None => self.figures.push(PlannerMetric { uav_id, name: name.to_owned(), value }),
         }
     }
 
+    pub fn set_curve(&mut self, uav_id: u32, name: &str, values: Vec<Option<f64>>) {
+        self.curves.retain(|c| !(c.uav_id == uav_id && c.name == name));
+        self.curves.push(PlannerCurve { uav_id, name: name.to_owned(), values });
+    }
+
     pub fn sorted(&self) -> Vec<PlannerMetric> {
-        let mut v = self.0.clone();
+        let mut v = self.figures.clone();
+        v.sort_by(|a, b| (a.uav_id, &a.name).cmp(&(b.uav_id, &b.name)));
+        v
+    }
+
+    pub fn sorted_curves(&self) -> Vec<PlannerCurve> {
+        let mut v = self.curves.clone();
         v.sort_by(|a, b| (a.uav_id, &a.name).cmp(&(b.uav_id, &b.name)));
         v
     }

@@ -67,6 +67,8 @@ pub struct RunResult {
     pub replay: Option<Vec<u8>>,
     /// Set when a fault stopped the run; the replay's end record says so too.
     pub fault: Option<FaultKind>,
+    /// Per-iteration series planners reported (never part of the replay).
+    pub curves: Vec<sortie_engine::metrics::PlannerCurve>,
     /// Wall time of the bake and of the ticks; never part of the replay.
     pub bake_wall: Duration,
     pub run_wall: Duration,
@@ -243,7 +245,8 @@ impl Simulation {
             }
             None => None,
         };
-        Ok(RunResult { report, replay, fault, bake_wall, run_wall })
+        let curves = self.world.resource::<PlannerMetrics>().sorted_curves();
+        Ok(RunResult { report, replay, fault, curves, bake_wall, run_wall })
     }
 
     /// Runs the bake schedule (once, before the first tick).

@@ -12,6 +12,6 @@ mod rrt;
 mod system;
 mod track;
 
-pub use core::{BakeFailure, Baked, bake};
+pub use core::{BakeFailure, Baked, PENALTY, bake};
 pub use params::{Method, PsoDubinsParams, WordChoice};
 pub use system::{PsoDubinsPlanner, register};

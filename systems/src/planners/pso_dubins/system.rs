@@ -136,6 +136,11 @@ pub fn bake_pso_dubins(
                         detail: format!("{:?}: length {:.1} m", p.method, b.track.length()),
                     },
                 );
+                if !b.convergence.is_empty() {
+                    // Iterations whose best particle is still infeasible have no length.
+                    let curve = b.convergence.iter().map(|v| (*v < super::core::PENALTY).then_some(*v)).collect();
+                    metrics.set_curve(uav.id, "pso_best_length", curve);
+                }
                 let (mut planner, mut plan, mut stages) = (planner, plan, stages);
                 plan.replace(b.flown_preview.clone());
                 stages.stages =
