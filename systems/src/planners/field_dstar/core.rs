@@ -208,29 +208,32 @@ impl DStar {
         }
     }
 
-    /// The one-step lookahead cost of s.
-    fn lookahead(&self, s: usize) -> f64 {
+    /// The eight (s₁ axis, s₂ diagonal) neighbour pairs of s with their cells and the cost
+    /// through each: (v, s₁, s₂, c, b, axis offset, diagonal offset). `c` is the cell with
+    /// corners s, s₁, s₂; `b` the cell across the edge s–s₁.
+    fn pairs(&self, s: usize) -> impl Iterator<Item = (f64, usize, usize, f64, f64, (i64, i64), (i64, i64))> + '_ {
         let (x, y) = self.grid.xy(s);
-        let mut best = f64::INFINITY;
-        for k in 0..8 {
+        (0..8).filter_map(move |k| {
             let (a, d) = (NBRS[k], NBRS[(k + 1) % 8]);
-            // (axis, diagonal) pair: with k even, a is the axis neighbour.
+            // With k even, a is the axis neighbour.
             let (axis, diag) = if k % 2 == 0 { (a, d) } else { (d, a) };
-            let (Some(s1), Some(s2)) = (self.grid.node(x + axis.0, y + axis.1), self.grid.node(x + diag.0, y + diag.1))
-            else {
-                continue;
-            };
+            let s1 = self.grid.node(x + axis.0, y + axis.1)?;
+            let s2 = self.grid.node(x + diag.0, y + diag.1)?;
             let c = self.grid.cell_between(x, y, diag.0, diag.1);
-            // b: the cell on the other side of edge s–s₁ (mirror the diagonal across the axis).
+            // Mirror the diagonal across the axis for the cell on the other side of s–s₁.
             let other = if axis.0 != 0 { (diag.0, -diag.1) } else { (-diag.0, diag.1) };
             let b = self.grid.cell_between(x, y, other.0, other.1);
             let v = match self.mode {
                 Interpolation::Field => compute_cost(self.g[s1], self.g[s2], c, b),
                 Interpolation::None => (c.min(b) + self.g[s1]).min(c * std::f64::consts::SQRT_2 + self.g[s2]),
             };
-            best = best.min(v);
-        }
-        best
+            Some((v, s1, s2, c, b, axis, diag))
+        })
+    }
+
+    /// The one-step lookahead cost of s.
+    fn lookahead(&self, s: usize) -> f64 {
+        self.pairs(s).map(|p| p.0).fold(f64::INFINITY, f64::min)
     }
 
     /// Algorithm 4 (UpdateNode).
@@ -335,25 +338,11 @@ impl DStar {
                 return Ok(out);
             }
             let (x, y) = self.grid.xy(s);
-            // The (s₁, s₂) pair that gives s its lookahead cost.
+            // The (s₁, s₂) pair that gives s its lookahead cost (the first of equals).
             let mut best: Option<(f64, usize, usize, f64, f64, (i64, i64), (i64, i64))> = None;
-            for k in 0..8 {
-                let (a, d) = (NBRS[k], NBRS[(k + 1) % 8]);
-                let (axis, diag) = if k % 2 == 0 { (a, d) } else { (d, a) };
-                let (Some(s1), Some(s2)) =
-                    (self.grid.node(x + axis.0, y + axis.1), self.grid.node(x + diag.0, y + diag.1))
-                else {
-                    continue;
-                };
-                let c = self.grid.cell_between(x, y, diag.0, diag.1);
-                let other = if axis.0 != 0 { (diag.0, -diag.1) } else { (-diag.0, diag.1) };
-                let b = self.grid.cell_between(x, y, other.0, other.1);
-                let v = match self.mode {
-                    Interpolation::Field => compute_cost(self.g[s1], self.g[s2], c, b),
-                    Interpolation::None => (c.min(b) + self.g[s1]).min(c * std::f64::consts::SQRT_2 + self.g[s2]),
-                };
-                if best.is_none_or(|bst| v < bst.0) {
-                    best = Some((v, s1, s2, c, b, axis, diag));
+            for pair in self.pairs(s) {
+                if best.is_none_or(|bst| pair.0 < bst.0) {
+                    best = Some(pair);
                 }
             }
             let Some((v, s1, s2, c, b, axis, diag)) = best else { return Err(PlanError::NoPath) };
