@@ -320,7 +320,8 @@ fn record_detections(
     fleet: &[(&Uav, &Pose, &Control, &FlightStatus, Option<&PlannedPath>)],
     t: u64,
 ) {
-    let pose_of = |id: u32| fleet.iter().find(|(u, ..)| u.id == id).map(|(_, p, ..)| **p);
+    // `fleet` is sorted by UAV id (record_state sorts it), so a binary search finds each pose.
+    let pose_of = |id: u32| fleet.binary_search_by_key(&id, |(u, ..)| u.id).ok().map(|i| *fleet[i].1);
     let mut beams: Vec<(u32, u32, Vec<DVec2>)> = Vec::new();
     for (s, _, scan) in radars.iter() {
         let Some(p) = pose_of(s.uav_id) else { continue };
