@@ -62,7 +62,8 @@ const NBRS: [(i64, i64); 8] = [(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1
 /// Algorithm 2 (ComputeCost), square roots restored (paper 004's eqs. 2.12–2.13 drop them;
 /// Ferguson & Stentz 2006 have them): the cost of reaching the edge s₁–s₂ from s, where s₁
 /// is the axis neighbour and s₂ the diagonal one, `c` the cost of the cell with corners s,
-/// s₁, s₂ and `b` of the cell across the edge s–s₁. Returns v_s.
+/// s₁, s₂ and `b` of the cell across the edge s–s₁. Returns v_s, exactly as the algorithm
+/// writes it (the planner uses [`edge_cost`]).
 pub fn compute_cost(g1: f64, g2: f64, c: f64, b: f64) -> f64 {
     const SQRT2: f64 = std::f64::consts::SQRT_2;
     if c.min(b).is_infinite() {
@@ -85,6 +86,24 @@ pub fn compute_cost(g1: f64, g2: f64, c: f64, b: f64) -> f64 {
         let x = 1.0 - (b / (c * c - b * b).sqrt()).min(1.0); // line 27
         c * (1.0 + (1.0 - x) * (1.0 - x)).sqrt() + b * x + g2 // line 28
     }
+}
+
+/// The interpolated cost the planner uses: Algorithm 2's value, never worse than the two
+/// node-to-node moves of the same pair (along s–s₁ at min(c, b), or the diagonal at c√2).
+///
+/// Algorithm 2 alone is not monotone in the g-values. With b < c and g(s₁) just above g(s₂)
+/// it takes line 21 (through cell c, ≈ c + g(s₁)) where line 13 gave b + g(s₁) a moment
+/// before: lowering g(s₂) *raises* v. D* Lite's bookkeeping assumes the opposite, so every such
+/// raise turned a node under-consistent and reset it to ∞; beside obstacles and buffer zones
+/// (where b ≠ c) this cascaded (801 551 expansions for a 1 027-node grid with one wall). Every
+/// candidate is a real path of the same family, so the minimum is still an upper bound on the
+/// true cost, is monotone, and equals Algorithm 2 wherever Algorithm 2 picked the best of them.
+/// With c = ∞ it also keeps the edge move at cost b that Algorithm 2 returns ∞ for.
+pub fn edge_cost(g1: f64, g2: f64, c: f64, b: f64) -> f64 {
+    let along = c.min(b) + g1;
+    let diagonal = c * std::f64::consts::SQRT_2 + g2;
+    let interpolated = if c.is_finite() { compute_cost(g1, g2, c, b) } else { f64::INFINITY };
+    along.min(diagonal).min(interpolated)
 }
 
 /// Which cost the planner computes.
@@ -176,16 +195,26 @@ impl DStar {
         Ok(d)
     }
 
-    /// The heuristic: it must never exceed the true cost. Interpolated (Field D*) paths cut
-    /// across cells, so only the straight-line distance is a lower bound for them; 8-connected
-    /// (D* Lite) paths are bounded below by the octile distance. Both are scaled by the
+    /// The heuristic: it must never exceed the true cost, and it must keep the expansion order
+    /// causal (a node is expanded after the nodes its value rests on).
+    ///
+    /// 8-connected (D* Lite) paths are bounded below by the octile distance, which is
+    /// consistent with their edges. Interpolated (Field D*) paths cut across cells, so only the
+    /// straight-line distance bounds them, and the full distance is not causal: through the
+    /// interpolated branch (Alg. 2 line 21) v(s) − g(s₁) = √(c² − f²), which can be as small as
+    /// c/√2 while the heuristic falls by up to a whole cell between s and s₁. A node then came
+    /// off the queue before a neighbour it depends on, and every later improvement of that
+    /// neighbour re-opened it: 284 178 expansions for 40 401 nodes on the 200 × 200 bench map
+    /// with a wall, and a value that depended on the order. Weighted by 1/√2 the heuristic is
+    /// causal for every branch, each node is settled once, and the value equals the
+    /// converged fixed point (17 586 expansions on the same map). Both are scaled by the
     /// cheapest cell cost (cells later made cheaper than that would break admissibility; the
     /// paper's maps only raise costs).
     fn h(&self, a: usize, b: usize) -> f64 {
         let ((ax, ay), (bx, by)) = (self.grid.xy(a), self.grid.xy(b));
         let (dx, dy) = ((ax - bx).abs() as f64, (ay - by).abs() as f64);
         let d = match self.mode {
-            Interpolation::Field => (dx * dx + dy * dy).sqrt(),
+            Interpolation::Field => (dx * dx + dy * dy).sqrt() * std::f64::consts::FRAC_1_SQRT_2,
             Interpolation::None => dx.max(dy) + (std::f64::consts::SQRT_2 - 1.0) * dx.min(dy),
         };
         d * self.h_scale
@@ -224,7 +253,7 @@ impl DStar {
             let other = if axis.0 != 0 { (diag.0, -diag.1) } else { (-diag.0, diag.1) };
             let b = self.grid.cell_between(x, y, other.0, other.1);
             let v = match self.mode {
-                Interpolation::Field => compute_cost(self.g[s1], self.g[s2], c, b),
+                Interpolation::Field => edge_cost(self.g[s1], self.g[s2], c, b),
                 Interpolation::None => (c.min(b) + self.g[s1]).min(c * std::f64::consts::SQRT_2 + self.g[s2]),
             };
             Some((v, s1, s2, c, b, axis, diag))
@@ -254,10 +283,9 @@ impl DStar {
 
     /// Algorithm 3's loop: expand until the start is consistent and no key beats it.
     ///
-    /// With interpolation that stopping rule gives an approximation whose value depends on the
-    /// expansion order (a node's interpolated cost can rest on a neighbour with a larger g that
-    /// is still improving), so incremental and from-scratch plans can differ slightly; this is
-    /// the Field D* of Ferguson & Stentz. [`DStar::compute_converged`] runs to the fixed point.
+    /// With the causal heuristic (see `h`) the start's value at that point is already the
+    /// fixed point that [`DStar::compute_converged`] reaches, so incremental and from-scratch
+    /// plans agree.
     pub fn compute(&mut self) -> Result<f64, PlanError> {
         self.run(false)
     }
@@ -327,14 +355,28 @@ impl DStar {
         self.grid.node(x, y).map_or(f64::INFINITY, |n| self.g[n])
     }
 
-    /// Algorithm 5: the path from the start, as points in cell units.
+    /// Algorithm 5: the waypoints from the start to the goal, in cell units.
+    ///
+    /// At each node s the pair (s₁, s₂) that gives s its value is found again; the waypoint is
+    /// s₁ (f ≤ 0), s₂ (f > b; with [`Extraction::Exact`], first the point x along s–s₁ of
+    /// Alg. 2 line 27), or the interpolated point s_y on the edge s₁–s₂ (line 10 of Alg. 5,
+    /// square root restored); then s moves to whichever of s₁, s₂ has the lower g. The nodes
+    /// themselves are not waypoints (the UAV cuts from one s_y to the next), except where the
+    /// value came from a node-to-node move (see [`edge_cost`]).
     pub fn extract_path(&self, how: Extraction) -> Result<Vec<(f64, f64)>, PlanError> {
         let mut s = self.start;
         let (sx, sy) = self.grid.xy(s);
         let mut out = vec![(sx as f64, sy as f64)];
-        let limit = self.grid.nodes();
-        for _ in 0..limit {
+        let node_point = |n: usize| {
+            let (x, y) = self.grid.xy(n);
+            (x as f64, y as f64)
+        };
+        for _ in 0..self.grid.nodes() {
             if s == self.goal {
+                let goal = node_point(self.goal);
+                if out.last() != Some(&goal) {
+                    out.push(goal);
+                }
                 return Ok(out);
             }
             let (x, y) = self.grid.xy(s);
@@ -351,23 +393,25 @@ impl DStar {
             }
             let (g1, g2) = (self.g[s1], self.g[s2]);
             let p = |dx: f64, dy: f64| (x as f64 + dx, y as f64 + dy);
-            let next = if self.mode == Interpolation::None {
-                // D* Lite moves node to node along the cheaper edge.
-                if c.min(b) + g1 <= c * std::f64::consts::SQRT_2 + g2 { s1 } else { s2 }
+            let along = c.min(b) + g1;
+            let diagonal = c * std::f64::consts::SQRT_2 + g2;
+            let next = if self.mode == Interpolation::None || v == along || v == diagonal {
+                // A node-to-node move (always, for D* Lite).
+                let n = if along <= diagonal { s1 } else { s2 };
+                out.push(node_point(n));
+                n
             } else {
                 let f = g1 - g2;
-                if f <= 0.0 {
-                    out.push(p(axis.0 as f64, axis.1 as f64));
-                } else if f > b {
+                if f > b {
                     if how == Extraction::Exact && c > b {
                         let x_ = 1.0 - (b / (c * c - b * b).sqrt()).min(1.0);
                         if x_ > 0.0 {
                             out.push(p(axis.0 as f64 * x_, axis.1 as f64 * x_));
                         }
                     }
-                    out.push(p(diag.0 as f64, diag.1 as f64));
+                    out.push(node_point(s2));
                 } else {
-                    let y_ = if c > f { (f / (c * c - f * f).sqrt()).min(1.0) } else { 1.0 };
+                    let y_ = (f / (c * c - f * f).sqrt()).min(1.0);
                     // s_y on the edge s₁–s₂, y from s₁ toward s₂.
                     out.push(p(
                         axis.0 as f64 + (diag.0 - axis.0) as f64 * y_,
@@ -376,21 +420,17 @@ impl DStar {
                 }
                 if g1 < g2 { s1 } else { s2 }
             };
-            if self.mode == Interpolation::None {
-                let (nx, ny) = self.grid.xy(next);
-                out.push((nx as f64, ny as f64));
-            } else {
-                let (nx, ny) = self.grid.xy(next);
-                if out.last() != Some(&(nx as f64, ny as f64)) {
-                    out.push((nx as f64, ny as f64));
-                }
-            }
             if self.g[next] >= self.g[s] && next != self.goal {
                 return Err(PlanError::NoPath); // no progress: inconsistent values
             }
             s = next;
         }
         Err(PlanError::NoPath)
+    }
+
+    /// The number of nodes in the grid.
+    pub fn node_count(&self) -> usize {
+        self.grid.nodes()
     }
 }
 
@@ -523,10 +563,10 @@ mod tests {
         let path = fd.extract_path(Extraction::Exact).unwrap();
         assert_eq!(path.first(), Some(&(0.0, 0.0)));
         assert_eq!(path.last(), Some(&(10.0, 3.0)));
-        // Not asserted yet: the extracted path's own cost. Algorithm 5 as paper 004 writes it
-        // returns to a node after every interpolated point, so here it flies 12.22 against
-        // D* Lite's 11.24 although its value g is 10.74 (see the module doc).
-        assert!(path.windows(2).all(|w| path_cost(&grid, w).is_finite()));
+        // The flown path costs less than the 8-connected optimum, and more than the value g
+        // (linear interpolation of g along an edge is optimistic): 11.08 against g = 10.62.
+        let flown = path_cost(&grid, &path);
+        assert!(flown < gl && flown > gf && flown < gf * 1.05, "flown {flown}, g {gf}, D* Lite {gl}");
     }
 
     /// Incremental replanning after a local change gives the same result as planning from
@@ -538,9 +578,7 @@ mod tests {
             for y in 3..12 {
                 grid.set(12, y, 5.0);
             }
-            // Field D*'s standard stopping rule is order-dependent (see `compute`); compare the
-            // converged values there, and D* Lite's with its own rule.
-            let plan = |d: &mut DStar| if mode == Interpolation::Field { d.compute_converged() } else { d.compute() };
+            let plan = |d: &mut DStar| d.compute();
             let mut inc = DStar::new(grid.clone(), (2, 10), (27, 8), mode).unwrap();
             plan(&mut inc).unwrap();
             // The UAV moves, then a wall appears.
@@ -566,9 +604,36 @@ mod tests {
                     assert!((inc.g_at(nx, ny) - scratch.g_at(nx, ny)).abs() < 1e-9, "{mode:?}: g at ({nx},{ny})");
                 }
             }
-            if mode == Interpolation::None {
-                assert!(inc.expanded - expanded_before < scratch.expanded, "the replan reuses the tree");
-            }
+            assert!(inc.expanded - expanded_before < scratch.expanded, "{mode:?}: the replan reuses the tree");
+            // And both equal the fixed point (the order of expansion does not show).
+            let mut converged = scratch.clone();
+            assert!((converged.compute_converged().unwrap() - g_scr).abs() < 1e-9, "{mode:?}");
+        }
+    }
+
+    /// The planner's edge cost is monotone in g(s₂) where Algorithm 2 is not (b < c, g(s₁)
+    /// just above g(s₂)), and agrees with Algorithm 2 where Algorithm 2 chose well.
+    #[test]
+    fn edge_cost_is_monotone_where_algorithm_2_is_not() {
+        let (c, b) = (4.0, 1.0);
+        // Algorithm 2 at g₁ = g₂ = 5 (line 13) and at g₂ slightly lower (line 21).
+        let (at, below) = (compute_cost(5.0, 5.0, c, b), compute_cost(5.0, 4.99, c, b));
+        assert!(below > at + 2.0, "Algorithm 2 jumps: {at} → {below}");
+        assert_eq!(edge_cost(5.0, 5.0, c, b), 6.0);
+        assert_eq!(edge_cost(5.0, 4.99, c, b), 6.0, "the edge move along s–s₁ at b is still there");
+        // An impassable c leaves the edge move at b.
+        assert_eq!(edge_cost(5.0, 1.0, f64::INFINITY, 2.0), 7.0);
+        // Where Algorithm 2's pick is the best candidate, the two agree.
+        for (g1, g2, c, b) in [(4.0, 3.0, 2.0, 5.0), (5.0, 3.0, 1.0, 4.0), (5.0, 0.0, 2.0, 1.0)] {
+            assert_eq!(edge_cost(g1, g2, c, b), compute_cost(g1, g2, c, b));
+        }
+        // Monotone on a sweep of g₂.
+        let mut last = f64::NEG_INFINITY;
+        for i in 0..=400 {
+            let g2 = 3.0 + i as f64 * 0.01;
+            let v = edge_cost(5.0, g2, c, b);
+            assert!(v >= last - 1e-12, "g₂ = {g2}: {v} < {last}");
+            last = v;
         }
     }
 
