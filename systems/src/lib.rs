@@ -3,6 +3,7 @@
 //!
 //! Architecture invariant: planner cores (`planners/*/core.rs`) never import bevy_ecs.
 
+pub mod comms;
 pub mod dynamics;
 pub mod measure;
 pub mod physics;

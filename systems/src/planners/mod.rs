@@ -19,6 +19,9 @@ pub enum PlannerConfig {
     Direct(#[serde(default)] direct::DirectParams),
     /// Paper 000 §3: RRT → pruning → Dubins + PSO, baked before tick 0 (and its baselines).
     PsoDubins(#[serde(default)] pso_dubins::PsoDubinsParams),
+    /// Paper 004: Field D* replanning on a radar cost grid (or D* Lite / A*), with
+    /// leader-follower formation among all `FieldDStar` UAVs.
+    FieldDStar(#[serde(default)] field_dstar::FieldDStarParams),
 }
 
 impl PlannerChoice for PlannerConfig {
@@ -26,6 +29,7 @@ impl PlannerChoice for PlannerConfig {
         match self {
             PlannerConfig::Direct(_) => "direct",
             PlannerConfig::PsoDubins(_) => "pso_dubins",
+            PlannerConfig::FieldDStar(_) => "field_dstar",
         }
     }
 
@@ -33,6 +37,7 @@ impl PlannerChoice for PlannerConfig {
         match self {
             PlannerConfig::Direct(p) => p.validate(&format!("{path}.Direct"), issues),
             PlannerConfig::PsoDubins(p) => p.validate(&format!("{path}.PsoDubins"), issues),
+            PlannerConfig::FieldDStar(p) => p.validate(&format!("{path}.FieldDStar"), issues),
         }
     }
 }
@@ -47,6 +52,10 @@ impl PlannerConfig {
             PlannerConfig::PsoDubins(p) => {
                 let planner = pso_dubins::PsoDubinsPlanner { params: p.clone(), track: None, travelled: 0.0 };
                 uav.insert((planner, sortie_engine::components::PoseOverride::default()));
+            }
+            PlannerConfig::FieldDStar(p) => {
+                let radio = crate::comms::Radio { deaf: p.deaf, ..Default::default() };
+                uav.insert((field_dstar::FieldDStarPlanner::new(p.clone()), radio));
             }
         }
     }
@@ -63,7 +72,8 @@ pub struct PlannerSlot(pub u8);
 pub fn register_all(tick: &mut Schedule, bake: &mut Schedule) {
     direct::register(tick, bake, PlannerSlot(0));
     pso_dubins::register(tick, bake, PlannerSlot(1));
-    let slots = (PlannerSlot(0), PlannerSlot(1));
+    field_dstar::register(tick, bake, PlannerSlot(2));
+    let slots = (PlannerSlot(0), PlannerSlot(1), PlannerSlot(2));
     tick.configure_sets(slots.chain().in_set(sortie_engine::schedule::TickSet::Plan));
     bake.configure_sets(slots.chain().in_set(sortie_engine::schedule::BakeSet::Plan));
 }

@@ -437,6 +437,15 @@ impl DStar {
 /// A* from scratch on the same 8-connected costs as D* Lite, from `start` to `goal`:
 /// (path cost, nodes expanded).
 pub fn astar(grid: &CostGrid, start: (i64, i64), goal: (i64, i64)) -> Result<(f64, u64), PlanError> {
+    astar_path(grid, start, goal).map(|(c, e, _)| (c, e))
+}
+
+/// A* as [`astar`], with the path (nodes, in cell units) from start to goal.
+pub fn astar_path(
+    grid: &CostGrid,
+    start: (i64, i64),
+    goal: (i64, i64),
+) -> Result<(f64, u64, Vec<(f64, f64)>), PlanError> {
     let s = grid.node(start.0, start.1).ok_or(PlanError::OutsideGrid)?;
     let t = grid.node(goal.0, goal.1).ok_or(PlanError::OutsideGrid)?;
     let h = |n: usize| {
@@ -445,6 +454,7 @@ pub fn astar(grid: &CostGrid, start: (i64, i64), goal: (i64, i64)) -> Result<(f6
         dx.max(dy) + (std::f64::consts::SQRT_2 - 1.0) * dx.min(dy)
     };
     let mut g = vec![f64::INFINITY; grid.nodes()];
+    let mut parent = vec![usize::MAX; grid.nodes()];
     let mut closed = vec![false; grid.nodes()];
     let mut open = BTreeSet::new();
     g[s] = 0.0;
@@ -455,7 +465,15 @@ pub fn astar(grid: &CostGrid, start: (i64, i64), goal: (i64, i64)) -> Result<(f6
             continue;
         }
         if n == t {
-            return Ok((g[n], expanded));
+            let mut path = vec![];
+            let mut m = n;
+            while m != usize::MAX {
+                let (x, y) = grid.xy(m);
+                path.push((x as f64, y as f64));
+                m = parent[m];
+            }
+            path.reverse();
+            return Ok((g[n], expanded, path));
         }
         closed[n] = true;
         expanded += 1;
@@ -476,6 +494,7 @@ pub fn astar(grid: &CostGrid, start: (i64, i64), goal: (i64, i64)) -> Result<(f6
             let ng = g[n] + cost;
             if ng < g[m] {
                 g[m] = ng;
+                parent[m] = n;
                 open.insert((Key(ng + h(m), ng), m));
             }
         }

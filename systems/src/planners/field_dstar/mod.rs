@@ -1,19 +1,22 @@
-//! `field_dstar`: Field D* replanning on a cost grid (paper 004 §2.3, Ferguson & Stentz 2006),
-//! with D* Lite and A* as the baselines.
+//! `field_dstar`: Field D* replanning on a radar-built cost grid with leader-follower
+//! formation flight and FloodMax leader election (paper 004, `004_cdd2ec6927c0693d.txt`
+//! §2.2–§4; Ferguson & Stentz 2006 for Field D*), with D* Lite and A* as the baselines.
 //!
-//! Status: the algorithmic cores are implemented and tested — `core.rs` (ComputeCost, the
-//! incremental main loop and UpdateNode, path extraction, D* Lite, A*, path cost),
-//! `packet.rs` (§3.2 packets, checked decoding) and `election.rs` (FloodMax, Table 3.1's state
-//! machine). Not written yet (issue 5 is open): the ECS wrapper (radar-built cost grid, replans
-//! in the plan phase, messages through the communicate phase), formation offsets and the
-//! follower controller, scenarios and the random-map experiment.
-//!
-//! Known gap: `extract_path` follows Algorithm 5 as paper 004 writes it, which returns to a
-//! grid node after every interpolated point. Its paths zig-zag and can cost more than D* Lite's
-//! (open 12 × 6 grid, (0,0) → (10,3): flown 12.22 vs D* Lite 11.24, while Field D*'s value g is
-//! 10.74). Ferguson & Stentz's extraction continues from the interpolated edge point; that is
-//! the next step before the random-map comparison means anything.
+//! - `core.rs`: ComputeCost (Alg. 2), the incremental loop and UpdateNode (Algs. 3–4), path
+//!   extraction (Alg. 5), D* Lite, A*, path cost.
+//! - `grid.rs`: the radar cost map (§2.2.1 buffer zones) and the selected route planner.
+//! - `packet.rs`: §3.2 packets with checked decoding.
+//! - `election.rs`: FloodMax (Alg. 6) and Table 3.1's state machine.
+//! - `formation.rs`: formation offsets and slots (§2.4), the waypoint tracker (§2.1.2).
+//! - `system.rs`: the ECS wrapper (plan phase; messages through the communicate phase).
 
 pub mod core;
 pub mod election;
+pub mod formation;
+pub mod grid;
 pub mod packet;
+pub mod params;
+mod system;
+
+pub use params::{FieldDStarParams, PathExtraction, Search};
+pub use system::{FieldDStarPlanner, register};

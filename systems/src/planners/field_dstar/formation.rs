@@ -1,0 +1,86 @@
+//! Formation geometry (paper 004 §2.4) and the waypoint tracker (§2.1.2 in spirit). Pure.
+
+use glam::DVec2;
+use sortie_engine::components::{ControlCommand, Pose};
+
+use crate::dynamics::wrap_angle;
+
+/// A follower's offset in the leader's frame, from the initial positions: the leader's
+/// initial heading is the formation's forward axis (§2.4.1, "a specific shape dictated by the
+/// initial position of the UAVs").
+pub fn offset_in_leader_frame(leader: Pose, follower: DVec2) -> DVec2 {
+    rotate(follower - leader.position, -leader.heading_rad)
+}
+
+/// The heading θ from waypoint u to waypoint v, by atan2: eq. (2.17)'s arccos of the x
+/// component gives |θ| and loses the sign for legs heading in −y. `fallback` when u = v.
+pub fn leg_heading(u: DVec2, v: DVec2, fallback: f64) -> f64 {
+    let w = v - u;
+    if w.length_squared() == 0.0 { fallback } else { libm::atan2(w.y, w.x) }
+}
+
+/// The follower's waypoint: its offset rotated by θ (eq. 2.14) and translated to the
+/// leader's waypoint u.
+pub fn slot(u: DVec2, theta: f64, offset: DVec2) -> DVec2 {
+    u + rotate(offset, theta)
+}
+
+fn rotate(v: DVec2, theta: f64) -> DVec2 {
+    let (s, c) = (libm::sin(theta), libm::cos(theta));
+    DVec2::new(c * v.x - s * v.y, s * v.x + c * v.y)
+}
+
+/// Flies toward `target`: turn rate = gain × heading error; the speed falls linearly from
+/// `cruise` at no error to `slow` at `slow_error` and beyond, so a UAV that must turn hard
+/// turns tighter instead of overshooting (the control phase clamps both to the limits).
+pub fn track(pose: Pose, target: DVec2, cruise: f64, slow: f64, gain: f64, slow_error: f64) -> ControlCommand {
+    let to = target - pose.position;
+    let error = wrap_angle(libm::atan2(to.y, to.x) - pose.heading_rad);
+    let t = (error.abs() / slow_error).min(1.0);
+    ControlCommand { speed_mps: cruise + (slow - cruise) * t, turn_rate_radps: gain * error }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::{FRAC_PI_2, PI};
+
+    #[test]
+    fn offsets_are_kept_through_a_turn() {
+        // A V: leader at the tip heading +x, followers behind on both sides.
+        let leader = Pose { position: DVec2::new(10.0, 10.0), heading_rad: 0.0 };
+        let left = offset_in_leader_frame(leader, DVec2::new(0.0, 20.0));
+        let right = offset_in_leader_frame(leader, DVec2::new(0.0, 0.0));
+        assert_eq!((left, right), (DVec2::new(-10.0, 10.0), DVec2::new(-10.0, -10.0)));
+        // Heading +y (a left turn): "behind" is now −y and "left" is −x.
+        let u = DVec2::new(50.0, 50.0);
+        let s = slot(u, FRAC_PI_2, left);
+        assert!((s - DVec2::new(40.0, 40.0)).length() < 1e-12, "{s}");
+        // The offset is in the leader's frame: with the leader starting at heading π/2 the
+        // same world positions give rotated offsets.
+        let turned = Pose { heading_rad: FRAC_PI_2, ..leader };
+        assert!((offset_in_leader_frame(turned, DVec2::new(0.0, 20.0)) - DVec2::new(10.0, 10.0)).length() < 1e-12);
+    }
+
+    #[test]
+    fn leg_heading_keeps_the_sign_eq_2_17_loses() {
+        let (u, down) = (DVec2::ZERO, DVec2::new(1.0, -1.0));
+        let theta = leg_heading(u, down, 0.0);
+        assert!((theta + PI / 4.0).abs() < 1e-12);
+        // Eq. (2.17): θ = arccos(Δx / |w|) = +π/4 for the same leg.
+        let eq_2_17 = libm::acos(down.x / down.length());
+        assert!((eq_2_17 - PI / 4.0).abs() < 1e-12);
+        assert_eq!(leg_heading(u, u, 0.7), 0.7);
+    }
+
+    #[test]
+    fn the_tracker_turns_toward_the_target_and_slows_for_large_errors() {
+        let pose = Pose { position: DVec2::ZERO, heading_rad: 0.0 };
+        let ahead = track(pose, DVec2::new(10.0, 0.0), 12.0, 4.0, 2.0, 1.0);
+        assert_eq!((ahead.speed_mps, ahead.turn_rate_radps), (12.0, 0.0));
+        let left = track(pose, DVec2::new(10.0, 10.0), 12.0, 4.0, 2.0, 1.0);
+        assert!(left.turn_rate_radps > 0.0 && left.speed_mps < 12.0 && left.speed_mps > 4.0);
+        let behind = track(pose, DVec2::new(-10.0, -0.1), 12.0, 4.0, 2.0, 1.0);
+        assert!(behind.turn_rate_radps < 0.0 && behind.speed_mps == 4.0);
+    }
+}

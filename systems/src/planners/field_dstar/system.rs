@@ -1,0 +1,444 @@
+//! The ECS wrapper of `field_dstar`: the election and the formation's state machine, the
+//! radar cost map, replans in the plan phase, and the waypoint tracker.
+//!
+//! Per tick, for each `field_dstar` UAV in id order (plan phase; the communicate phase has
+//! just delivered last tick's packets):
+//! 1. Decode the inbox; a malformed packet is dropped and logged (`dropped_packets`).
+//! 2. Mark this tick's radar returns in the UAV's own cost map (every UAV maps, so a follower
+//!    that loses its leader can plan alone).
+//! 3. By state (Table 3.1): INIT runs FloodMax rounds; RUN (leader, or a follower flying
+//!    alone) replans when cells changed, tracks its waypoints and sends each follower its
+//!    slot; F_RUN / F_WAIT fly to the last waypoint the leader sent.
+
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+use bevy_ecs::prelude::*;
+use glam::DVec2;
+use sortie_engine::components::*;
+use sortie_engine::events::{EventKind, EventLog};
+use sortie_engine::metrics::PlannerMetrics;
+use sortie_engine::schedule::{BakeSet, TickSet};
+
+use super::election::{FloodMax, FormationEvent, FormationState, Role, transition};
+use super::formation::{leg_heading, offset_in_leader_frame, slot, track};
+use super::grid::{GridFrame, GridRoute, RadarMap};
+use super::packet::{BROADCAST, Packet};
+use super::params::FieldDStarParams;
+use crate::comms::{Radio, deliver_packets};
+use crate::sensing::radar_target_world;
+
+const NAME: &str = "field_dstar";
+
+/// A UAV flown by `field_dstar`, with its parameters and its planner state.
+#[derive(Component, Debug, Clone)]
+pub struct FieldDStarPlanner {
+    pub params: FieldDStarParams,
+    pub state: FormationState,
+    /// Set once elected; `Follower` keeps its leader's id.
+    pub role: Option<Role>,
+    /// A follower that timed out on its leader and flies to its own goal.
+    pub alone: bool,
+    election: Option<FloodMax>,
+    map: Option<RadarMap>,
+    route: Option<GridRoute>,
+    waypoints: Vec<DVec2>,
+    next: usize,
+    /// Leader: each follower's offset in the leader's frame, by id.
+    followers: BTreeMap<u8, DVec2>,
+    /// Leader: what was last sent (waypoint index, path revision) and when.
+    last_sent: Option<(usize, u32, u64)>,
+    /// Follower: the waypoint the leader assigned, and the tick it last heard from it.
+    assigned: Option<DVec2>,
+    last_heard: u64,
+    stats: Stats,
+}
+
+#[derive(Debug, Clone, Default)]
+struct Stats {
+    replans: u32,
+    expanded: u64,
+    plan_ms: Vec<Option<f64>>,
+    expanded_per_plan: Vec<Option<f64>>,
+    /// Cost of the flown track over the map as known when flown, in cost × cells.
+    flown_cost: f64,
+    dropped_packets: u32,
+    formation_sq_sum: f64,
+    formation_max: f64,
+    formation_samples: u64,
+    /// How many plans the curves in `PlannerMetrics` hold.
+    curves_published: usize,
+}
+
+impl FieldDStarPlanner {
+    pub fn new(params: FieldDStarParams) -> Self {
+        Self {
+            params,
+            state: FormationState::Init,
+            role: None,
+            alone: false,
+            election: None,
+            map: None,
+            route: None,
+            waypoints: vec![],
+            next: 0,
+            followers: BTreeMap::new(),
+            last_sent: None,
+            assigned: None,
+            last_heard: 0,
+            stats: Stats::default(),
+        }
+    }
+
+    /// The follower's leader while it follows one.
+    pub fn leader(&self) -> Option<u8> {
+        match self.role {
+            Some(Role::Follower { leader }) if !self.alone => Some(leader),
+            _ => None,
+        }
+    }
+}
+
+/// Everything the per-UAV step reads of the world.
+struct Ctx<'a> {
+    tick: u64,
+    dt_s: f64,
+    bounds: &'a WorldBounds,
+    log: &'a mut EventLog,
+}
+
+/// The plan phase of every `field_dstar` UAV.
+#[allow(clippy::type_complexity)]
+pub fn plan_field_dstar(
+    clock: Res<SimClock>,
+    bounds: Res<WorldBounds>,
+    mut log: ResMut<EventLog>,
+    mut fault: ResMut<Fault>,
+    radars: Query<(&Sensor, &RadarScan)>,
+    mut q: Query<(
+        &Uav,
+        &Pose,
+        &PreviousPose,
+        &StartPose,
+        &Goal,
+        &Limits,
+        &FlightStatus,
+        &mut FieldDStarPlanner,
+        &mut Radio,
+        &mut ControlCommand,
+        &mut PlannedPath,
+    )>,
+) {
+    // Radar returns by UAV id, sensors in their listed order.
+    let mut scans: BTreeMap<(u32, u32), &RadarScan> = BTreeMap::new();
+    for (sensor, scan) in &radars {
+        scans.insert((sensor.uav_id, sensor.index), scan);
+    }
+    let mut fleet: Vec<_> = q.iter_mut().collect();
+    fleet.sort_by_key(|f| f.0.id);
+    let mut ctx = Ctx { tick: clock.tick, dt_s: clock.dt_s(), bounds: &bounds, log: &mut log };
+    for (uav, pose, prev, start, goal, limits, status, mut planner, mut radio, mut cmd, mut path) in fleet {
+        let Ok(id) = u8::try_from(uav.id).map_err(|_| ()).and_then(|i| if i == BROADCAST { Err(()) } else { Ok(i) })
+        else {
+            fault.raise(FaultKind::Planner {
+                uav_id: uav.id,
+                planner: NAME,
+                message: "field_dstar's packets carry 1-byte ids: UAV ids must be 0–254".into(),
+            });
+            continue;
+        };
+        let p = &mut *planner;
+        if *status != FlightStatus::Flying {
+            if *status == FlightStatus::Arrived {
+                change_state(p, FormationEvent::GoalReached, uav.id, &mut ctx);
+            }
+            radio.inbox.clear();
+            continue;
+        }
+        let packets = receive(p, id, uav.id, &mut radio.inbox, &mut ctx);
+        let hits: Vec<DVec2> = scans
+            .range((uav.id, 0)..=(uav.id, u32::MAX))
+            .flat_map(|(_, scan)| scan.returns.iter().map(|r| radar_target_world(pose.position, pose.heading_rad, *r)))
+            .collect();
+        let map = p.map.get_or_insert_with(|| {
+            let frame = GridFrame::covering(ctx.bounds.min, ctx.bounds.max, p.params.cell_size);
+            RadarMap::new(frame, p.params.obstacle_cost)
+        });
+        let changed = map.mark(&hits);
+        // The flown track's cost over the map as known (the last tick's move).
+        let mid = (prev.0.position + pose.position) * 0.5;
+        p.stats.flown_cost += map.cost_at(mid) * prev.0.position.distance(pose.position) / map.frame.cell;
+
+        let out = &mut radio.outbox;
+        match p.state {
+            FormationState::Init => {
+                elect(p, id, uav.id, start.0, &packets, out, &mut ctx);
+                *cmd = ControlCommand { speed_mps: limits.0.speed_min, turn_rate_radps: 0.0 };
+            }
+            FormationState::Run => {
+                for pk in &packets {
+                    if let Packet::InitialPosition { source, position, .. } = *pk {
+                        p.followers.insert(source, offset_in_leader_frame(start.0, position));
+                    }
+                }
+                if let Err(message) = lead(p, id, uav.id, *pose, goal, &changed, &mut path, out, &mut ctx) {
+                    fault.raise(FaultKind::Planner { uav_id: uav.id, planner: NAME, message });
+                    continue;
+                }
+                let target = p.waypoints.get(p.next).copied().unwrap_or(goal.position);
+                *cmd = steer(&p.params, limits, *pose, target);
+            }
+            FormationState::FRun | FormationState::FWait => {
+                for pk in &packets {
+                    if let Packet::Waypoint { waypoint, .. } = *pk {
+                        p.assigned = Some(waypoint);
+                        p.last_heard = ctx.tick;
+                        change_state(p, FormationEvent::WaypointReceived, uav.id, &mut ctx);
+                    }
+                }
+                let silent_s = (ctx.tick - p.last_heard) as f64 * ctx.dt_s;
+                if silent_s > p.params.leader_timeout {
+                    // The documented safe behaviour: plan and fly to its own goal.
+                    p.alone = true;
+                    ctx.log.push(
+                        ctx.tick,
+                        uav.id,
+                        EventKind::Note {
+                            source: "formation".into(),
+                            text: format!("no word from the leader for {silent_s:.1} s: flying to own goal; F_WAIT → RUN"),
+                        },
+                    );
+                    p.state = FormationState::Run;
+                    *cmd = ControlCommand { speed_mps: limits.0.speed_min, turn_rate_radps: 0.0 };
+                    continue;
+                }
+                match (p.state, p.assigned) {
+                    (FormationState::FRun, Some(wp)) => {
+                        if pose.position.distance(wp) < p.params.waypoint_radius {
+                            change_state(p, FormationEvent::WaypointReached, uav.id, &mut ctx);
+                        }
+                        *cmd = steer(&p.params, limits, *pose, wp);
+                    }
+                    // Waiting: hold the heading at the slowest speed.
+                    _ => *cmd = ControlCommand { speed_mps: limits.0.speed_min, turn_rate_radps: 0.0 },
+                }
+            }
+            FormationState::End => {}
+        }
+    }
+}
+
+fn steer(p: &FieldDStarParams, limits: &Limits, pose: Pose, target: DVec2) -> ControlCommand {
+    let cruise = p.cruise_speed.clamp(limits.0.speed_min, limits.0.speed_max);
+    track(pose, target, cruise, limits.0.speed_min, p.heading_gain, p.slow_heading_error)
+}
+
+/// Decodes the inbox: packets for this UAV (or broadcast); malformed ones are dropped and
+/// logged, never a panic.
+fn receive(p: &mut FieldDStarPlanner, id: u8, uav_id: u32, inbox: &mut Vec<(u32, Vec<u8>)>, ctx: &mut Ctx) -> Vec<Packet> {
+    let mut out = vec![];
+    for (from, bytes) in inbox.drain(..) {
+        match Packet::decode(&bytes) {
+            Ok(pk) => {
+                let dst = match pk {
+                    Packet::Election { destination, .. }
+                    | Packet::InitialPosition { destination, .. }
+                    | Packet::Waypoint { destination, .. } => destination,
+                };
+                if dst == id || dst == BROADCAST {
+                    out.push(pk);
+                }
+            }
+            Err(e) => {
+                p.stats.dropped_packets += 1;
+                ctx.log.push(
+                    ctx.tick,
+                    uav_id,
+                    EventKind::Note { source: "radio".into(), text: format!("dropped a malformed packet from UAV {from}: {e}") },
+                );
+            }
+        }
+    }
+    out
+}
+
+/// One FloodMax round per tick (Algorithm 6): a round's messages are sent in one tick and
+/// read in the next, so D rounds take D + 1 ticks.
+fn elect(
+    p: &mut FieldDStarPlanner,
+    id: u8,
+    uav_id: u32,
+    start: Pose,
+    packets: &[Packet],
+    out: &mut Vec<Vec<u8>>,
+    ctx: &mut Ctx,
+) {
+    let fm = p.election.get_or_insert_with(|| FloodMax::new(id, p.params.election_rounds));
+    if ctx.tick > 0 {
+        let seen: Vec<u8> =
+            packets.iter().filter_map(|pk| if let Packet::Election { max_id, .. } = *pk { Some(max_id) } else { None }).collect();
+        if let Some(role) = fm.finish_round(&seen) {
+            p.role = Some(role);
+            change_state(p, FormationEvent::Elected(role), uav_id, ctx);
+            if let Role::Follower { leader } = role {
+                p.last_heard = ctx.tick;
+                out.push(Packet::InitialPosition { source: id, destination: leader, position: start.position }.encode());
+            }
+            return;
+        }
+    }
+    out.push(Packet::Election { source: id, destination: BROADCAST, max_id: fm.outgoing() }.encode());
+}
+
+/// Applies a Table 3.1 transition and logs it; events that do not apply are ignored.
+fn change_state(p: &mut FieldDStarPlanner, e: FormationEvent, uav_id: u32, ctx: &mut Ctx) {
+    if let Some(next) = transition(p.state, e) {
+        if next != p.state {
+            let detail = match e {
+                FormationEvent::Elected(Role::Leader) => " (elected leader)".to_string(),
+                FormationEvent::Elected(Role::Follower { leader }) => format!(" (leader is UAV {leader})"),
+                _ => String::new(),
+            };
+            ctx.log.push(
+                ctx.tick,
+                uav_id,
+                EventKind::Note {
+                    source: "formation".into(),
+                    text: format!("{} → {}{detail}", state_name(p.state), state_name(next)),
+                },
+            );
+            p.state = next;
+        }
+    }
+}
+
+fn state_name(s: FormationState) -> &'static str {
+    match s {
+        FormationState::Init => "INIT",
+        FormationState::Run => "RUN",
+        FormationState::FRun => "F_RUN",
+        FormationState::FWait => "F_WAIT",
+        FormationState::End => "END",
+    }
+}
+
+/// The RUN state: (re)plan when the map changed, advance along the waypoints, send the
+/// followers their slots.
+#[allow(clippy::too_many_arguments)]
+fn lead(
+    p: &mut FieldDStarPlanner,
+    id: u8,
+    uav_id: u32,
+    pose: Pose,
+    goal: &Goal,
+    changed: &[(usize, usize, f64)],
+    path: &mut PlannedPath,
+    out: &mut Vec<Vec<u8>>,
+    ctx: &mut Ctx,
+) -> Result<(), String> {
+    let Some(map) = &p.map else { return Ok(()) };
+    let frame = map.frame;
+    let reason = match &p.route {
+        None => Some("initial plan".to_string()),
+        Some(_) if !changed.is_empty() => Some(format!("{} cells changed", changed.len())),
+        Some(_) => None,
+    };
+    if let Some(reason) = reason {
+        let route = p.route.get_or_insert_with(|| {
+            GridRoute::new(p.params.search, p.params.extraction.into(), map.grid.clone(), frame.nearest_node(goal.position))
+        });
+        // A route made just now already has the map; only later replans pass the changes.
+        let changes: &[(usize, usize, f64)] = if reason == "initial plan" { &[] } else { changed };
+        let clock = Instant::now();
+        let plan = route.plan(frame.nearest_node(pose.position), changes).map_err(|e| format!("no route: {e:?}"))?;
+        let ms = clock.elapsed().as_secs_f64() * 1e3;
+        let s = &mut p.stats;
+        s.replans += 1;
+        s.expanded += plan.expanded;
+        s.plan_ms.push(Some(ms));
+        s.expanded_per_plan.push(Some(plan.expanded as f64));
+        let mut points: Vec<DVec2> = plan.points.iter().map(|&c| frame.to_world(c)).collect();
+        if let Some(last) = points.last_mut() {
+            *last = goal.position;
+        }
+        p.waypoints = points;
+        p.next = 1.min(p.waypoints.len() - 1);
+        path.replace(p.waypoints.clone());
+        ctx.log.push(ctx.tick, uav_id, EventKind::Replanned { planner: NAME.into(), reason });
+    }
+    // Advance past waypoints reached or passed (projection beyond the leg's end).
+    while p.next + 1 < p.waypoints.len() {
+        let (a, b) = (p.waypoints[p.next - 1], p.waypoints[p.next]);
+        let passed = (pose.position - b).dot(b - a) > 0.0;
+        if pose.position.distance(b) < p.params.waypoint_radius || passed {
+            p.next += 1;
+        } else {
+            break;
+        }
+    }
+    // Each follower's next waypoint: its offset rotated by the leg's heading, at the
+    // leader's waypoint; sent when the waypoint changes and at least once a second.
+    let u = p.waypoints[p.next];
+    let v = p.waypoints.get(p.next + 1).copied().unwrap_or(u);
+    let theta = leg_heading(u, v, leg_heading(p.waypoints[p.next - 1], u, pose.heading_rad));
+    let heartbeat = (1.0 / ctx.dt_s).ceil() as u64;
+    let due = match p.last_sent {
+        None => true,
+        Some((n, rev, t)) => n != p.next || rev != path.revision || ctx.tick - t >= heartbeat,
+    };
+    if due && !p.followers.is_empty() {
+        for (&f, &offset) in &p.followers {
+            out.push(Packet::Waypoint { source: id, destination: f, waypoint: slot(u, theta, offset) }.encode());
+        }
+        p.last_sent = Some((p.next, path.revision, ctx.tick));
+    }
+    Ok(())
+}
+
+/// Measure phase: formation error (distance of each follower from its slot beside the
+/// leader's actual pose), and the planner's figures.
+#[allow(clippy::type_complexity)]
+pub fn measure_field_dstar(
+    mut metrics: ResMut<PlannerMetrics>,
+    mut q: Query<(&Uav, &Pose, &StartPose, &FlightStatus, &mut FieldDStarPlanner)>,
+) {
+    let poses: BTreeMap<u32, (Pose, Pose, FlightStatus)> = q.iter().map(|(u, p, s, st, _)| (u.id, (*p, s.0, *st))).collect();
+    let mut fleet: Vec<_> = q.iter_mut().collect();
+    fleet.sort_by_key(|f| f.0.id);
+    for (uav, pose, start, status, mut planner) in fleet {
+        let p = &mut *planner;
+        if let Some(leader) = p.leader() {
+            if let Some(&(lp, ls, lst)) = poses.get(&u32::from(leader)) {
+                if *status == FlightStatus::Flying && lst == FlightStatus::Flying {
+                    let offset = offset_in_leader_frame(ls, start.0.position);
+                    let e = pose.position.distance(slot(lp.position, lp.heading_rad, offset));
+                    p.stats.formation_sq_sum += e * e;
+                    p.stats.formation_max = p.stats.formation_max.max(e);
+                    p.stats.formation_samples += 1;
+                }
+            }
+        }
+        let s = &p.stats;
+        let id = uav.id;
+        metrics.set(id, "replans", f64::from(s.replans));
+        metrics.set(id, "expanded_nodes", s.expanded as f64);
+        metrics.set(id, "path_cost", s.flown_cost);
+        metrics.set(id, "dropped_packets", f64::from(s.dropped_packets));
+        if s.formation_samples > 0 {
+            metrics.set(id, "formation_error_rms", (s.formation_sq_sum / s.formation_samples as f64).sqrt());
+            metrics.set(id, "formation_error_max", s.formation_max);
+        }
+        if s.plan_ms.len() != s.curves_published {
+            metrics.set_curve(id, "plan_time_ms", s.plan_ms.clone());
+            metrics.set_curve(id, "expanded_per_plan", s.expanded_per_plan.clone());
+            p.stats.curves_published = p.stats.plan_ms.len();
+        }
+    }
+}
+
+pub fn register(tick: &mut Schedule, _bake: &mut Schedule, slot: crate::planners::PlannerSlot) {
+    tick.add_systems(deliver_packets.in_set(TickSet::Communicate));
+    tick.add_systems(plan_field_dstar.in_set(TickSet::Plan).in_set(slot));
+    tick.add_systems(measure_field_dstar.in_set(TickSet::Measure).after(crate::measure::check_end_condition));
+    let _ = BakeSet::Plan;
+}
