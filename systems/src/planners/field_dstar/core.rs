@@ -129,6 +129,18 @@ pub enum Extraction {
 #[derive(Debug, Clone, Copy)]
 struct Key(f64, f64);
 
+impl Key {
+    /// The stopping rule's `TopKey < CalculateKey(s_start)`, with first components within a
+    /// relative 1e-9 counted as equal. Keys of nodes on the start's optimal route equal the
+    /// start's key in exact arithmetic (a consistent heuristic along a straight stretch), and
+    /// rounding the two sums differently stopped a replan early, before a changed cell on the
+    /// route was expanded (a wrong value after 143 raised cells on a random map).
+    fn below(self, o: Key) -> bool {
+        let tol = 1e-9 * (1.0 + o.0.abs());
+        if (self.0 - o.0).abs() <= tol { self.1 < o.1 } else { self.0 < o.0 }
+    }
+}
+
 impl Ord for Key {
     fn cmp(&self, o: &Self) -> std::cmp::Ordering {
         self.0.total_cmp(&o.0).then(self.1.total_cmp(&o.1))
@@ -298,7 +310,7 @@ impl DStar {
 
     fn run(&mut self, converge: bool) -> Result<f64, PlanError> {
         while let Some(&(k_old, s)) = self.open.first() {
-            let start_settled = k_old >= self.key(self.start) && self.rhs[self.start] == self.g[self.start];
+            let start_settled = !k_old.below(self.key(self.start)) && self.rhs[self.start] == self.g[self.start];
             if !converge && start_settled {
                 break;
             }
@@ -371,6 +383,8 @@ impl DStar {
             let (x, y) = self.grid.xy(n);
             (x as f64, y as f64)
         };
+        let mut visited = vec![false; self.grid.nodes()];
+        visited[s] = true;
         for _ in 0..self.grid.nodes() {
             if s == self.goal {
                 let goal = node_point(self.goal);
@@ -420,8 +434,11 @@ impl DStar {
                 }
                 if g1 < g2 { s1 } else { s2 }
             };
-            if self.g[next] >= self.g[s] && next != self.goal {
-                return Err(PlanError::NoPath); // no progress: inconsistent values
+            // After an incremental replan, nodes off the start's route may be left
+            // inconsistent (the stopping rule does not need them), so g need not fall
+            // strictly along the extraction; a node visited twice is a loop.
+            if std::mem::replace(&mut visited[next], true) {
+                return Err(PlanError::NoPath);
             }
             s = next;
         }

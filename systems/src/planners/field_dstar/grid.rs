@@ -51,11 +51,13 @@ pub struct RadarMap {
     pub frame: GridFrame,
     pub grid: CostGrid,
     pub obstacle_cost: f64,
+    /// How many rings of cells around a hit get the buffer cost (1: the paper's 8 cells).
+    pub buffer_cells: u32,
 }
 
 impl RadarMap {
-    pub fn new(frame: GridFrame, obstacle_cost: f64) -> Self {
-        Self { frame, grid: CostGrid::uniform(frame.w, frame.h, 1.0), obstacle_cost }
+    pub fn new(frame: GridFrame, obstacle_cost: f64, buffer_cells: u32) -> Self {
+        Self { frame, grid: CostGrid::uniform(frame.w, frame.h, 1.0), obstacle_cost, buffer_cells }
     }
 
     /// Marks the cells of world points where the radar saw an obstacle; returns the cells
@@ -65,8 +67,9 @@ impl RadarMap {
         let c = self.obstacle_cost;
         for &p in hits {
             let Some((x, y)) = self.frame.cell_of(p) else { continue };
-            for dy in -1i64..=1 {
-                for dx in -1i64..=1 {
+            let k = i64::from(self.buffer_cells);
+            for dy in -k..=k {
+                for dx in -k..=k {
                     let (nx, ny) = (x as i64 + dx, y as i64 + dy);
                     if nx < 0 || ny < 0 || nx >= self.frame.w as i64 || ny >= self.frame.h as i64 {
                         continue;
@@ -160,7 +163,7 @@ mod tests {
     fn a_return_marks_its_cell_and_a_buffer_of_half_the_cost() {
         let frame = GridFrame::covering(DVec2::ZERO, DVec2::new(50.0, 30.0), 5.0);
         assert_eq!((frame.w, frame.h), (10, 6));
-        let mut map = RadarMap::new(frame, 40.0);
+        let mut map = RadarMap::new(frame, 40.0, 1);
         let changed = map.mark(&[DVec2::new(22.0, 12.0)]);
         assert_eq!(changed.len(), 9);
         assert_eq!(map.grid.cell(4, 2), 40.0);
@@ -177,6 +180,10 @@ mod tests {
         assert_eq!(changed.len(), 4);
         // Outside the grid: ignored.
         assert!(map.mark(&[DVec2::new(-3.0, 12.0)]).is_empty());
+        // A wider buffer: two rings, 25 cells.
+        let mut wide = RadarMap::new(frame, 40.0, 2);
+        assert_eq!(wide.mark(&[DVec2::new(22.0, 12.0)]).len(), 25);
+        assert_eq!(wide.grid.cell(2, 0), 20.0);
     }
 
     #[test]

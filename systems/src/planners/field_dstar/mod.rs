@@ -16,6 +16,7 @@ pub mod formation;
 pub mod grid;
 pub mod packet;
 pub mod params;
+pub mod random_maps;
 mod system;
 
 pub use params::{FieldDStarParams, PathExtraction, Search};

@@ -47,6 +47,10 @@ pub struct FieldDStarParams {
     /// Traversal cost c of a cell with a radar return in it; its 8 neighbours get c/2, the
     /// buffer zone of §2.2.1. Free and unknown cells cost 1.
     pub obstacle_cost: f64,
+    /// Rings of buffer cells around a hit (1: the paper's 8 neighbours). A leader whose
+    /// followers fly beside it can widen it to keep the whole formation clear: paper 004's
+    /// followers hit obstacles the leader's path only just missed (§4.2).
+    pub buffer_cells: u32,
     /// Commanded speed on a straight leg, m/s (clamped to the UAV's limits).
     pub cruise_speed: f64,
     /// Heading controller (§2.1.2 in spirit): turn rate = gain × heading error, 1/s.
@@ -72,6 +76,7 @@ impl Default for FieldDStarParams {
             extraction: PathExtraction::Exact,
             cell_size: 5.0,
             obstacle_cost: 50.0,
+            buffer_cells: 1,
             cruise_speed: 10.0,
             heading_gain: 2.0,
             slow_heading_error: 1.2,

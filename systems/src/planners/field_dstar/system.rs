@@ -162,7 +162,7 @@ pub fn plan_field_dstar(
             .collect();
         let map = p.map.get_or_insert_with(|| {
             let frame = GridFrame::covering(ctx.bounds.min, ctx.bounds.max, p.params.cell_size);
-            RadarMap::new(frame, p.params.obstacle_cost)
+            RadarMap::new(frame, p.params.obstacle_cost, p.params.buffer_cells)
         });
         let changed = map.mark(&hits);
         // The flown track's cost over the map as known (the last tick's move).

@@ -1,0 +1,235 @@
+//! The random-cost-map comparison of Ferguson & Stentz 2006 §5, as paper 004 cites it (§2.3:
+//! Field D* paths ≈ 96 % of D* Lite's cost, planning ≈ 1.7× slower): Field D* against D* Lite
+//! and A* on the same maps. Pure apart from the wall clock, which only times the searches.
+//!
+//! A map is `size × size` cells of cost 1 with `patches` random rectangles (2–12 cells a side),
+//! each of a random cost from 2 to 16 or, one in five, impassable; start and goal are near
+//! opposite edges and kept free. After the initial plan the start advances `replans` times
+//! along the route while a new patch appears just ahead of it, and each planner replans
+//! (Field D* and D* Lite incrementally, A* from scratch).
+
+use std::time::Instant;
+
+use sortie_engine::rng::RandomStream;
+
+use super::core::{CostGrid, DStar, Extraction, Interpolation, astar_path, path_cost};
+
+/// The map family.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MapSpec {
+    pub size: usize,
+    pub patches: usize,
+    pub replans: usize,
+}
+
+impl Default for MapSpec {
+    fn default() -> Self {
+        Self { size: 150, patches: 60, replans: 10 }
+    }
+}
+
+/// One planner on one map.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outcome {
+    /// Cost of the extracted route over the map, cost × cells (the same measure for all).
+    pub path_cost: f64,
+    /// Euclidean length of the route, cells.
+    pub path_length: f64,
+    pub expanded: u64,
+    pub plan_s: f64,
+    /// Sum over the replans.
+    pub replan_expanded: u64,
+    pub replan_s: f64,
+}
+
+/// The three planners on one seed's map, or `None` when the map has no route.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MapResult {
+    pub seed: u64,
+    pub field_dstar: Outcome,
+    pub dstar_lite: Outcome,
+    pub astar: Outcome,
+}
+
+struct Map {
+    grid: CostGrid,
+    start: (i64, i64),
+    goal: (i64, i64),
+    /// Patches that appear during the run: (dx ahead of the start, cells, cost).
+    changes: Vec<Vec<(usize, usize, f64)>>,
+}
+
+fn patch_cost(rng: &mut RandomStream) -> f64 {
+    if rng.below(5) == 0 { f64::INFINITY } else { 2.0 + rng.below(15) as f64 }
+}
+
+fn make_map(spec: &MapSpec, seed: u64) -> Map {
+    let n = spec.size;
+    let mut rng = RandomStream::new(seed, "field_dstar/random_map");
+    let mut grid = CostGrid::uniform(n, n, 1.0);
+    let start = (2, (n / 4 + rng.below(n as u64 / 2) as usize) as i64);
+    let goal = ((n - 2) as i64, (n / 4 + rng.below(n as u64 / 2) as usize) as i64);
+    let keep_free = |x: usize, y: usize| {
+        [start, goal].iter().any(|&(sx, sy)| (x as i64 - sx).abs() <= 3 && (y as i64 - sy).abs() <= 3)
+    };
+    let rect = |rng: &mut RandomStream, grid: &mut CostGrid, cx: usize, cy: usize| {
+        let (w, h) = (2 + rng.below(11) as usize, 2 + rng.below(11) as usize);
+        let c = patch_cost(rng);
+        let mut cells = vec![];
+        for y in cy.saturating_sub(h / 2)..(cy + h / 2 + 1).min(n) {
+            for x in cx.saturating_sub(w / 2)..(cx + w / 2 + 1).min(n) {
+                if !keep_free(x, y) && c > grid.cell(x as i64, y as i64) {
+                    grid.set(x, y, c);
+                    cells.push((x, y, c));
+                }
+            }
+        }
+        cells
+    };
+    for _ in 0..spec.patches {
+        let (cx, cy) = (rng.below(n as u64) as usize, rng.below(n as u64) as usize);
+        rect(&mut rng, &mut grid, cx, cy);
+    }
+    // The patches that appear later are drawn now, so every planner sees the same ones; their
+    // position is fixed relative to where the start will be (see `run_map`).
+    let mut changes = vec![];
+    let mut later = grid.clone();
+    for i in 0..spec.replans {
+        let x = (start.0 as usize + (i + 1) * (n - 4) / (spec.replans + 2)).min(n - 1);
+        let y = rng.below(n as u64) as usize;
+        changes.push(rect(&mut rng, &mut later, x, y));
+    }
+    Map { grid, start, goal, changes }
+}
+
+fn length(points: &[(f64, f64)]) -> f64 {
+    points.windows(2).map(|w| ((w[1].0 - w[0].0).powi(2) + (w[1].1 - w[0].1).powi(2)).sqrt()).sum()
+}
+
+/// Where the UAV will be at replan `i`: the route's point nearest the column of change i,
+/// as a node.
+fn advance(points: &[(f64, f64)], column: f64) -> (i64, i64) {
+    let p = points.iter().copied().find(|p| p.0 >= column - 3.0).unwrap_or(*points.last().unwrap_or(&(0.0, 0.0)));
+    (libm::round(p.0) as i64, libm::round(p.1) as i64)
+}
+
+/// Runs the three planners on the map of `seed`.
+pub fn run_map(spec: &MapSpec, seed: u64) -> Option<MapResult> {
+    let map = make_map(spec, seed);
+    let columns: Vec<f64> = map.changes.iter().map(|c| c.iter().map(|p| p.0 as f64).fold(f64::INFINITY, f64::min)).collect();
+    let incremental = |mode: Interpolation| -> Option<Outcome> {
+        let t = Instant::now();
+        let mut d = DStar::new(map.grid.clone(), map.start, map.goal, mode).ok()?;
+        d.compute().ok()?;
+        let points = d.extract_path(Extraction::Exact).ok()?;
+        let plan_s = t.elapsed().as_secs_f64();
+        let first = Outcome {
+            path_cost: path_cost(&map.grid, &points),
+            path_length: length(&points),
+            expanded: d.expanded,
+            plan_s,
+            replan_expanded: 0,
+            replan_s: 0.0,
+        };
+        let (mut replan_expanded, mut replan_s) = (0, 0.0);
+        let mut route = points;
+        for (change, &col) in map.changes.iter().zip(&columns) {
+            let at = advance(&route, if col.is_finite() { col } else { 0.0 });
+            let before = d.expanded;
+            let t = Instant::now();
+            d.move_start(at).ok()?;
+            d.change_cells(change);
+            if d.compute().is_err() {
+                break; // the new patch closed the way from here: stop replanning this map
+            }
+            route = d.extract_path(Extraction::Exact).ok()?;
+            replan_s += t.elapsed().as_secs_f64();
+            replan_expanded += d.expanded - before;
+        }
+        Some(Outcome { replan_expanded, replan_s, ..first })
+    };
+    let field_dstar = incremental(Interpolation::Field)?;
+    let dstar_lite = incremental(Interpolation::None)?;
+    let t = Instant::now();
+    let (_, expanded, points) = astar_path(&map.grid, map.start, map.goal).ok()?;
+    let plan_s = t.elapsed().as_secs_f64();
+    let mut astar = Outcome {
+        path_cost: path_cost(&map.grid, &points),
+        path_length: length(&points),
+        expanded,
+        plan_s,
+        replan_expanded: 0,
+        replan_s: 0.0,
+    };
+    let (mut grid, mut route) = (map.grid.clone(), points);
+    for (change, &col) in map.changes.iter().zip(&columns) {
+        let at = advance(&route, if col.is_finite() { col } else { 0.0 });
+        for &(x, y, c) in change {
+            grid.set(x, y, c);
+        }
+        let t = Instant::now();
+        let Ok((_, e, p)) = astar_path(&grid, at, map.goal) else { break };
+        astar.replan_s += t.elapsed().as_secs_f64();
+        astar.replan_expanded += e;
+        route = p;
+    }
+    Some(MapResult { seed, field_dstar, dstar_lite, astar })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn maps_are_reproducible_and_field_dstar_is_cheaper_on_average() {
+        let spec = MapSpec { size: 60, patches: 25, replans: 3 };
+        let a = run_map(&spec, 5).map(|r| (r.field_dstar.path_cost, r.dstar_lite.expanded));
+        let b = run_map(&spec, 5).map(|r| (r.field_dstar.path_cost, r.dstar_lite.expanded));
+        assert_eq!(a, b, "same seed, same map and plans");
+        let results: Vec<MapResult> = (0..8).filter_map(|s| run_map(&spec, s)).collect();
+        assert!(results.len() >= 6, "most maps have a route");
+        for r in &results {
+            // A* and D* Lite search the same 8-connected graph: same optimal cost.
+            assert!((r.astar.path_cost - r.dstar_lite.path_cost).abs() < 1e-6 * r.astar.path_cost, "seed {}", r.seed);
+        }
+        let ratio: f64 = results.iter().map(|r| r.field_dstar.path_cost / r.dstar_lite.path_cost).sum::<f64>()
+            / results.len() as f64;
+        assert!(ratio < 1.0, "mean cost ratio {ratio}");
+    }
+
+    /// Every incremental replan on random maps (start moved, a patch raised) gives the value
+    /// a from-scratch plan on the changed map gives, for Field D* and D* Lite.
+    #[test]
+    fn incremental_replans_equal_scratch_plans_on_random_maps() {
+        let spec = MapSpec { size: 60, patches: 25, replans: 4 };
+        let mut checked = 0;
+        for seed in 0..6 {
+            let map = make_map(&spec, seed);
+            for mode in [Interpolation::Field, Interpolation::None] {
+                let mut d = DStar::new(map.grid.clone(), map.start, map.goal, mode).unwrap();
+                d.compute().unwrap();
+                let mut route = d.extract_path(Extraction::Exact).unwrap();
+                let mut grid = map.grid.clone();
+                for change in &map.changes {
+                    let col = change.iter().map(|p| p.0 as f64).fold(f64::INFINITY, f64::min);
+                    let at = advance(&route, if col.is_finite() { col } else { 0.0 });
+                    d.move_start(at).unwrap();
+                    d.change_cells(change);
+                    for &(x, y, c) in change {
+                        grid.set(x, y, c);
+                    }
+                    let mut scratch = DStar::new(grid.clone(), at, map.goal, mode).unwrap();
+                    let (inc, scr) = (d.compute(), scratch.compute_converged());
+                    match (inc, scr) {
+                        (Ok(a), Ok(b)) => assert!((a - b).abs() < 1e-9 * b, "seed {seed} {mode:?}: {a} vs {b}"),
+                        (a, b) => assert_eq!(a, b, "seed {seed} {mode:?}"),
+                    }
+                    let Ok(r) = d.extract_path(Extraction::Exact) else { break };
+                    route = r;
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked >= 30, "{checked}");
+    }
+}
