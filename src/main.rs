@@ -57,6 +57,33 @@ enum Command {
         /// A replay written by `sortie run`.
         replay: PathBuf,
     },
+    /// Paper 004's random-cost-map comparison: Field D* vs D* Lite vs A*, beside Ferguson & Stentz's ratios.
+    #[command(
+        name = "grid-maps",
+        long_about = "Paper 004's random-cost-map comparison: Field D* vs D* Lite vs A*, beside Ferguson & Stentz's ratios.\n\n\
+        Each seed draws a SIZE × SIZE map of random cost patches; the three planners plan from the same start to \
+        the same goal, then replan as new patches appear ahead of the start (Field D* and D* Lite incrementally, \
+        A* from scratch). Prints a Markdown table (mean path cost, length, expansions, planning time) and the \
+        Field D* / D* Lite ratios beside the published 0.96 (cost) and 1.7 (time); writes report.md and \
+        results.csv into OUT. Costs and expansions are deterministic; times are wall-clock."
+    )]
+    GridMaps {
+        /// Number of maps (seeds 0..N); maps with no route are skipped and listed.
+        #[arg(long, default_value_t = 24, value_parser = clap::value_parser!(u64).range(1..))]
+        seeds: u64,
+        /// Map edge, cells.
+        #[arg(long, default_value_t = 150, value_parser = clap::value_parser!(u64).range(8..=2000))]
+        size: u64,
+        /// Random cost patches per map.
+        #[arg(long, default_value_t = 300)]
+        patches: u64,
+        /// Replans per map.
+        #[arg(long, default_value_t = 10)]
+        replans: u64,
+        /// Output folder for report.md and results.csv.
+        #[arg(long, default_value = "out/grid_maps")]
+        out: PathBuf,
+    },
     /// Run an experiment (scenarios × seeds × variants) headless, in parallel, resumably.
     #[command(long_about = "Run an experiment (scenarios × seeds × variants) headless, in parallel, resumably.\n\n\
         Each finished run appends one line to OUT/results.jsonl; a killed batch resumed with \
@@ -176,6 +203,9 @@ fn main() -> ExitCode {
         Some(Command::Batch(args)) => batch(args),
         Some(Command::Report { dirs, format, plots }) => report(&dirs, format, plots),
         Some(Command::Plot { replay, out, at }) => plot(&replay, &out, at.as_deref()),
+        Some(Command::GridMaps { seeds, size, patches, replans, out }) => {
+            grid_maps(seeds, size, patches, replans, &out)
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -347,5 +377,27 @@ fn plot(path: &Path, out: &Path, at: Option<&[u64]>) -> Result<(), Failure> {
     let svg = sortie::plot::plot_replay(&replay, at).with_context(|| format!("cannot plot {}", path.display()))?;
     output::write_atomically(out, svg.as_bytes()).with_context(|| format!("cannot write {}", out.display()))?;
     println!("wrote {}", out.display());
+    Ok(())
+}
+
+fn grid_maps(seeds: u64, size: u64, patches: u64, replans: u64, out: &Path) -> Result<(), Failure> {
+    use sortie::grid_maps::compare;
+    use sortie_systems::planners::field_dstar::random_maps::MapSpec;
+    let spec = MapSpec { size: size as usize, patches: patches as usize, replans: replans as usize };
+    let seeds: Vec<u64> = (0..seeds).collect();
+    let mut progress = output::BatchProgress::new(std::io::IsTerminal::is_terminal(&std::io::stderr()));
+    let n = seeds.len();
+    let cmp = compare(spec, &seeds, |done| progress.update(done, n, 0));
+    progress.finish();
+    if cmp.results.is_empty() {
+        return Err(Failure { code: 1, message: "no map had a route; try fewer --patches".into() });
+    }
+    let md = cmp.markdown();
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    output::write_atomically(&out.join("report.md"), md.as_bytes())
+        .with_context(|| format!("cannot write {}", out.join("report.md").display()))?;
+    output::write_atomically(&out.join("results.csv"), cmp.csv().as_bytes())
+        .with_context(|| format!("cannot write {}", out.join("results.csv").display()))?;
+    println!("{md}\nwrote {} and {}", out.join("report.md").display(), out.join("results.csv").display());
     Ok(())
 }

@@ -94,7 +94,10 @@ impl FieldDStarParams {
         if is.finite(&format!("{p}.obstacle_cost"), self.obstacle_cost) && self.obstacle_cost < 2.0 {
             is.push(
                 format!("{p}.obstacle_cost"),
-                format!("expected at least 2 (its buffer c/2 must cost at least a free cell's 1), found {}", self.obstacle_cost),
+                format!(
+                    "expected at least 2 (its buffer c/2 must cost at least a free cell's 1), found {}",
+                    self.obstacle_cost
+                ),
             );
         }
         is.positive(&format!("{p}.cruise_speed"), self.cruise_speed);

@@ -4,7 +4,7 @@
 //!
 //! A map is `size × size` cells of cost 1 with `patches` random rectangles (2–12 cells a side),
 //! each of a random cost from 2 to 16 or, one in five, impassable; start and goal are near
-//! opposite edges and kept free. After the initial plan the start advances `replans` times
+//! opposite edges (at any height) and kept free. After the initial plan the start advances `replans` times
 //! along the route while a new patch appears just ahead of it, and each planner replans
 //! (Field D* and D* Lite incrementally, A* from scratch).
 
@@ -24,7 +24,7 @@ pub struct MapSpec {
 
 impl Default for MapSpec {
     fn default() -> Self {
-        Self { size: 150, patches: 60, replans: 10 }
+        Self { size: 150, patches: 300, replans: 10 }
     }
 }
 
@@ -33,6 +33,9 @@ impl Default for MapSpec {
 pub struct Outcome {
     /// Cost of the extracted route over the map, cost × cells (the same measure for all).
     pub path_cost: f64,
+    /// The planner's own value of the start, g(s_start) (for Field D* an interpolated
+    /// estimate, which the extracted route's cost need not reach).
+    pub value: f64,
     /// Euclidean length of the route, cells.
     pub path_length: f64,
     pub expanded: u64,
@@ -67,8 +70,11 @@ fn make_map(spec: &MapSpec, seed: u64) -> Map {
     let n = spec.size;
     let mut rng = RandomStream::new(seed, "field_dstar/random_map");
     let mut grid = CostGrid::uniform(n, n, 1.0);
-    let start = (2, (n / 4 + rng.below(n as u64 / 2) as usize) as i64);
-    let goal = ((n - 2) as i64, (n / 4 + rng.below(n as u64 / 2) as usize) as i64);
+    // Start in the left tenth, goal in the right tenth, each at any height: routes run at
+    // every angle from about −45° to 45°, not only along the grid's axis.
+    let band = (n as u64 / 10).max(1);
+    let start = ((2 + rng.below(band)) as i64, (2 + rng.below(n as u64 - 4)) as i64);
+    let goal = ((n as u64 - 2 - rng.below(band)) as i64, (2 + rng.below(n as u64 - 4)) as i64);
     let keep_free = |x: usize, y: usize| {
         [start, goal].iter().any(|&(sx, sy)| (x as i64 - sx).abs() <= 3 && (y as i64 - sy).abs() <= 3)
     };
@@ -116,15 +122,17 @@ fn advance(points: &[(f64, f64)], column: f64) -> (i64, i64) {
 /// Runs the three planners on the map of `seed`.
 pub fn run_map(spec: &MapSpec, seed: u64) -> Option<MapResult> {
     let map = make_map(spec, seed);
-    let columns: Vec<f64> = map.changes.iter().map(|c| c.iter().map(|p| p.0 as f64).fold(f64::INFINITY, f64::min)).collect();
+    let columns: Vec<f64> =
+        map.changes.iter().map(|c| c.iter().map(|p| p.0 as f64).fold(f64::INFINITY, f64::min)).collect();
     let incremental = |mode: Interpolation| -> Option<Outcome> {
         let t = Instant::now();
         let mut d = DStar::new(map.grid.clone(), map.start, map.goal, mode).ok()?;
-        d.compute().ok()?;
+        let value = d.compute().ok()?;
         let points = d.extract_path(Extraction::Exact).ok()?;
         let plan_s = t.elapsed().as_secs_f64();
         let first = Outcome {
             path_cost: path_cost(&map.grid, &points),
+            value,
             path_length: length(&points),
             expanded: d.expanded,
             plan_s,
@@ -151,10 +159,11 @@ pub fn run_map(spec: &MapSpec, seed: u64) -> Option<MapResult> {
     let field_dstar = incremental(Interpolation::Field)?;
     let dstar_lite = incremental(Interpolation::None)?;
     let t = Instant::now();
-    let (_, expanded, points) = astar_path(&map.grid, map.start, map.goal).ok()?;
+    let (value, expanded, points) = astar_path(&map.grid, map.start, map.goal).ok()?;
     let plan_s = t.elapsed().as_secs_f64();
     let mut astar = Outcome {
         path_cost: path_cost(&map.grid, &points),
+        value,
         path_length: length(&points),
         expanded,
         plan_s,

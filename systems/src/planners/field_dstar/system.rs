@@ -205,7 +205,9 @@ pub fn plan_field_dstar(
                         uav.id,
                         EventKind::Note {
                             source: "formation".into(),
-                            text: format!("no word from the leader for {silent_s:.1} s: flying to own goal; F_WAIT → RUN"),
+                            text: format!(
+                                "no word from the leader for {silent_s:.1} s: flying to own goal; F_WAIT → RUN"
+                            ),
                         },
                     );
                     p.state = FormationState::Run;
@@ -235,7 +237,13 @@ fn steer(p: &FieldDStarParams, limits: &Limits, pose: Pose, target: DVec2) -> Co
 
 /// Decodes the inbox: packets for this UAV (or broadcast); malformed ones are dropped and
 /// logged, never a panic.
-fn receive(p: &mut FieldDStarPlanner, id: u8, uav_id: u32, inbox: &mut Vec<(u32, Vec<u8>)>, ctx: &mut Ctx) -> Vec<Packet> {
+fn receive(
+    p: &mut FieldDStarPlanner,
+    id: u8,
+    uav_id: u32,
+    inbox: &mut Vec<(u32, Vec<u8>)>,
+    ctx: &mut Ctx,
+) -> Vec<Packet> {
     let mut out = vec![];
     for (from, bytes) in inbox.drain(..) {
         match Packet::decode(&bytes) {
@@ -254,7 +262,10 @@ fn receive(p: &mut FieldDStarPlanner, id: u8, uav_id: u32, inbox: &mut Vec<(u32,
                 ctx.log.push(
                     ctx.tick,
                     uav_id,
-                    EventKind::Note { source: "radio".into(), text: format!("dropped a malformed packet from UAV {from}: {e}") },
+                    EventKind::Note {
+                        source: "radio".into(),
+                        text: format!("dropped a malformed packet from UAV {from}: {e}"),
+                    },
                 );
             }
         }
@@ -275,14 +286,18 @@ fn elect(
 ) {
     let fm = p.election.get_or_insert_with(|| FloodMax::new(id, p.params.election_rounds));
     if ctx.tick > 0 {
-        let seen: Vec<u8> =
-            packets.iter().filter_map(|pk| if let Packet::Election { max_id, .. } = *pk { Some(max_id) } else { None }).collect();
+        let seen: Vec<u8> = packets
+            .iter()
+            .filter_map(|pk| if let Packet::Election { max_id, .. } = *pk { Some(max_id) } else { None })
+            .collect();
         if let Some(role) = fm.finish_round(&seen) {
             p.role = Some(role);
             change_state(p, FormationEvent::Elected(role), uav_id, ctx);
             if let Role::Follower { leader } = role {
                 p.last_heard = ctx.tick;
-                out.push(Packet::InitialPosition { source: id, destination: leader, position: start.position }.encode());
+                out.push(
+                    Packet::InitialPosition { source: id, destination: leader, position: start.position }.encode(),
+                );
             }
             return;
         }
@@ -345,7 +360,12 @@ fn lead(
     };
     if let Some(reason) = reason {
         let route = p.route.get_or_insert_with(|| {
-            GridRoute::new(p.params.search, p.params.extraction.into(), map.grid.clone(), frame.nearest_node(goal.position))
+            GridRoute::new(
+                p.params.search,
+                p.params.extraction.into(),
+                map.grid.clone(),
+                frame.nearest_node(goal.position),
+            )
         });
         // A route made just now already has the map; only later replans pass the changes.
         let changes: &[(usize, usize, f64)] = if reason == "initial plan" { &[] } else { changed };
@@ -402,7 +422,8 @@ pub fn measure_field_dstar(
     mut metrics: ResMut<PlannerMetrics>,
     mut q: Query<(&Uav, &Pose, &StartPose, &FlightStatus, &mut FieldDStarPlanner)>,
 ) {
-    let poses: BTreeMap<u32, (Pose, Pose, FlightStatus)> = q.iter().map(|(u, p, s, st, _)| (u.id, (*p, s.0, *st))).collect();
+    let poses: BTreeMap<u32, (Pose, Pose, FlightStatus)> =
+        q.iter().map(|(u, p, s, st, _)| (u.id, (*p, s.0, *st))).collect();
     let mut fleet: Vec<_> = q.iter_mut().collect();
     fleet.sort_by_key(|f| f.0.id);
     for (uav, pose, start, status, mut planner) in fleet {

@@ -1,0 +1,118 @@
+//! `sortie grid-maps`: the random-cost-map comparison of paper 004 §2.3 / Ferguson & Stentz
+//! 2006 (Field D* vs D* Lite vs A*), tabulated beside the published ratios.
+
+use std::fmt::Write as _;
+
+use sortie_systems::planners::field_dstar::random_maps::{MapResult, MapSpec, Outcome, run_map};
+
+/// Ferguson & Stentz's figures as paper 004 quotes them.
+pub const REFERENCE_COST_RATIO: f64 = 0.96;
+pub const REFERENCE_TIME_RATIO: f64 = 1.7;
+
+/// The comparison over `seeds`: per-seed results (maps with no route are skipped and counted).
+pub struct Comparison {
+    pub spec: MapSpec,
+    pub results: Vec<MapResult>,
+    pub no_route: Vec<u64>,
+}
+
+pub fn compare(spec: MapSpec, seeds: &[u64], mut progress: impl FnMut(usize)) -> Comparison {
+    let mut results = vec![];
+    let mut no_route = vec![];
+    for (i, &seed) in seeds.iter().enumerate() {
+        match run_map(&spec, seed) {
+            Some(r) => results.push(r),
+            None => no_route.push(seed),
+        }
+        progress(i + 1);
+    }
+    Comparison { spec, results, no_route }
+}
+
+fn mean(v: impl Iterator<Item = f64>) -> f64 {
+    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
+    if n == 0 { f64::NAN } else { s / n as f64 }
+}
+
+impl Comparison {
+    fn pick(&self, f: impl Fn(&MapResult) -> &Outcome, g: impl Fn(&Outcome) -> f64) -> f64 {
+        mean(self.results.iter().map(|r| g(f(r))))
+    }
+
+    /// Mean over maps of Field D*'s path cost over D* Lite's.
+    pub fn cost_ratio(&self) -> f64 {
+        mean(self.results.iter().map(|r| r.field_dstar.path_cost / r.dstar_lite.path_cost))
+    }
+
+    /// Total initial planning time of Field D* over D* Lite's.
+    pub fn time_ratio(&self) -> f64 {
+        let t = |f: fn(&MapResult) -> f64| self.results.iter().map(f).sum::<f64>();
+        t(|r| r.field_dstar.plan_s) / t(|r| r.dstar_lite.plan_s)
+    }
+
+    pub fn markdown(&self) -> String {
+        let mut s = String::new();
+        let MapSpec { size, patches, replans } = self.spec;
+        let _ = writeln!(
+            s,
+            "# Random cost maps: Field D* vs D* Lite vs A*\n\n{n} maps of {size} × {size} cells, {patches} random patches (cost 2–16, one in five impassable), {replans} replans each after a patch appears ahead of the start.{skipped}\n",
+            n = self.results.len(),
+            skipped = if self.no_route.is_empty() {
+                String::new()
+            } else {
+                format!(" Seeds with no route, skipped: {:?}.", self.no_route)
+            },
+        );
+        let _ = writeln!(
+            s,
+            "| planner | path cost | path length (cells) | expanded (plan) | plan ms | expanded (all replans) | replans ms |"
+        );
+        let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---:|");
+        let rows: [(&str, fn(&MapResult) -> &Outcome); 3] =
+            [("Field D*", |r| &r.field_dstar), ("D* Lite", |r| &r.dstar_lite), ("A* (from scratch)", |r| &r.astar)];
+        for (name, f) in rows {
+            let _ = writeln!(
+                s,
+                "| {name} | {:.2} | {:.2} | {:.0} | {:.3} | {:.0} | {:.3} |",
+                self.pick(f, |o| o.path_cost),
+                self.pick(f, |o| o.path_length),
+                self.pick(f, |o| o.expanded as f64),
+                self.pick(f, |o| o.plan_s * 1e3),
+                self.pick(f, |o| o.replan_expanded as f64),
+                self.pick(f, |o| o.replan_s * 1e3),
+            );
+        }
+        let expanded_ratio =
+            mean(self.results.iter().map(|r| r.field_dstar.expanded as f64 / r.dstar_lite.expanded.max(1) as f64));
+        let _ = writeln!(s, "\n| ratio (Field D* / D* Lite) | measured | Ferguson & Stentz 2006 |");
+        let _ = writeln!(s, "|---|---:|---:|");
+        let _ = writeln!(
+            s,
+            "| path cost (mean of per-map ratios) | {:.3} | {REFERENCE_COST_RATIO:.2} |",
+            self.cost_ratio()
+        );
+        let value_ratio = mean(self.results.iter().map(|r| r.field_dstar.value / r.dstar_lite.value));
+        let _ = writeln!(s, "| planned value g(s_start) (mean of per-map ratios) | {value_ratio:.3} | — |");
+        let _ = writeln!(s, "| initial planning time (total) | {:.2} | {REFERENCE_TIME_RATIO:.1} |", self.time_ratio());
+        let _ = writeln!(s, "| nodes expanded (mean of per-map ratios) | {expanded_ratio:.2} | — |");
+        let _ = writeln!(
+            s,
+            "\nPath costs and expansions are deterministic; times are wall-clock on this machine (release build) and vary run to run."
+        );
+        s
+    }
+
+    pub fn csv(&self) -> String {
+        let mut s = String::from("seed,planner,path_cost,value,path_length,expanded,plan_s,replan_expanded,replan_s\n");
+        for r in &self.results {
+            for (name, o) in [("field_dstar", &r.field_dstar), ("dstar_lite", &r.dstar_lite), ("astar", &r.astar)] {
+                let _ = writeln!(
+                    s,
+                    "{},{name},{},{},{},{},{},{},{}",
+                    r.seed, o.path_cost, o.value, o.path_length, o.expanded, o.plan_s, o.replan_expanded, o.replan_s
+                );
+            }
+        }
+        s
+    }
+}
