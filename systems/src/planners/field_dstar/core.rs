@@ -129,18 +129,6 @@ pub enum Extraction {
 #[derive(Debug, Clone, Copy)]
 struct Key(f64, f64);
 
-impl Key {
-    /// The stopping rule's `TopKey < CalculateKey(s_start)`, with first components within a
-    /// relative 1e-9 counted as equal. Keys of nodes on the start's optimal route equal the
-    /// start's key in exact arithmetic (a consistent heuristic along a straight stretch), and
-    /// rounding the two sums differently stopped a replan early, before a changed cell on the
-    /// route was expanded (a wrong value after 143 raised cells on a random map).
-    fn below(self, o: Key) -> bool {
-        let tol = 1e-9 * (1.0 + o.0.abs());
-        if (self.0 - o.0).abs() <= tol { self.1 < o.1 } else { self.0 < o.0 }
-    }
-}
-
 impl Ord for Key {
     fn cmp(&self, o: &Self) -> std::cmp::Ordering {
         self.0.total_cmp(&o.0).then(self.1.total_cmp(&o.1))
@@ -308,10 +296,36 @@ impl DStar {
         self.run(true)
     }
 
+    /// Algorithm 3's loop condition: `TopKey < CalculateKey(s_start) or rhs ≠ g` at the start.
+    ///
+    /// First key components within a relative 1e-9 count as equal. Keys of nodes on the
+    /// start's optimal route equal the start's key in exact arithmetic (a consistent heuristic
+    /// along a straight stretch); rounded, they scatter on both sides of it, and the queue's
+    /// exact order can put one with a larger second component first. So the loop goes on while
+    /// any node in that band has a smaller second component than the start's. Stopping on the
+    /// top key alone ended replans early on random maps, with a start value 1.6 % too low.
+    fn start_unsettled(&self, top: Key) -> bool {
+        if self.rhs[self.start] != self.g[self.start] {
+            return true;
+        }
+        let ks = self.key(self.start);
+        if !ks.0.is_finite() {
+            return top < ks;
+        }
+        let tol = 1e-9 * (1.0 + ks.0.abs());
+        if top.0 < ks.0 - tol {
+            return true;
+        }
+        if top.0 > ks.0 + tol {
+            return false;
+        }
+        let band = (Key(ks.0 - tol, f64::NEG_INFINITY), 0)..=(Key(ks.0 + tol, f64::INFINITY), usize::MAX);
+        self.open.range(band).any(|(k, _)| k.1 < ks.1)
+    }
+
     fn run(&mut self, converge: bool) -> Result<f64, PlanError> {
         while let Some(&(k_old, s)) = self.open.first() {
-            let start_settled = !k_old.below(self.key(self.start)) && self.rhs[self.start] == self.g[self.start];
-            if !converge && start_settled {
+            if !converge && !self.start_unsettled(k_old) {
                 break;
             }
             self.open.pop_first();

@@ -212,7 +212,7 @@ mod tests {
     fn incremental_replans_equal_scratch_plans_on_random_maps() {
         let spec = MapSpec { size: 60, patches: 25, replans: 4 };
         let mut checked = 0;
-        for seed in 0..6 {
+        for seed in 0..16 {
             let map = make_map(&spec, seed);
             for mode in [Interpolation::Field, Interpolation::None] {
                 let mut d = DStar::new(map.grid.clone(), map.start, map.goal, mode).unwrap();
@@ -229,16 +229,18 @@ mod tests {
                     }
                     let mut scratch = DStar::new(grid.clone(), at, map.goal, mode).unwrap();
                     let (inc, scr) = (d.compute(), scratch.compute_converged());
-                    match (inc, scr) {
+                    match (inc.clone(), scr) {
                         (Ok(a), Ok(b)) => assert!((a - b).abs() < 1e-9 * b, "seed {seed} {mode:?}: {a} vs {b}"),
                         (a, b) => assert_eq!(a, b, "seed {seed} {mode:?}"),
                     }
-                    let Ok(r) = d.extract_path(Extraction::Exact) else { break };
+                    let r = d.extract_path(Extraction::Exact);
+                    assert_eq!(r.is_ok(), inc.is_ok(), "seed {seed} {mode:?}: a value has a route");
+                    let Ok(r) = r else { break };
                     route = r;
                     checked += 1;
                 }
             }
         }
-        assert!(checked >= 30, "{checked}");
+        assert!(checked >= 100, "{checked}");
     }
 }

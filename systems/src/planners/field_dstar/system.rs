@@ -149,9 +149,6 @@ pub fn plan_field_dstar(
         };
         let p = &mut *planner;
         if *status != FlightStatus::Flying {
-            if *status == FlightStatus::Arrived {
-                change_state(p, FormationEvent::GoalReached, uav.id, &mut ctx);
-            }
             radio.inbox.clear();
             continue;
         }
@@ -419,6 +416,9 @@ fn lead(
 /// leader's actual pose), and the planner's figures.
 #[allow(clippy::type_complexity)]
 pub fn measure_field_dstar(
+    clock: Res<SimClock>,
+    bounds: Res<WorldBounds>,
+    mut log: ResMut<EventLog>,
     mut metrics: ResMut<PlannerMetrics>,
     mut q: Query<(&Uav, &Pose, &StartPose, &FlightStatus, &mut FieldDStarPlanner)>,
 ) {
@@ -428,6 +428,10 @@ pub fn measure_field_dstar(
     fleet.sort_by_key(|f| f.0.id);
     for (uav, pose, start, status, mut planner) in fleet {
         let p = &mut *planner;
+        if *status == FlightStatus::Arrived {
+            let mut ctx = Ctx { tick: clock.tick, dt_s: clock.dt_s(), bounds: &bounds, log: &mut log };
+            change_state(p, FormationEvent::GoalReached, uav.id, &mut ctx);
+        }
         if let Some(leader) = p.leader() {
             if let Some(&(lp, ls, lst)) = poses.get(&u32::from(leader)) {
                 if *status == FlightStatus::Flying && lst == FlightStatus::Flying {
@@ -462,4 +466,32 @@ pub fn register(tick: &mut Schedule, _bake: &mut Schedule, slot: crate::planners
     tick.add_systems(plan_field_dstar.in_set(TickSet::Plan).in_set(slot));
     tick.add_systems(measure_field_dstar.in_set(TickSet::Measure).after(crate::measure::check_end_condition));
     let _ = BakeSet::Plan;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Malformed packets are dropped, counted and logged; good ones addressed elsewhere are
+    /// ignored; nothing panics.
+    #[test]
+    fn malformed_packets_are_dropped_and_logged() {
+        let bounds =
+            WorldBounds { min: DVec2::ZERO, max: DVec2::splat(10.0), length_unit: "m".into(), uav_collisions: true };
+        let mut log = EventLog::default();
+        let mut ctx = Ctx { tick: 7, dt_s: 0.1, bounds: &bounds, log: &mut log };
+        let mut p = FieldDStarPlanner::new(FieldDStarParams::default());
+        let good = Packet::Waypoint { source: 3, destination: 1, waypoint: DVec2::new(1.0, 2.0) }.encode();
+        let other = Packet::Waypoint { source: 3, destination: 2, waypoint: DVec2::new(1.0, 2.0) }.encode();
+        let mut truncated = good.clone();
+        truncated.truncate(10);
+        let mut inbox = vec![(3, truncated), (3, vec![]), (3, other), (3, vec![9; 12]), (3, good.clone())];
+        let got = receive(&mut p, 1, 1, &mut inbox, &mut ctx);
+        assert_eq!(got, vec![Packet::decode(&good).unwrap()]);
+        assert!(inbox.is_empty());
+        assert_eq!(p.stats.dropped_packets, 3);
+        let logged = log.drain_sorted();
+        assert_eq!(logged.len(), 3);
+        assert!(logged.iter().all(|e| matches!(&e.kind, EventKind::Note { source, .. } if source == "radio")));
+    }
 }

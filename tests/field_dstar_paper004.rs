@@ -1,0 +1,141 @@
+//! `field_dstar` against paper 004's scenarios, through the real pipeline (scenario → ECS →
+//! replay): the course is flown without a crash, replanning as the radar finds obstacles;
+//! the V reaches the goal with its formation error reported; FloodMax elects the highest id
+//! and every state change is a replay event; a follower whose radio is dead falls back to
+//! flying to its own goal; the baselines fly the same course.
+
+use std::path::PathBuf;
+
+use sortie_engine::replay::read::Replay;
+use sortie_systems::{RunOptions, RunResult, Source, simulate};
+
+fn scenario(name: &str) -> String {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper004").join(name);
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+fn run(origin: &str, text: &str) -> RunResult {
+    let src = Source::from_text(origin, text).unwrap_or_else(|e| panic!("{}", e.report()));
+    simulate(&src, &RunOptions::default(), &mut |_, _| {}).expect("runs")
+}
+
+fn pm(r: &RunResult, uav: u32, name: &str) -> Option<f64> {
+    r.report.planner_metrics.iter().find(|m| m.uav_id == uav && m.name == name).map(|m| m.value)
+}
+
+/// The replay's events as JSON values.
+fn events(r: &RunResult) -> Vec<serde_json::Value> {
+    let replay = Replay::parse(r.replay.as_ref().expect("recorded")).unwrap();
+    replay
+        .messages
+        .iter()
+        .filter(|m| m.topic == "/sortie/events")
+        .map(|m| serde_json::from_slice(&m.data).unwrap())
+        .collect()
+}
+
+fn notes(r: &RunResult, uav: u32) -> Vec<String> {
+    events(r)
+        .into_iter()
+        .filter(|e| e["uav_id"] == uav && e["kind"] == "note")
+        .map(|e| e["text"].as_str().unwrap_or_default().to_string())
+        .collect()
+}
+
+#[test]
+fn the_course_is_flown_without_a_crash_replanning_as_obstacles_appear() {
+    let r = run("course.ron", &scenario("course.ron"));
+    let u = &r.report.uavs[0];
+    assert!(u.arrived && u.metrics.crashes == 0, "{:?}", r.report.outcome);
+    let replans = pm(&r, 1, "replans").unwrap();
+    assert!(replans >= 5.0, "the radar keeps finding obstacles: {replans} replans");
+    let replan_events = events(&r).iter().filter(|e| e["kind"] == "replanned").count();
+    assert_eq!(replan_events as f64, replans, "every replan is an event");
+    assert!(pm(&r, 1, "expanded_nodes").unwrap() > 0.0);
+    // The flown track's cost over the map is at least its length in cells (free cells cost
+    // 1) and more where it cut through buffer zones (c/2 = 25 a cell).
+    let cells = u.metrics.path_length / 5.0;
+    let cost = pm(&r, 1, "path_cost").unwrap();
+    assert!(cost >= cells - 1e-6 && cost.is_finite(), "cost {cost} for {cells} cells");
+    // Planning time is reported outside the replay, one sample per plan.
+    let times = r.curves.iter().find(|c| c.name == "plan_time_ms").expect("plan times");
+    assert_eq!(times.values.len() as f64, replans);
+}
+
+#[test]
+fn the_baselines_fly_the_same_course() {
+    let base = scenario("course.ron");
+    for search in ["DStarLite", "AStar"] {
+        let text = base.replace("planner: FieldDStar()", &format!("planner: FieldDStar(search: {search})"));
+        assert_ne!(text, base);
+        let r = run(search, &text);
+        let u = &r.report.uavs[0];
+        assert!(u.arrived && u.metrics.crashes == 0, "{search}: {:?}", r.report.outcome);
+        assert!(pm(&r, 1, "replans").unwrap() >= 5.0, "{search}");
+    }
+}
+
+#[test]
+fn the_v_reaches_the_goal_and_reports_its_formation_error() {
+    let r = run("v_formation.ron", &scenario("v_formation.ron"));
+    for u in &r.report.uavs {
+        assert!(u.arrived && u.metrics.crashes == 0, "UAV {}: {:?}", u.id, r.report.outcome);
+    }
+    for follower in [1, 2] {
+        let rms = pm(&r, follower, "formation_error_rms").expect("formation error");
+        let max = pm(&r, follower, "formation_error_max").unwrap();
+        assert!(rms > 0.0 && rms <= max && max < 40.0, "UAV {follower}: rms {rms}, max {max}");
+        assert_eq!(pm(&r, follower, "replans"), Some(0.0), "followers do not plan");
+    }
+    assert_eq!(pm(&r, 3, "formation_error_rms"), None, "the leader has no slot");
+    // FloodMax over the complete network (D = 1): the highest id leads, decided at tick 1.
+    assert_eq!(notes(&r, 3).first().map(String::as_str), Some("INIT → RUN (elected leader)"));
+    for follower in [1, 2] {
+        let n = notes(&r, follower);
+        assert_eq!(n.first().map(String::as_str), Some("INIT → F_WAIT (leader is UAV 3)"));
+        assert!(n.iter().any(|t| t == "F_WAIT → F_RUN"), "UAV {follower} got waypoints");
+        assert!(n.iter().any(|t| t == "F_RUN → F_WAIT"), "UAV {follower} reached waypoints");
+        assert!(n.iter().any(|t| t.ends_with("→ END")), "UAV {follower} ended");
+    }
+    assert!(pm(&r, 3, "replans").unwrap() >= 1.0);
+}
+
+#[test]
+fn a_follower_that_never_hears_its_leader_flies_to_its_own_goal() {
+    let base = scenario("v_formation.ron");
+    // UAV 1's receiver is dead: it hears neither the election nor any waypoint.
+    let marker = "            id: 1,";
+    let at = base.find(marker).expect("UAV 1");
+    let (head, tail) = base.split_at(at);
+    let text = format!("{head}{}", tail.replacen("planner: FieldDStar()", "planner: FieldDStar(deaf: true)", 1));
+    assert_ne!(text, base);
+    let r = run("deaf follower", &text);
+    for u in &r.report.uavs {
+        assert!(u.arrived && u.metrics.crashes == 0, "UAV {}: {:?}", u.id, r.report.outcome);
+    }
+    // Hearing nobody, UAV 1 elects itself (FloodMax cannot tell a dead radio from being
+    // alone), so it plans with its own radar map from the start.
+    let n = notes(&r, 1);
+    assert_eq!(n.first().map(String::as_str), Some("INIT → RUN (elected leader)"), "{n:?}");
+    assert!(pm(&r, 1, "replans").unwrap() >= 1.0);
+    // The others still hear UAV 1's election packets: 3 leads, 2 follows it.
+    assert_eq!(notes(&r, 3).first().map(String::as_str), Some("INIT → RUN (elected leader)"));
+    assert_eq!(notes(&r, 2).first().map(String::as_str), Some("INIT → F_WAIT (leader is UAV 3)"));
+}
+
+#[test]
+fn a_follower_whose_leader_falls_silent_times_out_and_flies_alone() {
+    let base = scenario("v_formation.ron");
+    // UAV 1 follows, but with a timeout shorter than the gaps between the leader's waypoint
+    // packets: it gives up on the leader and takes the documented fallback.
+    let marker = "            id: 1,";
+    let at = base.find(marker).expect("UAV 1");
+    let (head, tail) = base.split_at(at);
+    let text =
+        format!("{head}{}", tail.replacen("planner: FieldDStar()", "planner: FieldDStar(leader_timeout: 0.05)", 1));
+    let r = run("impatient follower", &text);
+    let n = notes(&r, 1);
+    assert!(n.iter().any(|t| t.contains("flying to own goal")), "{n:?}");
+    let u = r.report.uavs.iter().find(|u| u.id == 1).unwrap();
+    assert!(u.arrived && u.metrics.crashes == 0, "{:?}", r.report.outcome);
+}
