@@ -29,7 +29,7 @@ impl GridFrame {
     pub fn cell_of(&self, p: DVec2) -> Option<(usize, usize)> {
         let q = (p - self.origin) / self.cell;
         let (x, y) = (libm::floor(q.x), libm::floor(q.y));
-        (x >= 0.0 && y >= 0.0 && (x as usize) < self.w && (y as usize) < self.h).then(|| (x as usize, y as usize))
+        (x >= 0.0 && y >= 0.0 && (x as usize) < self.w && (y as usize) < self.h).then_some((x as usize, y as usize))
     }
 
     /// The node nearest `p`, clamped into the grid.

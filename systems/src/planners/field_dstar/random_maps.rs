@@ -109,7 +109,13 @@ fn make_map(spec: &MapSpec, seed: u64) -> Map {
 }
 
 fn length(points: &[(f64, f64)]) -> f64 {
-    points.windows(2).map(|w| ((w[1].0 - w[0].0).powi(2) + (w[1].1 - w[0].1).powi(2)).sqrt()).sum()
+    points
+        .windows(2)
+        .map(|w| {
+            let (dx, dy) = (w[1].0 - w[0].0, w[1].1 - w[0].1);
+            (dx * dx + dy * dy).sqrt()
+        })
+        .sum()
 }
 
 /// Where the UAV will be at replan `i`: the route's point nearest the column of change i,

@@ -304,23 +304,23 @@ fn elect(
 
 /// Applies a Table 3.1 transition and logs it; events that do not apply are ignored.
 fn change_state(p: &mut FieldDStarPlanner, e: FormationEvent, uav_id: u32, ctx: &mut Ctx) {
-    if let Some(next) = transition(p.state, e) {
-        if next != p.state {
-            let detail = match e {
-                FormationEvent::Elected(Role::Leader) => " (elected leader)".to_string(),
-                FormationEvent::Elected(Role::Follower { leader }) => format!(" (leader is UAV {leader})"),
-                _ => String::new(),
-            };
-            ctx.log.push(
-                ctx.tick,
-                uav_id,
-                EventKind::Note {
-                    source: "formation".into(),
-                    text: format!("{} → {}{detail}", state_name(p.state), state_name(next)),
-                },
-            );
-            p.state = next;
-        }
+    if let Some(next) = transition(p.state, e)
+        && next != p.state
+    {
+        let detail = match e {
+            FormationEvent::Elected(Role::Leader) => " (elected leader)".to_string(),
+            FormationEvent::Elected(Role::Follower { leader }) => format!(" (leader is UAV {leader})"),
+            _ => String::new(),
+        };
+        ctx.log.push(
+            ctx.tick,
+            uav_id,
+            EventKind::Note {
+                source: "formation".into(),
+                text: format!("{} → {}{detail}", state_name(p.state), state_name(next)),
+            },
+        );
+        p.state = next;
     }
 }
 
@@ -432,16 +432,16 @@ pub fn measure_field_dstar(
             let mut ctx = Ctx { tick: clock.tick, dt_s: clock.dt_s(), bounds: &bounds, log: &mut log };
             change_state(p, FormationEvent::GoalReached, uav.id, &mut ctx);
         }
-        if let Some(leader) = p.leader() {
-            if let Some(&(lp, ls, lst)) = poses.get(&u32::from(leader)) {
-                if *status == FlightStatus::Flying && lst == FlightStatus::Flying {
-                    let offset = offset_in_leader_frame(ls, start.0.position);
-                    let e = pose.position.distance(slot(lp.position, lp.heading_rad, offset));
-                    p.stats.formation_sq_sum += e * e;
-                    p.stats.formation_max = p.stats.formation_max.max(e);
-                    p.stats.formation_samples += 1;
-                }
-            }
+        if let Some(leader) = p.leader()
+            && let Some(&(lp, ls, lst)) = poses.get(&u32::from(leader))
+            && *status == FlightStatus::Flying
+            && lst == FlightStatus::Flying
+        {
+            let offset = offset_in_leader_frame(ls, start.0.position);
+            let e = pose.position.distance(slot(lp.position, lp.heading_rad, offset));
+            p.stats.formation_sq_sum += e * e;
+            p.stats.formation_max = p.stats.formation_max.max(e);
+            p.stats.formation_samples += 1;
         }
         let s = &p.stats;
         let id = uav.id;
