@@ -19,6 +19,16 @@ fn run(origin: &str, text: &str) -> RunResult {
     simulate(&src, &RunOptions::default(), &mut |_, _| {}).expect("runs")
 }
 
+/// The V scenario with UAV `id`'s planner given `args` (its first `FieldDStar()` after its id).
+fn v_with(id: u32, args: &str) -> String {
+    let base = scenario("v_formation.ron");
+    let at = base.find(&format!("            id: {id},")).expect("UAV in the scenario");
+    let (head, tail) = base.split_at(at);
+    let text = format!("{head}{}", tail.replacen("planner: FieldDStar()", &format!("planner: FieldDStar({args})"), 1));
+    assert_ne!(text, base);
+    text
+}
+
 fn pm(r: &RunResult, uav: u32, name: &str) -> Option<f64> {
     r.report.planner_metrics.iter().find(|m| m.uav_id == uav && m.name == name).map(|m| m.value)
 }
@@ -102,14 +112,8 @@ fn the_v_reaches_the_goal_and_reports_its_formation_error() {
 
 #[test]
 fn a_follower_that_never_hears_its_leader_flies_to_its_own_goal() {
-    let base = scenario("v_formation.ron");
     // UAV 1's receiver is dead: it hears neither the election nor any waypoint.
-    let marker = "            id: 1,";
-    let at = base.find(marker).expect("UAV 1");
-    let (head, tail) = base.split_at(at);
-    let text = format!("{head}{}", tail.replacen("planner: FieldDStar()", "planner: FieldDStar(deaf: true)", 1));
-    assert_ne!(text, base);
-    let r = run("deaf follower", &text);
+    let r = run("deaf follower", &v_with(1, "deaf: true"));
     for u in &r.report.uavs {
         assert!(u.arrived && u.metrics.crashes == 0, "UAV {}: {:?}", u.id, r.report.outcome);
     }
@@ -125,15 +129,9 @@ fn a_follower_that_never_hears_its_leader_flies_to_its_own_goal() {
 
 #[test]
 fn a_follower_whose_leader_falls_silent_times_out_and_flies_alone() {
-    let base = scenario("v_formation.ron");
     // UAV 1 follows, but with a timeout shorter than the gaps between the leader's waypoint
     // packets: it gives up on the leader and takes the documented fallback.
-    let marker = "            id: 1,";
-    let at = base.find(marker).expect("UAV 1");
-    let (head, tail) = base.split_at(at);
-    let text =
-        format!("{head}{}", tail.replacen("planner: FieldDStar()", "planner: FieldDStar(leader_timeout: 0.05)", 1));
-    let r = run("impatient follower", &text);
+    let r = run("impatient follower", &v_with(1, "leader_timeout: 0.05"));
     let n = notes(&r, 1);
     assert!(n.iter().any(|t| t.contains("flying to own goal")), "{n:?}");
     let u = r.report.uavs.iter().find(|u| u.id == 1).unwrap();
