@@ -84,3 +84,21 @@ fn a_missing_file_is_a_clear_error() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("no/such/file.ron: cannot read scenario"));
 }
+
+#[test]
+fn field_dstar_needs_a_radar_and_one_byte_ids() {
+    let text = demo()
+        .replacen("planner: Direct(cruise_speed: 20),", "planner: FieldDStar(obstacle_cost: 1),", 1)
+        .replacen("id: 1,", "id: 300,", 1);
+    // UAV 300 keeps its radar; make UAV 2 (range disc only) a field_dstar UAV too.
+    let text = text.replacen("planner: Direct(cruise_speed: 20),", "planner: FieldDStar(),", 1);
+    assert_rejected(
+        "field_dstar",
+        text,
+        &[
+            "uavs[0].id: expected an id from 0 to 254",
+            "uavs[0].planner.FieldDStar.obstacle_cost: expected at least 2",
+            "uavs[1].sensors: expected a Radar sensor",
+        ],
+    );
+}

@@ -84,6 +84,8 @@ pub trait PlannerChoice: Clone + std::fmt::Debug + Send + Sync + Serialize + Des
     fn name(&self) -> &'static str;
     /// Checks the planner's parameters; `path` is e.g. `uavs[0].planner`.
     fn validate(&self, path: &str, issues: &mut Issues);
+    /// Checks what the planner needs of its UAV (ids, sensors); `path` is e.g. `uavs[0]`.
+    fn validate_uav(&self, _uav: &UavSpec<Self>, _path: &str, _issues: &mut Issues) {}
 }
 
 /// Validates a parsed scenario. An empty list means valid.
@@ -277,4 +279,5 @@ fn validate_uav<P: PlannerChoice>(p: &str, u: &UavSpec<P>, is: &mut Issues) {
         }
     }
     u.planner.validate(&format!("{p}.planner"), is);
+    u.planner.validate_uav(u, p, is);
 }

@@ -9,7 +9,7 @@ pub mod pso_dubins;
 
 use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
-use sortie_engine::scenario::{Issues, PlannerChoice};
+use sortie_engine::scenario::{Issues, PlannerChoice, SensorSpec, UavSpec};
 
 /// The planner a UAV flies with, and its parameters: `planner: Direct(cruise_speed: 25)`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -38,6 +38,26 @@ impl PlannerChoice for PlannerConfig {
             PlannerConfig::Direct(p) => p.validate(&format!("{path}.Direct"), issues),
             PlannerConfig::PsoDubins(p) => p.validate(&format!("{path}.PsoDubins"), issues),
             PlannerConfig::FieldDStar(p) => p.validate(&format!("{path}.FieldDStar"), issues),
+        }
+    }
+
+    fn validate_uav(&self, uav: &UavSpec<Self>, path: &str, issues: &mut Issues) {
+        if let PlannerConfig::FieldDStar(_) = self {
+            if uav.id > 254 {
+                issues.push(
+                    format!("{path}.id"),
+                    format!(
+                        "expected an id from 0 to 254 for field_dstar (its packets carry 1-byte ids), found {}",
+                        uav.id
+                    ),
+                );
+            }
+            if !uav.sensors.iter().any(|s| matches!(s, SensorSpec::Radar { .. })) {
+                issues.push(
+                    format!("{path}.sensors"),
+                    "expected a Radar sensor: field_dstar builds its cost map from radar returns",
+                );
+            }
         }
     }
 }
