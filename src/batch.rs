@@ -33,6 +33,7 @@ pub const RUN_METRICS: &[&str] = &[
     "sim_time_s",
     "bake_wall_s",
     "run_wall_s",
+    "plan_wall_s",
 ];
 
 /// Whether `name` is a metric a report can tabulate.
@@ -70,7 +71,13 @@ impl ResultLine {
 }
 
 /// Aggregates a run's report into the run-level metrics.
-pub fn run_metrics(r: &RunReport, bake_wall_s: f64, run_wall_s: f64) -> BTreeMap<String, Option<f64>> {
+/// Wall times (`*_wall_s`) are measured, not simulated: they differ between runs of a run.
+pub fn run_metrics(
+    r: &RunReport,
+    bake_wall_s: f64,
+    run_wall_s: f64,
+    plan_wall_s: f64,
+) -> BTreeMap<String, Option<f64>> {
     let n = r.uavs.len().max(1) as f64;
     let mean = |f: &dyn Fn(&sortie_engine::metrics::UavReport) -> Option<f64>| {
         let v: Vec<f64> = r.uavs.iter().filter_map(f).collect();
@@ -95,6 +102,7 @@ pub fn run_metrics(r: &RunReport, bake_wall_s: f64, run_wall_s: f64) -> BTreeMap
     m.insert("sim_time_s".into(), Some(r.sim_time_s));
     m.insert("bake_wall_s".into(), Some(bake_wall_s));
     m.insert("run_wall_s".into(), Some(run_wall_s));
+    m.insert("plan_wall_s".into(), Some(plan_wall_s));
     let mut planner: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
     for pm in &r.planner_metrics {
         planner.entry(pm.name.as_str()).or_default().push(pm.value);
@@ -230,7 +238,12 @@ fn execute(experiment: &str, run: &RunSpec, record_dir: Option<&Path>) -> Result
         }
         Ok(Err(e)) => line.error = Some(e.to_string()),
         Ok(Ok(result)) => {
-            line.metrics = run_metrics(&result.report, result.bake_wall.as_secs_f64(), result.run_wall.as_secs_f64());
+            line.metrics = run_metrics(
+                &result.report,
+                result.bake_wall.as_secs_f64(),
+                result.run_wall.as_secs_f64(),
+                result.plan_wall.as_secs_f64(),
+            );
             line.report = serde_json::to_value(&result.report).ok();
             line.curves = result.curves.clone();
             line.status = if result.fault.is_some() { "fault".into() } else { "ok".into() };

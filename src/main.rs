@@ -243,11 +243,16 @@ fn run(args: RunArgs) -> Result<(), Failure> {
         println!("{}", output::summary_table(&result.report));
         let wrote = if result.replay.is_some() { format!(", replay {}", out.display()) } else { String::new() };
         println!(
-            "{} ticks, {:.1} s simulated, bake {:.1} ms, run {:.1} ms{wrote}",
+            "{} ticks, {:.1} s simulated, bake {:.1} ms, run {:.1} ms{}{wrote}",
             result.report.ticks,
             result.report.sim_time_s,
             result.bake_wall.as_secs_f64() * 1e3,
-            result.run_wall.as_secs_f64() * 1e3
+            result.run_wall.as_secs_f64() * 1e3,
+            if result.plan_wall.is_zero() {
+                String::new()
+            } else {
+                format!(" (replanning {:.1} ms)", result.plan_wall.as_secs_f64() * 1e3)
+            },
         );
     }
     match result.fault {

@@ -35,8 +35,7 @@ fn result_set(dir: &Path) -> BTreeSet<String> {
         .map(|l| {
             let mut v: serde_json::Value = serde_json::from_str(l).expect("every line is complete JSON");
             let m = v["metrics"].as_object_mut().unwrap();
-            m.remove("bake_wall_s");
-            m.remove("run_wall_s");
+            m.retain(|k, _| !k.ends_with("_wall_s"));
             v.to_string()
         })
         .collect()

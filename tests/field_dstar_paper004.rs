@@ -67,9 +67,13 @@ fn the_course_is_flown_without_a_crash_replanning_as_obstacles_appear() {
     let cells = u.metrics.path_length / 5.0;
     let cost = pm(&r, 1, "path_cost").unwrap();
     assert!(cost >= cells - 1e-6 && cost.is_finite(), "cost {cost} for {cells} cells");
-    // Planning time is reported outside the replay, one sample per plan.
-    let times = r.curves.iter().find(|c| c.name == "plan_time_ms").expect("plan times");
-    assert_eq!(times.values.len() as f64, replans);
+    // Expansions per plan are a planner curve, one value per plan; planning wall time is
+    // measured outside the replay.
+    let per_plan = r.curves.iter().find(|c| c.name == "expanded_per_plan").expect("expansions per plan");
+    assert_eq!(per_plan.values.len() as f64, replans);
+    let total: f64 = per_plan.values.iter().flatten().sum();
+    assert_eq!(total, pm(&r, 1, "expanded_nodes").unwrap());
+    assert!(r.plan_wall > std::time::Duration::ZERO && r.plan_wall <= r.run_wall);
 }
 
 #[test]
@@ -136,4 +140,27 @@ fn a_follower_whose_leader_falls_silent_times_out_and_flies_alone() {
     assert!(n.iter().any(|t| t.contains("flying to own goal")), "{n:?}");
     let u = r.report.uavs.iter().find(|u| u.id == 1).unwrap();
     assert!(u.arrived && u.metrics.crashes == 0, "{:?}", r.report.outcome);
+}
+
+#[test]
+fn the_in_flight_comparison_runs_every_search_on_every_seed() {
+    use sortie::batch::{BatchOptions, read_results, run_batch};
+    use sortie::experiment::Plan;
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let plan = Plan::load(&root.join("scenarios/experiments/paper004_searches.ron")).expect("experiment loads");
+    let out = std::env::temp_dir().join(format!("sortie-p004-searches-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let opts = BatchOptions { out: out.clone(), jobs: 2, shard: None, resume: false, record: false };
+    run_batch(&plan, &opts, &mut |_, _, _| {}).expect("batch runs");
+    let lines = read_results(&out.join("results.jsonl")).unwrap();
+    assert_eq!(lines.len(), 60);
+    for search in ["FieldDStar", "DStarLite", "AStar"] {
+        let runs: Vec<_> = lines.iter().filter(|l| l.variant == format!("search={search}")).collect();
+        assert_eq!(runs.len(), 20, "{search}");
+        for l in runs {
+            assert_eq!(l.metrics.get("success").copied().flatten(), Some(1.0), "{}: {:?}", l.key(), l.error);
+            assert!(l.metrics.get("pm.replans").copied().flatten().unwrap_or(0.0) >= 1.0, "{}", l.key());
+        }
+    }
+    let _ = std::fs::remove_dir_all(&out);
 }

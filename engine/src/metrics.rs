@@ -140,6 +140,12 @@ pub struct PlannerCurve {
 }
 
 /// Planner figures collected during the run.
+/// Wall time planners spent planning during the ticks (replans), summed over UAVs. Read from
+/// the wall clock, so it is never part of the state or the replay; it reaches the run's
+/// result and batch lines (`plan_wall_s`) only.
+#[derive(Resource, Debug, Default)]
+pub struct PlanningWallTime(pub std::time::Duration);
+
 #[derive(Resource, Debug, Default)]
 pub struct PlannerMetrics {
     figures: Vec<PlannerMetric>,

@@ -72,6 +72,8 @@ pub struct RunResult {
     /// Wall time of the bake and of the ticks; never part of the replay.
     pub bake_wall: Duration,
     pub run_wall: Duration,
+    /// Wall time planners spent replanning during the ticks (part of `run_wall`).
+    pub plan_wall: Duration,
 }
 
 /// A built simulation, ready to run.
@@ -107,6 +109,7 @@ impl Simulation {
         world.insert_resource(EventLog::default());
         world.insert_resource(ReplayBuffer::default());
         world.insert_resource(PlannerMetrics::default());
+        world.insert_resource(sortie_engine::metrics::PlanningWallTime::default());
         world.insert_resource(RunState { end: s.end.clone(), finished: false });
 
         for (id, shape) in obstacles.iter().enumerate() {
@@ -246,7 +249,8 @@ impl Simulation {
             None => None,
         };
         let curves = self.world.resource::<PlannerMetrics>().sorted_curves();
-        Ok(RunResult { report, replay, fault, curves, bake_wall, run_wall })
+        let plan_wall = self.world.resource::<sortie_engine::metrics::PlanningWallTime>().0;
+        Ok(RunResult { report, replay, fault, curves, bake_wall, run_wall, plan_wall })
     }
 
     /// Runs the bake schedule (once, before the first tick).

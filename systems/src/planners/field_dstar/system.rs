@@ -17,7 +17,7 @@ use bevy_ecs::prelude::*;
 use glam::DVec2;
 use sortie_engine::components::*;
 use sortie_engine::events::{EventKind, EventLog};
-use sortie_engine::metrics::PlannerMetrics;
+use sortie_engine::metrics::{PlannerMetrics, PlanningWallTime};
 use sortie_engine::schedule::{BakeSet, TickSet};
 
 use super::election::{FloodMax, FormationEvent, FormationState, Role, transition};
@@ -58,7 +58,6 @@ pub struct FieldDStarPlanner {
 struct Stats {
     replans: u32,
     expanded: u64,
-    plan_ms: Vec<Option<f64>>,
     expanded_per_plan: Vec<Option<f64>>,
     /// Cost of the flown track over the map as known when flown, in cost × cells.
     flown_cost: f64,
@@ -105,6 +104,8 @@ struct Ctx<'a> {
     dt_s: f64,
     bounds: &'a WorldBounds,
     log: &'a mut EventLog,
+    /// Wall time spent planning (never recorded).
+    wall: &'a mut std::time::Duration,
 }
 
 /// The plan phase of every `field_dstar` UAV.
@@ -114,6 +115,7 @@ pub fn plan_field_dstar(
     bounds: Res<WorldBounds>,
     mut log: ResMut<EventLog>,
     mut fault: ResMut<Fault>,
+    mut wall: ResMut<PlanningWallTime>,
     radars: Query<(&Sensor, &RadarScan)>,
     mut q: Query<(
         &Uav,
@@ -136,7 +138,7 @@ pub fn plan_field_dstar(
     }
     let mut fleet: Vec<_> = q.iter_mut().collect();
     fleet.sort_by_key(|f| f.0.id);
-    let mut ctx = Ctx { tick: clock.tick, dt_s: clock.dt_s(), bounds: &bounds, log: &mut log };
+    let mut ctx = Ctx { tick: clock.tick, dt_s: clock.dt_s(), bounds: &bounds, log: &mut log, wall: &mut wall.0 };
     for (uav, pose, prev, start, goal, limits, status, mut planner, mut radio, mut cmd, mut path) in fleet {
         let Ok(id) = u8::try_from(uav.id).map_err(|_| ()).and_then(|i| if i == BROADCAST { Err(()) } else { Ok(i) })
         else {
@@ -190,7 +192,7 @@ pub fn plan_field_dstar(
                     if let Packet::Waypoint { waypoint, .. } = *pk {
                         p.assigned = Some(waypoint);
                         p.last_heard = ctx.tick;
-                        change_state(p, FormationEvent::WaypointReceived, uav.id, &mut ctx);
+                        change_state(p, FormationEvent::WaypointReceived, uav.id, ctx.tick, ctx.log);
                     }
                 }
                 let silent_s = (ctx.tick - p.last_heard) as f64 * ctx.dt_s;
@@ -214,7 +216,7 @@ pub fn plan_field_dstar(
                 match (p.state, p.assigned) {
                     (FormationState::FRun, Some(wp)) => {
                         if pose.position.distance(wp) < p.params.waypoint_radius {
-                            change_state(p, FormationEvent::WaypointReached, uav.id, &mut ctx);
+                            change_state(p, FormationEvent::WaypointReached, uav.id, ctx.tick, ctx.log);
                         }
                         *cmd = steer(&p.params, limits, *pose, wp);
                     }
@@ -289,7 +291,7 @@ fn elect(
             .collect();
         if let Some(role) = fm.finish_round(&seen) {
             p.role = Some(role);
-            change_state(p, FormationEvent::Elected(role), uav_id, ctx);
+            change_state(p, FormationEvent::Elected(role), uav_id, ctx.tick, ctx.log);
             if let Role::Follower { leader } = role {
                 p.last_heard = ctx.tick;
                 out.push(
@@ -303,7 +305,7 @@ fn elect(
 }
 
 /// Applies a Table 3.1 transition and logs it; events that do not apply are ignored.
-fn change_state(p: &mut FieldDStarPlanner, e: FormationEvent, uav_id: u32, ctx: &mut Ctx) {
+fn change_state(p: &mut FieldDStarPlanner, e: FormationEvent, uav_id: u32, tick: u64, log: &mut EventLog) {
     if let Some(next) = transition(p.state, e)
         && next != p.state
     {
@@ -312,8 +314,8 @@ fn change_state(p: &mut FieldDStarPlanner, e: FormationEvent, uav_id: u32, ctx: 
             FormationEvent::Elected(Role::Follower { leader }) => format!(" (leader is UAV {leader})"),
             _ => String::new(),
         };
-        ctx.log.push(
-            ctx.tick,
+        log.push(
+            tick,
             uav_id,
             EventKind::Note {
                 source: "formation".into(),
@@ -368,11 +370,10 @@ fn lead(
         let changes: &[(usize, usize, f64)] = if reason == "initial plan" { &[] } else { changed };
         let clock = Instant::now();
         let plan = route.plan(frame.nearest_node(pose.position), changes).map_err(|e| format!("no route: {e:?}"))?;
-        let ms = clock.elapsed().as_secs_f64() * 1e3;
+        *ctx.wall += clock.elapsed();
         let s = &mut p.stats;
         s.replans += 1;
         s.expanded += plan.expanded;
-        s.plan_ms.push(Some(ms));
         s.expanded_per_plan.push(Some(plan.expanded as f64));
         let mut points: Vec<DVec2> = plan.points.iter().map(|&c| frame.to_world(c)).collect();
         if let Some(last) = points.last_mut() {
@@ -417,7 +418,6 @@ fn lead(
 #[allow(clippy::type_complexity)]
 pub fn measure_field_dstar(
     clock: Res<SimClock>,
-    bounds: Res<WorldBounds>,
     mut log: ResMut<EventLog>,
     mut metrics: ResMut<PlannerMetrics>,
     mut q: Query<(&Uav, &Pose, &StartPose, &FlightStatus, &mut FieldDStarPlanner)>,
@@ -429,8 +429,7 @@ pub fn measure_field_dstar(
     for (uav, pose, start, status, mut planner) in fleet {
         let p = &mut *planner;
         if *status == FlightStatus::Arrived {
-            let mut ctx = Ctx { tick: clock.tick, dt_s: clock.dt_s(), bounds: &bounds, log: &mut log };
-            change_state(p, FormationEvent::GoalReached, uav.id, &mut ctx);
+            change_state(p, FormationEvent::GoalReached, uav.id, clock.tick, &mut log);
         }
         if let Some(leader) = p.leader()
             && let Some(&(lp, ls, lst)) = poses.get(&u32::from(leader))
@@ -453,10 +452,9 @@ pub fn measure_field_dstar(
             metrics.set(id, "formation_error_rms", (s.formation_sq_sum / s.formation_samples as f64).sqrt());
             metrics.set(id, "formation_error_max", s.formation_max);
         }
-        if s.plan_ms.len() != s.curves_published {
-            metrics.set_curve(id, "plan_time_ms", s.plan_ms.clone());
+        if s.expanded_per_plan.len() != s.curves_published {
             metrics.set_curve(id, "expanded_per_plan", s.expanded_per_plan.clone());
-            p.stats.curves_published = p.stats.plan_ms.len();
+            p.stats.curves_published = p.stats.expanded_per_plan.len();
         }
     }
 }
@@ -479,7 +477,8 @@ mod tests {
         let bounds =
             WorldBounds { min: DVec2::ZERO, max: DVec2::splat(10.0), length_unit: "m".into(), uav_collisions: true };
         let mut log = EventLog::default();
-        let mut ctx = Ctx { tick: 7, dt_s: 0.1, bounds: &bounds, log: &mut log };
+        let mut wall = std::time::Duration::ZERO;
+        let mut ctx = Ctx { tick: 7, dt_s: 0.1, bounds: &bounds, log: &mut log, wall: &mut wall };
         let mut p = FieldDStarPlanner::new(FieldDStarParams::default());
         let good = Packet::Waypoint { source: 3, destination: 1, waypoint: DVec2::new(1.0, 2.0) }.encode();
         let other = Packet::Waypoint { source: 3, destination: 2, waypoint: DVec2::new(1.0, 2.0) }.encode();
