@@ -91,6 +91,11 @@ impl Comparison {
             "| path cost (mean of per-map ratios) | {:.3} | {REFERENCE_COST_RATIO:.2} |",
             self.cost_ratio()
         );
+        let continuous = mean(self.results.iter().map(|r| r.field_dstar_continuous_cost / r.dstar_lite.path_cost));
+        let _ = writeln!(
+            s,
+            "| path cost, continuous extraction instead of Alg. 5 (mean of per-map ratios) | {continuous:.3} | — |"
+        );
         let value_ratio = mean(self.results.iter().map(|r| r.field_dstar.value / r.dstar_lite.value));
         let _ = writeln!(s, "| planned value g(s_start) (mean of per-map ratios) | {value_ratio:.3} | — |");
         let _ = writeln!(s, "| initial planning time (total) | {:.2} | {REFERENCE_TIME_RATIO:.1} |", self.time_ratio());
@@ -108,8 +113,16 @@ impl Comparison {
             for (name, o) in [("field_dstar", &r.field_dstar), ("dstar_lite", &r.dstar_lite), ("astar", &r.astar)] {
                 let _ = writeln!(
                     s,
-                    "{},{name},{},{},{},{},{},{},{}",
-                    r.seed, o.path_cost, o.value, o.path_length, o.expanded, o.plan_s, o.replan_expanded, o.replan_s
+                    "{},{name},{},{},{},{},{},{},{},{}",
+                    r.seed,
+                    o.path_cost,
+                    o.value,
+                    o.path_length,
+                    o.expanded,
+                    o.plan_s,
+                    o.replan_expanded,
+                    o.replan_s,
+                    if name == "field_dstar" { r.field_dstar_continuous_cost.to_string() } else { String::new() }
                 );
             }
         }

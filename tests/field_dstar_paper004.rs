@@ -77,10 +77,10 @@ fn the_course_is_flown_without_a_crash_replanning_as_obstacles_appear() {
 }
 
 #[test]
-fn the_baselines_fly_the_same_course() {
+fn the_baselines_and_extraction_options_fly_the_same_course() {
     let base = scenario("course.ron");
-    for search in ["DStarLite", "AStar"] {
-        let text = base.replace("planner: FieldDStar()", &format!("planner: FieldDStar(search: {search})"));
+    for search in ["search: DStarLite", "search: AStar", "extraction: StraightToS2", "extraction: Continuous"] {
+        let text = base.replace("planner: FieldDStar()", &format!("planner: FieldDStar({search})"));
         assert_ne!(text, base);
         let r = run(search, &text);
         let u = &r.report.uavs[0];

@@ -26,6 +26,9 @@ pub enum PathExtraction {
     Exact,
     /// Paper 004's simplification: straight to s₂.
     StraightToS2,
+    /// Not the paper's: the cheapest point on the surrounding cells' boundary at each step
+    /// (see `core::Extraction::Continuous`); closer to Field D*'s value than Algorithm 5.
+    Continuous,
 }
 
 impl From<PathExtraction> for Extraction {
@@ -33,6 +36,7 @@ impl From<PathExtraction> for Extraction {
         match p {
             PathExtraction::Exact => Extraction::Exact,
             PathExtraction::StraightToS2 => Extraction::StraightToS2,
+            PathExtraction::Continuous => Extraction::Continuous,
         }
     }
 }

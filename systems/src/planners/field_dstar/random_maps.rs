@@ -50,6 +50,8 @@ pub struct Outcome {
 pub struct MapResult {
     pub seed: u64,
     pub field_dstar: Outcome,
+    /// Field D*'s initial plan extracted with [`Extraction::Continuous`] instead of Alg. 5.
+    pub field_dstar_continuous_cost: f64,
     pub dstar_lite: Outcome,
     pub astar: Outcome,
 }
@@ -130,12 +132,13 @@ pub fn run_map(spec: &MapSpec, seed: u64) -> Option<MapResult> {
     let map = make_map(spec, seed);
     let columns: Vec<f64> =
         map.changes.iter().map(|c| c.iter().map(|p| p.0 as f64).fold(f64::INFINITY, f64::min)).collect();
-    let incremental = |mode: Interpolation| -> Option<Outcome> {
+    let incremental = |mode: Interpolation| -> Option<(Outcome, f64)> {
         let t = Instant::now();
         let mut d = DStar::new(map.grid.clone(), map.start, map.goal, mode).ok()?;
         let value = d.compute().ok()?;
         let points = d.extract_path(Extraction::Exact).ok()?;
         let plan_s = t.elapsed().as_secs_f64();
+        let continuous = d.extract_path(Extraction::Continuous).map(|p| path_cost(&map.grid, &p)).ok()?;
         let first = Outcome {
             path_cost: path_cost(&map.grid, &points),
             value,
@@ -160,10 +163,10 @@ pub fn run_map(spec: &MapSpec, seed: u64) -> Option<MapResult> {
             replan_s += t.elapsed().as_secs_f64();
             replan_expanded += d.expanded - before;
         }
-        Some(Outcome { replan_expanded, replan_s, ..first })
+        Some((Outcome { replan_expanded, replan_s, ..first }, continuous))
     };
-    let field_dstar = incremental(Interpolation::Field)?;
-    let dstar_lite = incremental(Interpolation::None)?;
+    let (field_dstar, field_dstar_continuous_cost) = incremental(Interpolation::Field)?;
+    let (dstar_lite, _) = incremental(Interpolation::None)?;
     let t = Instant::now();
     let (value, expanded, points) = astar_path(&map.grid, map.start, map.goal).ok()?;
     let plan_s = t.elapsed().as_secs_f64();
@@ -188,7 +191,7 @@ pub fn run_map(spec: &MapSpec, seed: u64) -> Option<MapResult> {
         astar.replan_expanded += e;
         route = p;
     }
-    Some(MapResult { seed, field_dstar, dstar_lite, astar })
+    Some(MapResult { seed, field_dstar, field_dstar_continuous_cost, dstar_lite, astar })
 }
 
 #[cfg(test)]
