@@ -164,3 +164,13 @@ fn the_in_flight_comparison_runs_every_search_on_every_seed() {
     }
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn a_goal_at_the_start_node_is_one_leg_not_a_panic() {
+    // Start (20, 100) and goal (22, 101) share the grid node (20, 100).
+    let text = scenario("course.ron")
+        .replace("goal: (x: 280, y: 100),", "goal: (x: 22, y: 101),")
+        .replace("goal_tolerance: 4,", "goal_tolerance: 1,");
+    let r = run("goal at the start node", &text);
+    assert!(r.report.uavs[0].arrived, "{:?}", r.report.outcome);
+}

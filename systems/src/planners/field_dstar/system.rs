@@ -379,8 +379,12 @@ fn lead(
         if let Some(last) = points.last_mut() {
             *last = goal.position;
         }
+        if points.len() < 2 {
+            // Start and goal share a node: one leg, to the goal.
+            points.insert(0, pose.position);
+        }
         p.waypoints = points;
-        p.next = 1.min(p.waypoints.len() - 1);
+        p.next = 1;
         path.replace(p.waypoints.clone());
         ctx.log.push(ctx.tick, uav_id, EventKind::Replanned { planner: NAME.into(), reason });
     }
