@@ -34,6 +34,7 @@ pub const RUN_METRICS: &[&str] = &[
     "bake_wall_s",
     "run_wall_s",
     "plan_wall_s",
+    "replan_mean_wall_s",
 ];
 
 /// Whether `name` is a metric a report can tabulate.
@@ -103,6 +104,9 @@ pub fn run_metrics(
     m.insert("bake_wall_s".into(), Some(bake_wall_s));
     m.insert("run_wall_s".into(), Some(run_wall_s));
     m.insert("plan_wall_s".into(), Some(plan_wall_s));
+    // Per replan, for planners that report `replans` (summed over the fleet).
+    let replans: f64 = r.planner_metrics.iter().filter(|p| p.name == "replans").map(|p| p.value).sum();
+    m.insert("replan_mean_wall_s".into(), (replans > 0.0).then(|| plan_wall_s / replans));
     let mut planner: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
     for pm in &r.planner_metrics {
         planner.entry(pm.name.as_str()).or_default().push(pm.value);

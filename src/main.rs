@@ -248,10 +248,15 @@ fn run(args: RunArgs) -> Result<(), Failure> {
             result.report.sim_time_s,
             result.bake_wall.as_secs_f64() * 1e3,
             result.run_wall.as_secs_f64() * 1e3,
-            if result.plan_wall.is_zero() {
-                String::new()
-            } else {
-                format!(" (replanning {:.1} ms)", result.plan_wall.as_secs_f64() * 1e3)
+            {
+                let replans: f64 =
+                    result.report.planner_metrics.iter().filter(|p| p.name == "replans").map(|p| p.value).sum();
+                let ms = result.plan_wall.as_secs_f64() * 1e3;
+                if replans > 0.0 {
+                    format!(" (replanning {ms:.1} ms over {replans} plans, {:.3} ms each)", ms / replans)
+                } else {
+                    String::new()
+                }
             },
         );
     }
