@@ -56,6 +56,25 @@ struct SceneMsg {
 struct EntityMsg {
     id: String,
     lines: Vec<LineMsg>,
+    #[serde(default)]
+    cubes: Vec<CubeMsg>,
+}
+
+#[derive(Deserialize)]
+struct CubeMsg {
+    pose: PoseMsg,
+    size: PointMsg,
+    color: ColorMsg,
+}
+
+#[derive(Deserialize)]
+struct PoseMsg {
+    position: PointMsg,
+}
+
+#[derive(Deserialize)]
+struct ColorMsg {
+    a: f64,
 }
 
 #[derive(Deserialize)]
@@ -111,6 +130,9 @@ pub fn plot_replay(replay: &Replay, at_ticks: Option<&[u64]>) -> Result<String, 
     let mut plans: BTreeMap<u32, Vec<DVec2>> = BTreeMap::new();
     let mut stages: BTreeMap<(u32, String), Vec<DVec2>> = BTreeMap::new();
     let mut crashes: Vec<(u64, u32)> = Vec::new();
+    // Cost-map cells as the planners learned them, the latest shade of each (keyed by the
+    // cell's centre in 1/1000 units, so equal cells meet).
+    let mut cells: BTreeMap<(i64, i64), (DVec2, f64, f64)> = BTreeMap::new();
     for m in &replay.messages {
         match m.topic.as_str() {
             "/sortie/state" => {
@@ -147,6 +169,14 @@ pub fn plot_replay(replay: &Replay, at_ticks: Option<&[u64]>) -> Result<String, 
                     }
                 }
             }
+            "/maps" => {
+                let scene: SceneMsg = parse(m)?;
+                for c in scene.entities.iter().flat_map(|e| &e.cubes) {
+                    let centre = DVec2::new(c.pose.position.x, c.pose.position.y);
+                    let key = ((centre.x * 1e3).round() as i64, (centre.y * 1e3).round() as i64);
+                    cells.insert(key, (centre, c.size.x, c.color.a));
+                }
+            }
             "/sortie/events" => {
                 let ev: EventMsg = parse(m)?;
                 if ev.kind == "crash" {
@@ -178,6 +208,13 @@ pub fn plot_replay(replay: &Replay, at_ticks: Option<&[u64]>) -> Result<String, 
             }
             _ => svg.polygon(&v.pts(&o.outline(4)), Style::stroke("#555", 1.0).with_fill("#bbbbc4")),
         }
+    }
+
+    // What the planners learned, over the true obstacles.
+    for (centre, size, alpha) in cells.values() {
+        let h = DVec2::splat(size / 2.0);
+        let corners = [*centre - h, *centre + DVec2::new(h.x, -h.y), *centre + h, *centre + DVec2::new(-h.x, h.y)];
+        svg.polygon(&v.pts(&corners), Style::fill("#d9822b").opacity(alpha * 0.6));
     }
 
     let color = |id: u32| {
@@ -249,6 +286,8 @@ pub fn plot_replay(replay: &Replay, at_ticks: Option<&[u64]>) -> Result<String, 
     }
     let ticks_label = ticks.iter().map(u64::to_string).collect::<Vec<_>>().join(", ");
     let stage_label = if stages.is_empty() { "" } else { "  red: RRT  green - -: pruned" };
+    let stage_label =
+        if cells.is_empty() { stage_label.to_owned() } else { format!("{stage_label}  orange: cost map") };
     svg.text(
         (width - margin, 30.0),
         11.0,

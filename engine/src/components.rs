@@ -267,6 +267,19 @@ pub struct PreviousPose(pub Pose);
 #[derive(Component, Debug, Clone, Copy, Default)]
 pub struct PoseOverride(pub Option<Pose>);
 
+/// The cells whose cost a planner learned this tick (e.g. from its radar), for recording: the
+/// planner replaces `cells` every tick, the record phase publishes what is there. Cells are
+/// `cell`-sized squares with lower-left corner `origin + (x, y)·cell`.
+#[derive(Component, Debug, Clone, Default)]
+pub struct CostMapChanges {
+    pub origin: DVec2,
+    pub cell: f64,
+    /// The cost of an obstacle cell (the darkest shade).
+    pub max_cost: f64,
+    /// (x, y, new cost) this tick.
+    pub cells: Vec<(u32, u32, f64)>,
+}
+
 /// A planner's intermediate paths (e.g. RRT, pruned, smoothed), recorded on their own
 /// channel so they can be shown side by side. `revision` increases on every change.
 #[derive(Component, Debug, Clone, Default)]

@@ -18,7 +18,7 @@ use mcap::{Attachment, Compression, WriteOptions, Writer};
 
 /// Version of sortie's replay layout (channels, schemas, metadata keys). Bump it whenever
 /// a change makes old replays differ from what this build writes.
-pub const REPLAY_FORMAT: u32 = 2;
+pub const REPLAY_FORMAT: u32 = 3;
 
 /// The header's `library` string.
 pub fn library_string() -> String {
@@ -51,6 +51,8 @@ pub enum Topic {
     Plans,
     /// A planner's intermediate stages (e.g. RRT, pruned, final), when they change.
     Stages,
+    /// The cells a planner's cost map learned, as they change (one entity per UAV and tick).
+    CostMaps,
     /// Radar and ray-fan hit points, every recorded tick.
     Detections,
     /// Per-UAV state, every recorded tick.
@@ -62,13 +64,14 @@ pub enum Topic {
 }
 
 impl Topic {
-    pub const ALL: [Topic; 10] = [
+    pub const ALL: [Topic; 11] = [
         Topic::World,
         Topic::Uavs,
         Topic::Transforms,
         Topic::Trails,
         Topic::Plans,
         Topic::Stages,
+        Topic::CostMaps,
         Topic::Detections,
         Topic::State,
         Topic::Events,
@@ -83,6 +86,7 @@ impl Topic {
             Topic::Trails => "/trails",
             Topic::Plans => "/plans",
             Topic::Stages => "/plans/stages",
+            Topic::CostMaps => "/maps",
             Topic::Detections => "/detections",
             Topic::State => "/sortie/state",
             Topic::Events => "/sortie/events",
@@ -95,9 +99,13 @@ impl Topic {
         const SCENE: &str = include_str!("schemas/foxglove.SceneUpdate.json");
         const TF: &str = include_str!("schemas/foxglove.FrameTransforms.json");
         match self {
-            Topic::World | Topic::Uavs | Topic::Trails | Topic::Plans | Topic::Stages | Topic::Detections => {
-                ("foxglove.SceneUpdate", SCENE)
-            }
+            Topic::World
+            | Topic::Uavs
+            | Topic::Trails
+            | Topic::Plans
+            | Topic::Stages
+            | Topic::CostMaps
+            | Topic::Detections => ("foxglove.SceneUpdate", SCENE),
             Topic::Transforms => ("foxglove.FrameTransforms", TF),
             Topic::State => ("sortie.UavStates", include_str!("schemas/sortie.UavStates.json")),
             Topic::Events => ("sortie.Event", include_str!("schemas/sortie.Event.json")),

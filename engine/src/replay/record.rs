@@ -104,6 +104,7 @@ pub struct RecordInputs<'w, 's> {
     radars: Query<'w, 's, (&'static Sensor, &'static Radar, &'static RadarScan)>,
     fans: Query<'w, 's, (&'static Sensor, &'static RayFan, &'static RayFanScan)>,
     stages: Query<'w, 's, (&'static Uav, &'static StagePaths)>,
+    maps: Query<'w, 's, (&'static Uav, &'static CostMapChanges)>,
 }
 
 #[derive(Serialize)]
@@ -285,6 +286,29 @@ fn record_state(mut inp: RecordInputs, ticks_done: u64, t: u64) {
     }
     if !stage_update.entities.is_empty() {
         inp.buffer.messages.push(OutMessage::json(Topic::Stages, t, &stage_update));
+    }
+
+    // Cost-map cells learned this tick: one entity per UAV and tick, kept for the rest of
+    // the replay, so the scene accumulates what the planner knows. Darker = costlier.
+    let mut maps: Vec<(&Uav, &CostMapChanges)> = inp.maps.iter().filter(|(_, m)| !m.cells.is_empty()).collect();
+    maps.sort_by_key(|(u, _)| u.id);
+    let mut map_update = SceneUpdate::default();
+    for (uav, m) in maps {
+        let mut e = SceneEntity::new(t, WORLD_FRAME, format!("costmap/{}/{ticks_done}", uav.id));
+        for &(x, y, cost) in &m.cells {
+            let centre = m.origin + (DVec2::new(f64::from(x), f64::from(y)) + DVec2::splat(0.5)) * m.cell;
+            let shade = (cost / m.max_cost).clamp(0.0, 1.0);
+            e.cubes.push(CubePrimitive {
+                pose: fg::Pose::planar(centre, 0.0, -0.2),
+                size: Vector3 { x: m.cell, y: m.cell, z: 0.1 },
+                color: Color::rgba(0.9 - 0.5 * shade, 0.5 - 0.3 * shade, 0.2, 0.25 + 0.45 * shade),
+            });
+        }
+        e.metadata.push(KeyValuePair { key: "uav".to_owned(), value: uav.id.to_string() });
+        map_update.entities.push(e);
+    }
+    if !map_update.entities.is_empty() {
+        inp.buffer.messages.push(OutMessage::json(Topic::CostMaps, t, &map_update));
     }
 
     if !on_rate {

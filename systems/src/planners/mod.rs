@@ -75,7 +75,8 @@ impl PlannerConfig {
             }
             PlannerConfig::FieldDStar(p) => {
                 let radio = crate::comms::Radio { deaf: p.deaf, ..Default::default() };
-                uav.insert((field_dstar::FieldDStarPlanner::new(p.clone()), radio));
+                let map = sortie_engine::components::CostMapChanges { max_cost: p.obstacle_cost, ..Default::default() };
+                uav.insert((field_dstar::FieldDStarPlanner::new(p.clone()), radio, map));
             }
         }
     }

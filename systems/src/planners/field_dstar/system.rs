@@ -129,6 +129,7 @@ pub fn plan_field_dstar(
         &mut Radio,
         &mut ControlCommand,
         &mut PlannedPath,
+        &mut CostMapChanges,
     )>,
 ) {
     // Radar returns by UAV id, sensors in their listed order.
@@ -139,7 +140,9 @@ pub fn plan_field_dstar(
     let mut fleet: Vec<_> = q.iter_mut().collect();
     fleet.sort_by_key(|f| f.0.id);
     let mut ctx = Ctx { tick: clock.tick, dt_s: clock.dt_s(), bounds: &bounds, log: &mut log, wall: &mut wall.0 };
-    for (uav, pose, prev, start, goal, limits, status, mut planner, mut radio, mut cmd, mut path) in fleet {
+    for (uav, pose, prev, start, goal, limits, status, mut planner, mut radio, mut cmd, mut path, mut learned) in fleet
+    {
+        learned.cells.clear();
         let Ok(id) = u8::try_from(uav.id).map_err(|_| ()).and_then(|i| if i == BROADCAST { Err(()) } else { Ok(i) })
         else {
             fault.raise(FaultKind::Planner {
@@ -164,6 +167,9 @@ pub fn plan_field_dstar(
             RadarMap::new(frame, p.params.obstacle_cost, p.params.buffer_cells)
         });
         let changed = map.mark(&hits);
+        learned.origin = map.frame.origin;
+        learned.cell = map.frame.cell;
+        learned.cells.extend(changed.iter().map(|&(x, y, c)| (x as u32, y as u32, c)));
         // The flown track's cost over the map as known (the last tick's move).
         let mid = (prev.0.position + pose.position) * 0.5;
         p.stats.flown_cost += map.cost_at(mid) * prev.0.position.distance(pose.position) / map.frame.cell;
