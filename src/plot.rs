@@ -300,6 +300,23 @@ pub fn plot_replay(replay: &Replay, at_ticks: Option<&[u64]>) -> Result<String, 
 
 /// One bar chart per metric: a bar per (scenario, variant) at the mean, std as an error
 /// bar, min and max as dots, the paper's value as a diamond.
+/// A tick label with as many decimals as the axis span needs (scientific below 0.01).
+fn axis_label(v: f64, span: f64) -> String {
+    if v == 0.0 {
+        return "0".to_owned();
+    }
+    if span < 0.01 {
+        return format!("{v:.2e}");
+    }
+    // Enough decimals that the span shows three significant digits.
+    let (mut digits, mut scaled) = (0usize, span);
+    while scaled < 100.0 && digits < 6 {
+        scaled *= 10.0;
+        digits += 1;
+    }
+    format!("{v:.digits$}")
+}
+
 pub fn plot_report(report: &Report) -> Vec<(String, String)> {
     let mut metrics: Vec<&str> = report.rows.iter().map(|r| r.metric.as_str()).collect();
     metrics.dedup();
@@ -311,7 +328,33 @@ pub fn plot_report(report: &Report) -> Vec<(String, String)> {
         if rows.is_empty() {
             continue;
         }
-        let (w, h, left, bottom, top) = (140.0 + 90.0 * rows.len() as f64, 420.0, 80.0, 120.0, 40.0);
+        // Bar labels: the variant alone when every row is the same scenario (named in the title).
+        let one_scenario = rows.iter().all(|r| r.scenario == rows[0].scenario);
+        let labels: Vec<String> = rows
+            .iter()
+            .map(|r| {
+                let l = match (one_scenario, r.variant.is_empty()) {
+                    (true, false) => r.variant.clone(),
+                    (true, true) => r.scenario.clone(),
+                    (false, true) => r.scenario.clone(),
+                    (false, false) => format!("{} [{}]", r.scenario, r.variant),
+                };
+                format!("{l}  (n={})", r.stats.as_ref().map_or(0, |s| s.n))
+            })
+            .collect();
+        // Labels run down-right at 35° from under their bar: room below and to the right.
+        let label_px = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0) as f64 * 5.6;
+        let (sin, cos) = (0.574, 0.819);
+        let (left, top) = (80.0, 56.0);
+        let bottom = 30.0 + label_px * sin;
+        let title = if one_scenario {
+            format!("{} — {} — {}", report.experiment, rows[0].scenario, metric)
+        } else {
+            format!("{} — {}", report.experiment, metric)
+        };
+        let w = (140.0 + 90.0 * rows.len() as f64 + (label_px * cos - 90.0).max(0.0))
+            .max(title.chars().count() as f64 * 8.2 + 40.0);
+        let h = 300.0 + top + bottom;
         let hi = rows
             .iter()
             .map(|r| r.stats.as_ref().map_or(0.0, |s| s.max.max(s.mean + s.std)).max(r.paper.unwrap_or(0.0)))
@@ -320,20 +363,13 @@ pub fn plot_report(report: &Report) -> Vec<(String, String)> {
         let span = if hi - lo > 0.0 { hi - lo } else { 1.0 };
         let y = |v: f64| top + (h - top - bottom) * (1.0 - (v - lo) / span);
         let mut svg = Svg::new(w, h);
-        svg.text((w / 2.0, 24.0), 15.0, "middle", "#222", &format!("{} — {}", report.experiment, metric));
+        svg.text((w / 2.0, 24.0), 15.0, "middle", "#222", &title);
         svg.line((left, top), (left, h - bottom), Style::stroke("#333", 1.0));
         svg.line((left, y(0.0)), (w - 20.0, y(0.0)), Style::stroke("#333", 1.0));
         for k in 0..=4 {
             let val = lo + span * f64::from(k) / 4.0;
             svg.line((left - 4.0, y(val)), (left, y(val)), Style::stroke("#333", 1.0));
-            let digits = if span >= 100.0 {
-                0
-            } else if span >= 1.0 {
-                2
-            } else {
-                4
-            };
-            svg.text((left - 6.0, y(val) + 4.0), 10.0, "end", "#333", &format!("{val:.digits$}"));
+            svg.text((left - 6.0, y(val) + 4.0), 10.0, "end", "#333", &axis_label(val, span));
         }
         svg.text_rotated((18.0, (top + h - bottom) / 2.0), 12.0, -90.0, metric);
         for (i, r) in rows.iter().enumerate() {
@@ -355,10 +391,9 @@ pub fn plot_report(report: &Report) -> Vec<(String, String)> {
                     Style::stroke("#000", 1.0).with_fill("#ffd700"),
                 );
             }
-            svg.text_rotated((cx, h - bottom + 50.0), 10.0, -35.0, &format!("{} [{}]", r.scenario, r.variant));
-            svg.text((cx, h - 8.0), 9.0, "middle", "#555", &format!("n={}", st.n));
+            svg.text_rotated_at((cx - 4.0, h - bottom + 14.0), 10.0, 35.0, "start", &labels[i]);
         }
-        svg.text((w - 20.0, top - 10.0), 10.0, "end", "#555", "bar: mean, |: ±std, •: min/max, ◆: paper");
+        svg.text((w / 2.0, 42.0), 10.0, "middle", "#555", "bar: mean, |: ±std, •: min/max, ◆: paper");
         let file = metric.replace(['.', '/'], "_");
         out.push((format!("{file}.svg"), svg.finish()));
     }
@@ -409,7 +444,7 @@ fn plot_curves(report: &Report) -> Vec<(String, String)> {
         svg.line((left, h - bottom), (w - right, h - bottom), Style::stroke("#333", 1.0));
         for k in 0..=4 {
             let v = lo + span * f64::from(k) / 4.0;
-            svg.text((left - 6.0, py(v) + 4.0), 10.0, "end", "#333", &format!("{v:.1}"));
+            svg.text((left - 6.0, py(v) + 4.0), 10.0, "end", "#333", &axis_label(v, span));
         }
         svg.text((left + (w - left - right) / 2.0, h - 14.0), 11.0, "middle", "#333", "iteration");
         for (i, (label, v)) in series.iter().enumerate() {
@@ -424,4 +459,22 @@ fn plot_curves(report: &Report) -> Vec<(String, String)> {
         out.push((format!("curve_{}.svg", name.replace(['.', '/'], "_")), svg.finish()));
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::axis_label;
+
+    /// Tick labels keep three significant digits of the axis span (they printed 0.0001 for
+    /// every tick of a 0.0002-wide axis).
+    #[test]
+    fn tick_labels_resolve_the_axis() {
+        assert_eq!(axis_label(0.0, 1.0), "0");
+        assert_eq!(axis_label(250.0, 500.0), "250");
+        assert_eq!(axis_label(5.0, 10.0), "5.0");
+        assert_eq!(axis_label(0.25, 1.0), "0.25");
+        let (a, b) = (axis_label(4.37e-5, 1.75e-4), axis_label(8.75e-5, 1.75e-4));
+        assert_ne!(a, b);
+        assert_eq!(a, "4.37e-5");
+    }
 }

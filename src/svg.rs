@@ -122,6 +122,17 @@ impl Svg {
         );
     }
 
+    /// Rotated text anchored at `anchor` ("start", "middle", "end"), rotated by `deg` about `at`.
+    pub fn text_rotated_at(&mut self, at: (f64, f64), size: f64, deg: f64, anchor: &str, text: &str) {
+        let _ = writeln!(
+            self.body,
+            r#"<text x="{0:.2}" y="{1:.2}" font-family="sans-serif" font-size="{size:.1}" text-anchor="{anchor}" transform="rotate({deg:.1} {0:.2} {1:.2})">{2}</text>"#,
+            at.0,
+            at.1,
+            esc(text)
+        );
+    }
+
     /// Starts a group clipped to a rectangle; close it with [`Svg::end_group`].
     pub fn begin_clip(&mut self, id: &str, x: f64, y: f64, w: f64, h: f64) {
         let _ = writeln!(
