@@ -13,6 +13,12 @@ pub fn wrap_angle(a: f64) -> f64 {
     if r == -PI { PI } else { r }
 }
 
+/// The turn from `pose`'s heading to the bearing of `target`, in (−π, π] (positive = left).
+pub fn heading_error_to(pose: Pose, target: DVec2) -> f64 {
+    let to = target - pose.position;
+    wrap_angle(libm::atan2(to.y, to.x) - pose.heading_rad)
+}
+
 /// Paper 000 §2, eq. (3): X_{k+1} = X_k + Δt·[v cos(θ_k + ωΔt), v sin(θ_k + ωΔt), ω]ᵀ.
 /// The heading turns first, then the UAV moves along the new heading.
 pub fn unicycle_step(pose: Pose, control: Control, dt_s: f64) -> Pose {

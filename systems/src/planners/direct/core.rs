@@ -4,14 +4,12 @@ use glam::DVec2;
 use sortie_engine::components::{ControlCommand, Pose};
 
 use super::DirectParams;
-use crate::dynamics::wrap_angle;
+use crate::dynamics::heading_error_to;
 
 /// Heading error to the goal times the gain, at cruise speed. The control phase clamps the
 /// result to the UAV's turn-rate and rate-of-turn limits.
 pub fn direct_command(pose: Pose, goal: DVec2, p: &DirectParams) -> ControlCommand {
-    let to_goal = goal - pose.position;
-    let bearing = libm::atan2(to_goal.y, to_goal.x);
-    let error = wrap_angle(bearing - pose.heading_rad);
+    let error = heading_error_to(pose, goal);
     ControlCommand { speed_mps: p.cruise_speed, turn_rate_radps: p.heading_gain * error }
 }
 

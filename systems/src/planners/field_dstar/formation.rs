@@ -3,7 +3,7 @@
 use glam::DVec2;
 use sortie_engine::components::{ControlCommand, Pose};
 
-use crate::dynamics::wrap_angle;
+use crate::dynamics::heading_error_to;
 
 /// A follower's offset in the leader's frame, from the initial positions: the leader's
 /// initial heading is the formation's forward axis (§2.4.1, "a specific shape dictated by the
@@ -34,8 +34,7 @@ fn rotate(v: DVec2, theta: f64) -> DVec2 {
 /// `cruise` at no error to `slow` at `slow_error` and beyond, so a UAV that must turn hard
 /// turns tighter instead of overshooting (the control phase clamps both to the limits).
 pub fn track(pose: Pose, target: DVec2, cruise: f64, slow: f64, gain: f64, slow_error: f64) -> ControlCommand {
-    let to = target - pose.position;
-    let error = wrap_angle(libm::atan2(to.y, to.x) - pose.heading_rad);
+    let error = heading_error_to(pose, target);
     let t = (error.abs() / slow_error).min(1.0);
     ControlCommand { speed_mps: cruise + (slow - cruise) * t, turn_rate_radps: gain * error }
 }

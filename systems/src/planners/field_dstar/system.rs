@@ -18,7 +18,7 @@ use glam::DVec2;
 use sortie_engine::components::*;
 use sortie_engine::events::{EventKind, EventLog};
 use sortie_engine::metrics::{PlannerMetrics, PlanningWallTime};
-use sortie_engine::schedule::{BakeSet, TickSet};
+use sortie_engine::schedule::TickSet;
 
 use super::election::{FloodMax, FormationEvent, FormationState, Role, transition};
 use super::formation::{leg_heading, offset_in_leader_frame, slot, track};
@@ -473,7 +473,6 @@ pub fn register(tick: &mut Schedule, _bake: &mut Schedule, slot: crate::planners
     tick.add_systems(deliver_packets.in_set(TickSet::Communicate));
     tick.add_systems(plan_field_dstar.in_set(TickSet::Plan).in_set(slot));
     tick.add_systems(measure_field_dstar.in_set(TickSet::Measure).after(crate::measure::check_end_condition));
-    let _ = BakeSet::Plan;
 }
 
 #[cfg(test)]
