@@ -40,6 +40,21 @@ struct Tree {
 }
 
 impl Tree {
+    /// One extension step shared by RRT and RRT*: sample, find the nearest node, steer at
+    /// most `step` toward the sample; `None` when the step is empty or blocked.
+    fn extend_toward_sample(
+        &self,
+        space: &dyn FreeSpace,
+        goal: DVec2,
+        s: &RrtSettings,
+        rng: &mut RandomStream,
+    ) -> Option<(usize, DVec2)> {
+        let q = sample(space, goal, s.goal_bias, rng);
+        let near = self.nearest(q);
+        let new = steer(self.pos[near], q, s.step);
+        (new != self.pos[near] && space.segment_free(self.pos[near], new)).then_some((near, new))
+    }
+
     fn nearest(&self, p: DVec2) -> usize {
         // Linear scan: budgets are thousands of nodes; ties go to the lower index.
         let mut best = (0, f64::INFINITY);
@@ -84,12 +99,7 @@ pub fn rrt(space: &dyn FreeSpace, start: DVec2, goal: DVec2, s: &RrtSettings, rn
         return TreeOutcome::Found { path: vec![start, goal], samples: 0, nodes: 1 };
     }
     for n in 1..=s.max_samples {
-        let q = sample(space, goal, s.goal_bias, rng);
-        let near = t.nearest(q);
-        let new = steer(t.pos[near], q, s.step);
-        if new == t.pos[near] || !space.segment_free(t.pos[near], new) {
-            continue;
-        }
+        let Some((near, new)) = t.extend_toward_sample(space, goal, s, rng) else { continue };
         t.pos.push(new);
         t.parent.push(near);
         t.cost.push(t.cost[near] + t.pos[near].distance(new));
@@ -120,12 +130,7 @@ pub fn rrt_star(
     let mut children: Vec<Vec<usize>> = vec![Vec::new()];
     let mut best_goal: Option<(usize, f64)> = None;
     for _ in 1..=s.max_samples {
-        let q = sample(space, goal, s.goal_bias, rng);
-        let near = t.nearest(q);
-        let new = steer(t.pos[near], q, s.step);
-        if new == t.pos[near] || !space.segment_free(t.pos[near], new) {
-            continue;
-        }
+        let Some((near, new)) = t.extend_toward_sample(space, goal, s, rng) else { continue };
         let neighbours: Vec<usize> = (0..t.pos.len()).filter(|&j| t.pos[j].distance(new) <= rewire_radius).collect();
         let (mut parent, mut cost) = (near, t.cost[near] + t.pos[near].distance(new));
         for &j in &neighbours {
