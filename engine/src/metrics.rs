@@ -1,6 +1,8 @@
 //! Engine-level metrics every run reports, whatever the planner: path length, arrival time,
 //! clearance, separation, crashes, and paper 003 §II.A's smoothness measures.
 
+use std::collections::BTreeMap;
+
 use bevy_ecs::prelude::*;
 use serde::Serialize;
 
@@ -139,48 +141,76 @@ pub struct PlannerCurve {
     pub values: Vec<Option<f64>>,
 }
 
-/// Planner figures collected during the run.
 /// Wall time planners spent planning during the ticks (replans), summed over UAVs. Read from
 /// the wall clock, so it is never part of the state or the replay; it reaches the run's
 /// result and batch lines (`plan_wall_s`) only.
 #[derive(Resource, Debug, Default)]
 pub struct PlanningWallTime(pub std::time::Duration);
 
+/// Planner figures collected during the run, kept by UAV id then name so a planner can update
+/// its figures every tick cheaply and the report reads them in a fixed order.
 #[derive(Resource, Debug, Default)]
 pub struct PlannerMetrics {
-    figures: Vec<PlannerMetric>,
-    curves: Vec<PlannerCurve>,
+    figures: BTreeMap<u32, BTreeMap<String, f64>>,
+    curves: BTreeMap<u32, BTreeMap<String, Vec<Option<f64>>>>,
 }
 
 impl PlannerMetrics {
     pub fn set(&mut self, uav_id: u32, name: &str, value: f64) {
-        match self.figures.iter_mut().find(|m| m.uav_id == uav_id && m.name == name) {
-            Some(m) => m.value = value,
-            None => self.figures.push(PlannerMetric { uav_id, name: name.to_owned(), value }),
+        let of_uav = self.figures.entry(uav_id).or_default();
+        match of_uav.get_mut(name) {
+            Some(v) => *v = value,
+            None => {
+                of_uav.insert(name.to_owned(), value);
+            }
         }
     }
 
     pub fn set_curve(&mut self, uav_id: u32, name: &str, values: Vec<Option<f64>>) {
-        self.curves.retain(|c| !(c.uav_id == uav_id && c.name == name));
-        self.curves.push(PlannerCurve { uav_id, name: name.to_owned(), values });
+        self.curves.entry(uav_id).or_default().insert(name.to_owned(), values);
     }
 
+    /// The figures, sorted by (UAV id, name).
     pub fn sorted(&self) -> Vec<PlannerMetric> {
-        let mut v = self.figures.clone();
-        v.sort_by(|a, b| (a.uav_id, &a.name).cmp(&(b.uav_id, &b.name)));
-        v
+        self.figures
+            .iter()
+            .flat_map(|(&uav_id, m)| {
+                m.iter().map(move |(name, &value)| PlannerMetric { uav_id, name: name.clone(), value })
+            })
+            .collect()
     }
 
+    /// The curves, sorted by (UAV id, name).
     pub fn sorted_curves(&self) -> Vec<PlannerCurve> {
-        let mut v = self.curves.clone();
-        v.sort_by(|a, b| (a.uav_id, &a.name).cmp(&(b.uav_id, &b.name)));
-        v
+        self.curves
+            .iter()
+            .flat_map(|(&uav_id, m)| {
+                m.iter().map(move |(name, values)| PlannerCurve { uav_id, name: name.clone(), values: values.clone() })
+            })
+            .collect()
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn planner_figures_update_in_place_and_come_out_sorted() {
+        let mut m = PlannerMetrics::default();
+        m.set(2, "replans", 1.0);
+        m.set(1, "path_cost", 5.0);
+        m.set(1, "expanded", 3.0);
+        m.set(2, "replans", 4.0);
+        let got: Vec<(u32, String, f64)> = m.sorted().into_iter().map(|f| (f.uav_id, f.name, f.value)).collect();
+        assert_eq!(got, vec![(1, "expanded".into(), 3.0), (1, "path_cost".into(), 5.0), (2, "replans".into(), 4.0)]);
+        m.set_curve(1, "b", vec![Some(1.0)]);
+        m.set_curve(1, "a", vec![None]);
+        m.set_curve(1, "b", vec![Some(2.0)]);
+        let curves = m.sorted_curves();
+        assert_eq!(curves.iter().map(|c| c.name.as_str()).collect::<Vec<_>>(), ["a", "b"]);
+        assert_eq!(curves[1].values, vec![Some(2.0)]);
+    }
 
     /// Paper 003 §II.A on a hand-made yaw-rate sequence: changes 0.1, 0.3, 0.2 → PT = 3,
     /// GS = 0.2, LS = 0.3; repeats are not changes.
