@@ -46,6 +46,54 @@ pub enum BakeSet {
     Record,
 }
 
+/// The two parts of the measure phase, chained: the engine's own measurements (flight
+/// metrics, separation, arrivals, the end condition), then every planner's measure systems.
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum MeasureSet {
+    /// `measure_flight` → `measure_separation` → `check_end_condition`.
+    Flight,
+    /// Planners' figures, in their registration slots ([`PlannerSet::Measure`]).
+    Planners,
+}
+
+/// The two parts of the record phase, chained: the engine's state and events, then the
+/// services' channels (the radio's `/links`).
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum RecordSet {
+    /// `record_tick` (or dropping events when not recording).
+    State,
+    /// Channels of services registered by the run loop.
+    Services,
+}
+
+/// One registered planner's systems: its index in the registry and the phase. The sets of a
+/// phase are chained in registration order, so two planners that write the same component
+/// types (on different UAVs) always run in the same order and the strict schedule has no
+/// ambiguity to refuse.
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum PlannerSet {
+    /// Inside [`BakeSet::Plan`].
+    Bake(u8),
+    /// Inside [`TickSet::Plan`].
+    Plan(u8),
+    /// Inside [`MeasureSet::Planners`].
+    Measure(u8),
+}
+
+/// Chains `count` planners' sets inside their phases (called once, by the registry).
+pub fn configure_planner_sets(tick: &mut Schedule, bake: &mut Schedule, count: u8) {
+    for i in 1..count {
+        tick.configure_sets(PlannerSet::Plan(i).after(PlannerSet::Plan(i - 1)));
+        tick.configure_sets(PlannerSet::Measure(i).after(PlannerSet::Measure(i - 1)));
+        bake.configure_sets(PlannerSet::Bake(i).after(PlannerSet::Bake(i - 1)));
+    }
+    for i in 0..count {
+        tick.configure_sets(PlannerSet::Plan(i).in_set(TickSet::Plan));
+        tick.configure_sets(PlannerSet::Measure(i).in_set(MeasureSet::Planners));
+        bake.configure_sets(PlannerSet::Bake(i).in_set(BakeSet::Plan));
+    }
+}
+
 /// The schedule run once per tick.
 #[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
 pub struct Tick;
@@ -77,6 +125,8 @@ pub fn new_tick_schedule() -> Schedule {
         )
             .chain(),
     );
+    s.configure_sets((MeasureSet::Flight, MeasureSet::Planners).chain().in_set(TickSet::Measure));
+    s.configure_sets((RecordSet::State, RecordSet::Services).chain().in_set(TickSet::Record));
     s
 }
 

@@ -1,11 +1,22 @@
-//! The radio link between UAVs: what a UAV sends in one tick's plan phase reaches the others
-//! in the next tick's communicate phase (one tick of latency). The network is complete and a
-//! broadcast medium (paper 004 §3.2, Fig. 3.3): every radio hears every packet and the
+//! The radio: a service the run loop registers once, used by every planner that attaches a
+//! [`Radio`] to its UAVs. What a UAV sends in one tick's plan phase reaches the radios that
+//! have a link from it in the next tick's communicate phase (one tick of latency). The medium
+//! is broadcast (paper 004 §3.2, Fig. 3.3): every linked radio hears every packet and the
 //! receiver filters by the header's destination. Packets are raw bytes here; decoding (and
 //! dropping what is malformed) is the receiver's job.
+//!
+//! Which pairs are linked is the scenario's [`LinkSpec`], behind the [`LinkModel`] interface:
+//! "is there a link from a to b this tick, and of what quality". `Complete` links every pair;
+//! other models are recorded each tick on `/links`.
 
 use bevy_ecs::prelude::*;
-use sortie_engine::components::Uav;
+use glam::DVec2;
+use sortie_engine::components::{Pose, SimClock, Uav};
+use sortie_engine::replay::foxglove::{Color, LinePrimitive, LineType, SceneEntity, SceneUpdate};
+use sortie_engine::replay::record::{ReplayBuffer, WORLD_FRAME};
+use sortie_engine::replay::{OutMessage, Topic};
+use sortie_engine::scenario::LinkSpec;
+use sortie_engine::schedule::{RecordSet, TickSet};
 
 /// A UAV's radio.
 #[derive(Component, Debug, Clone, Default)]
@@ -18,45 +29,190 @@ pub struct Radio {
     pub deaf: bool,
 }
 
-/// Communicate phase: last tick's outboxes become this tick's inboxes.
-pub fn deliver_packets(mut radios: Query<(&Uav, &mut Radio)>) {
-    let mut sent: Vec<(u32, Vec<Vec<u8>>)> =
-        radios.iter_mut().map(|(u, mut r)| (u.id, std::mem::take(&mut r.outbox))).collect();
-    sent.sort_by_key(|(id, _)| *id);
-    for (uav, mut radio) in &mut radios {
+/// One end of a possible link, as the link model sees it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RadioEnd {
+    pub uav_id: u32,
+    pub position: DVec2,
+}
+
+/// A link's quality in [0, 1]: 1 is a perfect link, values near 0 barely hold.
+pub type LinkQuality = f64;
+
+/// Whether radio `to` hears radio `from` this tick, and how well.
+pub trait LinkModel: Send + Sync + 'static {
+    fn link(&self, from: RadioEnd, to: RadioEnd) -> Option<LinkQuality>;
+}
+
+/// Every radio hears every other one (paper 004's network).
+pub struct CompleteLinks;
+
+impl LinkModel for CompleteLinks {
+    fn link(&self, _from: RadioEnd, _to: RadioEnd) -> Option<LinkQuality> {
+        Some(1.0)
+    }
+}
+
+/// A unit-disc graph: linked within `range` metres, quality 1 − d / range.
+pub struct DiscLinks {
+    pub range: f64,
+}
+
+impl LinkModel for DiscLinks {
+    fn link(&self, from: RadioEnd, to: RadioEnd) -> Option<LinkQuality> {
+        let d = from.position.distance(to.position);
+        (d <= self.range).then(|| 1.0 - d / self.range)
+    }
+}
+
+/// The network: the scenario's link model, and the links that existed this tick.
+#[derive(Resource)]
+pub struct Network {
+    model: Box<dyn LinkModel>,
+    /// This tick's links (from, to, quality), by sender id then receiver id.
+    pub live: Vec<(u32, u32, LinkQuality)>,
+}
+
+impl Network {
+    pub fn new(spec: LinkSpec) -> Self {
+        let model: Box<dyn LinkModel> = match spec {
+            LinkSpec::Complete => Box::new(CompleteLinks),
+            LinkSpec::Disc { range } => Box::new(DiscLinks { range }),
+        };
+        Self { model, live: Vec::new() }
+    }
+}
+
+/// Registers the radio service: the network resource, delivery in the communicate phase
+/// and, for a model other than `Complete`, the `/links` recording. Called once by the run
+/// loop, whichever planners use radios.
+pub fn register(world: &mut World, tick: &mut Schedule, spec: LinkSpec, record: bool) {
+    world.insert_resource(Network::new(spec));
+    tick.add_systems(deliver_packets.in_set(TickSet::Communicate));
+    if record && records_links(spec) {
+        tick.add_systems(record_links.in_set(RecordSet::Services));
+    }
+}
+
+/// Whether a replay of a scenario with this link model has a `/links` channel.
+pub fn records_links(spec: LinkSpec) -> bool {
+    spec != LinkSpec::Complete
+}
+
+/// Communicate phase: last tick's outboxes become this tick's inboxes, over the links the
+/// model gives between the UAVs' current positions.
+pub fn deliver_packets(mut network: ResMut<Network>, mut radios: Query<(&Uav, &Pose, &mut Radio)>) {
+    let mut sent: Vec<(RadioEnd, Vec<Vec<u8>>)> = radios
+        .iter_mut()
+        .map(|(u, pose, mut r)| (RadioEnd { uav_id: u.id, position: pose.position }, std::mem::take(&mut r.outbox)))
+        .collect();
+    sent.sort_by_key(|(end, _)| end.uav_id);
+    let network = &mut *network;
+    network.live.clear();
+    for (from, _) in &sent {
+        for (to, _) in &sent {
+            if from.uav_id != to.uav_id
+                && let Some(q) = network.model.link(*from, *to)
+            {
+                network.live.push((from.uav_id, to.uav_id, q));
+            }
+        }
+    }
+    for (uav, _, mut radio) in &mut radios {
         radio.inbox.clear();
         if radio.deaf {
             continue;
         }
         for (from, packets) in &sent {
-            if *from != uav.id {
-                radio.inbox.extend(packets.iter().map(|p| (*from, p.clone())));
+            let linked = network.live.binary_search_by(|l| (l.0, l.1).cmp(&(from.uav_id, uav.id))).is_ok();
+            if linked {
+                radio.inbox.extend(packets.iter().map(|p| (from.uav_id, p.clone())));
             }
         }
     }
+}
+
+/// Record phase: this tick's links as line segments on `/links` (one entity, replaced each
+/// recorded tick), coloured by quality.
+pub fn record_links(
+    clock: Res<SimClock>,
+    network: Res<Network>,
+    options: Res<sortie_engine::components::RecordingOptions>,
+    uavs: Query<(&Uav, &Pose), With<Radio>>,
+    mut buffer: ResMut<ReplayBuffer>,
+) {
+    let done = clock.tick + 1;
+    if !done.is_multiple_of(u64::from(options.0.every_k_ticks)) {
+        return;
+    }
+    let t = done * clock.dt_ns;
+    let positions: std::collections::BTreeMap<u32, DVec2> = uavs.iter().map(|(u, p)| (u.id, p.position)).collect();
+    let mut entity = SceneEntity::new(t, WORLD_FRAME, "links");
+    for &(from, to, quality) in &network.live {
+        // One segment per linked pair: the lower id's link is drawn, its reverse is the same.
+        if from > to && network.live.binary_search_by(|l| (l.0, l.1).cmp(&(to, from))).is_ok() {
+            continue;
+        }
+        if let (Some(&a), Some(&b)) = (positions.get(&from), positions.get(&to)) {
+            let color = Color::rgba(1.0 - quality, quality, 0.2, 0.8);
+            entity.lines.push(LinePrimitive::planar(LineType::Strip, &[a, b], 0.5, 1.0, color));
+        }
+    }
+    let update = SceneUpdate { entities: vec![entity], ..Default::default() };
+    buffer.messages.push(OutMessage::json(Topic::Links, t, &update));
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    fn radio_world(spec: LinkSpec) -> (World, Schedule) {
+        let mut world = World::new();
+        world.insert_resource(Network::new(spec));
+        let mut schedule = Schedule::default();
+        schedule.add_systems(deliver_packets);
+        (world, schedule)
+    }
+
+    fn at(x: f64) -> Pose {
+        Pose { position: DVec2::new(x, 0.0), heading_rad: 0.0 }
+    }
+
     #[test]
     fn packets_arrive_next_tick_at_every_other_radio_except_deaf_ones() {
-        let mut world = World::new();
-        let a = world.spawn((Uav { id: 2, radius: 1.0 }, Radio::default())).id();
-        let b = world.spawn((Uav { id: 1, radius: 1.0 }, Radio::default())).id();
-        let c = world.spawn((Uav { id: 3, radius: 1.0 }, Radio { deaf: true, ..Default::default() })).id();
+        let (mut world, mut schedule) = radio_world(LinkSpec::Complete);
+        let a = world.spawn((Uav { id: 2, radius: 1.0 }, at(0.0), Radio::default())).id();
+        let b = world.spawn((Uav { id: 1, radius: 1.0 }, at(1e6), Radio::default())).id();
+        let c = world.spawn((Uav { id: 3, radius: 1.0 }, at(5.0), Radio { deaf: true, ..Default::default() })).id();
         world.get_mut::<Radio>(a).unwrap().outbox.push(vec![1, 2]);
         world.get_mut::<Radio>(b).unwrap().outbox.push(vec![9]);
         world.get_mut::<Radio>(c).unwrap().outbox.push(vec![7]);
-        let mut schedule = Schedule::default();
-        schedule.add_systems(deliver_packets);
         schedule.run(&mut world);
         assert_eq!(world.get::<Radio>(a).unwrap().inbox, vec![(1, vec![9]), (3, vec![7])]);
         assert_eq!(world.get::<Radio>(b).unwrap().inbox, vec![(2, vec![1, 2]), (3, vec![7])]);
         assert!(world.get::<Radio>(c).unwrap().inbox.is_empty(), "deaf");
+        assert_eq!(world.resource::<Network>().live.len(), 6, "a complete network links every ordered pair");
         // Nothing sent: next tick's inboxes are empty.
         schedule.run(&mut world);
         assert!(world.get::<Radio>(a).unwrap().inbox.is_empty());
+    }
+
+    #[test]
+    fn a_disc_model_delivers_only_within_range_with_falling_quality() {
+        let (mut world, mut schedule) = radio_world(LinkSpec::Disc { range: 100.0 });
+        let near = world.spawn((Uav { id: 0, radius: 1.0 }, at(0.0), Radio::default())).id();
+        let mid = world.spawn((Uav { id: 1, radius: 1.0 }, at(75.0), Radio::default())).id();
+        let far = world.spawn((Uav { id: 2, radius: 1.0 }, at(300.0), Radio::default())).id();
+        for e in [near, mid, far] {
+            world.get_mut::<Radio>(e).unwrap().outbox.push(vec![1]);
+        }
+        schedule.run(&mut world);
+        assert_eq!(world.get::<Radio>(near).unwrap().inbox.len(), 1, "hears only the UAV 75 m away");
+        assert_eq!(world.get::<Radio>(near).unwrap().inbox[0].0, 1);
+        assert!(world.get::<Radio>(far).unwrap().inbox.is_empty(), "300 m is out of range");
+        let live = &world.resource::<Network>().live;
+        assert_eq!(live.len(), 2);
+        assert_eq!((live[0].0, live[0].1), (0, 1));
+        assert!((live[0].2 - 0.25).abs() < 1e-12, "quality 1 − 75/100");
     }
 }

@@ -48,6 +48,7 @@ pub fn benchmark_fleet(uavs: u32, obstacles: u32, seed: u64, max_ticks: u64) -> 
             attempts_per_obstacle: 1000,
         }),
         uavs: fleet,
+        radio: Default::default(),
         recording: RecordingSpec::default(),
     };
     let config = ron::ser::PrettyConfig::default()

@@ -8,13 +8,14 @@ use bevy_ecs::schedule::{MultiThreadedExecutor, SingleThreadedExecutor};
 use glam::DVec2;
 use sortie_engine::components::*;
 use sortie_engine::events::EventLog;
+use sortie_engine::metrics::PlanningWallTime;
 use sortie_engine::metrics::{FlightMetrics, PlannerMetrics, RunReport, UavReport};
 use sortie_engine::replay::record::{ReplayBuffer, record_initial_state, record_tick, record_world};
 use sortie_engine::replay::{OutMessage, ReplayError, ReplayWriter, RunInfo, Topic};
-use sortie_engine::scenario::{PlacementError, PlannerChoice, ScenarioSource, SensorSpec, resolve_obstacles};
-use sortie_engine::schedule::{BakeSet, TickSet, new_bake_schedule, new_tick_schedule};
+use sortie_engine::scenario::{PlacementError, PlannerChoice, ScenarioSource, SensorSpec, UavSpec, resolve_obstacles};
+use sortie_engine::schedule::{BakeSet, MeasureSet, RecordSet, TickSet, new_bake_schedule, new_tick_schedule};
 
-use crate::dynamics::{apply_limits, integrate_unicycle};
+use crate::dynamics::{apply_limits, integrate_unicycle, wrap_angle};
 use crate::measure::{RunState, check_end_condition, measure_flight, measure_separation};
 use crate::physics::{PhysicsWorld, detect_collisions};
 use crate::planners::{PlannerConfig, register_all};
@@ -96,102 +97,19 @@ impl Simulation {
         let dt_ns = libm::round(s.dt * 1e9) as u64;
 
         let mut world = World::new();
-        world.insert_resource(SimClock { tick: 0, dt_ns });
-        world.insert_resource(WorldBounds {
-            min: DVec2::new(s.world.min.0, s.world.min.1),
-            max: DVec2::new(s.world.max.0, s.world.max.1),
-            length_unit: s.world.length_unit.clone(),
-            uav_collisions: s.world.uav_collisions,
-        });
-        world.insert_resource(RunSeed(seed));
-        world.insert_resource(RecordingOptions(s.recording.clone()));
-        world.insert_resource(Fault::default());
-        world.insert_resource(EventLog::default());
-        world.insert_resource(ReplayBuffer::default());
-        world.insert_resource(PlannerMetrics::default());
-        world.insert_resource(sortie_engine::metrics::PlanningWallTime::default());
-        world.insert_resource(RunState { end: s.end.clone(), finished: false });
-
+        insert_resources(&mut world, s, seed, dt_ns);
         for (id, shape) in obstacles.iter().enumerate() {
             world.spawn(Obstacle { id: id as u32, shape: shape.clone() });
         }
-        let mut bodies = Vec::with_capacity(s.uavs.len());
-        for u in &s.uavs {
-            let pose = Pose {
-                position: DVec2::new(u.start.x, u.start.y),
-                heading_rad: crate::dynamics::wrap_angle(u.start.heading),
-            };
-            let v0 = u.initial_speed.unwrap_or(u.limits.speed_min);
-            let mut e = world.spawn((
-                Uav { id: u.id, radius: u.radius },
-                pose,
-                PreviousPose(pose),
-                StartPose(pose),
-                Control { speed_mps: v0, turn_rate_radps: 0.0 },
-                ControlCommand { speed_mps: v0, turn_rate_radps: 0.0 },
-                Limits(u.limits),
-                Goal {
-                    position: DVec2::new(u.goal.x, u.goal.y),
-                    heading_rad: u.goal.heading,
-                    tolerance: u.goal_tolerance,
-                },
-                FlightStatus::Flying,
-                FlightMetrics::default(),
-                PlannedPath::default(),
-                StagePaths::default(),
-                PlannerName(u.planner.name()),
-            ));
-            u.planner.attach(&mut e);
-            let uav = e.id();
-            for (index, spec) in u.sensors.iter().enumerate() {
-                let sensor = Sensor { uav_id: u.id, index: index as u32 };
-                let parent = bevy_ecs::hierarchy::ChildOf(uav);
-                match *spec {
-                    SensorSpec::RangeDisc { range } => {
-                        world.spawn((sensor, parent, RangeDisc { range_m: range }, RangeReading::default()))
-                    }
-                    SensorSpec::Radar { range, fov, beams } => world.spawn((
-                        sensor,
-                        parent,
-                        Radar { range_m: range, fov_rad: fov, beams },
-                        RadarScan::default(),
-                    )),
-                    SensorSpec::RayFan { range, fov, rays } => world.spawn((
-                        sensor,
-                        parent,
-                        RayFan { range_m: range, fov_rad: fov, rays },
-                        RayFanScan::default(),
-                    )),
-                };
-            }
-            bodies.push((u.id, u.radius, pose));
-        }
+        let bodies: Vec<(u32, f64, Pose)> = s.uavs.iter().map(|u| spawn_uav(&mut world, u)).collect();
         world.insert_resource(PhysicsWorld::new(&obstacles, &bodies, s.world.uav_collisions));
 
         let (mut tick, mut bake) = (new_tick_schedule(), new_bake_schedule());
-        tick.add_systems((sense_range_discs, cast_radar, cast_ray_fans).in_set(TickSet::Sense));
-        tick.add_systems(apply_limits.in_set(TickSet::Control));
-        tick.add_systems(integrate_unicycle.in_set(TickSet::Integrate));
-        tick.add_systems(detect_collisions.in_set(TickSet::Collide));
-        tick.add_systems((measure_flight, measure_separation, check_end_condition).chain().in_set(TickSet::Measure));
-        if opts.record {
-            tick.add_systems(record_tick.in_set(TickSet::Record));
-            bake.add_systems((record_world, record_initial_state).chain().in_set(BakeSet::Record));
-        } else {
-            // Nothing is recorded, so nothing is serialised: events are only dropped.
-            tick.add_systems(discard_events.in_set(TickSet::Record));
-            bake.add_systems(discard_events.in_set(BakeSet::Record));
-        }
+        add_engine_systems(&mut tick, &mut bake, opts.record);
+        // Services several planners share are registered once, here; then every planner.
+        crate::comms::register(&mut world, &mut tick, s.radio.link, opts.record);
         register_all(&mut tick, &mut bake);
-        if opts.threads <= 1 {
-            tick.set_executor(SingleThreadedExecutor::new());
-            bake.set_executor(SingleThreadedExecutor::new());
-        } else {
-            let n = opts.threads;
-            bevy_tasks::ComputeTaskPool::get_or_init(|| bevy_tasks::TaskPoolBuilder::new().num_threads(n).build());
-            tick.set_executor(MultiThreadedExecutor::new());
-            bake.set_executor(MultiThreadedExecutor::new());
-        }
+        set_executors(&mut tick, &mut bake, opts.threads);
         for schedule in [&mut tick, &mut bake] {
             if let Err(e) = schedule.initialize(&mut world) {
                 return Err(SimError::Schedule(e.to_string(schedule.graph(), &world)));
@@ -204,6 +122,7 @@ impl Simulation {
                 scenario_text: src.text.clone(),
                 seed,
                 dt_ns,
+                links: crate::comms::records_links(s.radio.link),
             })?)
         } else {
             None
@@ -249,7 +168,7 @@ impl Simulation {
             None => None,
         };
         let curves = self.world.resource::<PlannerMetrics>().sorted_curves();
-        let plan_wall = self.world.resource::<sortie_engine::metrics::PlanningWallTime>().0;
+        let plan_wall = self.world.resource::<PlanningWallTime>().0;
         Ok(RunResult { report, replay, fault, curves, bake_wall, run_wall, plan_wall })
     }
 
@@ -301,6 +220,96 @@ impl Simulation {
             uavs,
             planner_metrics: self.world.resource::<PlannerMetrics>().sorted(),
         }
+    }
+}
+
+/// The run's resources: clock, bounds, seed, recording options, logs and metrics.
+fn insert_resources(world: &mut World, s: &ScenarioOf, seed: u64, dt_ns: u64) {
+    world.insert_resource(SimClock { tick: 0, dt_ns });
+    world.insert_resource(WorldBounds {
+        min: DVec2::new(s.world.min.0, s.world.min.1),
+        max: DVec2::new(s.world.max.0, s.world.max.1),
+        length_unit: s.world.length_unit.clone(),
+        uav_collisions: s.world.uav_collisions,
+    });
+    world.insert_resource(RunSeed(seed));
+    world.insert_resource(RecordingOptions(s.recording.clone()));
+    world.insert_resource(Fault::default());
+    world.insert_resource(EventLog::default());
+    world.insert_resource(ReplayBuffer::default());
+    world.insert_resource(PlannerMetrics::default());
+    world.insert_resource(PlanningWallTime::default());
+    world.insert_resource(RunState { end: s.end.clone(), finished: false });
+}
+
+/// Spawns a UAV with its planner's components and its sensors; returns what the collision
+/// world needs of it.
+fn spawn_uav(world: &mut World, u: &UavSpec<PlannerConfig>) -> (u32, f64, Pose) {
+    let pose = Pose { position: DVec2::new(u.start.x, u.start.y), heading_rad: wrap_angle(u.start.heading) };
+    let v0 = u.initial_speed.unwrap_or(u.limits.speed_min);
+    let mut e = world.spawn((
+        Uav { id: u.id, radius: u.radius },
+        pose,
+        PreviousPose(pose),
+        StartPose(pose),
+        Control { speed_mps: v0, turn_rate_radps: 0.0 },
+        ControlCommand { speed_mps: v0, turn_rate_radps: 0.0 },
+        Limits(u.limits),
+        Goal { position: DVec2::new(u.goal.x, u.goal.y), heading_rad: u.goal.heading, tolerance: u.goal_tolerance },
+        FlightStatus::Flying,
+        FlightMetrics::default(),
+        PlannedPath::default(),
+        StagePaths::default(),
+        PlannerName(u.planner.name()),
+    ));
+    u.planner.attach(&mut e);
+    let uav = e.id();
+    for (index, spec) in u.sensors.iter().enumerate() {
+        let sensor = Sensor { uav_id: u.id, index: index as u32 };
+        let parent = bevy_ecs::hierarchy::ChildOf(uav);
+        match *spec {
+            SensorSpec::RangeDisc { range } => {
+                world.spawn((sensor, parent, RangeDisc { range_m: range }, RangeReading::default()))
+            }
+            SensorSpec::Radar { range, fov, beams } => {
+                world.spawn((sensor, parent, Radar { range_m: range, fov_rad: fov, beams }, RadarScan::default()))
+            }
+            SensorSpec::RayFan { range, fov, rays } => {
+                world.spawn((sensor, parent, RayFan { range_m: range, fov_rad: fov, rays }, RayFanScan::default()))
+            }
+        };
+    }
+    (u.id, u.radius, pose)
+}
+
+/// The engine's own systems in their phases: sensing, limits, integration, collision,
+/// measurement and recording (or discarding events when not recording).
+fn add_engine_systems(tick: &mut Schedule, bake: &mut Schedule, record: bool) {
+    tick.add_systems((sense_range_discs, cast_radar, cast_ray_fans).in_set(TickSet::Sense));
+    tick.add_systems(apply_limits.in_set(TickSet::Control));
+    tick.add_systems(integrate_unicycle.in_set(TickSet::Integrate));
+    tick.add_systems(detect_collisions.in_set(TickSet::Collide));
+    tick.add_systems((measure_flight, measure_separation, check_end_condition).chain().in_set(MeasureSet::Flight));
+    if record {
+        tick.add_systems(record_tick.in_set(RecordSet::State));
+        bake.add_systems((record_world, record_initial_state).chain().in_set(BakeSet::Record));
+    } else {
+        // Nothing is recorded, so nothing is serialised: events are only dropped.
+        tick.add_systems(discard_events.in_set(RecordSet::State));
+        bake.add_systems(discard_events.in_set(BakeSet::Record));
+    }
+}
+
+/// 1 thread: bevy's single-threaded executor; more: the multi-threaded one on a process-wide
+/// pool of that many threads (set by the first run that needs it).
+fn set_executors(tick: &mut Schedule, bake: &mut Schedule, threads: usize) {
+    if threads <= 1 {
+        tick.set_executor(SingleThreadedExecutor::new());
+        bake.set_executor(SingleThreadedExecutor::new());
+    } else {
+        bevy_tasks::ComputeTaskPool::get_or_init(|| bevy_tasks::TaskPoolBuilder::new().num_threads(threads).build());
+        tick.set_executor(MultiThreadedExecutor::new());
+        bake.set_executor(MultiThreadedExecutor::new());
     }
 }
 

@@ -61,9 +61,14 @@ pub enum Topic {
     Events,
     /// Final metrics, once at the end.
     Metrics,
+    /// Live radio links, every recorded tick; only in replays whose link model is not
+    /// `Complete` (registered after every other channel, so other channels keep their ids).
+    Links,
 }
 
 impl Topic {
+    /// The channels of every replay, in registration order ([`Topic::Links`] follows when
+    /// the run records links).
     pub const ALL: [Topic; 11] = [
         Topic::World,
         Topic::Uavs,
@@ -91,6 +96,7 @@ impl Topic {
             Topic::State => "/sortie/state",
             Topic::Events => "/sortie/events",
             Topic::Metrics => "/sortie/metrics",
+            Topic::Links => "/links",
         }
     }
 
@@ -105,7 +111,8 @@ impl Topic {
             | Topic::Plans
             | Topic::Stages
             | Topic::CostMaps
-            | Topic::Detections => ("foxglove.SceneUpdate", SCENE),
+            | Topic::Detections
+            | Topic::Links => ("foxglove.SceneUpdate", SCENE),
             Topic::Transforms => ("foxglove.FrameTransforms", TF),
             Topic::State => ("sortie.UavStates", include_str!("schemas/sortie.UavStates.json")),
             Topic::Events => ("sortie.Event", include_str!("schemas/sortie.Event.json")),
@@ -138,6 +145,8 @@ pub struct RunInfo {
     pub scenario_text: String,
     pub seed: u64,
     pub dt_ns: u64,
+    /// Whether the replay has a `/links` channel.
+    pub links: bool,
 }
 
 /// Errors from writing a replay.
@@ -167,7 +176,8 @@ impl ReplayWriter {
             .chunk_size(Some(CHUNK_SIZE));
         let mut writer = options.create(Cursor::new(Vec::new()))?;
         let mut channels = BTreeMap::new();
-        for topic in Topic::ALL {
+        let links = info.links.then_some(Topic::Links);
+        for topic in Topic::ALL.into_iter().chain(links) {
             let (schema_name, schema_text) = topic.schema();
             let schema_id = writer.add_schema(schema_name, "jsonschema", schema_text.as_bytes())?;
             let id = writer.add_channel(schema_id, topic.name(), "json", &BTreeMap::new())?;

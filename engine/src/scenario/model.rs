@@ -40,6 +40,9 @@ pub struct Scenario<P> {
     pub random_obstacles: Option<RandomObstacles>,
     /// The fleet.
     pub uavs: Vec<UavSpec<P>>,
+    /// How the UAVs' radios reach each other (for planners that talk).
+    #[serde(default)]
+    pub radio: RadioSpec,
     /// What goes into the replay.
     #[serde(default)]
     pub recording: RecordingSpec,
@@ -194,6 +197,26 @@ pub enum SensorSpec {
     Radar { range: f64, fov: f64, beams: u32 },
     /// `rays` rays over `fov` radians; every ray returns a range (`range` when nothing is hit).
     RayFan { range: f64, fov: f64, rays: u32 },
+}
+
+/// The radio network shared by every UAV that carries a radio.
+#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct RadioSpec {
+    /// Which pairs of radios hear each other each tick (default: `Complete`).
+    pub link: LinkSpec,
+}
+
+/// The link model: is there a link from radio a to radio b this tick, and of what quality.
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub enum LinkSpec {
+    /// Every radio hears every other one (paper 004 §3.2's broadcast network), quality 1.
+    #[default]
+    Complete,
+    /// A link exists while the two UAVs are within `range` metres (a unit-disc graph);
+    /// quality falls linearly from 1 at distance 0 to 0 at `range`.
+    Disc { range: f64 },
 }
 
 /// What is recorded.

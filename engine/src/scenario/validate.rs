@@ -8,7 +8,7 @@ use glam::DVec2;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
-use super::model::{ObstacleSpec, Scenario, SensorSpec, UavSpec};
+use super::model::{LinkSpec, ObstacleSpec, Scenario, SensorSpec, UavSpec};
 use super::resolve::resolve_obstacles;
 use crate::geometry::{ObstacleShape, is_convex};
 
@@ -134,6 +134,11 @@ pub fn validate<P: PlannerChoice>(s: &Scenario<P>) -> Vec<FieldIssue> {
     }
     if s.recording.trail_every == 0 {
         is.push("recording.trail_every", "expected at least 1");
+    }
+
+    match s.radio.link {
+        LinkSpec::Complete => {}
+        LinkSpec::Disc { range } => is.positive("radio.link.Disc.range", range),
     }
 
     if s.uavs.is_empty() {

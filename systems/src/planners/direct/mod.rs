@@ -10,4 +10,4 @@ mod system;
 
 pub use core::direct_command;
 pub use params::DirectParams;
-pub use system::{DirectPlanner, plan_direct, register};
+pub use system::{Direct, DirectPlanner, plan_direct};

@@ -2,7 +2,9 @@
 
 use bevy_ecs::prelude::*;
 use sortie_engine::components::{ControlCommand, FlightStatus, Goal, PlannedPath, Pose, StartPose};
-use sortie_engine::schedule::{BakeSet, TickSet};
+use sortie_engine::scenario::Issues;
+
+use crate::planners::{Planner, PlannerSystems};
 
 use super::{DirectParams, direct_command};
 
@@ -26,7 +28,22 @@ pub fn plan_direct(mut q: Query<(&DirectPlanner, &Pose, &Goal, &FlightStatus, &m
     }
 }
 
-pub fn register(tick: &mut Schedule, bake: &mut Schedule, slot: crate::planners::PlannerSlot) {
-    bake.add_systems(bake_direct.in_set(BakeSet::Plan).in_set(slot));
-    tick.add_systems(plan_direct.in_set(TickSet::Plan).in_set(slot));
+/// The `direct` planner in the registry.
+pub struct Direct;
+
+impl Planner for Direct {
+    const NAME: &'static str = "direct";
+    type Params = DirectParams;
+
+    fn validate(params: &DirectParams, path: &str, issues: &mut Issues) {
+        params.validate(path, issues);
+    }
+
+    fn attach(params: &DirectParams, uav: &mut EntityWorldMut) {
+        uav.insert(DirectPlanner(params.clone()));
+    }
+
+    fn build(systems: &mut PlannerSystems) {
+        systems.bake(bake_direct).plan(plan_direct);
+    }
 }

@@ -20,4 +20,4 @@ pub mod random_maps;
 mod system;
 
 pub use params::{FieldDStarParams, PathExtraction, Search};
-pub use system::{FieldDStarPlanner, register};
+pub use system::{FieldDStar, FieldDStarPlanner};

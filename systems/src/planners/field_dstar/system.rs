@@ -18,14 +18,15 @@ use glam::DVec2;
 use sortie_engine::components::*;
 use sortie_engine::events::{EventKind, EventLog};
 use sortie_engine::metrics::{PlannerMetrics, PlanningWallTime};
-use sortie_engine::schedule::TickSet;
+use sortie_engine::scenario::{Issues, SensorSpec, UavSpec};
 
 use super::election::{FloodMax, FormationEvent, FormationState, Role, transition};
 use super::formation::{leg_heading, offset_in_leader_frame, slot, track};
 use super::grid::{GridFrame, GridRoute, RadarMap};
 use super::packet::{BROADCAST, Packet};
 use super::params::FieldDStarParams;
-use crate::comms::{Radio, deliver_packets};
+use crate::comms::Radio;
+use crate::planners::{Planner, PlannerConfig, PlannerSystems};
 use crate::sensing::radar_target_world;
 
 const NAME: &str = "field_dstar";
@@ -469,10 +470,43 @@ pub fn measure_field_dstar(
     }
 }
 
-pub fn register(tick: &mut Schedule, _bake: &mut Schedule, slot: crate::planners::PlannerSlot) {
-    tick.add_systems(deliver_packets.in_set(TickSet::Communicate));
-    tick.add_systems(plan_field_dstar.in_set(TickSet::Plan).in_set(slot));
-    tick.add_systems(measure_field_dstar.in_set(TickSet::Measure).after(crate::measure::check_end_condition));
+/// The `field_dstar` planner in the registry.
+pub struct FieldDStar;
+
+impl Planner for FieldDStar {
+    const NAME: &'static str = NAME;
+    type Params = FieldDStarParams;
+
+    fn validate(params: &FieldDStarParams, path: &str, issues: &mut Issues) {
+        params.validate(path, issues);
+    }
+
+    /// Radio ids are UAV ids carried in 1 byte (255 is broadcast), and the cost map is built
+    /// from radar returns.
+    fn validate_uav(_params: &FieldDStarParams, uav: &UavSpec<PlannerConfig>, path: &str, issues: &mut Issues) {
+        if uav.id > 254 {
+            issues.push(
+                format!("{path}.id"),
+                format!("expected an id from 0 to 254 for field_dstar (its packets carry 1-byte ids), found {}", uav.id),
+            );
+        }
+        if !uav.sensors.iter().any(|s| matches!(s, SensorSpec::Radar { .. })) {
+            issues.push(
+                format!("{path}.sensors"),
+                "expected a Radar sensor: field_dstar builds its cost map from radar returns",
+            );
+        }
+    }
+
+    fn attach(params: &FieldDStarParams, uav: &mut EntityWorldMut) {
+        let radio = Radio { deaf: params.deaf, ..Default::default() };
+        let map = CostMapChanges { max_cost: params.obstacle_cost, ..Default::default() };
+        uav.insert((FieldDStarPlanner::new(params.clone()), radio, map));
+    }
+
+    fn build(systems: &mut PlannerSystems) {
+        systems.plan(plan_field_dstar).measure(measure_field_dstar);
+    }
 }
 
 #[cfg(test)]

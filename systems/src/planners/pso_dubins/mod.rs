@@ -14,4 +14,4 @@ mod track;
 
 pub use core::{BakeFailure, Baked, PENALTY, bake};
 pub use params::{Method, PsoDubinsParams, WordChoice};
-pub use system::{PsoDubinsPlanner, register};
+pub use system::{PsoDubins, PsoDubinsPlanner};

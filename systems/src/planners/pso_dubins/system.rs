@@ -6,7 +6,7 @@ use sortie_engine::components::*;
 use sortie_engine::events::{EventKind, EventLog};
 use sortie_engine::metrics::PlannerMetrics;
 use sortie_engine::rng::RandomStream;
-use sortie_engine::schedule::{BakeSet, TickSet};
+use sortie_engine::scenario::Issues;
 
 use super::PsoDubinsParams;
 use super::core::{Clearance, bake};
@@ -14,6 +14,7 @@ use super::dubins::PoseXY;
 use super::rrt::{FreeSpace, length};
 use super::track::Track;
 use crate::physics::{ObstacleQuery, PhysicsWorld};
+use crate::planners::{Planner, PlannerSystems};
 
 /// Marks a UAV flown by `pso_dubins`: its parameters, and once baked, the curve and the arc
 /// length flown so far.
@@ -173,7 +174,23 @@ pub fn follow_baked_track(
     }
 }
 
-pub fn register(tick: &mut Schedule, bake: &mut Schedule, slot: crate::planners::PlannerSlot) {
-    bake.add_systems(bake_pso_dubins.in_set(BakeSet::Plan).in_set(slot));
-    tick.add_systems(follow_baked_track.in_set(TickSet::Plan).in_set(slot));
+/// The `pso_dubins` planner in the registry.
+pub struct PsoDubins;
+
+impl Planner for PsoDubins {
+    const NAME: &'static str = "pso_dubins";
+    type Params = PsoDubinsParams;
+
+    fn validate(params: &PsoDubinsParams, path: &str, issues: &mut Issues) {
+        params.validate(path, issues);
+    }
+
+    fn attach(params: &PsoDubinsParams, uav: &mut EntityWorldMut) {
+        let planner = PsoDubinsPlanner { params: params.clone(), track: None, travelled: 0.0 };
+        uav.insert((planner, PoseOverride::default()));
+    }
+
+    fn build(systems: &mut PlannerSystems) {
+        systems.bake(bake_pso_dubins).plan(follow_baked_track);
+    }
 }
