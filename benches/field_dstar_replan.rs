@@ -3,7 +3,8 @@
 //! and A* for comparison. `cargo bench --bench field_dstar_replan`.
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
-use sortie_systems::planners::field_dstar::core::{CostGrid, DStar, Interpolation, astar};
+use sortie_systems::grid::{CostGrid, astar};
+use sortie_systems::planners::field_dstar::core::{DStar, Interpolation};
 
 fn scene() -> CostGrid {
     let mut g = CostGrid::uniform(200, 200, 1.0);
@@ -32,7 +33,7 @@ fn bench(c: &mut Criterion) {
     for &(x, y, c) in &wall {
         changed.set(x, y, c);
     }
-    for (name, mode) in [("field_dstar", Interpolation::Field), ("dstar_lite", Interpolation::None)] {
+    for (name, mode) in [("field_dstar", Interpolation::Field), ("dstar_lite", Interpolation::NodeToNode)] {
         group.bench_function(format!("{name}/full_plan"), |b| {
             b.iter(|| {
                 let mut d = DStar::new(changed.clone(), (8, 100), (195, 100), mode).unwrap();

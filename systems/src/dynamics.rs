@@ -1,31 +1,12 @@
-//! Dynamics: the discrete unicycle of paper 000 §2 and the per-tick limit clamp.
+//! Dynamics: the per-tick limit clamp and the integrate phase (the unicycle step itself is
+//! in `kinematics`, bevy-free, for planner cores to share).
 
 use bevy_ecs::prelude::*;
-use glam::DVec2;
 use sortie_engine::components::{
     Control, ControlCommand, Fault, FaultKind, FlightStatus, Limits, Pose, PoseOverride, PreviousPose, SimClock, Uav,
 };
 
-/// Wraps an angle to (−π, π].
-pub fn wrap_angle(a: f64) -> f64 {
-    use std::f64::consts::{PI, TAU};
-    let r = (a + PI).rem_euclid(TAU) - PI;
-    if r == -PI { PI } else { r }
-}
-
-/// The turn from `pose`'s heading to the bearing of `target`, in (−π, π] (positive = left).
-pub fn heading_error_to(pose: Pose, target: DVec2) -> f64 {
-    let to = target - pose.position;
-    wrap_angle(libm::atan2(to.y, to.x) - pose.heading_rad)
-}
-
-/// Paper 000 §2, eq. (3): X_{k+1} = X_k + Δt·[v cos(θ_k + ωΔt), v sin(θ_k + ωΔt), ω]ᵀ.
-/// The heading turns first, then the UAV moves along the new heading.
-pub fn unicycle_step(pose: Pose, control: Control, dt_s: f64) -> Pose {
-    let theta = pose.heading_rad + control.turn_rate_radps * dt_s;
-    let step = DVec2::new(libm::cos(theta), libm::sin(theta)) * (control.speed_mps * dt_s);
-    Pose { position: pose.position + step, heading_rad: wrap_angle(theta) }
-}
+use crate::kinematics::{unicycle_step, wrap_angle};
 
 /// Clamps a command to the limits: speed to [v_min, v_max] and by the acceleration limit
 /// from the previous control; turn rate by its rate limit and then by ω_max at the new speed
@@ -108,29 +89,6 @@ mod tests {
     use super::*;
     use sortie_engine::scenario::LimitsSpec;
 
-    fn pose(x: f64, y: f64, h: f64) -> Pose {
-        Pose { position: DVec2::new(x, y), heading_rad: h }
-    }
-
-    /// Paper 000 eq. (3) by hand: θ=0, v=10, ω=0.5, Δt=0.1 → θ' = 0.05,
-    /// x' = 10·0.1·cos 0.05, y' = 10·0.1·sin 0.05.
-    #[test]
-    fn unicycle_matches_paper_000_equation_3() {
-        let next = unicycle_step(pose(0.0, 0.0, 0.0), Control { speed_mps: 10.0, turn_rate_radps: 0.5 }, 0.1);
-        assert!((next.heading_rad - 0.05).abs() < 1e-15);
-        assert!((next.position.x - libm::cos(0.05)).abs() < 1e-15);
-        assert!((next.position.y - libm::sin(0.05)).abs() < 1e-15);
-    }
-
-    #[test]
-    fn heading_wraps_into_minus_pi_pi() {
-        use std::f64::consts::PI;
-        assert!((wrap_angle(3.0 * PI) - PI).abs() < 1e-12);
-        assert!((wrap_angle(-PI) - PI).abs() < 1e-12);
-        assert!((wrap_angle(0.5) - 0.5).abs() < 1e-15);
-        assert!((wrap_angle(-0.5 - 2.0 * PI) + 0.5).abs() < 1e-12);
-    }
-
     #[test]
     fn clamp_respects_every_limit() {
         let limits = Limits(LimitsSpec {
@@ -172,6 +130,7 @@ mod system_tests {
     use sortie_engine::scenario::LimitsSpec;
 
     use super::*;
+    use glam::DVec2;
 
     /// A non-finite control raises a named fault instead of spreading NaN into the replay.
     #[test]

@@ -5,12 +5,17 @@
 
 pub mod comms;
 pub mod dynamics;
+pub mod formation;
+pub mod grid;
+pub mod kinematics;
 pub mod measure;
+pub mod optim;
 pub mod physics;
 pub mod planners;
 pub mod scenes;
 pub mod sensing;
 pub mod sim;
+pub mod space;
 
 pub use planners::PlannerConfig;
 pub use sim::{RunOptions, RunResult, SimError, Simulation, Source, simulate};

@@ -15,7 +15,8 @@ use sortie_engine::replay::{OutMessage, ReplayError, ReplayWriter, RunInfo, Topi
 use sortie_engine::scenario::{PlacementError, PlannerChoice, ScenarioSource, SensorSpec, UavSpec, resolve_obstacles};
 use sortie_engine::schedule::{BakeSet, MeasureSet, RecordSet, TickSet, new_bake_schedule, new_tick_schedule};
 
-use crate::dynamics::{apply_limits, integrate_unicycle, wrap_angle};
+use crate::dynamics::{apply_limits, integrate_unicycle};
+use crate::kinematics::wrap_angle;
 use crate::measure::{RunState, check_end_condition, measure_flight, measure_separation};
 use crate::physics::{PhysicsWorld, detect_collisions};
 use crate::planners::{PlannerConfig, register_all};

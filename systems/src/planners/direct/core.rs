@@ -4,7 +4,7 @@ use glam::DVec2;
 use sortie_engine::components::{ControlCommand, Pose};
 
 use super::DirectParams;
-use crate::dynamics::heading_error_to;
+use crate::kinematics::heading_error_to;
 
 /// Heading error to the goal times the gain, at cruise speed. The control phase clamps the
 /// result to the UAV's turn-rate and rate-of-turn limits.

@@ -8,56 +8,9 @@
 
 use std::collections::BTreeSet;
 
-/// Cell costs of a grid.
-#[derive(Debug, Clone, PartialEq)]
-pub struct CostGrid {
-    pub w: usize,
-    pub h: usize,
-    /// Row-major, `cost[y * w + x]`.
-    pub cost: Vec<f64>,
-}
-
-impl CostGrid {
-    pub fn uniform(w: usize, h: usize, c: f64) -> Self {
-        Self { w, h, cost: vec![c; w * h] }
-    }
-
-    /// The cost of cell (x, y); ∞ outside the grid.
-    pub fn cell(&self, x: i64, y: i64) -> f64 {
-        if x < 0 || y < 0 || x >= self.w as i64 || y >= self.h as i64 {
-            f64::INFINITY
-        } else {
-            self.cost[y as usize * self.w + x as usize]
-        }
-    }
-
-    pub fn set(&mut self, x: usize, y: usize, c: f64) {
-        self.cost[y * self.w + x] = c;
-    }
-
-    fn nodes(&self) -> usize {
-        (self.w + 1) * (self.h + 1)
-    }
-
-    fn node(&self, x: i64, y: i64) -> Option<usize> {
-        (x >= 0 && y >= 0 && x <= self.w as i64 && y <= self.h as i64).then(|| y as usize * (self.w + 1) + x as usize)
-    }
-
-    fn xy(&self, n: usize) -> (i64, i64) {
-        ((n % (self.w + 1)) as i64, (n / (self.w + 1)) as i64)
-    }
-
-    /// The cell between node (x, y) and the neighbour offsets d1, d2 (one axis each, or a
-    /// diagonal and an axis): its lower-left corner.
-    fn cell_between(&self, x: i64, y: i64, dx: i64, dy: i64) -> f64 {
-        // dx, dy ∈ {−1, 1}: the cell in that quadrant of node (x, y).
-        self.cell(if dx > 0 { x } else { x - 1 }, if dy > 0 { y } else { y - 1 })
-    }
-}
-
-/// Neighbour offsets counter-clockwise from east; even indices are axis neighbours, odd are
-/// diagonals.
-const NBRS: [(i64, i64); 8] = [(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)];
+use crate::grid::{CostGrid, NBRS, PlanError, QueueKey as Key};
+#[cfg(test)]
+use crate::grid::{astar, path_cost};
 
 /// Algorithm 2 (ComputeCost), square roots restored (paper 004's eqs. 2.12–2.13 drop them;
 /// Ferguson & Stentz 2006 have them): the cost of reaching the edge s₁–s₂ from s, where s₁
@@ -113,7 +66,7 @@ pub enum Interpolation {
     Field,
     /// D* Lite: edges between nodes only (axis edges cost the cheaper adjacent cell, diagonals
     /// c·√2 of the cell crossed; paper 004 §2.3.4).
-    None,
+    NodeToNode,
 }
 
 /// How Algorithm 5 handles case 2 (f > b).
@@ -129,27 +82,6 @@ pub enum Extraction {
     /// words). Field D* only; D* Lite and A* always move node to node.
     Continuous,
 }
-
-/// D* Lite's two-part key, ordered lexicographically by `total_cmp` (∞ sorts last).
-#[derive(Debug, Clone, Copy)]
-struct Key(f64, f64);
-
-impl Ord for Key {
-    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
-        self.0.total_cmp(&o.0).then(self.1.total_cmp(&o.1))
-    }
-}
-impl PartialOrd for Key {
-    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(o))
-    }
-}
-impl PartialEq for Key {
-    fn eq(&self, o: &Self) -> bool {
-        self.cmp(o).is_eq()
-    }
-}
-impl Eq for Key {}
 
 /// The incremental planner (Field D* or D* Lite).
 #[derive(Debug, Clone)]
@@ -167,13 +99,6 @@ pub struct DStar {
     pub expanded: u64,
     /// Heuristic scale: the cheapest cell cost at construction (at most 1).
     h_scale: f64,
-}
-
-/// Why a plan failed.
-#[derive(Debug, Clone, PartialEq)]
-pub enum PlanError {
-    OutsideGrid,
-    NoPath,
 }
 
 impl DStar {
@@ -220,7 +145,7 @@ impl DStar {
         let (dx, dy) = ((ax - bx).abs() as f64, (ay - by).abs() as f64);
         let d = match self.mode {
             Interpolation::Field => (dx * dx + dy * dy).sqrt() * std::f64::consts::FRAC_1_SQRT_2,
-            Interpolation::None => dx.max(dy) + (std::f64::consts::SQRT_2 - 1.0) * dx.min(dy),
+            Interpolation::NodeToNode => dx.max(dy) + (std::f64::consts::SQRT_2 - 1.0) * dx.min(dy),
         };
         d * self.h_scale
     }
@@ -259,7 +184,7 @@ impl DStar {
             let b = self.grid.cell_between(x, y, other.0, other.1);
             let v = match self.mode {
                 Interpolation::Field => edge_cost(self.g[s1], self.g[s2], c, b),
-                Interpolation::None => (c.min(b) + self.g[s1]).min(c * std::f64::consts::SQRT_2 + self.g[s2]),
+                Interpolation::NodeToNode => (c.min(b) + self.g[s1]).min(c * std::f64::consts::SQRT_2 + self.g[s2]),
             };
             Some((v, s1, s2, c, b, axis, diag))
         })
@@ -431,7 +356,7 @@ impl DStar {
             let p = |dx: f64, dy: f64| (x as f64 + dx, y as f64 + dy);
             let along = c.min(b) + g1;
             let diagonal = c * std::f64::consts::SQRT_2 + g2;
-            let next = if self.mode == Interpolation::None || v == along || v == diagonal {
+            let next = if self.mode == Interpolation::NodeToNode || v == along || v == diagonal {
                 // A node-to-node move (always, for D* Lite).
                 let n = if along <= diagonal { s1 } else { s2 };
                 out.push(node_point(n));
@@ -556,109 +481,6 @@ impl DStar {
     }
 }
 
-/// A* from scratch on the same 8-connected costs as D* Lite, from `start` to `goal`:
-/// (path cost, nodes expanded).
-pub fn astar(grid: &CostGrid, start: (i64, i64), goal: (i64, i64)) -> Result<(f64, u64), PlanError> {
-    astar_path(grid, start, goal).map(|(c, e, _)| (c, e))
-}
-
-/// A* as [`astar`], with the path (nodes, in cell units) from start to goal.
-pub fn astar_path(
-    grid: &CostGrid,
-    start: (i64, i64),
-    goal: (i64, i64),
-) -> Result<(f64, u64, Vec<(f64, f64)>), PlanError> {
-    let s = grid.node(start.0, start.1).ok_or(PlanError::OutsideGrid)?;
-    let t = grid.node(goal.0, goal.1).ok_or(PlanError::OutsideGrid)?;
-    let h = |n: usize| {
-        let ((ax, ay), (bx, by)) = (grid.xy(n), grid.xy(t));
-        let (dx, dy) = ((ax - bx).abs() as f64, (ay - by).abs() as f64);
-        dx.max(dy) + (std::f64::consts::SQRT_2 - 1.0) * dx.min(dy)
-    };
-    let mut g = vec![f64::INFINITY; grid.nodes()];
-    let mut parent = vec![usize::MAX; grid.nodes()];
-    let mut closed = vec![false; grid.nodes()];
-    let mut open = BTreeSet::new();
-    g[s] = 0.0;
-    open.insert((Key(h(s), 0.0), s));
-    let mut expanded = 0;
-    while let Some((_, n)) = open.pop_first() {
-        if closed[n] {
-            continue;
-        }
-        if n == t {
-            let mut path = vec![];
-            let mut m = n;
-            while m != usize::MAX {
-                let (x, y) = grid.xy(m);
-                path.push((x as f64, y as f64));
-                m = parent[m];
-            }
-            path.reverse();
-            return Ok((g[n], expanded, path));
-        }
-        closed[n] = true;
-        expanded += 1;
-        let (x, y) = grid.xy(n);
-        for (k, (dx, dy)) in NBRS.iter().enumerate() {
-            let Some(m) = grid.node(x + dx, y + dy) else { continue };
-            let cost = if k % 2 == 0 {
-                // Axis edge: the cheaper of the two cells along it.
-                let (c1, c2) = if *dx != 0 {
-                    (grid.cell_between(x, y, *dx, 1), grid.cell_between(x, y, *dx, -1))
-                } else {
-                    (grid.cell_between(x, y, 1, *dy), grid.cell_between(x, y, -1, *dy))
-                };
-                c1.min(c2)
-            } else {
-                grid.cell_between(x, y, *dx, *dy) * std::f64::consts::SQRT_2
-            };
-            let ng = g[n] + cost;
-            if ng < g[m] {
-                g[m] = ng;
-                parent[m] = n;
-                open.insert((Key(ng + h(m), ng), m));
-            }
-        }
-    }
-    Err(PlanError::NoPath)
-}
-
-/// The cost of flying `path` (cell units) over `grid`: each short piece costs its length times
-/// the cheapest cell its midpoint touches (a piece along an edge pays the cheaper side).
-pub fn path_cost(grid: &CostGrid, path: &[(f64, f64)]) -> f64 {
-    let mut total = 0.0;
-    for w in path.windows(2) {
-        let ((ax, ay), (bx, by)) = (w[0], w[1]);
-        let len = ((bx - ax) * (bx - ax) + (by - ay) * (by - ay)).sqrt();
-        let n = ((len * 16.0).ceil() as usize).max(1);
-        for i in 0..n {
-            let t = (i as f64 + 0.5) / n as f64;
-            let (mx, my) = (ax + (bx - ax) * t, ay + (by - ay) * t);
-            let xs = cells_touching(mx);
-            let ys = cells_touching(my);
-            let c = xs
-                .iter()
-                .flat_map(|&cx| ys.iter().map(move |&cy| (cx, cy)))
-                .map(|(cx, cy)| grid.cell(cx, cy))
-                .fold(f64::INFINITY, f64::min);
-            total += c * len / n as f64;
-        }
-    }
-    total
-}
-
-fn cells_touching(v: f64) -> Vec<i64> {
-    let f = v.floor();
-    if (v - f).abs() < 1e-9 {
-        vec![f as i64 - 1, f as i64]
-    } else if (v - f - 1.0).abs() < 1e-9 {
-        vec![f as i64, f as i64 + 1]
-    } else {
-        vec![f as i64]
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -695,7 +517,7 @@ mod tests {
         // 8-connected path costs 7 + 3√2 ≈ 11.24. Field D* interpolates toward the line.
         let grid = CostGrid::uniform(12, 6, 1.0);
         let mut fd = DStar::new(grid.clone(), (0, 0), (10, 3), Interpolation::Field).unwrap();
-        let mut dl = DStar::new(grid.clone(), (0, 0), (10, 3), Interpolation::None).unwrap();
+        let mut dl = DStar::new(grid.clone(), (0, 0), (10, 3), Interpolation::NodeToNode).unwrap();
         let (gf, gl) = (fd.compute().unwrap(), dl.compute().unwrap());
         assert!((gl - (7.0 + 3.0 * S2)).abs() < 1e-9, "{gl}");
         assert!(gf < gl && gf >= 109f64.sqrt() - 1e-9, "{gf}");
@@ -732,7 +554,7 @@ mod tests {
         let flown = path_cost(&walled, &path);
         assert!(flown.is_finite() && flown < d.g_at(2, 8) * 1.05, "{flown} vs g {}", d.g_at(2, 8));
         // D* Lite ignores the option: node to node.
-        let mut dl = DStar::new(grid.clone(), (0, 0), (10, 3), Interpolation::None).unwrap();
+        let mut dl = DStar::new(grid.clone(), (0, 0), (10, 3), Interpolation::NodeToNode).unwrap();
         dl.compute().unwrap();
         assert_eq!(dl.extract_path(Extraction::Continuous), dl.extract_path(Extraction::Exact));
     }
@@ -741,7 +563,7 @@ mod tests {
     /// scratch on the changed map: g at the start and along the path, and the path itself.
     #[test]
     fn incremental_replan_equals_planning_from_scratch() {
-        for mode in [Interpolation::Field, Interpolation::None] {
+        for mode in [Interpolation::Field, Interpolation::NodeToNode] {
             let mut grid = CostGrid::uniform(30, 20, 1.0);
             for y in 3..12 {
                 grid.set(12, y, 5.0);

@@ -4,17 +4,13 @@
 //!
 //! - `core.rs`: ComputeCost (Alg. 2), the incremental loop and UpdateNode (Algs. 3–4), path
 //!   extraction (Alg. 5), D* Lite, A*, path cost.
-//! - `grid.rs`: the radar cost map (§2.2.1 buffer zones) and the selected route planner.
-//! - `packet.rs`: §3.2 packets with checked decoding.
-//! - `election.rs`: FloodMax (Alg. 6) and Table 3.1's state machine.
-//! - `formation.rs`: formation offsets and slots (§2.4), the waypoint tracker (§2.1.2).
+//! - `cost_map.rs`: the radar cost map (§2.2.1 buffer zones) and the selected route planner.
+//! - shared layers it uses: `crate::formation` (§3.2 packets, FloodMax and Table 3.1,
+//!   offsets and slots), `crate::grid` (cost grid, A*), `crate::kinematics` (tracker).
 //! - `system.rs`: the ECS wrapper (plan phase; messages through the communicate phase).
 
 pub mod core;
-pub mod election;
-pub mod formation;
-pub mod grid;
-pub mod packet;
+pub mod cost_map;
 pub mod params;
 pub mod random_maps;
 mod system;

@@ -12,7 +12,8 @@ use std::time::Instant;
 
 use sortie_engine::rng::RandomStream;
 
-use super::core::{CostGrid, DStar, Extraction, Interpolation, astar_path, path_cost};
+use super::core::{DStar, Extraction, Interpolation};
+use crate::grid::{CostGrid, astar_path, path_cost};
 
 /// The map family.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -166,7 +167,7 @@ pub fn run_map(spec: &MapSpec, seed: u64) -> Option<MapResult> {
         Some((Outcome { replan_expanded, replan_s, ..first }, continuous))
     };
     let (field_dstar, field_dstar_continuous_cost) = incremental(Interpolation::Field)?;
-    let (dstar_lite, _) = incremental(Interpolation::None)?;
+    let (dstar_lite, _) = incremental(Interpolation::NodeToNode)?;
     let t = Instant::now();
     let (value, expanded, points) = astar_path(&map.grid, map.start, map.goal).ok()?;
     let plan_s = t.elapsed().as_secs_f64();
@@ -223,7 +224,7 @@ mod tests {
         let mut checked = 0;
         for seed in 0..16 {
             let map = make_map(&spec, seed);
-            for mode in [Interpolation::Field, Interpolation::None] {
+            for mode in [Interpolation::Field, Interpolation::NodeToNode] {
                 let mut d = DStar::new(map.grid.clone(), map.start, map.goal, mode).unwrap();
                 d.compute().unwrap();
                 let mut route = d.extract_path(Extraction::Exact).unwrap();

@@ -20,12 +20,15 @@ use sortie_engine::events::{EventKind, EventLog};
 use sortie_engine::metrics::{PlannerMetrics, PlanningWallTime};
 use sortie_engine::scenario::{Issues, SensorSpec, UavSpec};
 
-use super::election::{FloodMax, FormationEvent, FormationState, Role, transition};
-use super::formation::{leg_heading, offset_in_leader_frame, slot, track};
-use super::grid::{GridFrame, GridRoute, RadarMap};
-use super::packet::{BROADCAST, Packet};
+use super::cost_map::{GridRoute, RadarMap};
 use super::params::FieldDStarParams;
 use crate::comms::Radio;
+use crate::formation::{
+    BROADCAST, FloodMax, FormationEvent, FormationState, Packet, Role, leg_heading, offset_in_leader_frame, slot,
+    transition,
+};
+use crate::grid::GridFrame;
+use crate::kinematics::track_waypoint;
 use crate::planners::{Planner, PlannerConfig, PlannerSystems};
 use crate::sensing::radar_target_world;
 
@@ -238,7 +241,7 @@ pub fn plan_field_dstar(
 
 fn steer(p: &FieldDStarParams, limits: &Limits, pose: Pose, target: DVec2) -> ControlCommand {
     let cruise = p.cruise_speed.clamp(limits.0.speed_min, limits.0.speed_max);
-    track(pose, target, cruise, limits.0.speed_min, p.heading_gain, p.slow_heading_error)
+    track_waypoint(pose, target, cruise, limits.0.speed_min, p.heading_gain, p.slow_heading_error)
 }
 
 /// Decodes the inbox: packets for this UAV (or broadcast); malformed ones are dropped and

@@ -9,18 +9,12 @@ use sortie_engine::rng::RandomStream;
 use super::bspline::{REPAIR, control_points, sample_clamped_cubic};
 use super::dubins::{CSC, PoseXY, shortest, word, word_from_turns};
 use super::params::{Method, PsoDubinsParams, WordChoice};
-use super::pso::{PsoSettings, minimize};
-use super::rrt::{FreeSpace, RrtSettings, TreeOutcome, length, prune, rrt, rrt_star};
+use super::rrt::{RrtSettings, TreeOutcome, length, prune, rrt, rrt_star};
 use super::track::Track;
-use crate::dynamics::wrap_angle;
+use crate::kinematics::wrap_angle;
+use crate::optim::{BoxProblem, Budget, Optimiser, Pso};
+use crate::space::{Clearance, FreeSpace};
 
-/// What the bake needs of the world beyond the free space.
-pub trait Clearance {
-    /// Distance from `p` to the nearest obstacle surface (negative inside).
-    fn clearance(&self, p: DVec2) -> f64;
-    /// Whether `a`→`b` keeps the free-space margin plus `extra` from obstacles and bounds.
-    fn segment_clear(&self, a: DVec2, b: DVec2, extra: f64) -> bool;
-}
 
 /// Everything the bake produced.
 #[derive(Debug, Clone)]
@@ -263,16 +257,16 @@ fn dubins_pso(
         }
         seed.push(rlo);
     }
-    let settings =
-        PsoSettings { particles: p.particles, iterations: p.iterations, inertia: p.inertia, c1: p.c1, c2: p.c2 };
-    let result = minimize(&mut fitness, &bounds, &[seed], &settings, rng);
-    if result.best_fitness >= PENALTY {
+    let pso = Pso { inertia: p.inertia, c1: p.c1, c2: p.c2 };
+    let budget = Budget { population: p.particles, iterations: p.iterations };
+    let result = pso.minimise(&mut fitness, BoxProblem { bounds: &bounds, seeds: &[seed] }, budget, rng);
+    if result.best_value >= PENALTY {
         return Err(BakeFailure {
             stage: "pso",
             detail: format!(
                 "no collision-free Dubins path with radius ≥ r_min = {r_min:.1} m after {} evaluations (best has {} violations): the corridor may be too narrow for the turning radius",
                 result.evaluations,
-                result.best_fitness - PENALTY
+                result.best_value - PENALTY
             ),
         });
     }
@@ -280,5 +274,5 @@ fn dubins_pso(
         .into_iter()
         .map(|c| c.expect("best particle is feasible"))
         .collect();
-    Ok((curves, result.history, result.evaluations))
+    Ok((curves, result.curve, result.evaluations))
 }

@@ -120,7 +120,7 @@ mod tests {
         let path = shortest(a, b, 35.0, &CSC).unwrap();
         let end = pose_at(&path, path.length());
         assert!((end.p - b.p).length() < 1e-6);
-        assert!(crate::dynamics::wrap_angle(end.heading - b.heading).abs() < 1e-9);
+        assert!(crate::kinematics::wrap_angle(end.heading - b.heading).abs() < 1e-9);
         for i in 0..100 {
             let s = path.length() * f64::from(i) / 100.0;
             assert!(curvature_at(&path, s).abs() <= 1.0 / 35.0 + 1e-12);

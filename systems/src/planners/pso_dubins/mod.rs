@@ -7,7 +7,6 @@ mod bspline;
 mod core;
 mod dubins;
 mod params;
-mod pso;
 mod rrt;
 mod system;
 mod track;

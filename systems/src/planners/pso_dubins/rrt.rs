@@ -3,15 +3,7 @@
 use glam::DVec2;
 use sortie_engine::rng::RandomStream;
 
-/// The free space a planner searches: obstacles inflated by the safety distance and body
-/// radius, inside the world bounds. Implemented over the engine's obstacle queries.
-pub trait FreeSpace {
-    /// Whether the straight segment `a`→`b` keeps the margin from every obstacle and stays
-    /// inside the bounds.
-    fn segment_free(&self, a: DVec2, b: DVec2) -> bool;
-    /// The world rectangle.
-    fn bounds(&self) -> (DVec2, DVec2);
-}
+use crate::space::FreeSpace;
 
 /// RRT settings.
 #[derive(Debug, Clone, Copy)]

@@ -9,12 +9,13 @@ use sortie_engine::rng::RandomStream;
 use sortie_engine::scenario::Issues;
 
 use super::PsoDubinsParams;
-use super::core::{Clearance, bake};
+use super::core::bake;
 use super::dubins::PoseXY;
-use super::rrt::{FreeSpace, length};
+use super::rrt::length;
 use super::track::Track;
-use crate::physics::{ObstacleQuery, PhysicsWorld};
+use crate::physics::PhysicsWorld;
 use crate::planners::{Planner, PlannerSystems};
+use crate::space::{Clearance, InflatedObstacles};
 
 /// Marks a UAV flown by `pso_dubins`: its parameters, and once baked, the curve and the arc
 /// length flown so far.
@@ -23,40 +24,6 @@ pub struct PsoDubinsPlanner {
     pub params: PsoDubinsParams,
     pub track: Option<Track>,
     pub travelled: f64,
-}
-
-/// The free space of the bake: obstacles inflated by d_min + body radius, inside the bounds
-/// shrunk by the body radius. The paper's bake assumes a known map, so it reads the world's
-/// obstacles, not a sensor.
-struct Space<'a> {
-    q: ObstacleQuery<'a>,
-    margin: f64,
-    lo: DVec2,
-    hi: DVec2,
-}
-
-impl Space<'_> {
-    fn inside(&self, p: DVec2) -> bool {
-        p.x >= self.lo.x && p.y >= self.lo.y && p.x <= self.hi.x && p.y <= self.hi.y
-    }
-}
-
-impl FreeSpace for Space<'_> {
-    fn segment_free(&self, a: DVec2, b: DVec2) -> bool {
-        self.segment_clear(a, b, 0.0)
-    }
-    fn bounds(&self) -> (DVec2, DVec2) {
-        (self.lo, self.hi)
-    }
-}
-
-impl Clearance for Space<'_> {
-    fn clearance(&self, p: DVec2) -> f64 {
-        self.q.nearest(p, f64::MAX).map_or(f64::INFINITY, |(_, d, _)| d)
-    }
-    fn segment_clear(&self, a: DVec2, b: DVec2, extra: f64) -> bool {
-        self.inside(a) && self.inside(b) && self.q.segment_clear(a, b, self.margin + extra)
-    }
 }
 
 /// Bake phase: plan every `pso_dubins` UAV's path. A UAV whose bake fails gets a
@@ -77,8 +44,10 @@ pub fn bake_pso_dubins(
         let speed = p.cruise_speed.clamp(limits.0.speed_min, limits.0.speed_max);
         let r_min = limits.min_turn_radius_at(speed);
         let r = uav.radius;
-        let space = Space {
-            q: physics.obstacles(),
+        // The paper plans offline on a known map: the bake reads the world's obstacles,
+        // inflated by d_min + body radius, inside the bounds shrunk by the body radius.
+        let space = InflatedObstacles {
+            obstacles: physics.obstacles(),
             margin: p.safety_distance + r,
             lo: bounds.min + DVec2::splat(r),
             hi: bounds.max - DVec2::splat(r),
@@ -106,7 +75,7 @@ pub fn bake_pso_dubins(
                 let clearance = samples.iter().map(|s| space.clearance(s.p) - r).fold(f64::INFINITY, f64::min);
                 let (first, last) = (b.track.pose_at(0.0), b.track.pose_at(b.track.length()));
                 let pose_error = |q: PoseXY, want: PoseXY| {
-                    (q.p.distance(want.p), crate::dynamics::wrap_angle(q.heading - want.heading).abs())
+                    (q.p.distance(want.p), crate::kinematics::wrap_angle(q.heading - want.heading).abs())
                 };
                 let (start_d, start_h) = pose_error(first, from);
                 let (end_d, end_h) = pose_error(last, to);

@@ -5,7 +5,7 @@ use dubins_paths::f64::DubinsPath;
 use glam::DVec2;
 
 use super::dubins::{PoseXY, curvature_at, pose_at};
-use crate::dynamics::wrap_angle;
+use crate::kinematics::wrap_angle;
 
 /// A flyable curve.
 #[derive(Debug, Clone)]

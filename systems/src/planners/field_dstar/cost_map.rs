@@ -5,44 +5,9 @@ use std::collections::BTreeMap;
 
 use glam::DVec2;
 
-use super::core::{CostGrid, DStar, Extraction, Interpolation, PlanError, astar_path, path_cost};
+use super::core::{DStar, Extraction, Interpolation};
+use crate::grid::{CostGrid, GridFrame, PlanError, astar_path, path_cost};
 use super::params::Search;
-
-/// Where the grid lies in the world: cell (i, j) spans `origin + [i, i+1) × [j, j+1)` cells;
-/// node (i, j) is the corner `origin + (i, j)·cell`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct GridFrame {
-    pub origin: DVec2,
-    pub cell: f64,
-    pub w: usize,
-    pub h: usize,
-}
-
-impl GridFrame {
-    /// The grid of `cell`-sized cells covering the rectangle `min`–`max`.
-    pub fn covering(min: DVec2, max: DVec2, cell: f64) -> Self {
-        let n = |len: f64| (libm::ceil(len / cell) as usize).max(1);
-        Self { origin: min, cell, w: n(max.x - min.x), h: n(max.y - min.y) }
-    }
-
-    /// The cell containing `p`, if inside the grid.
-    pub fn cell_of(&self, p: DVec2) -> Option<(usize, usize)> {
-        let q = (p - self.origin) / self.cell;
-        let (x, y) = (libm::floor(q.x), libm::floor(q.y));
-        (x >= 0.0 && y >= 0.0 && (x as usize) < self.w && (y as usize) < self.h).then_some((x as usize, y as usize))
-    }
-
-    /// The node nearest `p`, clamped into the grid.
-    pub fn nearest_node(&self, p: DVec2) -> (i64, i64) {
-        let q = (p - self.origin) / self.cell;
-        (libm::round(q.x).clamp(0.0, self.w as f64) as i64, libm::round(q.y).clamp(0.0, self.h as f64) as i64)
-    }
-
-    /// A point in cell units (as the planners return them) in the world.
-    pub fn to_world(&self, (x, y): (f64, f64)) -> DVec2 {
-        self.origin + DVec2::new(x, y) * self.cell
-    }
-}
 
 /// The cost map the radar builds: free and unknown cells cost 1, a cell with a return costs
 /// `c` and its 8 neighbours at least c/2 (§2.2.1's buffer zone). Costs only rise.
@@ -133,7 +98,7 @@ impl GridRoute {
                 return Ok(RoutePlan { points, cost, expanded });
             }
             Search::FieldDStar => Interpolation::Field,
-            Search::DStarLite => Interpolation::None,
+            Search::DStarLite => Interpolation::NodeToNode,
         };
         let d = match &mut self.incremental {
             Some(d) => {

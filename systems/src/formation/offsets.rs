@@ -1,9 +1,7 @@
-//! Formation geometry (paper 004 §2.4) and the waypoint tracker (§2.1.2 in spirit). Pure.
+//! Formation geometry (paper 004 §2.4): offsets in the leader's frame, leg headings and slots. Pure.
 
 use glam::DVec2;
-use sortie_engine::components::{ControlCommand, Pose};
-
-use crate::dynamics::heading_error_to;
+use sortie_engine::components::Pose;
 
 /// A follower's offset in the leader's frame, from the initial positions: the leader's
 /// initial heading is the formation's forward axis (§2.4.1, "a specific shape dictated by the
@@ -28,15 +26,6 @@ pub fn slot(u: DVec2, theta: f64, offset: DVec2) -> DVec2 {
 fn rotate(v: DVec2, theta: f64) -> DVec2 {
     let (s, c) = (libm::sin(theta), libm::cos(theta));
     DVec2::new(c * v.x - s * v.y, s * v.x + c * v.y)
-}
-
-/// Flies toward `target`: turn rate = gain × heading error; the speed falls linearly from
-/// `cruise` at no error to `slow` at `slow_error` and beyond, so a UAV that must turn hard
-/// turns tighter instead of overshooting (the control phase clamps both to the limits).
-pub fn track(pose: Pose, target: DVec2, cruise: f64, slow: f64, gain: f64, slow_error: f64) -> ControlCommand {
-    let error = heading_error_to(pose, target);
-    let t = (error.abs() / slow_error).min(1.0);
-    ControlCommand { speed_mps: cruise + (slow - cruise) * t, turn_rate_radps: gain * error }
 }
 
 #[cfg(test)]
@@ -70,16 +59,5 @@ mod tests {
         let eq_2_17 = libm::acos(down.x / down.length());
         assert!((eq_2_17 - PI / 4.0).abs() < 1e-12);
         assert_eq!(leg_heading(u, u, 0.7), 0.7);
-    }
-
-    #[test]
-    fn the_tracker_turns_toward_the_target_and_slows_for_large_errors() {
-        let pose = Pose { position: DVec2::ZERO, heading_rad: 0.0 };
-        let ahead = track(pose, DVec2::new(10.0, 0.0), 12.0, 4.0, 2.0, 1.0);
-        assert_eq!((ahead.speed_mps, ahead.turn_rate_radps), (12.0, 0.0));
-        let left = track(pose, DVec2::new(10.0, 10.0), 12.0, 4.0, 2.0, 1.0);
-        assert!(left.turn_rate_radps > 0.0 && left.speed_mps < 12.0 && left.speed_mps > 4.0);
-        let behind = track(pose, DVec2::new(-10.0, -0.1), 12.0, 4.0, 2.0, 1.0);
-        assert!(behind.turn_rate_radps < 0.0 && behind.speed_mps == 4.0);
     }
 }
