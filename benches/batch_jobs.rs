@@ -5,11 +5,11 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use sortie::batch::{BatchOptions, run_batch};
-use sortie::experiment::Plan;
+use sortie::experiment::RunList;
 
 fn batch_jobs(c: &mut Criterion) {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let plan = Plan::load(&root.join("scenarios/experiments/cpu_bound.ron")).expect("experiment loads");
+    let plan = RunList::load(&root.join("scenarios/experiments/cpu_bound.ron")).expect("experiment loads");
     let mut group = c.benchmark_group("batch_jobs");
     group.sample_size(10);
     group.throughput(Throughput::Elements(plan.runs.len() as u64));

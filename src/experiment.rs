@@ -6,12 +6,13 @@
 //! and parsed and validated like any scenario file. The replay of a batch run therefore
 //! embeds the overridden scenario, and `sortie verify` works on it unchanged.
 
-use std::fmt;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 use sortie_engine::scenario::{ScenarioError, parse_ron};
 use sortie_systems::Source;
+
+use crate::results::RunKey;
 
 /// An experiment file.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -27,7 +28,7 @@ pub struct Experiment {
     /// Override axes, combined as a grid. None: one variant, `base`.
     #[serde(default)]
     pub variants: Vec<Axis>,
-    /// Metrics to tabulate (see `crate::batch::RUN_METRICS`); default: all.
+    /// Metrics to tabulate (see `crate::results::RUN_METRICS`); default: all.
     #[serde(default)]
     pub metrics: Vec<String>,
     /// The paper's reported values, shown beside sortie's.
@@ -112,20 +113,6 @@ impl RunSpec {
     }
 }
 
-/// What identifies a run across resumes and shards.
-#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
-pub struct RunKey {
-    pub scenario: String,
-    pub variant: String,
-    pub seed: u64,
-}
-
-impl fmt::Display for RunKey {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{} [{}] seed {}", self.scenario, self.variant, self.seed)
-    }
-}
-
 /// Why an experiment cannot run.
 #[derive(Debug, thiserror::Error)]
 pub enum ExperimentError {
@@ -152,7 +139,7 @@ impl ExperimentError {
 
 /// A loaded experiment with its expanded run list.
 #[derive(Debug)]
-pub struct Plan {
+pub struct RunList {
     pub experiment: Experiment,
     pub origin: String,
     /// The experiment file's text, kept beside the results.
@@ -160,7 +147,7 @@ pub struct Plan {
     pub runs: Vec<RunSpec>,
 }
 
-impl Plan {
+impl RunList {
     pub fn load(path: &Path) -> Result<Self, ExperimentError> {
         let origin = path.display().to_string();
         let text =
@@ -191,12 +178,12 @@ impl Plan {
             }
         }
         for (i, m) in experiment.metrics.iter().enumerate() {
-            if !crate::batch::is_known_metric(m) {
+            if !crate::results::is_known_metric(m) {
                 return Err(invalid(
                     &format!("metrics[{i}]"),
                     format!(
                         "unknown metric `{m}`; expected one of {}, or pm.<planner metric>",
-                        crate::batch::RUN_METRICS.join(", ")
+                        crate::results::RUN_METRICS.join(", ")
                     ),
                 ));
             }

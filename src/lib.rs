@@ -3,8 +3,8 @@
 
 pub mod batch;
 pub mod experiment;
-pub mod grid_maps;
 pub mod output;
 pub mod plot;
 pub mod report;
+pub mod results;
 pub mod svg;

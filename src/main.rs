@@ -249,11 +249,9 @@ fn run(args: RunArgs) -> Result<(), Failure> {
             result.bake_wall.as_secs_f64() * 1e3,
             result.run_wall.as_secs_f64() * 1e3,
             {
-                let replans: f64 =
-                    result.report.planner_metrics.iter().filter(|p| p.name == "replans").map(|p| p.value).sum();
-                let ms = result.plan_wall.as_secs_f64() * 1e3;
-                if replans > 0.0 {
-                    format!(" (replanning {ms:.1} ms over {replans} plans, {:.3} ms each)", ms / replans)
+                let (ms, plans) = (result.plan_wall.as_secs_f64() * 1e3, result.plans);
+                if plans > 0 {
+                    format!(" (replanning {ms:.1} ms over {plans} plans, {:.3} ms each)", ms / plans as f64)
                 } else {
                     String::new()
                 }
@@ -327,7 +325,7 @@ fn info(path: &Path) -> Result<(), Failure> {
 
 fn batch(args: BatchArgs) -> Result<(), Failure> {
     let plan =
-        sortie::experiment::Plan::load(&args.experiment).map_err(|e| Failure { code: 2, message: e.report() })?;
+        sortie::experiment::RunList::load(&args.experiment).map_err(|e| Failure { code: 2, message: e.report() })?;
     let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let opts = sortie::batch::BatchOptions {
         out: args.out.clone(),
@@ -391,7 +389,7 @@ fn plot(path: &Path, out: &Path, at: Option<&[u64]>) -> Result<(), Failure> {
 }
 
 fn grid_maps(seeds: u64, size: u64, patches: u64, replans: u64, out: &Path) -> Result<(), Failure> {
-    use sortie::grid_maps::compare;
+    use sortie_systems::planners::field_dstar::grid_maps::compare;
     use sortie_systems::planners::field_dstar::random_maps::MapSpec;
     let spec = MapSpec { size: size as usize, patches: patches as usize, replans: replans as usize };
     let seeds: Vec<u64> = (0..seeds).collect();

@@ -6,10 +6,14 @@ use std::collections::BTreeMap;
 use glam::DVec2;
 use serde::Deserialize;
 use sortie_engine::components::{beam_azimuth, beam_direction};
+use sortie_engine::events::{EventKind, SimEvent};
 use sortie_engine::geometry::ObstacleShape;
+use sortie_engine::replay::foxglove::{LinePrimitive, SceneUpdate};
+use sortie_engine::replay::messages::UavStates;
 use sortie_engine::replay::read::Replay;
 use sortie_engine::scenario::{SensorSpec, resolve_obstacles};
 use sortie_systems::Source;
+use sortie_systems::sim::ScenarioOf;
 
 use crate::report::Report;
 use crate::svg::{Style, Svg};
@@ -25,70 +29,17 @@ pub enum PlotError {
     Message { topic: String, log_time: u64, message: String },
 }
 
-#[derive(Deserialize)]
-struct StateMsg {
-    tick: u64,
-    uavs: Vec<UavStateMsg>,
-}
-
-#[derive(Deserialize)]
-struct UavStateMsg {
-    id: u32,
-    x: f64,
-    y: f64,
-    heading: f64,
-    status: String,
-}
-
-#[derive(Deserialize)]
-struct EventMsg {
-    tick: u64,
-    uav_id: u32,
-    kind: String,
-}
-
-#[derive(Deserialize)]
-struct SceneMsg {
-    entities: Vec<EntityMsg>,
-}
-
-#[derive(Deserialize)]
-struct EntityMsg {
-    id: String,
-    lines: Vec<LineMsg>,
-    #[serde(default)]
-    cubes: Vec<CubeMsg>,
-}
-
-#[derive(Deserialize)]
-struct CubeMsg {
-    pose: PoseMsg,
-    size: PointMsg,
-    color: ColorMsg,
-}
-
-#[derive(Deserialize)]
-struct PoseMsg {
-    position: PointMsg,
-}
-
-#[derive(Deserialize)]
-struct ColorMsg {
-    a: f64,
-}
-
-#[derive(Deserialize)]
-struct LineMsg {
-    points: Vec<PointMsg>,
-}
-
-#[derive(Deserialize)]
-struct PointMsg {
-    x: f64,
-    y: f64,
-}
-
 const PALETTE: [&str; 8] = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b", "#e377c2"];
+
+/// Planner stages are drawn in these, by the stage's index in its planner's list.
+const STAGE_PALETTE: [(&str, &str); 6] = [
+    ("#c0392b", "none"),
+    ("#27ae60", "10 5"),
+    ("#8e44ad", "4 3"),
+    ("#d35400", "2 4"),
+    ("#16a085", "12 3 2 3"),
+    ("#7f8c8d", "6 6"),
+];
 
 /// Maps world coordinates into the picture (y up in the world, down in SVG).
 struct View {
@@ -116,6 +67,109 @@ fn parse<T: for<'de> Deserialize<'de>>(m: &sortie_engine::replay::read::ReadMess
     })
 }
 
+fn points(line: &LinePrimitive) -> Vec<DVec2> {
+    line.points.iter().map(|p| DVec2::new(p.x, p.y)).collect()
+}
+
+/// What a replay's messages say, gathered for drawing.
+#[derive(Default)]
+struct Recorded {
+    /// Flown trails by UAV id.
+    trails: BTreeMap<u32, Vec<DVec2>>,
+    /// (id, position, heading) of every UAV by recorded tick.
+    poses: BTreeMap<u64, Vec<(u32, DVec2, f64)>>,
+    /// The latest plan by UAV id.
+    plans: BTreeMap<u32, Vec<DVec2>>,
+    /// Each UAV's latest stages, in its planner's order: (name, points).
+    stages: BTreeMap<u32, Vec<(String, Vec<DVec2>)>>,
+    /// (tick, UAV id) of every crash.
+    crashes: Vec<(u64, u32)>,
+    /// Cost-map cells as the planners learned them, the latest shade of each (keyed by the
+    /// cell's centre in 1/1000 units, so equal cells meet): (centre, edge, alpha).
+    cells: BTreeMap<(i64, i64), (DVec2, f64, f64)>,
+}
+
+impl Recorded {
+    fn read(replay: &Replay) -> Result<Self, PlotError> {
+        let mut r = Recorded::default();
+        for m in &replay.messages {
+            match m.topic.as_str() {
+                "/sortie/state" => r.add_state(parse(m)?),
+                "/plans" => {
+                    let scene: SceneUpdate = parse(m)?;
+                    for e in scene.entities {
+                        if let (Some(id), Some(line)) =
+                            (e.id.strip_prefix("plan/").and_then(|i| i.parse().ok()), e.lines.first())
+                        {
+                            r.plans.insert(id, points(line));
+                        }
+                    }
+                }
+                "/plans/stages" => r.add_stages(parse(m)?),
+                "/maps" => {
+                    let scene: SceneUpdate = parse(m)?;
+                    for c in scene.entities.iter().flat_map(|e| &e.cubes) {
+                        let centre = DVec2::new(c.pose.position.x, c.pose.position.y);
+                        let key = ((centre.x * 1e3).round() as i64, (centre.y * 1e3).round() as i64);
+                        r.cells.insert(key, (centre, c.size.x, c.color.a));
+                    }
+                }
+                "/sortie/events" => {
+                    let ev: SimEvent = parse(m)?;
+                    if matches!(ev.kind, EventKind::Crash { .. }) {
+                        r.crashes.push((ev.tick, ev.uav_id));
+                    }
+                }
+                _ => {}
+            }
+        }
+        Ok(r)
+    }
+
+    fn add_state(&mut self, st: UavStates) {
+        let row = self.poses.entry(st.tick).or_default();
+        for u in st.uavs {
+            let p = DVec2::new(u.x, u.y);
+            let trail = self.trails.entry(u.id).or_default();
+            if trail.last() != Some(&p) {
+                trail.push(p);
+            }
+            row.push((u.id, p, u.heading));
+        }
+    }
+
+    /// A stage update replaces each named UAV's stages; entity ids are `stage/<uav>/<name>`.
+    fn add_stages(&mut self, scene: SceneUpdate) {
+        let mut fresh: BTreeMap<u32, Vec<(String, Vec<DVec2>)>> = BTreeMap::new();
+        for e in scene.entities {
+            let mut parts = e.id.splitn(3, '/').skip(1);
+            if let (Some(Ok(id)), Some(name), Some(line)) =
+                (parts.next().map(str::parse), parts.next(), e.lines.first())
+            {
+                fresh.entry(id).or_default().push((name.to_owned(), points(line)));
+            }
+        }
+        self.stages.extend(fresh);
+    }
+
+    /// Stage names in the order planners list them (first appearance), for styles and legend.
+    fn stage_names(&self) -> Vec<&str> {
+        let mut names: Vec<&str> = Vec::new();
+        for (name, _) in self.stages.values().flatten() {
+            if !names.contains(&name.as_str()) {
+                names.push(name);
+            }
+        }
+        names
+    }
+}
+
+fn stage_style(index: usize) -> Style<'static> {
+    let (colour, dash) = STAGE_PALETTE[index % STAGE_PALETTE.len()];
+    let style = Style::stroke(colour, 1.2).opacity(0.8);
+    if dash == "none" { style } else { style.dashed(dash) }
+}
+
 /// Draws a replay. `at_ticks`: where to draw sensor footprints (default: first, middle, last).
 pub fn plot_replay(replay: &Replay, at_ticks: Option<&[u64]>) -> Result<String, PlotError> {
     let src =
@@ -123,75 +177,13 @@ pub fn plot_replay(replay: &Replay, at_ticks: Option<&[u64]>) -> Result<String, 
     let seed = replay.seed()?;
     let s = &src.scenario;
     let obstacles = resolve_obstacles(s, seed).map_err(|e| PlotError::Scenario(e.to_string()))?;
-
-    // Trails and poses by tick.
-    let mut trails: BTreeMap<u32, Vec<DVec2>> = BTreeMap::new();
-    let mut poses: BTreeMap<u64, Vec<(u32, DVec2, f64, String)>> = BTreeMap::new();
-    let mut plans: BTreeMap<u32, Vec<DVec2>> = BTreeMap::new();
-    let mut stages: BTreeMap<(u32, String), Vec<DVec2>> = BTreeMap::new();
-    let mut crashes: Vec<(u64, u32)> = Vec::new();
-    // Cost-map cells as the planners learned them, the latest shade of each (keyed by the
-    // cell's centre in 1/1000 units, so equal cells meet).
-    let mut cells: BTreeMap<(i64, i64), (DVec2, f64, f64)> = BTreeMap::new();
-    for m in &replay.messages {
-        match m.topic.as_str() {
-            "/sortie/state" => {
-                let st: StateMsg = parse(m)?;
-                let row = poses.entry(st.tick).or_default();
-                for u in st.uavs {
-                    let p = DVec2::new(u.x, u.y);
-                    let trail = trails.entry(u.id).or_default();
-                    if trail.last() != Some(&p) {
-                        trail.push(p);
-                    }
-                    row.push((u.id, p, u.heading, u.status));
-                }
-            }
-            "/plans" => {
-                let scene: SceneMsg = parse(m)?;
-                for e in scene.entities {
-                    if let (Some(id), Some(line)) =
-                        (e.id.strip_prefix("plan/").and_then(|i| i.parse().ok()), e.lines.first())
-                    {
-                        plans.insert(id, line.points.iter().map(|p| DVec2::new(p.x, p.y)).collect());
-                    }
-                }
-            }
-            "/plans/stages" => {
-                let scene: SceneMsg = parse(m)?;
-                for e in scene.entities {
-                    let mut parts = e.id.splitn(3, '/').skip(1);
-                    if let (Some(Ok(id)), Some(name), Some(line)) =
-                        (parts.next().map(str::parse), parts.next(), e.lines.first())
-                    {
-                        stages
-                            .insert((id, name.to_owned()), line.points.iter().map(|p| DVec2::new(p.x, p.y)).collect());
-                    }
-                }
-            }
-            "/maps" => {
-                let scene: SceneMsg = parse(m)?;
-                for c in scene.entities.iter().flat_map(|e| &e.cubes) {
-                    let centre = DVec2::new(c.pose.position.x, c.pose.position.y);
-                    let key = ((centre.x * 1e3).round() as i64, (centre.y * 1e3).round() as i64);
-                    cells.insert(key, (centre, c.size.x, c.color.a));
-                }
-            }
-            "/sortie/events" => {
-                let ev: EventMsg = parse(m)?;
-                if ev.kind == "crash" {
-                    crashes.push((ev.tick, ev.uav_id));
-                }
-            }
-            _ => {}
-        }
-    }
+    let rec = Recorded::read(replay)?;
 
     let (wmin, wmax) = (DVec2::new(s.world.min.0, s.world.min.1), DVec2::new(s.world.max.0, s.world.max.1));
     let (margin, title) = (40.0, 30.0);
     let scale = 1000.0 / (wmax.x - wmin.x).max(wmax.y - wmin.y);
     let (plot_w, plot_h) = ((wmax.x - wmin.x) * scale, (wmax.y - wmin.y) * scale);
-    let (width, height) = (plot_w + 2.0 * margin, plot_h + 2.0 * margin + title);
+    let (width, height) = (plot_w + 2.0 * margin, plot_h + 2.0 * margin + title + 20.0);
     let v = View { min: wmin, max: wmax, scale, left: margin, top: margin + title };
     let mut svg = Svg::new(width, height);
     svg.text((margin, 30.0), 16.0, "start", "#222", &format!("{} — seed {}", s.name, seed));
@@ -199,44 +191,65 @@ pub fn plot_replay(replay: &Replay, at_ticks: Option<&[u64]>) -> Result<String, 
         &v.pts(&[wmin, DVec2::new(wmax.x, wmin.y), wmax, DVec2::new(wmin.x, wmax.y)]),
         Style::stroke("#444", 1.5),
     );
-    // Everything in the world is clipped to its bounds (sensor footprints reach past them).
-    svg.begin_clip("world", v.left, v.top, plot_w, plot_h);
-    for o in &obstacles {
-        match o {
-            ObstacleShape::Circle { center, radius } => {
-                svg.circle(v.p(*center), radius * scale, Style::stroke("#555", 1.0).with_fill("#bbbbc4"));
-            }
-            _ => svg.polygon(&v.pts(&o.outline(4)), Style::stroke("#555", 1.0).with_fill("#bbbbc4")),
-        }
-    }
-
-    // What the planners learned, over the true obstacles.
-    for (centre, size, alpha) in cells.values() {
-        let h = DVec2::splat(size / 2.0);
-        let corners = [*centre - h, *centre + DVec2::new(h.x, -h.y), *centre + h, *centre + DVec2::new(-h.x, h.y)];
-        svg.polygon(&v.pts(&corners), Style::fill("#d9822b").opacity(alpha * 0.6));
-    }
-
     let color = |id: u32| {
         let i = s.uavs.iter().position(|u| u.id == id).unwrap_or(0);
         PALETTE[i % PALETTE.len()]
     };
-    // Sensor footprints at chosen ticks.
     let ticks: Vec<u64> = match at_ticks {
         Some(t) => t.to_vec(),
         None => {
-            let last = poses.keys().next_back().copied().unwrap_or(0);
+            let last = rec.poses.keys().next_back().copied().unwrap_or(0);
             vec![0, last / 2, last]
         }
     };
-    for t in &ticks {
-        let Some((_, row)) = poses.range(..=*t).next_back() else { continue };
-        for (id, p, heading, _) in row {
+    // Everything in the world is clipped to its bounds (sensor footprints reach past them).
+    svg.begin_clip("world", v.left, v.top, plot_w, plot_h);
+    draw_obstacles(&mut svg, &v, &obstacles);
+    draw_cost_map(&mut svg, &v, &rec);
+    draw_footprints(&mut svg, &v, s, &rec, &ticks, &color);
+    draw_flights(&mut svg, &v, s, &rec, &color);
+    svg.end_group();
+    draw_legend(&mut svg, (margin, width), plot_h + margin + title, s, &rec, &ticks, &color);
+    Ok(svg.finish())
+}
+
+fn draw_obstacles(svg: &mut Svg, v: &View, obstacles: &[ObstacleShape]) {
+    for o in obstacles {
+        match o {
+            ObstacleShape::Circle { center, radius } => {
+                svg.circle(v.p(*center), radius * v.scale, Style::stroke("#555", 1.0).with_fill("#bbbbc4"));
+            }
+            _ => svg.polygon(&v.pts(&o.outline(4)), Style::stroke("#555", 1.0).with_fill("#bbbbc4")),
+        }
+    }
+}
+
+/// What the planners learned, over the true obstacles.
+fn draw_cost_map(svg: &mut Svg, v: &View, rec: &Recorded) {
+    for (centre, size, alpha) in rec.cells.values() {
+        let h = DVec2::splat(size / 2.0);
+        let corners = [*centre - h, *centre + DVec2::new(h.x, -h.y), *centre + h, *centre + DVec2::new(-h.x, h.y)];
+        svg.polygon(&v.pts(&corners), Style::fill("#d9822b").opacity(alpha * 0.6));
+    }
+}
+
+/// Sensor footprints at the chosen ticks.
+fn draw_footprints(
+    svg: &mut Svg,
+    v: &View,
+    s: &ScenarioOf,
+    rec: &Recorded,
+    ticks: &[u64],
+    color: &dyn Fn(u32) -> &'static str,
+) {
+    for t in ticks {
+        let Some((_, row)) = rec.poses.range(..=*t).next_back() else { continue };
+        for (id, p, heading) in row {
             let Some(spec) = s.uavs.iter().find(|u| u.id == *id) else { continue };
             for sensor in &spec.sensors {
                 let style = Style::stroke(color(*id), 0.8).with_fill(color(*id)).opacity(0.15);
                 match *sensor {
-                    SensorSpec::RangeDisc { range } => svg.circle(v.p(*p), range * scale, style),
+                    SensorSpec::RangeDisc { range } => svg.circle(v.p(*p), range * v.scale, style),
                     SensorSpec::Radar { range, fov, .. } | SensorSpec::RayFan { range, fov, .. } => {
                         let mut w = vec![*p];
                         w.extend((0..=24).map(|i| *p + beam_direction(*heading, beam_azimuth(i, 25, fov)) * range));
@@ -246,56 +259,70 @@ pub fn plot_replay(replay: &Replay, at_ticks: Option<&[u64]>) -> Result<String, 
             }
         }
     }
+}
 
-    // Planner stages (e.g. RRT and pruned), under the flown path.
-    for ((_, name), pts) in &stages {
-        let style = match name.as_str() {
-            "rrt" => Style::stroke("#c0392b", 1.0).opacity(0.7),
-            "pruned" => Style::stroke("#27ae60", 1.5).dashed("10 5"),
-            _ => continue,
-        };
-        svg.polyline(&v.pts(pts), style);
+/// Every planner stage (under the flown path), plans, starts and goals, trails, crashes.
+fn draw_flights(svg: &mut Svg, v: &View, s: &ScenarioOf, rec: &Recorded, color: &dyn Fn(u32) -> &'static str) {
+    let names = rec.stage_names();
+    for (name, pts) in rec.stages.values().flatten() {
+        let index = names.iter().position(|n| n == name).unwrap_or(0);
+        svg.polyline(&v.pts(pts), stage_style(index));
     }
-    for (id, plan) in &plans {
+    for (id, plan) in &rec.plans {
         svg.polyline(&v.pts(plan), Style::stroke(color(*id), 1.2).dashed("6 4").opacity(0.8));
     }
     for u in &s.uavs {
         let goal = DVec2::new(u.goal.x, u.goal.y);
-        svg.circle(v.p(goal), (u.goal_tolerance * scale).max(3.0), Style::stroke(color(u.id), 1.5));
+        svg.circle(v.p(goal), (u.goal_tolerance * v.scale).max(3.0), Style::stroke(color(u.id), 1.5));
         svg.circle(v.p(DVec2::new(u.start.x, u.start.y)), 3.5, Style::fill(color(u.id)));
     }
-    for (id, trail) in &trails {
+    for (id, trail) in &rec.trails {
         svg.polyline(&v.pts(trail), Style::stroke(color(*id), 2.0));
     }
-    for (tick, id) in &crashes {
-        let Some((_, row)) = poses.range(..=*tick + 1).next_back() else { continue };
-        if let Some((_, p, ..)) = row.iter().find(|(i, ..)| i == id) {
+    for (tick, id) in &rec.crashes {
+        let Some((_, row)) = rec.poses.range(..=*tick + 1).next_back() else { continue };
+        if let Some((_, p, _)) = row.iter().find(|(i, ..)| i == id) {
             let (x, y) = v.p(*p);
             let st = Style::stroke("#d00", 2.5);
             svg.line((x - 7.0, y - 7.0), (x + 7.0, y + 7.0), st);
             svg.line((x - 7.0, y + 7.0), (x + 7.0, y - 7.0), st);
         }
     }
-    svg.end_group();
-    // Legend.
-    let mut lx = margin + 320.0;
+}
+
+/// UAV colours above the plot; below it, what each mark means, with the stage names the
+/// replay carries.
+fn draw_legend(
+    svg: &mut Svg,
+    (left, width): (f64, f64),
+    bottom: f64,
+    s: &ScenarioOf,
+    rec: &Recorded,
+    ticks: &[u64],
+    color: &dyn Fn(u32) -> &'static str,
+) {
+    let mut lx = left + 320.0;
     for u in &s.uavs {
         svg.line((lx, 25.0), (lx + 18.0, 25.0), Style::stroke(color(u.id), 2.5));
         svg.text((lx + 22.0, 30.0), 12.0, "start", "#222", &format!("UAV {}", u.id));
         lx += 75.0;
     }
+    let y = bottom + 22.0;
+    let mut x = left;
+    for (index, name) in rec.stage_names().iter().enumerate() {
+        svg.line((x, y - 4.0), (x + 24.0, y - 4.0), stage_style(index));
+        svg.text((x + 28.0, y), 11.0, "start", "#555", &format!("stage: {name}"));
+        x += 40.0 + 7.0 * name.chars().count() as f64 + 40.0;
+    }
     let ticks_label = ticks.iter().map(u64::to_string).collect::<Vec<_>>().join(", ");
-    let stage_label = if stages.is_empty() { "" } else { "  red: RRT  green - -: pruned" };
-    let stage_label =
-        if cells.is_empty() { stage_label.to_owned() } else { format!("{stage_label}  orange: cost map") };
+    let map_label = if rec.cells.is_empty() { "" } else { "  orange: cost map" };
     svg.text(
-        (width - margin, 30.0),
+        (width - left, 30.0),
         11.0,
         "end",
         "#555",
-        &format!("— trail  - - plan{stage_label}  shaded: sensors at ticks {ticks_label}  ✕ crash"),
+        &format!("— trail  - - plan{map_label}  shaded: sensors at ticks {ticks_label}  ✕ crash"),
     );
-    Ok(svg.finish())
 }
 
 /// One bar chart per metric: a bar per (scenario, variant) at the mean, std as an error

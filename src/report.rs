@@ -12,8 +12,8 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use crate::batch::{RUN_METRICS, ResultLine, read_results};
-use crate::experiment::{Experiment, Reference, RunKey};
+use crate::experiment::{Experiment, Reference};
+use crate::results::{RUN_METRICS, ResultLine, RunKey, RunStatus, read_results};
 
 /// Metrics a report shows when the experiment names none: everything but wall times, which
 /// differ from run to run by nature.
@@ -23,7 +23,7 @@ pub fn default_metrics() -> Vec<String> {
 
 /// Summary statistics of one metric in one group.
 #[derive(Debug, Clone, Serialize, PartialEq)]
-pub struct Stats {
+pub struct Summary {
     pub n: usize,
     pub mean: f64,
     /// Sample standard deviation (n − 1); 0 for a single value.
@@ -32,7 +32,7 @@ pub struct Stats {
     pub max: f64,
 }
 
-impl Stats {
+impl Summary {
     pub fn of(values: &[f64]) -> Option<Self> {
         if values.is_empty() {
             return None;
@@ -60,7 +60,7 @@ pub struct Row {
     pub runs: usize,
     pub failed: usize,
     pub success_rate: f64,
-    pub stats: Option<Stats>,
+    pub stats: Option<Summary>,
     pub paper: Option<f64>,
     pub paper_source: Option<String>,
     /// sortie's mean / the paper's value.
@@ -129,13 +129,13 @@ pub fn build(dirs: &[PathBuf]) -> Result<Report, ReportError> {
     let mut rows = Vec::new();
     let mut samples = BTreeMap::new();
     for ((scenario, variant), runs) in &groups {
-        let failed = runs.iter().filter(|l| l.status != "ok").count();
+        let failed = runs.iter().filter(|l| l.status != RunStatus::Ok).count();
         let successes: f64 = runs.iter().map(|l| l.metrics.get("success").copied().flatten().unwrap_or(0.0)).sum();
         for metric in &metrics {
             let values: Vec<f64> = runs.iter().filter_map(|l| l.metrics.get(metric).copied().flatten()).collect();
             let paper =
                 references.iter().find(|r| &r.scenario == scenario && &r.variant == variant && &r.metric == metric);
-            let stats = Stats::of(&values);
+            let stats = Summary::of(&values);
             rows.push(Row {
                 scenario: scenario.clone(),
                 variant: variant.clone(),
@@ -176,8 +176,8 @@ pub fn build(dirs: &[PathBuf]) -> Result<Report, ReportError> {
         .collect();
     let failures = lines
         .values()
-        .filter(|l| l.status != "ok")
-        .map(|l| (l.key().to_string(), l.error.clone().unwrap_or_else(|| l.status.clone())))
+        .filter(|l| l.status != RunStatus::Ok)
+        .map(|l| (l.key().to_string(), l.error.clone().unwrap_or_else(|| format!("{:?}", l.status))))
         .collect::<Vec<_>>();
     Ok(Report { experiment: name, runs: lines.len(), failed: failures.len(), rows, failures, samples, curves })
 }
@@ -280,10 +280,10 @@ mod tests {
 
     #[test]
     fn stats_are_the_textbook_ones() {
-        let s = Stats::of(&[2.0, 4.0, 4.0, 4.0, 5.0, 5.0, 7.0, 9.0]).unwrap();
+        let s = Summary::of(&[2.0, 4.0, 4.0, 4.0, 5.0, 5.0, 7.0, 9.0]).unwrap();
         assert_eq!((s.n, s.mean, s.min, s.max), (8, 5.0, 2.0, 9.0));
         assert!((s.std - (32.0f64 / 7.0).sqrt()).abs() < 1e-12);
-        assert_eq!(Stats::of(&[3.0]).unwrap().std, 0.0);
-        assert!(Stats::of(&[]).is_none());
+        assert_eq!(Summary::of(&[3.0]).unwrap().std, 0.0);
+        assert!(Summary::of(&[]).is_none());
     }
 }

@@ -6,15 +6,16 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use sortie::batch::{BatchOptions, ResultLine, read_results, run_batch};
-use sortie::experiment::Plan;
+use sortie::batch::{BatchOptions, run_batch};
+use sortie::experiment::RunList;
+use sortie::results::{ResultLine, RunStatus, read_results};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
 fn run_experiment(name: &str) -> Vec<ResultLine> {
-    let plan = Plan::load(&root().join("scenarios/experiments").join(name)).expect("experiment loads");
+    let plan = RunList::load(&root().join("scenarios/experiments").join(name)).expect("experiment loads");
     let out = std::env::temp_dir().join(format!("sortie-p000-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     let opts = BatchOptions { out: out.clone(), jobs: 2, shard: None, resume: false, record: false };
@@ -34,7 +35,7 @@ fn table5_dubins_paths_meet_every_constraint_on_every_seed() {
     assert_eq!(dubins.len(), 30);
     for l in dubins {
         let k = l.key();
-        assert_eq!(l.status, "ok", "{k}: {:?}", l.error);
+        assert_eq!(l.status, RunStatus::Ok, "{k}: {:?}", l.error);
         assert_eq!(metric(l, "success"), 1.0, "{k}: arrived without a crash");
         assert!(
             metric(l, "pm.path_min_clearance") >= 5.0 - 1e-9,
@@ -50,7 +51,7 @@ fn table5_dubins_paths_meet_every_constraint_on_every_seed() {
         }
     }
     // The baselines fly too (they are compared, not dropped).
-    assert!(lines.iter().all(|l| l.status == "ok"), "every baseline run completes");
+    assert!(lines.iter().all(|l| l.status == RunStatus::Ok), "every baseline run completes");
 }
 
 #[test]

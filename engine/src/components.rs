@@ -74,7 +74,7 @@ pub struct Goal {
 pub struct StartPose(pub Pose);
 
 /// Flight status. A UAV that arrived or crashed no longer moves or collides.
-#[derive(Component, Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Component, Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FlightStatus {
     Flying,

@@ -2,11 +2,11 @@
 //! resource that systems append to and the recorder drains every tick.
 
 use bevy_ecs::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// One event. Ordering within a tick is made stable by the recorder (by UAV id, then the
 /// order systems ran in), so the parallel executor cannot reorder the replay.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SimEvent {
     pub tick: u64,
     pub uav_id: u32,
@@ -15,7 +15,7 @@ pub struct SimEvent {
 }
 
 /// What happened.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum EventKind {
     /// The UAV touched an obstacle, another UAV or left the world.
@@ -31,7 +31,7 @@ pub enum EventKind {
 }
 
 /// What a UAV crashed into.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(tag = "with", rename_all = "snake_case")]
 pub enum CrashCause {
     Obstacle { obstacle_id: u32 },

@@ -145,7 +145,19 @@ pub struct PlannerCurve {
 /// the wall clock, so it is never part of the state or the replay; it reaches the run's
 /// result and batch lines (`plan_wall_s`) only.
 #[derive(Resource, Debug, Default)]
-pub struct PlanningWallTime(pub std::time::Duration);
+pub struct PlanningWallTime {
+    pub total: std::time::Duration,
+    /// How many plans `total` covers.
+    pub plans: u64,
+}
+
+impl PlanningWallTime {
+    /// Adds one timed plan.
+    pub fn add(&mut self, elapsed: std::time::Duration) {
+        self.total += elapsed;
+        self.plans += 1;
+    }
+}
 
 /// Planner figures collected during the run, kept by UAV id then name so a planner can update
 /// its figures every tick cheaply and the report reads them in a fixed order.

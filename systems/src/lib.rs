@@ -16,6 +16,7 @@ pub mod scenes;
 pub mod sensing;
 pub mod sim;
 pub mod space;
+pub mod wall_time;
 
 pub use planners::PlannerConfig;
 pub use sim::{RunOptions, RunResult, SimError, Simulation, Source, simulate};

@@ -1,7 +1,7 @@
 //! Assembly and the run loop: scenario → `World` + bake and tick schedules → replay bytes
 //! and a report.
 
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use bevy_ecs::prelude::*;
 use bevy_ecs::schedule::{MultiThreadedExecutor, SingleThreadedExecutor};
@@ -21,6 +21,7 @@ use crate::measure::{RunState, check_end_condition, measure_flight, measure_sepa
 use crate::physics::{PhysicsWorld, detect_collisions};
 use crate::planners::{PlannerConfig, register_all};
 use crate::sensing::{cast_radar, cast_ray_fans, sense_range_discs};
+use crate::wall_time::Stopwatch;
 
 /// A scenario whose planner choice is sortie's planner enum.
 pub type Source = ScenarioSource<PlannerConfig>;
@@ -74,8 +75,10 @@ pub struct RunResult {
     /// Wall time of the bake and of the ticks; never part of the replay.
     pub bake_wall: Duration,
     pub run_wall: Duration,
-    /// Wall time planners spent replanning during the ticks (part of `run_wall`).
+    /// Wall time planners spent replanning during the ticks (part of `run_wall`), and how
+    /// many plans they timed.
     pub plan_wall: Duration,
+    pub plans: u64,
 }
 
 /// A built simulation, ready to run.
@@ -142,7 +145,7 @@ impl Simulation {
 
     /// Runs the bake and the ticks. `progress(ticks_done, max_ticks)` is called after each tick.
     pub fn run(mut self, progress: &mut dyn FnMut(u64, u64)) -> Result<RunResult, SimError> {
-        let started = Instant::now();
+        let started = Stopwatch::start();
         self.bake()?;
         let bake_wall = started.elapsed();
         let mut fault = self.world.resource_mut::<Fault>().0.take();
@@ -169,8 +172,9 @@ impl Simulation {
             None => None,
         };
         let curves = self.world.resource::<PlannerMetrics>().sorted_curves();
-        let plan_wall = self.world.resource::<PlanningWallTime>().0;
-        Ok(RunResult { report, replay, fault, curves, bake_wall, run_wall, plan_wall })
+        let planning = self.world.resource::<PlanningWallTime>();
+        let (plan_wall, plans) = (planning.total, planning.plans);
+        Ok(RunResult { report, replay, fault, curves, bake_wall, run_wall, plan_wall, plans })
     }
 
     /// Runs the bake schedule (once, before the first tick).

@@ -1,11 +1,12 @@
 //! Foxglove's well-known message types (JSON encoding), field for field as the published
-//! schemas in `schemas/foxglove.*.json` require them. Only what sortie writes is here.
+//! schemas in `schemas/foxglove.*.json` require them. Only what sortie writes is here. They
+//! serialise for the recorder and deserialise for the readers (`sortie plot`), one definition.
 
 use glam::DVec2;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// `time` / `duration`: whole seconds and nanoseconds.
-#[derive(Debug, Clone, Copy, Serialize, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, Default, PartialEq)]
 pub struct Time {
     pub sec: u64,
     pub nsec: u32,
@@ -17,7 +18,7 @@ impl Time {
     }
 }
 
-#[derive(Debug, Clone, Copy, Serialize, Default)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, Default)]
 pub struct Vector3 {
     pub x: f64,
     pub y: f64,
@@ -30,7 +31,7 @@ impl Vector3 {
     }
 }
 
-#[derive(Debug, Clone, Copy, Serialize)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 pub struct Quaternion {
     pub x: f64,
     pub y: f64,
@@ -47,7 +48,7 @@ impl Quaternion {
     }
 }
 
-#[derive(Debug, Clone, Copy, Serialize)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 pub struct Pose {
     pub position: Vector3,
     pub orientation: Quaternion,
@@ -61,7 +62,7 @@ impl Pose {
     }
 }
 
-#[derive(Debug, Clone, Copy, Serialize)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 pub struct Color {
     pub r: f64,
     pub g: f64,
@@ -75,13 +76,13 @@ impl Color {
     }
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct KeyValuePair {
     pub key: String,
     pub value: String,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ArrowPrimitive {
     pub pose: Pose,
     pub shaft_length: f64,
@@ -91,21 +92,21 @@ pub struct ArrowPrimitive {
     pub color: Color,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct CubePrimitive {
     pub pose: Pose,
     pub size: Vector3,
     pub color: Color,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SpherePrimitive {
     pub pose: Pose,
     pub size: Vector3,
     pub color: Color,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct CylinderPrimitive {
     pub pose: Pose,
     pub size: Vector3,
@@ -114,8 +115,8 @@ pub struct CylinderPrimitive {
     pub color: Color,
 }
 
-/// `foxglove.LineType`.
-#[derive(Debug, Clone, Copy)]
+/// `foxglove.LineType`, written as its number.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LineType {
     Strip = 0,
     Loop = 1,
@@ -128,7 +129,18 @@ impl Serialize for LineType {
     }
 }
 
-#[derive(Debug, Clone, Serialize)]
+impl<'de> Deserialize<'de> for LineType {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        match u8::deserialize(d)? {
+            0 => Ok(LineType::Strip),
+            1 => Ok(LineType::Loop),
+            2 => Ok(LineType::List),
+            n => Err(serde::de::Error::custom(format!("expected a line type 0, 1 or 2, found {n}"))),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct LinePrimitive {
     #[serde(rename = "type")]
     pub kind: LineType,
@@ -157,7 +169,7 @@ impl LinePrimitive {
     }
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct TriangleListPrimitive {
     pub pose: Pose,
     pub points: Vec<Vector3>,
@@ -166,7 +178,7 @@ pub struct TriangleListPrimitive {
     pub indices: Vec<u32>,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct TextPrimitive {
     pub pose: Pose,
     pub billboard: bool,
@@ -177,7 +189,7 @@ pub struct TextPrimitive {
 }
 
 /// `foxglove.SceneEntity`. Every array is required by the schema, so all are present.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SceneEntity {
     pub timestamp: Time,
     pub frame_id: String,
@@ -218,7 +230,7 @@ impl SceneEntity {
     }
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SceneEntityDeletion {
     pub timestamp: Time,
     /// 0 = MATCHING_ID, 1 = ALL.
@@ -228,14 +240,14 @@ pub struct SceneEntityDeletion {
 }
 
 /// `foxglove.SceneUpdate`.
-#[derive(Debug, Clone, Serialize, Default)]
+#[derive(Debug, Clone, Serialize, Deserialize, Default)]
 pub struct SceneUpdate {
     pub deletions: Vec<SceneEntityDeletion>,
     pub entities: Vec<SceneEntity>,
 }
 
 /// `foxglove.FrameTransform`.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct FrameTransform {
     pub timestamp: Time,
     pub parent_frame_id: String,
@@ -245,7 +257,7 @@ pub struct FrameTransform {
 }
 
 /// `foxglove.FrameTransforms`.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct FrameTransforms {
     pub transforms: Vec<FrameTransform>,
 }

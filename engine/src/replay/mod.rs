@@ -7,6 +7,7 @@
 //! and the seed is in the metadata, so `sortie verify` can re-simulate from the file alone.
 
 pub mod foxglove;
+pub mod messages;
 pub mod read;
 pub mod record;
 

@@ -9,9 +9,9 @@ use std::collections::BTreeMap;
 use bevy_ecs::prelude::*;
 use bevy_ecs::system::SystemParam;
 use glam::DVec2;
-use serde::Serialize;
 
 use super::foxglove::{self as fg, *};
+use super::messages::{UavState, UavStates};
 use super::{OutMessage, Topic};
 use crate::components::Pose;
 use crate::components::*;
@@ -105,23 +105,6 @@ pub struct RecordInputs<'w, 's> {
     fans: Query<'w, 's, (&'static Sensor, &'static RayFan, &'static RayFanScan)>,
     stages: Query<'w, 's, (&'static Uav, &'static StagePaths)>,
     maps: Query<'w, 's, (&'static Uav, &'static CostMapChanges)>,
-}
-
-#[derive(Serialize)]
-struct UavStateMsg {
-    id: u32,
-    x: f64,
-    y: f64,
-    heading: f64,
-    speed: f64,
-    turn_rate: f64,
-    status: FlightStatus,
-}
-
-#[derive(Serialize)]
-struct UavStatesMsg {
-    tick: u64,
-    uavs: Vec<UavStateMsg>,
 }
 
 /// Bake phase: the static world (bounds, obstacles, goals, UAV bodies and sensor
@@ -231,7 +214,7 @@ fn record_state(mut inp: RecordInputs, ticks_done: u64, t: u64) {
         inp.buffer.messages.push(OutMessage::json(Topic::Transforms, t, &FrameTransforms { transforms }));
         let uavs = fleet
             .iter()
-            .map(|(u, p, c, s, _)| UavStateMsg {
+            .map(|(u, p, c, s, _)| UavState {
                 id: u.id,
                 x: p.position.x,
                 y: p.position.y,
@@ -241,7 +224,7 @@ fn record_state(mut inp: RecordInputs, ticks_done: u64, t: u64) {
                 status: **s,
             })
             .collect();
-        inp.buffer.messages.push(OutMessage::json(Topic::State, t, &UavStatesMsg { tick: ticks_done, uavs }));
+        inp.buffer.messages.push(OutMessage::json(Topic::State, t, &UavStates { tick: ticks_done, uavs }));
     }
     if !recolour.entities.is_empty() {
         inp.buffer.messages.push(OutMessage::json(Topic::Uavs, t, &recolour));

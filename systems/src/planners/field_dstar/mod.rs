@@ -12,6 +12,7 @@
 pub mod core;
 pub mod cost_map;
 pub mod params;
+pub mod grid_maps;
 pub mod random_maps;
 mod system;
 

@@ -8,12 +8,12 @@
 //! along the route while a new patch appears just ahead of it, and each planner replans
 //! (Field D* and D* Lite incrementally, A* from scratch).
 
-use std::time::Instant;
 
 use sortie_engine::rng::RandomStream;
 
 use super::core::{DStar, Extraction, Interpolation};
 use crate::grid::{CostGrid, astar_path, path_cost};
+use crate::wall_time::Stopwatch;
 
 /// The map family.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -134,7 +134,7 @@ pub fn run_map(spec: &MapSpec, seed: u64) -> Option<MapResult> {
     let columns: Vec<f64> =
         map.changes.iter().map(|c| c.iter().map(|p| p.0 as f64).fold(f64::INFINITY, f64::min)).collect();
     let incremental = |mode: Interpolation| -> Option<(Outcome, f64)> {
-        let t = Instant::now();
+        let t = Stopwatch::start();
         let mut d = DStar::new(map.grid.clone(), map.start, map.goal, mode).ok()?;
         let value = d.compute().ok()?;
         let points = d.extract_path(Extraction::Exact).ok()?;
@@ -154,7 +154,7 @@ pub fn run_map(spec: &MapSpec, seed: u64) -> Option<MapResult> {
         for (change, &col) in map.changes.iter().zip(&columns) {
             let at = advance(&route, if col.is_finite() { col } else { 0.0 });
             let before = d.expanded;
-            let t = Instant::now();
+            let t = Stopwatch::start();
             d.move_start(at).ok()?;
             d.change_cells(change);
             if d.compute().is_err() {
@@ -168,7 +168,7 @@ pub fn run_map(spec: &MapSpec, seed: u64) -> Option<MapResult> {
     };
     let (field_dstar, field_dstar_continuous_cost) = incremental(Interpolation::Field)?;
     let (dstar_lite, _) = incremental(Interpolation::NodeToNode)?;
-    let t = Instant::now();
+    let t = Stopwatch::start();
     let (value, expanded, points) = astar_path(&map.grid, map.start, map.goal).ok()?;
     let plan_s = t.elapsed().as_secs_f64();
     let mut astar = Outcome {
@@ -186,7 +186,7 @@ pub fn run_map(spec: &MapSpec, seed: u64) -> Option<MapResult> {
         for &(x, y, c) in change {
             grid.set(x, y, c);
         }
-        let t = Instant::now();
+        let t = Stopwatch::start();
         let Ok((_, e, p)) = astar_path(&grid, at, map.goal) else { break };
         astar.replan_s += t.elapsed().as_secs_f64();
         astar.replan_expanded += e;

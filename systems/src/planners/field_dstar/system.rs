@@ -11,7 +11,6 @@
 //!    slot; F_RUN / F_WAIT fly to the last waypoint the leader sent.
 
 use std::collections::BTreeMap;
-use std::time::Instant;
 
 use bevy_ecs::prelude::*;
 use glam::DVec2;
@@ -29,6 +28,7 @@ use crate::formation::{
 };
 use crate::grid::GridFrame;
 use crate::kinematics::track_waypoint;
+use crate::wall_time::Stopwatch;
 use crate::planners::{Planner, PlannerConfig, PlannerSystems};
 use crate::sensing::radar_target_world;
 
@@ -55,11 +55,11 @@ pub struct FieldDStarPlanner {
     /// Follower: the waypoint the leader assigned, and the tick it last heard from it.
     assigned: Option<DVec2>,
     last_heard: u64,
-    stats: Stats,
+    stats: PlannerFigures,
 }
 
 #[derive(Debug, Clone, Default)]
-struct Stats {
+struct PlannerFigures {
     replans: u32,
     expanded: u64,
     expanded_per_plan: Vec<Option<f64>>,
@@ -89,7 +89,7 @@ impl FieldDStarPlanner {
             last_sent: None,
             assigned: None,
             last_heard: 0,
-            stats: Stats::default(),
+            stats: PlannerFigures::default(),
         }
     }
 
@@ -109,7 +109,7 @@ struct Ctx<'a> {
     bounds: &'a WorldBounds,
     log: &'a mut EventLog,
     /// Wall time spent planning (never recorded).
-    wall: &'a mut std::time::Duration,
+    wall: &'a mut PlanningWallTime,
 }
 
 /// The plan phase of every `field_dstar` UAV.
@@ -143,7 +143,7 @@ pub fn plan_field_dstar(
     }
     let mut fleet: Vec<_> = q.iter_mut().collect();
     fleet.sort_by_key(|f| f.0.id);
-    let mut ctx = Ctx { tick: clock.tick, dt_s: clock.dt_s(), bounds: &bounds, log: &mut log, wall: &mut wall.0 };
+    let mut ctx = Ctx { tick: clock.tick, dt_s: clock.dt_s(), bounds: &bounds, log: &mut log, wall: &mut wall };
     for (uav, pose, prev, start, goal, limits, status, mut planner, mut radio, mut cmd, mut path, mut learned) in fleet
     {
         learned.cells.clear();
@@ -378,9 +378,9 @@ fn lead(
         });
         // A route made just now already has the map; only later replans pass the changes.
         let changes: &[(usize, usize, f64)] = if reason == "initial plan" { &[] } else { changed };
-        let clock = Instant::now();
+        let clock = Stopwatch::start();
         let plan = route.plan(frame.nearest_node(pose.position), changes).map_err(|e| format!("no route: {e:?}"))?;
-        *ctx.wall += clock.elapsed();
+        ctx.wall.add(clock.elapsed());
         let s = &mut p.stats;
         s.replans += 1;
         s.expanded += plan.expanded;
@@ -523,7 +523,7 @@ mod tests {
         let bounds =
             WorldBounds { min: DVec2::ZERO, max: DVec2::splat(10.0), length_unit: "m".into(), uav_collisions: true };
         let mut log = EventLog::default();
-        let mut wall = std::time::Duration::ZERO;
+        let mut wall = PlanningWallTime::default();
         let mut ctx = Ctx { tick: 7, dt_s: 0.1, bounds: &bounds, log: &mut log, wall: &mut wall };
         let mut p = FieldDStarPlanner::new(FieldDStarParams::default());
         let good = Packet::Waypoint { source: 3, destination: 1, waypoint: DVec2::new(1.0, 2.0) }.encode();

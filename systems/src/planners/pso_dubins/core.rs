@@ -7,7 +7,8 @@ use glam::DVec2;
 use sortie_engine::rng::RandomStream;
 
 use super::bspline::{REPAIR, control_points, sample_clamped_cubic};
-use super::dubins::{CSC, PoseXY, shortest, word, word_from_turns};
+use super::dubins::{CSC, shortest, word, word_from_turns};
+use sortie_engine::components::Pose;
 use super::params::{Method, PsoDubinsParams, WordChoice};
 use super::rrt::{RrtSettings, TreeOutcome, length, prune, rrt, rrt_star};
 use super::track::Track;
@@ -48,21 +49,21 @@ const CHORD_ANGLE: f64 = 0.25;
 /// The bake. `r_min` is the UAV's minimum turning radius at cruise speed.
 pub fn bake(
     space: &(impl FreeSpace + Clearance),
-    start: PoseXY,
-    goal: PoseXY,
+    start: Pose,
+    goal: Pose,
     r_min: f64,
-    p: &PsoDubinsParams,
+    params: &PsoDubinsParams,
     rng: &mut RandomStream,
 ) -> Result<Baked, BakeFailure> {
     let settings = RrtSettings {
-        step: p.rrt_step,
-        goal_bias: p.rrt_goal_bias,
-        max_samples: p.rrt_max_samples,
-        goal_tolerance: p.rrt_goal_tolerance,
+        step: params.rrt_step,
+        goal_bias: params.rrt_goal_bias,
+        max_samples: params.rrt_max_samples,
+        goal_tolerance: params.rrt_goal_tolerance,
     };
-    let tree = match p.method {
-        Method::RrtStar => rrt_star(space, start.p, goal.p, &settings, p.rrt_star_radius, rng),
-        _ => rrt(space, start.p, goal.p, &settings, rng),
+    let tree = match params.method {
+        Method::RrtStar => rrt_star(space, start.position, goal.position, &settings, params.rrt_star_radius, rng),
+        _ => rrt(space, start.position, goal.position, &settings, rng),
     };
     let raw = match tree {
         TreeOutcome::Found { path, .. } => path,
@@ -74,29 +75,29 @@ pub fn bake(
         }
     };
     let pruned = prune(space, &raw);
-    let (track, convergence, evaluations) = match p.method {
+    let (track, convergence, evaluations) = match params.method {
         Method::Rrt => (Track::polyline(raw.clone()), Vec::new(), 0),
         Method::Pruned => (Track::polyline(pruned.clone()), Vec::new(), 0),
         Method::BSpline | Method::RrtStar => (bspline_track(space, &pruned, start, goal, r_min)?, Vec::new(), 0),
         Method::DubinsPso => {
-            let (segments, history, evals) = dubins_pso(space, &pruned, start, goal, r_min, p, rng)?;
+            let (segments, history, evals) = dubins_pso(space, &pruned, start, goal, r_min, params, rng)?;
             (Track::Dubins(segments), history, evals)
         }
     };
-    let flown_preview = track.sample(5.0).into_iter().map(|q| q.p).collect();
+    let flown_preview = track.sample(5.0).into_iter().map(|q| q.position).collect();
     Ok(Baked { rrt: raw, pruned, track, flown_preview, convergence, evaluations })
 }
 
 fn bspline_track(
     space: &impl Clearance,
     pruned: &[DVec2],
-    start: PoseXY,
-    goal: PoseXY,
+    start: Pose,
+    goal: Pose,
     r_min: f64,
 ) -> Result<Track, BakeFailure> {
     for (multiplicity, spacing) in REPAIR {
         let handle = r_min.min(spacing);
-        let c = control_points(pruned, start.heading, goal.heading, handle, multiplicity, spacing);
+        let c = control_points(pruned, start.heading_rad, goal.heading_rad, handle, multiplicity, spacing);
         let n = ((length(&c) / 2.0).ceil() as usize).max(8);
         let pts = sample_clamped_cubic(&c, n);
         if pts.windows(2).all(|w| space.segment_clear(w[0], w[1], 0.0)) {
@@ -113,12 +114,12 @@ fn bspline_track(
 /// position P_i + r(cos φ, sin φ) with r ≤ R_p,i, heading = direction to the next waypoint
 /// plus δ, |δ| ≤ window; then for each curve j, (ξ_s, ξ_g, R): the turn directions (PSO
 /// word choice only) and the radius in [lo·r_min, hi·r_min].
-struct Layout {
+struct DecisionLayout {
     inner: usize,
     pso_words: bool,
 }
 
-impl Layout {
+impl DecisionLayout {
     fn per_curve(&self) -> usize {
         if self.pso_words { 3 } else { 1 }
     }
@@ -135,10 +136,10 @@ fn heading_to(a: DVec2, b: DVec2) -> f64 {
 /// Builds the curves a particle encodes; `None` marks an infeasible word.
 fn decode(
     x: &[f64],
-    l: &Layout,
+    l: &DecisionLayout,
     pruned: &[DVec2],
-    start: PoseXY,
-    goal: PoseXY,
+    start: Pose,
+    goal: Pose,
     words: &[PathType],
 ) -> Vec<Option<DubinsPath>> {
     let mut poses = vec![start];
@@ -147,7 +148,7 @@ fn decode(
         let base = pruned[i + 1];
         let p = base + DVec2::new(libm::cos(phi), libm::sin(phi)) * r;
         let heading = wrap_angle(heading_to(base, pruned[i + 2]) + delta);
-        poses.push(PoseXY { p, heading });
+        poses.push(Pose { position: p, heading_rad: heading });
     }
     poses.push(goal);
     let off = 3 * l.inner;
@@ -178,9 +179,9 @@ fn violations(space: &impl Clearance, path: &DubinsPath) -> u32 {
                 (n as usize, path.rho * (1.0 - libm::cos(angle / n / 2.0)))
             }
         };
-        let mut a = super::dubins::pose_at(path, s0).p;
+        let mut a = super::dubins::pose_at(path, s0).position;
         for k in 1..=n {
-            let b = super::dubins::pose_at(path, s0 + len * k as f64 / n as f64).p;
+            let b = super::dubins::pose_at(path, s0 + len * k as f64 / n as f64).position;
             if !space.segment_clear(a, b, sagitta) {
                 bad += 1;
             }
@@ -196,21 +197,21 @@ type DubinsOutcome = (Vec<DubinsPath>, Vec<f64>, u64);
 fn dubins_pso(
     space: &(impl FreeSpace + Clearance),
     pruned: &[DVec2],
-    start: PoseXY,
-    goal: PoseXY,
+    start: Pose,
+    goal: Pose,
     r_min: f64,
-    p: &PsoDubinsParams,
+    params: &PsoDubinsParams,
     rng: &mut RandomStream,
 ) -> Result<DubinsOutcome, BakeFailure> {
-    let words: Vec<PathType> = if p.allow_ccc { PathType::ALL.to_vec() } else { CSC.to_vec() };
-    let l = Layout { inner: pruned.len().saturating_sub(2), pso_words: p.word_choice == WordChoice::Pso };
-    let (rlo, rhi) = (p.radius_range.0 * r_min, p.radius_range.1 * r_min);
+    let words: Vec<PathType> = if params.allow_ccc { PathType::ALL.to_vec() } else { CSC.to_vec() };
+    let l = DecisionLayout { inner: pruned.len().saturating_sub(2), pso_words: params.word_choice == WordChoice::Pso };
+    let (rlo, rhi) = (params.radius_range.0 * r_min, params.radius_range.1 * r_min);
     let mut bounds = Vec::with_capacity(l.dims());
     for _ in 0..l.inner {
         bounds.extend([
-            (0.0, p.position_radius),
+            (0.0, params.position_radius),
             (-std::f64::consts::PI, std::f64::consts::PI),
-            (-p.heading_window, p.heading_window),
+            (-params.heading_window, params.heading_window),
         ]);
     }
     for _ in 0..=l.inner {
@@ -240,8 +241,8 @@ fn dubins_pso(
     for _ in 0..l.inner {
         seed.extend([0.0, 0.0, 0.0]);
     }
-    let seed_poses: Vec<PoseXY> = std::iter::once(start)
-        .chain((0..l.inner).map(|i| PoseXY { p: pruned[i + 1], heading: heading_to(pruned[i + 1], pruned[i + 2]) }))
+    let seed_poses: Vec<Pose> = std::iter::once(start)
+        .chain((0..l.inner).map(|i| Pose { position: pruned[i + 1], heading_rad: heading_to(pruned[i + 1], pruned[i + 2]) }))
         .chain(std::iter::once(goal))
         .collect();
     for j in 0..=l.inner {
@@ -257,8 +258,8 @@ fn dubins_pso(
         }
         seed.push(rlo);
     }
-    let pso = Pso { inertia: p.inertia, c1: p.c1, c2: p.c2 };
-    let budget = Budget { population: p.particles, iterations: p.iterations };
+    let pso = Pso { inertia: params.inertia, c1: params.c1, c2: params.c2 };
+    let budget = Budget { population: params.particles, iterations: params.iterations };
     let result = pso.minimise(&mut fitness, BoxProblem { bounds: &bounds, seeds: &[seed] }, budget, rng);
     if result.best_value >= PENALTY {
         return Err(BakeFailure {

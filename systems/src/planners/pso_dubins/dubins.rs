@@ -10,6 +10,7 @@
 use dubins_paths::PathType;
 use dubins_paths::f64::{DubinsPath, PosRot};
 use glam::DVec2;
+use sortie_engine::components::Pose;
 
 /// The paper's four words (turn directions ξ_s, ξ_g ∈ {−1, 1} at each end).
 pub const CSC: [PathType; 4] = [PathType::LSL, PathType::LSR, PathType::RSL, PathType::RSR];
@@ -17,15 +18,8 @@ pub const CSC: [PathType; 4] = [PathType::LSL, PathType::LSR, PathType::RSL, Pat
 /// Relative shrink of ρ for the retry of a rejected word.
 const RETRY_SHRINK: f64 = 1e-12;
 
-/// A planar pose.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PoseXY {
-    pub p: DVec2,
-    pub heading: f64,
-}
-
-fn pr(q: PoseXY) -> PosRot {
-    PosRot::from_floats(q.p.x, q.p.y, q.heading)
+fn pr(q: Pose) -> PosRot {
+    PosRot::from_floats(q.position.x, q.position.y, q.heading_rad)
 }
 
 /// The word from ξ_s, ξ_g (+1 = left, −1 = right), eq. for the circle centres of §3.3.
@@ -39,21 +33,21 @@ pub fn word_from_turns(xi_s: f64, xi_g: f64) -> PathType {
 }
 
 /// One word from `q0` to `q1` with radius `rho`, or `None` when the word is infeasible.
-pub fn word(q0: PoseXY, q1: PoseXY, rho: f64, w: PathType) -> Option<DubinsPath> {
+pub fn word(q0: Pose, q1: Pose, rho: f64, w: PathType) -> Option<DubinsPath> {
     DubinsPath::new(pr(q0), pr(q1), rho, w)
         .or_else(|_| DubinsPath::new(pr(q0), pr(q1), rho * (1.0 - RETRY_SHRINK), w))
         .ok()
 }
 
 /// The shortest of `words`.
-pub fn shortest(q0: PoseXY, q1: PoseXY, rho: f64, words: &[PathType]) -> Option<DubinsPath> {
+pub fn shortest(q0: Pose, q1: Pose, rho: f64, words: &[PathType]) -> Option<DubinsPath> {
     words.iter().filter_map(|w| word(q0, q1, rho, *w)).min_by(|a, b| a.length().total_cmp(&b.length()))
 }
 
 /// The pose at arc length `s` along `path` (clamped to its length).
-pub fn pose_at(path: &DubinsPath, s: f64) -> PoseXY {
+pub fn pose_at(path: &DubinsPath, s: f64) -> Pose {
     let q = path.sample(s.clamp(0.0, path.length()));
-    PoseXY { p: DVec2::new(q.x(), q.y()), heading: q.rot() }
+    Pose { position: DVec2::new(q.x(), q.y()), heading_rad: q.rot() }
 }
 
 /// Signed curvature at arc length `s`: +1/ρ on left arcs, −1/ρ on right arcs, 0 on straights.
@@ -79,8 +73,8 @@ mod tests {
 
     use super::*;
 
-    fn q(x: f64, y: f64, h: f64) -> PoseXY {
-        PoseXY { p: DVec2::new(x, y), heading: h }
+    fn q(x: f64, y: f64, h: f64) -> Pose {
+        Pose { position: DVec2::new(x, y), heading_rad: h }
     }
 
     /// PITFALLS.md's case: the quarter circle is LSL with p = 0, length πρ/2 = 157.08.
@@ -119,8 +113,8 @@ mod tests {
         let (a, b) = (q(10.0, 20.0, 0.3), q(300.0, 150.0, -1.0));
         let path = shortest(a, b, 35.0, &CSC).unwrap();
         let end = pose_at(&path, path.length());
-        assert!((end.p - b.p).length() < 1e-6);
-        assert!(crate::kinematics::wrap_angle(end.heading - b.heading).abs() < 1e-9);
+        assert!((end.position - b.position).length() < 1e-6);
+        assert!(crate::kinematics::wrap_angle(end.heading_rad - b.heading_rad).abs() < 1e-9);
         for i in 0..100 {
             let s = path.length() * f64::from(i) / 100.0;
             assert!(curvature_at(&path, s).abs() <= 1.0 / 35.0 + 1e-12);

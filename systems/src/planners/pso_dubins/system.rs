@@ -10,7 +10,6 @@ use sortie_engine::scenario::Issues;
 
 use super::PsoDubinsParams;
 use super::core::bake;
-use super::dubins::PoseXY;
 use super::rrt::length;
 use super::track::Track;
 use crate::physics::PhysicsWorld;
@@ -40,22 +39,22 @@ pub fn bake_pso_dubins(
     let mut fleet: Vec<_> = q.iter_mut().collect();
     fleet.sort_by_key(|(u, ..)| u.id);
     for (uav, start, goal, limits, planner, plan, stages) in fleet {
-        let p = planner.params.clone();
-        let speed = p.cruise_speed.clamp(limits.0.speed_min, limits.0.speed_max);
+        let params = planner.params.clone();
+        let speed = params.cruise_speed.clamp(limits.0.speed_min, limits.0.speed_max);
         let r_min = limits.min_turn_radius_at(speed);
         let r = uav.radius;
         // The paper plans offline on a known map: the bake reads the world's obstacles,
         // inflated by d_min + body radius, inside the bounds shrunk by the body radius.
         let space = InflatedObstacles {
             obstacles: physics.obstacles(),
-            margin: p.safety_distance + r,
+            margin: params.safety_distance + r,
             lo: bounds.min + DVec2::splat(r),
             hi: bounds.max - DVec2::splat(r),
         };
-        let from = PoseXY { p: start.0.position, heading: start.0.heading_rad };
-        let to = PoseXY { p: goal.position, heading: goal.heading_rad };
+        let from = Pose { position: start.0.position, heading_rad: start.0.heading_rad };
+        let to = Pose { position: goal.position, heading_rad: goal.heading_rad };
         let mut rng = RandomStream::for_uav(seed.0, uav.id, "pso_dubins");
-        match bake(&space, from, to, r_min, &p, &mut rng) {
+        match bake(&space, from, to, r_min, &params, &mut rng) {
             Err(e) => {
                 let status = format!("failed_{}", e.stage);
                 log.push(
@@ -72,10 +71,10 @@ pub fn bake_pso_dubins(
             Ok(b) => {
                 let (kappa, jump) = b.track.shape_figures(1.0);
                 let samples = b.track.sample(2.0);
-                let clearance = samples.iter().map(|s| space.clearance(s.p) - r).fold(f64::INFINITY, f64::min);
+                let clearance = samples.iter().map(|s| space.clearance(s.position) - r).fold(f64::INFINITY, f64::min);
                 let (first, last) = (b.track.pose_at(0.0), b.track.pose_at(b.track.length()));
-                let pose_error = |q: PoseXY, want: PoseXY| {
-                    (q.p.distance(want.p), crate::kinematics::wrap_angle(q.heading - want.heading).abs())
+                let pose_error = |q: Pose, want: Pose| {
+                    (q.position.distance(want.position), crate::kinematics::wrap_angle(q.heading_rad - want.heading_rad).abs())
                 };
                 let (start_d, start_h) = pose_error(first, from);
                 let (end_d, end_h) = pose_error(last, to);
@@ -103,7 +102,7 @@ pub fn bake_pso_dubins(
                     EventKind::PlanStatus {
                         planner: "pso_dubins".into(),
                         status: "found".into(),
-                        detail: format!("{:?}: length {:.1} m", p.method, b.track.length()),
+                        detail: format!("{:?}: length {:.1} m", params.method, b.track.length()),
                     },
                 );
                 if !b.convergence.is_empty() {
@@ -138,7 +137,7 @@ pub fn follow_baked_track(
         let s = (planner.travelled + speed * dt).min(track.length());
         let q = track.pose_at(s);
         *cmd = ControlCommand { speed_mps: speed, turn_rate_radps: track.curvature_at(s) * speed };
-        pinned.0 = Some(Pose { position: q.p, heading_rad: q.heading });
+        pinned.0 = Some(q);
         planner.travelled = s;
     }
 }

@@ -4,7 +4,8 @@
 use dubins_paths::f64::DubinsPath;
 use glam::DVec2;
 
-use super::dubins::{PoseXY, curvature_at, pose_at};
+use super::dubins::{curvature_at, pose_at};
+use sortie_engine::components::Pose;
 use crate::kinematics::wrap_angle;
 
 /// A flyable curve.
@@ -34,7 +35,7 @@ impl Track {
     }
 
     /// The pose at arc length `s` (clamped to [0, length]).
-    pub fn pose_at(&self, s: f64) -> PoseXY {
+    pub fn pose_at(&self, s: f64) -> Pose {
         let s = s.clamp(0.0, self.length());
         match self {
             Track::Dubins(segs) => {
@@ -45,7 +46,7 @@ impl Track {
                     }
                     rest -= seg.length();
                 }
-                PoseXY { p: DVec2::ZERO, heading: 0.0 }
+                Pose { position: DVec2::ZERO, heading_rad: 0.0 }
             }
             Track::Polyline { points, cumulative } => {
                 let i = cumulative.partition_point(|c| *c < s).clamp(1, points.len() - 1);
@@ -53,7 +54,7 @@ impl Track {
                 let span = cumulative[i] - cumulative[i - 1];
                 let t = if span > 0.0 { (s - cumulative[i - 1]) / span } else { 0.0 };
                 let d = b - a;
-                PoseXY { p: a.lerp(b, t), heading: libm::atan2(d.y, d.x) }
+                Pose { position: a.lerp(b, t), heading_rad: libm::atan2(d.y, d.x) }
             }
         }
     }
@@ -76,7 +77,7 @@ impl Track {
     }
 
     /// Points every `step` of arc length, ends included.
-    pub fn sample(&self, step: f64) -> Vec<PoseXY> {
+    pub fn sample(&self, step: f64) -> Vec<Pose> {
         let n = (self.length() / step).ceil().max(1.0) as usize;
         (0..=n).map(|i| self.pose_at(self.length() * i as f64 / n as f64)).collect()
     }
@@ -91,7 +92,7 @@ impl Track {
         };
         if matches!(self, Track::Polyline { .. }) {
             for w in pts.windows(3) {
-                let (a, b, c) = (w[0].p, w[1].p, w[2].p);
+                let (a, b, c) = (w[0].position, w[1].position, w[2].position);
                 let area2 = (b - a).perp_dot(c - a).abs();
                 let den = a.distance(b) * b.distance(c) * c.distance(a);
                 if den > 1e-12 {
@@ -99,7 +100,7 @@ impl Track {
                 }
             }
         }
-        let jump = pts.windows(2).map(|w| wrap_angle(w[1].heading - w[0].heading).abs()).fold(0.0, f64::max);
+        let jump = pts.windows(2).map(|w| wrap_angle(w[1].heading_rad - w[0].heading_rad).abs()).fold(0.0, f64::max);
         (kappa, jump)
     }
 }

@@ -1,9 +1,10 @@
 //! `sortie grid-maps`: the random-cost-map comparison of paper 004 §2.3 / Ferguson & Stentz
-//! 2006 (Field D* vs D* Lite vs A*), tabulated beside the published ratios.
+//! 2006 (Field D* vs D* Lite vs A*), tabulated beside the published ratios. The CLI only
+//! parses its arguments and writes the Markdown and CSV this module returns.
 
 use std::fmt::Write as _;
 
-use sortie_systems::planners::field_dstar::random_maps::{MapResult, MapSpec, Outcome, run_map};
+use super::random_maps::{MapResult, MapSpec, Outcome, run_map};
 
 /// Ferguson & Stentz's figures as paper 004 quotes them.
 pub const REFERENCE_COST_RATIO: f64 = 0.96;
@@ -108,7 +109,7 @@ impl Comparison {
     }
 
     pub fn csv(&self) -> String {
-        let mut s = String::from("seed,planner,path_cost,value,path_length,expanded,plan_s,replan_expanded,replan_s\n");
+        let mut s = String::from("seed,planner,path_cost,value,path_length,expanded,plan_s,replan_expanded,replan_s,continuous_extraction_cost\n");
         for r in &self.results {
             for (name, o) in [("field_dstar", &r.field_dstar), ("dstar_lite", &r.dstar_lite), ("astar", &r.astar)] {
                 let _ = writeln!(
@@ -127,5 +128,24 @@ impl Comparison {
             }
         }
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Regression: the header named 9 columns for rows of 10 (the continuous-extraction cost
+    /// had no name), so pandas shifted every column.
+    #[test]
+    fn csv_header_names_every_column() {
+        let cmp = compare(MapSpec { size: 24, patches: 20, replans: 2 }, &[1, 2], |_| {});
+        assert!(!cmp.results.is_empty());
+        let csv = cmp.csv();
+        let mut lines = csv.lines();
+        let columns = lines.next().unwrap().split(',').count();
+        for row in lines {
+            assert_eq!(row.split(',').count(), columns, "{row}");
+        }
     }
 }

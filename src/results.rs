@@ -1,0 +1,163 @@
+//! `results.jsonl`: one line per finished run. The line type and its status, the run's
+//! identity, the run-level metrics every line carries, and the one reader (which ignores a
+//! torn last line, so a batch killed mid-write reads as the runs it finished).
+
+use std::collections::BTreeMap;
+use std::fmt;
+use std::io::BufRead;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use sortie_engine::metrics::{PlannerCurve, RunReport, UavReport};
+
+/// What identifies a run across resumes and shards.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub struct RunKey {
+    pub scenario: String,
+    pub variant: String,
+    pub seed: u64,
+}
+
+impl fmt::Display for RunKey {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{} [{}] seed {}", self.scenario, self.variant, self.seed)
+    }
+}
+
+/// Run-level metrics every result line carries (aggregated over the run's UAVs).
+pub const RUN_METRICS: &[&str] = &[
+    "success",
+    "arrived_fraction",
+    "path_length",
+    "arrival_time_s",
+    "min_clearance",
+    "min_separation",
+    "crashes",
+    "global_smoothness",
+    "local_smoothness",
+    "yaw_rate_changes",
+    "sim_time_s",
+    "bake_wall_s",
+    "run_wall_s",
+    "plan_wall_s",
+    "replan_mean_wall_s",
+];
+
+/// Whether `name` is a metric a report can tabulate.
+pub fn is_known_metric(name: &str) -> bool {
+    RUN_METRICS.contains(&name) || name.strip_prefix("pm.").is_some_and(|s| !s.is_empty())
+}
+
+/// One line of `results.jsonl`.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct ResultLine {
+    pub experiment: String,
+    pub scenario: String,
+    pub scenario_name: String,
+    pub variant: String,
+    pub seed: u64,
+    pub sortie_version: String,
+    pub status: RunStatus,
+    #[serde(default)]
+    pub error: Option<String>,
+    /// Run-level metrics by name (sorted); `null` where undefined (no UAV arrived, …).
+    pub metrics: BTreeMap<String, Option<f64>>,
+    /// The full report (per UAV), for anything the table does not show.
+    #[serde(default)]
+    pub report: Option<serde_json::Value>,
+    /// Per-iteration series planners reported (e.g. `pso_best_length`), for convergence plots.
+    #[serde(default)]
+    pub curves: Vec<PlannerCurve>,
+}
+
+impl ResultLine {
+    pub fn key(&self) -> RunKey {
+        RunKey { scenario: self.scenario.clone(), variant: self.variant.clone(), seed: self.seed }
+    }
+}
+
+/// How a run went, as `results.jsonl` spells it (`ok`, `fault`, `failed`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RunStatus {
+    /// The run reached its end condition.
+    Ok,
+    /// A fault stopped the run early (non-finite state, a planner that could not plan).
+    Fault,
+    /// The run could not run (an override made the scenario invalid, a panic, a write error).
+    Failed,
+}
+
+/// Wall-clock figures of a run: measured, not simulated, so they differ between repeats.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RunTiming {
+    pub bake_wall_s: f64,
+    pub run_wall_s: f64,
+    /// Time planners spent planning during the ticks, and how many plans that was.
+    pub plan_wall_s: f64,
+    pub plans: u64,
+}
+
+/// Aggregates a run's report into the run-level metrics.
+pub fn run_metrics(r: &RunReport, timing: RunTiming) -> BTreeMap<String, Option<f64>> {
+    let RunTiming { bake_wall_s, run_wall_s, plan_wall_s, plans } = timing;
+    let n = r.uavs.len().max(1) as f64;
+    let mean = |f: &dyn Fn(&UavReport) -> Option<f64>| {
+        let v: Vec<f64> = r.uavs.iter().filter_map(f).collect();
+        (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+    };
+    let fold =
+        |f: &dyn Fn(&UavReport) -> Option<f64>, pick: fn(f64, f64) -> f64| r.uavs.iter().filter_map(f).reduce(pick);
+    let arrived = r.uavs.iter().filter(|u| u.arrived).count() as f64;
+    let crashes: u32 = r.uavs.iter().map(|u| u.metrics.crashes).sum();
+    let mut m = BTreeMap::new();
+    m.insert("success".into(), Some(if arrived == n && crashes == 0 { 1.0 } else { 0.0 }));
+    m.insert("arrived_fraction".into(), Some(arrived / n));
+    m.insert("path_length".into(), mean(&|u| Some(u.metrics.path_length)));
+    m.insert("arrival_time_s".into(), mean(&|u| u.metrics.arrival_time_s));
+    m.insert("min_clearance".into(), fold(&|u| u.metrics.min_clearance, f64::min));
+    m.insert("min_separation".into(), fold(&|u| u.metrics.min_separation, f64::min));
+    m.insert("crashes".into(), Some(f64::from(crashes)));
+    m.insert("global_smoothness".into(), mean(&|u| Some(u.metrics.global_smoothness)));
+    m.insert("local_smoothness".into(), fold(&|u| Some(u.metrics.local_smoothness), f64::max));
+    m.insert("yaw_rate_changes".into(), mean(&|u| Some(u.metrics.yaw_rate_changes as f64)));
+    m.insert("sim_time_s".into(), Some(r.sim_time_s));
+    m.insert("bake_wall_s".into(), Some(bake_wall_s));
+    m.insert("run_wall_s".into(), Some(run_wall_s));
+    m.insert("plan_wall_s".into(), Some(plan_wall_s));
+    // Per plan timed during the ticks (summed over the fleet), for planners that replan.
+    m.insert("replan_mean_wall_s".into(), (plans > 0).then(|| plan_wall_s / plans as f64));
+    let mut planner: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
+    for pm in &r.planner_metrics {
+        planner.entry(pm.name.as_str()).or_default().push(pm.value);
+    }
+    for (name, v) in planner {
+        m.insert(format!("pm.{name}"), Some(v.iter().sum::<f64>() / v.len() as f64));
+    }
+    m
+}
+
+/// Reads the complete lines of a results file (a torn last line is ignored).
+pub fn read_results(path: &Path) -> std::io::Result<Vec<ResultLine>> {
+    let bytes = match std::fs::read(path) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => return Err(e),
+    };
+    let complete = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    let mut out = Vec::new();
+    for (n, line) in bytes[..complete].lines().enumerate() {
+        let line = line?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let parsed: ResultLine = serde_json::from_str(&line).map_err(|e| {
+            std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!("{}:{}: not a result line: {e}", path.display(), n + 1),
+            )
+        })?;
+        out.push(parsed);
+    }
+    Ok(out)
+}

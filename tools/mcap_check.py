@@ -1,0 +1,248 @@
+#!/usr/bin/env python3
+"""sortie's independent replay checker, built on the official `mcap` Python package.
+
+It reads a replay without any of sortie's own code, so it catches what sortie's reader would
+miss about sortie's writer:
+
+- the file's top-level records: magic at both ends, every record length within the file,
+  the attachment CRCs (computed here), and no CRC written as 0;
+- with the `mcap` package's CRC validation on: every chunk's CRC and the data-section CRC;
+- the summary (statistics, per-channel counts, chunk indexes) agrees with the messages;
+- indexed reading (summary + message indexes) and linear reading see the same messages;
+- every message on a `json` channel is UTF-8 JSON valid against its channel's JSON Schema,
+  and, with --foxglove-schemas DIR, a channel whose schema is `foxglove.<Name>` also validates
+  against Foxglove's published `DIR/foxglove.<Name>.json`;
+- sortie's run metadata (`sortie.run` with a seed, `sortie.end`) and the embedded scenario.
+
+Exit 0: every check passed; 1: a check failed (each failure printed); 2: unreadable.
+"""
+
+import argparse
+import io
+import json
+import struct
+import sys
+import zlib
+from collections import Counter
+from pathlib import Path
+
+import jsonschema
+from mcap.reader import NonSeekingReader, SeekingReader
+from mcap.stream_reader import StreamReader
+
+MAGIC = b"\x89MCAP0\r\n"
+OP_ATTACHMENT = 0x09
+OP_FOOTER = 0x02
+
+
+class Failures(list):
+    def add(self, what):
+        self.append(what)
+
+
+def walk_records(data, failures):
+    """Walks the top-level records by hand: lengths bounded by the file, attachment CRCs."""
+    if not data.startswith(MAGIC) or not data.endswith(MAGIC):
+        failures.add("magic bytes missing at the start or the end")
+        return
+    at, end = len(MAGIC), len(data) - len(MAGIC)
+    while at < end:
+        if at + 9 > end:
+            failures.add(f"record header at byte {at} runs past the data")
+            return
+        opcode, length = data[at], struct.unpack_from("<Q", data, at + 1)[0]
+        body_start = at + 9
+        if length > end - body_start:
+            failures.add(f"record 0x{opcode:02x} at byte {at} claims {length} bytes, more than the file holds")
+            return
+        body = data[body_start : body_start + length]
+        if opcode == OP_ATTACHMENT:
+            stored = struct.unpack_from("<I", body, len(body) - 4)[0]
+            if stored == 0:
+                failures.add(f"attachment at byte {at} has its CRC written as 0")
+            elif zlib.crc32(body[:-4]) != stored:
+                failures.add(f"attachment at byte {at}: CRC mismatch")
+        if opcode == OP_FOOTER:
+            check_summary_crc(data, body_start, body, failures)
+        at = body_start + length
+        if opcode == OP_FOOTER:
+            break
+    if at != end:
+        failures.add(f"records end at byte {at}, the closing magic is at {end}")
+
+
+def check_summary_crc(data, footer_body_start, body, failures):
+    """The footer's CRC covers the summary section through the footer's second field."""
+    if len(body) != 20:
+        failures.add(f"footer is {len(body)} bytes, expected 20")
+        return
+    summary_start, _, stored = struct.unpack_from("<QQI", body)
+    if summary_start == 0:
+        failures.add("no summary section")
+    elif stored == 0:
+        failures.add("the summary CRC is written as 0")
+    elif summary_start > footer_body_start or zlib.crc32(data[summary_start : footer_body_start + 16]) != stored:
+        failures.add("summary section: CRC mismatch")
+
+
+def linear_messages(data, failures):
+    """Every record through the package's stream reader with CRC validation, and the
+    messages a linear reader yields."""
+    chunks = 0
+    try:
+        for record in StreamReader(io.BytesIO(data), validate_crcs=True, emit_chunks=True).records:
+            name = type(record).__name__
+            if name == "Chunk":
+                chunks += 1
+                if record.uncompressed_crc == 0:
+                    failures.add("a chunk has its CRC written as 0")
+            elif name == "DataEnd" and record.data_section_crc == 0:
+                failures.add("the data-section CRC is written as 0")
+    except Exception as e:  # the package raises several error types for corrupt input
+        failures.add(f"linear read failed: {e}")
+        return chunks, None
+    try:
+        reader = NonSeekingReader(io.BytesIO(data), validate_crcs=True)
+        messages = [(c.topic, m.sequence, m.log_time, m.publish_time, bytes(m.data)) for _, c, m in reader.iter_messages()]
+    except Exception as e:
+        failures.add(f"linear message read failed: {e}")
+        return chunks, None
+    return chunks, messages
+
+
+def check_summary(data, chunks, linear, failures):
+    reader = SeekingReader(io.BytesIO(data), validate_crcs=True)
+    summary = reader.get_summary()
+    if summary is None:
+        failures.add("no summary section")
+        return reader, None
+    stats = summary.statistics
+    if stats is None:
+        failures.add("the summary has no statistics record")
+    elif linear is not None:
+        if stats.message_count != len(linear):
+            failures.add(f"statistics count {stats.message_count} messages, the file holds {len(linear)}")
+        by_topic = Counter(topic for topic, *_ in linear)
+        for channel_id, count in stats.channel_message_counts.items():
+            topic = summary.channels[channel_id].topic
+            if by_topic.get(topic, 0) != count:
+                failures.add(f"statistics count {count} messages on {topic}, the file holds {by_topic.get(topic, 0)}")
+        if linear and (stats.message_start_time, stats.message_end_time) != (
+            min(m[2] for m in linear),
+            max(m[2] for m in linear),
+        ):
+            failures.add("statistics message start/end times disagree with the messages")
+        if stats.chunk_count != chunks:
+            failures.add(f"statistics count {stats.chunk_count} chunks, the file holds {chunks}")
+    if len(summary.chunk_indexes) != chunks:
+        failures.add(f"{len(summary.chunk_indexes)} chunk indexes for {chunks} chunks")
+    try:
+        indexed = [(c.topic, m.sequence, m.log_time, m.publish_time, bytes(m.data)) for _, c, m in reader.iter_messages()]
+    except Exception as e:
+        failures.add(f"indexed read failed: {e}")
+        return reader, summary
+    if linear is not None and sorted(indexed) != sorted(linear):
+        failures.add("indexed and linear reading see different messages")
+    return reader, summary
+
+
+def check_messages(summary, linear, published, failures):
+    validators, bad = {}, Counter()
+    for channel in summary.channels.values():
+        schema = summary.schemas.get(channel.schema_id)
+        if channel.message_encoding != "json" or schema is None:
+            continue
+        checks = []
+        if schema.encoding != "jsonschema":
+            failures.add(f"{channel.topic}: json channel with schema encoding {schema.encoding!r}")
+            continue
+        try:
+            checks.append(("its own schema", jsonschema.Draft202012Validator(json.loads(schema.data))))
+        except Exception as e:
+            failures.add(f"{channel.topic}: schema {schema.name} is not valid JSON Schema: {e}")
+        if published is not None and schema.name.startswith("foxglove."):
+            path = published / f"{schema.name}.json"
+            if not path.exists():
+                failures.add(f"{channel.topic}: no published schema {path.name} to check {schema.name} against")
+            else:
+                checks.append((f"Foxglove's published {schema.name}", jsonschema.Draft202012Validator(json.loads(path.read_text()))))
+        validators[channel.topic] = checks
+    for topic, seq, log_time, _, payload in linear or []:
+        if topic not in validators:
+            continue
+        try:
+            value = json.loads(payload.decode("utf-8"))
+        except (UnicodeDecodeError, json.JSONDecodeError) as e:
+            bad[topic] += 1
+            if bad[topic] <= 3:
+                failures.add(f"{topic} message {seq} at {log_time} ns is not UTF-8 JSON: {e}")
+            continue
+        for what, validator in validators[topic]:
+            error = jsonschema.exceptions.best_match(validator.iter_errors(value))
+            if error is not None:
+                bad[topic] += 1
+                if bad[topic] <= 3:
+                    failures.add(f"{topic} message {seq} at {log_time} ns fails {what}: {error.message}")
+    for topic, n in bad.items():
+        if n > 3:
+            failures.add(f"{topic}: {n} invalid messages in all")
+
+
+def check_sortie_records(reader, failures):
+    metadata = {m.name: m.metadata for m in reader.iter_metadata()}
+    run = metadata.get("sortie.run")
+    if run is None or not run.get("seed", "").isdigit():
+        failures.add("no sortie.run metadata with a seed")
+    if "outcome" not in metadata.get("sortie.end", {}):
+        failures.add("no sortie.end metadata with the outcome")
+    names = [a.name for a in reader.iter_attachments()]
+    if "scenario.ron" not in names:
+        failures.add("no scenario.ron attachment")
+
+
+def check_file(path, published):
+    """Returns (failures, report) or raises OSError for an unreadable file."""
+    data = Path(path).read_bytes()
+    failures = Failures()
+    walk_records(data, failures)
+    if failures:
+        return failures, {}
+    chunks, linear = linear_messages(data, failures)
+    try:
+        reader, summary = check_summary(data, chunks, linear, failures)
+    except Exception as e:
+        failures.add(f"summary read failed: {e}")
+        return failures, {}
+    if summary is not None:
+        check_messages(summary, linear, published, failures)
+        try:
+            check_sortie_records(reader, failures)
+        except Exception as e:
+            failures.add(f"metadata or attachment read failed: {e}")
+    counts = Counter(topic for topic, *_ in linear or [])
+    return failures, {"file": str(path), "bytes": len(data), "chunks": chunks, "messages": dict(sorted(counts.items()))}
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("replays", nargs="+", help="MCAP files")
+    parser.add_argument("--foxglove-schemas", type=Path, help="folder of Foxglove's published foxglove.*.json schemas")
+    parser.add_argument("--quiet", action="store_true", help="print failures only")
+    args = parser.parse_args()
+    failed = False
+    for path in args.replays:
+        try:
+            failures, report = check_file(path, args.foxglove_schemas)
+        except OSError as e:
+            print(f"{path}: unreadable: {e}", file=sys.stderr)
+            sys.exit(2)
+        for f in failures:
+            print(f"{path}: {f}")
+        failed |= bool(failures)
+        if not args.quiet:
+            print(json.dumps({**report, "ok": not failures}))
+    sys.exit(1 if failed else 0)
+
+
+if __name__ == "__main__":
+    main()
