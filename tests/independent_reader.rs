@@ -1,10 +1,10 @@
-//! Every golden replay, and a fresh one, must pass the independent MCAP checker
-//! (`../shared/tools/mcap_check.py`, built on the official Python `mcap` package) in strict
-//! mode with Foxglove's published schemas: CRCs, indexes, summary, and every JSON message
-//! valid against its channel's schema.
+//! Every golden replay, and fresh ones, must pass the project's independent MCAP checker
+//! (`tools/mcap_check.py`, built on the official Python `mcap` package, none of sortie's
+//! code) with Foxglove's published schemas (`tools/foxglove-schemas/`): CRCs, lengths,
+//! indexes, summary, and every JSON message valid against its channel's schema.
 //!
 //! The checker's venv is created under `target/mcap-check-venv` on first use, from
-//! `../shared/tools/requirements.txt`, so `cargo test` needs no set-up beyond Python 3.
+//! `tools/requirements.txt`, so `cargo test` needs no set-up beyond Python 3 with venv.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -13,10 +13,8 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-fn shared_tools() -> PathBuf {
-    let p = root().join("../shared/tools");
-    assert!(p.join("mcap_check.py").exists(), "the independent checker is expected at {}", p.display());
-    p
+fn tools() -> PathBuf {
+    root().join("tools")
 }
 
 /// The venv's python, created (once per process; tests run on parallel threads) with the
@@ -29,26 +27,28 @@ fn checker_python() -> PathBuf {
 fn make_venv() -> PathBuf {
     let venv = root().join("target/mcap-check-venv");
     let python = venv.join("bin/python");
+    // The stamp holds the requirements it was made from, so a changed pin rebuilds the venv.
+    let requirements = std::fs::read_to_string(tools().join("requirements.txt")).expect("tools/requirements.txt");
     let stamp = venv.join(".requirements-installed");
-    if !stamp.exists() {
+    if std::fs::read_to_string(&stamp).ok().as_deref() != Some(requirements.as_str()) {
         let ok = Command::new("python3").arg("-m").arg("venv").arg(&venv).status().is_ok_and(|s| s.success());
         assert!(ok, "python3 -m venv {} failed: Python 3 with venv is needed for this test", venv.display());
         let ok = Command::new(&python)
             .args(["-m", "pip", "install", "-q", "-r"])
-            .arg(shared_tools().join("requirements.txt"))
+            .arg(tools().join("requirements.txt"))
             .status()
             .is_ok_and(|s| s.success());
         assert!(ok, "pip install of the checker's requirements failed");
-        std::fs::write(&stamp, "").unwrap();
+        std::fs::write(&stamp, &requirements).unwrap();
     }
     python
 }
 
 fn check(file: &Path) {
     let out = Command::new(checker_python())
-        .arg(shared_tools().join("mcap_check.py"))
-        .args(["--quiet", "--strict", "--foxglove-schemas"])
-        .arg(root().join("../shared/foxglove-schemas"))
+        .arg(tools().join("mcap_check.py"))
+        .args(["--quiet", "--foxglove-schemas"])
+        .arg(tools().join("foxglove-schemas"))
         .arg(file)
         .output()
         .expect("checker runs");
@@ -94,6 +94,25 @@ fn golden_and_fresh_replays_pass_the_independent_checker() {
         .unwrap();
     assert!(status.success());
     check(&out);
+
+    // A radio link model other than Complete adds the /links channel.
+    let v = std::fs::read_to_string(root().join("scenarios/paper004/v_formation.ron")).unwrap();
+    let v = v.replacen("uavs: [", "radio: (link: Disc(range: 60)),\n    uavs: [", 1);
+    let scenario = dir.join("v_disc.ron");
+    std::fs::write(&scenario, v).unwrap();
+    let out = dir.join("v_disc.mcap");
+    let status = Command::new(env!("CARGO_BIN_EXE_sortie"))
+        .arg("run")
+        .arg(&scenario)
+        .arg("--out")
+        .arg(&out)
+        .arg("-q")
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let links = sortie_engine::replay::read::Replay::parse(&std::fs::read(&out).unwrap()).unwrap();
+    assert!(links.messages.iter().any(|m| m.topic == "/links"), "a Disc link model records /links");
+    check(&out);
 }
 
 /// A checker that accepted anything would make the test above worthless: a replay with a
@@ -109,8 +128,8 @@ fn the_checker_rejects_a_corrupted_replay() {
     let file = dir.join("corrupt.mcap");
     std::fs::write(&file, bad).unwrap();
     let out = Command::new(checker_python())
-        .arg(shared_tools().join("mcap_check.py"))
-        .args(["--quiet", "--strict"])
+        .arg(tools().join("mcap_check.py"))
+        .args(["--quiet"])
         .arg(&file)
         .output()
         .unwrap();

@@ -4,7 +4,7 @@
 //! position-based bodies whose pose is copied in every tick. Only the collision pipeline
 //! runs: sortie does its own kinematics, so there is no dynamics solver.
 //!
-//! PITFALLS.md: `ActiveCollisionTypes::default()` leaves KINEMATIC_FIXED out, so a UAV
+//! Library pitfall (ARCHITECTURE.md): `ActiveCollisionTypes::default()` leaves KINEMATIC_FIXED out, so a UAV
 //! flying into an obstacle would raise nothing. UAV colliders enable KINEMATIC_FIXED (and
 //! KINEMATIC_KINEMATIC when UAV–UAV collisions are on) plus COLLISION_EVENTS; the test
 //! `uav_flying_into_obstacle_crashes` keeps that honest.
@@ -364,7 +364,7 @@ mod tests {
         UavPose { position: DVec2::new(x, y), heading_rad: 0.0 }
     }
 
-    /// PITFALLS.md: rapier's default collision types leave KINEMATIC_FIXED out. This test
+    /// Library pitfall (ARCHITECTURE.md): rapier's default collision types leave KINEMATIC_FIXED out. This test
     /// talks to rapier alone (no swept check), so it fails if the flags regress.
     #[test]
     fn uav_flying_into_obstacle_crashes() {
