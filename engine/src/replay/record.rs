@@ -185,21 +185,40 @@ fn record_state(mut inp: RecordInputs, ticks_done: u64, t: u64) {
     for e in inp.events.drain_sorted() {
         inp.buffer.messages.push(OutMessage::json(Topic::Events, t, &e));
     }
-
     let mut fleet: Vec<_> = inp.uavs.iter().collect();
     fleet.sort_by_key(|(u, ..)| u.id);
+    let buffer = &mut *inp.buffer;
+    let on_rate = ticks_done.is_multiple_of(u64::from(inp.options.0.every_k_ticks));
+    record_poses(buffer, &fleet, on_rate, ticks_done, t);
+    record_plans(buffer, &fleet, t);
+    let mut staged: Vec<(&Uav, &StagePaths)> = inp.stages.iter().collect();
+    staged.sort_by_key(|(u, _)| u.id);
+    record_stages(buffer, &staged, t);
+    let mut maps: Vec<(&Uav, &CostMapChanges)> = inp.maps.iter().filter(|(_, m)| !m.cells.is_empty()).collect();
+    maps.sort_by_key(|(u, _)| u.id);
+    record_cost_maps(buffer, &maps, ticks_done, t);
+    if !on_rate {
+        return;
+    }
+    record_trails(buffer, &fleet, inp.options.0.trail_every, t);
+    if inp.options.0.detections {
+        record_detections(&inp.radars, &inp.fans, buffer, &fleet, t);
+    }
+}
 
-    // Status changes (crash, arrival) recolour the body at once.
+/// One recorded UAV: id, pose, control, status, plan.
+type FleetRow<'a> = (&'a Uav, &'a Pose, &'a Control, &'a FlightStatus, Option<&'a PlannedPath>);
+
+/// Transforms and states at the recording rate, and at once when a status changed (crash,
+/// arrival), with the body recoloured.
+fn record_poses(buffer: &mut ReplayBuffer, fleet: &[FleetRow], on_rate: bool, ticks_done: u64, t: u64) {
     let mut recolour = SceneUpdate::default();
-    for (uav, _, _, status, _) in &fleet {
-        let prev = inp.buffer.statuses.insert(uav.id, **status);
+    for (uav, _, _, status, _) in fleet {
+        let prev = buffer.statuses.insert(uav.id, **status);
         if prev.is_some_and(|p| p != **status) {
             recolour.entities.push(uav_entity(t, uav, **status, Vec::new()));
         }
     }
-
-    let k = u64::from(inp.options.0.every_k_ticks);
-    let on_rate = ticks_done.is_multiple_of(k);
     if on_rate || !recolour.entities.is_empty() {
         let transforms = fleet
             .iter()
@@ -211,7 +230,7 @@ fn record_state(mut inp: RecordInputs, ticks_done: u64, t: u64) {
                 rotation: Quaternion::yaw(pose.heading_rad),
             })
             .collect();
-        inp.buffer.messages.push(OutMessage::json(Topic::Transforms, t, &FrameTransforms { transforms }));
+        buffer.messages.push(OutMessage::json(Topic::Transforms, t, &FrameTransforms { transforms }));
         let uavs = fleet
             .iter()
             .map(|(u, p, c, s, _)| UavState {
@@ -224,58 +243,55 @@ fn record_state(mut inp: RecordInputs, ticks_done: u64, t: u64) {
                 status: **s,
             })
             .collect();
-        inp.buffer.messages.push(OutMessage::json(Topic::State, t, &UavStates { tick: ticks_done, uavs }));
+        buffer.messages.push(OutMessage::json(Topic::State, t, &UavStates { tick: ticks_done, uavs }));
     }
     if !recolour.entities.is_empty() {
-        inp.buffer.messages.push(OutMessage::json(Topic::Uavs, t, &recolour));
+        buffer.messages.push(OutMessage::json(Topic::Uavs, t, &recolour));
     }
+}
 
-    // Planned paths, when they change.
+/// Planned paths, when they change.
+fn record_plans(buffer: &mut ReplayBuffer, fleet: &[FleetRow], t: u64) {
     let mut plans = SceneUpdate::default();
-    for (uav, _, _, _, plan) in &fleet {
+    for (uav, _, _, _, plan) in fleet {
         let Some(plan) = plan else { continue };
-        if inp.buffer.plan_revisions.get(&uav.id) != Some(&plan.revision) {
-            inp.buffer.plan_revisions.insert(uav.id, plan.revision);
+        if buffer.plan_revisions.get(&uav.id) != Some(&plan.revision) {
+            buffer.plan_revisions.insert(uav.id, plan.revision);
             let mut e = SceneEntity::new(t, WORLD_FRAME, format!("plan/{}", uav.id));
             e.lines.push(LinePrimitive::planar(LineType::Strip, &plan.points, 0.3, 2.0, PLAN));
             plans.entities.push(e);
         }
     }
     if !plans.entities.is_empty() {
-        inp.buffer.messages.push(OutMessage::json(Topic::Plans, t, &plans));
+        buffer.messages.push(OutMessage::json(Topic::Plans, t, &plans));
     }
+}
 
-    // Planner stages, when they change.
-    let mut staged: Vec<(&Uav, &StagePaths)> = inp.stages.iter().collect();
-    staged.sort_by_key(|(u, _)| u.id);
-    let mut stage_update = SceneUpdate::default();
+/// Planner stages, when they change: one entity per stage, `stage/<uav>/<name>`.
+fn record_stages(buffer: &mut ReplayBuffer, staged: &[(&Uav, &StagePaths)], t: u64) {
+    let mut update = SceneUpdate::default();
     for (uav, st) in staged {
-        if st.stages.is_empty() || inp.buffer.stage_revisions.get(&uav.id) == Some(&st.revision) {
+        if st.stages.is_empty() || buffer.stage_revisions.get(&uav.id) == Some(&st.revision) {
             continue;
         }
-        inp.buffer.stage_revisions.insert(uav.id, st.revision);
+        buffer.stage_revisions.insert(uav.id, st.revision);
         for (k, (name, points)) in st.stages.iter().enumerate() {
             let mut e = SceneEntity::new(t, WORLD_FRAME, format!("stage/{}/{name}", uav.id));
-            e.lines.push(LinePrimitive::planar(
-                LineType::Strip,
-                points,
-                0.2 + 0.05 * k as f64,
-                1.5,
-                STAGES[k % STAGES.len()],
-            ));
+            let color = STAGES[k % STAGES.len()];
+            e.lines.push(LinePrimitive::planar(LineType::Strip, points, 0.2 + 0.05 * k as f64, 1.5, color));
             e.metadata.push(KeyValuePair { key: "stage".to_owned(), value: name.clone() });
-            stage_update.entities.push(e);
+            update.entities.push(e);
         }
     }
-    if !stage_update.entities.is_empty() {
-        inp.buffer.messages.push(OutMessage::json(Topic::Stages, t, &stage_update));
+    if !update.entities.is_empty() {
+        buffer.messages.push(OutMessage::json(Topic::Stages, t, &update));
     }
+}
 
-    // Cost-map cells learned this tick: one entity per UAV and tick, kept for the rest of
-    // the replay, so the scene accumulates what the planner knows. Darker = costlier.
-    let mut maps: Vec<(&Uav, &CostMapChanges)> = inp.maps.iter().filter(|(_, m)| !m.cells.is_empty()).collect();
-    maps.sort_by_key(|(u, _)| u.id);
-    let mut map_update = SceneUpdate::default();
+/// Cost-map cells learned this tick: one entity per UAV and tick, kept for the rest of the
+/// replay, so the scene accumulates what the planner knows. Darker = costlier.
+fn record_cost_maps(buffer: &mut ReplayBuffer, maps: &[(&Uav, &CostMapChanges)], ticks_done: u64, t: u64) {
+    let mut update = SceneUpdate::default();
     for (uav, m) in maps {
         let mut e = SceneEntity::new(t, WORLD_FRAME, format!("costmap/{}/{ticks_done}", uav.id));
         for &(x, y, cost) in &m.cells {
@@ -288,35 +304,32 @@ fn record_state(mut inp: RecordInputs, ticks_done: u64, t: u64) {
             });
         }
         e.metadata.push(KeyValuePair { key: "uav".to_owned(), value: uav.id.to_string() });
-        map_update.entities.push(e);
+        update.entities.push(e);
     }
-    if !map_update.entities.is_empty() {
-        inp.buffer.messages.push(OutMessage::json(Topic::CostMaps, t, &map_update));
+    if !update.entities.is_empty() {
+        buffer.messages.push(OutMessage::json(Topic::CostMaps, t, &update));
     }
+}
 
-    if !on_rate {
-        return;
-    }
-    inp.buffer.recorded_ticks += 1;
-    let publish_trails = inp.buffer.recorded_ticks.is_multiple_of(u64::from(inp.options.0.trail_every));
+/// Trail points at the recording rate; a segment every `trail_every` recorded ticks, and at
+/// once when a UAV settles.
+fn record_trails(buffer: &mut ReplayBuffer, fleet: &[FleetRow], trail_every: u32, t: u64) {
+    buffer.recorded_ticks += 1;
+    let publish = buffer.recorded_ticks.is_multiple_of(u64::from(trail_every));
     let mut trails = SceneUpdate::default();
-    for (uav, pose, _, status, _) in &fleet {
+    for (uav, pose, _, status, _) in fleet {
         let settled = **status != FlightStatus::Flying;
-        let pending = inp.buffer.trail_pending.entry(uav.id).or_default();
+        let pending = buffer.trail_pending.entry(uav.id).or_default();
         if settled && pending.len() == 1 {
             continue; // already flushed at the moment it settled
         }
         pending.push(pose.position);
-        if publish_trails || settled {
-            inp.buffer.trail_segment(uav.id, t, &mut trails);
+        if publish || settled {
+            buffer.trail_segment(uav.id, t, &mut trails);
         }
     }
     if !trails.entities.is_empty() {
-        inp.buffer.messages.push(OutMessage::json(Topic::Trails, t, &trails));
-    }
-
-    if inp.options.0.detections {
-        record_detections(&inp.radars, &inp.fans, &mut inp.buffer, &fleet, t);
+        buffer.messages.push(OutMessage::json(Topic::Trails, t, &trails));
     }
 }
 
@@ -324,7 +337,7 @@ fn record_detections(
     radars: &Query<(&Sensor, &Radar, &RadarScan)>,
     fans: &Query<(&Sensor, &RayFan, &RayFanScan)>,
     buffer: &mut ReplayBuffer,
-    fleet: &[(&Uav, &Pose, &Control, &FlightStatus, Option<&PlannedPath>)],
+    fleet: &[FleetRow],
     t: u64,
 ) {
     // `fleet` is sorted by UAV id (record_state sorts it), so a binary search finds each pose.

@@ -147,8 +147,7 @@ pub fn plan_field_dstar(
     for (uav, pose, prev, start, goal, limits, status, mut planner, mut radio, mut cmd, mut path, mut learned) in fleet
     {
         learned.cells.clear();
-        let Ok(id) = u8::try_from(uav.id).map_err(|_| ()).and_then(|i| if i == BROADCAST { Err(()) } else { Ok(i) })
-        else {
+        let Some(id) = radio_id(uav.id) else {
             fault.raise(FaultKind::Planner {
                 uav_id: uav.id,
                 planner: NAME,
@@ -166,23 +165,12 @@ pub fn plan_field_dstar(
             .range((uav.id, 0)..=(uav.id, u32::MAX))
             .flat_map(|(_, scan)| scan.returns.iter().map(|r| radar_target_world(pose.position, pose.heading_rad, *r)))
             .collect();
-        let map = p.map.get_or_insert_with(|| {
-            let frame = GridFrame::covering(ctx.bounds.min, ctx.bounds.max, p.params.cell_size);
-            RadarMap::new(frame, p.params.obstacle_cost, p.params.buffer_cells)
-        });
-        let changed = map.mark(&hits);
-        learned.origin = map.frame.origin;
-        learned.cell = map.frame.cell;
-        learned.cells.extend(changed.iter().map(|&(x, y, c)| (x as u32, y as u32, c)));
-        // The flown track's cost over the map as known (the last tick's move).
-        let mid = (prev.0.position + pose.position) * 0.5;
-        p.stats.flown_cost += map.cost_at(mid) * prev.0.position.distance(pose.position) / map.frame.cell;
-
+        let changed = update_map(p, &hits, (prev.0.position, pose.position), &mut learned, ctx.bounds);
         let out = &mut radio.outbox;
         match p.state {
             FormationState::Init => {
                 elect(p, id, uav.id, start.0, &packets, out, &mut ctx);
-                *cmd = ControlCommand { speed_mps: limits.0.speed_min, turn_rate_radps: 0.0 };
+                *cmd = hold(limits);
             }
             FormationState::Run => {
                 for pk in &packets {
@@ -197,46 +185,82 @@ pub fn plan_field_dstar(
                 let target = p.waypoints.get(p.next).copied().unwrap_or(goal.position);
                 *cmd = steer(&p.params, limits, *pose, target);
             }
-            FormationState::FRun | FormationState::FWait => {
-                for pk in &packets {
-                    if let Packet::Waypoint { waypoint, .. } = *pk {
-                        p.assigned = Some(waypoint);
-                        p.last_heard = ctx.tick;
-                        change_state(p, FormationEvent::WaypointReceived, uav.id, ctx.tick, ctx.log);
-                    }
-                }
-                let silent_s = (ctx.tick - p.last_heard) as f64 * ctx.dt_s;
-                if silent_s > p.params.leader_timeout {
-                    // The documented safe behaviour: plan and fly to its own goal.
-                    p.alone = true;
-                    ctx.log.push(
-                        ctx.tick,
-                        uav.id,
-                        EventKind::Note {
-                            source: "formation".into(),
-                            text: format!(
-                                "no word from the leader for {silent_s:.1} s: flying to own goal; F_WAIT → RUN"
-                            ),
-                        },
-                    );
-                    p.state = FormationState::Run;
-                    *cmd = ControlCommand { speed_mps: limits.0.speed_min, turn_rate_radps: 0.0 };
-                    continue;
-                }
-                match (p.state, p.assigned) {
-                    (FormationState::FRun, Some(wp)) => {
-                        if pose.position.distance(wp) < p.params.waypoint_radius {
-                            change_state(p, FormationEvent::WaypointReached, uav.id, ctx.tick, ctx.log);
-                        }
-                        *cmd = steer(&p.params, limits, *pose, wp);
-                    }
-                    // Waiting: hold the heading at the slowest speed.
-                    _ => *cmd = ControlCommand { speed_mps: limits.0.speed_min, turn_rate_radps: 0.0 },
-                }
-            }
+            FormationState::FRun | FormationState::FWait => *cmd = follow(p, uav.id, *pose, limits, &packets, &mut ctx),
             FormationState::End => {}
         }
     }
+}
+
+/// The UAV's radio id: its UAV id in one byte, 255 being broadcast.
+fn radio_id(uav_id: u32) -> Option<u8> {
+    u8::try_from(uav_id).ok().filter(|&i| i != BROADCAST)
+}
+
+/// Marks this tick's radar hits in the UAV's own map (made on first use) and adds the last
+/// move's cost over the map as known; returns the changed cells, which also go to
+/// `CostMapChanges` for the recorder.
+fn update_map(
+    p: &mut FieldDStarPlanner,
+    hits: &[DVec2],
+    (from, to): (DVec2, DVec2),
+    learned: &mut CostMapChanges,
+    bounds: &WorldBounds,
+) -> Vec<(usize, usize, f64)> {
+    let map = p.map.get_or_insert_with(|| {
+        let frame = GridFrame::covering(bounds.min, bounds.max, p.params.cell_size);
+        RadarMap::new(frame, p.params.obstacle_cost, p.params.buffer_cells)
+    });
+    let changed = map.mark(hits);
+    learned.origin = map.frame.origin;
+    learned.cell = map.frame.cell;
+    learned.cells.extend(changed.iter().map(|&(x, y, c)| (x as u32, y as u32, c)));
+    // The flown track's cost over the map as known (the last tick's move).
+    let mid = (from + to) * 0.5;
+    p.stats.flown_cost += map.cost_at(mid) * from.distance(to) / map.frame.cell;
+    changed
+}
+
+/// F_RUN / F_WAIT: take the leader's waypoints, fly to the assigned one, wait there; after
+/// `leader_timeout` of silence, switch to RUN and fly alone to the UAV's own goal.
+fn follow(
+    p: &mut FieldDStarPlanner,
+    uav_id: u32,
+    pose: Pose,
+    limits: &Limits,
+    packets: &[Packet],
+    ctx: &mut Ctx,
+) -> ControlCommand {
+    for pk in packets {
+        if let Packet::Waypoint { waypoint, .. } = *pk {
+            p.assigned = Some(waypoint);
+            p.last_heard = ctx.tick;
+            change_state(p, FormationEvent::WaypointReceived, uav_id, ctx.tick, ctx.log);
+        }
+    }
+    let silent_s = (ctx.tick - p.last_heard) as f64 * ctx.dt_s;
+    if silent_s > p.params.leader_timeout {
+        // The documented safe behaviour: plan and fly to its own goal.
+        p.alone = true;
+        let text = format!("no word from the leader for {silent_s:.1} s: flying to own goal; F_WAIT → RUN");
+        ctx.log.push(ctx.tick, uav_id, EventKind::Note { source: "formation".into(), text });
+        p.state = FormationState::Run;
+        return hold(limits);
+    }
+    match (p.state, p.assigned) {
+        (FormationState::FRun, Some(wp)) => {
+            if pose.position.distance(wp) < p.params.waypoint_radius {
+                change_state(p, FormationEvent::WaypointReached, uav_id, ctx.tick, ctx.log);
+            }
+            steer(&p.params, limits, pose, wp)
+        }
+        // Waiting: hold the heading at the slowest speed.
+        _ => hold(limits),
+    }
+}
+
+/// Hold the heading at the slowest speed.
+fn hold(limits: &Limits) -> ControlCommand {
+    ControlCommand { speed_mps: limits.0.speed_min, turn_rate_radps: 0.0 }
 }
 
 fn steer(p: &FieldDStarParams, limits: &Limits, pose: Pose, target: DVec2) -> ControlCommand {

@@ -9,11 +9,12 @@ use sortie_engine::rng::RandomStream;
 use sortie_engine::scenario::Issues;
 
 use super::PsoDubinsParams;
-use super::core::bake;
+use super::core::{Baked, PENALTY, bake};
 use super::rrt::length;
 use super::track::Track;
 use crate::physics::PhysicsWorld;
 use crate::planners::{Planner, PlannerSystems};
+use crate::kinematics::wrap_angle;
 use crate::space::{Clearance, InflatedObstacles};
 
 /// Marks a UAV flown by `pso_dubins`: its parameters, and once baked, the curve and the arc
@@ -51,8 +52,7 @@ pub fn bake_pso_dubins(
             lo: bounds.min + DVec2::splat(r),
             hi: bounds.max - DVec2::splat(r),
         };
-        let from = Pose { position: start.0.position, heading_rad: start.0.heading_rad };
-        let to = Pose { position: goal.position, heading_rad: goal.heading_rad };
+        let (from, to) = (start.0, Pose { position: goal.position, heading_rad: goal.heading_rad });
         let mut rng = RandomStream::for_uav(seed.0, uav.id, "pso_dubins");
         match bake(&space, from, to, r_min, &params, &mut rng) {
             Err(e) => {
@@ -68,32 +68,9 @@ pub fn bake_pso_dubins(
                     message: format!("{}: {}", e.stage, e.detail),
                 });
             }
-            Ok(b) => {
-                let (kappa, jump) = b.track.shape_figures(1.0);
-                let samples = b.track.sample(2.0);
-                let clearance = samples.iter().map(|s| space.clearance(s.position) - r).fold(f64::INFINITY, f64::min);
-                let (first, last) = (b.track.pose_at(0.0), b.track.pose_at(b.track.length()));
-                let pose_error = |q: Pose, want: Pose| {
-                    (q.position.distance(want.position), crate::kinematics::wrap_angle(q.heading_rad - want.heading_rad).abs())
-                };
-                let (start_d, start_h) = pose_error(first, from);
-                let (end_d, end_h) = pose_error(last, to);
-                for (name, value) in [
-                    ("rrt_waypoints", b.rrt.len() as f64),
-                    ("rrt_length", length(&b.rrt)),
-                    ("pruned_waypoints", b.pruned.len() as f64),
-                    ("pruned_length", length(&b.pruned)),
-                    ("final_length", b.track.length()),
-                    ("path_min_clearance", clearance),
-                    ("max_curvature", kappa),
-                    ("curvature_limit", 1.0 / r_min),
-                    ("max_heading_jump", jump),
-                    ("pso_evaluations", b.evaluations as f64),
-                    ("start_position_error", start_d),
-                    ("start_heading_error", start_h),
-                    ("end_position_error", end_d),
-                    ("end_heading_error", end_h),
-                ] {
+            Ok(baked) => {
+                let figures = bake_figures(&baked, &space, (from, to), r_min, uav.radius);
+                for (name, value) in figures {
                     metrics.set(uav.id, name, value);
                 }
                 log.push(
@@ -102,23 +79,62 @@ pub fn bake_pso_dubins(
                     EventKind::PlanStatus {
                         planner: "pso_dubins".into(),
                         status: "found".into(),
-                        detail: format!("{:?}: length {:.1} m", params.method, b.track.length()),
+                        detail: format!("{:?}: length {:.1} m", params.method, baked.track.length()),
                     },
                 );
-                if !b.convergence.is_empty() {
+                if !baked.convergence.is_empty() {
                     // Iterations whose best particle is still infeasible have no length.
-                    let curve = b.convergence.iter().map(|v| (*v < super::core::PENALTY).then_some(*v)).collect();
+                    let curve = baked.convergence.iter().map(|v| (*v < PENALTY).then_some(*v)).collect();
                     metrics.set_curve(uav.id, "pso_best_length", curve);
                 }
                 let (mut planner, mut plan, mut stages) = (planner, plan, stages);
-                plan.replace(b.flown_preview.clone());
-                stages.stages =
-                    vec![("rrt".into(), b.rrt), ("pruned".into(), b.pruned), ("final".into(), b.flown_preview)];
+                plan.replace(baked.flown_preview.clone());
+                stages.stages = vec![
+                    ("rrt".into(), baked.rrt),
+                    ("pruned".into(), baked.pruned),
+                    ("final".into(), baked.flown_preview),
+                ];
                 stages.revision += 1;
-                planner.track = Some(b.track);
+                planner.track = Some(baked.track);
             }
         }
     }
+}
+
+/// The bake's figures (`pm.*`): waypoints and length per stage, the path's clearance from
+/// the body on 2 m samples, curvature against 1/r_min, heading jumps between 1 m samples,
+/// PSO evaluations, and how far the curve's ends are from the start and goal poses.
+fn bake_figures(
+    b: &Baked,
+    space: &impl Clearance,
+    (from, to): (Pose, Pose),
+    r_min: f64,
+    body_radius: f64,
+) -> [(&'static str, f64); 14] {
+    let (kappa, jump) = b.track.shape_figures(1.0);
+    let samples = b.track.sample(2.0);
+    let clearance = samples.iter().map(|s| space.clearance(s.position) - body_radius).fold(f64::INFINITY, f64::min);
+    let (first, last) = (b.track.pose_at(0.0), b.track.pose_at(b.track.length()));
+    let pose_error =
+        |q: Pose, want: Pose| (q.position.distance(want.position), wrap_angle(q.heading_rad - want.heading_rad).abs());
+    let (start_d, start_h) = pose_error(first, from);
+    let (end_d, end_h) = pose_error(last, to);
+    [
+        ("rrt_waypoints", b.rrt.len() as f64),
+        ("rrt_length", length(&b.rrt)),
+        ("pruned_waypoints", b.pruned.len() as f64),
+        ("pruned_length", length(&b.pruned)),
+        ("final_length", b.track.length()),
+        ("path_min_clearance", clearance),
+        ("max_curvature", kappa),
+        ("curvature_limit", 1.0 / r_min),
+        ("max_heading_jump", jump),
+        ("pso_evaluations", b.evaluations as f64),
+        ("start_position_error", start_d),
+        ("start_heading_error", start_h),
+        ("end_position_error", end_d),
+        ("end_heading_error", end_h),
+    ]
 }
 
 /// Plan phase: advance v·dt along the baked curve and take the pose there, with the turn rate
