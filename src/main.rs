@@ -401,7 +401,6 @@ fn grid_maps(seeds: u64, size: u64, patches: u64, replans: u64, out: &Path) -> R
         return Err(Failure { code: 1, message: "no map had a route; try fewer --patches".into() });
     }
     let md = cmp.markdown();
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     output::write_atomically(&out.join("report.md"), md.as_bytes())
         .with_context(|| format!("cannot write {}", out.join("report.md").display()))?;
     output::write_atomically(&out.join("results.csv"), cmp.csv().as_bytes())
