@@ -6,7 +6,7 @@
 //! leave at most a final line without its newline; readers ignore such a line and `--resume`
 //! cuts it off before appending, so a resumed batch ends with exactly the uninterrupted set.
 
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeSet;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
@@ -14,8 +14,11 @@ use std::time::Instant;
 
 use sortie_systems::{RunOptions, simulate};
 
+use sortie_systems::Source;
+
 use crate::experiment::{RunList, RunSpec};
 use crate::results::{ResultLine, RunKey, RunStatus, RunTiming, read_results, run_metrics};
+use crate::worker::{ProcessLimits, WorkerJob, run_in_child};
 
 /// Which part of the run list this process runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -54,6 +57,21 @@ pub struct BatchOptions {
     pub shard: Option<Shard>,
     pub resume: bool,
     pub record: bool,
+    /// Rewrite `results.jsonl` with its good lines first (implies resuming).
+    pub repair: bool,
+    /// Scenario limits are ×100 (`--allow-large`).
+    pub allow_large: bool,
+    pub isolation: Isolation,
+}
+
+/// Where runs execute.
+#[derive(Debug, Clone)]
+pub enum Isolation {
+    /// On this process's worker threads: for tests and benchmarks of the run itself. A run
+    /// that aborts the process takes the batch with it.
+    InProcess,
+    /// Each run in a child process under memory and time limits: what `sortie batch` does.
+    Process(ProcessLimits),
 }
 
 /// How a batch went.
@@ -64,6 +82,26 @@ pub struct BatchSummary {
     pub ran: usize,
     pub failed: usize,
     pub wall_s: f64,
+    /// Complete lines that repeat an earlier line's run (the first of each counts).
+    pub duplicates: usize,
+    /// What `--repair` dropped: (line number, why).
+    pub repaired: Vec<(usize, String)>,
+}
+
+/// Rewrites `results.jsonl` with every good line, each run once (its first line), dropping
+/// lines that do not parse and repeats; returns what was dropped.
+fn repair_results(path: &Path) -> std::io::Result<Vec<(usize, String)>> {
+    let Ok(bytes) = std::fs::read(path) else { return Ok(Vec::new()) };
+    let (kept, dropped) = crate::results::salvage(&bytes);
+    if !dropped.is_empty() {
+        let mut text = String::new();
+        for line in &kept {
+            text.push_str(&serde_json::to_string(line).expect("result lines serialise"));
+            text.push('\n');
+        }
+        crate::output::write_atomically(path, text.as_bytes())?;
+    }
+    Ok(dropped)
 }
 
 /// Cuts a torn final line (no newline) off `path`.
@@ -85,29 +123,27 @@ fn file_stem(run: &RunSpec) -> String {
     format!("{}__{}__seed{}", clean(&run.scenario_name), clean(&run.variant), run.seed)
 }
 
-/// Executes one run (never panics outward: a panic is a failed run).
-fn execute(experiment: &str, run: &RunSpec, record_dir: Option<&Path>) -> ResultLine {
-    let mut line = ResultLine {
+/// The job a run becomes, in process or in a child.
+fn job_of(experiment: &str, run: &RunSpec, record_dir: Option<&Path>, allow_large: bool) -> WorkerJob {
+    WorkerJob {
         experiment: experiment.to_owned(),
-        scenario: run.scenario_path.clone(),
+        scenario_path: run.scenario_path.clone(),
         scenario_name: run.scenario_name.clone(),
         variant: run.variant.clone(),
         seed: run.seed,
-        sortie_version: env!("CARGO_PKG_VERSION").to_owned(),
-        status: RunStatus::Failed,
-        error: None,
-        metrics: BTreeMap::new(),
-        report: None,
-        curves: Vec::new(),
-    };
-    let src = match &run.source {
-        Ok(s) => s,
-        Err(e) => {
-            line.error = Some(format!("invalid override: {e}"));
-            return line;
-        }
-    };
-    let opts = RunOptions { seed: Some(run.seed), threads: 1, record: record_dir.is_some() };
+        source: run.source.as_ref().map(|s| (s.origin.clone(), s.text.clone())).map_err(Clone::clone),
+        record_dir: record_dir.map(|d| d.join(format!("{}.mcap", file_stem(run)))),
+        allow_large,
+    }
+}
+
+/// Executes one run of a validated scenario (never panics outward: a panic is a failed run).
+/// `job.record_dir` is the replay file to write, when recording.
+pub(crate) fn execute(job: &WorkerJob, src: &Source) -> ResultLine {
+    let mut line = job.failed(String::new());
+    line.error = None;
+    let record = job.record_dir.as_deref();
+    let opts = RunOptions { seed: Some(job.seed), threads: 1, record: record.is_some() };
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| simulate(src, &opts, &mut |_, _| {})));
     match outcome {
         Err(panic) => {
@@ -128,16 +164,64 @@ fn execute(experiment: &str, run: &RunSpec, record_dir: Option<&Path>) -> Result
             line.curves = result.curves.clone();
             line.status = if result.fault.is_some() { RunStatus::Fault } else { RunStatus::Ok };
             line.error = result.fault.map(|f| f.to_string());
-            if let (Some(dir), Some(bytes)) = (record_dir, result.replay) {
-                let path = dir.join(format!("{}.mcap", file_stem(run)));
-                if let Err(e) = crate::output::write_atomically(&path, &bytes) {
-                    line.status = RunStatus::Failed;
-                    line.error = Some(format!("cannot write replay {}: {e}", path.display()));
-                }
+            if let (Some(path), Some(bytes)) = (record, result.replay)
+                && let Err(e) = crate::output::write_atomically(path, &bytes)
+            {
+                line.status = RunStatus::Failed;
+                line.error = Some(format!("cannot write replay {}: {e}", path.display()));
             }
         }
     }
     line
+}
+
+/// One run, where the options say: in this process, or in a child under limits.
+fn run_one(experiment: &str, run: &RunSpec, record_dir: Option<&Path>, opts: &BatchOptions) -> ResultLine {
+    let job = job_of(experiment, run, record_dir, opts.allow_large);
+    match (&opts.isolation, &run.source) {
+        (_, Err(e)) => job.failed(format!("invalid override: {e}")),
+        (Isolation::InProcess, Ok(src)) => execute(&job, src),
+        (Isolation::Process(limits), Ok(_)) => run_in_child(&job, limits),
+    }
+}
+
+/// An exclusive lock on the output folder, held for the batch: a second writer is refused.
+fn lock_out_dir(out: &Path) -> std::io::Result<std::fs::File> {
+    let path = out.join(".lock");
+    let file = std::fs::OpenOptions::new().create(true).truncate(false).write(true).open(&path)?;
+    match file.try_lock() {
+        Ok(()) => Ok(file),
+        Err(std::fs::TryLockError::WouldBlock) => Err(std::io::Error::new(
+            std::io::ErrorKind::WouldBlock,
+            format!(
+                "another `sortie batch` is writing to {} (it holds {}); wait for it or choose another --out",
+                out.display(),
+                path.display()
+            ),
+        )),
+        Err(std::fs::TryLockError::Error(e)) => Err(e),
+    }
+}
+
+/// A folder holds the results of one experiment: resuming it with another is refused.
+fn check_same_experiment(out: &Path, runs: &RunList) -> std::io::Result<()> {
+    let path = out.join("experiment.ron");
+    let Ok(old) = std::fs::read_to_string(&path) else { return Ok(()) };
+    if old == runs.text {
+        return Ok(());
+    }
+    let old_name = sortie_engine::scenario::parse_ron::<crate::experiment::Experiment>("", &old)
+        .map_or_else(|_| "an unreadable experiment".to_owned(), |e| format!("experiment `{}`", e.name));
+    Err(std::io::Error::new(
+        std::io::ErrorKind::AlreadyExists,
+        format!(
+            "{} holds {old_name} ({}), not experiment `{}` ({}) as given: their results would mix; choose another --out",
+            out.display(),
+            path.display(),
+            runs.experiment.name,
+            runs.origin
+        ),
+    ))
 }
 
 /// Runs the batch. `progress(done, total, failed)` is called on the main thread.
@@ -148,16 +232,24 @@ pub fn run_batch(
 ) -> std::io::Result<BatchSummary> {
     let started = Instant::now();
     std::fs::create_dir_all(&opts.out)?;
+    let _lock = lock_out_dir(&opts.out)?;
     let results = opts.out.join("results.jsonl");
-    if results.exists() && !opts.resume {
+    if results.exists() && !opts.resume && !opts.repair {
         return Err(std::io::Error::new(
             std::io::ErrorKind::AlreadyExists,
             format!("{} exists: pass --resume to continue it, or choose another --out", results.display()),
         ));
     }
+    check_same_experiment(&opts.out, runs)?;
     crate::output::write_atomically(&opts.out.join("experiment.ron"), runs.text.as_bytes())?;
     truncate_torn_tail(&results)?;
-    let done: BTreeSet<RunKey> = read_results(&results)?.iter().map(ResultLine::key).collect();
+    let mut summary = BatchSummary::default();
+    if opts.repair {
+        summary.repaired = repair_results(&results)?;
+    }
+    let lines = read_results(&results)?;
+    let done: BTreeSet<RunKey> = lines.iter().map(ResultLine::key).collect();
+    summary.duplicates = lines.len() - done.len();
     let record_dir = opts.record.then(|| opts.out.join("replays"));
     if let Some(d) = &record_dir {
         std::fs::create_dir_all(d)?;
@@ -165,7 +257,8 @@ pub fn run_batch(
 
     let mine: Vec<&RunSpec> = runs.runs.iter().filter(|r| opts.shard.is_none_or(|s| s.owns(r))).collect();
     let todo: Vec<&RunSpec> = mine.iter().copied().filter(|r| !done.contains(&r.key())).collect();
-    let mut summary = BatchSummary { total: mine.len(), skipped: mine.len() - todo.len(), ..Default::default() };
+    summary.total = mine.len();
+    summary.skipped = mine.len() - todo.len();
 
     let mut file = std::fs::OpenOptions::new().create(true).append(true).open(&results)?;
     let pool = rayon::ThreadPoolBuilder::new()
@@ -184,7 +277,7 @@ pub fn run_batch(
             pool.install(|| {
                 use rayon::prelude::*;
                 todo.par_iter().for_each_with(tx, |tx, run| {
-                    let _ = tx.send(execute(experiment, run, record_dir));
+                    let _ = tx.send(run_one(experiment, run, record_dir, opts));
                 });
             });
         });

@@ -9,7 +9,8 @@
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
-use sortie_engine::scenario::{ScenarioError, parse_ron};
+use sortie_engine::scenario::limits::count;
+use sortie_engine::scenario::{Limits, ScenarioError, parse_ron, utf8_text};
 use sortie_systems::Source;
 
 use crate::results::RunKey;
@@ -47,6 +48,15 @@ pub enum Seeds {
 }
 
 impl Seeds {
+    /// How many seeds, without expanding them.
+    pub fn count(&self) -> u64 {
+        match self {
+            Seeds::List(v) => v.len() as u64,
+            Seeds::Range { count, .. } => *count,
+        }
+    }
+
+    /// The seeds; call only once `count` is known to be bounded.
     pub fn expand(&self) -> Vec<u64> {
         match self {
             Seeds::List(v) => v.clone(),
@@ -147,17 +157,43 @@ pub struct RunList {
     pub runs: Vec<RunSpec>,
 }
 
+/// The most runs one experiment may expand to (scenarios × variants × seeds); checked before
+/// anything is expanded.
+pub const MAX_RUNS: f64 = 1_000_000.0;
+
+/// Whether a RON file is an experiment (it parses as one) rather than a scenario.
+pub fn is_experiment_file(path: &Path) -> bool {
+    let Ok(bytes) = std::fs::read(path) else { return false };
+    let Ok(text) = String::from_utf8(bytes) else { return false };
+    parse_ron::<Experiment>("", &text).is_ok()
+}
+
 impl RunList {
     pub fn load(path: &Path) -> Result<Self, ExperimentError> {
+        Self::load_with(path, Limits::default())
+    }
+
+    /// Loads an experiment whose scenarios are validated against `limits`.
+    pub fn load_with(path: &Path, limits: Limits) -> Result<Self, ExperimentError> {
         let origin = path.display().to_string();
-        let text =
-            std::fs::read_to_string(path).map_err(|source| ScenarioError::Read { path: path.to_owned(), source })?;
+        let read_error = |source| ScenarioError::Read { path: path.to_owned(), source };
+        let text = utf8_text(&origin, std::fs::read(path).map_err(read_error)?)?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        Self::from_text(&origin, &text, &dir, Some(path))
+        Self::from_text_with(&origin, &text, &dir, Some(path), limits)
     }
 
     /// `itself`: the experiment file, which a glob such as `*.ron` must not pick up.
     pub fn from_text(origin: &str, text: &str, dir: &Path, itself: Option<&Path>) -> Result<Self, ExperimentError> {
+        Self::from_text_with(origin, text, dir, itself, Limits::default())
+    }
+
+    pub fn from_text_with(
+        origin: &str,
+        text: &str,
+        dir: &Path,
+        itself: Option<&Path>,
+        limits: Limits,
+    ) -> Result<Self, ExperimentError> {
         let itself = itself.and_then(|p| p.canonicalize().ok());
         let experiment: Experiment = parse_ron(origin, text)?;
         let invalid = |field: &str, message: String| ExperimentError::Invalid {
@@ -168,24 +204,38 @@ impl RunList {
         if experiment.scenarios.is_empty() {
             return Err(invalid("scenarios", "expected at least one scenario".into()));
         }
-        let seeds = experiment.seeds.expand();
-        if seeds.is_empty() {
-            return Err(invalid("seeds", "expected at least one seed".into()));
-        }
         for (i, a) in experiment.variants.iter().enumerate() {
             if a.values.is_empty() {
                 return Err(invalid(&format!("variants[{i}].values"), "expected at least one value".into()));
             }
         }
+        // Bound the run grid before expanding anything.
+        let variants: f64 = experiment.variants.iter().map(|a| a.values.len() as f64).product();
+        let runs_per_scenario = variants * experiment.seeds.count() as f64;
+        if runs_per_scenario > MAX_RUNS {
+            return Err(invalid(
+                "seeds",
+                format!(
+                    "{} runs per scenario ({} variants × {} seeds), more than the limit of {MAX_RUNS:.0} runs",
+                    count(runs_per_scenario),
+                    count(variants),
+                    count(experiment.seeds.count() as f64)
+                ),
+            ));
+        }
+        let seeds = experiment.seeds.expand();
+        if seeds.is_empty() {
+            return Err(invalid("seeds", "expected at least one seed".into()));
+        }
+        if let Some(repeat) = first_repeat(&seeds) {
+            return Err(invalid(
+                "seeds",
+                format!("seed {repeat} is listed twice: every (scenario, variant, seed) is one run, run once"),
+            ));
+        }
         for (i, m) in experiment.metrics.iter().enumerate() {
             if !crate::results::is_known_metric(m) {
-                return Err(invalid(
-                    &format!("metrics[{i}]"),
-                    format!(
-                        "unknown metric `{m}`; expected one of {}, or pm.<planner metric>",
-                        crate::results::RUN_METRICS.join(", ")
-                    ),
-                ));
+                return Err(invalid(&format!("metrics[{i}]"), crate::results::unknown_metric_message(m)));
             }
         }
         // (name relative to the experiment's folder, the file): the relative name keys runs, so
@@ -204,11 +254,22 @@ impl RunList {
             files.extend(found);
         }
         files.dedup();
+        if files.len() as f64 * runs_per_scenario > MAX_RUNS {
+            return Err(invalid(
+                "scenarios",
+                format!(
+                    "{} runs ({} scenarios × {} per scenario), more than the limit of {MAX_RUNS:.0} runs",
+                    count(files.len() as f64 * runs_per_scenario),
+                    files.len(),
+                    count(runs_per_scenario)
+                ),
+            ));
+        }
 
         let grid = variant_grid(&experiment.variants);
         let mut runs = Vec::new();
         for (display, file) in &files {
-            let base = Source::from_file(file)?;
+            let base = Source::from_file_with(file, limits)?;
             for (label, choices) in &grid {
                 let source = apply_overrides(&base, &experiment.variants, choices).map_err(|e| match e {
                     OverrideError::NoMatch { axis, why } => ExperimentError::PathMatchesNothing {
@@ -237,8 +298,43 @@ impl RunList {
                 }
             }
         }
+        check_references(&experiment, &runs).map_err(|(field, message)| invalid(&field, message))?;
         Ok(Self { experiment, origin: origin.to_owned(), text: text.to_owned(), runs })
     }
+}
+
+fn first_repeat(seeds: &[u64]) -> Option<u64> {
+    let mut seen = std::collections::BTreeSet::new();
+    seeds.iter().copied().find(|s| !seen.insert(*s))
+}
+
+/// Every reference must name a scenario, a variant and a metric the run list has: one that
+/// matches nothing would be silently left out of every table.
+fn check_references(experiment: &Experiment, runs: &[RunSpec]) -> Result<(), (String, String)> {
+    let scenarios: Vec<&str> = runs.iter().map(|r| r.scenario_name.as_str()).collect();
+    let variants: Vec<&str> = runs.iter().map(|r| r.variant.as_str()).collect();
+    for (i, r) in experiment.reference.iter().enumerate() {
+        let field = |f: &str| format!("reference[{i}].{f}");
+        if !scenarios.contains(&r.scenario.as_str()) {
+            return Err((field("scenario"), unknown("scenario", &r.scenario, &scenarios)));
+        }
+        if !variants.contains(&r.variant.as_str()) {
+            return Err((field("variant"), unknown("variant", &r.variant, &variants)));
+        }
+        if !crate::results::is_known_metric(&r.metric) {
+            return Err((field("metric"), crate::results::unknown_metric_message(&r.metric)));
+        }
+    }
+    Ok(())
+}
+
+/// "unknown scenario `demoo`; did you mean `demo`?" with up to three nearest names.
+fn unknown(what: &str, name: &str, known: &[&str]) -> String {
+    let mut names: Vec<&str> = known.to_vec();
+    names.sort();
+    names.dedup();
+    let nearest = crate::results::nearest(name, &names);
+    format!("unknown {what} `{name}`; did you mean {}? (the experiment has {})", nearest, names.join(", "))
 }
 
 /// Every combination of axis values: (label, value index per axis), in axis order.

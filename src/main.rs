@@ -11,7 +11,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use sortie_engine::replay::read::{Replay, first_divergence, sha256_hex};
-use sortie_engine::scenario::ScenarioError;
+use sortie_engine::scenario::{Limits, ScenarioError};
 use sortie_systems::{RunOptions, Source, simulate};
 
 /// The built-in default scenario, run by `cargo run --release` with no arguments.
@@ -32,17 +32,27 @@ const DEMO: &str = include_str!("../scenarios/demo.ron");
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
+    /// Raise every scenario limit (ticks, UAVs, rays, obstacles, grid cells, optimiser
+    /// evaluations, RRT samples, …) ×100, for runs meant to be large. Without it, a scenario
+    /// past a limit is refused before it starts, naming the field and the limit.
+    #[arg(long, global = true)]
+    allow_large: bool,
 }
 
 #[derive(Subcommand)]
 enum Command {
     /// Run one scenario, write its replay, print a per-UAV summary.
     Run(RunArgs),
-    /// Validate scenario files without running them.
+    /// Validate scenario or experiment files without running them.
+    #[command(long_about = "Validate scenario or experiment files without running them.\n\n\
+        A scenario is parsed and validated (every field, the geometry, and what the run would \
+        cost against the limits). An experiment is expanded into its run list (every scenario, \
+        variant and seed, with every override applied and validated); `check` prints the run \
+        count, as `sortie batch` would run it.")]
     Check {
-        /// Scenario files (RON).
+        /// Scenario or experiment files (RON).
         #[arg(required = true)]
-        scenarios: Vec<PathBuf>,
+        files: Vec<PathBuf>,
     },
     /// Re-simulate a replay from its embedded scenario and seed; exit 0 when the bytes match.
     Verify {
@@ -103,13 +113,16 @@ enum Command {
         #[arg(long, num_args = 0..=1, value_name = "DIR")]
         plots: Option<Option<PathBuf>>,
     },
+    /// Internal: one batch run in a child process (a job on stdin, its result line on stdout).
+    #[command(name = "run-worker", hide = true)]
+    RunWorker,
     /// Draw a replay as SVG: world, obstacles, trails, planned paths, sensor footprints, crashes.
     Plot {
         /// A replay written by `sortie run` or `sortie batch --record`.
         replay: PathBuf,
-        /// SVG file to write.
+        /// SVG file to write [default: the replay's path with .svg].
         #[arg(long, value_name = "FILE.svg")]
-        out: PathBuf,
+        out: Option<PathBuf>,
         /// Ticks at which to draw sensor footprints [default: first, middle, last].
         #[arg(long, value_delimiter = ',', value_name = "TICK,...")]
         at: Option<Vec<u64>>,
@@ -142,6 +155,19 @@ struct BatchArgs {
     /// Also write every run's replay under OUT/replays/.
     #[arg(long)]
     record: bool,
+    /// Rewrite OUT/results.jsonl keeping every good line (each run once), then resume.
+    #[arg(long)]
+    repair: bool,
+    /// Kill a run that takes longer than this, in seconds, and record it as failed.
+    #[arg(long, default_value_t = 3600, value_name = "SECONDS", value_parser = clap::value_parser!(u64).range(1..))]
+    run_timeout: u64,
+    /// Address-space limit of each run's process, MiB; a run past it is recorded as failed.
+    #[arg(long, default_value_t = 8192, value_name = "MIB", value_parser = clap::value_parser!(u64).range(64..))]
+    run_memory_mib: u64,
+    /// Run in this process instead of one child process per run (a run that aborts then takes
+    /// the batch with it; for debugging).
+    #[arg(long)]
+    in_process: bool,
 }
 
 #[derive(clap::Args)]
@@ -186,23 +212,31 @@ impl From<anyhow::Error> for Failure {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    let limits = Limits::new(cli.allow_large);
     let result = match cli.command {
-        None => run(RunArgs {
-            scenario: PathBuf::from("demo"),
-            seed: None,
-            out: Some(PathBuf::from("out/demo.mcap")),
-            metrics: None,
-            threads: 1,
-            no_replay: false,
-            quiet: false,
-        }),
-        Some(Command::Run(args)) => run(args),
-        Some(Command::Check { scenarios }) => check(&scenarios),
-        Some(Command::Verify { replay, threads }) => verify(&replay, threads),
+        None => run(
+            limits,
+            RunArgs {
+                scenario: PathBuf::from("demo"),
+                seed: None,
+                out: Some(PathBuf::from("out/demo.mcap")),
+                metrics: None,
+                threads: 1,
+                no_replay: false,
+                quiet: false,
+            },
+        ),
+        Some(Command::Run(args)) => run(limits, args),
+        Some(Command::Check { files }) => check(limits, &files),
+        Some(Command::Verify { replay, threads }) => verify(limits, &replay, threads),
         Some(Command::Info { replay }) => info(&replay),
-        Some(Command::Batch(args)) => batch(args),
+        Some(Command::Batch(args)) => batch(limits, args),
+        Some(Command::RunWorker) => sortie::worker::serve().map_err(|message| Failure { code: 2, message }),
         Some(Command::Report { dirs, format, plots }) => report(&dirs, format, plots),
-        Some(Command::Plot { replay, out, at }) => plot(&replay, &out, at.as_deref()),
+        Some(Command::Plot { replay, out, at }) => {
+            let out = out.unwrap_or_else(|| replay.with_extension("svg"));
+            plot(&replay, &out, at.as_deref())
+        }
         Some(Command::GridMaps { seeds, size, patches, replans, out }) => {
             grid_maps(seeds, size, patches, replans, &out)
         }
@@ -216,15 +250,15 @@ fn main() -> ExitCode {
     }
 }
 
-fn load(path: &Path) -> Result<Source> {
+fn load(limits: Limits, path: &Path) -> Result<Source> {
     if path.as_os_str() == "demo" && !path.exists() {
-        return Ok(Source::from_text("<built-in demo>", DEMO)?);
+        return Ok(Source::from_text_with("<built-in demo>", DEMO, limits)?);
     }
-    Ok(Source::from_file(path)?)
+    Ok(Source::from_file_with(path, limits)?)
 }
 
-fn run(args: RunArgs) -> Result<(), Failure> {
-    let src = load(&args.scenario)?;
+fn run(limits: Limits, args: RunArgs) -> Result<(), Failure> {
+    let src = load(limits, &args.scenario)?;
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(format!("{}.mcap", src.scenario.name)));
     let opts = RunOptions { seed: args.seed, threads: usize::from(args.threads), record: !args.no_replay };
     let max_ticks = src.scenario.end.max_ticks;
@@ -264,10 +298,33 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     }
 }
 
-fn check(paths: &[PathBuf]) -> Result<(), Failure> {
+fn check(limits: Limits, paths: &[PathBuf]) -> Result<(), Failure> {
     let mut bad = 0;
     for p in paths {
-        match Source::from_file(p) {
+        if sortie::experiment::is_experiment_file(p) {
+            match sortie::experiment::RunList::load_with(p, limits) {
+                Ok(list) => {
+                    let failing = list.runs.iter().filter(|r| r.source.is_err()).count();
+                    let note = if failing > 0 {
+                        format!(", {failing} of them invalid after overrides")
+                    } else {
+                        String::new()
+                    };
+                    println!(
+                        "ok   {} (experiment {}, {} runs{note})",
+                        p.display(),
+                        list.experiment.name,
+                        list.runs.len()
+                    );
+                }
+                Err(e) => {
+                    bad += 1;
+                    eprintln!("{}", e.report().trim_end());
+                }
+            }
+            continue;
+        }
+        match Source::from_file_with(p, limits) {
             Ok(src) => println!("ok   {} ({}, {} UAVs)", p.display(), src.scenario.name, src.scenario.uavs.len()),
             Err(e) => {
                 bad += 1;
@@ -276,7 +333,7 @@ fn check(paths: &[PathBuf]) -> Result<(), Failure> {
         }
     }
     if bad > 0 {
-        return Err(Failure { code: 2, message: format!("{bad} of {} scenario(s) invalid", paths.len()) });
+        return Err(Failure { code: 2, message: format!("{bad} of {} file(s) invalid", paths.len()) });
     }
     Ok(())
 }
@@ -288,12 +345,13 @@ fn read_replay(path: &Path) -> Result<(Vec<u8>, Replay)> {
     Ok((bytes, replay))
 }
 
-fn verify(path: &Path, threads: usize) -> Result<(), Failure> {
+fn verify(limits: Limits, path: &Path, threads: usize) -> Result<(), Failure> {
     let (bytes, recorded) = read_replay(path)?;
     let text = recorded.scenario_text().context("cannot re-simulate")?;
     let seed = recorded.seed().context("cannot re-simulate")?;
     let origin = format!("{}#scenario.ron", path.display());
-    let src = Source::from_text(origin, text).map_err(anyhow::Error::from)?;
+    // The embedded scenario is untrusted too: validated with the same limits before it runs.
+    let src = Source::from_text_with(origin, text, limits).map_err(anyhow::Error::from)?;
     let started = Instant::now();
     let result = simulate(&src, &RunOptions { seed: Some(seed), threads, record: true }, &mut |_, _| {})
         .context("re-simulation failed")?;
@@ -323,21 +381,43 @@ fn info(path: &Path) -> Result<(), Failure> {
     Ok(())
 }
 
-fn batch(args: BatchArgs) -> Result<(), Failure> {
-    let plan =
-        sortie::experiment::RunList::load(&args.experiment).map_err(|e| Failure { code: 2, message: e.report() })?;
+fn batch(limits: Limits, args: BatchArgs) -> Result<(), Failure> {
+    let plan = sortie::experiment::RunList::load_with(&args.experiment, limits)
+        .map_err(|e| Failure { code: 2, message: e.report() })?;
     let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let isolation = if args.in_process {
+        sortie::batch::Isolation::InProcess
+    } else {
+        let exe = std::env::current_exe().context("cannot find the sortie binary to run workers")?;
+        sortie::batch::Isolation::Process(sortie::worker::ProcessLimits {
+            exe,
+            memory_bytes: Some(args.run_memory_mib << 20),
+            timeout: Some(std::time::Duration::from_secs(args.run_timeout)),
+        })
+    };
     let opts = sortie::batch::BatchOptions {
         out: args.out.clone(),
         jobs,
         shard: args.shard,
         resume: args.resume,
         record: args.record,
+        repair: args.repair,
+        allow_large: limits != Limits::default(),
+        isolation,
     };
     let mut progress = output::BatchProgress::new(std::io::stderr().is_terminal());
     let summary = sortie::batch::run_batch(&plan, &opts, &mut |d, t, f| progress.update(d, t, f))
         .with_context(|| format!("batch into {}", args.out.display()))?;
     progress.finish();
+    for (line, why) in &summary.repaired {
+        eprintln!("repaired: dropped results.jsonl line {line}: {why}");
+    }
+    if summary.duplicates > 0 {
+        eprintln!(
+            "warning: results.jsonl has {} line(s) repeating an earlier run; the first of each counts (--repair removes them)",
+            summary.duplicates
+        );
+    }
     println!(
         "{}: {} runs in this slice, {} already done, {} run now in {:.1} s ({} jobs), {} failed; results in {}",
         plan.experiment.name,

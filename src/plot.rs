@@ -25,6 +25,8 @@ pub enum PlotError {
     Replay(#[from] sortie_engine::replay::ReplayError),
     #[error("embedded scenario: {0}")]
     Scenario(String),
+    #[error("--at {tick}: the replay's last recorded tick is {last}")]
+    TickOutOfRange { tick: u64, last: u64 },
     #[error("message on {topic} at {log_time} ns is not what sortie writes: {message}")]
     Message { topic: String, log_time: u64, message: String },
 }
@@ -195,12 +197,15 @@ pub fn plot_replay(replay: &Replay, at_ticks: Option<&[u64]>) -> Result<String, 
         let i = s.uavs.iter().position(|u| u.id == id).unwrap_or(0);
         PALETTE[i % PALETTE.len()]
     };
+    let last = rec.poses.keys().next_back().copied().unwrap_or(0);
     let ticks: Vec<u64> = match at_ticks {
-        Some(t) => t.to_vec(),
-        None => {
-            let last = rec.poses.keys().next_back().copied().unwrap_or(0);
-            vec![0, last / 2, last]
+        Some(t) => {
+            if let Some(&tick) = t.iter().find(|&&tick| tick > last) {
+                return Err(PlotError::TickOutOfRange { tick, last });
+            }
+            t.to_vec()
         }
+        None => vec![0, last / 2, last],
     };
     // Everything in the world is clipped to its bounds (sensor footprints reach past them).
     svg.begin_clip("world", v.left, v.top, plot_w, plot_h);

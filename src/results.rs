@@ -43,9 +43,53 @@ pub const RUN_METRICS: &[&str] = &[
     "replan_mean_wall_s",
 ];
 
-/// Whether `name` is a metric a report can tabulate.
+/// Whether `name` is a metric a report can tabulate: a run metric, or `pm.<figure>` for a
+/// figure some registered planner reports.
 pub fn is_known_metric(name: &str) -> bool {
-    RUN_METRICS.contains(&name) || name.strip_prefix("pm.").is_some_and(|s| !s.is_empty())
+    RUN_METRICS.contains(&name)
+        || name.strip_prefix("pm.").is_some_and(|s| sortie_systems::planners::metric_names().contains(&s))
+}
+
+/// Every metric name an experiment may use.
+pub fn known_metrics() -> Vec<String> {
+    let mut names: Vec<String> = RUN_METRICS.iter().map(|m| (*m).to_owned()).collect();
+    names.extend(sortie_systems::planners::metric_names().iter().map(|m| format!("pm.{m}")));
+    names
+}
+
+/// "unknown metric `pm.final_lenght`; did you mean `pm.final_length`? …".
+pub fn unknown_metric_message(name: &str) -> String {
+    let known = known_metrics();
+    let refs: Vec<&str> = known.iter().map(String::as_str).collect();
+    format!("unknown metric `{name}`; did you mean {}? (known: {})", nearest(name, &refs), refs.join(", "))
+}
+
+/// The (up to three) names nearest `name` by edit distance, quoted: "`a`, `b` or `c`".
+pub fn nearest(name: &str, known: &[&str]) -> String {
+    let mut scored: Vec<(usize, &str)> = known.iter().map(|k| (edit_distance(name, k), *k)).collect();
+    scored.sort();
+    let best: Vec<String> = scored.iter().take(3).map(|(_, k)| format!("`{k}`")).collect();
+    match best.len() {
+        0 => "nothing".to_owned(),
+        1 => best[0].clone(),
+        n => format!("{} or {}", best[..n - 1].join(", "), best[n - 1]),
+    }
+}
+
+/// Levenshtein distance over characters.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let cur = row[j + 1];
+            row[j + 1] = (prev + usize::from(ca != *cb)).min(row[j] + 1).min(cur + 1);
+            prev = cur;
+        }
+    }
+    row[b.len()]
 }
 
 /// One line of `results.jsonl`.
@@ -71,6 +115,23 @@ pub struct ResultLine {
 }
 
 impl ResultLine {
+    /// A line for a run that produced nothing (yet): status `failed`, no metrics.
+    pub fn failed(experiment: &str, scenario: &str, scenario_name: &str, variant: &str, seed: u64) -> Self {
+        Self {
+            experiment: experiment.to_owned(),
+            scenario: scenario.to_owned(),
+            scenario_name: scenario_name.to_owned(),
+            variant: variant.to_owned(),
+            seed,
+            sortie_version: env!("CARGO_PKG_VERSION").to_owned(),
+            status: RunStatus::Failed,
+            error: None,
+            metrics: BTreeMap::new(),
+            report: None,
+            curves: Vec::new(),
+        }
+    }
+
     pub fn key(&self) -> RunKey {
         RunKey { scenario: self.scenario.clone(), variant: self.variant.clone(), seed: self.seed }
     }
@@ -137,6 +198,28 @@ pub fn run_metrics(r: &RunReport, timing: RunTiming) -> BTreeMap<String, Option<
     m
 }
 
+/// Every line of a results file that parses, each run's first line only, and the lines
+/// dropped: (1-based line number, why). A torn last line is dropped too.
+pub fn salvage(bytes: &[u8]) -> (Vec<ResultLine>, Vec<(usize, String)>) {
+    let (mut kept, mut dropped) = (Vec::new(), Vec::new());
+    let mut seen = std::collections::BTreeSet::new();
+    let complete = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    for (n, raw) in bytes[..complete].split(|&b| b == b'\n').enumerate() {
+        if raw.iter().all(u8::is_ascii_whitespace) {
+            continue;
+        }
+        match serde_json::from_slice::<ResultLine>(raw) {
+            Ok(line) if seen.insert(line.key()) => kept.push(line),
+            Ok(line) => dropped.push((n + 1, format!("repeats run {}", line.key()))),
+            Err(e) => dropped.push((n + 1, format!("not a result line: {e}"))),
+        }
+    }
+    if complete < bytes.len() {
+        dropped.push((bytes[..complete].split(|&b| b == b'\n').count(), "torn last line (no newline)".to_owned()));
+    }
+    (kept, dropped)
+}
+
 /// Reads the complete lines of a results file (a torn last line is ignored).
 pub fn read_results(path: &Path) -> std::io::Result<Vec<ResultLine>> {
     let bytes = match std::fs::read(path) {
@@ -154,7 +237,11 @@ pub fn read_results(path: &Path) -> std::io::Result<Vec<ResultLine>> {
         let parsed: ResultLine = serde_json::from_str(&line).map_err(|e| {
             std::io::Error::new(
                 std::io::ErrorKind::InvalidData,
-                format!("{}:{}: not a result line: {e}", path.display(), n + 1),
+                format!(
+                    "{}:{}: not a result line: {e} (`sortie batch EXPERIMENT --out DIR --repair` keeps every good line)",
+                    path.display(),
+                    n + 1
+                ),
             )
         })?;
         out.push(parsed);

@@ -7,6 +7,7 @@
 //! and the seed is in the metadata, so `sortie verify` can re-simulate from the file alone.
 
 pub mod foxglove;
+pub mod integrity;
 pub mod messages;
 pub mod read;
 pub mod record;
@@ -157,6 +158,8 @@ pub enum ReplayError {
     Mcap(#[from] mcap::McapError),
     #[error("not a sortie replay: {0}")]
     NotSortie(String),
+    #[error("corrupt replay: {0}")]
+    Corrupt(String),
 }
 
 /// Writes one replay into memory; the caller puts the bytes on disk atomically.

@@ -30,7 +30,22 @@ pub struct Replay {
 }
 
 impl Replay {
+    /// Reads a replay from untrusted bytes: the whole file is checked first (lengths bounded,
+    /// every CRC; see [`super::integrity`]), and a panic inside the `mcap` crate on a file
+    /// that still fools it becomes an error, never a crash.
     pub fn parse(bytes: &[u8]) -> Result<Self, ReplayError> {
+        super::integrity::check(bytes)?;
+        std::panic::catch_unwind(|| Self::parse_checked(bytes)).unwrap_or_else(|panic| {
+            let why = panic
+                .downcast_ref::<&str>()
+                .map(|s| (*s).to_owned())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_default();
+            Err(ReplayError::Corrupt(format!("the MCAP reader gave up on this file ({why})")))
+        })
+    }
+
+    fn parse_checked(bytes: &[u8]) -> Result<Self, ReplayError> {
         let library = match mcap::read::LinearReader::new(bytes)?.next() {
             Some(Ok(mcap::records::Record::Header(h))) => h.library,
             _ => {

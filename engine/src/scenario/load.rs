@@ -7,8 +7,9 @@ use std::path::{Path, PathBuf};
 use ron::extensions::Extensions;
 use serde::de::DeserializeOwned;
 
+use super::limits::Limits;
 use super::model::Scenario;
-use super::validate::{FieldIssue, PlannerChoice, validate};
+use super::validate::{FieldIssue, PlannerChoice, validate_with};
 
 /// A scenario with the text it was read from; the text goes into the replay verbatim.
 #[derive(Debug, Clone)]
@@ -34,6 +35,10 @@ pub enum ScenarioError {
     Parse { origin: String, line: usize, col: usize, message: String, excerpt: String },
     #[error("{origin}: {} invalid field(s)", issues.len())]
     Invalid { origin: String, issues: Vec<FieldIssue> },
+    #[error("{origin}:{line}:{col}: not UTF-8 text: invalid byte 0x{byte:02x} at byte offset {offset}")]
+    Encoding { origin: String, line: usize, col: usize, offset: usize, byte: u8 },
+    #[error("{origin}: the scenario is {bytes} bytes, more than the limit of {limit} (--allow-large raises it)")]
+    TooLarge { origin: String, bytes: u64, limit: u64 },
 }
 
 impl ScenarioError {
@@ -60,7 +65,9 @@ impl fmt::Display for Report<'_> {
                 }
                 Ok(())
             }
-            ScenarioError::Read { .. } => write!(f, "{}", self.0),
+            ScenarioError::Read { .. } | ScenarioError::Encoding { .. } | ScenarioError::TooLarge { .. } => {
+                write!(f, "{}", self.0)
+            }
         }
     }
 }
@@ -96,22 +103,57 @@ fn excerpt(text: &str, line: usize, col: usize) -> String {
     format!("{gutter}{src}\n{:>w$}{pad}^", "| ", w = gutter.len())
 }
 
+/// Text from bytes, or where the first byte that is not UTF-8 is (line, column, offset).
+pub fn utf8_text(origin: &str, bytes: Vec<u8>) -> Result<String, ScenarioError> {
+    String::from_utf8(bytes).map_err(|e| {
+        let offset = e.utf8_error().valid_up_to();
+        let bytes = e.as_bytes();
+        let before = String::from_utf8_lossy(&bytes[..offset]);
+        let line = before.matches('\n').count() + 1;
+        let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+        ScenarioError::Encoding { origin: origin.to_owned(), line, col, offset, byte: bytes[offset] }
+    })
+}
+
 impl<P: PlannerChoice> ScenarioSource<P> {
-    /// Parses and validates RON text.
+    /// Parses and validates RON text against the default limits.
     pub fn from_text(origin: impl Into<String>, text: impl Into<String>) -> Result<Self, ScenarioError> {
+        Self::from_text_with(origin, text, Limits::default())
+    }
+
+    /// Parses and validates RON text against `limits`.
+    pub fn from_text_with(
+        origin: impl Into<String>,
+        text: impl Into<String>,
+        limits: Limits,
+    ) -> Result<Self, ScenarioError> {
         let (origin, text) = (origin.into(), text.into());
+        if text.len() as u64 > limits.scenario_bytes {
+            return Err(ScenarioError::TooLarge { origin, bytes: text.len() as u64, limit: limits.scenario_bytes });
+        }
         let scenario: Scenario<P> = parse_ron(&origin, &text)?;
-        let issues = validate(&scenario);
+        let issues = validate_with(&scenario, limits);
         if !issues.is_empty() {
             return Err(ScenarioError::Invalid { origin, issues });
         }
         Ok(Self { origin, text, scenario })
     }
 
-    /// Reads, parses and validates a scenario file.
+    /// Reads, parses and validates a scenario file against the default limits.
     pub fn from_file(path: &Path) -> Result<Self, ScenarioError> {
-        let text =
-            std::fs::read_to_string(path).map_err(|source| ScenarioError::Read { path: path.to_owned(), source })?;
-        Self::from_text(path.display().to_string(), text)
+        Self::from_file_with(path, Limits::default())
+    }
+
+    /// Reads, parses and validates a scenario file against `limits`; the size is checked
+    /// before the file is read.
+    pub fn from_file_with(path: &Path, limits: Limits) -> Result<Self, ScenarioError> {
+        let origin = path.display().to_string();
+        let read_error = |source| ScenarioError::Read { path: path.to_owned(), source };
+        let bytes = std::fs::metadata(path).map_err(read_error)?.len();
+        if bytes > limits.scenario_bytes {
+            return Err(ScenarioError::TooLarge { origin, bytes, limit: limits.scenario_bytes });
+        }
+        let text = utf8_text(&origin, std::fs::read(path).map_err(read_error)?)?;
+        Self::from_text_with(origin, text, limits)
     }
 }

@@ -8,6 +8,7 @@ use glam::DVec2;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
+use super::limits::{LARGE_FACTOR, Limits, count};
 use super::model::{LinkSpec, ObstacleSpec, Scenario, SensorSpec, UavSpec};
 use super::resolve::resolve_obstacles;
 use crate::geometry::{ObstacleShape, is_convex};
@@ -27,13 +28,48 @@ impl fmt::Display for FieldIssue {
     }
 }
 
-/// Collects issues under a field path.
+/// Collects issues under a field path, and carries the limits they are checked against.
 #[derive(Debug, Default)]
 pub struct Issues {
     list: Vec<FieldIssue>,
+    limits: Limits,
+}
+
+/// A number as a message shows it: as written for ordinary magnitudes, in exponent form for
+/// huge or tiny ones (1e300 prints as `1e300`, not 301 digits).
+pub fn number(v: f64) -> String {
+    let a = v.abs();
+    if v.is_finite() && a != 0.0 && !(1e-6..1e15).contains(&a) { format!("{v:e}") } else { format!("{v}") }
 }
 
 impl Issues {
+    /// An empty list checked against `limits`.
+    pub fn with_limits(limits: Limits) -> Self {
+        Self { list: Vec::new(), limits }
+    }
+
+    /// The limits in force.
+    pub fn limits(&self) -> &Limits {
+        &self.limits
+    }
+
+    /// `needed` (an estimate of what the run would allocate or compute, in `unit`) must not
+    /// exceed `limit`; returns whether it is within.
+    pub fn within_limit(&mut self, path: &str, unit: &str, needed: f64, limit: u64) -> bool {
+        if needed <= limit as f64 {
+            return true;
+        }
+        self.push(
+            path,
+            format!(
+                "needs {} {unit}, more than the limit of {} (the limits bound memory and run time; --allow-large raises them ×{LARGE_FACTOR})",
+                count(needed),
+                count(limit as f64)
+            ),
+        );
+        false
+    }
+
     pub fn push(&mut self, path: impl Into<String>, message: impl Into<String>) {
         self.list.push(FieldIssue { path: path.into(), message: message.into() });
     }
@@ -43,7 +79,7 @@ impl Issues {
         if value.is_finite() {
             true
         } else {
-            self.push(path, format!("expected a finite number, found {value}"));
+            self.push(path, format!("expected a finite number, found {}", number(value)));
             false
         }
     }
@@ -51,21 +87,21 @@ impl Issues {
     /// `value` must be finite and > 0.
     pub fn positive(&mut self, path: &str, value: f64) {
         if self.finite(path, value) && value <= 0.0 {
-            self.push(path, format!("expected a number > 0, found {value}"));
+            self.push(path, format!("expected a number > 0, found {}", number(value)));
         }
     }
 
     /// `value` must be finite and ≥ 0.
     pub fn non_negative(&mut self, path: &str, value: f64) {
         if self.finite(path, value) && value < 0.0 {
-            self.push(path, format!("expected a number ≥ 0, found {value}"));
+            self.push(path, format!("expected a number ≥ 0, found {}", number(value)));
         }
     }
 
     /// `value` must be finite and within [lo, hi].
     pub fn within(&mut self, path: &str, value: f64, lo: f64, hi: f64) {
         if self.finite(path, value) && !(lo..=hi).contains(&value) {
-            self.push(path, format!("expected a number in [{lo}, {hi}], found {value}"));
+            self.push(path, format!("expected a number in [{}, {}], found {}", number(lo), number(hi), number(value)));
         }
     }
 
@@ -84,13 +120,20 @@ pub trait PlannerChoice: Clone + std::fmt::Debug + Send + Sync + Serialize + Des
     fn name(&self) -> &'static str;
     /// Checks the planner's parameters; `path` is e.g. `uavs[0].planner`.
     fn validate(&self, path: &str, issues: &mut Issues);
-    /// Checks what the planner needs of its UAV (ids, sensors); `path` is e.g. `uavs[0]`.
-    fn validate_uav(&self, _uav: &UavSpec<Self>, _path: &str, _issues: &mut Issues) {}
+    /// Checks what the planner needs of its UAV and of the scenario (ids, sensors, the cost of
+    /// its grids against `issues.limits()`); `path` is e.g. `uavs[0]`.
+    fn validate_uav(&self, _scenario: &Scenario<Self>, _uav: &UavSpec<Self>, _path: &str, _issues: &mut Issues) {}
 }
 
-/// Validates a parsed scenario. An empty list means valid.
+/// Validates a parsed scenario against the default [`Limits`]. An empty list means valid.
 pub fn validate<P: PlannerChoice>(s: &Scenario<P>) -> Vec<FieldIssue> {
-    let mut is = Issues::default();
+    validate_with(s, Limits::default())
+}
+
+/// Validates a parsed scenario against `limits`: every number, the geometry, and what the
+/// run would cost, before any of it is spent. An empty list means valid.
+pub fn validate_with<P: PlannerChoice>(s: &Scenario<P>, limits: Limits) -> Vec<FieldIssue> {
+    let mut is = Issues::with_limits(limits);
     if s.name.trim().is_empty() {
         is.push("name", "expected a non-empty name");
     }
@@ -161,8 +204,10 @@ pub fn validate<P: PlannerChoice>(s: &Scenario<P>) -> Vec<FieldIssue> {
         }
     }
 
-    // Geometry that needs every number to be sane first.
-    if is.is_empty() && shapes_ok {
+    let within_budget = check_budgets(s, &mut is);
+
+    // Geometry that needs every number to be sane and the placement bounded first.
+    if is.is_empty() && shapes_ok && within_budget {
         match resolve_obstacles(s, s.seed) {
             Err(e) => is.push("random_obstacles", e.to_string()),
             Ok(obstacles) => check_clear_of_obstacles(s, &obstacles, &mut is),
@@ -238,7 +283,13 @@ fn validate_uav<P: PlannerChoice>(p: &str, u: &UavSpec<P>, is: &mut Issues) {
     for (name, pose) in [("start", u.start), ("goal", u.goal)] {
         is.finite(&format!("{p}.{name}.x"), pose.x);
         is.finite(&format!("{p}.{name}.y"), pose.y);
-        is.finite(&format!("{p}.{name}.heading"), pose.heading);
+        let h = pose.heading;
+        if is.finite(&format!("{p}.{name}.heading"), h) && h.abs() > std::f64::consts::TAU {
+            is.push(
+                format!("{p}.{name}.heading"),
+                format!("expected radians in [−2π, 2π], found {h} (degrees? {h}° is {:.4} rad)", h.to_radians()),
+            );
+        }
     }
     is.positive(&format!("{p}.goal_tolerance"), u.goal_tolerance);
     is.positive(&format!("{p}.radius"), u.radius);
@@ -284,5 +335,60 @@ fn validate_uav<P: PlannerChoice>(p: &str, u: &UavSpec<P>, is: &mut Issues) {
         }
     }
     u.planner.validate(&format!("{p}.planner"), is);
-    u.planner.validate_uav(u, p, is);
+}
+
+/// What the run would cost (ticks, UAV-ticks, recording, rays, obstacles, placement) against
+/// the limits; returns whether everything is within.
+fn check_budgets<P: PlannerChoice>(s: &Scenario<P>, is: &mut Issues) -> bool {
+    let l = *is.limits();
+    let ticks = s.end.max_ticks as f64;
+    let uavs = s.uavs.len() as f64;
+    let mut ok = is.within_limit("end.max_ticks", "ticks", ticks, l.max_ticks);
+    ok &= is.within_limit("uavs", "UAVs", uavs, l.uavs);
+    ok &= is.within_limit("end.max_ticks", "UAV-ticks (max_ticks × UAVs)", ticks * uavs, l.uav_ticks);
+    let recorded = libm::ceil(ticks / f64::from(s.recording.every_k_ticks.max(1))) * uavs;
+    ok &= is.within_limit(
+        "recording.every_k_ticks",
+        "recorded UAV-ticks (max_ticks / every_k_ticks × UAVs)",
+        recorded,
+        l.recorded_uav_ticks,
+    );
+    let mut rays_per_tick = 0.0;
+    for (i, u) in s.uavs.iter().enumerate() {
+        ok &= is.within_limit(&format!("uavs[{i}].sensors"), "sensors", u.sensors.len() as f64, l.sensors_per_uav);
+        for sensor in &u.sensors {
+            rays_per_tick += match sensor {
+                SensorSpec::RangeDisc { .. } => 0.0,
+                SensorSpec::Radar { beams: n, .. } | SensorSpec::RayFan { rays: n, .. } => f64::from(*n),
+            };
+        }
+    }
+    ok &= is.within_limit(
+        "uavs",
+        "rays cast (max_ticks × beams and rays of every sensor)",
+        ticks * rays_per_tick,
+        l.rays,
+    );
+    let random = s.random_obstacles.as_ref();
+    let obstacles = s.obstacles.len() as f64 + random.map_or(0.0, |r| f64::from(r.count));
+    ok &= is.within_limit("obstacles", "obstacles (hand-placed and random)", obstacles, l.obstacles);
+    for (i, o) in s.obstacles.iter().enumerate() {
+        if let ObstacleSpec::Polygon { points } = o {
+            ok &=
+                is.within_limit(&format!("obstacles[{i}].points"), "vertices", points.len() as f64, l.polygon_vertices);
+        }
+    }
+    if let Some(r) = random {
+        let candidates = f64::from(r.count) * f64::from(r.attempts_per_obstacle);
+        ok &= is.within_limit(
+            "random_obstacles.attempts_per_obstacle",
+            "placement candidates (count × attempts_per_obstacle)",
+            candidates,
+            l.placement_candidates,
+        );
+    }
+    for (i, u) in s.uavs.iter().enumerate() {
+        u.planner.validate_uav(s, u, &format!("uavs[{i}]"), is);
+    }
+    ok
 }

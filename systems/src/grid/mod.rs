@@ -25,6 +25,14 @@ impl CostGrid {
         Self { w, h, cost: vec![c; w * h] }
     }
 
+    /// As [`CostGrid::uniform`], failing cleanly when `w × h` cells cannot be allocated.
+    pub fn try_uniform(w: usize, h: usize, c: f64) -> Result<Self, PlanError> {
+        let cells = w.checked_mul(h).ok_or(PlanError::TooLarge { bytes: u64::MAX })?;
+        // The node arrays of a search over the grid are one row and column larger.
+        (w + 1).checked_mul(h + 1).ok_or(PlanError::TooLarge { bytes: u64::MAX })?;
+        Ok(Self { w, h, cost: try_filled(cells, c)? })
+    }
+
     /// The cost of cell (x, y); ∞ outside the grid.
     pub fn cell(&self, x: i64, y: i64) -> f64 {
         if x < 0 || y < 0 || x >= self.w as i64 || y >= self.h as i64 {
@@ -88,6 +96,20 @@ impl Eq for QueueKey {}
 pub enum PlanError {
     OutsideGrid,
     NoPath,
+    /// The grid's search state could not be allocated (`bytes` asked for).
+    TooLarge {
+        bytes: u64,
+    },
+}
+
+/// `n` copies of `value`, or [`PlanError::TooLarge`] when the memory cannot be had: grid
+/// sizes come from user input, and a failed allocation must be an outcome, not an abort.
+pub fn try_filled<T: Clone>(n: usize, value: T) -> Result<Vec<T>, PlanError> {
+    let too_large = || PlanError::TooLarge { bytes: (n as u64).saturating_mul(size_of::<T>() as u64) };
+    let mut v = Vec::new();
+    v.try_reserve_exact(n).map_err(|_| too_large())?;
+    v.resize(n, value);
+    Ok(v)
 }
 
 /// Where the grid lies in the world: cell (i, j) spans `origin + [i, i+1) × [j, j+1)` cells;
@@ -103,6 +125,7 @@ pub struct GridFrame {
 impl GridFrame {
     /// The grid of `cell`-sized cells covering the rectangle `min`–`max`.
     pub fn covering(min: DVec2, max: DVec2, cell: f64) -> Self {
+        // Saturating: a grid too large to count is refused when it is allocated.
         let n = |len: f64| (libm::ceil(len / cell) as usize).max(1);
         Self { origin: min, cell, w: n(max.x - min.x), h: n(max.y - min.y) }
     }

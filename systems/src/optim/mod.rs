@@ -34,6 +34,9 @@ pub enum OptimStatus {
     IterationLimit,
     /// No evaluated point had a finite objective value.
     NoFiniteValue,
+    /// The population (`population × dimensions` values) could not be allocated; nothing
+    /// was evaluated.
+    PopulationTooLarge,
 }
 
 /// The outcome of a minimisation.
@@ -60,6 +63,24 @@ pub trait Optimiser {
         budget: Budget,
         rng: &mut RandomStream,
     ) -> Optimum;
+}
+
+/// Whether `population × dimensions` values, `copies` times over, can be allocated; checked
+/// before an optimiser allocates, so an absurd request is an outcome, not an abort.
+fn population_fits(population: usize, dimensions: usize, copies: usize) -> bool {
+    let entries = population.checked_mul(dimensions.max(1)).and_then(|e| e.checked_mul(copies));
+    entries.is_some_and(|e| Vec::<f64>::new().try_reserve_exact(e).is_ok())
+}
+
+/// What an optimiser returns when its population cannot be allocated.
+fn population_too_large() -> Optimum {
+    Optimum {
+        status: OptimStatus::PopulationTooLarge,
+        best: Vec::new(),
+        best_value: f64::INFINITY,
+        curve: Vec::new(),
+        evaluations: 0,
+    }
 }
 
 /// The status of a finished run, from its best value.

@@ -3,7 +3,7 @@
 
 use sortie_engine::rng::RandomStream;
 
-use super::{BoxProblem, Budget, Optimiser, Optimum, status_of};
+use super::{BoxProblem, Budget, Optimiser, Optimum, population_fits, population_too_large, status_of};
 
 /// PSO's coefficients (paper 000 Table 2: ω = 0.8, c₁ = c₂ = 2; paper 001 uses the same).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -42,6 +42,10 @@ impl Optimiser for Pso {
         let (bounds, seeds) = (problem.bounds, problem.seeds);
         let dim = bounds.len();
         let n = budget.population.max(1);
+        // Positions, velocities and personal bests.
+        if !population_fits(n, dim, 3) {
+            return population_too_large();
+        }
         let mut x: Vec<Vec<f64>> = (0..n)
             .map(|i| match seeds.get(i) {
                 Some(seed) => seed.iter().zip(bounds).map(|(v, (lo, hi))| v.clamp(*lo, *hi)).collect(),
@@ -138,6 +142,16 @@ mod tests {
         let seeded = BoxProblem { bounds: &[(-5.0, 5.0)], seeds: &[vec![0.0]] };
         let kept = Pso::default().minimise(&mut g, seeded, BUDGET, &mut rng);
         assert_eq!(kept.best_value, 0.0, "a seeded optimum is kept");
+    }
+
+    #[test]
+    fn a_population_too_large_to_allocate_is_an_outcome_not_an_abort() {
+        let mut rng = RandomStream::new(5, "test/pso");
+        let bounds = vec![(0.0, 1.0); 1 << 20];
+        let problem = BoxProblem { bounds: &bounds, seeds: &[] };
+        let huge = Budget { population: usize::MAX / 2, iterations: 1 };
+        let r = Pso::default().minimise(&mut |_| 0.0, problem, huge, &mut rng);
+        assert_eq!((r.status, r.evaluations), (OptimStatus::PopulationTooLarge, 0));
     }
 
     #[test]

@@ -10,10 +10,10 @@ mod registry;
 
 use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
-use sortie_engine::scenario::{Issues, PlannerChoice, UavSpec};
+use sortie_engine::scenario::{Issues, PlannerChoice, Scenario, UavSpec};
 use sortie_engine::schedule::configure_planner_sets;
 
-pub use registry::{Planner, PlannerSystems};
+pub use registry::{Planner, PlannerSystems, check_cruise_speed};
 
 /// Generates the planner modules, [`PlannerConfig`], its dispatch and [`register_all`] from
 /// one list of `Variant => module::Type` lines (doc comments become the variant's docs; an
@@ -45,10 +45,10 @@ macro_rules! planners {
                 }
             }
 
-            fn validate_uav(&self, uav: &UavSpec<Self>, path: &str, issues: &mut Issues) {
+            fn validate_uav(&self, scenario: &Scenario<Self>, uav: &UavSpec<Self>, path: &str, issues: &mut Issues) {
                 match self {
                     $( $(#[cfg($cfg)])? PlannerConfig::$variant(params) => {
-                        <$module::$planner as Planner>::validate_uav(params, uav, path, issues)
+                        <$module::$planner as Planner>::validate_uav(params, scenario, uav, path, issues)
                     } )+
                 }
             }
@@ -61,6 +61,15 @@ macro_rules! planners {
                     $( $(#[cfg($cfg)])? PlannerConfig::$variant(params) => <$module::$planner as Planner>::attach(params, uav), )+
                 }
             }
+        }
+
+        /// Every figure any registered planner reports, sorted (`pm.<name>` in experiments).
+        pub fn metric_names() -> Vec<&'static str> {
+            let mut names: Vec<&'static str> = Vec::new();
+            $( $(#[cfg($cfg)])? names.extend_from_slice(<$module::$planner as Planner>::METRICS); )+
+            names.sort_unstable();
+            names.dedup();
+            names
         }
 
         /// Every registered planner's name, in registration order.

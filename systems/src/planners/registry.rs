@@ -12,7 +12,7 @@ use bevy_ecs::schedule::IntoScheduleConfigs;
 use bevy_ecs::system::ScheduleSystem;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
-use sortie_engine::scenario::{Issues, UavSpec};
+use sortie_engine::scenario::{Issues, Scenario, UavSpec};
 use sortie_engine::schedule::PlannerSet;
 
 use super::PlannerConfig;
@@ -22,6 +22,9 @@ use super::PlannerConfig;
 pub trait Planner: 'static {
     /// The registered name, used in reports, events and metrics (`pso_dubins`).
     const NAME: &'static str;
+    /// The figures it reports in `PlannerMetrics` (`pm.<name>` in experiments), so an
+    /// experiment naming one that does not exist is refused.
+    const METRICS: &'static [&'static str] = &[];
     /// The parameters a scenario gives: `serde(default, deny_unknown_fields)`, `Default` =
     /// the paper's table.
     type Params: Clone + std::fmt::Debug + PartialEq + Default + Send + Sync + Serialize + DeserializeOwned + 'static;
@@ -29,8 +32,16 @@ pub trait Planner: 'static {
     /// Checks the parameters; `path` is e.g. `uavs[0].planner.PsoDubins`.
     fn validate(params: &Self::Params, path: &str, issues: &mut Issues);
 
-    /// Checks what the planner needs of its UAV (ids, sensors); `path` is e.g. `uavs[0]`.
-    fn validate_uav(_params: &Self::Params, _uav: &UavSpec<PlannerConfig>, _path: &str, _issues: &mut Issues) {}
+    /// Checks what the planner needs of its UAV and what it would cost in this scenario (ids,
+    /// sensors, grid sizes against `issues.limits()`); `path` is e.g. `uavs[0]`.
+    fn validate_uav(
+        _params: &Self::Params,
+        _scenario: &Scenario<PlannerConfig>,
+        _uav: &UavSpec<PlannerConfig>,
+        _path: &str,
+        _issues: &mut Issues,
+    ) {
+    }
 
     /// Puts the planner's components on a UAV entity (and any service component it uses,
     /// such as a `comms::Radio`).
@@ -69,5 +80,19 @@ impl<'a> PlannerSystems<'a> {
     pub fn measure<M>(&mut self, systems: impl IntoScheduleConfigs<ScheduleSystem, M>) -> &mut Self {
         self.tick.add_systems(systems.in_set(PlannerSet::Measure(self.index)));
         self
+    }
+}
+
+/// A planner's cruise speed must be one the UAV can fly: the control phase would otherwise
+/// clamp it to the limits without a word.
+pub fn check_cruise_speed(path: &str, cruise_speed: f64, uav: &UavSpec<PlannerConfig>, issues: &mut Issues) {
+    let (lo, hi) = (uav.limits.speed_min, uav.limits.speed_max);
+    if cruise_speed.is_finite() && lo <= hi && !(lo..=hi).contains(&cruise_speed) {
+        issues.push(
+            path,
+            format!(
+                "expected a speed within the UAV's limits [speed_min, speed_max] = [{lo}, {hi}] m/s, found {cruise_speed} (change the speed or `limits`)"
+            ),
+        );
     }
 }

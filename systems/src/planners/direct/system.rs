@@ -2,9 +2,9 @@
 
 use bevy_ecs::prelude::*;
 use sortie_engine::components::{ControlCommand, FlightStatus, Goal, PlannedPath, Pose, StartPose};
-use sortie_engine::scenario::Issues;
+use sortie_engine::scenario::{Issues, Scenario, UavSpec};
 
-use crate::planners::{Planner, PlannerSystems};
+use crate::planners::{Planner, PlannerConfig, PlannerSystems, check_cruise_speed};
 
 use super::{DirectParams, direct_command};
 
@@ -37,6 +37,16 @@ impl Planner for Direct {
 
     fn validate(params: &DirectParams, path: &str, issues: &mut Issues) {
         params.validate(path, issues);
+    }
+
+    fn validate_uav(
+        params: &DirectParams,
+        _scenario: &Scenario<PlannerConfig>,
+        uav: &UavSpec<PlannerConfig>,
+        path: &str,
+        issues: &mut Issues,
+    ) {
+        check_cruise_speed(&format!("{path}.planner.Direct.cruise_speed"), params.cruise_speed, uav, issues);
     }
 
     fn attach(params: &DirectParams, uav: &mut EntityWorldMut) {

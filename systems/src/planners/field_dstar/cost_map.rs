@@ -25,6 +25,11 @@ impl RadarMap {
         Self { frame, grid: CostGrid::uniform(frame.w, frame.h, 1.0), obstacle_cost, buffer_cells }
     }
 
+    /// As [`RadarMap::new`], failing cleanly when the grid cannot be allocated.
+    pub fn try_new(frame: GridFrame, obstacle_cost: f64, buffer_cells: u32) -> Result<Self, PlanError> {
+        Ok(Self { frame, grid: CostGrid::try_uniform(frame.w, frame.h, 1.0)?, obstacle_cost, buffer_cells })
+    }
+
     /// Marks the cells of world points where the radar saw an obstacle; returns the cells
     /// whose cost changed, with their new cost, in (y, x) order.
     pub fn mark(&mut self, hits: &[DVec2]) -> Vec<(usize, usize, f64)> {

@@ -92,6 +92,9 @@ impl Default for FieldDStarParams {
     }
 }
 
+/// The widest buffer zone: each radar hit marks (2b + 1)² cells.
+pub const MAX_BUFFER_CELLS: u32 = 16;
+
 impl FieldDStarParams {
     pub fn validate(&self, p: &str, is: &mut Issues) {
         is.positive(&format!("{p}.cell_size"), self.cell_size);
@@ -112,5 +115,11 @@ impl FieldDStarParams {
             is.push(format!("{p}.election_rounds"), "expected at least 1 (the network's diameter)");
         }
         is.positive(&format!("{p}.leader_timeout"), self.leader_timeout);
+        if self.buffer_cells > MAX_BUFFER_CELLS {
+            is.push(
+                format!("{p}.buffer_cells"),
+                format!("expected 0 to {MAX_BUFFER_CELLS} rings (the paper uses 1), found {}", self.buffer_cells),
+            );
+        }
     }
 }

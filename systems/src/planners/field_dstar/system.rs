@@ -17,7 +17,8 @@ use glam::DVec2;
 use sortie_engine::components::*;
 use sortie_engine::events::{EventKind, EventLog};
 use sortie_engine::metrics::{PlannerMetrics, PlanningWallTime};
-use sortie_engine::scenario::{Issues, SensorSpec, UavSpec};
+use sortie_engine::scenario::limits::count;
+use sortie_engine::scenario::{Issues, Scenario, SensorSpec, UavSpec};
 
 use super::cost_map::{GridRoute, RadarMap};
 use super::params::FieldDStarParams;
@@ -26,10 +27,10 @@ use crate::formation::{
     BROADCAST, FloodMax, FormationEvent, FormationState, Packet, Role, leg_heading, offset_in_leader_frame, slot,
     transition,
 };
-use crate::grid::GridFrame;
+use crate::grid::{GridFrame, PlanError};
 use crate::kinematics::track_waypoint;
 use crate::wall_time::Stopwatch;
-use crate::planners::{Planner, PlannerConfig, PlannerSystems};
+use crate::planners::{Planner, PlannerConfig, PlannerSystems, check_cruise_speed};
 use crate::sensing::radar_target_world;
 
 const NAME: &str = "field_dstar";
@@ -165,7 +166,14 @@ pub fn plan_field_dstar(
             .range((uav.id, 0)..=(uav.id, u32::MAX))
             .flat_map(|(_, scan)| scan.returns.iter().map(|r| radar_target_world(pose.position, pose.heading_rad, *r)))
             .collect();
-        let changed = update_map(p, &hits, (prev.0.position, pose.position), &mut learned, ctx.bounds);
+        let changed = match update_map(p, &hits, (prev.0.position, pose.position), &mut learned, ctx.bounds) {
+            Ok(changed) => changed,
+            Err(e) => {
+                let message = format!("cannot build the cost map: {e:?}");
+                fault.raise(FaultKind::Planner { uav_id: uav.id, planner: NAME, message });
+                continue;
+            }
+        };
         let out = &mut radio.outbox;
         match p.state {
             FormationState::Init => {
@@ -205,11 +213,12 @@ fn update_map(
     (from, to): (DVec2, DVec2),
     learned: &mut CostMapChanges,
     bounds: &WorldBounds,
-) -> Vec<(usize, usize, f64)> {
-    let map = p.map.get_or_insert_with(|| {
+) -> Result<Vec<(usize, usize, f64)>, PlanError> {
+    if p.map.is_none() {
         let frame = GridFrame::covering(bounds.min, bounds.max, p.params.cell_size);
-        RadarMap::new(frame, p.params.obstacle_cost, p.params.buffer_cells)
-    });
+        p.map = Some(RadarMap::try_new(frame, p.params.obstacle_cost, p.params.buffer_cells)?);
+    }
+    let Some(map) = p.map.as_mut() else { return Ok(Vec::new()) };
     let changed = map.mark(hits);
     learned.origin = map.frame.origin;
     learned.cell = map.frame.cell;
@@ -217,7 +226,7 @@ fn update_map(
     // The flown track's cost over the map as known (the last tick's move).
     let mid = (from + to) * 0.5;
     p.stats.flown_cost += map.cost_at(mid) * from.distance(to) / map.frame.cell;
-    changed
+    Ok(changed)
 }
 
 /// F_RUN / F_WAIT: take the leader's waypoints, fly to the assigned one, wait there; after
@@ -502,15 +511,45 @@ pub struct FieldDStar;
 
 impl Planner for FieldDStar {
     const NAME: &'static str = NAME;
+    const METRICS: &'static [&'static str] = &[
+        "replans",
+        "expanded_nodes",
+        "path_cost",
+        "dropped_packets",
+        "formation_error_rms",
+        "formation_error_max",
+    ];
     type Params = FieldDStarParams;
 
     fn validate(params: &FieldDStarParams, path: &str, issues: &mut Issues) {
         params.validate(path, issues);
     }
 
-    /// Radio ids are UAV ids carried in 1 byte (255 is broadcast), and the cost map is built
-    /// from radar returns.
-    fn validate_uav(_params: &FieldDStarParams, uav: &UavSpec<PlannerConfig>, path: &str, issues: &mut Issues) {
+    /// Radio ids are UAV ids carried in 1 byte (255 is broadcast), the cost map is built from
+    /// radar returns, and every `field_dstar` UAV keeps a grid over the whole world: their
+    /// cells together are bounded by the grid limit.
+    fn validate_uav(
+        params: &FieldDStarParams,
+        scenario: &Scenario<PlannerConfig>,
+        uav: &UavSpec<PlannerConfig>,
+        path: &str,
+        issues: &mut Issues,
+    ) {
+        check_cruise_speed(&format!("{path}.planner.FieldDStar.cruise_speed"), params.cruise_speed, uav, issues);
+        let (min, max) = (scenario.world.min, scenario.world.max);
+        let cells = |len: f64| libm::ceil(len / params.cell_size).max(1.0);
+        let per_uav = cells(max.0 - min.0) * cells(max.1 - min.1);
+        let fleet = scenario.uavs.iter().filter(|u| matches!(u.planner, PlannerConfig::FieldDStar(_))).count();
+        // A world or cell size that is not finite counts as past the limit.
+        if params.cell_size > 0.0 {
+            let limit = issues.limits().grid_cells;
+            issues.within_limit(
+                &format!("{path}.planner.FieldDStar.cell_size"),
+                &format!("grid cells (world / cell_size = {} per UAV, for {fleet} field_dstar UAVs)", count(per_uav)),
+                per_uav * fleet as f64,
+                limit,
+            );
+        }
         if uav.id > 254 {
             issues.push(
                 format!("{path}.id"),

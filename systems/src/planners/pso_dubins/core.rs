@@ -13,7 +13,7 @@ use super::params::{Method, PsoDubinsParams, WordChoice};
 use super::rrt::{RrtSettings, TreeOutcome, length, prune, rrt, rrt_star};
 use super::track::Track;
 use crate::kinematics::wrap_angle;
-use crate::optim::{BoxProblem, Budget, Optimiser, Pso};
+use crate::optim::{BoxProblem, Budget, OptimStatus, Optimiser, Pso};
 use crate::space::{Clearance, FreeSpace};
 
 
@@ -261,6 +261,16 @@ fn dubins_pso(
     let pso = Pso { inertia: params.inertia, c1: params.c1, c2: params.c2 };
     let budget = Budget { population: params.particles, iterations: params.iterations };
     let result = pso.minimise(&mut fitness, BoxProblem { bounds: &bounds, seeds: &[seed] }, budget, rng);
+    if result.status == OptimStatus::PopulationTooLarge {
+        return Err(BakeFailure {
+            stage: "pso",
+            detail: format!(
+                "{} particles × {} dimensions cannot be allocated: lower `particles`",
+                params.particles,
+                bounds.len()
+            ),
+        });
+    }
     if result.best_value >= PENALTY {
         return Err(BakeFailure {
             stage: "pso",

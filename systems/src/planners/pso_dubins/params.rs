@@ -106,6 +106,10 @@ impl PsoDubinsParams {
         if self.rrt_max_samples == 0 {
             is.push(format!("{p}.rrt_max_samples"), "expected at least 1");
         }
+        let limits = *is.limits();
+        is.within_limit(&format!("{p}.rrt_max_samples"), "RRT samples", f64::from(self.rrt_max_samples), limits.rrt_samples);
+        let evaluations = self.particles as f64 * (self.iterations as f64 + 1.0);
+        is.within_limit(&format!("{p}.iterations"), "PSO evaluations (particles × (iterations + 1))", evaluations, limits.evaluations);
         is.positive(&format!("{p}.rrt_goal_tolerance"), self.rrt_goal_tolerance);
         is.positive(&format!("{p}.rrt_star_radius"), self.rrt_star_radius);
         if self.particles == 0 {

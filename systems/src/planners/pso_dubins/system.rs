@@ -6,14 +6,14 @@ use sortie_engine::components::*;
 use sortie_engine::events::{EventKind, EventLog};
 use sortie_engine::metrics::PlannerMetrics;
 use sortie_engine::rng::RandomStream;
-use sortie_engine::scenario::Issues;
+use sortie_engine::scenario::{Issues, Scenario, UavSpec};
 
 use super::PsoDubinsParams;
 use super::core::{Baked, PENALTY, bake};
 use super::rrt::length;
 use super::track::Track;
 use crate::physics::PhysicsWorld;
-use crate::planners::{Planner, PlannerSystems};
+use crate::planners::{Planner, PlannerConfig, PlannerSystems, check_cruise_speed};
 use crate::kinematics::wrap_angle;
 use crate::space::{Clearance, InflatedObstacles};
 
@@ -110,7 +110,7 @@ fn bake_figures(
     (from, to): (Pose, Pose),
     r_min: f64,
     body_radius: f64,
-) -> [(&'static str, f64); 14] {
+) -> [(&'static str, f64); BAKE_FIGURES.len()] {
     let (kappa, jump) = b.track.shape_figures(1.0);
     let samples = b.track.sample(2.0);
     let clearance = samples.iter().map(|s| space.clearance(s.position) - body_radius).fold(f64::INFINITY, f64::min);
@@ -119,23 +119,42 @@ fn bake_figures(
         |q: Pose, want: Pose| (q.position.distance(want.position), wrap_angle(q.heading_rad - want.heading_rad).abs());
     let (start_d, start_h) = pose_error(first, from);
     let (end_d, end_h) = pose_error(last, to);
-    [
-        ("rrt_waypoints", b.rrt.len() as f64),
-        ("rrt_length", length(&b.rrt)),
-        ("pruned_waypoints", b.pruned.len() as f64),
-        ("pruned_length", length(&b.pruned)),
-        ("final_length", b.track.length()),
-        ("path_min_clearance", clearance),
-        ("max_curvature", kappa),
-        ("curvature_limit", 1.0 / r_min),
-        ("max_heading_jump", jump),
-        ("pso_evaluations", b.evaluations as f64),
-        ("start_position_error", start_d),
-        ("start_heading_error", start_h),
-        ("end_position_error", end_d),
-        ("end_heading_error", end_h),
-    ]
+    let values = [
+        b.rrt.len() as f64,
+        length(&b.rrt),
+        b.pruned.len() as f64,
+        length(&b.pruned),
+        b.track.length(),
+        clearance,
+        kappa,
+        1.0 / r_min,
+        jump,
+        b.evaluations as f64,
+        start_d,
+        start_h,
+        end_d,
+        end_h,
+    ];
+    std::array::from_fn(|i| (BAKE_FIGURES[i], values[i]))
 }
+
+/// The bake's figures, in the order `bake_figures` computes them.
+const BAKE_FIGURES: [&str; 14] = [
+    "rrt_waypoints",
+    "rrt_length",
+    "pruned_waypoints",
+    "pruned_length",
+    "final_length",
+    "path_min_clearance",
+    "max_curvature",
+    "curvature_limit",
+    "max_heading_jump",
+    "pso_evaluations",
+    "start_position_error",
+    "start_heading_error",
+    "end_position_error",
+    "end_heading_error",
+];
 
 /// Plan phase: advance v·dt along the baked curve and take the pose there, with the turn rate
 /// of the curve at that point (±v/R on arcs, 0 on straights).
@@ -163,10 +182,21 @@ pub struct PsoDubins;
 
 impl Planner for PsoDubins {
     const NAME: &'static str = "pso_dubins";
+    const METRICS: &'static [&'static str] = &BAKE_FIGURES;
     type Params = PsoDubinsParams;
 
     fn validate(params: &PsoDubinsParams, path: &str, issues: &mut Issues) {
         params.validate(path, issues);
+    }
+
+    fn validate_uav(
+        params: &PsoDubinsParams,
+        _scenario: &Scenario<PlannerConfig>,
+        uav: &UavSpec<PlannerConfig>,
+        path: &str,
+        issues: &mut Issues,
+    ) {
+        check_cruise_speed(&format!("{path}.planner.PsoDubins.cruise_speed"), params.cruise_speed, uav, issues);
     }
 
     fn attach(params: &PsoDubinsParams, uav: &mut EntityWorldMut) {

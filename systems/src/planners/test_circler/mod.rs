@@ -54,6 +54,7 @@ pub struct TestCircler;
 
 impl Planner for TestCircler {
     const NAME: &'static str = "test_circler";
+    const METRICS: &'static [&'static str] = &["planned_ticks"];
     type Params = TestCirclerParams;
 
     fn validate(params: &TestCirclerParams, path: &str, issues: &mut Issues) {

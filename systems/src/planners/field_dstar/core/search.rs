@@ -5,7 +5,7 @@ use std::collections::BTreeSet;
 
 use super::Interpolation;
 use super::compute_cost::edge_cost;
-use crate::grid::{CostGrid, NBRS, PlanError, QueueKey as Key};
+use crate::grid::{CostGrid, NBRS, PlanError, QueueKey as Key, try_filled};
 
 /// The incremental planner (Field D* or D* Lite).
 #[derive(Debug, Clone)]
@@ -33,9 +33,9 @@ impl DStar {
         let mut d = Self {
             grid,
             mode,
-            g: vec![f64::INFINITY; n],
-            rhs: vec![f64::INFINITY; n],
-            key_of: vec![None; n],
+            g: try_filled(n, f64::INFINITY)?,
+            rhs: try_filled(n, f64::INFINITY)?,
+            key_of: try_filled(n, None)?,
             open: BTreeSet::new(),
             k_m: 0.0,
             start,
