@@ -248,3 +248,165 @@ fn recorded_replays_verify_and_plot() {
     assert!(text.matches("<polygon").count() >= 4, "bounds and obstacles");
     assert!(text.contains("demo — seed 3"));
 }
+
+/// A work folder with demo.ron and an experiment of `text`.
+fn experiment(name: &str, text: &str) -> (PathBuf, PathBuf) {
+    let work = tmp(name);
+    std::fs::copy(root().join("scenarios/demo.ron"), work.join("demo.ron")).unwrap();
+    let exp = work.join("exp.ron");
+    std::fs::write(&exp, text).unwrap();
+    (work, exp)
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Regression: a variant whose run would exhaust memory aborted the whole batch, and every
+/// resume aborted again. The limits refuse it as that run's failure; the others complete.
+#[test]
+fn a_run_past_the_limits_is_a_failed_line_and_the_batch_finishes() {
+    let paper = root().join("scenarios/paper000/table3.ron");
+    let (work, exp) = experiment("oom", "");
+    std::fs::copy(&paper, work.join("table3.ron")).unwrap();
+    std::fs::write(
+        &exp,
+        r#"(name: "oom", scenarios: ["table3.ron"], seeds: List([1]), variants: [(path: "uavs[0].planner.PsoDubins.particles", values: [5, 1000000000, 6])])"#,
+    )
+    .unwrap();
+    let out = work.join("out");
+    let o = sortie(&["batch", s(&exp), "--out", s(&out), "--jobs", "2"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let text = std::fs::read_to_string(out.join("results.jsonl")).unwrap();
+    let lines: Vec<serde_json::Value> = text.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(lines.len(), 3);
+    let failed: Vec<_> = lines.iter().filter(|l| l["status"] == "failed").collect();
+    assert_eq!(failed.len(), 1);
+    assert!(failed[0]["error"].as_str().unwrap().contains("PSO evaluations"), "{}", failed[0]["error"]);
+}
+
+/// Each run is its own process: one that overruns `--run-timeout` is killed and recorded
+/// as a failed line saying so, and the batch still finishes (a run that dies of its memory
+/// limit takes the same path: the parent records how its child ended).
+#[test]
+fn a_run_killed_for_its_time_is_recorded_and_the_batch_goes_on() {
+    let uavs: Vec<String> = (0..300)
+        .map(|i| {
+            format!("(id: {i}, start: (x: 10, y: {y}), goal: (x: 99000, y: {y}), planner: Direct())", y = 10 + i * 30)
+        })
+        .collect();
+    let (work, exp) = experiment("timeout", r#"(name: "slow", scenarios: ["fleet.ron"], seeds: List([1, 2]))"#);
+    std::fs::write(
+        work.join("fleet.ron"),
+        format!(
+            "(name: \"fleet\", end: (max_ticks: 10000), world: (min: (0, 0), max: (100000, 10000), uav_collisions: false), uavs: [{}])",
+            uavs.join(", ")
+        ),
+    )
+    .unwrap();
+    let out = work.join("out");
+    let o = sortie(&["batch", s(&exp), "--out", s(&out), "--run-timeout", "1"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let text = std::fs::read_to_string(out.join("results.jsonl")).unwrap();
+    assert_eq!(text.lines().count(), 2);
+    for l in text.lines() {
+        let v: serde_json::Value = serde_json::from_str(l).unwrap();
+        assert_eq!(v["status"], "failed");
+        assert!(v["error"].as_str().unwrap().contains("timed out after"), "{}", v["error"]);
+    }
+}
+
+#[test]
+fn a_second_writer_to_the_same_folder_is_refused() {
+    let (work, exp) = experiment("lock", r#"(name: "lock", scenarios: ["demo.ron"], seeds: List([1]))"#);
+    let out = work.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    let held = std::fs::File::create(out.join(".lock")).unwrap();
+    held.lock().unwrap();
+    let o = sortie(&["batch", s(&exp), "--out", s(&out)]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("another `sortie batch` is writing to"), "{}", stderr(&o));
+    assert!(!out.join("results.jsonl").exists());
+    drop(held);
+    assert!(sortie(&["batch", s(&exp), "--out", s(&out)]).status.success(), "free once the lock is released");
+}
+
+#[test]
+fn resuming_a_folder_with_another_experiment_is_refused_naming_both() {
+    let (work, exp) = experiment("other", r#"(name: "first", scenarios: ["demo.ron"], seeds: List([1]))"#);
+    let out = work.join("out");
+    assert!(sortie(&["batch", s(&exp), "--out", s(&out)]).status.success());
+    std::fs::write(&exp, r#"(name: "second", scenarios: ["demo.ron"], seeds: List([2]))"#).unwrap();
+    let o = sortie(&["batch", s(&exp), "--out", s(&out), "--resume"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = stderr(&o);
+    assert!(err.contains("experiment `first`") && err.contains("experiment `second`"), "{err}");
+    assert_eq!(line_count(&out), 1, "nothing mixed in");
+}
+
+#[test]
+fn experiments_whose_run_grid_is_unbounded_or_repeats_seeds_are_refused() {
+    let axes: Vec<String> = (0..12)
+        .map(|i| format!(r#"(path: "uavs[0].radius", name: Some("a{i}"), values: [1, 1.1, 1.2, 1.3, 1.4, 1.5, 1.6, 1.7, 1.8, 1.9])"#))
+        .collect();
+    let cases = [
+        (r#"(name: "x", scenarios: ["demo.ron"], seeds: List([1, 1, 2]))"#.to_owned(), "seed 1 is listed twice"),
+        (r#"(name: "x", scenarios: ["demo.ron"], seeds: Range(start: 0, count: 1000000000000000000))"#.to_owned(), "more than the limit of 1000000 runs"),
+        (format!(r#"(name: "x", scenarios: ["demo.ron"], seeds: List([1]), variants: [{}])"#, axes.join(", ")), "more than the limit of 1000000 runs"),
+        (r#"(name: "x", scenarios: ["demo.ron"], seeds: List([1]), metrics: ["pm.final_lenght"])"#.to_owned(), "did you mean `pm.final_length`"),
+        (r#"(name: "x", scenarios: ["demo.ron"], seeds: List([1]), reference: [(scenario: "demoo", metric: "path_length", value: 1)])"#.to_owned(), "unknown scenario `demoo`; did you mean `demo`"),
+    ];
+    for (text, want) in cases {
+        let (work, exp) = experiment("grid", &text);
+        let out = work.join("out");
+        let o = sortie(&["batch", s(&exp), "--out", s(&out)]);
+        assert_eq!(o.status.code(), Some(2), "{text}\n{}", stderr(&o));
+        assert!(stderr(&o).contains(want), "expected {want:?} in {}", stderr(&o));
+        let o = sortie(&["check", s(&exp)]);
+        assert_eq!(o.status.code(), Some(2), "check refuses it too: {text}");
+    }
+}
+
+#[test]
+fn check_validates_an_experiment_and_prints_its_run_count() {
+    let (_, exp) = experiment(
+        "check",
+        r#"(name: "counted", scenarios: ["demo.ron"], seeds: Range(start: 0, count: 3), variants: [(path: "uavs[0].radius", values: [1.0, 2.0])])"#,
+    );
+    let o = sortie(&["check", s(&exp)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("experiment counted, 6 runs"),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+}
+
+#[test]
+fn a_garbage_line_names_its_place_and_repair_keeps_every_good_line() {
+    let (work, exp) = experiment("repair", r#"(name: "rep", scenarios: ["demo.ron"], seeds: List([1, 2, 3]))"#);
+    let out = work.join("out");
+    assert!(sortie(&["batch", s(&exp), "--out", s(&out)]).status.success());
+    let path = out.join("results.jsonl");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    // A duplicated complete line, then garbage in the middle.
+    std::fs::write(&path, format!("{}\n{}\nnot json\n{}\n{}\n", lines[0], lines[0], lines[1], lines[2])).unwrap();
+    let o = sortie(&["report", s(&out)]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("results.jsonl:3: not a result line") && stderr(&o).contains("--repair"),
+        "{}",
+        stderr(&o)
+    );
+    let o = sortie(&["batch", s(&exp), "--out", s(&out), "--repair"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("dropped results.jsonl line 2: repeats run"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("dropped results.jsonl line 3: not a result line"), "{}", stderr(&o));
+    assert_eq!(line_count(&out), 3, "every good line kept, nothing re-run twice");
+    let mut again: Vec<String> = std::fs::read_to_string(&path).unwrap().lines().map(str::to_owned).collect();
+    again.sort();
+    let mut want: Vec<String> = lines.iter().map(|l| (*l).to_owned()).collect();
+    want.sort();
+    assert_eq!(again, want);
+}

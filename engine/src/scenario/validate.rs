@@ -62,7 +62,7 @@ impl Issues {
         self.push(
             path,
             format!(
-                "needs {} {unit}, more than the limit of {} (the limits bound memory and run time; --allow-large raises them ×{LARGE_FACTOR})",
+                "needs {} {unit}, more than the limit of {} (--allow-large raises the limits ×{LARGE_FACTOR})",
                 count(needed),
                 count(limit as f64)
             ),

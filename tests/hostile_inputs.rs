@@ -1,0 +1,141 @@
+//! No input can crash, hang or exhaust sortie. The corpus under `tests/hostile/` holds every
+//! reproducer found so far: scenarios that used to panic, abort or hang a run (each names, in
+//! its first line, what the refusal must say), and corrupted replays that used to panic or
+//! abort the reader. Each must give exit 2 with a message naming the field or byte, and write
+//! nothing. Generated cases (too large to keep as files) are built here.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sortie-hostile-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn sortie(args: &[&std::ffi::OsStr]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_sortie")).args(args).output().expect("sortie runs")
+}
+
+fn os(s: &str) -> &std::ffi::OsStr {
+    std::ffi::OsStr::new(s)
+}
+
+fn files(dir: &str, ext: &str) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(root().join(dir))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == ext))
+        .collect();
+    v.sort();
+    assert!(!v.is_empty(), "{dir} holds no .{ext} file");
+    v
+}
+
+/// The refusal a corpus scenario expects, from its first line `// expect: …`.
+fn expectation(path: &Path) -> String {
+    let bytes = std::fs::read(path).unwrap();
+    let first = bytes.split(|&b| b == b'\n').next().unwrap();
+    String::from_utf8_lossy(first).strip_prefix("// expect: ").expect("first line is `// expect: …`").to_owned()
+}
+
+fn assert_refused(o: &Output, want: &str, what: &str) {
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{what}: expected exit 2, stderr:\n{err}");
+    assert!(err.contains(want), "{what}: expected the message to contain\n  {want}\nstderr:\n{err}");
+    assert!(!err.contains("panicked"), "{what}: a panic reached the user:\n{err}");
+}
+
+#[test]
+fn hostile_scenarios_are_refused_by_check_and_run_before_any_work() {
+    let out = tmp("scenarios");
+    for path in files("tests/hostile/scenarios", "ron") {
+        let want = expectation(&path);
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        assert_refused(&sortie(&[os("check"), path.as_os_str()]), &want, &format!("check {name}"));
+        let replay = out.join(format!("{name}.mcap"));
+        let o = sortie(&[os("run"), path.as_os_str(), os("--out"), replay.as_os_str()]);
+        assert_refused(&o, &want, &format!("run {name}"));
+        assert!(!replay.exists(), "run {name}: a refused scenario wrote a replay");
+    }
+}
+
+/// Cases too large to keep as files: 200 000 obstacles (the limit is 100 000), a UAV with
+/// 1 000 radars of 4 096 beams, a scenario file over the size limit.
+#[test]
+fn generated_hostile_scenarios_are_refused() {
+    let dir = tmp("generated");
+    let uav = "(id: 0, start: (x: 1, y: 1), goal: (x: 999999, y: 999999), planner: Direct())";
+    let circles: Vec<String> = (0..200_000)
+        .map(|i| format!("Circle(center: ({}, {}), radius: 1)", 10 + i % 1000 * 900, 10 + i / 1000 * 900))
+        .collect();
+    let many = format!(
+        "(name: \"many\", world: (min: (0, 0), max: (1000000, 1000000)), obstacles: [{}], uavs: [{uav}])",
+        circles.join(", ")
+    );
+    let radars = vec!["Radar(range: 50, fov: 1, beams: 4096)"; 1000].join(", ");
+    let beams = format!(
+        "(name: \"beams\", world: (min: (0, 0), max: (1000000, 1000000)), uavs: [(id: 0, start: (x: 1, y: 1), goal: (x: 9, y: 9), sensors: [{radars}], planner: Direct())])"
+    );
+    let padding =
+        format!("(name: \"big\", world: (min: (0, 0), max: (10, 10)), uavs: [{uav}])\n{}", "//\n".repeat(9 << 20));
+    for (name, text, want) in [
+        ("many_obstacles", many, "obstacles: needs 200000 obstacles"),
+        ("thousand_radars", beams, "uavs[0].sensors: needs 1000 sensors"),
+        ("oversized_file", padding, "more than the limit of 16777216"),
+    ] {
+        let path = dir.join(format!("{name}.ron"));
+        std::fs::write(&path, text).unwrap();
+        assert_refused(&sortie(&[os("check"), path.as_os_str()]), want, name);
+    }
+}
+
+#[test]
+fn allow_large_raises_the_limits_on_purpose() {
+    let path = root().join("tests/hostile/scenarios/field_dstar_world_1e5.ron");
+    let o = sortie(&[os("check"), path.as_os_str(), os("--allow-large")]);
+    assert!(o.status.success(), "400 M cells is within the large limit: {}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn corrupted_replays_are_refused_by_info_verify_and_plot() {
+    let out = tmp("replays");
+    for path in files("tests/hostile/replays", "mcap") {
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        for command in ["info", "verify"] {
+            let o = sortie(&[os(command), path.as_os_str()]);
+            assert_refused(&o, "is not a readable sortie replay", &format!("{command} {name}"));
+        }
+        let svg = out.join(format!("{name}.svg"));
+        let o = sortie(&[os("plot"), path.as_os_str(), os("--out"), svg.as_os_str()]);
+        assert_refused(&o, "is not a readable sortie replay", &format!("plot {name}"));
+        assert!(!svg.exists(), "plot {name}: wrote a figure of a corrupt replay");
+    }
+}
+
+/// A well-formed replay whose embedded scenario would run for ever: `verify` validates it
+/// with the same limits before re-simulating.
+#[test]
+fn verify_refuses_an_embedded_scenario_past_the_limits() {
+    use sortie_engine::replay::{ReplayWriter, RunInfo};
+    let text = std::fs::read_to_string(root().join("tests/hostile/scenarios/dt_1ns_1e12_ticks.ron")).unwrap();
+    let info = RunInfo { scenario_name: "h".into(), scenario_text: text, seed: 0, dt_ns: 1, links: false };
+    let bytes = ReplayWriter::new(&info).unwrap().finish("complete", 0).unwrap();
+    let path = tmp("crafted").join("endless.mcap");
+    std::fs::write(&path, bytes).unwrap();
+    assert_refused(&sortie(&[os("verify"), path.as_os_str()]), "end.max_ticks: needs 1e12 ticks", "verify endless");
+}
+
+#[test]
+fn plot_refuses_a_tick_past_the_replay() {
+    let golden = root().join("replays/crash_wall.mcap");
+    let svg = tmp("plot").join("x.svg");
+    let o = sortie(&[os("plot"), golden.as_os_str(), os("--out"), svg.as_os_str(), os("--at"), os("9999")]);
+    assert_refused(&o, "--at 9999: the replay's last recorded tick is", "plot --at 9999");
+    assert!(!svg.exists());
+}
