@@ -25,9 +25,23 @@ pub struct FlightMetrics {
     /// Paper 003: PT, the number of yaw-rate changes.
     pub yaw_rate_changes: u64,
     #[serde(skip)]
-    pub yaw_rate_change_sum: f64,
-    #[serde(skip)]
-    pub last_commanded_turn_rate: Option<f64>,
+    pub smoothness: YawRateChanges,
+}
+
+/// The running state behind paper 003's smoothness measures, from the yaw rate each UAV flew.
+///
+/// A yaw-rate *change* is a maximal run of consecutive ticks whose flown yaw rate moves the
+/// same way (all up, or all down); C_i is the size of that run's total move. So one decision
+/// ramped over several ticks by the rate-of-turn limit is one change of its full size, and a
+/// polyline corner (the rate jumps up for one tick and back) is two. Changes smaller than
+/// [`FlightMetrics::YAW_RATE_EPSILON`] per tick are none.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct YawRateChanges {
+    last_rate: Option<f64>,
+    /// Completed changes: count, sum and largest C_i.
+    closed: (u64, f64, f64),
+    /// The change in progress: its direction (−1, 0 = none, 1) and its move so far.
+    open: (i8, f64),
 }
 
 impl Default for FlightMetrics {
@@ -41,30 +55,48 @@ impl Default for FlightMetrics {
             global_smoothness: 0.0,
             local_smoothness: 0.0,
             yaw_rate_changes: 0,
-            yaw_rate_change_sum: 0.0,
-            last_commanded_turn_rate: None,
+            smoothness: YawRateChanges::default(),
         }
     }
 }
 
 impl FlightMetrics {
-    /// A change of commanded yaw rate smaller than this is not a change (rad/s).
+    /// A per-tick move of the flown yaw rate smaller than this is no change (rad/s).
     pub const YAW_RATE_EPSILON: f64 = 1e-9;
 
-    /// Paper 003 §II.A: C_i is the change of yaw rate at a planning change; PT counts them.
-    /// sortie measures the *commanded* yaw rate (the planner's decision), not the rate-limited
-    /// applied one, so a single decision is one change, as in the paper.
-    pub fn observe_commanded_turn_rate(&mut self, omega: f64) {
-        if let Some(prev) = self.last_commanded_turn_rate {
-            let c = (omega - prev).abs();
-            if c > Self::YAW_RATE_EPSILON {
-                self.yaw_rate_changes += 1;
-                self.yaw_rate_change_sum += c;
-                self.local_smoothness = self.local_smoothness.max(c);
-                self.global_smoothness = self.yaw_rate_change_sum / self.yaw_rate_changes as f64;
+    /// Paper 003 §II.A (GS = Σ C_i / PT, LS = max C_i, PT = number of changes), from the yaw
+    /// rate the UAV actually flew this tick (its heading change over dt), whatever planner
+    /// or curve follower moved it; see [`YawRateChanges`] for what counts as one change.
+    pub fn observe_flown_turn_rate(&mut self, omega: f64) {
+        let s = &mut self.smoothness;
+        if let Some(prev) = s.last_rate {
+            let step = omega - prev;
+            let direction = if step.abs() <= Self::YAW_RATE_EPSILON {
+                0
+            } else if step > 0.0 {
+                1
+            } else {
+                -1
+            };
+            if direction != 0 && direction == s.open.0 {
+                s.open.1 += step;
+            } else {
+                if s.open.0 != 0 {
+                    let c = s.open.1.abs();
+                    s.closed = (s.closed.0 + 1, s.closed.1 + c, s.closed.2.max(c));
+                }
+                s.open = (direction, if direction == 0 { 0.0 } else { step });
             }
         }
-        self.last_commanded_turn_rate = Some(omega);
+        s.last_rate = Some(omega);
+        let (mut n, mut sum, mut max) = s.closed;
+        if s.open.0 != 0 {
+            let c = s.open.1.abs();
+            (n, sum, max) = (n + 1, sum + c, max.max(c));
+        }
+        self.yaw_rate_changes = n;
+        self.local_smoothness = max;
+        self.global_smoothness = if n == 0 { 0.0 } else { sum / n as f64 };
     }
 }
 
@@ -230,10 +262,48 @@ mod tests {
     fn smoothness_follows_paper_003_definitions() {
         let mut m = FlightMetrics::default();
         for w in [0.0, 0.0, 0.1, 0.1, -0.2, 0.0, 0.0] {
-            m.observe_commanded_turn_rate(w);
+            m.observe_flown_turn_rate(w);
         }
         assert_eq!(m.yaw_rate_changes, 3);
         assert!((m.global_smoothness - 0.2).abs() < 1e-12);
         assert!((m.local_smoothness - 0.3).abs() < 1e-12);
+    }
+}
+
+#[cfg(test)]
+mod smoothness_tests {
+    use super::FlightMetrics;
+
+    fn measured(rates: &[f64]) -> (f64, f64, u64) {
+        let mut m = FlightMetrics::default();
+        for &w in rates {
+            m.observe_flown_turn_rate(w);
+        }
+        (m.global_smoothness, m.local_smoothness, m.yaw_rate_changes)
+    }
+
+    /// One decision (0 → 0.3 rad/s) ramped by a rate-of-turn limit over three ticks is one
+    /// change of its full size, as paper 003 counts a planning decision.
+    #[test]
+    fn a_ramped_decision_is_one_change() {
+        let (gs, ls, pt) = measured(&[0.0, 0.1, 0.2, 0.3, 0.3, 0.3]);
+        assert_eq!(pt, 1);
+        assert!((gs - 0.3).abs() < 1e-12 && (ls - 0.3).abs() < 1e-12);
+    }
+
+    /// A polyline corner: the heading jumps in one tick, so the flown rate spikes and falls
+    /// back: two changes (regression: polyline tracks reported 0 for GS, LS and PT).
+    #[test]
+    fn a_polyline_corner_is_two_changes() {
+        let (gs, ls, pt) = measured(&[0.0, 0.0, 5.0, 0.0, 0.0]);
+        assert_eq!((pt, gs, ls), (2, 5.0, 5.0));
+    }
+
+    #[test]
+    fn steady_flight_has_no_change() {
+        assert_eq!(measured(&[0.2; 10]), (0.0, 0.0, 0));
+        let (gs, _, pt) = measured(&[0.0, 0.2, 0.2, -0.1, -0.1]);
+        assert_eq!(pt, 2, "up, then down");
+        assert!((gs - 0.25).abs() < 1e-12);
     }
 }

@@ -7,6 +7,7 @@ use sortie_engine::events::{EventKind, EventLog};
 use sortie_engine::metrics::FlightMetrics;
 use sortie_engine::scenario::EndCondition;
 
+use crate::kinematics::wrap_angle;
 use crate::physics::PhysicsWorld;
 
 /// Whether the run has met its end condition.
@@ -21,10 +22,10 @@ pub fn measure_flight(
     clock: Res<SimClock>,
     physics: Res<PhysicsWorld>,
     mut log: ResMut<EventLog>,
-    mut q: Query<(&Uav, &Pose, &PreviousPose, &Goal, &ControlCommand, &mut FlightStatus, &mut FlightMetrics)>,
+    mut q: Query<(&Uav, &Pose, &PreviousPose, &Goal, &mut FlightStatus, &mut FlightMetrics)>,
 ) {
     let obstacles = physics.obstacles();
-    for (uav, pose, prev, goal, cmd, mut status, mut m) in &mut q {
+    for (uav, pose, prev, goal, mut status, mut m) in &mut q {
         m.path_length += (pose.position - prev.0.position).length();
         if *status == FlightStatus::Crashed {
             m.crashes = m.crashes.max(1);
@@ -37,7 +38,7 @@ pub fn measure_flight(
         if *status != FlightStatus::Flying {
             continue;
         }
-        m.observe_commanded_turn_rate(cmd.turn_rate_radps);
+        m.observe_flown_turn_rate(wrap_angle(pose.heading_rad - prev.0.heading_rad) / clock.dt_s());
         if pose.position.distance(goal.position) <= goal.tolerance {
             *status = FlightStatus::Arrived;
             m.arrival_time_s = Some(clock.next_ns() as f64 * 1e-9);

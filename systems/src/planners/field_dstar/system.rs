@@ -379,6 +379,24 @@ fn state_name(s: FormationState) -> &'static str {
     }
 }
 
+/// The waypoint tracker commands turn rate = heading_gain × heading error, so its command can
+/// swing by heading_gain × turn_rate_max per second; a UAV whose rate of turn is slower lags
+/// every correction and weaves until it crashes or runs out of ticks. Measured: with paper
+/// 000's Table 6 limits (α_max 0.3 rad/s², ω_max 0.6 rad/s) and the default gain 2 /s, every
+/// course crashed; with α_max ≥ 2 × 0.6 = 1.2 each arrived.
+fn check_tracker_fits_limits(params: &FieldDStarParams, uav: &UavSpec<PlannerConfig>, path: &str, issues: &mut Issues) {
+    let (alpha, omega, gain) = (uav.limits.turn_accel_max, uav.limits.turn_rate_max, params.heading_gain);
+    let needed = gain * omega;
+    if alpha.is_finite() && needed.is_finite() && alpha < needed {
+        issues.push(
+            format!("{path}.limits.turn_accel_max"),
+            format!(
+                "expected at least heading_gain × turn_rate_max = {gain} × {omega} = {needed} rad/s² for field_dstar's heading tracker, found {alpha}: the UAV would weave behind its own corrections; raise turn_accel_max (paper 004's UAV: limits: (speed_min: 2, speed_max: 12, turn_rate_max: 1.2, accel_max: 4, turn_accel_max: 3))"
+            ),
+        );
+    }
+}
+
 /// The RUN state: (re)plan when the map changed, advance along the waypoints, send the
 /// followers their slots.
 #[allow(clippy::too_many_arguments)]
@@ -536,6 +554,7 @@ impl Planner for FieldDStar {
         issues: &mut Issues,
     ) {
         check_cruise_speed(&format!("{path}.planner.FieldDStar.cruise_speed"), params.cruise_speed, uav, issues);
+        check_tracker_fits_limits(params, uav, path, issues);
         let (min, max) = (scenario.world.min, scenario.world.max);
         let cells = |len: f64| libm::ceil(len / params.cell_size).max(1.0);
         let per_uav = cells(max.0 - min.0) * cells(max.1 - min.1);
