@@ -140,9 +140,9 @@ enum Format {
 struct BatchArgs {
     /// Experiment file (RON).
     experiment: PathBuf,
-    /// Output folder: results.jsonl, experiment.ron, replays/.
+    /// Output folder: results.jsonl, experiment.ron, replays/ [default: out/<experiment file stem>].
     #[arg(long)]
-    out: PathBuf,
+    out: Option<PathBuf>,
     /// Parallel runs [default: number of cores].
     #[arg(long)]
     jobs: Option<usize>,
@@ -384,6 +384,9 @@ fn info(path: &Path) -> Result<(), Failure> {
 fn batch(limits: Limits, args: BatchArgs) -> Result<(), Failure> {
     let plan = sortie::experiment::RunList::load_with(&args.experiment, limits)
         .map_err(|e| Failure { code: 2, message: e.report() })?;
+    let out = args.out.clone().unwrap_or_else(|| {
+        PathBuf::from("out").join(args.experiment.file_stem().unwrap_or_else(|| std::ffi::OsStr::new("batch")))
+    });
     let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let isolation = if args.in_process {
         sortie::batch::Isolation::InProcess
@@ -396,7 +399,7 @@ fn batch(limits: Limits, args: BatchArgs) -> Result<(), Failure> {
         })
     };
     let opts = sortie::batch::BatchOptions {
-        out: args.out.clone(),
+        out: out.clone(),
         jobs,
         shard: args.shard,
         resume: args.resume,
@@ -407,7 +410,7 @@ fn batch(limits: Limits, args: BatchArgs) -> Result<(), Failure> {
     };
     let mut progress = output::BatchProgress::new(std::io::stderr().is_terminal());
     let summary = sortie::batch::run_batch(&plan, &opts, &mut |d, t, f| progress.update(d, t, f))
-        .with_context(|| format!("batch into {}", args.out.display()))?;
+        .with_context(|| format!("batch into {}", out.display()))?;
     progress.finish();
     for (line, why) in &summary.repaired {
         eprintln!("repaired: dropped results.jsonl line {line}: {why}");
@@ -427,7 +430,7 @@ fn batch(limits: Limits, args: BatchArgs) -> Result<(), Failure> {
         summary.wall_s,
         jobs,
         summary.failed,
-        args.out.join("results.jsonl").display()
+        out.join("results.jsonl").display()
     );
     if summary.failed > 0 {
         return Err(Failure {

@@ -141,7 +141,10 @@ pub fn validate_with<P: PlannerChoice>(s: &Scenario<P>, limits: Limits) -> Vec<F
     if s.dt.is_finite() && s.dt > 0.0 {
         let ns = s.dt * 1e9;
         if (ns - libm::round(ns)).abs() > 1e-3 || !(1.0..=1e12).contains(&ns) {
-            is.push("dt", format!("expected a whole number of nanoseconds between 1 ns and 1000 s, found {}", s.dt));
+            is.push(
+                "dt",
+                format!("expected a whole number of nanoseconds between 1 ns and 1000 s, found {}", number(s.dt)),
+            );
         }
     }
     if s.end.max_ticks == 0 {
@@ -287,7 +290,12 @@ fn validate_uav<P: PlannerChoice>(p: &str, u: &UavSpec<P>, is: &mut Issues) {
         if is.finite(&format!("{p}.{name}.heading"), h) && h.abs() > std::f64::consts::TAU {
             is.push(
                 format!("{p}.{name}.heading"),
-                format!("expected radians in [−2π, 2π], found {h} (degrees? {h}° is {:.4} rad)", h.to_radians()),
+                format!(
+                    "expected radians in [−2π, 2π], found {} (degrees? {}° is {:.4} rad)",
+                    number(h),
+                    number(h),
+                    h.to_radians()
+                ),
             );
         }
     }
@@ -301,13 +309,16 @@ fn validate_uav<P: PlannerChoice>(p: &str, u: &UavSpec<P>, is: &mut Issues) {
     is.positive(&format!("{lp}.accel_max"), l.accel_max);
     is.positive(&format!("{lp}.turn_accel_max"), l.turn_accel_max);
     if l.speed_min.is_finite() && l.speed_max.is_finite() && l.speed_min > l.speed_max {
-        is.push(lp.clone(), format!("expected speed_min ≤ speed_max, found {} > {}", l.speed_min, l.speed_max));
+        is.push(
+            lp.clone(),
+            format!("expected speed_min ≤ speed_max, found {} > {}", number(l.speed_min), number(l.speed_max)),
+        );
     }
     if let Some(b) = l.bank_max
         && is.finite(&format!("{lp}.bank_max"), b)
         && !(b > 0.0 && b < std::f64::consts::FRAC_PI_2)
     {
-        is.push(format!("{lp}.bank_max"), format!("expected a bank angle in (0, π/2) rad, found {b}"));
+        is.push(format!("{lp}.bank_max"), format!("expected a bank angle in (0, π/2) rad, found {}", number(b)));
     }
     if let Some(v0) = u.initial_speed
         && is.finite(&format!("{p}.initial_speed"), v0)
@@ -315,7 +326,12 @@ fn validate_uav<P: PlannerChoice>(p: &str, u: &UavSpec<P>, is: &mut Issues) {
     {
         is.push(
             format!("{p}.initial_speed"),
-            format!("expected a speed within [speed_min, speed_max] = [{}, {}], found {v0}", l.speed_min, l.speed_max),
+            format!(
+                "expected a speed within [speed_min, speed_max] = [{}, {}], found {}",
+                number(l.speed_min),
+                number(l.speed_max),
+                number(v0)
+            ),
         );
     }
     for (k, s) in u.sensors.iter().enumerate() {
@@ -326,7 +342,10 @@ fn validate_uav<P: PlannerChoice>(p: &str, u: &UavSpec<P>, is: &mut Issues) {
                 is.positive(&format!("{sp}.range"), *range);
                 let field = if matches!(s, SensorSpec::Radar { .. }) { "beams" } else { "rays" };
                 if is.finite(&format!("{sp}.fov"), *fov) && !(*fov > 0.0 && *fov <= std::f64::consts::TAU) {
-                    is.push(format!("{sp}.fov"), format!("expected a field of view in (0, 2π] rad, found {fov}"));
+                    is.push(
+                        format!("{sp}.fov"),
+                        format!("expected a field of view in (0, 2π] rad, found {}", number(*fov)),
+                    );
                 }
                 if *n == 0 || *n > 4096 {
                     is.push(format!("{sp}.{field}"), format!("expected 1 to 4096, found {n}"));
@@ -345,14 +364,6 @@ fn check_budgets<P: PlannerChoice>(s: &Scenario<P>, is: &mut Issues) -> bool {
     let uavs = s.uavs.len() as f64;
     let mut ok = is.within_limit("end.max_ticks", "ticks", ticks, l.max_ticks);
     ok &= is.within_limit("uavs", "UAVs", uavs, l.uavs);
-    ok &= is.within_limit("end.max_ticks", "UAV-ticks (max_ticks × UAVs)", ticks * uavs, l.uav_ticks);
-    let recorded = libm::ceil(ticks / f64::from(s.recording.every_k_ticks.max(1))) * uavs;
-    ok &= is.within_limit(
-        "recording.every_k_ticks",
-        "recorded UAV-ticks (max_ticks / every_k_ticks × UAVs)",
-        recorded,
-        l.recorded_uav_ticks,
-    );
     let mut rays_per_tick = 0.0;
     for (i, u) in s.uavs.iter().enumerate() {
         ok &= is.within_limit(&format!("uavs[{i}].sensors"), "sensors", u.sensors.len() as f64, l.sensors_per_uav);
@@ -363,12 +374,24 @@ fn check_budgets<P: PlannerChoice>(s: &Scenario<P>, is: &mut Issues) -> bool {
             };
         }
     }
-    ok &= is.within_limit(
-        "uavs",
-        "rays cast (max_ticks × beams and rays of every sensor)",
-        ticks * rays_per_tick,
-        l.rays,
-    );
+    // What follows from ticks, UAVs and sensors, once each of those is within its own limit
+    // (one cause, one message).
+    if ok {
+        ok &= is.within_limit("end.max_ticks", "UAV-ticks (max_ticks × UAVs)", ticks * uavs, l.uav_ticks);
+        let recorded = libm::ceil(ticks / f64::from(s.recording.every_k_ticks.max(1))) * uavs;
+        ok &= is.within_limit(
+            "recording.every_k_ticks",
+            "recorded UAV-ticks (max_ticks / every_k_ticks × UAVs)",
+            recorded,
+            l.recorded_uav_ticks,
+        );
+        ok &= is.within_limit(
+            "uavs",
+            "rays cast (max_ticks × beams and rays of every sensor)",
+            ticks * rays_per_tick,
+            l.rays,
+        );
+    }
     let random = s.random_obstacles.as_ref();
     let obstacles = s.obstacles.len() as f64 + random.map_or(0.0, |r| f64::from(r.count));
     ok &= is.within_limit("obstacles", "obstacles (hand-placed and random)", obstacles, l.obstacles);
