@@ -446,6 +446,12 @@ fn batch(limits: Limits, args: BatchArgs) -> Result<(), Failure> {
 
 fn report(dirs: &[PathBuf], format: Format, plots: Option<Option<PathBuf>>) -> Result<(), Failure> {
     let r = sortie::report::build(dirs).map_err(|e| Failure { code: 2, message: e.to_string() })?;
+    if r.duplicate_lines > 0 {
+        eprintln!(
+            "warning: {} result line(s) repeat an earlier run and are left out (`sortie batch … --repair` removes them)",
+            r.duplicate_lines
+        );
+    }
     match format {
         Format::Md => print!("{}", sortie::report::markdown(&r)),
         Format::Csv => print!("{}", sortie::report::csv(&r)),

@@ -76,6 +76,9 @@ pub struct Report {
     pub rows: Vec<Row>,
     /// Failure messages, by run.
     pub failures: Vec<(String, String)>,
+    /// Lines that repeat an earlier line's run (the first counts); reported, not tabulated.
+    #[serde(skip)]
+    pub duplicate_lines: usize,
     /// Per-run values behind each (scenario, variant, metric), in run-key order (for plots).
     #[serde(skip)]
     pub samples: BTreeMap<(String, String, String), Vec<f64>>,
@@ -99,6 +102,7 @@ pub enum ReportError {
 /// Reads and merges `dirs`.
 pub fn build(dirs: &[PathBuf]) -> Result<Report, ReportError> {
     let mut lines: BTreeMap<RunKey, ResultLine> = BTreeMap::new();
+    let mut duplicate_lines = 0;
     let mut experiment: Option<Experiment> = None;
     for dir in dirs {
         let results = dir.join("results.jsonl");
@@ -106,7 +110,12 @@ pub fn build(dirs: &[PathBuf]) -> Result<Report, ReportError> {
             return Err(ReportError::NoResults(dir.clone()));
         }
         for line in read_results(&results)? {
-            lines.entry(line.key()).or_insert(line);
+            match lines.entry(line.key()) {
+                std::collections::btree_map::Entry::Vacant(v) => {
+                    v.insert(line);
+                }
+                std::collections::btree_map::Entry::Occupied(_) => duplicate_lines += 1,
+            }
         }
         if experiment.is_none() {
             experiment = load_experiment(&dir.join("experiment.ron"))?;
@@ -179,7 +188,16 @@ pub fn build(dirs: &[PathBuf]) -> Result<Report, ReportError> {
         .filter(|l| l.status != RunStatus::Ok)
         .map(|l| (l.key().to_string(), l.error.clone().unwrap_or_else(|| format!("{:?}", l.status))))
         .collect::<Vec<_>>();
-    Ok(Report { experiment: name, runs: lines.len(), failed: failures.len(), rows, failures, samples, curves })
+    Ok(Report {
+        experiment: name,
+        runs: lines.len(),
+        failed: failures.len(),
+        rows,
+        failures,
+        duplicate_lines,
+        samples,
+        curves,
+    })
 }
 
 fn load_experiment(path: &Path) -> Result<Option<Experiment>, ReportError> {

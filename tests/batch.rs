@@ -391,6 +391,10 @@ fn a_garbage_line_names_its_place_and_repair_keeps_every_good_line() {
     let text = std::fs::read_to_string(&path).unwrap();
     let lines: Vec<&str> = text.lines().collect();
     // A duplicated complete line, then garbage in the middle.
+    std::fs::write(&path, format!("{}\n{}\n{}\n{}\n", lines[0], lines[0], lines[1], lines[2])).unwrap();
+    let o = sortie(&["report", s(&out)]);
+    assert!(o.status.success());
+    assert!(stderr(&o).contains("1 result line(s) repeat an earlier run"), "a duplicate is reported: {}", stderr(&o));
     std::fs::write(&path, format!("{}\n{}\nnot json\n{}\n{}\n", lines[0], lines[0], lines[1], lines[2])).unwrap();
     let o = sortie(&["report", s(&out)]);
     assert_eq!(o.status.code(), Some(2));
