@@ -4,7 +4,7 @@
 //! `cargo bench --bench batch_jobs`.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use sortie::batch::{BatchOptions, Isolation, run_batch};
+use sortie::batch::{BatchOptions, run_batch};
 use sortie::experiment::RunList;
 
 fn batch_jobs(c: &mut Criterion) {
@@ -20,16 +20,7 @@ fn batch_jobs(c: &mut Criterion) {
                 n += 1;
                 let out = std::env::temp_dir().join(format!("sortie-bench-batch-{}-{jobs}-{n}", std::process::id()));
                 let _ = std::fs::remove_dir_all(&out);
-                let opts = BatchOptions {
-                    out: out.clone(),
-                    jobs,
-                    shard: None,
-                    resume: false,
-                    record: false,
-                    repair: false,
-                    allow_large: false,
-                    isolation: Isolation::InProcess,
-                };
+                let opts = BatchOptions::in_process(out.clone(), jobs);
                 let s = run_batch(&plan, &opts, &mut |_, _, _| {}).expect("batch runs");
                 assert_eq!(s.failed, 0);
                 let _ = std::fs::remove_dir_all(&out);

@@ -64,6 +64,22 @@ pub struct BatchOptions {
     pub isolation: Isolation,
 }
 
+impl BatchOptions {
+    /// A fresh batch into `out` on `jobs` threads in this process (tests, benchmarks).
+    pub fn in_process(out: PathBuf, jobs: usize) -> Self {
+        Self {
+            out,
+            jobs,
+            shard: None,
+            resume: false,
+            record: false,
+            repair: false,
+            allow_large: false,
+            isolation: Isolation::InProcess,
+        }
+    }
+}
+
 /// Where runs execute.
 #[derive(Debug, Clone)]
 pub enum Isolation {

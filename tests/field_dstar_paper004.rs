@@ -144,23 +144,14 @@ fn a_follower_whose_leader_falls_silent_times_out_and_flies_alone() {
 
 #[test]
 fn the_in_flight_comparison_runs_every_search_on_every_seed() {
-    use sortie::batch::{BatchOptions, Isolation, run_batch};
+    use sortie::batch::{BatchOptions, run_batch};
     use sortie::experiment::RunList;
     use sortie::results::read_results;
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let plan = RunList::load(&root.join("scenarios/experiments/paper004_searches.ron")).expect("experiment loads");
     let out = std::env::temp_dir().join(format!("sortie-p004-searches-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    let opts = BatchOptions {
-        out: out.clone(),
-        jobs: 2,
-        shard: None,
-        resume: false,
-        record: false,
-        repair: false,
-        allow_large: false,
-        isolation: Isolation::InProcess,
-    };
+    let opts = BatchOptions::in_process(out.clone(), 2);
     run_batch(&plan, &opts, &mut |_, _, _| {}).expect("batch runs");
     let lines = read_results(&out.join("results.jsonl")).unwrap();
     assert_eq!(lines.len(), 60);

@@ -61,6 +61,17 @@ fn check(file: &Path) {
     );
 }
 
+/// Writes `text` as `dir/name.ron`, runs it through the binary, returns the replay's path.
+fn run_fresh(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let scenario = dir.join(format!("{name}.ron"));
+    std::fs::write(&scenario, text).unwrap();
+    let out = dir.join(format!("{name}.mcap"));
+    let status =
+        Command::new(env!("CARGO_BIN_EXE_sortie")).arg("run").arg(&scenario).arg("--out").arg(&out).arg("-q").status();
+    assert!(status.unwrap().success(), "sortie run {name}");
+    out
+}
+
 #[test]
 fn golden_and_fresh_replays_pass_the_independent_checker() {
     let mut goldens: Vec<PathBuf> = std::fs::read_dir(root().join("replays"))
@@ -81,35 +92,13 @@ fn golden_and_fresh_replays_pass_the_independent_checker() {
         "end: (max_ticks: 1500),",
         "end: (max_ticks: 1500),\n    recording: (every_k_ticks: 3, trail_every: 2),",
     );
-    let scenario = dir.join("demo_k3.ron");
-    std::fs::write(&scenario, text).unwrap();
-    let out = dir.join("demo_k3.mcap");
-    let status = Command::new(env!("CARGO_BIN_EXE_sortie"))
-        .arg("run")
-        .arg(&scenario)
-        .arg("--out")
-        .arg(&out)
-        .arg("-q")
-        .status()
-        .unwrap();
-    assert!(status.success());
+    let out = run_fresh(&dir, "demo_k3", &text);
     check(&out);
 
     // A radio link model other than Complete adds the /links channel.
     let v = std::fs::read_to_string(root().join("scenarios/paper004/v_formation.ron")).unwrap();
     let v = v.replacen("uavs: [", "radio: (link: Disc(range: 60)),\n    uavs: [", 1);
-    let scenario = dir.join("v_disc.ron");
-    std::fs::write(&scenario, v).unwrap();
-    let out = dir.join("v_disc.mcap");
-    let status = Command::new(env!("CARGO_BIN_EXE_sortie"))
-        .arg("run")
-        .arg(&scenario)
-        .arg("--out")
-        .arg(&out)
-        .arg("-q")
-        .status()
-        .unwrap();
-    assert!(status.success());
+    let out = run_fresh(&dir, "v_disc", &v);
     let links = sortie_engine::replay::read::Replay::parse(&std::fs::read(&out).unwrap()).unwrap();
     assert!(links.messages.iter().any(|m| m.topic == "/links"), "a Disc link model records /links");
     check(&out);

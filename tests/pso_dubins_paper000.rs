@@ -6,7 +6,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use sortie::batch::{BatchOptions, Isolation, run_batch};
+use sortie::batch::{BatchOptions, run_batch};
 use sortie::experiment::RunList;
 use sortie::results::{ResultLine, RunStatus, read_results};
 
@@ -18,16 +18,7 @@ fn run_experiment(name: &str) -> Vec<ResultLine> {
     let plan = RunList::load(&root().join("scenarios/experiments").join(name)).expect("experiment loads");
     let out = std::env::temp_dir().join(format!("sortie-p000-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    let opts = BatchOptions {
-        out: out.clone(),
-        jobs: 2,
-        shard: None,
-        resume: false,
-        record: false,
-        repair: false,
-        allow_large: false,
-        isolation: Isolation::InProcess,
-    };
+    let opts = BatchOptions::in_process(out.clone(), 2);
     run_batch(&plan, &opts, &mut |_, _, _| {}).expect("batch runs");
     read_results(&out.join("results.jsonl")).unwrap()
 }
