@@ -96,28 +96,28 @@ impl Default for FieldDStarParams {
 pub const MAX_BUFFER_CELLS: u32 = 16;
 
 impl FieldDStarParams {
-    pub fn validate(&self, p: &str, is: &mut Issues) {
-        is.positive(&format!("{p}.cell_size"), self.cell_size);
-        if is.finite(&format!("{p}.obstacle_cost"), self.obstacle_cost) && self.obstacle_cost < 2.0 {
+    pub fn validate(&self, path: &str, is: &mut Issues) {
+        is.positive(&format!("{path}.cell_size"), self.cell_size);
+        if is.finite(&format!("{path}.obstacle_cost"), self.obstacle_cost) && self.obstacle_cost < 2.0 {
             is.push(
-                format!("{p}.obstacle_cost"),
+                format!("{path}.obstacle_cost"),
                 format!(
                     "expected at least 2 (its buffer c/2 must cost at least a free cell's 1), found {}",
                     self.obstacle_cost
                 ),
             );
         }
-        is.positive(&format!("{p}.cruise_speed"), self.cruise_speed);
-        is.positive(&format!("{p}.heading_gain"), self.heading_gain);
-        is.within(&format!("{p}.slow_heading_error"), self.slow_heading_error, 1e-3, std::f64::consts::PI);
-        is.positive(&format!("{p}.waypoint_radius"), self.waypoint_radius);
+        is.positive(&format!("{path}.cruise_speed"), self.cruise_speed);
+        is.positive(&format!("{path}.heading_gain"), self.heading_gain);
+        is.within(&format!("{path}.slow_heading_error"), self.slow_heading_error, 1e-3, std::f64::consts::PI);
+        is.positive(&format!("{path}.waypoint_radius"), self.waypoint_radius);
         if self.election_rounds == 0 {
-            is.push(format!("{p}.election_rounds"), "expected at least 1 (the network's diameter)");
+            is.push(format!("{path}.election_rounds"), "expected at least 1 (the network's diameter)");
         }
-        is.positive(&format!("{p}.leader_timeout"), self.leader_timeout);
+        is.positive(&format!("{path}.leader_timeout"), self.leader_timeout);
         if self.buffer_cells > MAX_BUFFER_CELLS {
             is.push(
-                format!("{p}.buffer_cells"),
+                format!("{path}.buffer_cells"),
                 format!("expected 0 to {MAX_BUFFER_CELLS} rings (the paper uses 1), found {}", self.buffer_cells),
             );
         }

@@ -156,17 +156,17 @@ pub fn plan_field_dstar(
             });
             continue;
         };
-        let p = &mut *planner;
+        let fd = &mut *planner;
         if *status != FlightStatus::Flying {
             radio.inbox.clear();
             continue;
         }
-        let packets = receive(p, id, uav.id, &mut radio.inbox, &mut ctx);
+        let packets = receive(fd, id, uav.id, &mut radio.inbox, &mut ctx);
         let hits: Vec<DVec2> = scans
             .range((uav.id, 0)..=(uav.id, u32::MAX))
             .flat_map(|(_, scan)| scan.returns.iter().map(|r| radar_target_world(pose.position, pose.heading_rad, *r)))
             .collect();
-        let changed = match update_map(p, &hits, (prev.0.position, pose.position), &mut learned, ctx.bounds) {
+        let changed = match update_map(fd, &hits, (prev.0.position, pose.position), &mut learned, ctx.bounds) {
             Ok(changed) => changed,
             Err(e) => {
                 let message = format!("cannot build the cost map: {e:?}");
@@ -175,25 +175,25 @@ pub fn plan_field_dstar(
             }
         };
         let out = &mut radio.outbox;
-        match p.state {
+        match fd.state {
             FormationState::Init => {
-                elect(p, id, uav.id, start.0, &packets, out, &mut ctx);
+                elect(fd, id, uav.id, start.0, &packets, out, &mut ctx);
                 *cmd = hold(limits);
             }
             FormationState::Run => {
                 for pk in &packets {
                     if let Packet::InitialPosition { source, position, .. } = *pk {
-                        p.followers.insert(source, offset_in_leader_frame(start.0, position));
+                        fd.followers.insert(source, offset_in_leader_frame(start.0, position));
                     }
                 }
-                if let Err(message) = lead(p, id, uav.id, *pose, goal, &changed, &mut path, out, &mut ctx) {
+                if let Err(message) = lead(fd, id, uav.id, *pose, goal, &changed, &mut path, out, &mut ctx) {
                     fault.raise(FaultKind::Planner { uav_id: uav.id, planner: NAME, message });
                     continue;
                 }
-                let target = p.waypoints.get(p.next).copied().unwrap_or(goal.position);
-                *cmd = steer(&p.params, limits, *pose, target);
+                let target = fd.waypoints.get(fd.next).copied().unwrap_or(goal.position);
+                *cmd = steer(&fd.params, limits, *pose, target);
             }
-            FormationState::FRun | FormationState::FWait => *cmd = follow(p, uav.id, *pose, limits, &packets, &mut ctx),
+            FormationState::FRun | FormationState::FWait => *cmd = follow(fd, uav.id, *pose, limits, &packets, &mut ctx),
             FormationState::End => {}
         }
     }
@@ -208,31 +208,31 @@ fn radio_id(uav_id: u32) -> Option<u8> {
 /// move's cost over the map as known; returns the changed cells, which also go to
 /// `CostMapChanges` for the recorder.
 fn update_map(
-    p: &mut FieldDStarPlanner,
+    fd: &mut FieldDStarPlanner,
     hits: &[DVec2],
     (from, to): (DVec2, DVec2),
     learned: &mut CostMapChanges,
     bounds: &WorldBounds,
 ) -> Result<Vec<(usize, usize, f64)>, PlanError> {
-    if p.map.is_none() {
-        let frame = GridFrame::covering(bounds.min, bounds.max, p.params.cell_size);
-        p.map = Some(RadarMap::try_new(frame, p.params.obstacle_cost, p.params.buffer_cells)?);
+    if fd.map.is_none() {
+        let frame = GridFrame::covering(bounds.min, bounds.max, fd.params.cell_size);
+        fd.map = Some(RadarMap::try_new(frame, fd.params.obstacle_cost, fd.params.buffer_cells)?);
     }
-    let Some(map) = p.map.as_mut() else { return Ok(Vec::new()) };
+    let Some(map) = fd.map.as_mut() else { return Ok(Vec::new()) };
     let changed = map.mark(hits);
     learned.origin = map.frame.origin;
     learned.cell = map.frame.cell;
     learned.cells.extend(changed.iter().map(|&(x, y, c)| (x as u32, y as u32, c)));
     // The flown track's cost over the map as known (the last tick's move).
     let mid = (from + to) * 0.5;
-    p.stats.flown_cost += map.cost_at(mid) * from.distance(to) / map.frame.cell;
+    fd.stats.flown_cost += map.cost_at(mid) * from.distance(to) / map.frame.cell;
     Ok(changed)
 }
 
 /// F_RUN / F_WAIT: take the leader's waypoints, fly to the assigned one, wait there; after
 /// `leader_timeout` of silence, switch to RUN and fly alone to the UAV's own goal.
 fn follow(
-    p: &mut FieldDStarPlanner,
+    fd: &mut FieldDStarPlanner,
     uav_id: u32,
     pose: Pose,
     limits: &Limits,
@@ -241,26 +241,26 @@ fn follow(
 ) -> ControlCommand {
     for pk in packets {
         if let Packet::Waypoint { waypoint, .. } = *pk {
-            p.assigned = Some(waypoint);
-            p.last_heard = ctx.tick;
-            change_state(p, FormationEvent::WaypointReceived, uav_id, ctx.tick, ctx.log);
+            fd.assigned = Some(waypoint);
+            fd.last_heard = ctx.tick;
+            change_state(fd, FormationEvent::WaypointReceived, uav_id, ctx.tick, ctx.log);
         }
     }
-    let silent_s = (ctx.tick - p.last_heard) as f64 * ctx.dt_s;
-    if silent_s > p.params.leader_timeout {
+    let silent_s = (ctx.tick - fd.last_heard) as f64 * ctx.dt_s;
+    if silent_s > fd.params.leader_timeout {
         // The documented safe behaviour: plan and fly to its own goal.
-        p.alone = true;
+        fd.alone = true;
         let text = format!("no word from the leader for {silent_s:.1} s: flying to own goal; F_WAIT → RUN");
         ctx.log.push(ctx.tick, uav_id, EventKind::Note { source: "formation".into(), text });
-        p.state = FormationState::Run;
+        fd.state = FormationState::Run;
         return hold(limits);
     }
-    match (p.state, p.assigned) {
+    match (fd.state, fd.assigned) {
         (FormationState::FRun, Some(wp)) => {
-            if pose.position.distance(wp) < p.params.waypoint_radius {
-                change_state(p, FormationEvent::WaypointReached, uav_id, ctx.tick, ctx.log);
+            if pose.position.distance(wp) < fd.params.waypoint_radius {
+                change_state(fd, FormationEvent::WaypointReached, uav_id, ctx.tick, ctx.log);
             }
-            steer(&p.params, limits, pose, wp)
+            steer(&fd.params, limits, pose, wp)
         }
         // Waiting: hold the heading at the slowest speed.
         _ => hold(limits),
@@ -272,15 +272,15 @@ fn hold(limits: &Limits) -> ControlCommand {
     ControlCommand { speed_mps: limits.0.speed_min, turn_rate_radps: 0.0 }
 }
 
-fn steer(p: &FieldDStarParams, limits: &Limits, pose: Pose, target: DVec2) -> ControlCommand {
-    let cruise = p.cruise_speed.clamp(limits.0.speed_min, limits.0.speed_max);
-    track_waypoint(pose, target, cruise, limits.0.speed_min, p.heading_gain, p.slow_heading_error)
+fn steer(params: &FieldDStarParams, limits: &Limits, pose: Pose, target: DVec2) -> ControlCommand {
+    let cruise = params.cruise_speed.clamp(limits.0.speed_min, limits.0.speed_max);
+    track_waypoint(pose, target, cruise, limits.0.speed_min, params.heading_gain, params.slow_heading_error)
 }
 
 /// Decodes the inbox: packets for this UAV (or broadcast); malformed ones are dropped and
 /// logged, never a panic.
 fn receive(
-    p: &mut FieldDStarPlanner,
+    fd: &mut FieldDStarPlanner,
     id: u8,
     uav_id: u32,
     inbox: &mut Vec<(u32, Vec<u8>)>,
@@ -300,7 +300,7 @@ fn receive(
                 }
             }
             Err(e) => {
-                p.stats.dropped_packets += 1;
+                fd.stats.dropped_packets += 1;
                 ctx.log.push(
                     ctx.tick,
                     uav_id,
@@ -318,7 +318,7 @@ fn receive(
 /// One FloodMax round per tick (Algorithm 6): a round's messages are sent in one tick and
 /// read in the next, so D rounds take D + 1 ticks.
 fn elect(
-    p: &mut FieldDStarPlanner,
+    fd: &mut FieldDStarPlanner,
     id: u8,
     uav_id: u32,
     start: Pose,
@@ -326,17 +326,17 @@ fn elect(
     out: &mut Vec<Vec<u8>>,
     ctx: &mut Ctx,
 ) {
-    let fm = p.election.get_or_insert_with(|| FloodMax::new(id, p.params.election_rounds));
+    let fm = fd.election.get_or_insert_with(|| FloodMax::new(id, fd.params.election_rounds));
     if ctx.tick > 0 {
         let seen: Vec<u8> = packets
             .iter()
             .filter_map(|pk| if let Packet::Election { max_id, .. } = *pk { Some(max_id) } else { None })
             .collect();
         if let Some(role) = fm.finish_round(&seen) {
-            p.role = Some(role);
-            change_state(p, FormationEvent::Elected(role), uav_id, ctx.tick, ctx.log);
+            fd.role = Some(role);
+            change_state(fd, FormationEvent::Elected(role), uav_id, ctx.tick, ctx.log);
             if let Role::Follower { leader } = role {
-                p.last_heard = ctx.tick;
+                fd.last_heard = ctx.tick;
                 out.push(
                     Packet::InitialPosition { source: id, destination: leader, position: start.position }.encode(),
                 );
@@ -348,9 +348,9 @@ fn elect(
 }
 
 /// Applies a Table 3.1 transition and logs it; events that do not apply are ignored.
-fn change_state(p: &mut FieldDStarPlanner, e: FormationEvent, uav_id: u32, tick: u64, log: &mut EventLog) {
-    if let Some(next) = transition(p.state, e)
-        && next != p.state
+fn change_state(fd: &mut FieldDStarPlanner, e: FormationEvent, uav_id: u32, tick: u64, log: &mut EventLog) {
+    if let Some(next) = transition(fd.state, e)
+        && next != fd.state
     {
         let detail = match e {
             FormationEvent::Elected(Role::Leader) => " (elected leader)".to_string(),
@@ -362,10 +362,10 @@ fn change_state(p: &mut FieldDStarPlanner, e: FormationEvent, uav_id: u32, tick:
             uav_id,
             EventKind::Note {
                 source: "formation".into(),
-                text: format!("{} → {}{detail}", state_name(p.state), state_name(next)),
+                text: format!("{} → {}{detail}", state_name(fd.state), state_name(next)),
             },
         );
-        p.state = next;
+        fd.state = next;
     }
 }
 
@@ -401,7 +401,7 @@ fn check_tracker_fits_limits(params: &FieldDStarParams, uav: &UavSpec<PlannerCon
 /// followers their slots.
 #[allow(clippy::too_many_arguments)]
 fn lead(
-    p: &mut FieldDStarPlanner,
+    fd: &mut FieldDStarPlanner,
     id: u8,
     uav_id: u32,
     pose: Pose,
@@ -411,18 +411,18 @@ fn lead(
     out: &mut Vec<Vec<u8>>,
     ctx: &mut Ctx,
 ) -> Result<(), String> {
-    let Some(map) = &p.map else { return Ok(()) };
+    let Some(map) = &fd.map else { return Ok(()) };
     let frame = map.frame;
-    let reason = match &p.route {
+    let reason = match &fd.route {
         None => Some("initial plan".to_string()),
         Some(_) if !changed.is_empty() => Some(format!("{} cells changed", changed.len())),
         Some(_) => None,
     };
     if let Some(reason) = reason {
-        let route = p.route.get_or_insert_with(|| {
+        let route = fd.route.get_or_insert_with(|| {
             GridRoute::new(
-                p.params.search,
-                p.params.extraction.into(),
+                fd.params.search,
+                fd.params.extraction.into(),
                 map.grid.clone(),
                 frame.nearest_node(goal.position),
             )
@@ -432,7 +432,7 @@ fn lead(
         let clock = Stopwatch::start();
         let plan = route.plan(frame.nearest_node(pose.position), changes).map_err(|e| format!("no route: {e:?}"))?;
         ctx.wall.add(clock.elapsed());
-        let s = &mut p.stats;
+        let s = &mut fd.stats;
         s.replans += 1;
         s.expanded += plan.expanded;
         s.expanded_per_plan.push(Some(plan.expanded as f64));
@@ -444,36 +444,36 @@ fn lead(
             // Start and goal share a node: one leg, to the goal.
             points.insert(0, pose.position);
         }
-        p.waypoints = points;
-        p.next = 1;
-        path.replace(p.waypoints.clone());
+        fd.waypoints = points;
+        fd.next = 1;
+        path.replace(fd.waypoints.clone());
         ctx.log.push(ctx.tick, uav_id, EventKind::Replanned { planner: NAME.into(), reason });
     }
     // Advance past waypoints reached or passed (projection beyond the leg's end).
-    while p.next + 1 < p.waypoints.len() {
-        let (a, b) = (p.waypoints[p.next - 1], p.waypoints[p.next]);
+    while fd.next + 1 < fd.waypoints.len() {
+        let (a, b) = (fd.waypoints[fd.next - 1], fd.waypoints[fd.next]);
         let passed = (pose.position - b).dot(b - a) > 0.0;
-        if pose.position.distance(b) < p.params.waypoint_radius || passed {
-            p.next += 1;
+        if pose.position.distance(b) < fd.params.waypoint_radius || passed {
+            fd.next += 1;
         } else {
             break;
         }
     }
     // Each follower's next waypoint: its offset rotated by the leg's heading, at the
     // leader's waypoint; sent when the waypoint changes and at least once a second.
-    let u = p.waypoints[p.next];
-    let v = p.waypoints.get(p.next + 1).copied().unwrap_or(u);
-    let theta = leg_heading(u, v, leg_heading(p.waypoints[p.next - 1], u, pose.heading_rad));
+    let u = fd.waypoints[fd.next];
+    let v = fd.waypoints.get(fd.next + 1).copied().unwrap_or(u);
+    let theta = leg_heading(u, v, leg_heading(fd.waypoints[fd.next - 1], u, pose.heading_rad));
     let heartbeat = (1.0 / ctx.dt_s).ceil() as u64;
-    let due = match p.last_sent {
+    let due = match fd.last_sent {
         None => true,
-        Some((n, rev, t)) => n != p.next || rev != path.revision || ctx.tick - t >= heartbeat,
+        Some((n, rev, t)) => n != fd.next || rev != path.revision || ctx.tick - t >= heartbeat,
     };
-    if due && !p.followers.is_empty() {
-        for (&f, &offset) in &p.followers {
+    if due && !fd.followers.is_empty() {
+        for (&f, &offset) in &fd.followers {
             out.push(Packet::Waypoint { source: id, destination: f, waypoint: slot(u, theta, offset) }.encode());
         }
-        p.last_sent = Some((p.next, path.revision, ctx.tick));
+        fd.last_sent = Some((fd.next, path.revision, ctx.tick));
     }
     Ok(())
 }
@@ -488,26 +488,26 @@ pub fn measure_field_dstar(
     mut q: Query<(&Uav, &Pose, &StartPose, &FlightStatus, &mut FieldDStarPlanner)>,
 ) {
     let poses: BTreeMap<u32, (Pose, Pose, FlightStatus)> =
-        q.iter().map(|(u, p, s, st, _)| (u.id, (*p, s.0, *st))).collect();
+        q.iter().map(|(u, pose, start, st, _)| (u.id, (*pose, start.0, *st))).collect();
     let mut fleet: Vec<_> = q.iter_mut().collect();
     fleet.sort_by_key(|f| f.0.id);
     for (uav, pose, start, status, mut planner) in fleet {
-        let p = &mut *planner;
+        let fd = &mut *planner;
         if *status == FlightStatus::Arrived {
-            change_state(p, FormationEvent::GoalReached, uav.id, clock.tick, &mut log);
+            change_state(fd, FormationEvent::GoalReached, uav.id, clock.tick, &mut log);
         }
-        if let Some(leader) = p.leader()
+        if let Some(leader) = fd.leader()
             && let Some(&(lp, ls, lst)) = poses.get(&u32::from(leader))
             && *status == FlightStatus::Flying
             && lst == FlightStatus::Flying
         {
             let offset = offset_in_leader_frame(ls, start.0.position);
             let e = pose.position.distance(slot(lp.position, lp.heading_rad, offset));
-            p.stats.formation_sq_sum += e * e;
-            p.stats.formation_max = p.stats.formation_max.max(e);
-            p.stats.formation_samples += 1;
+            fd.stats.formation_sq_sum += e * e;
+            fd.stats.formation_max = fd.stats.formation_max.max(e);
+            fd.stats.formation_samples += 1;
         }
-        let s = &p.stats;
+        let s = &fd.stats;
         let id = uav.id;
         metrics.set(id, "replans", f64::from(s.replans));
         metrics.set(id, "expanded_nodes", s.expanded as f64);
@@ -519,7 +519,7 @@ pub fn measure_field_dstar(
         }
         if s.expanded_per_plan.len() != s.curves_published {
             metrics.set_curve(id, "expanded_per_plan", s.expanded_per_plan.clone());
-            p.stats.curves_published = p.stats.expanded_per_plan.len();
+            fd.stats.curves_published = fd.stats.expanded_per_plan.len();
         }
     }
 }
@@ -616,7 +616,7 @@ mod tests {
         let got = receive(&mut p, 1, 1, &mut inbox, &mut ctx);
         assert_eq!(got, vec![Packet::decode(&good).unwrap()]);
         assert!(inbox.is_empty());
-        assert_eq!(p.stats.dropped_packets, 3);
+        assert_eq!(fd.stats.dropped_packets, 3);
         let logged = log.drain_sorted();
         assert_eq!(logged.len(), 3);
         assert!(logged.iter().all(|e| matches!(&e.kind, EventKind::Note { source, .. } if source == "radio")));

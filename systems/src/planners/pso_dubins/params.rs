@@ -98,34 +98,34 @@ impl Default for PsoDubinsParams {
 }
 
 impl PsoDubinsParams {
-    pub fn validate(&self, p: &str, is: &mut Issues) {
-        is.non_negative(&format!("{p}.safety_distance"), self.safety_distance);
-        is.positive(&format!("{p}.cruise_speed"), self.cruise_speed);
-        is.positive(&format!("{p}.rrt_step"), self.rrt_step);
-        is.within(&format!("{p}.rrt_goal_bias"), self.rrt_goal_bias, 0.0, 1.0);
+    pub fn validate(&self, path: &str, is: &mut Issues) {
+        is.non_negative(&format!("{path}.safety_distance"), self.safety_distance);
+        is.positive(&format!("{path}.cruise_speed"), self.cruise_speed);
+        is.positive(&format!("{path}.rrt_step"), self.rrt_step);
+        is.within(&format!("{path}.rrt_goal_bias"), self.rrt_goal_bias, 0.0, 1.0);
         if self.rrt_max_samples == 0 {
-            is.push(format!("{p}.rrt_max_samples"), "expected at least 1");
+            is.push(format!("{path}.rrt_max_samples"), "expected at least 1");
         }
         let limits = *is.limits();
-        is.within_limit(&format!("{p}.rrt_max_samples"), "RRT samples", f64::from(self.rrt_max_samples), limits.rrt_samples);
+        is.within_limit(&format!("{path}.rrt_max_samples"), "RRT samples", f64::from(self.rrt_max_samples), limits.rrt_samples);
         let evaluations = self.particles as f64 * (self.iterations as f64 + 1.0);
-        is.within_limit(&format!("{p}.iterations"), "PSO evaluations (particles × (iterations + 1))", evaluations, limits.evaluations);
-        is.positive(&format!("{p}.rrt_goal_tolerance"), self.rrt_goal_tolerance);
-        is.positive(&format!("{p}.rrt_star_radius"), self.rrt_star_radius);
+        is.within_limit(&format!("{path}.iterations"), "PSO evaluations (particles × (iterations + 1))", evaluations, limits.evaluations);
+        is.positive(&format!("{path}.rrt_goal_tolerance"), self.rrt_goal_tolerance);
+        is.positive(&format!("{path}.rrt_star_radius"), self.rrt_star_radius);
         if self.particles == 0 {
-            is.push(format!("{p}.particles"), "expected at least 1");
+            is.push(format!("{path}.particles"), "expected at least 1");
         }
         for (n, v) in [("c1", self.c1), ("c2", self.c2), ("inertia", self.inertia)] {
-            is.non_negative(&format!("{p}.{n}"), v);
+            is.non_negative(&format!("{path}.{n}"), v);
         }
-        is.positive(&format!("{p}.radius_range.0"), self.radius_range.0);
+        is.positive(&format!("{path}.radius_range.0"), self.radius_range.0);
         if self.radius_range.0 < 1.0 || self.radius_range.1 < self.radius_range.0 {
             is.push(
-                format!("{p}.radius_range"),
+                format!("{path}.radius_range"),
                 format!("expected 1 ≤ lo ≤ hi (multiples of r_min), found {:?}", self.radius_range),
             );
         }
-        is.non_negative(&format!("{p}.position_radius"), self.position_radius);
-        is.within(&format!("{p}.heading_window"), self.heading_window, 0.0, std::f64::consts::PI);
+        is.non_negative(&format!("{path}.position_radius"), self.position_radius);
+        is.within(&format!("{path}.heading_window"), self.heading_window, 0.0, std::f64::consts::PI);
     }
 }
