@@ -607,13 +607,13 @@ mod tests {
         let mut log = EventLog::default();
         let mut wall = PlanningWallTime::default();
         let mut ctx = Ctx { tick: 7, dt_s: 0.1, bounds: &bounds, log: &mut log, wall: &mut wall };
-        let mut p = FieldDStarPlanner::new(FieldDStarParams::default());
+        let mut fd = FieldDStarPlanner::new(FieldDStarParams::default());
         let good = Packet::Waypoint { source: 3, destination: 1, waypoint: DVec2::new(1.0, 2.0) }.encode();
         let other = Packet::Waypoint { source: 3, destination: 2, waypoint: DVec2::new(1.0, 2.0) }.encode();
         let mut truncated = good.clone();
         truncated.truncate(10);
         let mut inbox = vec![(3, truncated), (3, vec![]), (3, other), (3, vec![9; 12]), (3, good.clone())];
-        let got = receive(&mut p, 1, 1, &mut inbox, &mut ctx);
+        let got = receive(&mut fd, 1, 1, &mut inbox, &mut ctx);
         assert_eq!(got, vec![Packet::decode(&good).unwrap()]);
         assert!(inbox.is_empty());
         assert_eq!(fd.stats.dropped_packets, 3);
