@@ -35,6 +35,37 @@ pub struct Experiment {
     /// The paper's reported values, shown beside sortie's.
     #[serde(default)]
     pub reference: Vec<Reference>,
+    /// Paired comparisons against a baseline variant (runs on the same seeds).
+    #[serde(default)]
+    pub compare: Option<Compare>,
+    /// Tables laid out as the paper prints them.
+    #[serde(default)]
+    pub tables: Vec<TableLayout>,
+}
+
+/// Pair every variant with the baseline that differs from it only on one axis.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Compare {
+    /// `axis=value` naming the baseline, e.g. `method=BSpline`: each variant is paired with the
+    /// variant that has this value on that axis and its own values on the others.
+    pub baseline: String,
+    /// Metrics to compare; default: the report's metrics.
+    #[serde(default)]
+    pub metrics: Vec<String>,
+}
+
+/// A table as a paper prints it: one axis down, one across, a metric in every cell.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TableLayout {
+    /// Heading, e.g. "paper 000 Table 5".
+    #[serde(default)]
+    pub title: String,
+    pub metric: String,
+    /// Axis names (their `name`, or the path's last field).
+    pub rows: String,
+    pub columns: String,
 }
 
 /// Which seeds.
@@ -299,6 +330,7 @@ impl RunList {
             }
         }
         check_references(&experiment, &runs).map_err(|(field, message)| invalid(&field, message))?;
+        check_layouts(&experiment).map_err(|(field, message)| invalid(&field, message))?;
         Ok(Self { experiment, origin: origin.to_owned(), text: text.to_owned(), runs })
     }
 }
@@ -323,6 +355,42 @@ fn check_references(experiment: &Experiment, runs: &[RunSpec]) -> Result<(), (St
         }
         if !crate::results::is_known_metric(&r.metric) {
             return Err((field("metric"), crate::results::unknown_metric_message(&r.metric)));
+        }
+    }
+    Ok(())
+}
+
+/// `compare.baseline` must be `axis=value` of a declared axis and value; a table's axes must be
+/// declared axes and its metric known.
+fn check_layouts(experiment: &Experiment) -> Result<(), (String, String)> {
+    let axes: Vec<String> = experiment.variants.iter().map(Axis::label).collect();
+    let axis_names: Vec<&str> = axes.iter().map(String::as_str).collect();
+    if let Some(c) = &experiment.compare {
+        let Some((axis, value)) = c.baseline.split_once('=') else {
+            return Err(("compare.baseline".into(), format!("expected `axis=value`, found `{}`", c.baseline)));
+        };
+        let Some(a) = experiment.variants.iter().find(|a| a.label() == axis) else {
+            return Err(("compare.baseline".into(), unknown("axis", axis, &axis_names)));
+        };
+        let values: Vec<String> = a.values.iter().map(value_label).collect();
+        if !values.iter().any(|v| v == value) {
+            let refs: Vec<&str> = values.iter().map(String::as_str).collect();
+            return Err(("compare.baseline".into(), unknown(&format!("value of {axis}"), value, &refs)));
+        }
+        for (i, m) in c.metrics.iter().enumerate() {
+            if !crate::results::is_known_metric(m) {
+                return Err((format!("compare.metrics[{i}]"), crate::results::unknown_metric_message(m)));
+            }
+        }
+    }
+    for (i, t) in experiment.tables.iter().enumerate() {
+        for (field, axis) in [("rows", &t.rows), ("columns", &t.columns)] {
+            if !axes.contains(axis) {
+                return Err((format!("tables[{i}].{field}"), unknown("axis", axis, &axis_names)));
+            }
+        }
+        if !crate::results::is_known_metric(&t.metric) {
+            return Err((format!("tables[{i}].metric"), crate::results::unknown_metric_message(&t.metric)));
         }
     }
     Ok(())
@@ -359,7 +427,8 @@ fn variant_grid(axes: &[Axis]) -> Vec<(String, Vec<usize>)> {
         .collect()
 }
 
-fn value_label(v: &ron::Value) -> String {
+/// How a variant label prints a value: strings bare, anything else as RON.
+pub fn value_label(v: &ron::Value) -> String {
     match v {
         ron::Value::String(s) => s.clone(),
         other => ron::to_string(other).unwrap_or_else(|_| "?".into()),

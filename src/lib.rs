@@ -7,5 +7,7 @@ pub mod output;
 pub mod plot;
 pub mod report;
 pub mod results;
+pub mod stats;
 pub mod svg;
+pub mod tables;
 pub mod worker;

@@ -14,41 +14,13 @@ use serde::Serialize;
 
 use crate::experiment::{Experiment, Reference};
 use crate::results::{RUN_METRICS, ResultLine, RunKey, RunStatus, read_results};
+pub use crate::stats::Summary;
+use crate::tables::{LaidOut, PairedRow, lay_out, paired_rows, variant_key};
 
 /// Metrics a report shows when the experiment names none: everything but wall times, which
 /// differ from run to run by nature.
 pub fn default_metrics() -> Vec<String> {
     RUN_METRICS.iter().filter(|m| !m.ends_with("_wall_s")).map(|m| m.to_string()).collect()
-}
-
-/// Summary statistics of one metric in one group.
-#[derive(Debug, Clone, Serialize, PartialEq)]
-pub struct Summary {
-    pub n: usize,
-    pub mean: f64,
-    /// Sample standard deviation (n − 1); 0 for a single value.
-    pub std: f64,
-    pub min: f64,
-    pub max: f64,
-}
-
-impl Summary {
-    pub fn of(values: &[f64]) -> Option<Self> {
-        if values.is_empty() {
-            return None;
-        }
-        let n = values.len();
-        let mean = values.iter().sum::<f64>() / n as f64;
-        let var =
-            if n > 1 { values.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (n - 1) as f64 } else { 0.0 };
-        Some(Self {
-            n,
-            mean,
-            std: var.sqrt(),
-            min: values.iter().copied().fold(f64::INFINITY, f64::min),
-            max: values.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-        })
-    }
 }
 
 /// One row: a metric of a group.
@@ -76,6 +48,10 @@ pub struct Report {
     pub rows: Vec<Row>,
     /// Failure messages, by run.
     pub failures: Vec<(String, String)>,
+    /// Paired comparisons against the experiment's baseline variant.
+    pub paired: Vec<PairedRow>,
+    /// The experiment's tables, laid out as the paper prints them.
+    pub tables: Vec<LaidOut>,
     /// Lines that repeat an earlier line's run (the first counts); reported, not tabulated.
     #[serde(skip)]
     pub duplicate_lines: usize,
@@ -135,9 +111,25 @@ pub fn build(dirs: &[PathBuf]) -> Result<Report, ReportError> {
     for line in lines.values() {
         groups.entry((line.scenario_name.clone(), line.variant.clone())).or_default().push(line);
     }
+    // Rows in the order a reader expects: by scenario, then the variant axes (numbers as
+    // numbers, other values in the experiment's order).
+    let mut order: Vec<&(String, String)> = groups.keys().collect();
+    order.sort_by(|a, b| {
+        a.0.cmp(&b.0).then_with(|| {
+            let (ka, kb) = (variant_key(experiment.as_ref(), &a.1), variant_key(experiment.as_ref(), &b.1));
+            ka.iter().zip(&kb).map(|(x, y)| x.total_cmp(y)).find(|o| o.is_ne()).unwrap_or(a.1.cmp(&b.1))
+        })
+    });
+    let paired = experiment.as_ref().map_or_else(Vec::new, |e| paired_rows(e, &groups, &order, &metrics));
+    let tables: Vec<LaidOut> = experiment
+        .as_ref()
+        .map(|e| e.tables.iter().flat_map(|t| lay_out(e, t, &groups, &references)).collect())
+        .unwrap_or_default();
     let mut rows = Vec::new();
     let mut samples = BTreeMap::new();
-    for ((scenario, variant), runs) in &groups {
+    for &key in &order {
+        let (scenario, variant) = key;
+        let runs = &groups[key];
         let failed = runs.iter().filter(|l| l.status != RunStatus::Ok).count();
         let successes: f64 = runs.iter().map(|l| l.metrics.get("success").copied().flatten().unwrap_or(0.0)).sum();
         for metric in &metrics {
@@ -194,6 +186,8 @@ pub fn build(dirs: &[PathBuf]) -> Result<Report, ReportError> {
         failed: failures.len(),
         rows,
         failures,
+        paired,
+        tables,
         duplicate_lines,
         samples,
         curves,
@@ -215,10 +209,17 @@ fn opt(v: Option<f64>) -> String {
     v.map_or_else(|| "—".into(), num)
 }
 
-/// Markdown tables, one per (scenario, variant) group.
+/// A merged report: the paper-shaped tables, the paired comparisons, then one table per
+/// (scenario, variant) group.
 pub fn markdown(r: &Report) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# {} — {} runs, {} failed\n", r.experiment, r.runs, r.failed);
+    for t in &r.tables {
+        laid_out_markdown(&mut s, t);
+    }
+    if !r.paired.is_empty() {
+        paired_markdown(&mut s, &r.paired);
+    }
     let mut current = None;
     for row in &r.rows {
         let group = (&row.scenario, &row.variant);
@@ -233,8 +234,11 @@ pub fn markdown(r: &Report) -> String {
                 row.failed,
                 row.success_rate * 100.0
             );
-            let _ = writeln!(s, "| metric | n | mean | std | min | max | paper | sortie / paper |");
-            let _ = writeln!(s, "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |");
+            let _ = writeln!(
+                s,
+                "| metric | n | mean ± 95 % CI | std | median [IQR] | min | max | paper | sortie / paper |"
+            );
+            let _ = writeln!(s, "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |");
         }
         let st = row.stats.as_ref();
         let paper = match (&row.paper, &row.paper_source) {
@@ -244,11 +248,12 @@ pub fn markdown(r: &Report) -> String {
         };
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             row.metric,
             st.map_or(0, |x| x.n),
-            opt(st.map(|x| x.mean)),
+            st.map_or_else(|| "—".to_owned(), mean_ci),
             opt(st.map(|x| x.std)),
+            st.map_or_else(|| "—".to_owned(), |x| format!("{} [{}, {}]", num(x.median), num(x.q1), num(x.q3))),
             opt(st.map(|x| x.min)),
             opt(st.map(|x| x.max)),
             paper,
@@ -264,16 +269,94 @@ pub fn markdown(r: &Report) -> String {
     s
 }
 
+/// `mean ± half-width` of the 95 % CI (the mean alone for one run).
+fn mean_ci(x: &Summary) -> String {
+    match x.ci95_half() {
+        Some(h) => format!("{} ± {}", num(x.mean), num(h)),
+        None => num(x.mean),
+    }
+}
+
+fn laid_out_markdown(s: &mut String, t: &LaidOut) {
+    let title = if t.title.is_empty() { t.metric.clone() } else { format!("{} — {}", t.title, t.metric) };
+    let _ = writeln!(s, "\n## {title} ({})\n", t.scenario);
+    let _ = writeln!(s, "Each cell: mean ± 95 % CI half-width (n); beneath, the paper's value and sortie / paper.\n");
+    let _ = write!(s, "| {} \\ {} |", t.row_axis, t.column_axis);
+    for c in &t.columns {
+        let _ = write!(s, " {c} |");
+    }
+    let _ = writeln!(s, "\n|---|{}", "---:|".repeat(t.columns.len()));
+    for (r, cells) in t.rows.iter().zip(&t.cells) {
+        let _ = write!(s, "| {r} |");
+        for cell in cells {
+            let ours =
+                cell.summary.as_ref().map_or_else(|| "—".to_owned(), |x| format!("{} (n = {})", mean_ci(x), x.n));
+            let paper = match (cell.paper, &cell.summary) {
+                (Some(p), Some(x)) if p != 0.0 => format!("<br>paper {}, ×{:.3}", num(p), x.mean / p),
+                (Some(p), _) => format!("<br>paper {}", num(p)),
+                _ => String::new(),
+            };
+            let _ = write!(s, " {ours}{paper} |");
+        }
+        let _ = writeln!(s);
+    }
+}
+
+fn paired_markdown(s: &mut String, rows: &[PairedRow]) {
+    let _ = writeln!(s, "\n## Paired against {} (same seeds)\n", rows[0].baseline_axis_value());
+    let _ = writeln!(
+        s,
+        "Difference = variant − baseline, seed by seed. Wilcoxon signed-rank test, two-sided (exact up to {} \
+         non-zero pairs); a difference with p ≥ 0.05 is not significant.\n",
+        crate::stats::EXACT_MAX
+    );
+    let _ = writeln!(
+        s,
+        "| scenario | variant | baseline | metric | pairs | mean difference [95 % CI] | below / equal / above | p | verdict |"
+    );
+    let _ = writeln!(s, "| --- | --- | --- | --- | ---: | ---: | ---: | ---: | --- |");
+    for row in rows {
+        let p = &row.paired;
+        let diff = match p.ci95 {
+            Some((lo, hi)) => format!("{} [{}, {}]", num(p.mean_diff), num(lo), num(hi)),
+            None => num(p.mean_diff),
+        };
+        let verdict = match p.p_value {
+            None => "no difference (every pair equal)".to_owned(),
+            Some(_) if !p.significant() => "not significant".to_owned(),
+            Some(_) if p.mean_diff < 0.0 => "significantly lower".to_owned(),
+            Some(_) => "significantly higher".to_owned(),
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} / {} / {} | {} | {} |",
+            row.scenario,
+            row.variant,
+            row.baseline,
+            row.metric,
+            p.n,
+            diff,
+            p.below,
+            p.equal,
+            p.above,
+            p.p_value.map_or_else(|| "—".to_owned(), |v| if v < 1e-3 { format!("{v:.1e}") } else { format!("{v:.3}") }),
+            verdict
+        );
+    }
+}
+
 /// One CSV line per row.
 pub fn csv(r: &Report) -> String {
-    let mut s = String::from("scenario,variant,metric,runs,failed,success_rate,n,mean,std,min,max,paper,ratio\n");
+    let mut s = String::from(
+        "scenario,variant,metric,runs,failed,success_rate,n,mean,std,ci95_lo,ci95_hi,median,q1,q3,min,max,paper,ratio\n",
+    );
     let q = |x: &str| if x.contains([',', '"']) { format!("\"{}\"", x.replace('"', "\"\"")) } else { x.to_owned() };
     let o = |v: Option<f64>| v.map(|v| v.to_string()).unwrap_or_default();
     for row in &r.rows {
         let st = row.stats.as_ref();
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             q(&row.scenario),
             q(&row.variant),
             q(&row.metric),
@@ -283,6 +366,11 @@ pub fn csv(r: &Report) -> String {
             st.map_or(0, |x| x.n),
             o(st.map(|x| x.mean)),
             o(st.map(|x| x.std)),
+            o(st.and_then(|x| x.ci95.map(|c| c.0))),
+            o(st.and_then(|x| x.ci95.map(|c| c.1))),
+            o(st.map(|x| x.median)),
+            o(st.map(|x| x.q1)),
+            o(st.map(|x| x.q3)),
             o(st.map(|x| x.min)),
             o(st.map(|x| x.max)),
             o(row.paper),
@@ -290,18 +378,4 @@ pub fn csv(r: &Report) -> String {
         );
     }
     s
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn stats_are_the_textbook_ones() {
-        let s = Summary::of(&[2.0, 4.0, 4.0, 4.0, 5.0, 5.0, 7.0, 9.0]).unwrap();
-        assert_eq!((s.n, s.mean, s.min, s.max), (8, 5.0, 2.0, 9.0));
-        assert!((s.std - (32.0f64 / 7.0).sqrt()).abs() < 1e-12);
-        assert_eq!(Summary::of(&[3.0]).unwrap().std, 0.0);
-        assert!(Summary::of(&[]).is_none());
-    }
 }

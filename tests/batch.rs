@@ -414,3 +414,40 @@ fn a_garbage_line_names_its_place_and_repair_keeps_every_good_line() {
     want.sort();
     assert_eq!(again, want);
 }
+
+/// A table laid out by two variant axes (numbers sort as numbers: 5 before 10) and paired
+/// comparisons against a baseline on the same seeds, with CIs and a Wilcoxon p-value.
+#[test]
+fn reports_lay_out_paper_tables_and_pair_variants_with_a_baseline() {
+    let (work, exp) = experiment(
+        "tables",
+        r#"(name: "laid", scenarios: ["demo.ron"], seeds: Range(start: 0, count: 6),
+            variants: [(path: "uavs[0].planner.Direct.cruise_speed", name: Some("speed"), values: [20.0, 15.0, 25.0]),
+                       (path: "uavs[*].radius", name: Some("r"), values: [1.0, 2.0])],
+            metrics: ["path_length", "arrival_time_s"],
+            tables: [(title: "Table X", metric: "arrival_time_s", rows: "speed", columns: "r")],
+            compare: (baseline: "speed=20.0"))"#,
+    );
+    let out = work.join("out");
+    assert!(sortie(&["batch", s(&exp), "--out", s(&out), "--jobs", "2"]).status.success());
+    let md = report(&[&out]);
+    assert!(md.contains("## Table X — arrival_time_s (demo)"), "{md}");
+    assert!(md.contains("| speed \\ r | 1.0 | 2.0 |"), "{md}");
+    let (i15, i20, i25) = (md.find("| 15.0 |").unwrap(), md.find("| 20.0 |").unwrap(), md.find("| 25.0 |").unwrap());
+    assert!(i15 < i20 && i20 < i25, "rows sort numerically");
+    assert!(md.contains("## Paired against speed=20.0 (same seeds)"), "{md}");
+    let paired: Vec<&str> =
+        md.lines().filter(|l| l.contains("| speed=25.0,r=1.0 | speed=20.0,r=1.0 | arrival_time_s | 6 |")).collect();
+    assert_eq!(paired.len(), 1, "{md}");
+    assert!(
+        paired[0].contains("0 / 0 / 6") || paired[0].contains("6 / 0 / 0"),
+        "faster flight, every seed: {}",
+        paired[0]
+    );
+    assert!(paired[0].contains("| 0.031 |"), "exact Wilcoxon p for 6 of 6 one way is 2/64: {}", paired[0]);
+    // The experiment names axes and values that exist.
+    std::fs::write(&exp, r#"(name: "x", scenarios: ["demo.ron"], seeds: List([1]), variants: [(path: "uavs[0].radius", name: Some("r"), values: [1.0])], compare: (baseline: "speed=20.0"))"#).unwrap();
+    let o = sortie(&["check", s(&exp)]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("compare.baseline: unknown axis `speed`"), "{}", stderr(&o));
+}

@@ -1,0 +1,260 @@
+//! Statistics for reports: summaries with a 95 % confidence interval of the mean (Student t),
+//! median and quartiles, and paired comparisons (mean paired difference with its CI, counts
+//! below / equal / above, and the Wilcoxon signed-rank test, exact for small samples).
+//!
+//! Deterministic by construction: sums run in the order given, the t quantiles come from a
+//! table, the exact Wilcoxon distribution is a dynamic programme over integer (doubled) ranks,
+//! and the normal tail for large samples goes through `libm`.
+
+use serde::Serialize;
+
+/// Two-sided 95 % quantiles t₀.₉₇₅ of Student's t for 1 … 30 degrees of freedom.
+const T975: [f64; 30] = [
+    12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145, 2.131, 2.120,
+    2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042,
+];
+/// Beyond 30: (df, t₀.₉₇₅) at 40, 60, 120 and ∞, interpolated linearly in 1/df.
+const T975_TAIL: [(f64, f64); 4] = [(40.0, 2.021), (60.0, 2.000), (120.0, 1.980), (f64::INFINITY, 1.960)];
+
+/// t₀.₉₇₅ with `df` degrees of freedom (≥ 1), to the table's three decimals.
+pub fn t975(df: usize) -> f64 {
+    if df == 0 {
+        return f64::NAN;
+    }
+    if df <= 30 {
+        return T975[df - 1];
+    }
+    let x = 1.0 / df as f64;
+    let mut prev = (30.0, T975[29]);
+    for &(d, t) in &T975_TAIL {
+        if (df as f64) <= d {
+            let (x0, x1) = (1.0 / prev.0, 1.0 / d);
+            return prev.1 + (t - prev.1) * (x - x0) / (x1 - x0);
+        }
+        prev = (d, t);
+    }
+    1.960
+}
+
+/// Summary of one metric in one group.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Summary {
+    pub n: usize,
+    pub mean: f64,
+    /// Sample standard deviation (n − 1); 0 for a single value.
+    pub std: f64,
+    /// 95 % confidence interval of the mean (Student t); `None` for a single value.
+    pub ci95: Option<(f64, f64)>,
+    pub median: f64,
+    /// First and third quartiles (linear interpolation between order statistics).
+    pub q1: f64,
+    pub q3: f64,
+    pub min: f64,
+    pub max: f64,
+}
+
+/// The `p`-quantile of sorted values (linear interpolation, numpy's default).
+fn quantile(sorted: &[f64], p: f64) -> f64 {
+    let h = (sorted.len() - 1) as f64 * p;
+    let (lo, frac) = (h.floor() as usize, h - h.floor());
+    if lo + 1 < sorted.len() { sorted[lo] + frac * (sorted[lo + 1] - sorted[lo]) } else { sorted[lo] }
+}
+
+impl Summary {
+    pub fn of(values: &[f64]) -> Option<Self> {
+        if values.is_empty() {
+            return None;
+        }
+        let n = values.len();
+        let mean = values.iter().sum::<f64>() / n as f64;
+        let var =
+            if n > 1 { values.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (n - 1) as f64 } else { 0.0 };
+        let std = var.sqrt();
+        let ci95 = (n > 1).then(|| {
+            let half = t975(n - 1) * std / (n as f64).sqrt();
+            (mean - half, mean + half)
+        });
+        let mut sorted = values.to_vec();
+        sorted.sort_by(f64::total_cmp);
+        Some(Self {
+            n,
+            mean,
+            std,
+            ci95,
+            median: quantile(&sorted, 0.5),
+            q1: quantile(&sorted, 0.25),
+            q3: quantile(&sorted, 0.75),
+            min: sorted[0],
+            max: sorted[n - 1],
+        })
+    }
+
+    /// Half the width of the 95 % CI.
+    pub fn ci95_half(&self) -> Option<f64> {
+        self.ci95.map(|(lo, hi)| (hi - lo) / 2.0)
+    }
+}
+
+/// A paired comparison of a variant with a baseline over runs that share their seeds.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Paired {
+    /// Pairs (runs of both with a value, on the same seed).
+    pub n: usize,
+    /// Mean of variant − baseline, and its 95 % CI (Student t on the differences).
+    pub mean_diff: f64,
+    pub ci95: Option<(f64, f64)>,
+    /// How many pairs have the variant below, equal to, above the baseline.
+    pub below: usize,
+    pub equal: usize,
+    pub above: usize,
+    /// Two-sided Wilcoxon signed-rank p-value (zeros dropped, average ranks for ties); exact
+    /// for up to [`EXACT_MAX`] non-zero differences, normal approximation beyond.
+    pub p_value: Option<f64>,
+}
+
+/// Up to this many non-zero differences the Wilcoxon p-value is exact.
+pub const EXACT_MAX: usize = 200;
+
+impl Paired {
+    /// `pairs`: (variant, baseline) per shared seed, in a fixed order.
+    pub fn of(pairs: &[(f64, f64)]) -> Option<Self> {
+        let diffs: Vec<f64> = pairs.iter().map(|(v, b)| v - b).collect();
+        let s = Summary::of(&diffs)?;
+        Some(Self {
+            n: diffs.len(),
+            mean_diff: s.mean,
+            ci95: s.ci95,
+            below: diffs.iter().filter(|d| **d < 0.0).count(),
+            equal: diffs.iter().filter(|d| **d == 0.0).count(),
+            above: diffs.iter().filter(|d| **d > 0.0).count(),
+            p_value: wilcoxon_p(&diffs),
+        })
+    }
+
+    /// Whether the difference is significant at the 5 % level.
+    pub fn significant(&self) -> bool {
+        self.p_value.is_some_and(|p| p < 0.05)
+    }
+}
+
+/// Doubled average ranks (integers) of |d| over the non-zero differences, and their signs.
+fn signed_doubled_ranks(diffs: &[f64]) -> Vec<(u64, bool)> {
+    let mut nz: Vec<(f64, bool)> = diffs.iter().filter(|d| **d != 0.0).map(|d| (d.abs(), *d > 0.0)).collect();
+    nz.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut out = Vec::with_capacity(nz.len());
+    let mut i = 0;
+    while i < nz.len() {
+        let mut j = i;
+        while j + 1 < nz.len() && nz[j + 1].0 == nz[i].0 {
+            j += 1;
+        }
+        // Ranks i+1 … j+1 share their average; doubled it is (i + j + 2).
+        let doubled = (i + j + 2) as u64;
+        out.extend(nz[i..=j].iter().map(|&(_, positive)| (doubled, positive)));
+        i = j + 1;
+    }
+    out
+}
+
+/// Two-sided p-value of the Wilcoxon signed-rank test; `None` when every difference is 0.
+pub fn wilcoxon_p(diffs: &[f64]) -> Option<f64> {
+    let ranks = signed_doubled_ranks(diffs);
+    let n = ranks.len();
+    if n == 0 {
+        return None;
+    }
+    let w_plus: u64 = ranks.iter().filter(|r| r.1).map(|r| r.0).sum();
+    let total: u64 = ranks.iter().map(|r| r.0).sum();
+    if n <= EXACT_MAX {
+        // P(W+ = s) under H0, each rank's sign a fair coin: a convolution over doubled ranks.
+        let mut p = vec![0.0f64; total as usize + 1];
+        p[0] = 1.0;
+        let mut reach = 0usize;
+        for &(r, _) in &ranks {
+            let r = r as usize;
+            for s in (0..=reach).rev() {
+                let here = p[s] * 0.5;
+                p[s] = here;
+                p[s + r] += here;
+            }
+            reach += r;
+        }
+        let lower: f64 = p[..=w_plus as usize].iter().sum();
+        let upper: f64 = p[w_plus as usize..].iter().sum();
+        return Some((2.0 * lower.min(upper)).min(1.0));
+    }
+    // Normal approximation with the tie correction and a continuity correction (doubled
+    // units: mean total/2, variance Σ r² / 4 for doubled ranks r).
+    let mean = total as f64 / 2.0;
+    let var: f64 = ranks.iter().map(|r| (r.0 * r.0) as f64).sum::<f64>() / 4.0;
+    let z = ((w_plus as f64 - mean).abs() - 1.0).max(0.0) / var.sqrt();
+    Some(libm::erfc(z / std::f64::consts::SQRT_2).min(1.0))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn summaries_are_the_textbook_ones() {
+        let s = Summary::of(&[2.0, 4.0, 4.0, 4.0, 5.0, 5.0, 7.0, 9.0]).unwrap();
+        assert_eq!((s.n, s.mean, s.min, s.max), (8, 5.0, 2.0, 9.0));
+        assert!((s.std - (32.0f64 / 7.0).sqrt()).abs() < 1e-12);
+        assert_eq!((s.median, s.q1, s.q3), (4.5, 4.0, 5.5));
+        // 95 % CI: mean ± t(7) · s / √8, t(7) = 2.365.
+        let half = 2.365 * (32.0f64 / 7.0).sqrt() / 8f64.sqrt();
+        assert!((s.ci95_half().unwrap() - half).abs() < 1e-12);
+        let one = Summary::of(&[3.0]).unwrap();
+        assert_eq!((one.std, one.ci95), (0.0, None));
+        assert!(Summary::of(&[]).is_none());
+    }
+
+    #[test]
+    fn t_quantiles_follow_the_table_and_approach_the_normal() {
+        assert_eq!(t975(1), 12.706);
+        assert_eq!(t975(29), 2.045);
+        assert!(t975(35) < 2.042 && t975(35) > 2.021);
+        assert!((t975(60) - 2.0).abs() < 1e-12);
+        assert!((t975(100_000) - 1.96).abs() < 1e-3);
+    }
+
+    /// The exact distribution, checked against brute force over every sign assignment.
+    #[test]
+    fn exact_wilcoxon_matches_enumeration() {
+        let diffs = [1.5, -0.5, 2.0, 2.0, 3.5, -1.0, 4.0, 0.0, 2.5];
+        let ranks = signed_doubled_ranks(&diffs);
+        let w: u64 = ranks.iter().filter(|r| r.1).map(|r| r.0).sum();
+        let n = ranks.len();
+        let (mut le, mut ge) = (0u64, 0u64);
+        for mask in 0u32..(1 << n) {
+            let s: u64 = (0..n).filter(|i| mask >> i & 1 == 1).map(|i| ranks[i].0).sum();
+            le += u64::from(s <= w);
+            ge += u64::from(s >= w);
+        }
+        let brute = (2.0 * (le.min(ge) as f64) / f64::from(1u32 << n)).min(1.0);
+        assert!((wilcoxon_p(&diffs).unwrap() - brute).abs() < 1e-12);
+    }
+
+    /// Known values: all ten differences positive → p = 2 / 2¹⁰; a symmetric sample → 1.
+    #[test]
+    fn wilcoxon_on_known_cases() {
+        let all_up: Vec<f64> = (1..=10).map(f64::from).collect();
+        assert!((wilcoxon_p(&all_up).unwrap() - 2.0 / 1024.0).abs() < 1e-15);
+        assert_eq!(wilcoxon_p(&[1.0, -1.0, 2.0, -2.0]), Some(1.0));
+        assert_eq!(wilcoxon_p(&[0.0, 0.0]), None);
+        // Large n: the normal approximation, close to exact in the middle.
+        let many: Vec<f64> =
+            (0..300).map(|i| if i % 3 == 0 { -(f64::from(i) + 1.0) } else { f64::from(i) + 1.0 }).collect();
+        let p = wilcoxon_p(&many).unwrap();
+        assert!(p > 0.0 && p < 1e-6, "{p}");
+    }
+
+    #[test]
+    fn paired_counts_and_interval() {
+        let p = Paired::of(&[(10.0, 12.0), (11.0, 12.5), (9.0, 9.0), (13.0, 12.0)]).unwrap();
+        assert_eq!((p.n, p.below, p.equal, p.above), (4, 2, 1, 1));
+        assert!((p.mean_diff - (-2.0 - 1.5 + 0.0 + 1.0) / 4.0).abs() < 1e-12);
+        assert!(p.ci95.unwrap().0 < p.mean_diff && p.mean_diff < p.ci95.unwrap().1);
+        assert!(!p.significant());
+    }
+}
