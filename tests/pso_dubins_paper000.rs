@@ -30,9 +30,9 @@ fn metric(l: &ResultLine, name: &str) -> f64 {
 #[test]
 fn table5_dubins_paths_meet_every_constraint_on_every_seed() {
     let lines = run_experiment("paper000_table5.ron");
-    assert_eq!(lines.len(), 90);
+    assert_eq!(lines.len(), 270, "3 obstacle counts × 3 methods × 30 seeds");
     let dubins: Vec<&ResultLine> = lines.iter().filter(|l| l.variant.ends_with("method=DubinsPso")).collect();
-    assert_eq!(dubins.len(), 30);
+    assert_eq!(dubins.len(), 90);
     for l in dubins {
         let k = l.key();
         assert_eq!(l.status, RunStatus::Ok, "{k}: {:?}", l.error);
