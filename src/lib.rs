@@ -3,6 +3,7 @@
 
 pub mod batch;
 pub mod experiment;
+pub mod export;
 pub mod output;
 pub mod plot;
 pub mod report;

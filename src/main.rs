@@ -113,6 +113,20 @@ enum Command {
         #[arg(long, num_args = 0..=1, value_name = "DIR")]
         plots: Option<Option<PathBuf>>,
     },
+    /// Write a batch's results as flat per-run and per-UAV CSV files and an SQLite database.
+    #[command(long_about = "Write a batch's results as flat files for pandas, R or SQL.\n\n\
+        OUT/runs.csv: one row per run (key, status, every run metric); OUT/uavs.csv: one row per \
+        run and UAV (flight metrics and every planner figure as pm.<name>); OUT/results.sqlite: \
+        tables experiment, runs, run_metrics, uavs, planner_metrics and curves (schema in \
+        src/export.rs). Several folders (shards) are merged; each run appears once.")]
+    Export {
+        /// Folders written by `sortie batch --out`.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output folder [default: the first folder].
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+    },
     /// Internal: one batch run in a child process (a job on stdin, its result line on stdout).
     #[command(name = "run-worker", hide = true)]
     RunWorker,
@@ -231,6 +245,7 @@ fn main() -> ExitCode {
         Some(Command::Verify { replay, threads }) => verify(limits, &replay, threads),
         Some(Command::Info { replay }) => info(&replay),
         Some(Command::Batch(args)) => batch(limits, args),
+        Some(Command::Export { dirs, out }) => export(&dirs, out),
         Some(Command::RunWorker) => sortie::worker::serve().map_err(|message| Failure { code: 2, message }),
         Some(Command::Report { dirs, format, plots }) => report(&dirs, format, plots),
         Some(Command::Plot { replay, out, at }) => {
@@ -465,6 +480,24 @@ fn report(dirs: &[PathBuf], format: Format, plots: Option<Option<PathBuf>>) -> R
                 .with_context(|| format!("cannot write {}", path.display()))?;
             eprintln!("wrote {}", path.display());
         }
+    }
+    Ok(())
+}
+
+fn export(dirs: &[PathBuf], out: Option<PathBuf>) -> Result<(), Failure> {
+    let out = out.unwrap_or_else(|| dirs[0].clone());
+    let (lines, experiment) =
+        sortie::report::merged_lines(dirs).map_err(|e| Failure { code: 2, message: e.to_string() })?;
+    let (name, text) = experiment.unwrap_or_default();
+    let db = sortie::export::sqlite(&lines, &name, &text).context("building the SQLite database")?;
+    for (file, bytes) in [
+        ("runs.csv", sortie::export::runs_csv(&lines).into_bytes()),
+        ("uavs.csv", sortie::export::uavs_csv(&lines).into_bytes()),
+        ("results.sqlite", db),
+    ] {
+        let path = out.join(file);
+        output::write_atomically(&path, &bytes).with_context(|| format!("cannot write {}", path.display()))?;
+        println!("wrote {}", path.display());
     }
     Ok(())
 }

@@ -76,27 +76,45 @@ pub enum ReportError {
 }
 
 /// Reads and merges `dirs`.
-pub fn build(dirs: &[PathBuf]) -> Result<Report, ReportError> {
-    let mut lines: BTreeMap<RunKey, ResultLine> = BTreeMap::new();
-    let mut duplicate_lines = 0;
-    let mut experiment: Option<Experiment> = None;
+/// The result lines of several folders, each run once (its first line), with the count of
+/// repeats and the experiment (parsed, and its text) from the first folder that has one.
+struct Merged {
+    lines: BTreeMap<RunKey, ResultLine>,
+    duplicate_lines: usize,
+    experiment: Option<(Experiment, String)>,
+}
+
+fn merge(dirs: &[PathBuf]) -> Result<Merged, ReportError> {
+    let mut merged = Merged { lines: BTreeMap::new(), duplicate_lines: 0, experiment: None };
     for dir in dirs {
         let results = dir.join("results.jsonl");
         if !results.exists() {
             return Err(ReportError::NoResults(dir.clone()));
         }
         for line in read_results(&results)? {
-            match lines.entry(line.key()) {
+            match merged.lines.entry(line.key()) {
                 std::collections::btree_map::Entry::Vacant(v) => {
                     v.insert(line);
                 }
-                std::collections::btree_map::Entry::Occupied(_) => duplicate_lines += 1,
+                std::collections::btree_map::Entry::Occupied(_) => merged.duplicate_lines += 1,
             }
         }
-        if experiment.is_none() {
-            experiment = load_experiment(&dir.join("experiment.ron"))?;
+        if merged.experiment.is_none() {
+            merged.experiment = load_experiment(&dir.join("experiment.ron"))?;
         }
     }
+    Ok(merged)
+}
+
+/// The merged result lines in run-key order, and the experiment's (name, text) if known.
+pub fn merged_lines(dirs: &[PathBuf]) -> Result<(Vec<ResultLine>, Option<(String, String)>), ReportError> {
+    let m = merge(dirs)?;
+    Ok((m.lines.into_values().collect(), m.experiment.map(|(e, text)| (e.name, text))))
+}
+
+pub fn build(dirs: &[PathBuf]) -> Result<Report, ReportError> {
+    let Merged { lines, duplicate_lines, experiment } = merge(dirs)?;
+    let experiment = experiment.map(|(e, _)| e);
     let metrics =
         experiment.as_ref().map(|e| e.metrics.clone()).filter(|m| !m.is_empty()).unwrap_or_else(default_metrics);
     let references: Vec<Reference> = experiment.as_ref().map(|e| e.reference.clone()).unwrap_or_default();
@@ -194,10 +212,10 @@ pub fn build(dirs: &[PathBuf]) -> Result<Report, ReportError> {
     })
 }
 
-fn load_experiment(path: &Path) -> Result<Option<Experiment>, ReportError> {
+fn load_experiment(path: &Path) -> Result<Option<(Experiment, String)>, ReportError> {
     let Ok(text) = std::fs::read_to_string(path) else { return Ok(None) };
     sortie_engine::scenario::parse_ron::<Experiment>(&path.display().to_string(), &text)
-        .map(Some)
+        .map(|e| Some((e, text)))
         .map_err(|e| ReportError::Experiment { path: path.to_owned(), message: e.report() })
 }
 

@@ -101,7 +101,7 @@ impl FlightMetrics {
 }
 
 /// The per-UAV line of the final metrics.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
 pub struct UavReport {
     pub id: u32,
     pub planner: String,
@@ -113,7 +113,7 @@ pub struct UavReport {
 }
 
 /// [`FlightMetrics`] with infinities turned into `null` for JSON.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
 pub struct FlightMetricsJson {
     pub path_length: f64,
     pub arrival_time_s: Option<f64>,
@@ -142,7 +142,7 @@ impl From<&FlightMetrics> for FlightMetricsJson {
 }
 
 /// The final metrics of a run; goes into the replay (`/sortie/metrics`) and `--metrics`.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
 pub struct RunReport {
     pub scenario: String,
     pub seed: u64,
@@ -156,7 +156,7 @@ pub struct RunReport {
 }
 
 /// One planner-specific figure (e.g. `rrt_length`), reported beside the engine metrics.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, PartialEq, serde::Deserialize)]
 pub struct PlannerMetric {
     pub uav_id: u32,
     pub name: String,

@@ -1,0 +1,215 @@
+//! `sortie export`: a batch's results as flat files a data tool reads with no normalisation.
+//!
+//! - `runs.csv`: one row per run: its key, status and error, then every run metric (one
+//!   column each, empty where undefined).
+//! - `uavs.csv`: one row per run and UAV: the key, the UAV's id, planner and status, its flight
+//!   metrics, then every planner figure (`pm.<name>` columns).
+//! - an SQLite database (rusqlite, bundled SQLite) with the schema in [`SCHEMA`]: the
+//!   experiment, runs, run metrics, UAVs, planner figures and curves. It is built in memory and
+//!   written atomically, like every file sortie writes.
+//!
+//! Everything is in run-key order, so the files are a function of the result set.
+
+use std::collections::BTreeSet;
+use std::fmt::Write as _;
+
+use rusqlite::{Connection, params};
+use sortie_engine::metrics::RunReport;
+
+use crate::results::ResultLine;
+
+/// The SQLite schema (also the documentation of the database).
+pub const SCHEMA: &str = "
+-- One row: the experiment the runs belong to.
+CREATE TABLE experiment (name TEXT NOT NULL, text TEXT NOT NULL);
+-- One row per run.
+CREATE TABLE runs (
+    run_id INTEGER PRIMARY KEY,      -- position in run-key order
+    scenario TEXT NOT NULL,          -- path relative to the experiment file
+    scenario_name TEXT NOT NULL,
+    variant TEXT NOT NULL,           -- `base` or `axis=value,...`
+    seed INTEGER NOT NULL,
+    status TEXT NOT NULL,            -- ok | fault | failed
+    error TEXT,
+    sortie_version TEXT NOT NULL
+);
+-- Run-level metrics (see `sortie report`); NULL where undefined.
+CREATE TABLE run_metrics (run_id INTEGER NOT NULL REFERENCES runs, metric TEXT NOT NULL, value REAL);
+-- One row per UAV of a run, with its flight metrics.
+CREATE TABLE uavs (
+    run_id INTEGER NOT NULL REFERENCES runs, uav_id INTEGER NOT NULL, planner TEXT NOT NULL,
+    status TEXT NOT NULL, arrived INTEGER NOT NULL, path_length REAL, arrival_time_s REAL,
+    min_clearance REAL, min_separation REAL, crashes INTEGER, global_smoothness REAL,
+    local_smoothness REAL, yaw_rate_changes INTEGER
+);
+-- Figures planners report per UAV (`pm.<name>` in experiments).
+CREATE TABLE planner_metrics (run_id INTEGER NOT NULL REFERENCES runs, uav_id INTEGER NOT NULL, name TEXT NOT NULL, value REAL);
+-- Per-iteration series (e.g. PSO's best length); NULL where the iteration has no value.
+CREATE TABLE curves (run_id INTEGER NOT NULL REFERENCES runs, uav_id INTEGER NOT NULL, name TEXT NOT NULL, iteration INTEGER NOT NULL, value REAL);
+";
+
+/// Why an export failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ExportError {
+    #[error("SQLite: {0}")]
+    Sqlite(#[from] rusqlite::Error),
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) { format!("\"{}\"", s.replace('"', "\"\"")) } else { s.to_owned() }
+}
+
+fn csv_value(v: Option<f64>) -> String {
+    v.map(|v| v.to_string()).unwrap_or_default()
+}
+
+fn report_of(line: &ResultLine) -> Option<RunReport> {
+    line.report.as_ref().and_then(|r| serde_json::from_value(r.clone()).ok())
+}
+
+fn status_name(line: &ResultLine) -> String {
+    serde_json::to_value(line.status).ok().and_then(|v| v.as_str().map(str::to_owned)).unwrap_or_default()
+}
+
+/// `runs.csv`.
+pub fn runs_csv(lines: &[ResultLine]) -> String {
+    let metrics: BTreeSet<&String> = lines.iter().flat_map(|l| l.metrics.keys()).collect();
+    let mut s = String::from("scenario,scenario_name,variant,seed,status,error");
+    for m in &metrics {
+        let _ = write!(s, ",{}", csv_field(m));
+    }
+    s.push('\n');
+    for l in lines {
+        let _ = write!(
+            s,
+            "{},{},{},{},{},{}",
+            csv_field(&l.scenario),
+            csv_field(&l.scenario_name),
+            csv_field(&l.variant),
+            l.seed,
+            status_name(l),
+            csv_field(l.error.as_deref().unwrap_or(""))
+        );
+        for m in &metrics {
+            let _ = write!(s, ",{}", csv_value(l.metrics.get(*m).copied().flatten()));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// `uavs.csv`.
+pub fn uavs_csv(lines: &[ResultLine]) -> String {
+    let reports: Vec<Option<RunReport>> = lines.iter().map(report_of).collect();
+    let figures: BTreeSet<&str> =
+        reports.iter().flatten().flat_map(|r| r.planner_metrics.iter().map(|p| p.name.as_str())).collect();
+    let mut s = String::from(
+        "scenario,scenario_name,variant,seed,uav_id,planner,status,arrived,path_length,arrival_time_s,min_clearance,\
+         min_separation,crashes,global_smoothness,local_smoothness,yaw_rate_changes",
+    );
+    for f in &figures {
+        let _ = write!(s, ",pm.{f}");
+    }
+    s.push('\n');
+    for (l, r) in lines.iter().zip(&reports) {
+        let Some(r) = r else { continue };
+        for u in &r.uavs {
+            let m = &u.metrics;
+            let status = serde_json::to_value(u.status).ok().and_then(|v| v.as_str().map(str::to_owned));
+            let finite = |v: f64| v.is_finite().then_some(v);
+            let _ = write!(
+                s,
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                csv_field(&l.scenario),
+                csv_field(&l.scenario_name),
+                csv_field(&l.variant),
+                l.seed,
+                u.id,
+                u.planner,
+                status.unwrap_or_default(),
+                u8::from(u.arrived),
+                m.path_length,
+                csv_value(m.arrival_time_s),
+                csv_value(m.min_clearance.and_then(finite)),
+                csv_value(m.min_separation.and_then(finite)),
+                m.crashes,
+                m.global_smoothness,
+                m.local_smoothness,
+                m.yaw_rate_changes
+            );
+            for f in &figures {
+                let v = r.planner_metrics.iter().find(|p| p.uav_id == u.id && p.name == *f).map(|p| p.value);
+                let _ = write!(s, ",{}", csv_value(v));
+            }
+            s.push('\n');
+        }
+    }
+    s
+}
+
+/// The SQLite database's bytes.
+pub fn sqlite(lines: &[ResultLine], experiment_name: &str, experiment_text: &str) -> Result<Vec<u8>, ExportError> {
+    let mut db = Connection::open_in_memory()?;
+    db.execute_batch(SCHEMA)?;
+    let tx = db.transaction()?;
+    tx.execute("INSERT INTO experiment VALUES (?1, ?2)", params![experiment_name, experiment_text])?;
+    for (run_id, l) in lines.iter().enumerate() {
+        let run_id = run_id as i64;
+        tx.execute(
+            "INSERT INTO runs VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
+            params![
+                run_id,
+                l.scenario,
+                l.scenario_name,
+                l.variant,
+                l.seed as i64,
+                status_name(l),
+                l.error,
+                l.sortie_version
+            ],
+        )?;
+        for (metric, value) in &l.metrics {
+            tx.execute("INSERT INTO run_metrics VALUES (?1, ?2, ?3)", params![run_id, metric, value])?;
+        }
+        let Some(r) = report_of(l) else { continue };
+        for u in &r.uavs {
+            let m = &u.metrics;
+            let status = serde_json::to_value(u.status).ok().and_then(|v| v.as_str().map(str::to_owned));
+            let finite = |v: Option<f64>| v.filter(|x| x.is_finite());
+            tx.execute(
+                "INSERT INTO uavs VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13)",
+                params![
+                    run_id,
+                    u.id,
+                    u.planner,
+                    status,
+                    u.arrived,
+                    m.path_length,
+                    m.arrival_time_s,
+                    finite(m.min_clearance),
+                    finite(m.min_separation),
+                    m.crashes,
+                    m.global_smoothness,
+                    m.local_smoothness,
+                    m.yaw_rate_changes as i64
+                ],
+            )?;
+        }
+        for p in &r.planner_metrics {
+            tx.execute(
+                "INSERT INTO planner_metrics VALUES (?1, ?2, ?3, ?4)",
+                params![run_id, p.uav_id, p.name, p.value],
+            )?;
+        }
+        for c in &l.curves {
+            for (i, v) in c.values.iter().enumerate() {
+                tx.execute(
+                    "INSERT INTO curves VALUES (?1, ?2, ?3, ?4, ?5)",
+                    params![run_id, c.uav_id, c.name, i as i64, v],
+                )?;
+            }
+        }
+    }
+    tx.commit()?;
+    Ok(db.serialize(rusqlite::MAIN_DB)?.to_vec())
+}

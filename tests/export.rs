@@ -1,0 +1,60 @@
+//! `sortie export` through the binary, checked by pandas and sqlite3 (`tools/check_export.py`,
+//! in a venv made under `target/` from `tools/requirements-export.txt`): every run once in
+//! runs.csv, uavs.csv and the SQLite database, with the values of results.jsonl.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn venv_python() -> PathBuf {
+    let venv = root().join("target/export-check-venv");
+    let python = venv.join("bin/python");
+    let requirements = std::fs::read_to_string(root().join("tools/requirements-export.txt")).unwrap();
+    let stamp = venv.join(".requirements-installed");
+    if std::fs::read_to_string(&stamp).ok().as_deref() != Some(requirements.as_str()) {
+        assert!(Command::new("python3").args(["-m", "venv"]).arg(&venv).status().is_ok_and(|s| s.success()));
+        let ok = Command::new(&python)
+            .args(["-m", "pip", "install", "-q", "-r"])
+            .arg(root().join("tools/requirements-export.txt"))
+            .status()
+            .is_ok_and(|s| s.success());
+        assert!(ok, "pip install of tools/requirements-export.txt failed");
+        std::fs::write(&stamp, &requirements).unwrap();
+    }
+    python
+}
+
+#[test]
+fn csv_and_sqlite_exports_agree_with_the_results_file() {
+    let work = std::env::temp_dir().join(format!("sortie-export-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&work);
+    std::fs::create_dir_all(&work).unwrap();
+    for f in ["demo.ron", "paper000/table3.ron"] {
+        std::fs::copy(root().join("scenarios").join(f), work.join(f.replace('/', "_"))).unwrap();
+    }
+    std::fs::write(
+        work.join("exp.ron"),
+        r#"(name: "exported", scenarios: ["demo.ron", "paper000_table3.ron"], seeds: List([1, 2]),
+            variants: [(path: "uavs[*].radius", name: Some("r"), values: [1.0, -1.0])])"#,
+    )
+    .unwrap();
+    let sortie = |args: &[&std::ffi::OsStr]| Command::new(env!("CARGO_BIN_EXE_sortie")).args(args).output().unwrap();
+    let (exp, out) = (work.join("exp.ron"), work.join("out"));
+    let o = sortie(&["batch".as_ref(), exp.as_os_str(), "--out".as_ref(), out.as_os_str()]);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "the r = -1 runs fail and are recorded: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let o = sortie(&["export".as_ref(), out.as_os_str()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let check =
+        Command::new(venv_python()).arg(root().join("tools/check_export.py")).arg(&out).arg(&out).output().unwrap();
+    let said = String::from_utf8_lossy(&check.stdout);
+    assert!(check.status.success(), "{said}{}", String::from_utf8_lossy(&check.stderr));
+    assert!(said.contains("8 runs, 8 UAV rows"), "4 good runs (demo: 3 UAVs, table3: 1) and 4 failed: {said}");
+}
