@@ -176,6 +176,12 @@ pub(crate) fn execute(job: &WorkerJob, src: &Source) -> ResultLine {
                 plans: result.plans,
             };
             line.metrics = run_metrics(&result.report, timing);
+            // The floor every path length has: the mean start-to-goal distance of the fleet.
+            let uavs = &src.scenario.uavs;
+            let straight: f64 =
+                uavs.iter().map(|u| libm::hypot(u.goal.x - u.start.x, u.goal.y - u.start.y)).sum::<f64>()
+                    / uavs.len().max(1) as f64;
+            line.metrics.insert("straight_line_length".into(), Some(straight));
             line.report = serde_json::to_value(&result.report).ok();
             line.curves = result.curves.clone();
             line.status = if result.fault.is_some() { RunStatus::Fault } else { RunStatus::Ok };

@@ -37,6 +37,9 @@ pub struct Row {
     pub paper_source: Option<String>,
     /// sortie's mean / the paper's value.
     pub ratio: Option<f64>,
+    /// Why the paper's value cannot be reached, when it cannot (a length below the
+    /// straight-line distance from start to goal).
+    pub paper_unreachable: Option<String>,
 }
 
 /// A merged report.
@@ -155,6 +158,17 @@ pub fn build(dirs: &[PathBuf]) -> Result<Report, ReportError> {
             let paper =
                 references.iter().find(|r| &r.scenario == scenario && &r.variant == variant && &r.metric == metric);
             let stats = Summary::of(&values);
+            let straight = runs
+                .iter()
+                .filter_map(|l| l.metrics.get("straight_line_length").copied().flatten())
+                .fold(f64::INFINITY, f64::min);
+            let paper_unreachable = paper.filter(|p| metric.ends_with("length") && p.value < straight - 1e-9).map(|p| {
+                format!(
+                    "the paper's {} is below the straight-line distance {} from start to goal: no path is that short",
+                    num(p.value),
+                    num(straight)
+                )
+            });
             rows.push(Row {
                 scenario: scenario.clone(),
                 variant: variant.clone(),
@@ -169,6 +183,7 @@ pub fn build(dirs: &[PathBuf]) -> Result<Report, ReportError> {
                 stats,
                 paper: paper.map(|p| p.value),
                 paper_source: paper.map(|p| p.source.clone()).filter(|s| !s.is_empty()),
+                paper_unreachable,
             });
             samples.insert((scenario.clone(), variant.clone(), metric.clone()), values);
         }
@@ -277,6 +292,14 @@ pub fn markdown(r: &Report) -> String {
             paper,
             opt(row.ratio)
         );
+    }
+    let impossible: Vec<&Row> = r.rows.iter().filter(|row| row.paper_unreachable.is_some()).collect();
+    if !impossible.is_empty() {
+        let _ = writeln!(s, "\n## References that no run can reach\n");
+        for row in impossible {
+            let why = row.paper_unreachable.as_deref().unwrap_or_default();
+            let _ = writeln!(s, "- {} [{}] {}: {why}", row.scenario, row.variant, row.metric);
+        }
     }
     if !r.failures.is_empty() {
         let _ = writeln!(s, "\n## Failures\n");

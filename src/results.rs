@@ -41,6 +41,7 @@ pub const RUN_METRICS: &[&str] = &[
     "run_wall_s",
     "plan_wall_s",
     "replan_mean_wall_s",
+    "straight_line_length",
 ];
 
 /// Whether `name` is a metric a report can tabulate: a run metric, or `pm.<figure>` for a

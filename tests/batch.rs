@@ -451,3 +451,19 @@ fn reports_lay_out_paper_tables_and_pair_variants_with_a_baseline() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("compare.baseline: unknown axis `speed`"), "{}", stderr(&o));
 }
+
+/// A reference no run could reach is flagged (paper 000 reports 1237 m where the straight
+/// line is 1272.8 m): here a path length far below the start-to-goal distance.
+#[test]
+fn a_reference_below_the_straight_line_is_flagged() {
+    let (work, exp) = experiment(
+        "unreachable",
+        r#"(name: "u", scenarios: ["demo.ron"], seeds: List([1]), metrics: ["path_length"],
+            reference: [(scenario: "demo", metric: "path_length", value: 100, source: "a paper")])"#,
+    );
+    let out = work.join("out");
+    assert!(sortie(&["batch", s(&exp), "--out", s(&out)]).status.success());
+    let md = report(&[&out]);
+    assert!(md.contains("## References that no run can reach"), "{md}");
+    assert!(md.contains("the paper's 100.000 is below the straight-line distance"), "{md}");
+}
