@@ -42,6 +42,59 @@ pub struct Row {
     pub paper_unreachable: Option<String>,
 }
 
+/// One flight metric of the UAVs that fly one planner, in a group where UAVs fly several.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct PlannerRow {
+    pub scenario: String,
+    pub variant: String,
+    pub planner: String,
+    pub metric: String,
+    /// Over every (run, UAV) of that planner.
+    pub stats: Option<Summary>,
+}
+
+/// The per-UAV flight metrics a mixed fleet is reported by, planner by planner.
+const UAV_METRICS: [&str; 6] =
+    ["path_length", "arrival_time_s", "min_clearance", "crashes", "global_smoothness", "yaw_rate_changes"];
+
+/// For every group whose UAVs fly more than one planner, each planner's UAVs summarised apart
+/// (a fleet mean over different planners would describe none of them).
+fn planner_rows(order: &[&(String, String)], groups: &BTreeMap<(String, String), Vec<&ResultLine>>) -> Vec<PlannerRow> {
+    let mut out = Vec::new();
+    for &key in order {
+        let mut by: BTreeMap<String, BTreeMap<&str, Vec<f64>>> = BTreeMap::new();
+        for line in &groups[key] {
+            let Some(uavs) = line.report.as_ref().and_then(|r| r.get("uavs")).and_then(|u| u.as_array()) else {
+                continue;
+            };
+            for u in uavs {
+                let planner = u.get("planner").and_then(|p| p.as_str()).unwrap_or("?").to_owned();
+                let values = by.entry(planner).or_default();
+                for m in UAV_METRICS {
+                    if let Some(v) = u.get(m).and_then(serde_json::Value::as_f64) {
+                        values.entry(m).or_default().push(v);
+                    }
+                }
+            }
+        }
+        if by.len() < 2 {
+            continue;
+        }
+        for (planner, metrics) in by {
+            for m in UAV_METRICS {
+                out.push(PlannerRow {
+                    scenario: key.0.clone(),
+                    variant: key.1.clone(),
+                    planner: planner.clone(),
+                    metric: m.to_owned(),
+                    stats: metrics.get(m).and_then(|v| Summary::of(v)),
+                });
+            }
+        }
+    }
+    out
+}
+
 /// A merged report.
 #[derive(Debug, Clone, Serialize)]
 pub struct Report {
@@ -51,6 +104,8 @@ pub struct Report {
     pub rows: Vec<Row>,
     /// Failure messages, by run.
     pub failures: Vec<(String, String)>,
+    /// Per-planner flight metrics, for groups whose UAVs fly more than one planner.
+    pub by_planner: Vec<PlannerRow>,
     /// Paired comparisons against the experiment's baseline variant.
     pub paired: Vec<PairedRow>,
     /// The experiment's tables, laid out as the paper prints them.
@@ -142,6 +197,7 @@ pub fn build(dirs: &[PathBuf]) -> Result<Report, ReportError> {
         })
     });
     let paired = experiment.as_ref().map_or_else(Vec::new, |e| paired_rows(e, &groups, &order, &metrics));
+    let by_planner = planner_rows(&order, &groups);
     let tables: Vec<LaidOut> = experiment
         .as_ref()
         .map(|e| e.tables.iter().flat_map(|t| lay_out(e, t, &groups, &references)).collect())
@@ -219,6 +275,7 @@ pub fn build(dirs: &[PathBuf]) -> Result<Report, ReportError> {
         failed: failures.len(),
         rows,
         failures,
+        by_planner,
         paired,
         tables,
         duplicate_lines,
@@ -252,6 +309,25 @@ pub fn markdown(r: &Report) -> String {
     }
     if !r.paired.is_empty() {
         paired_markdown(&mut s, &r.paired);
+    }
+    if !r.by_planner.is_empty() {
+        let _ = writeln!(s, "\n## By planner (groups whose UAVs fly several planners; over every run and UAV)\n");
+        let _ = writeln!(s, "| scenario | variant | planner | metric | n | mean ± 95 % CI | median [IQR] |");
+        let _ = writeln!(s, "| --- | --- | --- | --- | ---: | ---: | ---: |");
+        for row in &r.by_planner {
+            let st = row.stats.as_ref();
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {} | {} |",
+                row.scenario,
+                row.variant,
+                row.planner,
+                row.metric,
+                st.map_or(0, |x| x.n),
+                st.map_or_else(|| "—".to_owned(), mean_ci),
+                st.map_or_else(|| "—".to_owned(), |x| format!("{} [{}, {}]", num(x.median), num(x.q1), num(x.q3)))
+            );
+        }
     }
     let mut current = None;
     for row in &r.rows {

@@ -467,3 +467,26 @@ fn a_reference_below_the_straight_line_is_flagged() {
     assert!(md.contains("## References that no run can reach"), "{md}");
     assert!(md.contains("the paper's 100.000 is below the straight-line distance"), "{md}");
 }
+
+/// A fleet whose UAVs fly different planners is reported planner by planner, not averaged.
+#[test]
+fn a_mixed_fleet_is_reported_per_planner() {
+    let (work, exp) = experiment(
+        "mixed",
+        r#"(name: "mixed", scenarios: ["mixed.ron"], seeds: List([1, 2]), metrics: ["path_length"])"#,
+    );
+    std::fs::write(
+        work.join("mixed.ron"),
+        r#"(name: "mixed", world: (min: (0, 0), max: (1000, 1000)),
+            uavs: [(id: 1, start: (x: 50, y: 50), goal: (x: 900, y: 900), planner: Direct()),
+                   (id: 2, start: (x: 50, y: 900), goal: (x: 900, y: 50, heading: -0.78), planner: PsoDubins())])"#,
+    )
+    .unwrap();
+    let out = work.join("out");
+    let o = sortie(&["batch", s(&exp), "--out", s(&out)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let md = report(&[&out]);
+    assert!(md.contains("## By planner"), "{md}");
+    assert!(md.contains("| mixed | base | direct | path_length | 2 |"), "{md}");
+    assert!(md.contains("| mixed | base | pso_dubins | path_length | 2 |"), "{md}");
+}
