@@ -213,3 +213,71 @@ pub fn sqlite(lines: &[ResultLine], experiment_name: &str, experiment_text: &str
     tx.commit()?;
     Ok(db.serialize(rusqlite::MAIN_DB)?.to_vec())
 }
+
+/// The experiment as OMPL benchmark logs, one per scenario (an OMPL "experiment"), each
+/// variant a planner configuration and each seed a run, so that OMPL's own
+/// `ompl_benchmark_statistics` turns them into the database Planner Arena loads. Every run
+/// metric is a REAL property (dots become underscores); `time` is the planning wall time
+/// (bake + replans) and `solved` is `success`. Undefined values are written `nan`, which the
+/// script stores as NULL.
+pub fn ompl_logs(lines: &[ResultLine], experiment: &str) -> Vec<(String, String)> {
+    let mut scenarios: Vec<&str> = lines.iter().map(|l| l.scenario_name.as_str()).collect();
+    scenarios.sort_unstable();
+    scenarios.dedup();
+    let token = |s: &str| s.chars().map(|c| if c.is_whitespace() { '_' } else { c }).collect::<String>();
+    let mut out = Vec::new();
+    for scenario in scenarios {
+        let runs: Vec<&ResultLine> = lines.iter().filter(|l| l.scenario_name == scenario).collect();
+        let metrics: BTreeSet<&String> = runs.iter().flat_map(|l| l.metrics.keys()).collect();
+        let mut variants: Vec<&str> = runs.iter().map(|l| l.variant.as_str()).collect();
+        variants.sort_unstable();
+        variants.dedup();
+        let mut s = String::new();
+        let _ = writeln!(s, "sortie version {}", env!("CARGO_PKG_VERSION"));
+        let _ = writeln!(s, "Experiment {}", token(&format!("{experiment}/{scenario}")));
+        let _ = writeln!(s, "Running on sortie");
+        let _ = writeln!(s, "Starting at 1970-01-01 00:00:00");
+        let _ = writeln!(s, "<<<|\nsortie experiment {experiment}, scenario {scenario}\n|>>>");
+        let _ = writeln!(s, "0 is the random seed");
+        let _ = writeln!(s, "0 seconds per run");
+        let _ = writeln!(s, "0 MB per run");
+        let total: f64 = runs
+            .iter()
+            .map(|l| {
+                ["bake_wall_s", "run_wall_s"].iter().filter_map(|m| l.metrics.get(*m).copied().flatten()).sum::<f64>()
+            })
+            .sum();
+        let _ = writeln!(s, "{total} seconds spent to collect the data");
+        let _ = writeln!(s, "0 enum types");
+        let _ = writeln!(s, "{} planners", variants.len());
+        for variant in variants {
+            let vr: Vec<&&ResultLine> = runs.iter().filter(|l| l.variant == variant).collect();
+            let _ = writeln!(s, "{}", token(variant));
+            let _ = writeln!(s, "0 common properties");
+            let _ = writeln!(s, "{} properties for each run", metrics.len() + 3);
+            let _ = writeln!(s, "time REAL\nsolved BOOLEAN\nseed INTEGER");
+            for m in &metrics {
+                let _ = writeln!(s, "{} REAL", m.replace('.', "_"));
+            }
+            let _ = writeln!(s, "{} runs", vr.len());
+            for l in vr {
+                let get = |m: &str| l.metrics.get(m).copied().flatten();
+                let time = get("bake_wall_s").unwrap_or(0.0) + get("plan_wall_s").unwrap_or(0.0);
+                let solved = u8::from(get("success") == Some(1.0));
+                let _ = write!(s, "{time}; {solved}; {}; ", l.seed);
+                for m in &metrics {
+                    match get(m) {
+                        Some(v) => {
+                            let _ = write!(s, "{v}; ");
+                        }
+                        None => s.push_str("nan; "),
+                    }
+                }
+                s.push('\n');
+            }
+            s.push_str(".\n");
+        }
+        out.push((format!("{}.log", token(scenario)), s));
+    }
+    out
+}

@@ -118,7 +118,9 @@ enum Command {
         OUT/runs.csv: one row per run (key, status, every run metric); OUT/uavs.csv: one row per \
         run and UAV (flight metrics and every planner figure as pm.<name>); OUT/results.sqlite: \
         tables experiment, runs, run_metrics, uavs, planner_metrics and curves (schema in \
-        src/export.rs). Several folders (shards) are merged; each run appears once.")]
+        src/export.rs); OUT/ompl/<scenario>.log: OMPL benchmark logs (each variant a planner, \
+        each seed a run) for `ompl_benchmark_statistics`, whose database Planner Arena loads. \
+        Several folders (shards) are merged; each run appears once.")]
     Export {
         /// Folders written by `sortie batch --out`.
         #[arg(required = true)]
@@ -490,11 +492,15 @@ fn export(dirs: &[PathBuf], out: Option<PathBuf>) -> Result<(), Failure> {
         sortie::report::merged_lines(dirs).map_err(|e| Failure { code: 2, message: e.to_string() })?;
     let (name, text) = experiment.unwrap_or_default();
     let db = sortie::export::sqlite(&lines, &name, &text).context("building the SQLite database")?;
-    for (file, bytes) in [
-        ("runs.csv", sortie::export::runs_csv(&lines).into_bytes()),
-        ("uavs.csv", sortie::export::uavs_csv(&lines).into_bytes()),
-        ("results.sqlite", db),
-    ] {
+    let mut files: Vec<(String, Vec<u8>)> = vec![
+        ("runs.csv".into(), sortie::export::runs_csv(&lines).into_bytes()),
+        ("uavs.csv".into(), sortie::export::uavs_csv(&lines).into_bytes()),
+        ("results.sqlite".into(), db),
+    ];
+    files.extend(
+        sortie::export::ompl_logs(&lines, &name).into_iter().map(|(f, t)| (format!("ompl/{f}"), t.into_bytes())),
+    );
+    for (file, bytes) in files {
         let path = out.join(file);
         output::write_atomically(&path, &bytes).with_context(|| format!("cannot write {}", path.display()))?;
         println!("wrote {}", path.display());
