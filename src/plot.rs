@@ -330,8 +330,6 @@ fn draw_legend(
     );
 }
 
-/// One bar chart per metric: a bar per (scenario, variant) at the mean, std as an error
-/// bar, min and max as dots, the paper's value as a diamond.
 /// A tick label with as many decimals as the axis span needs (scientific below 0.01).
 fn axis_label(v: f64, span: f64) -> String {
     if v == 0.0 {
@@ -349,88 +347,126 @@ fn axis_label(v: f64, span: f64) -> String {
     format!("{v:.digits$}")
 }
 
+/// Okabe & Ito's colour-blind-safe palette (black left out: it is the ink).
+const OKABE_ITO: [&str; 7] = ["#0072B2", "#E69F00", "#009E73", "#D55E00", "#56B4E9", "#CC79A7", "#F0E442"];
+
+/// Ticks at round values (1, 2 or 5 × 10^k) covering [lo, hi], about `n` of them.
+pub fn nice_ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+    let span = if hi > lo { hi - lo } else { hi.abs().max(1.0) };
+    let raw = span / n.max(1) as f64;
+    let mag = libm::pow(10.0, libm::floor(libm::log10(raw)));
+    let step = [1.0, 2.0, 5.0, 10.0].iter().map(|m| m * mag).find(|s| *s >= raw).unwrap_or(10.0 * mag);
+    let first = libm::ceil(lo / step) * step;
+    (0..).map(|k| first + step * f64::from(k)).take_while(|v| *v <= hi + step * 1e-9).take(50).collect()
+}
+
+/// One box plot per metric: per (scenario, variant) group a box from the first to the third
+/// quartile with the median, whiskers to min and max, every run as a point, the paper's value
+/// as a diamond. Groups in the report's order (variant values as numbers where they are), the
+/// colour by the last variant axis's value, the y axis fitted to the data (not forced to 0)
+/// with round ticks and the metric's name and unit.
 pub fn plot_report(report: &Report) -> Vec<(String, String)> {
     let mut metrics: Vec<&str> = report.rows.iter().map(|r| r.metric.as_str()).collect();
-    metrics.dedup();
     let mut seen = std::collections::BTreeSet::new();
     metrics.retain(|m| seen.insert(*m));
     let mut out = Vec::new();
     for metric in metrics {
         let rows: Vec<_> = report.rows.iter().filter(|r| r.metric == metric && r.stats.is_some()).collect();
-        if rows.is_empty() {
-            continue;
+        if !rows.is_empty() {
+            out.push((format!("{}.svg", metric.replace(['.', '/'], "_")), box_plot(report, metric, &rows)));
         }
-        // Bar labels: the variant alone when every row is the same scenario (named in the title).
-        let one_scenario = rows.iter().all(|r| r.scenario == rows[0].scenario);
-        let labels: Vec<String> = rows
-            .iter()
-            .map(|r| {
-                let l = match (one_scenario, r.variant.is_empty()) {
-                    (true, false) => r.variant.clone(),
-                    (true, true) => r.scenario.clone(),
-                    (false, true) => r.scenario.clone(),
-                    (false, false) => format!("{} [{}]", r.scenario, r.variant),
-                };
-                format!("{l}  (n={})", r.stats.as_ref().map_or(0, |s| s.n))
-            })
-            .collect();
-        // Labels run down-right at 35° from under their bar: room below and to the right.
-        let label_px = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0) as f64 * 5.6;
-        let (sin, cos) = (0.574, 0.819);
-        let (left, top) = (80.0, 56.0);
-        let bottom = 30.0 + label_px * sin;
-        let title = if one_scenario {
-            format!("{} — {} — {}", report.experiment, rows[0].scenario, metric)
-        } else {
-            format!("{} — {}", report.experiment, metric)
-        };
-        let w = (140.0 + 90.0 * rows.len() as f64 + (label_px * cos - 90.0).max(0.0))
-            .max(title.chars().count() as f64 * 8.2 + 40.0);
-        let h = 300.0 + top + bottom;
-        let hi = rows
-            .iter()
-            .map(|r| r.stats.as_ref().map_or(0.0, |s| s.max.max(s.mean + s.std)).max(r.paper.unwrap_or(0.0)))
-            .fold(0.0, f64::max);
-        let lo = rows.iter().map(|r| r.stats.as_ref().map_or(0.0, |s| s.min)).fold(0.0, f64::min);
-        let span = if hi - lo > 0.0 { hi - lo } else { 1.0 };
-        let y = |v: f64| top + (h - top - bottom) * (1.0 - (v - lo) / span);
-        let mut svg = Svg::new(w, h);
-        svg.text((w / 2.0, 24.0), 15.0, "middle", "#222", &title);
-        svg.line((left, top), (left, h - bottom), Style::stroke("#333", 1.0));
-        svg.line((left, y(0.0)), (w - 20.0, y(0.0)), Style::stroke("#333", 1.0));
-        for k in 0..=4 {
-            let val = lo + span * f64::from(k) / 4.0;
-            svg.line((left - 4.0, y(val)), (left, y(val)), Style::stroke("#333", 1.0));
-            svg.text((left - 6.0, y(val) + 4.0), 10.0, "end", "#333", &axis_label(val, span));
-        }
-        svg.text_rotated((18.0, (top + h - bottom) / 2.0), 12.0, -90.0, metric);
-        for (i, r) in rows.iter().enumerate() {
-            let st = r.stats.as_ref().expect("filtered on stats");
-            let cx = left + 50.0 + 90.0 * i as f64;
-            let color = PALETTE[i % PALETTE.len()];
-            let (y0, ym) = (y(0.0_f64.max(lo)), y(st.mean));
-            svg.rect(cx - 22.0, ym.min(y0), 44.0, (y0 - ym).abs(), Style::fill(color).opacity(0.75));
-            svg.line((cx, y(st.mean - st.std)), (cx, y(st.mean + st.std)), Style::stroke("#111", 1.5));
-            for v in [st.mean - st.std, st.mean + st.std] {
-                svg.line((cx - 8.0, y(v)), (cx + 8.0, y(v)), Style::stroke("#111", 1.5));
-            }
-            svg.circle((cx + 14.0, y(st.min)), 2.5, Style::fill("#111"));
-            svg.circle((cx + 14.0, y(st.max)), 2.5, Style::fill("#111"));
-            if let Some(p) = r.paper {
-                let py = y(p);
-                svg.polygon(
-                    &[(cx, py - 6.0), (cx + 6.0, py), (cx, py + 6.0), (cx - 6.0, py)],
-                    Style::stroke("#000", 1.0).with_fill("#ffd700"),
-                );
-            }
-            svg.text_rotated_at((cx - 4.0, h - bottom + 14.0), 10.0, 35.0, "start", &labels[i]);
-        }
-        svg.text((w / 2.0, 42.0), 10.0, "middle", "#555", "bar: mean, |: ±std, •: min/max, ◆: paper");
-        let file = metric.replace(['.', '/'], "_");
-        out.push((format!("{file}.svg"), svg.finish()));
     }
     out.extend(plot_curves(report));
     out
+}
+
+fn box_plot(report: &Report, metric: &str, rows: &[&crate::report::Row]) -> String {
+    let one_scenario = rows.iter().all(|r| r.scenario == rows[0].scenario);
+    let label = |r: &crate::report::Row| {
+        if one_scenario { r.variant.clone() } else { format!("{} [{}]", r.scenario, r.variant) }
+    };
+    let samples = |r: &crate::report::Row| {
+        report.samples.get(&(r.scenario.clone(), r.variant.clone(), metric.to_owned())).cloned().unwrap_or_default()
+    };
+    // Colour by the last axis's value, so a method keeps its colour across obstacle counts.
+    let last_value = |r: &crate::report::Row| r.variant.rsplit(',').next().unwrap_or("").to_owned();
+    let mut keys: Vec<String> = Vec::new();
+    for r in rows {
+        let k = last_value(r);
+        if !keys.contains(&k) {
+            keys.push(k);
+        }
+    }
+    let colour = |r: &crate::report::Row| {
+        OKABE_ITO[keys.iter().position(|k| *k == last_value(r)).unwrap_or(0) % OKABE_ITO.len()]
+    };
+    let values: Vec<f64> = rows.iter().flat_map(|r| samples(r)).chain(rows.iter().filter_map(|r| r.paper)).collect();
+    let (mut lo, mut hi) = values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
+    let pad = if hi > lo { (hi - lo) * 0.08 } else { lo.abs().max(1.0) * 0.1 };
+    (lo, hi) = (lo - pad, hi + pad);
+    let ticks = nice_ticks(lo, hi, 6);
+    let label_px = rows.iter().map(|r| label(r).chars().count()).max().unwrap_or(0) as f64 * 5.6;
+    let (sin, cos) = (0.574, 0.819);
+    let (left, top, slot) = (90.0, 64.0, 70.0);
+    let bottom = 40.0 + label_px * sin;
+    let (human, unit) = crate::results::metric_label(metric);
+    let title = if one_scenario { format!("{} — {}", rows[0].scenario, human) } else { human.clone() };
+    let w = (left + 30.0 + slot * rows.len() as f64 + (label_px * cos - slot * 0.5).max(0.0))
+        .max(title.chars().count() as f64 * 8.5 + 60.0);
+    let h = 320.0 + top + bottom;
+    let y = |v: f64| top + (h - top - bottom) * (1.0 - (v - lo) / (hi - lo));
+    let mut svg = Svg::new(w, h);
+    svg.text((w / 2.0, 24.0), 15.0, "middle", "#222", &title);
+    svg.text(
+        (w / 2.0, 42.0),
+        10.0,
+        "middle",
+        "#555",
+        &format!("{} · box: quartiles and median, whiskers: min–max, ○: runs, ◆: paper", report.experiment),
+    );
+    svg.line((left, top), (left, h - bottom), Style::stroke("#333", 1.0));
+    svg.line((left, h - bottom), (w - 20.0, h - bottom), Style::stroke("#333", 1.0));
+    let span = ticks.last().copied().unwrap_or(hi) - ticks.first().copied().unwrap_or(lo);
+    for &t in &ticks {
+        svg.line((left - 4.0, y(t)), (w - 20.0, y(t)), Style::stroke("#e3e3e3", 0.8));
+        svg.line((left - 4.0, y(t)), (left, y(t)), Style::stroke("#333", 1.0));
+        svg.text((left - 6.0, y(t) + 4.0), 10.0, "end", "#333", &axis_label(t, span));
+    }
+    let axis_title = if unit.is_empty() { human.clone() } else { format!("{human} ({unit})") };
+    svg.text_rotated((20.0, (top + h - bottom) / 2.0), 12.0, -90.0, &axis_title);
+    for (i, r) in rows.iter().enumerate() {
+        let st = r.stats.as_ref().expect("filtered on stats");
+        let cx = left + slot * (i as f64 + 0.5);
+        let c = colour(r);
+        svg.line((cx, y(st.min)), (cx, y(st.q1)), Style::stroke("#333", 1.0));
+        svg.line((cx, y(st.q3)), (cx, y(st.max)), Style::stroke("#333", 1.0));
+        for v in [st.min, st.max] {
+            svg.line((cx - 8.0, y(v)), (cx + 8.0, y(v)), Style::stroke("#333", 1.0));
+        }
+        svg.rect(
+            cx - 18.0,
+            y(st.q3),
+            36.0,
+            (y(st.q1) - y(st.q3)).max(1.0),
+            Style::stroke("#333", 1.0).with_fill(c).opacity(0.55),
+        );
+        svg.line((cx - 18.0, y(st.median)), (cx + 18.0, y(st.median)), Style::stroke("#111", 2.0));
+        for (k, v) in samples(r).iter().enumerate() {
+            // A fixed spread by run index, so the points do not hide each other.
+            let dx = (k % 7) as f64 * 3.0 - 9.0;
+            svg.circle((cx + dx, y(*v)), 2.2, Style::stroke("#222", 0.7).with_fill("#ffffff"));
+        }
+        if let Some(p) = r.paper {
+            let py = y(p);
+            svg.polygon(
+                &[(cx + 24.0, py - 6.0), (cx + 30.0, py), (cx + 24.0, py + 6.0), (cx + 18.0, py)],
+                Style::stroke("#000", 1.0).with_fill("#000000"),
+            );
+        }
+        let n = st.n;
+        svg.text_rotated_at((cx - 4.0, h - bottom + 14.0), 10.0, 35.0, "start", &format!("{}  (n={n})", label(r)));
+    }
+    svg.finish()
 }
 
 /// One line chart per reported curve name: the mean curve of each (scenario, variant).

@@ -44,6 +44,39 @@ pub const RUN_METRICS: &[&str] = &[
     "straight_line_length",
 ];
 
+/// A metric's name for people and its unit ("" for counts and ratios).
+pub fn metric_label(metric: &str) -> (String, &'static str) {
+    let base = metric.strip_prefix("pm.").unwrap_or(metric);
+    let unit = if base.ends_with("_wall_s") || base.ends_with("time_s") {
+        "s"
+    } else if base.ends_with("length")
+        || base.contains("clearance")
+        || base.contains("separation")
+        || base.ends_with("position_error")
+        || base == "path_cost"
+    {
+        "m"
+    } else if base.contains("curvature") {
+        "1/m"
+    } else if base.contains("heading") {
+        "rad"
+    } else if base.contains("smoothness") {
+        "rad/s"
+    } else {
+        ""
+    };
+    let mut human = base.replace('_', " ");
+    for suffix in [" wall s", " time s"] {
+        if let Some(h) = human.strip_suffix(suffix) {
+            human = format!("{h}{}", if suffix == " wall s" { " wall time" } else { " time" });
+        }
+    }
+    if metric.starts_with("pm.") {
+        human = format!("{human} (planner)");
+    }
+    (human, unit)
+}
+
 /// Whether `name` is a metric a report can tabulate: a run metric, or `pm.<figure>` for a
 /// figure some registered planner reports.
 pub fn is_known_metric(name: &str) -> bool {

@@ -1,0 +1,65 @@
+//! Every kind of figure sortie draws is rendered to PNG by an independent SVG renderer
+//! (resvg), so a malformed SVG fails a test; the PNGs are kept under `target/figures/` to be
+//! looked at. Kinds: a report's box plot per metric, its convergence curves, a world plot.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use resvg::{tiny_skia, usvg};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn sortie(args: &[&str]) {
+    let o = Command::new(env!("CARGO_BIN_EXE_sortie")).args(args).output().unwrap();
+    assert!(o.status.success(), "sortie {args:?}: {}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// Renders `svg` to `png`; returns the share of pixels that are not white.
+fn render(svg: &Path, png: &Path) -> f64 {
+    let text = std::fs::read_to_string(svg).unwrap();
+    let tree = usvg::Tree::from_str(&text, &usvg::Options::default())
+        .unwrap_or_else(|e| panic!("{} is not valid SVG: {e}", svg.display()));
+    let size = tree.size().to_int_size();
+    let mut pixmap = tiny_skia::Pixmap::new(size.width(), size.height()).expect("a figure has a size");
+    pixmap.fill(tiny_skia::Color::WHITE);
+    resvg::render(&tree, tiny_skia::Transform::default(), &mut pixmap.as_mut());
+    pixmap.save_png(png).unwrap();
+    let px = pixmap.pixels();
+    px.iter().filter(|p| (p.red(), p.green(), p.blue()) != (255, 255, 255)).count() as f64 / px.len() as f64
+}
+
+#[test]
+fn every_figure_kind_renders_to_png() {
+    let work = std::env::temp_dir().join(format!("sortie-figures-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&work);
+    std::fs::create_dir_all(&work).unwrap();
+    std::fs::copy(root().join("scenarios/paper000/table3.ron"), work.join("table3.ron")).unwrap();
+    std::fs::write(
+        work.join("exp.ron"),
+        r#"(name: "figs", scenarios: ["table3.ron"], seeds: List([1, 2, 3, 4]),
+            variants: [(path: "uavs[*].planner.PsoDubins.method", name: Some("method"), values: ["DubinsPso", "BSpline"])],
+            metrics: ["pm.final_length", "arrival_time_s"],
+            reference: [(scenario: "paper000_table3", variant: "method=DubinsPso", metric: "pm.final_length", value: 1290)])"#,
+    )
+    .unwrap();
+    let (exp, out, plots) = (work.join("exp.ron"), work.join("out"), work.join("plots"));
+    sortie(&["batch", exp.to_str().unwrap(), "--out", out.to_str().unwrap(), "--record"]);
+    sortie(&["report", out.to_str().unwrap(), "--plots", plots.to_str().unwrap()]);
+    let replay = out.join("replays/paper000_table3__method_DubinsPso__seed1.mcap");
+    let world = plots.join("world.svg");
+    sortie(&["plot", replay.to_str().unwrap(), "--out", world.to_str().unwrap()]);
+
+    let keep = root().join("target/figures");
+    std::fs::create_dir_all(&keep).unwrap();
+    let mut kinds = 0;
+    for name in ["pm_final_length.svg", "arrival_time_s.svg", "curve_pso_best_length.svg", "world.svg"] {
+        let svg = plots.join(name);
+        assert!(svg.exists(), "{name} was not drawn");
+        let inked = render(&svg, &keep.join(name.replace(".svg", ".png")));
+        assert!(inked > 0.005, "{name}: only {inked:.4} of the picture is drawn");
+        kinds += 1;
+    }
+    assert_eq!(kinds, 4);
+}
