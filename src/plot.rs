@@ -355,7 +355,7 @@ pub fn nice_ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     let span = if hi > lo { hi - lo } else { hi.abs().max(1.0) };
     let raw = span / n.max(1) as f64;
     let mag = libm::pow(10.0, libm::floor(libm::log10(raw)));
-    let step = [1.0, 2.0, 5.0, 10.0].iter().map(|m| m * mag).find(|s| *s >= raw).unwrap_or(10.0 * mag);
+    let step = [1.0, 2.0, 5.0, 10.0].iter().map(|m| m * mag).find(|s| *s >= raw * 0.7).unwrap_or(10.0 * mag);
     let first = libm::ceil(lo / step) * step;
     (0..).map(|k| first + step * f64::from(k)).take_while(|v| *v <= hi + step * 1e-9).take(50).collect()
 }
@@ -469,64 +469,134 @@ fn box_plot(report: &Report, metric: &str, rows: &[&crate::report::Row]) -> Stri
     svg.finish()
 }
 
-/// One line chart per reported curve name: the mean curve of each (scenario, variant).
+/// One chart per reported curve name: for each (scenario, variant), the median of the best
+/// value so far over *all* its runs, with the interquartile band. A run still infeasible at an
+/// iteration counts as worse than every feasible one (so the median is undefined until half
+/// the runs are feasible, and the curve never rises as runs join); the share still infeasible
+/// is printed in the legend at the first iteration where every run is feasible.
 fn plot_curves(report: &Report) -> Vec<(String, String)> {
     let mut names: Vec<&str> = report.curves.keys().map(|(n, _, _)| n.as_str()).collect();
     names.dedup();
     let mut out = Vec::new();
     for name in names {
-        let one_scenario = report
-            .curves
-            .keys()
-            .filter(|(n, ..)| n == name)
-            .map(|(_, s, _)| s)
-            .collect::<std::collections::BTreeSet<_>>()
-            .len()
-            == 1;
-        let series: Vec<(String, &Vec<f64>)> = report
-            .curves
+        let mut groups: Vec<(&(String, String, String), &Vec<Vec<Option<f64>>>)> =
+            report.curves.iter().filter(|((n, _, _), _)| n == name).collect();
+        // In the report's group order (variant values as numbers where they are).
+        let rank =
+            |s: &str, v: &str| report.rows.iter().position(|r| r.scenario == s && r.variant == v).unwrap_or(usize::MAX);
+        groups.sort_by_key(|((_, s, v), _)| rank(s, v));
+        let one_scenario = groups.iter().map(|((_, s, _), _)| s).collect::<std::collections::BTreeSet<_>>().len() == 1;
+        let bands: Vec<(String, Vec<Quartiles>, usize)> = groups
             .iter()
-            .filter(|((n, _, _), v)| n == name && v.iter().any(|x| x.is_finite()))
-            .map(|((_, s, var), v)| (if one_scenario { var.clone() } else { format!("{s} [{var}]") }, v))
+            .map(|((_, s, v), runs)| {
+                let label = if one_scenario { v.clone() } else { format!("{s} [{v}]") };
+                let (band, all_feasible) = quartile_band(runs);
+                (label, band, all_feasible)
+            })
             .collect();
-        if series.is_empty() {
+        let values = || {
+            bands.iter().flat_map(|(_, b, _)| {
+                b.iter().flat_map(|q| [q.median, q.iqr.map(|r| r.0), q.iqr.map(|r| r.1)]).flatten()
+            })
+        };
+        let (lo, hi) = values().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+        if !lo.is_finite() {
             continue;
         }
-        let (w, h, left, right, top, bottom) = (900.0, 460.0, 90.0, 280.0, 40.0, 50.0);
-        let len = series.iter().map(|(_, v)| v.len()).max().unwrap_or(1).max(2);
-        let finite = || series.iter().flat_map(|(_, v)| v.iter()).copied().filter(|x| x.is_finite());
-        let lo = finite().fold(f64::INFINITY, f64::min);
-        let hi = finite().fold(f64::NEG_INFINITY, f64::max);
-        let span = if hi > lo { hi - lo } else { 1.0 };
-        let px = |i: usize| left + (w - left - right) * i as f64 / (len - 1) as f64;
-        let py = |v: f64| top + (h - top - bottom) * (1.0 - (v - lo) / span);
+        let pad = if hi > lo { (hi - lo) * 0.05 } else { lo.abs().max(1.0) * 0.05 };
+        let (lo, hi) = (lo - pad, hi + pad);
+        let longest = bands.iter().map(|(l, ..)| l.chars().count()).max().unwrap_or(0) as f64;
+        let right = (longest + 26.0) * 6.0 + 50.0;
+        let (w, h, left, top, bottom) = (620.0 + right, 470.0, 90.0, 50.0, 56.0);
+        let len = bands.iter().map(|(_, b, _)| b.len()).max().unwrap_or(1).max(2);
+        let px = |i: f64| left + (w - left - right) * i / (len - 1) as f64;
+        let py = |v: f64| top + (h - top - bottom) * (1.0 - (v - lo) / (hi - lo));
         let mut svg = Svg::new(w, h);
+        let (human, unit) = crate::results::metric_label(name);
+        svg.text((w / 2.0, 24.0), 15.0, "middle", "#222", &format!("{} — {human}", report.experiment));
         svg.text(
-            (w / 2.0, 24.0),
-            15.0,
+            (w / 2.0, 40.0),
+            10.0,
             "middle",
-            "#222",
-            &format!("{} — {name} (mean over the runs feasible at each iteration)", report.experiment),
+            "#555",
+            "median of the best so far over all runs, band: interquartile range",
         );
         svg.line((left, top), (left, h - bottom), Style::stroke("#333", 1.0));
         svg.line((left, h - bottom), (w - right, h - bottom), Style::stroke("#333", 1.0));
-        for k in 0..=4 {
-            let v = lo + span * f64::from(k) / 4.0;
-            svg.text((left - 6.0, py(v) + 4.0), 10.0, "end", "#333", &axis_label(v, span));
+        let yticks = nice_ticks(lo, hi, 6);
+        let span = yticks.last().copied().unwrap_or(hi) - yticks.first().copied().unwrap_or(lo);
+        for &t in &yticks {
+            svg.line((left, py(t)), (w - right, py(t)), Style::stroke("#e3e3e3", 0.8));
+            svg.text((left - 6.0, py(t) + 4.0), 10.0, "end", "#333", &axis_label(t, span));
         }
-        svg.text((left + (w - left - right) / 2.0, h - 14.0), 11.0, "middle", "#333", "iteration");
-        for (i, (label, v)) in series.iter().enumerate() {
-            let color = PALETTE[i % PALETTE.len()];
-            let pts: Vec<(f64, f64)> =
-                v.iter().enumerate().filter(|(_, y)| y.is_finite()).map(|(k, y)| (px(k), py(*y))).collect();
-            svg.polyline(&pts, Style::stroke(color, 2.0));
-            let ly = top + 16.0 * i as f64;
-            svg.line((w - right + 12.0, ly), (w - right + 30.0, ly), Style::stroke(color, 2.5));
-            svg.text((w - right + 34.0, ly + 4.0), 10.0, "start", "#222", label);
+        for t in nice_ticks(0.0, (len - 1) as f64, 8) {
+            svg.line((px(t), h - bottom), (px(t), h - bottom + 4.0), Style::stroke("#333", 1.0));
+            svg.text((px(t), h - bottom + 16.0), 10.0, "middle", "#333", &format!("{t:.0}"));
+        }
+        svg.text((left + (w - left - right) / 2.0, h - 12.0), 11.0, "middle", "#333", "iteration");
+        let axis_title = if unit.is_empty() { human.clone() } else { format!("{human} ({unit})") };
+        svg.text_rotated((20.0, (top + h - bottom) / 2.0), 12.0, -90.0, &axis_title);
+        for (i, (label, band, all_feasible)) in bands.iter().enumerate() {
+            let c = OKABE_ITO[i % OKABE_ITO.len()];
+            let iqr: Vec<(usize, (f64, f64))> =
+                band.iter().enumerate().filter_map(|(k, q)| q.iqr.map(|r| (k, r))).collect();
+            if iqr.len() > 1 {
+                let mut poly: Vec<(f64, f64)> = iqr.iter().map(|(k, r)| (px(*k as f64), py(r.1))).collect();
+                poly.extend(iqr.iter().rev().map(|(k, r)| (px(*k as f64), py(r.0))));
+                svg.polygon(&poly, Style::fill(c).opacity(0.18));
+            }
+            let median: Vec<(f64, f64)> =
+                band.iter().enumerate().filter_map(|(k, q)| q.median.map(|m| (px(k as f64), py(m)))).collect();
+            svg.polyline(&median, Style::stroke(c, 2.0));
+            let ly = top + 18.0 * i as f64;
+            svg.line((w - right + 12.0, ly), (w - right + 30.0, ly), Style::stroke(c, 2.5));
+            let note = if *all_feasible < band.len() {
+                format!(" (all feasible from {all_feasible})")
+            } else {
+                " (some never feasible)".to_owned()
+            };
+            svg.text((w - right + 34.0, ly + 4.0), 10.0, "start", "#222", &format!("{label}{note}"));
         }
         out.push((format!("curve_{}.svg", name.replace(['.', '/'], "_")), svg.finish()));
     }
     out
+}
+
+/// The median and interquartile range of the runs' best-so-far values at one iteration; each
+/// is `None` until enough runs are feasible for it to be finite.
+struct Quartiles {
+    median: Option<f64>,
+    iqr: Option<(f64, f64)>,
+}
+
+/// Per iteration, the quartiles of the runs' best-so-far values (an infeasible run counts as
+/// +∞), and the first iteration at which every run is feasible (the length when never).
+fn quartile_band(runs: &[Vec<Option<f64>>]) -> (Vec<Quartiles>, usize) {
+    let len = runs.iter().map(Vec::len).max().unwrap_or(0);
+    let mut best: Vec<f64> = vec![f64::INFINITY; runs.len()];
+    let mut band = Vec::with_capacity(len);
+    let mut all_feasible = len;
+    for k in 0..len {
+        for (b, run) in best.iter_mut().zip(runs) {
+            if let Some(Some(v)) = run.get(k) {
+                *b = b.min(*v);
+            }
+        }
+        if all_feasible == len && best.iter().all(|b| b.is_finite()) {
+            all_feasible = k;
+        }
+        let mut sorted = best.clone();
+        sorted.sort_by(f64::total_cmp);
+        let q = |p: f64| {
+            let h = (sorted.len() - 1) as f64 * p;
+            let (i, f) = (h.floor() as usize, h - h.floor());
+            let (a, b) = (sorted[i], sorted[(i + 1).min(sorted.len() - 1)]);
+            if f == 0.0 { a } else { a + f * (b - a) }
+        };
+        let (q1, m, q3) = (q(0.25), q(0.5), q(0.75));
+        band.push(Quartiles { median: m.is_finite().then_some(m), iqr: q3.is_finite().then_some((q1, q3)) });
+    }
+    (band, all_feasible)
 }
 
 #[cfg(test)]

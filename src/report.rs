@@ -116,10 +116,10 @@ pub struct Report {
     /// Per-run values behind each (scenario, variant, metric), in run-key order (for plots).
     #[serde(skip)]
     pub samples: BTreeMap<(String, String, String), Vec<f64>>,
-    /// Mean convergence curve per (curve name, scenario, variant) over the runs that report it;
-    /// NaN where no run has a value yet.
+    /// Every run's convergence curve per (curve name, scenario, variant), in run-key order;
+    /// `None` where that run has no value at that iteration (e.g. still infeasible).
     #[serde(skip)]
-    pub curves: BTreeMap<(String, String, String), Vec<f64>>,
+    pub curves: BTreeMap<(String, String, String), Vec<Vec<Option<f64>>>>,
 }
 
 /// Why a report could not be made.
@@ -244,26 +244,16 @@ pub fn build(dirs: &[PathBuf]) -> Result<Report, ReportError> {
             samples.insert((scenario.clone(), variant.clone(), metric.clone()), values);
         }
     }
-    // Mean per iteration over the runs that have a value there (run-key order).
-    let mut curve_sums: BTreeMap<(String, String, String), Vec<(f64, usize)>> = BTreeMap::new();
+    // Every run's curve, by (curve name, scenario, variant), in run-key order.
+    let mut curves: BTreeMap<(String, String, String), Vec<Vec<Option<f64>>>> = BTreeMap::new();
     for line in lines.values() {
         for c in &line.curves {
-            let e = curve_sums.entry((c.name.clone(), line.scenario_name.clone(), line.variant.clone())).or_default();
-            if e.len() < c.values.len() {
-                e.resize(c.values.len(), (0.0, 0));
-            }
-            for (acc, v) in e.iter_mut().zip(&c.values) {
-                if let Some(v) = v {
-                    acc.0 += v;
-                    acc.1 += 1;
-                }
-            }
+            curves
+                .entry((c.name.clone(), line.scenario_name.clone(), line.variant.clone()))
+                .or_default()
+                .push(c.values.clone());
         }
     }
-    let curves = curve_sums
-        .into_iter()
-        .map(|(k, sums)| (k, sums.into_iter().map(|(s, n)| if n > 0 { s / n as f64 } else { f64::NAN }).collect()))
-        .collect();
     let failures = lines
         .values()
         .filter(|l| l.status != RunStatus::Ok)
