@@ -31,16 +31,18 @@ pub enum PlotError {
     Message { topic: String, log_time: u64, message: String },
 }
 
-const PALETTE: [&str; 8] = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b", "#e377c2"];
+/// UAV colours: Okabe & Ito's colour-blind-safe palette.
+const PALETTE: [&str; 7] = ["#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#F0E442"];
 
-/// Planner stages are drawn in these, by the stage's index in its planner's list.
+/// Planner stages, by the stage's index in its planner's list: greys and dashes, so they never
+/// read as a UAV's colour.
 const STAGE_PALETTE: [(&str, &str); 6] = [
-    ("#c0392b", "none"),
-    ("#27ae60", "10 5"),
-    ("#8e44ad", "4 3"),
-    ("#d35400", "2 4"),
-    ("#16a085", "12 3 2 3"),
-    ("#7f8c8d", "6 6"),
+    ("#555555", "none"),
+    ("#222222", "10 5"),
+    ("#888888", "4 3"),
+    ("#444444", "2 4"),
+    ("#777777", "12 3 2 3"),
+    ("#333333", "6 6"),
 ];
 
 /// Maps world coordinates into the picture (y up in the world, down in SVG).
@@ -182,11 +184,11 @@ pub fn plot_replay(replay: &Replay, at_ticks: Option<&[u64]>) -> Result<String, 
     let rec = Recorded::read(replay)?;
 
     let (wmin, wmax) = (DVec2::new(s.world.min.0, s.world.min.1), DVec2::new(s.world.max.0, s.world.max.1));
-    let (margin, title) = (40.0, 30.0);
+    let (margin, title, axis) = (40.0, 30.0, 30.0);
     let scale = 1000.0 / (wmax.x - wmin.x).max(wmax.y - wmin.y);
     let (plot_w, plot_h) = ((wmax.x - wmin.x) * scale, (wmax.y - wmin.y) * scale);
-    let (width, height) = (plot_w + 2.0 * margin, plot_h + 2.0 * margin + title + 20.0);
-    let v = View { min: wmin, max: wmax, scale, left: margin, top: margin + title };
+    let (width, height) = (plot_w + 2.0 * margin + axis, plot_h + 2.0 * margin + title + axis + 40.0);
+    let v = View { min: wmin, max: wmax, scale, left: margin + axis, top: margin + title };
     let mut svg = Svg::new(width, height);
     svg.text((margin, 30.0), 16.0, "start", "#222", &format!("{} — seed {}", s.name, seed));
     svg.polygon(
@@ -214,8 +216,48 @@ pub fn plot_replay(replay: &Replay, at_ticks: Option<&[u64]>) -> Result<String, 
     draw_footprints(&mut svg, &v, s, &rec, &ticks, &color);
     draw_flights(&mut svg, &v, s, &rec, &color);
     svg.end_group();
-    draw_legend(&mut svg, (margin, width), plot_h + margin + title, s, &rec, &ticks, &color);
+    draw_axes(&mut svg, &v, (plot_w, plot_h), &s.world.length_unit);
+    draw_legend(&mut svg, (margin, width), v.top + plot_h + axis, s, &rec, &ticks, &color);
     Ok(svg.finish())
+}
+
+/// World coordinates on both axes at round values, their unit, and a scale bar of a round
+/// length in the lower right corner.
+fn draw_axes(svg: &mut Svg, v: &View, (plot_w, plot_h): (f64, f64), unit: &str) {
+    let bottom = v.top + plot_h;
+    let xs = nice_ticks(v.min.x, v.max.x, 8);
+    let ys = nice_ticks(v.min.y, v.max.y, 8);
+    let xspan = xs.last().copied().unwrap_or(v.max.x) - xs.first().copied().unwrap_or(v.min.x);
+    let yspan = ys.last().copied().unwrap_or(v.max.y) - ys.first().copied().unwrap_or(v.min.y);
+    for &x in &xs {
+        let (px, _) = v.p(DVec2::new(x, v.min.y));
+        svg.line((px, bottom), (px, bottom + 5.0), Style::stroke("#444", 1.0));
+        svg.text((px, bottom + 17.0), 10.0, "middle", "#444", &axis_label(x, xspan));
+    }
+    for &y in &ys {
+        let (_, py) = v.p(DVec2::new(v.min.x, y));
+        svg.line((v.left - 5.0, py), (v.left, py), Style::stroke("#444", 1.0));
+        svg.text((v.left - 7.0, py + 4.0), 10.0, "end", "#444", &axis_label(y, yspan));
+    }
+    svg.text((v.left + plot_w / 2.0, bottom + 30.0), 11.0, "middle", "#333", &format!("x ({unit})"));
+    svg.text_rotated((v.left - 42.0, v.top + plot_h / 2.0), 11.0, -90.0, &format!("y ({unit})"));
+    // A scale bar about a fifth of the width, of a round length.
+    let width = v.max.x - v.min.x;
+    let bar = nice_ticks(0.0, width / 5.0, 1).get(1).copied().unwrap_or(width / 5.0).min(width / 2.0);
+    let (x1, y1) = (v.left + plot_w - 20.0, bottom - 18.0);
+    let x0 = x1 - bar * v.scale;
+    svg.rect(x0 - 6.0, y1 - 18.0, bar * v.scale + 12.0, 26.0, Style::fill("#ffffff").opacity(0.8));
+    svg.line((x0, y1), (x1, y1), Style::stroke("#111", 3.0));
+    for x in [x0, x1] {
+        svg.line((x, y1 - 5.0), (x, y1 + 5.0), Style::stroke("#111", 1.5));
+    }
+    svg.text(
+        ((x0 + x1) / 2.0, y1 - 7.0),
+        10.0,
+        "middle",
+        "#111",
+        &format!("{} {unit}", if bar.fract() == 0.0 { format!("{bar:.0}") } else { axis_label(bar, bar) }),
+    );
 }
 
 fn draw_obstacles(svg: &mut Svg, v: &View, obstacles: &[ObstacleShape]) {
@@ -295,39 +337,51 @@ fn draw_flights(svg: &mut Svg, v: &View, s: &ScenarioOf, rec: &Recorded, color: 
     }
 }
 
-/// UAV colours above the plot; below it, what each mark means, with the stage names the
-/// replay carries.
+/// Below the plot, one row: each UAV's colour, then only the marks this figure draws (trail,
+/// plan, each recorded stage by name, cost map, sensor footprints, crash).
 fn draw_legend(
     svg: &mut Svg,
     (left, width): (f64, f64),
-    bottom: f64,
+    top: f64,
     s: &ScenarioOf,
     rec: &Recorded,
     ticks: &[u64],
     color: &dyn Fn(u32) -> &'static str,
 ) {
-    let mut lx = left + 320.0;
+    let (mut x, mut y) = (left, top + 24.0);
+    let mut entry = |svg: &mut Svg, style: Option<Style>, text: &str| {
+        let w = 34.0 + 6.2 * text.chars().count() as f64;
+        if x + w > width - left {
+            (x, y) = (left, y + 18.0);
+        }
+        if let Some(style) = style {
+            svg.line((x, y - 4.0), (x + 22.0, y - 4.0), style);
+        }
+        svg.text((x + if style.is_some() { 26.0 } else { 0.0 }, y), 11.0, "start", "#333", text);
+        x += w + 12.0;
+    };
     for u in &s.uavs {
-        svg.line((lx, 25.0), (lx + 18.0, 25.0), Style::stroke(color(u.id), 2.5));
-        svg.text((lx + 22.0, 30.0), 12.0, "start", "#222", &format!("UAV {}", u.id));
-        lx += 75.0;
+        entry(svg, Some(Style::stroke(color(u.id), 2.5)), &format!("UAV {}", u.id));
     }
-    let y = bottom + 22.0;
-    let mut x = left;
+    if !rec.trails.is_empty() {
+        entry(svg, Some(Style::stroke("#333", 2.0)), "trail (flown)");
+    }
+    if !rec.plans.is_empty() {
+        entry(svg, Some(Style::stroke("#333", 1.2).dashed("6 4")), "plan (last)");
+    }
     for (index, name) in rec.stage_names().iter().enumerate() {
-        svg.line((x, y - 4.0), (x + 24.0, y - 4.0), stage_style(index));
-        svg.text((x + 28.0, y), 11.0, "start", "#555", &format!("stage: {name}"));
-        x += 40.0 + 7.0 * name.chars().count() as f64 + 40.0;
+        entry(svg, Some(stage_style(index)), &format!("stage: {name}"));
     }
-    let ticks_label = ticks.iter().map(u64::to_string).collect::<Vec<_>>().join(", ");
-    let map_label = if rec.cells.is_empty() { "" } else { "  orange: cost map" };
-    svg.text(
-        (width - left, 30.0),
-        11.0,
-        "end",
-        "#555",
-        &format!("— trail  - - plan{map_label}  shaded: sensors at ticks {ticks_label}  ✕ crash"),
-    );
+    if !rec.cells.is_empty() {
+        entry(svg, Some(Style::stroke("#d9822b", 6.0).opacity(0.5)), "cost map (as learned)");
+    }
+    if s.uavs.iter().any(|u| !u.sensors.is_empty()) {
+        let at = ticks.iter().map(u64::to_string).collect::<Vec<_>>().join(", ");
+        entry(svg, Some(Style::stroke("#888", 6.0).opacity(0.3)), &format!("sensors at ticks {at}"));
+    }
+    if !rec.crashes.is_empty() {
+        entry(svg, None, "✕ crash");
+    }
 }
 
 /// A tick label with as many decimals as the axis span needs (scientific below 0.01).
