@@ -142,6 +142,10 @@ enum Command {
         /// Ticks at which to draw sensor footprints [default: first, middle, last].
         #[arg(long, value_delimiter = ',', value_name = "TICK,...")]
         at: Option<Vec<u64>>,
+        /// Write a self-contained HTML page instead, the world under a time slider with play /
+        /// pause (no Foxglove needed) [default out: the replay's path with .html].
+        #[arg(long, conflicts_with = "at")]
+        animate: bool,
     },
 }
 
@@ -250,9 +254,9 @@ fn main() -> ExitCode {
         Some(Command::Export { dirs, out }) => export(&dirs, out),
         Some(Command::RunWorker) => sortie::worker::serve().map_err(|message| Failure { code: 2, message }),
         Some(Command::Report { dirs, format, plots }) => report(&dirs, format, plots),
-        Some(Command::Plot { replay, out, at }) => {
-            let out = out.unwrap_or_else(|| replay.with_extension("svg"));
-            plot(&replay, &out, at.as_deref())
+        Some(Command::Plot { replay, out, at, animate }) => {
+            let out = out.unwrap_or_else(|| replay.with_extension(if animate { "html" } else { "svg" }));
+            plot(&replay, &out, at.as_deref(), animate)
         }
         Some(Command::GridMaps { seeds, size, patches, replans, out }) => {
             grid_maps(seeds, size, patches, replans, &out)
@@ -508,9 +512,10 @@ fn export(dirs: &[PathBuf], out: Option<PathBuf>) -> Result<(), Failure> {
     Ok(())
 }
 
-fn plot(path: &Path, out: &Path, at: Option<&[u64]>) -> Result<(), Failure> {
+fn plot(path: &Path, out: &Path, at: Option<&[u64]>, animate: bool) -> Result<(), Failure> {
     let (_, replay) = read_replay(path)?;
-    let svg = sortie::plot::plot_replay(&replay, at).with_context(|| format!("cannot plot {}", path.display()))?;
+    let drawn = if animate { sortie::plot::animate_replay(&replay) } else { sortie::plot::plot_replay(&replay, at) };
+    let svg = drawn.with_context(|| format!("cannot plot {}", path.display()))?;
     output::write_atomically(out, svg.as_bytes()).with_context(|| format!("cannot write {}", out.display()))?;
     println!("wrote {}", out.display());
     Ok(())

@@ -174,6 +174,102 @@ fn stage_style(index: usize) -> Style<'static> {
     if dash == "none" { style } else { style.dashed(dash) }
 }
 
+/// Where a world plot puts the world: the view and the picture's sizes.
+struct Frame {
+    v: View,
+    plot_w: f64,
+    plot_h: f64,
+    width: f64,
+    height: f64,
+    margin: f64,
+    axis: f64,
+}
+
+impl Frame {
+    fn of(s: &ScenarioOf) -> Self {
+        let (wmin, wmax) = (DVec2::new(s.world.min.0, s.world.min.1), DVec2::new(s.world.max.0, s.world.max.1));
+        let (margin, title, axis) = (40.0, 30.0, 30.0);
+        let scale = 1000.0 / (wmax.x - wmin.x).max(wmax.y - wmin.y);
+        let (plot_w, plot_h) = ((wmax.x - wmin.x) * scale, (wmax.y - wmin.y) * scale);
+        let (width, height) = (plot_w + 2.0 * margin + axis, plot_h + 2.0 * margin + title + axis + 40.0);
+        let v = View { min: wmin, max: wmax, scale, left: margin + axis, top: margin + title };
+        Self { v, plot_w, plot_h, width, height, margin, axis }
+    }
+}
+
+/// `sortie plot --animate`: one self-contained HTML file (no network, no Foxglove) with the
+/// replay's world plot under a time slider: each UAV's position and its trail up to the
+/// chosen recorded tick, with play / pause. The data are the replay's own poses.
+pub fn animate_replay(replay: &Replay) -> Result<String, PlotError> {
+    let background = plot_replay(replay, None)?;
+    let src =
+        Source::from_text("scenario.ron", replay.scenario_text()?).map_err(|e| PlotError::Scenario(e.report()))?;
+    let s = &src.scenario;
+    let rec = Recorded::read(replay)?;
+    let frame = Frame::of(s);
+    let ticks: Vec<u64> = rec.poses.keys().copied().collect();
+    let dt_s = replay.dt_ns()? as f64 * 1e-9;
+    let mut uavs = Vec::new();
+    for (i, u) in s.uavs.iter().enumerate() {
+        let mut last = None;
+        let pts: Vec<[f64; 2]> = ticks
+            .iter()
+            .map(|t| {
+                let here = rec.poses[t].iter().find(|(id, ..)| *id == u.id).map(|(_, p, _)| frame.v.p(*p));
+                last = here.or(last);
+                let (x, y) = last.unwrap_or((f64::NAN, f64::NAN));
+                [(x * 10.0).round() / 10.0, (y * 10.0).round() / 10.0]
+            })
+            .collect();
+        uavs.push(serde_json::json!({ "id": u.id, "color": PALETTE[i % PALETTE.len()], "pts": pts }));
+    }
+    let data = serde_json::json!({ "ticks": ticks, "dt_s": dt_s, "uavs": uavs });
+    let (w, h) = (frame.width, frame.height);
+    Ok(format!(
+        r##"<!DOCTYPE html>
+<html><head><meta charset="utf-8"><title>{name} — sortie replay</title>
+<style>body{{font-family:sans-serif;margin:12px}} #stage{{position:relative;width:{w}px;height:{h}px}}
+#stage > svg{{position:absolute;left:0;top:0}} #base{{opacity:0.35}} #controls{{margin:8px 0}}</style></head>
+<body><div id="controls"><button id="play">▶ play</button>
+<input id="tick" type="range" min="0" max="{max}" value="0" style="width:600px"> <span id="label"></span></div>
+<div id="stage"><div id="base">{background}</div>
+<svg id="live" width="{w}" height="{h}" viewBox="0 0 {w} {h}" xmlns="http://www.w3.org/2000/svg"></svg></div>
+<script>
+const data = {data};
+const ns = "http://www.w3.org/2000/svg", live = document.getElementById("live");
+const parts = data.uavs.map(u => {{
+  const trail = document.createElementNS(ns, "polyline");
+  trail.setAttribute("fill", "none"); trail.setAttribute("stroke", u.color); trail.setAttribute("stroke-width", "2.5");
+  const dot = document.createElementNS(ns, "circle");
+  dot.setAttribute("r", "5"); dot.setAttribute("fill", u.color); dot.setAttribute("stroke", "#000");
+  live.appendChild(trail); live.appendChild(dot); return {{u, trail, dot}};
+}});
+const slider = document.getElementById("tick"), label = document.getElementById("label");
+function show(k) {{
+  for (const p of parts) {{
+    const pts = p.u.pts.slice(0, k + 1).filter(q => q[0] === q[0]);
+    p.trail.setAttribute("points", pts.map(q => q.join(",")).join(" "));
+    const q = pts[pts.length - 1];
+    if (q) {{ p.dot.setAttribute("cx", q[0]); p.dot.setAttribute("cy", q[1]); }}
+  }}
+  label.textContent = "tick " + data.ticks[k] + "  (t = " + (data.ticks[k] * data.dt_s).toFixed(1) + " s)";
+}}
+slider.oninput = () => show(+slider.value);
+let timer = null;
+document.getElementById("play").onclick = () => {{
+  if (timer) {{ clearInterval(timer); timer = null; return; }}
+  timer = setInterval(() => {{
+    const k = (+slider.value + 1) % data.ticks.length; slider.value = k; show(k);
+  }}, 40);
+}};
+show(0);
+</script></body></html>
+"##,
+        name = s.name,
+        max = ticks.len().saturating_sub(1),
+    ))
+}
+
 /// Draws a replay. `at_ticks`: where to draw sensor footprints (default: first, middle, last).
 pub fn plot_replay(replay: &Replay, at_ticks: Option<&[u64]>) -> Result<String, PlotError> {
     let src =
@@ -184,11 +280,7 @@ pub fn plot_replay(replay: &Replay, at_ticks: Option<&[u64]>) -> Result<String, 
     let rec = Recorded::read(replay)?;
 
     let (wmin, wmax) = (DVec2::new(s.world.min.0, s.world.min.1), DVec2::new(s.world.max.0, s.world.max.1));
-    let (margin, title, axis) = (40.0, 30.0, 30.0);
-    let scale = 1000.0 / (wmax.x - wmin.x).max(wmax.y - wmin.y);
-    let (plot_w, plot_h) = ((wmax.x - wmin.x) * scale, (wmax.y - wmin.y) * scale);
-    let (width, height) = (plot_w + 2.0 * margin + axis, plot_h + 2.0 * margin + title + axis + 40.0);
-    let v = View { min: wmin, max: wmax, scale, left: margin + axis, top: margin + title };
+    let Frame { v, plot_w, plot_h, width, height, margin, axis, .. } = Frame::of(s);
     let mut svg = Svg::new(width, height);
     svg.text((margin, 30.0), 16.0, "start", "#222", &format!("{} — seed {}", s.name, seed));
     svg.polygon(

@@ -63,3 +63,24 @@ fn every_figure_kind_renders_to_png() {
     }
     assert_eq!(kinds, 4);
 }
+
+/// `sortie plot --animate` writes one self-contained page: the world plot, a slider over
+/// every recorded tick, and each UAV's poses from the replay; nothing is fetched from anywhere.
+#[test]
+fn an_animated_replay_is_one_self_contained_html_page() {
+    let dir = std::env::temp_dir().join(format!("sortie-animate-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (replay, html) = (root().join("replays/paper004_v_formation.mcap"), dir.join("v.html"));
+    sortie(&["plot", replay.to_str().unwrap(), "--animate", "--out", html.to_str().unwrap()]);
+    let page = std::fs::read_to_string(&html).unwrap();
+    assert!(page.starts_with("<!DOCTYPE html>") && page.contains("<svg") && page.contains("type=\"range\""));
+    assert!(!page.contains("src=\"http") && !page.contains("href=\"http"), "no remote resources");
+    assert!(!page.contains("<script src"), "scripts are inline");
+    let data_start = page.find("const data = ").unwrap() + "const data = ".len();
+    let data_end = data_start + page[data_start..].find(";\n").unwrap();
+    let data: serde_json::Value = serde_json::from_str(&page[data_start..data_end]).unwrap();
+    let ticks = data["ticks"].as_array().unwrap().len();
+    assert!(ticks > 100, "every recorded tick: {ticks}");
+    assert_eq!(data["uavs"].as_array().unwrap().len(), 3);
+    assert!(data["uavs"].as_array().unwrap().iter().all(|u| u["pts"].as_array().unwrap().len() == ticks));
+}
