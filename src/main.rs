@@ -101,7 +101,7 @@ enum Command {
         depend on --jobs. --shard K/N runs the runs whose index is K mod N (0 ≤ K < N), for a \
         Slurm array or a Kubernetes Indexed Job; `sortie report` merges the shard folders.")]
     Batch(BatchArgs),
-    /// Tabulate one or more batch output folders (merged): mean, std, min, max, success, n.
+    /// Tabulate batch output folders (merged): mean ± 95 % CI, median, IQR, paper tables, paired tests.
     Report {
         /// Folders written by `sortie batch --out`.
         #[arg(required = true)]
@@ -113,7 +113,7 @@ enum Command {
         #[arg(long, num_args = 0..=1, value_name = "DIR")]
         plots: Option<Option<PathBuf>>,
     },
-    /// Write a batch's results as flat per-run and per-UAV CSV files and an SQLite database.
+    /// Write a batch's results as per-run and per-UAV CSV, an SQLite database and OMPL logs.
     #[command(long_about = "Write a batch's results as flat files for pandas, R or SQL.\n\n\
         OUT/runs.csv: one row per run (key, status, every run metric); OUT/uavs.csv: one row per \
         run and UAV (flight metrics and every planner figure as pm.<name>); OUT/results.sqlite: \
