@@ -55,12 +55,19 @@ pub enum ExportError {
     Sqlite(#[from] rusqlite::Error),
 }
 
-fn csv_field(s: &str) -> String {
+/// A CSV field, quoted when it holds a comma, a quote or a newline.
+pub(crate) fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n']) { format!("\"{}\"", s.replace('"', "\"\"")) } else { s.to_owned() }
 }
 
-fn csv_value(v: Option<f64>) -> String {
+/// A CSV number; empty when undefined.
+pub(crate) fn csv_value(v: Option<f64>) -> String {
     v.map(|v| v.to_string()).unwrap_or_default()
+}
+
+/// The run's key columns: scenario, scenario_name, variant, seed.
+fn key_fields(l: &ResultLine) -> String {
+    format!("{},{},{},{}", csv_field(&l.scenario), csv_field(&l.scenario_name), csv_field(&l.variant), l.seed)
 }
 
 fn report_of(line: &ResultLine) -> Option<RunReport> {
@@ -80,16 +87,7 @@ pub fn runs_csv(lines: &[ResultLine]) -> String {
     }
     s.push('\n');
     for l in lines {
-        let _ = write!(
-            s,
-            "{},{},{},{},{},{}",
-            csv_field(&l.scenario),
-            csv_field(&l.scenario_name),
-            csv_field(&l.variant),
-            l.seed,
-            status_name(l),
-            csv_field(l.error.as_deref().unwrap_or(""))
-        );
+        let _ = write!(s, "{},{},{}", key_fields(l), status_name(l), csv_field(l.error.as_deref().unwrap_or("")));
         for m in &metrics {
             let _ = write!(s, ",{}", csv_value(l.metrics.get(*m).copied().flatten()));
         }
@@ -119,11 +117,8 @@ pub fn uavs_csv(lines: &[ResultLine]) -> String {
             let finite = |v: f64| v.is_finite().then_some(v);
             let _ = write!(
                 s,
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-                csv_field(&l.scenario),
-                csv_field(&l.scenario_name),
-                csv_field(&l.variant),
-                l.seed,
+                "{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                key_fields(l),
                 u.id,
                 u.planner,
                 status.unwrap_or_default(),

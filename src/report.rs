@@ -457,8 +457,7 @@ pub fn csv(r: &Report) -> String {
     let mut s = String::from(
         "scenario,variant,metric,runs,failed,success_rate,n,mean,std,ci95_lo,ci95_hi,median,q1,q3,min,max,paper,ratio\n",
     );
-    let q = |x: &str| if x.contains([',', '"']) { format!("\"{}\"", x.replace('"', "\"\"")) } else { x.to_owned() };
-    let o = |v: Option<f64>| v.map(|v| v.to_string()).unwrap_or_default();
+    let (q, o) = (crate::export::csv_field, crate::export::csv_value);
     for row in &r.rows {
         let st = row.stats.as_ref();
         let _ = writeln!(

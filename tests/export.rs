@@ -5,26 +5,14 @@
 use std::path::PathBuf;
 use std::process::Command;
 
+mod common;
+
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
 fn venv_python() -> PathBuf {
-    let venv = root().join("target/export-check-venv");
-    let python = venv.join("bin/python");
-    let requirements = std::fs::read_to_string(root().join("tools/requirements-export.txt")).unwrap();
-    let stamp = venv.join(".requirements-installed");
-    if std::fs::read_to_string(&stamp).ok().as_deref() != Some(requirements.as_str()) {
-        assert!(Command::new("python3").args(["-m", "venv"]).arg(&venv).status().is_ok_and(|s| s.success()));
-        let ok = Command::new(&python)
-            .args(["-m", "pip", "install", "-q", "-r"])
-            .arg(root().join("tools/requirements-export.txt"))
-            .status()
-            .is_ok_and(|s| s.success());
-        assert!(ok, "pip install of tools/requirements-export.txt failed");
-        std::fs::write(&stamp, &requirements).unwrap();
-    }
-    python
+    common::venv_python(&root(), "export-check-venv", &root().join("tools/requirements-export.txt"))
 }
 
 #[test]

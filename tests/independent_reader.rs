@@ -9,6 +9,8 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+mod common;
+
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
@@ -25,23 +27,7 @@ fn checker_python() -> PathBuf {
 }
 
 fn make_venv() -> PathBuf {
-    let venv = root().join("target/mcap-check-venv");
-    let python = venv.join("bin/python");
-    // The stamp holds the requirements it was made from, so a changed pin rebuilds the venv.
-    let requirements = std::fs::read_to_string(tools().join("requirements.txt")).expect("tools/requirements.txt");
-    let stamp = venv.join(".requirements-installed");
-    if std::fs::read_to_string(&stamp).ok().as_deref() != Some(requirements.as_str()) {
-        let ok = Command::new("python3").arg("-m").arg("venv").arg(&venv).status().is_ok_and(|s| s.success());
-        assert!(ok, "python3 -m venv {} failed: Python 3 with venv is needed for this test", venv.display());
-        let ok = Command::new(&python)
-            .args(["-m", "pip", "install", "-q", "-r"])
-            .arg(tools().join("requirements.txt"))
-            .status()
-            .is_ok_and(|s| s.success());
-        assert!(ok, "pip install of the checker's requirements failed");
-        std::fs::write(&stamp, &requirements).unwrap();
-    }
-    python
+    common::venv_python(&root(), "mcap-check-venv", &tools().join("requirements.txt"))
 }
 
 fn check(file: &Path) {
