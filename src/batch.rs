@@ -174,6 +174,7 @@ pub(crate) fn execute(job: &WorkerJob, src: &Source) -> ResultLine {
                 run_wall_s: result.run_wall.as_secs_f64(),
                 plan_wall_s: result.plan_wall.as_secs_f64(),
                 plans: result.plans,
+                plan_quantiles_s: result.plan_wall_quantiles,
             };
             line.metrics = run_metrics(&result.report, timing);
             // The floor every path length has: the mean start-to-goal distance of the fleet.

@@ -41,6 +41,9 @@ pub const RUN_METRICS: &[&str] = &[
     "run_wall_s",
     "plan_wall_s",
     "replan_mean_wall_s",
+    "plan_wall_median_s",
+    "plan_wall_p95_s",
+    "plan_wall_max_s",
     "straight_line_length",
 ];
 
@@ -191,11 +194,13 @@ pub struct RunTiming {
     /// Time planners spent planning during the ticks, and how many plans that was.
     pub plan_wall_s: f64,
     pub plans: u64,
+    /// Single plans' median, 95th percentile and maximum wall time, s.
+    pub plan_quantiles_s: Option<(f64, f64, f64)>,
 }
 
 /// Aggregates a run's report into the run-level metrics.
 pub fn run_metrics(r: &RunReport, timing: RunTiming) -> BTreeMap<String, Option<f64>> {
-    let RunTiming { bake_wall_s, run_wall_s, plan_wall_s, plans } = timing;
+    let RunTiming { bake_wall_s, run_wall_s, plan_wall_s, plans, plan_quantiles_s } = timing;
     let n = r.uavs.len().max(1) as f64;
     let mean = |f: &dyn Fn(&UavReport) -> Option<f64>| {
         let v: Vec<f64> = r.uavs.iter().filter_map(f).collect();
@@ -222,6 +227,9 @@ pub fn run_metrics(r: &RunReport, timing: RunTiming) -> BTreeMap<String, Option<
     m.insert("plan_wall_s".into(), Some(plan_wall_s));
     // Per plan timed during the ticks (summed over the fleet), for planners that replan.
     m.insert("replan_mean_wall_s".into(), (plans > 0).then(|| plan_wall_s / plans as f64));
+    m.insert("plan_wall_median_s".into(), plan_quantiles_s.map(|q| q.0));
+    m.insert("plan_wall_p95_s".into(), plan_quantiles_s.map(|q| q.1));
+    m.insert("plan_wall_max_s".into(), plan_quantiles_s.map(|q| q.2));
     let mut planner: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
     for pm in &r.planner_metrics {
         planner.entry(pm.name.as_str()).or_default().push(pm.value);

@@ -67,7 +67,16 @@ fn in_systems_only_wall_time_rs_reads_the_wall_clock() {
 /// Planner cores and the shared algorithm layers are plain Rust: no bevy.
 #[test]
 fn planner_cores_and_shared_layers_import_no_bevy() {
-    let shared = ["kinematics.rs", "space.rs", "wall_time.rs", "optim/", "grid/", "formation/"];
+    let shared = [
+        "kinematics.rs",
+        "space.rs",
+        "wall_time.rs",
+        "optim/",
+        "grid/",
+        "formation/",
+        "perception.rs",
+        "clustering.rs",
+    ];
     let mut found = Vec::new();
     for (path, text) in sources("systems/src") {
         let rel = path.trim_start_matches("systems/src/");
@@ -87,7 +96,18 @@ fn planner_cores_and_shared_layers_import_no_bevy() {
 fn no_import_from_a_lower_layer_to_a_higher_one() {
     let found = violations("systems/src", &["sortie::"], |_| false);
     assert!(found.is_empty(), "systems must not depend on the sortie package:\n{found:#?}");
-    let lower = ["kinematics.rs", "space.rs", "optim/", "grid/", "formation/", "comms.rs", "physics.rs", "sensing.rs"];
+    let lower = [
+        "kinematics.rs",
+        "space.rs",
+        "optim/",
+        "grid/",
+        "formation/",
+        "perception.rs",
+        "clustering.rs",
+        "comms.rs",
+        "physics.rs",
+        "sensing.rs",
+    ];
     let mut up = Vec::new();
     for (path, text) in sources("systems/src") {
         let rel = path.trim_start_matches("systems/src/");

@@ -124,7 +124,7 @@ fn corrupted_replays_are_refused_by_info_verify_and_plot() {
 fn verify_refuses_an_embedded_scenario_past_the_limits() {
     use sortie_engine::replay::{ReplayWriter, RunInfo};
     let text = std::fs::read_to_string(root().join("tests/hostile/scenarios/dt_1ns_1e12_ticks.ron")).unwrap();
-    let info = RunInfo { scenario_name: "h".into(), scenario_text: text, seed: 0, dt_ns: 1, links: false };
+    let info = RunInfo { scenario_name: "h".into(), scenario_text: text, seed: 0, dt_ns: 1, optional_topics: vec![] };
     let bytes = ReplayWriter::new(&info).unwrap().finish("complete", 0).unwrap();
     let path = tmp("crafted").join("endless.mcap");
     std::fs::write(&path, bytes).unwrap();

@@ -280,6 +280,18 @@ pub struct CostMapChanges {
     pub cells: Vec<(u32, u32, f64)>,
 }
 
+/// The obstacles a UAV believes in (e.g. circles fitted to what its sensor saw), and the
+/// group it plans with, for recording on `/beliefs`. `revision` increases on every change;
+/// only planners that declare `Topic::Beliefs` put this on a UAV.
+#[derive(Component, Debug, Clone, Default)]
+pub struct BelievedObstacles {
+    /// (centre, radius) of each believed circle.
+    pub circles: Vec<(DVec2, f64)>,
+    /// The UAV's planning group, if it plans in one (colours the circles).
+    pub group: Option<u32>,
+    pub revision: u32,
+}
+
 /// A planner's intermediate paths (e.g. RRT, pruned, smoothed), recorded on their own
 /// channel so they can be shown side by side. `revision` increases on every change.
 #[derive(Component, Debug, Clone, Default)]

@@ -173,21 +173,60 @@ pub struct PlannerCurve {
     pub values: Vec<Option<f64>>,
 }
 
-/// Wall time planners spent planning during the ticks (replans), summed over UAVs. Read from
-/// the wall clock, so it is never part of the state or the replay; it reaches the run's
-/// result and batch lines (`plan_wall_s`) only.
+/// Wall time planners spent planning during the ticks (replans, MPC solves), summed over
+/// UAVs, with the distribution of single plans. Read from the wall clock, so it is never part
+/// of the state or the replay; it reaches the run's result and batch lines (`plan_wall_s`,
+/// `plan_wall_median_s`, …) only.
 #[derive(Resource, Debug, Default)]
 pub struct PlanningWallTime {
     pub total: std::time::Duration,
     /// How many plans `total` covers.
     pub plans: u64,
+    /// The longest single plan.
+    pub longest: std::time::Duration,
+    /// Plans by duration in logarithmic bins ([`WALL_BIN_RATIO`] wide from
+    /// [`WALL_BIN_FLOOR_NS`]): fixed memory whatever the run's length; quantiles within 2 %.
+    bins: Vec<u64>,
 }
+
+/// The lower edge of the first duration bin, ns (shorter plans count in it).
+pub const WALL_BIN_FLOOR_NS: f64 = 100.0;
+/// Each duration bin is this much wider than the one before.
+pub const WALL_BIN_RATIO: f64 = 1.02;
+/// Bins up to 100 ns × 1.02^1400 ≈ 10⁴ s; longer plans count in the last.
+const WALL_BINS: usize = 1400;
 
 impl PlanningWallTime {
     /// Adds one timed plan.
     pub fn add(&mut self, elapsed: std::time::Duration) {
         self.total += elapsed;
         self.plans += 1;
+        self.longest = self.longest.max(elapsed);
+        if self.bins.is_empty() {
+            self.bins = vec![0; WALL_BINS];
+        }
+        let ns = elapsed.as_nanos() as f64;
+        let bin =
+            if ns <= WALL_BIN_FLOOR_NS { 0.0 } else { libm::log(ns / WALL_BIN_FLOOR_NS) / libm::log(WALL_BIN_RATIO) };
+        self.bins[(bin as usize).min(WALL_BINS - 1)] += 1;
+    }
+
+    /// The q-quantile of single plans' durations (geometric middle of its bin), seconds;
+    /// `None` before any plan.
+    pub fn quantile_s(&self, q: f64) -> Option<f64> {
+        if self.plans == 0 {
+            return None;
+        }
+        let rank = (q.clamp(0.0, 1.0) * self.plans as f64).ceil().max(1.0) as u64;
+        let mut seen = 0;
+        for (i, &count) in self.bins.iter().enumerate() {
+            seen += count;
+            if seen >= rank {
+                let mid = WALL_BIN_FLOOR_NS * libm::pow(WALL_BIN_RATIO, i as f64 + 0.5);
+                return Some((mid * 1e-9).min(self.longest.as_secs_f64()));
+            }
+        }
+        Some(self.longest.as_secs_f64())
     }
 }
 

@@ -3,6 +3,7 @@
 //!
 //! Architecture invariant: planner cores (`planners/*/core.rs`) never import bevy_ecs.
 
+pub mod clustering;
 pub mod comms;
 pub mod dynamics;
 pub mod formation;
@@ -10,6 +11,7 @@ pub mod grid;
 pub mod kinematics;
 pub mod measure;
 pub mod optim;
+pub mod perception;
 pub mod physics;
 pub mod planners;
 pub mod scenes;

@@ -79,6 +79,8 @@ pub struct RunResult {
     /// many plans they timed.
     pub plan_wall: Duration,
     pub plans: u64,
+    /// Single plans' wall time: median, 95th percentile and maximum, seconds.
+    pub plan_wall_quantiles: Option<(f64, f64, f64)>,
 }
 
 /// A built simulation, ready to run.
@@ -126,7 +128,7 @@ impl Simulation {
                 scenario_text: src.text.clone(),
                 seed,
                 dt_ns,
-                links: crate::comms::records_links(s.radio.link),
+                optional_topics: optional_topics(&s),
             })?)
         } else {
             None
@@ -174,7 +176,11 @@ impl Simulation {
         let curves = self.world.resource::<PlannerMetrics>().sorted_curves();
         let planning = self.world.resource::<PlanningWallTime>();
         let (plan_wall, plans) = (planning.total, planning.plans);
-        Ok(RunResult { report, replay, fault, curves, bake_wall, run_wall, plan_wall, plans })
+        let plan_wall_quantiles = planning
+            .quantile_s(0.5)
+            .zip(planning.quantile_s(0.95))
+            .map(|(median, p95)| (median, p95, planning.longest.as_secs_f64()));
+        Ok(RunResult { report, replay, fault, curves, bake_wall, run_wall, plan_wall, plans, plan_wall_quantiles })
     }
 
     /// Runs the bake schedule (once, before the first tick).
@@ -229,6 +235,17 @@ impl Simulation {
 }
 
 /// The run's resources: clock, bounds, seed, recording options, logs and metrics.
+/// The optional channels of this scenario's replay: `/links` for a link model other than
+/// `Complete`, and whatever the UAVs' planners declare.
+fn optional_topics(s: &ScenarioOf) -> Vec<sortie_engine::replay::Topic> {
+    let links = crate::comms::records_links(s.radio.link).then_some(sortie_engine::replay::Topic::Links);
+    let mut topics: Vec<_> =
+        links.into_iter().chain(s.uavs.iter().flat_map(|u| u.planner.optional_topics().iter().copied())).collect();
+    topics.sort_unstable();
+    topics.dedup();
+    topics
+}
+
 fn insert_resources(world: &mut World, s: &ScenarioOf, seed: u64, dt_ns: u64) {
     world.insert_resource(SimClock { tick: 0, dt_ns });
     world.insert_resource(WorldBounds {

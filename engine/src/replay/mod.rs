@@ -66,11 +66,14 @@ pub enum Topic {
     /// Live radio links, every recorded tick; only in replays whose link model is not
     /// `Complete` (registered after every other channel, so other channels keep their ids).
     Links,
+    /// What each UAV believes of the obstacles (estimated circles, coloured by its group),
+    /// when they change; only in replays with a planner that keeps beliefs (registered last).
+    Beliefs,
 }
 
 impl Topic {
-    /// The channels of every replay, in registration order ([`Topic::Links`] follows when
-    /// the run records links).
+    /// The channels of every replay, in registration order (the optional ones,
+    /// [`Topic::Links`] then [`Topic::Beliefs`], follow when the run records them).
     pub const ALL: [Topic; 11] = [
         Topic::World,
         Topic::Uavs,
@@ -99,6 +102,7 @@ impl Topic {
             Topic::Events => "/sortie/events",
             Topic::Metrics => "/sortie/metrics",
             Topic::Links => "/links",
+            Topic::Beliefs => "/beliefs",
         }
     }
 
@@ -114,7 +118,8 @@ impl Topic {
             | Topic::Stages
             | Topic::CostMaps
             | Topic::Detections
-            | Topic::Links => ("foxglove.SceneUpdate", SCENE),
+            | Topic::Links
+            | Topic::Beliefs => ("foxglove.SceneUpdate", SCENE),
             Topic::Transforms => ("foxglove.FrameTransforms", TF),
             Topic::State => ("sortie.UavStates", include_str!("schemas/sortie.UavStates.json")),
             Topic::Events => ("sortie.Event", include_str!("schemas/sortie.Event.json")),
@@ -147,8 +152,9 @@ pub struct RunInfo {
     pub scenario_text: String,
     pub seed: u64,
     pub dt_ns: u64,
-    /// Whether the replay has a `/links` channel.
-    pub links: bool,
+    /// The optional channels the replay has ([`Topic::Links`], [`Topic::Beliefs`]),
+    /// registered after [`Topic::ALL`] in `Topic` order.
+    pub optional_topics: Vec<Topic>,
 }
 
 /// Errors from writing a replay.
@@ -180,8 +186,11 @@ impl ReplayWriter {
             .chunk_size(Some(CHUNK_SIZE));
         let mut writer = options.create(Cursor::new(Vec::new()))?;
         let mut channels = BTreeMap::new();
-        let links = info.links.then_some(Topic::Links);
-        for topic in Topic::ALL.into_iter().chain(links) {
+        let mut optional: Vec<Topic> =
+            info.optional_topics.iter().copied().filter(|t| !Topic::ALL.contains(t)).collect();
+        optional.sort_unstable();
+        optional.dedup();
+        for topic in Topic::ALL.into_iter().chain(optional) {
             let (schema_name, schema_text) = topic.schema();
             let schema_id = writer.add_schema(schema_name, "jsonschema", schema_text.as_bytes())?;
             let id = writer.add_channel(schema_id, topic.name(), "json", &BTreeMap::new())?;
@@ -210,12 +219,13 @@ impl ReplayWriter {
     pub fn write(&mut self, m: &OutMessage) -> Result<(), ReplayError> {
         let seq = self.sequences.entry(m.topic).or_insert(0);
         *seq += 1;
-        let header = MessageHeader {
-            channel_id: self.channels[&m.topic],
-            sequence: *seq,
-            log_time: m.log_time_ns,
-            publish_time: m.log_time_ns,
+        let Some(&channel_id) = self.channels.get(&m.topic) else {
+            return Err(ReplayError::NotSortie(format!(
+                "a message on {}, a channel this replay did not register",
+                m.topic.name()
+            )));
         };
+        let header = MessageHeader { channel_id, sequence: *seq, log_time: m.log_time_ns, publish_time: m.log_time_ns };
         self.writer.write_to_known_channel(&header, &m.data)?;
         Ok(())
     }

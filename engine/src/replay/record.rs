@@ -27,6 +27,7 @@ pub struct ReplayBuffer {
     trail_segments: BTreeMap<u32, u32>,
     plan_revisions: BTreeMap<u32, u32>,
     stage_revisions: BTreeMap<u32, u32>,
+    belief_revisions: BTreeMap<u32, u32>,
     statuses: BTreeMap<u32, FlightStatus>,
     recorded_ticks: u64,
 }
@@ -76,6 +77,14 @@ const TRAIL: Color = Color::rgba(0.2, 0.6, 1.0, 0.8);
 const PLAN: Color = Color::rgba(1.0, 0.75, 0.1, 0.9);
 const SENSOR: Color = Color::rgba(0.6, 1.0, 0.6, 0.35);
 const BEAM: Color = Color::rgba(1.0, 0.4, 0.8, 0.7);
+/// Planning groups (Okabe–Ito: blue, vermilion, bluish green, reddish purple, sky blue).
+const GROUPS: [Color; 5] = [
+    Color::rgba(0.0, 0.45, 0.7, 0.9),
+    Color::rgba(0.84, 0.37, 0.0, 0.9),
+    Color::rgba(0.0, 0.62, 0.45, 0.9),
+    Color::rgba(0.8, 0.47, 0.65, 0.9),
+    Color::rgba(0.34, 0.71, 0.91, 0.9),
+];
 const STAGES: [Color; 4] = [
     Color::rgba(0.85, 0.3, 0.3, 0.8),
     Color::rgba(0.3, 0.7, 0.3, 0.9),
@@ -105,6 +114,7 @@ pub struct RecordInputs<'w, 's> {
     fans: Query<'w, 's, (&'static Sensor, &'static RayFan, &'static RayFanScan)>,
     stages: Query<'w, 's, (&'static Uav, &'static StagePaths)>,
     maps: Query<'w, 's, (&'static Uav, &'static CostMapChanges)>,
+    beliefs: Query<'w, 's, (&'static Uav, &'static BelievedObstacles)>,
 }
 
 /// Bake phase: the static world (bounds, obstacles, goals, UAV bodies and sensor
@@ -197,6 +207,11 @@ fn record_state(mut inp: RecordInputs, ticks_done: u64, t: u64) {
     let mut maps: Vec<(&Uav, &CostMapChanges)> = inp.maps.iter().filter(|(_, m)| !m.cells.is_empty()).collect();
     maps.sort_by_key(|(u, _)| u.id);
     record_cost_maps(buffer, &maps, ticks_done, t);
+    if on_rate {
+        let mut believed: Vec<(&Uav, &BelievedObstacles)> = inp.beliefs.iter().collect();
+        believed.sort_by_key(|(u, _)| u.id);
+        record_beliefs(buffer, &believed, t);
+    }
     if !on_rate {
         return;
     }
@@ -308,6 +323,31 @@ fn record_cost_maps(buffer: &mut ReplayBuffer, maps: &[(&Uav, &CostMapChanges)],
     }
     if !update.entities.is_empty() {
         buffer.messages.push(OutMessage::json(Topic::CostMaps, t, &update));
+    }
+}
+
+/// Believed obstacles at the recording rate, when they changed: one entity per UAV,
+/// `beliefs/<uav>`, replaced each time; circles in the colour of the UAV's group.
+fn record_beliefs(buffer: &mut ReplayBuffer, believed: &[(&Uav, &BelievedObstacles)], t: u64) {
+    let mut update = SceneUpdate::default();
+    for (uav, b) in believed {
+        if buffer.belief_revisions.get(&uav.id) == Some(&b.revision) {
+            continue;
+        }
+        buffer.belief_revisions.insert(uav.id, b.revision);
+        let mut e = SceneEntity::new(t, WORLD_FRAME, format!("beliefs/{}", uav.id));
+        let color = b.group.map_or(BEAM, |g| GROUPS[g as usize % GROUPS.len()]);
+        for &(c, r) in &b.circles {
+            e.lines.push(LinePrimitive::planar(LineType::Loop, &circle(c, r, 32), 0.15, 1.5, color));
+        }
+        e.metadata.push(KeyValuePair { key: "uav".to_owned(), value: uav.id.to_string() });
+        if let Some(g) = b.group {
+            e.metadata.push(KeyValuePair { key: "group".to_owned(), value: g.to_string() });
+        }
+        update.entities.push(e);
+    }
+    if !update.entities.is_empty() {
+        buffer.messages.push(OutMessage::json(Topic::Beliefs, t, &update));
     }
 }
 

@@ -38,6 +38,9 @@ pub struct Limits {
     pub evaluations: u64,
     /// Samples of one RRT / RRT* search (default: 50 000; the nearest-node scan is linear).
     pub rrt_samples: u64,
+    /// Decision variables of one QP, e.g. a centralized MPC problem's 2 × horizon × UAVs
+    /// (default: 20 000; an interior-point solve of that size takes seconds per tick).
+    pub qp_variables: u64,
 }
 
 /// How much `--allow-large` raises every limit.
@@ -59,6 +62,7 @@ impl Default for Limits {
             grid_cells: 4_000_000,
             evaluations: 1_000_000,
             rrt_samples: 50_000,
+            qp_variables: 20_000,
         }
     }
 }
@@ -82,6 +86,7 @@ impl Limits {
             grid_cells: x(d.grid_cells),
             evaluations: x(d.evaluations),
             rrt_samples: x(d.rrt_samples),
+            qp_variables: x(d.qp_variables),
         }
     }
 

@@ -123,6 +123,10 @@ pub trait PlannerChoice: Clone + std::fmt::Debug + Send + Sync + Serialize + Des
     /// Checks what the planner needs of its UAV and of the scenario (ids, sensors, the cost of
     /// its grids against `issues.limits()`); `path` is e.g. `uavs[0]`.
     fn validate_uav(&self, _scenario: &Scenario<Self>, _uav: &UavSpec<Self>, _path: &str, _issues: &mut Issues) {}
+    /// The optional replay channels the planner records on (e.g. `Topic::Beliefs`).
+    fn optional_topics(&self) -> &'static [crate::replay::Topic] {
+        &[]
+    }
 }
 
 /// Validates a parsed scenario against the default [`Limits`]. An empty list means valid.

@@ -1,4 +1,5 @@
-//! Population optimisers behind one interface, shared by the planners that search a box of
+//! Population optimisers behind one interface (and, in [`qp`], the convex QP solver the
+//! sequential convex programs use), shared by the planners that search a box of
 //! decision variables (paper 000's PSO today; paper 001's CACHHO and its baselines, paper
 //! 002's WOA next). Pure: no bevy. Every optimiser draws only from the caller's seeded
 //! [`RandomStream`], in a fixed order, so a run is a function of (objective, box, budget,
@@ -6,6 +7,7 @@
 //! best value after every iteration for convergence plots.
 
 mod pso;
+pub mod qp;
 
 use sortie_engine::rng::RandomStream;
 

@@ -52,6 +52,12 @@ macro_rules! planners {
                     } )+
                 }
             }
+
+            fn optional_topics(&self) -> &'static [sortie_engine::replay::Topic] {
+                match self {
+                    $( $(#[cfg($cfg)])? PlannerConfig::$variant(_) => <$module::$planner as Planner>::TOPICS, )+
+                }
+            }
         }
 
         impl PlannerConfig {
@@ -99,6 +105,9 @@ planners! {
     /// Paper 004: Field D* replanning on a radar cost grid (or D* Lite / A*), with
     /// leader-follower formation among all `FieldDStar` UAVs.
     FieldDStar => field_dstar::FieldDStar,
+    /// Paper 000 §4: per-tick nonlinear MPC on sensed obstacles (SQP + Clarabel), distributed,
+    /// centralized or K-means hybrid.
+    Mpc => mpc::Mpc,
     /// A test-only planner that shows what adding a planner takes: its folder and this line.
     #[cfg(test)]
     TestCircler => test_circler::TestCircler,

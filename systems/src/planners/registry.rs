@@ -25,6 +25,8 @@ pub trait Planner: 'static {
     /// The figures it reports in `PlannerMetrics` (`pm.<name>` in experiments), so an
     /// experiment naming one that does not exist is refused.
     const METRICS: &'static [&'static str] = &[];
+    /// The optional replay channels it records on (e.g. `Topic::Beliefs`).
+    const TOPICS: &'static [sortie_engine::replay::Topic] = &[];
     /// The parameters a scenario gives: `serde(default, deny_unknown_fields)`, `Default` =
     /// the paper's table.
     type Params: Clone + std::fmt::Debug + PartialEq + Default + Send + Sync + Serialize + DeserializeOwned + 'static;

@@ -1,0 +1,707 @@
+//! Paper 000 §4.3: the nonlinear MPC problem of one group of UAVs over the horizon, and its
+//! solution by sequential convex programming: each iteration linearises the unicycle of
+//! eq. (3) about the current guess, turns every distance constraint into the half-plane
+//! tangent to its circle (conservative: the half-plane lies outside the circle), bounds the
+//! step by a trust region, and solves the resulting QP with Clarabel. Constraints are soft in
+//! the QP (one slack per row, L1 penalty ρ: the exact-penalty "elastic" SQP), so every QP is
+//! feasible and an infeasible NMPC shows as a positive violation, never as a solver failure.
+//! Pure: no bevy.
+
+use glam::DVec2;
+use serde::{Deserialize, Serialize};
+use sortie_engine::components::{Control, Pose};
+
+use crate::kinematics::wrap_angle;
+use crate::optim::qp::{QpStatus, QuadraticProgram};
+use crate::perception::Circle;
+
+/// Input bounds per step: v ∈ [v_min, v_max], |ω| ≤ ω_max, and the acceleration limits as
+/// the largest change per step, |v_k − v_{k−1}| ≤ a_v·Δt, |ω_k − ω_{k−1}| ≤ a_ω·Δt.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct InputBounds {
+    pub v_min: f64,
+    pub v_max: f64,
+    pub w_max: f64,
+    pub dv_max: f64,
+    pub dw_max: f64,
+}
+
+/// The weights of J (paper 000 §4.3 gives none; these are ours, documented in `params.rs`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Weights {
+    /// w₁ on ‖p_N − p_trans‖² / L² (L: the horizon's reach at v_max).
+    pub terminal: f64,
+    /// w₁'s heading part, on wrap(θ_N − θ_trans)² (rad²).
+    pub heading: f64,
+    /// w₂ on Δv = (v_k − v_max) / v_max, squared, averaged over the horizon.
+    pub speed: f64,
+    /// w₃ on Δω = ω_k / ω_max, squared, averaged over the horizon.
+    pub turn: f64,
+    /// w₄ on ‖u_k − u_{k−1}‖² with each part scaled by its per-step limit, averaged.
+    pub smooth: f64,
+}
+
+impl Default for Weights {
+    fn default() -> Self {
+        Self { terminal: 10.0, heading: 0.5, speed: 1.0, turn: 0.2, smooth: 0.1 }
+    }
+}
+
+/// One UAV of the group.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Agent {
+    pub id: u32,
+    pub start: Pose,
+    /// The control applied last tick: u_{−1} of the input-change terms.
+    pub previous: Control,
+    /// The transition pose (§4.2), the temporary goal of this step.
+    pub target: Pose,
+    /// The obstacles this UAV believes in (its own estimates).
+    pub obstacles: Vec<Circle>,
+    /// The starting guess of the controls (the shifted previous solution), N long.
+    pub guess: Vec<Control>,
+}
+
+/// One MPC step of a group: its UAVs, and the predicted positions (k = 0..=N) of UAVs
+/// outside the group, which the group must keep d_safe from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Problem {
+    pub dt: f64,
+    pub steps: usize,
+    pub bounds: InputBounds,
+    pub weights: Weights,
+    pub r_safe: f64,
+    pub d_safe: f64,
+    pub agents: Vec<Agent>,
+    pub others: Vec<Vec<DVec2>>,
+    /// The world rectangle (min, max) the UAVs must stay inside (leaving it is a crash).
+    pub arena: Option<(DVec2, DVec2)>,
+    /// Distance constraints also hold at this many points beyond the horizon, `stride` steps
+    /// apart, each UAV flying on straight at its last speed (others extrapolated from their
+    /// last two points): see [`Extension`].
+    pub extension: Extension,
+}
+
+/// The terminal extension (ours, not the paper's): with Table 6's N_p Δt = 1.5 s, two UAVs
+/// closing at 160 m/s see each other's d_safe only 240 m out, and a rate of turn of
+/// 0.3 rad/s² cannot move them 100 m apart in time; checking the distance constraints on
+/// the straight continuation of each plan for a few more seconds makes the MPC slow down or
+/// turn early instead. `samples: 0` is the paper's formulation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Extension {
+    pub samples: u32,
+    pub stride: u32,
+}
+
+impl Default for Extension {
+    fn default() -> Self {
+        Self { samples: 4, stride: 5 }
+    }
+}
+
+/// How the SQP iterates.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SqpSettings {
+    /// SQP iterations (QPs) per step at most.
+    pub max_iterations: u32,
+    /// Initial trust-region half-widths on each v_k (m/s) and ω_k (rad/s).
+    pub trust_speed: f64,
+    pub trust_turn: f64,
+    /// Converged when the model predicts less than this decrease of the merit function.
+    pub tolerance: f64,
+    /// A solution whose largest constraint violation exceeds this is `Infeasible`, m.
+    pub feasibility_tolerance: f64,
+    /// ρ: the L1 penalty per metre of violation of d_safe (must exceed the multipliers: J
+    /// is O(10)).
+    pub penalty: f64,
+    /// The penalty per metre inside r_obs + r_safe or outside the world, as a multiple of ρ:
+    /// when not everything can hold, a UAV gives up separation before clearance.
+    pub obstacle_penalty_factor: f64,
+}
+
+impl Default for SqpSettings {
+    fn default() -> Self {
+        Self {
+            max_iterations: 4,
+            trust_speed: 4.0,
+            trust_turn: 0.08,
+            tolerance: 1e-4,
+            feasibility_tolerance: 0.5,
+            penalty: 100.0,
+            obstacle_penalty_factor: 100.0,
+        }
+    }
+}
+
+/// How one step's SQP ended, as data.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum SqpStatus {
+    /// The predicted decrease fell below the tolerance, constraints met.
+    Converged,
+    /// The iteration budget ran out first (the last accepted iterate is returned).
+    IterationLimit,
+    /// The best iterate still violates a constraint by more than the tolerance.
+    Infeasible,
+    /// The first QP failed: nothing better than the guess is known.
+    SolverFailed,
+}
+
+/// The outcome of one step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Solution {
+    pub status: SqpStatus,
+    /// Per agent, the N controls and the N + 1 predicted poses.
+    pub controls: Vec<Vec<Control>>,
+    pub poses: Vec<Vec<Pose>>,
+    /// J at the solution, and the largest constraint violation (m).
+    pub cost: f64,
+    pub violation: f64,
+    pub iterations: u32,
+    pub qp_iterations: u32,
+}
+
+/// The horizon of one agent under a control sequence: poses and the position Jacobians
+/// ∂p_n/∂(v_k, ω_k), n = 1..=N, each 2N columns (v₀, ω₀, v₁, …).
+struct Rollout {
+    poses: Vec<Pose>,
+    /// The constraint samples: steps 1..=N, then the extension. `points[s]` is at step
+    /// `steps[s]`, and `jac[s][2k + c]` = ∂points[s] / ∂u_k[c].
+    points: Vec<DVec2>,
+    steps: Vec<usize>,
+    jac: Vec<Vec<DVec2>>,
+    /// Unwrapped θ_N.
+    theta_end: f64,
+}
+
+/// Eq. (3) over the horizon: θ_{k+1} = θ_k + ω_k Δt, p_{k+1} = p_k + Δt v_k (cos θ_{k+1},
+/// sin θ_{k+1}); the Jacobians follow by the chain rule, ∂p_n/∂v_k = Δt (cos θ_{k+1},
+/// sin θ_{k+1}) and ∂p_n/∂ω_j = Σ_{k=j}^{n−1} Δt² v_k (−sin θ_{k+1}, cos θ_{k+1}).
+/// The extension points continue straight from p_N at v_{N−1}: p_N + τ v_{N−1} (cos θ_N,
+/// sin θ_N), so their Jacobian adds τ (cos θ_N, sin θ_N) on v_{N−1} and τ v_{N−1} Δt
+/// (−sin θ_N, cos θ_N) on every ω_j.
+fn roll_out(start: Pose, controls: &[Control], dt: f64, ext: Extension) -> Rollout {
+    let n = controls.len();
+    let mut poses = Vec::with_capacity(n + 1);
+    let mut jac: Vec<Vec<DVec2>> = Vec::with_capacity(n);
+    poses.push(start);
+    let (mut p, mut theta) = (start.position, start.heading_rad);
+    let mut row = vec![DVec2::ZERO; 2 * n];
+    for (k, u) in controls.iter().enumerate() {
+        theta += u.turn_rate_radps * dt;
+        let (s, c) = (libm::sin(theta), libm::cos(theta));
+        p += DVec2::new(c, s) * (dt * u.speed_mps);
+        row[2 * k] = DVec2::new(c, s) * dt;
+        let turn = DVec2::new(-s, c) * (dt * dt * u.speed_mps);
+        for j in 0..=k {
+            row[2 * j + 1] += turn;
+        }
+        jac.push(row.clone());
+        poses.push(Pose { position: p, heading_rad: wrap_angle(theta) });
+    }
+    let mut points: Vec<DVec2> = poses[1..].iter().map(|q| q.position).collect();
+    let mut steps: Vec<usize> = (1..=n).collect();
+    if let Some(last) = controls.last() {
+        let (dir, perp) = (DVec2::new(libm::cos(theta), libm::sin(theta)), DVec2::new(-libm::sin(theta), libm::cos(theta)));
+        for m in 1..=ext.samples as usize {
+            let k = m * ext.stride as usize;
+            let tau = k as f64 * dt;
+            points.push(p + dir * (tau * last.speed_mps));
+            steps.push(n + k);
+            let mut r = row.clone();
+            r[2 * (n - 1)] += dir * tau;
+            for j in 0..n {
+                r[2 * j + 1] += perp * (tau * last.speed_mps * dt);
+            }
+            jac.push(r);
+        }
+    }
+    Rollout { poses, points, steps, jac, theta_end: theta }
+}
+
+/// The poses eq. (3) gives from `start` under `controls` (N + 1 of them).
+pub fn predict(start: Pose, controls: &[Control], dt: f64) -> Vec<Pose> {
+    roll_out(start, controls, dt, Extension { samples: 0, stride: 1 }).poses
+}
+
+/// Paper 000 §4.3's J for one agent (see [`Weights`]).
+fn agent_cost(p: &Problem, a: &Agent, controls: &[Control], end: Pose) -> f64 {
+    let (b, w) = (&p.bounds, &p.weights);
+    let reach = reach(p);
+    let terminal = end.position.distance_squared(a.target.position) / (reach * reach);
+    let heading = wrap_angle(end.heading_rad - a.target.heading_rad);
+    let mut prev = effective_previous(a.previous, b);
+    let mut running = 0.0;
+    for u in controls {
+        let dv = (u.speed_mps - b.v_max) / b.v_max;
+        let dw = u.turn_rate_radps / b.w_max;
+        let sv = (u.speed_mps - prev.speed_mps) / b.dv_max;
+        let sw = (u.turn_rate_radps - prev.turn_rate_radps) / b.dw_max;
+        running += w.speed * dv * dv + w.turn * dw * dw + w.smooth * (sv * sv + sw * sw);
+        prev = *u;
+    }
+    w.terminal * terminal + w.heading * heading * heading + running / controls.len().max(1) as f64
+}
+
+/// L: how far a UAV can fly over the horizon at v_max.
+fn reach(p: &Problem) -> f64 {
+    (p.bounds.v_max * p.dt * p.steps as f64).max(1e-9)
+}
+
+/// u_{−1} as the constraints see it: inside the bounds (the engine's clamp makes it so
+/// before any other limit).
+fn effective_previous(u: Control, b: &InputBounds) -> Control {
+    Control { speed_mps: u.speed_mps.clamp(b.v_min, b.v_max), turn_rate_radps: u.turn_rate_radps.clamp(-b.w_max, b.w_max) }
+}
+
+/// The guess made feasible for the input constraints: a forward pass clamping each input to
+/// its bounds and to the allowed change from the one before (always possible: each interval
+/// holds the previous value).
+fn project(guess: &[Control], previous: Control, steps: usize, b: &InputBounds) -> Vec<Control> {
+    let mut prev = effective_previous(previous, b);
+    (0..steps)
+        .map(|k| {
+            let g = guess.get(k).or(guess.last()).copied().unwrap_or(prev);
+            let v = g.speed_mps.clamp((prev.speed_mps - b.dv_max).max(b.v_min), (prev.speed_mps + b.dv_max).min(b.v_max));
+            let w = g
+                .turn_rate_radps
+                .clamp((prev.turn_rate_radps - b.dw_max).max(-b.w_max), (prev.turn_rate_radps + b.dw_max).min(b.w_max));
+            let w = if w.is_finite() { w } else { prev.turn_rate_radps };
+            let v = if v.is_finite() { v } else { prev.speed_mps };
+            prev = Control { speed_mps: v, turn_rate_radps: w };
+            prev
+        })
+        .collect()
+}
+
+/// J summed over the agents, and the largest violation of any distance constraint
+/// (obstacles over their estimates, pairs inside the group, and the UAVs outside it).
+/// Returns (J, largest violation, penalised total violation with obstacle and arena
+/// violations weighted by `hard`).
+fn evaluate(p: &Problem, controls: &[Vec<Control>], rolls: &[Rollout], hard: f64) -> (f64, f64, f64) {
+    let cost: f64 = p.agents.iter().zip(controls).zip(rolls).map(|((a, u), r)| agent_cost(p, a, u, r.poses[p.steps])).sum();
+    // The largest violation of each source (agent, kind, index), as the QP's shared slacks
+    // see it.
+    let mut by_source: std::collections::BTreeMap<Source, f64> = std::collections::BTreeMap::new();
+    let mut add = |key: Source, v: f64| {
+        if v > 0.0 {
+            let e = by_source.entry(key).or_insert(0.0);
+            *e = e.max(v);
+        }
+    };
+    for (i, (a, r)) in p.agents.iter().zip(rolls).enumerate() {
+        for (s, (&pos, &n)) in r.points.iter().zip(&r.steps).enumerate() {
+            for (m, c) in a.obstacles.iter().enumerate() {
+                add((i, SourceKind::Obstacle, m), c.radius + p.r_safe - pos.distance(c.center));
+            }
+            if let Some((lo, hi)) = p.arena {
+                for (side, v) in [lo.x - pos.x, pos.x - hi.x, lo.y - pos.y, pos.y - hi.y].into_iter().enumerate() {
+                    add((i, SourceKind::Arena, side), v);
+                }
+            }
+            for (j, other) in p.others.iter().enumerate() {
+                if let Some(q) = position_at(other, n) {
+                    add((i, SourceKind::Other, j), p.d_safe - pos.distance(q));
+                }
+            }
+            for (j, r2) in rolls.iter().enumerate().skip(i + 1) {
+                add((i, SourceKind::Pair, j), p.d_safe - pos.distance(r2.points[s]));
+            }
+        }
+    }
+    let worst = by_source.values().copied().fold(0.0, f64::max);
+    let total = by_source.iter().map(|(k, v)| if k.1.hard() { hard * v } else { *v }).sum();
+    (cost, worst, total)
+}
+
+/// A predicted trajectory at step n; beyond its end, extrapolated from its last two points.
+fn position_at(trajectory: &[DVec2], n: usize) -> Option<DVec2> {
+    if let Some(q) = trajectory.get(n) {
+        return Some(*q);
+    }
+    let last = *trajectory.last()?;
+    let before = trajectory.len().checked_sub(2).map_or(last, |i| trajectory[i]);
+    Some(last + (last - before) * (n + 1 - trajectory.len()) as f64)
+}
+
+/// Index of agent a's input c at step k among the QP's variables.
+fn var(p: &Problem, a: usize, k: usize, c: usize) -> usize {
+    2 * (a * p.steps + k) + c
+}
+
+/// How far agent a's position at step n can move inside the trust region (an L1 bound of
+/// the Jacobian times the box), so constraints that cannot bind are left out of the QP.
+fn reach_in_trust(jac: &[DVec2], trust: (f64, f64)) -> f64 {
+    jac.chunks(2).map(|c| c[0].length() * trust.0 + c.get(1).map_or(0.0, |j| j.length()) * trust.1).sum()
+}
+
+/// What a distance constraint keeps a UAV from: its rows (one per sample) share one slack.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum SourceKind {
+    Obstacle,
+    Arena,
+    Other,
+    Pair,
+}
+
+impl SourceKind {
+    /// Obstacles and the world's edge are penalised `obstacle_penalty_factor` times harder.
+    fn hard(self) -> bool {
+        matches!(self, SourceKind::Obstacle | SourceKind::Arena)
+    }
+}
+
+/// (agent, kind, index of the obstacle / side / other / partner).
+type Source = (usize, SourceKind, usize);
+
+/// One linearised distance row: value g at the guess, unit normal, and the agents' terms.
+struct DistanceRow {
+    g: f64,
+    source: Source,
+    /// (agent, normal as seen by that agent, constraint sample).
+    terms: Vec<(usize, DVec2, usize)>,
+}
+
+fn unit_or_x(d: DVec2) -> DVec2 {
+    let l = d.length();
+    if l > 1e-9 { d / l } else { DVec2::X }
+}
+
+/// The distance rows that could bind within the trust region.
+fn distance_rows(p: &Problem, rolls: &[Rollout], trust: (f64, f64)) -> Vec<DistanceRow> {
+    let mut rows = Vec::new();
+    let shift: Vec<Vec<f64>> = rolls.iter().map(|r| r.jac.iter().map(|j| reach_in_trust(j, trust)).collect()).collect();
+    for (i, (a, r)) in p.agents.iter().zip(rolls).enumerate() {
+        for (k, (&pos, &n)) in r.points.iter().zip(&r.steps).enumerate() {
+            let s = shift[i][k];
+            let mut single = |centre: DVec2, limit: f64, source: Source| {
+                let d = pos - centre;
+                let g = d.length() - limit;
+                if g <= s {
+                    rows.push(DistanceRow { g, source, terms: vec![(i, unit_or_x(d), k)] });
+                }
+            };
+            for (m, c) in a.obstacles.iter().enumerate() {
+                single(c.center, c.radius + p.r_safe, (i, SourceKind::Obstacle, m));
+            }
+            for (j, other) in p.others.iter().enumerate() {
+                if let Some(q) = position_at(other, n) {
+                    single(q, p.d_safe, (i, SourceKind::Other, j));
+                }
+            }
+            if let Some((lo, hi)) = p.arena {
+                // Inside the world: nᵀp ≥ nᵀ(edge point) for each inward normal n.
+                let sides = [(pos.x - lo.x, DVec2::X), (hi.x - pos.x, -DVec2::X), (pos.y - lo.y, DVec2::Y), (hi.y - pos.y, -DVec2::Y)];
+                for (side, (g, normal)) in sides.into_iter().enumerate() {
+                    if g <= s {
+                        rows.push(DistanceRow { g, source: (i, SourceKind::Arena, side), terms: vec![(i, normal, k)] });
+                    }
+                }
+            }
+            for (j, r2) in rolls.iter().enumerate().skip(i + 1) {
+                let d = pos - r2.points[k];
+                let g = d.length() - p.d_safe;
+                if g <= s + shift[j][k] {
+                    let normal = unit_or_x(d);
+                    rows.push(DistanceRow { g, source: (i, SourceKind::Pair, j), terms: vec![(i, normal, k), (j, -normal, k)] });
+                }
+            }
+        }
+    }
+    rows
+}
+
+/// The QP of one SQP iteration at `controls`, in the step δ (then one slack per distance
+/// row). Returns the QP and the model's merit at δ = 0 (ρ × the linearised violations).
+fn build_qp(p: &Problem, controls: &[Vec<Control>], rolls: &[Rollout], trust: (f64, f64), rho: (f64, f64)) -> (QuadraticProgram, f64) {
+    let (b, w) = (&p.bounds, &p.weights);
+    let rows = distance_rows(p, rolls, trust);
+    let n_inputs = 2 * p.steps * p.agents.len();
+    // One slack per source, numbered in source order.
+    let sources: std::collections::BTreeMap<Source, usize> = {
+        let mut keys: Vec<Source> = rows.iter().map(|r| r.source).collect();
+        keys.sort_unstable();
+        keys.dedup();
+        keys.into_iter().enumerate().map(|(i, k)| (k, n_inputs + i)).collect()
+    };
+    let mut qp = QuadraticProgram::new(n_inputs + sources.len());
+    let reach = reach(p);
+    let per_step = 1.0 / p.steps.max(1) as f64;
+    for (a, ((agent, u), r)) in p.agents.iter().zip(controls).zip(rolls).enumerate() {
+        // Terminal position (Gauss–Newton): w₁/L² ‖r + J δ‖², one square per axis.
+        let res = r.poses[p.steps].position - agent.target.position;
+        let jac = &r.jac[p.steps - 1];
+        let scale = w.terminal / (reach * reach);
+        let x_terms: Vec<(usize, f64)> = (0..2 * p.steps).map(|c| (var(p, a, c / 2, c % 2), jac[c].x)).collect();
+        let y_terms: Vec<(usize, f64)> = (0..2 * p.steps).map(|c| (var(p, a, c / 2, c % 2), jac[c].y)).collect();
+        qp.add_square(scale, res.x, &x_terms);
+        qp.add_square(scale, res.y, &y_terms);
+        // Terminal heading: exactly linear in ω, θ_N = θ₀ + Δt Σ ω_k.
+        let e = wrap_angle(r.theta_end - agent.target.heading_rad);
+        let h_terms: Vec<(usize, f64)> = (0..p.steps).map(|k| (var(p, a, k, 1), p.dt)).collect();
+        qp.add_square(w.heading, e, &h_terms);
+        // Running terms: exact quadratics in δ.
+        let prev = effective_previous(agent.previous, b);
+        for k in 0..p.steps {
+            let (iv, iw) = (var(p, a, k, 0), var(p, a, k, 1));
+            qp.add_square(w.speed * per_step / (b.v_max * b.v_max), u[k].speed_mps - b.v_max, &[(iv, 1.0)]);
+            qp.add_square(w.turn * per_step / (b.w_max * b.w_max), u[k].turn_rate_radps, &[(iw, 1.0)]);
+            let (pv, pw) = if k == 0 { (prev.speed_mps, prev.turn_rate_radps) } else { (u[k - 1].speed_mps, u[k - 1].turn_rate_radps) };
+            let sv = w.smooth * per_step / (b.dv_max * b.dv_max);
+            let sw = w.smooth * per_step / (b.dw_max * b.dw_max);
+            if k == 0 {
+                qp.add_square(sv, u[k].speed_mps - pv, &[(iv, 1.0)]);
+                qp.add_square(sw, u[k].turn_rate_radps - pw, &[(iw, 1.0)]);
+            } else {
+                let (jv, jw) = (var(p, a, k - 1, 0), var(p, a, k - 1, 1));
+                qp.add_square(sv, u[k].speed_mps - pv, &[(iv, 1.0), (jv, -1.0)]);
+                qp.add_square(sw, u[k].turn_rate_radps - pw, &[(iw, 1.0), (jw, -1.0)]);
+            }
+            // Bounds ∩ trust region on δ, then the change limits.
+            let lo_v = (b.v_min - u[k].speed_mps).max(-trust.0);
+            let hi_v = (b.v_max - u[k].speed_mps).min(trust.0);
+            let lo_w = (-b.w_max - u[k].turn_rate_radps).max(-trust.1);
+            let hi_w = (b.w_max - u[k].turn_rate_radps).min(trust.1);
+            qp.less_equal(vec![(iv, 1.0)], hi_v.max(0.0));
+            qp.less_equal(vec![(iv, -1.0)], (-lo_v).max(0.0));
+            qp.less_equal(vec![(iw, 1.0)], hi_w.max(0.0));
+            qp.less_equal(vec![(iw, -1.0)], (-lo_w).max(0.0));
+            let (dv, dw) = (u[k].speed_mps - pv, u[k].turn_rate_radps - pw);
+            let (cv, cw): (Vec<(usize, f64)>, Vec<(usize, f64)>) = if k == 0 {
+                (vec![(iv, 1.0)], vec![(iw, 1.0)])
+            } else {
+                (vec![(iv, 1.0), (var(p, a, k - 1, 0), -1.0)], vec![(iw, 1.0), (var(p, a, k - 1, 1), -1.0)])
+            };
+            let neg = |t: &[(usize, f64)]| t.iter().map(|&(i, v)| (i, -v)).collect::<Vec<_>>();
+            qp.less_equal(cv.clone(), (b.dv_max - dv).max(0.0));
+            qp.less_equal(neg(&cv), (b.dv_max + dv).max(0.0));
+            qp.less_equal(cw.clone(), (b.dw_max - dw).max(0.0));
+            qp.less_equal(neg(&cw), (b.dw_max + dw).max(0.0));
+        }
+    }
+    // Distance rows: g + Σ nᵀ J δ + s ≥ 0 with the source's slack s ≥ 0, cost ρ s.
+    let mut worst: std::collections::BTreeMap<Source, f64> = std::collections::BTreeMap::new();
+    for row in &rows {
+        let slack = sources[&row.source];
+        let mut coeffs: Vec<(usize, f64)> = vec![(slack, -1.0)];
+        for &(a, normal, sample) in &row.terms {
+            for (c, j) in rolls[a].jac[sample].iter().enumerate() {
+                let v = -normal.dot(*j);
+                if v != 0.0 {
+                    coeffs.push((var(p, a, c / 2, c % 2), v));
+                }
+            }
+        }
+        qp.less_equal(coeffs, row.g);
+        let w = worst.entry(row.source).or_insert(0.0);
+        *w = w.max(-row.g);
+    }
+    let mut base_violation = 0.0;
+    for (source, &slack) in &sources {
+        qp.less_equal(vec![(slack, -1.0)], 0.0);
+        let rho = if source.1.hard() { rho.1 } else { rho.0 };
+        qp.add_linear(slack, rho);
+        base_violation += rho * worst[source].max(0.0);
+    }
+    (qp, base_violation)
+}
+
+/// Solves one step: SQP from the (projected) guesses, at most `settings.max_iterations` QPs.
+pub fn solve(p: &Problem, settings: &SqpSettings) -> Solution {
+    let b = p.bounds;
+    let mut controls: Vec<Vec<Control>> = p.agents.iter().map(|a| project(&a.guess, a.previous, p.steps, &b)).collect();
+    let mut rolls: Vec<Rollout> = p.agents.iter().zip(&controls).map(|(a, u)| roll_out(a.start, u, p.dt, p.extension)).collect();
+    let hard = settings.obstacle_penalty_factor;
+    let rho = (settings.penalty, settings.penalty * hard);
+    let (mut cost, mut worst, total) = evaluate(p, &controls, &rolls, hard);
+    let mut merit = cost + settings.penalty * total;
+    let mut trust = (settings.trust_speed, settings.trust_turn);
+    let (mut iterations, mut qp_iterations) = (0u32, 0u32);
+    let mut status = SqpStatus::IterationLimit;
+    while iterations < settings.max_iterations {
+        iterations += 1;
+        let (qp, base) = build_qp(p, &controls, &rolls, trust, rho);
+        let out = qp.solve();
+        qp_iterations += out.iterations;
+        if !out.status.solved() {
+            if iterations == 1 && out.status != QpStatus::IterationLimit {
+                status = SqpStatus::SolverFailed;
+            }
+            break;
+        }
+        let predicted = base - out.objective;
+        if predicted <= settings.tolerance * (1.0 + merit.abs()) {
+            status = SqpStatus::Converged;
+            break;
+        }
+        let candidate: Vec<Vec<Control>> = controls
+            .iter()
+            .enumerate()
+            .map(|(a, u)| {
+                let step = |k: usize| Control {
+                    speed_mps: u[k].speed_mps + out.x[var(p, a, k, 0)],
+                    turn_rate_radps: u[k].turn_rate_radps + out.x[var(p, a, k, 1)],
+                };
+                // Re-project: the QP meets the bounds only to its tolerance.
+                project(&(0..p.steps).map(step).collect::<Vec<_>>(), p.agents[a].previous, p.steps, &b)
+            })
+            .collect();
+        let c_rolls: Vec<Rollout> = p.agents.iter().zip(&candidate).map(|(a, u)| roll_out(a.start, u, p.dt, p.extension)).collect();
+        let (c_cost, c_worst, c_total) = evaluate(p, &candidate, &c_rolls, hard);
+        let c_merit = c_cost + settings.penalty * c_total;
+        let actual = merit - c_merit;
+        if actual >= 0.1 * predicted {
+            (controls, rolls, cost, worst, merit) = (candidate, c_rolls, c_cost, c_worst, c_merit);
+            if actual >= 0.75 * predicted {
+                trust = ((trust.0 * 2.0).min(4.0 * settings.trust_speed), (trust.1 * 2.0).min(4.0 * settings.trust_turn));
+            }
+        } else {
+            trust = (trust.0 * 0.25, trust.1 * 0.25);
+        }
+    }
+    if status != SqpStatus::SolverFailed && worst > settings.feasibility_tolerance {
+        status = SqpStatus::Infeasible;
+    }
+    let poses = rolls.into_iter().map(|r| r.poses).collect();
+    Solution { status, controls, poses, cost, violation: worst, iterations, qp_iterations }
+}
+
+/// The problem's objective J and largest violation at given controls (for cross-checks).
+pub fn cost_and_violation(p: &Problem, controls: &[Vec<Control>]) -> (f64, f64) {
+    let rolls: Vec<Rollout> = p.agents.iter().zip(controls).map(|(a, u)| roll_out(a.start, u, p.dt, p.extension)).collect();
+    let (cost, worst, _) = evaluate(p, controls, &rolls, 1.0);
+    (cost, worst)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn bounds() -> InputBounds {
+        // Paper 000 Table 6 at Δt = 0.1 s.
+        InputBounds { v_min: 10.0, v_max: 80.0, w_max: 0.6, dv_max: 2.0, dw_max: 0.03 }
+    }
+
+    fn pose(x: f64, y: f64, h: f64) -> Pose {
+        Pose { position: DVec2::new(x, y), heading_rad: h }
+    }
+
+    fn agent(id: u32, start: Pose, target: Pose, obstacles: Vec<Circle>) -> Agent {
+        let previous = Control { speed_mps: 40.0, turn_rate_radps: 0.0 };
+        Agent { id, start, previous, target, obstacles, guess: vec![previous; 15] }
+    }
+
+    fn problem(agents: Vec<Agent>) -> Problem {
+        Problem {
+            dt: 0.1,
+            steps: 15,
+            bounds: bounds(),
+            weights: Weights::default(),
+            r_safe: 5.0,
+            d_safe: 100.0,
+            agents,
+            others: vec![],
+            arena: None,
+            extension: Extension { samples: 0, stride: 1 },
+        }
+    }
+
+    /// The Jacobians of the rollout agree with central differences.
+    #[test]
+    fn rollout_jacobians_match_finite_differences() {
+        let start = pose(3.0, -2.0, 0.4);
+        let u: Vec<Control> = (0..6).map(|k| Control { speed_mps: 20.0 + k as f64, turn_rate_radps: 0.1 * k as f64 - 0.2 }).collect();
+        let r = roll_out(start, &u, 0.1, Extension { samples: 3, stride: 2 });
+        let h = 1e-6;
+        for c in 0..12 {
+            let mut up = u.clone();
+            let mut dn = u.clone();
+            if c % 2 == 0 {
+                up[c / 2].speed_mps += h;
+                dn[c / 2].speed_mps -= h;
+            } else {
+                up[c / 2].turn_rate_radps += h;
+                dn[c / 2].turn_rate_radps -= h;
+            }
+            let ext = Extension { samples: 3, stride: 2 };
+            let (pu, pd) = (roll_out(start, &up, 0.1, ext), roll_out(start, &dn, 0.1, ext));
+            for s in 0..r.points.len() {
+                let fd = (pu.points[s] - pd.points[s]) / (2.0 * h);
+                assert!((fd - r.jac[s][c]).length() < 1e-5, "sample {s} c={c}: {fd} vs {}", r.jac[s][c]);
+            }
+        }
+    }
+
+    /// The rollout is eq. (3) step by step, as the engine integrates it.
+    #[test]
+    fn rollout_is_the_engines_unicycle() {
+        let start = pose(0.0, 0.0, 1.0);
+        let u = vec![Control { speed_mps: 30.0, turn_rate_radps: 0.5 }; 5];
+        let r = roll_out(start, &u, 0.1, Extension { samples: 3, stride: 2 });
+        let mut p = start;
+        for c in &u {
+            p = crate::kinematics::unicycle_step(p, *c, 0.1);
+        }
+        assert!((r.poses[5].position - p.position).length() < 1e-12);
+    }
+
+    /// Free space: flies fast toward the target, meets every input constraint, converges.
+    #[test]
+    fn free_space_step_heads_for_the_target_within_the_limits() {
+        let p = problem(vec![agent(1, pose(0.0, 0.0, 0.0), pose(120.0, 40.0, 0.3), vec![])]);
+        let s = solve(&p, &SqpSettings { max_iterations: 30, ..SqpSettings::default() });
+        assert_eq!(s.status, SqpStatus::Converged, "{s:?}");
+        let b = bounds();
+        let mut prev = p.agents[0].previous;
+        for u in &s.controls[0] {
+            assert!(u.speed_mps >= b.v_min - 1e-9 && u.speed_mps <= b.v_max + 1e-9);
+            assert!(u.turn_rate_radps.abs() <= b.w_max + 1e-9);
+            assert!((u.speed_mps - prev.speed_mps).abs() <= b.dv_max + 1e-9);
+            assert!((u.turn_rate_radps - prev.turn_rate_radps).abs() <= b.dw_max + 1e-9);
+            prev = *u;
+        }
+        let end = s.poses[0][15].position;
+        assert!(end.y > 5.0, "turned toward the target: {end}");
+        assert!(s.controls[0][14].speed_mps > 60.0, "accelerated: {:?}", s.controls[0]);
+    }
+
+    /// An obstacle on the way: the predicted horizon keeps r + r_safe from its centre.
+    #[test]
+    fn the_horizon_keeps_clear_of_a_known_obstacle() {
+        let obstacle = Circle { center: DVec2::new(70.0, 2.0), radius: 20.0 };
+        let p = problem(vec![agent(1, pose(0.0, 0.0, 0.0), pose(140.0, 0.0, 0.0), vec![obstacle])]);
+        let s = solve(&p, &SqpSettings { max_iterations: 40, ..SqpSettings::default() });
+        assert!(s.violation <= 1e-3, "{s:?}");
+        for q in &s.poses[0] {
+            assert!(q.position.distance(obstacle.center) >= 25.0 - 1e-3, "{q:?}");
+        }
+        assert!(matches!(s.status, SqpStatus::Converged | SqpStatus::IterationLimit));
+    }
+
+    /// Two UAVs head-on, solved together: they keep d_safe at every step.
+    #[test]
+    fn a_centralized_pair_keeps_d_safe() {
+        let a = agent(1, pose(0.0, 0.0, 0.0), pose(300.0, 0.0, 0.0), vec![]);
+        let mut b = agent(2, pose(260.0, 5.0, std::f64::consts::PI), pose(-40.0, 5.0, std::f64::consts::PI), vec![]);
+        b.previous.speed_mps = 60.0;
+        let p = problem(vec![a, b]);
+        let s = solve(&p, &SqpSettings { max_iterations: 40, ..SqpSettings::default() });
+        for n in 0..=15 {
+            let d = s.poses[0][n].position.distance(s.poses[1][n].position);
+            assert!(d >= 100.0 - 0.01, "step {n}: {d}");
+        }
+    }
+
+    /// A step that cannot be met (starts inside d_safe of a fixed neighbour) is `Infeasible`,
+    /// and the violation is what is left, not a solver failure.
+    #[test]
+    fn an_impossible_step_is_reported_infeasible() {
+        let mut p = problem(vec![agent(1, pose(0.0, 0.0, 0.0), pose(120.0, 0.0, 0.0), vec![])]);
+        p.others = vec![vec![DVec2::new(20.0, 0.0); 16]];
+        let s = solve(&p, &SqpSettings::default());
+        assert_eq!(s.status, SqpStatus::Infeasible);
+        assert!(s.violation > 0.5);
+    }
+}
