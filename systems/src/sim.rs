@@ -128,7 +128,7 @@ impl Simulation {
                 scenario_text: src.text.clone(),
                 seed,
                 dt_ns,
-                optional_topics: optional_topics(&s),
+                optional_topics: optional_topics(s),
             })?)
         } else {
             None

@@ -152,7 +152,7 @@ fn rows_csc(n: usize, rows: &[(Vec<(usize, f64)>, f64)]) -> CscMatrix<f64> {
 
 /// An m × n compressed-column matrix from (column, row, value) entries, duplicates summed.
 fn csc(m: usize, n: usize, mut entries: Vec<(usize, usize, f64)>) -> CscMatrix<f64> {
-    entries.sort_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)));
+    entries.sort_by_key(|e| (e.0, e.1));
     let mut colptr = vec![0usize; n + 1];
     let mut rowval = Vec::with_capacity(entries.len());
     let mut nzval: Vec<f64> = Vec::with_capacity(entries.len());

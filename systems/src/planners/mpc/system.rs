@@ -128,6 +128,7 @@ pub fn plan_mpc(
     clock: Res<SimClock>,
     bounds: Res<WorldBounds>,
     seed: Res<RunSeed>,
+    recording: Res<RecordingOptions>,
     mut log: ResMut<EventLog>,
     mut wall: ResMut<PlanningWallTime>,
     mut last_groups: Local<FleetGroups>,
@@ -194,7 +195,10 @@ pub fn plan_mpc(
             let f = &mut fleet[m.index];
             let (plan, command) = choose_plan(&problem, &solution, a, &mut f.6, m, &params, clock.tick, &mut log);
             *f.8 = command;
-            f.9.replace(plan.1.iter().map(|p| p.position).collect());
+            // The plan changes every tick; it is shown at the recording rate.
+            if (clock.tick + 1).is_multiple_of(u64::from(recording.0.every_k_ticks.max(1))) {
+                f.9.replace(plan.1.iter().map(|p| p.position).collect());
+            }
             let broadcast = PredictedTrajectory { uav_id: m.id, points: plan.1.iter().map(|p| p.position).collect() };
             f.7.outbox.push(broadcast.encode());
             let mpc = &mut *f.6;

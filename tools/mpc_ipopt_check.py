@@ -1,0 +1,185 @@
+#!/usr/bin/env python3
+"""Cross-check sortie's NMPC solver (SQP + Clarabel) against CasADi + IPOPT.
+
+Reads the problems sortie exported (JSON: a list, see
+systems/src/planners/mpc/crosscheck.rs), builds the same nonlinear program for each:
+
+  minimise  J = sum over UAVs of
+              w_terminal |p_N - p_trans|^2 / L^2 + w_heading (theta_N - theta_trans)^2
+            + (1/N) sum_k [ w_speed ((v_k - v_max)/v_max)^2 + w_turn (w_k/w_max)^2
+                          + w_smooth (((v_k - v_{k-1})/dv)^2 + ((w_k - w_{k-1})/dw)^2) ]
+  subject to the unicycle of paper 000 eq. (3), v_min <= v <= v_max, |w| <= w_max,
+             |v_k - v_{k-1}| <= dv, |w_k - w_{k-1}| <= dw,
+             |p - c_m| >= r_m + r_safe and |p_i - p_j| >= d_safe at every step and at the
+             terminal extension points (p_N + tau v_{N-1} (cos theta_N, sin theta_N)),
+
+solves it with IPOPT from the same starting guess, and compares the optimum cost and the
+largest constraint violation with sortie's. Exit status 1 if the costs differ by more than
+--tolerance (relative, default 1 %) or either solution violates a constraint by more than
+--feasibility (m); 2 for unusable input.
+
+Usage: mpc_ipopt_check.py PROBLEMS.json [--repeats N] [--tolerance 0.01]
+"""
+
+import argparse
+import json
+import math
+import statistics
+import sys
+import time
+
+
+def build(p, ca):
+    """The problem as a CasADi Opti instance, with its cost and constraint expressions."""
+    opti = ca.Opti()
+    n, dt, b, w = p["steps"], p["dt"], p["bounds"], p["weights"]
+    reach = max(b["v_max"] * dt * n, 1e-9)
+    ext = p["extension"]
+    controls, samples, cost, guesses = [], [], 0, []
+    for a in p["agents"]:
+        u = opti.variable(n, 2)
+        controls.append(u)
+        x, y, th = a["start"]
+        prev_v = min(max(a["previous"][0], b["v_min"]), b["v_max"])
+        prev_w = min(max(a["previous"][1], -b["w_max"]), b["w_max"])
+        pts, running = [], 0
+        for k in range(n):
+            v, om = u[k, 0], u[k, 1]
+            th = th + om * dt
+            x = x + dt * v * ca.cos(th)
+            y = y + dt * v * ca.sin(th)
+            pts.append((x, y, k + 1))
+            pv, pw = (prev_v, prev_w) if k == 0 else (u[k - 1, 0], u[k - 1, 1])
+            running += w["speed"] * ((v - b["v_max"]) / b["v_max"]) ** 2 + w["turn"] * (om / b["w_max"]) ** 2
+            running += w["smooth"] * (((v - pv) / b["dv_max"]) ** 2 + ((om - pw) / b["dw_max"]) ** 2)
+            opti.subject_to(opti.bounded(b["v_min"], v, b["v_max"]))
+            opti.subject_to(opti.bounded(-b["w_max"], om, b["w_max"]))
+            opti.subject_to(opti.bounded(-b["dv_max"], v - pv, b["dv_max"]))
+            opti.subject_to(opti.bounded(-b["dw_max"], om - pw, b["dw_max"]))
+        for m in range(1, ext["samples"] + 1):
+            tau = m * ext["stride"] * dt
+            pts.append((x + tau * u[n - 1, 0] * ca.cos(th), y + tau * u[n - 1, 0] * ca.sin(th), n + m * ext["stride"]))
+        tx, ty, tth = a["target"]
+        # wrap(theta_0 - theta_t) + dt sum(w): the wrapped heading error sortie uses.
+        e0 = math.remainder(a["start"][2] - tth, 2 * math.pi)
+        heading = e0 + dt * ca.sum1(u[:, 1])
+        cost += w["terminal"] * ((x - tx) ** 2 + (y - ty) ** 2) / reach**2 + w["heading"] * heading**2 + running / n
+        for c in a["obstacles"]:
+            for px, py, _ in pts:
+                opti.subject_to((px - c[0]) ** 2 + (py - c[1]) ** 2 >= (c[2] + p["r_safe"]) ** 2)
+        samples.append(pts)
+        guesses.append((a["guess"], (prev_v, prev_w)))
+    for i in range(len(samples)):
+        for j in range(i + 1, len(samples)):
+            for (xi, yi, _), (xj, yj, _) in zip(samples[i], samples[j]):
+                opti.subject_to((xi - xj) ** 2 + (yi - yj) ** 2 >= p["d_safe"] ** 2)
+    opti.minimize(cost)
+    for u, (g, prev) in zip(controls, guesses):
+        opti.set_initial(u, ca.DM(projected(g, prev, b)))
+    return opti, controls, cost
+
+
+def projected(guess, previous, b):
+    """sortie's projection of the guess onto the input constraints (a forward clamp)."""
+    out, (pv, pw) = [], previous
+    for v, om in guess:
+        v = min(max(v, pv - b["dv_max"], b["v_min"]), pv + b["dv_max"], b["v_max"])
+        om = min(max(om, pw - b["dw_max"], -b["w_max"]), pw + b["dw_max"], b["w_max"])
+        pv, pw = v, om
+        out.append([v, om])
+    return out
+
+
+def evaluate(p, controls):
+    """J and the largest violation (m) of explicit controls, in plain Python."""
+    n, dt, b, w, ext = p["steps"], p["dt"], p["bounds"], p["weights"], p["extension"]
+    reach = max(b["v_max"] * dt * n, 1e-9)
+    cost, worst, tracks = 0.0, 0.0, []
+    for a, u in zip(p["agents"], controls):
+        x, y, th = a["start"]
+        pv = min(max(a["previous"][0], b["v_min"]), b["v_max"])
+        pw = min(max(a["previous"][1], -b["w_max"]), b["w_max"])
+        pts, running = [], 0.0
+        for v, om in u:
+            th += om * dt
+            x += dt * v * math.cos(th)
+            y += dt * v * math.sin(th)
+            pts.append((x, y))
+            running += w["speed"] * ((v - b["v_max"]) / b["v_max"]) ** 2 + w["turn"] * (om / b["w_max"]) ** 2
+            running += w["smooth"] * (((v - pv) / b["dv_max"]) ** 2 + ((om - pw) / b["dw_max"]) ** 2)
+            worst = max(worst, b["v_min"] - v, v - b["v_max"], abs(om) - b["w_max"])
+            pv, pw = v, om
+        for m in range(1, ext["samples"] + 1):
+            tau = m * ext["stride"] * dt
+            pts.append((x + tau * u[-1][0] * math.cos(th), y + tau * u[-1][0] * math.sin(th)))
+        tx, ty, tth = a["target"]
+        e = math.remainder(th - tth, 2 * math.pi)
+        cost += w["terminal"] * ((x - tx) ** 2 + (y - ty) ** 2) / reach**2 + w["heading"] * e * e + running / n
+        for c in a["obstacles"]:
+            for px, py in pts:
+                worst = max(worst, c[2] + p["r_safe"] - math.hypot(px - c[0], py - c[1]))
+        tracks.append(pts)
+    for i in range(len(tracks)):
+        for j in range(i + 1, len(tracks)):
+            for (xi, yi), (xj, yj) in zip(tracks[i], tracks[j]):
+                worst = max(worst, p["d_safe"] - math.hypot(xi - xj, yi - yj))
+    return cost, worst
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("problems")
+    ap.add_argument("--repeats", type=int, default=20, help="IPOPT solves per problem to time (default 20)")
+    ap.add_argument("--tolerance", type=float, default=0.01, help="relative cost agreement (default 0.01)")
+    ap.add_argument("--feasibility", type=float, default=1e-3, help="largest allowed violation, m (default 1e-3)")
+    args = ap.parse_args()
+    try:
+        import casadi as ca
+    except ImportError:
+        print("casadi is not installed: pip install -r tools/requirements-mpc.txt", file=sys.stderr)
+        return 2
+    try:
+        with open(args.problems) as f:
+            problems = json.load(f)
+    except (OSError, ValueError) as e:
+        print(f"cannot read {args.problems}: {e}", file=sys.stderr)
+        return 2
+    failures = []
+    print(f"{'problem':<10} {'sortie J':>12} {'IPOPT J':>12} {'rel diff':>9} {'viol s/i (m)':>16} "
+          f"{'sortie ms':>10} {'IPOPT ms':>9} {'IPOPT p95':>9} {'ratio':>7}")
+    for p in problems:
+        times, controls = [], None
+        opti, us, j = build(p, ca)
+        opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "sb": "yes", "max_iter": 500})
+        for _ in range(max(args.repeats, 1)):
+            # The same starting guess every time (build() set it); wall time of IPOPT's solve.
+            start = time.perf_counter()
+            try:
+                sol = opti.solve()
+            except RuntimeError as e:
+                failures.append(f"{p['name']}: IPOPT failed: {e}")
+                break
+            times.append((time.perf_counter() - start) * 1e3)
+            controls = [sol.value(u).reshape(-1, 2).tolist() for u in us]
+        if controls is None:
+            continue
+        ipopt_cost, ipopt_viol = evaluate(p, controls)
+        ours = p["sortie"]
+        rel = abs(ours["cost"] - ipopt_cost) / max(abs(ipopt_cost), 1e-12)
+        median = statistics.median(times)
+        p95 = sorted(times)[min(len(times) - 1, round(0.95 * (len(times) - 1)))]
+        ratio = median / max(ours["solve_ms_median"], 1e-9)
+        print(f"{p['name']:<10} {ours['cost']:>12.6f} {ipopt_cost:>12.6f} {rel:>9.2e} "
+              f"{ours['violation']:>7.1e}/{ipopt_viol:<8.1e} {ours['solve_ms_median']:>10.3f} {median:>9.3f} {p95:>9.3f} {ratio:>6.2f}x")
+        if rel > args.tolerance:
+            failures.append(f"{p['name']}: costs differ by {rel:.2%} (sortie {ours['cost']}, IPOPT {ipopt_cost})")
+        for who, v in [("sortie", ours["violation"]), ("IPOPT", ipopt_viol)]:
+            if v > args.feasibility:
+                failures.append(f"{p['name']}: {who}'s solution violates a constraint by {v:.3g} m")
+    for f in failures:
+        print("FAIL", f)
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
