@@ -52,6 +52,10 @@ pub struct QuadraticProgram {
     rows: Vec<(Vec<(usize, f64)>, f64)>,
 }
 
+/// Duality-gap and feasibility tolerance of each QP (Clarabel's default is 1e-8; a step of an
+/// SQP needs far less, and each decade saves about two interior-point iterations).
+pub const QP_TOLERANCE: f64 = 1e-6;
+
 /// Interior-point iterations allowed per QP (Clarabel's default is 200; these problems take
 /// 10–25).
 pub const QP_MAX_ITERATIONS: u32 = 100;
@@ -115,7 +119,14 @@ impl QuadraticProgram {
         let a = rows_csc(self.n, &self.rows);
         let b: Vec<f64> = self.rows.iter().map(|r| r.1).collect();
         let cones = [SupportedConeT::NonnegativeConeT(self.rows.len())];
-        let settings = DefaultSettings { verbose: false, max_iter: QP_MAX_ITERATIONS, ..DefaultSettings::default() };
+        let settings = DefaultSettings {
+            verbose: false,
+            max_iter: QP_MAX_ITERATIONS,
+            tol_gap_abs: QP_TOLERANCE,
+            tol_gap_rel: QP_TOLERANCE,
+            tol_feas: QP_TOLERANCE,
+            ..DefaultSettings::default()
+        };
         let Ok(mut solver) = DefaultSolver::new(&p, &self.q, &a, &b, &cones, settings) else {
             return failed();
         };

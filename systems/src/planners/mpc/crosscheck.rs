@@ -78,7 +78,7 @@ fn problem(agents: Vec<Agent>) -> Problem {
 
 /// The SQP settings of the cross-check: run to convergence.
 pub fn converged_settings() -> SqpSettings {
-    SqpSettings { max_iterations: 60, tolerance: 1e-7, ..SqpSettings::default() }
+    SqpSettings { max_iterations: 60, tolerance: 1e-6, ..SqpSettings::default() }
 }
 
 /// A problem and sortie's solution of it, as the script reads them.

@@ -182,7 +182,12 @@ struct Rollout {
 /// The extension points continue straight from p_N at v_{N−1}: p_N + τ v_{N−1} (cos θ_N,
 /// sin θ_N), so their Jacobian adds τ (cos θ_N, sin θ_N) on v_{N−1} and τ v_{N−1} Δt
 /// (−sin θ_N, cos θ_N) on every ω_j.
-fn roll_out(start: Pose, controls: &[Control], dt: f64, ext: Extension) -> Rollout {
+///
+/// With `stop`, one more sample, at step [`STOP`]: where the UAV would be after braking from
+/// p_N at full deceleration to v_min and turning a quarter circle at v_min, straight ahead:
+/// p_N + (max(v² − v_min², 0) / 2a + v_min/ω_max) (cos θ_N, sin θ_N), v = v_{N−1}. Obstacles and
+/// the world's edge bind it ("can it still get clear?"); other UAVs do not.
+fn roll_out(start: Pose, controls: &[Control], dt: f64, ext: Extension, stop: Option<StopModel>) -> Rollout {
     let n = controls.len();
     let mut poses = Vec::with_capacity(n + 1);
     let mut jac: Vec<Vec<DVec2>> = Vec::with_capacity(n);
@@ -218,12 +223,49 @@ fn roll_out(start: Pose, controls: &[Control], dt: f64, ext: Extension) -> Rollo
             jac.push(r);
         }
     }
+    if let (Some(stop), Some(last)) = (stop, controls.last()) {
+        let (dir, perp) = (DVec2::new(libm::cos(theta), libm::sin(theta)), DVec2::new(-libm::sin(theta), libm::cos(theta)));
+        let v = last.speed_mps;
+        let brake = (v * v - stop.v_min * stop.v_min).max(0.0) / (2.0 * stop.decel);
+        let dist = brake + stop.tail;
+        points.push(p + dir * dist);
+        steps.push(STOP);
+        let mut r = row.clone();
+        if v > stop.v_min {
+            r[2 * (n - 1)] += dir * (v / stop.decel);
+        }
+        for j in 0..n {
+            r[2 * j + 1] += perp * (dist * dt);
+        }
+        jac.push(r);
+    }
     Rollout { poses, points, steps, jac, theta_end: theta }
+}
+
+/// The step index of the stopping sample (see [`roll_out`]).
+const STOP: usize = usize::MAX;
+
+/// How a UAV gets clear from the end of its horizon: decelerating at `decel` to `v_min`, then
+/// `tail` metres (its turning radius at v_min).
+#[derive(Debug, Clone, Copy)]
+struct StopModel {
+    v_min: f64,
+    decel: f64,
+    tail: f64,
+}
+
+fn stop_model(p: &Problem) -> Option<StopModel> {
+    let b = &p.bounds;
+    (p.extension.samples > 0 && b.dv_max > 0.0 && b.w_max > 0.0).then(|| StopModel {
+        v_min: b.v_min,
+        decel: b.dv_max / p.dt,
+        tail: b.v_min / b.w_max,
+    })
 }
 
 /// The poses eq. (3) gives from `start` under `controls` (N + 1 of them).
 pub fn predict(start: Pose, controls: &[Control], dt: f64) -> Vec<Pose> {
-    roll_out(start, controls, dt, Extension { samples: 0, stride: 1 }).poses
+    roll_out(start, controls, dt, Extension { samples: 0, stride: 1 }, None).poses
 }
 
 /// Paper 000 §4.3's J for one agent (see [`Weights`]).
@@ -296,10 +338,15 @@ fn evaluate(p: &Problem, controls: &[Vec<Control>], rolls: &[Rollout], hard: f64
             for (m, c) in a.obstacles.iter().enumerate() {
                 add((i, SourceKind::Obstacle, m), c.radius + p.r_safe - pos.distance(c.center));
             }
-            if let Some((lo, hi)) = p.arena {
+            // The world's edge binds the horizon only: near a goal by the edge the straight
+            // continuation would leave the world though the UAV is about to slow and arrive.
+            if let Some((lo, hi)) = p.arena.filter(|_| n <= p.steps || n == STOP) {
                 for (side, v) in [lo.x - pos.x, pos.x - hi.x, lo.y - pos.y, pos.y - hi.y].into_iter().enumerate() {
                     add((i, SourceKind::Arena, side), v);
                 }
+            }
+            if n == STOP {
+                continue;
             }
             for (j, other) in p.others.iter().enumerate() {
                 if let Some(q) = position_at(other, n) {
@@ -386,17 +433,24 @@ fn distance_rows(p: &Problem, rolls: &[Rollout], trust: (f64, f64)) -> Vec<Dista
             for (m, c) in a.obstacles.iter().enumerate() {
                 single(c.center, c.radius + p.r_safe, (i, SourceKind::Obstacle, m));
             }
-            for (j, other) in p.others.iter().enumerate() {
-                if let Some(q) = position_at(other, n) {
-                    single(q, p.d_safe, (i, SourceKind::Other, j));
-                }
-            }
-            if let Some((lo, hi)) = p.arena {
+            if let Some((lo, hi)) = p.arena.filter(|_| n <= p.steps || n == STOP) {
                 // Inside the world: nᵀp ≥ nᵀ(edge point) for each inward normal n.
                 let sides = [(pos.x - lo.x, DVec2::X), (hi.x - pos.x, -DVec2::X), (pos.y - lo.y, DVec2::Y), (hi.y - pos.y, -DVec2::Y)];
                 for (side, (g, normal)) in sides.into_iter().enumerate() {
                     if g <= s {
                         rows.push(DistanceRow { g, source: (i, SourceKind::Arena, side), terms: vec![(i, normal, k)] });
+                    }
+                }
+            }
+            if n == STOP {
+                continue;
+            }
+            for (j, other) in p.others.iter().enumerate() {
+                if let Some(q) = position_at(other, n) {
+                    let d = pos - q;
+                    let g = d.length() - p.d_safe;
+                    if g <= s {
+                        rows.push(DistanceRow { g, source: (i, SourceKind::Other, j), terms: vec![(i, unit_or_x(d), k)] });
                     }
                 }
             }
@@ -512,7 +566,7 @@ fn build_qp(p: &Problem, controls: &[Vec<Control>], rolls: &[Rollout], trust: (f
 pub fn solve(p: &Problem, settings: &SqpSettings) -> Solution {
     let b = p.bounds;
     let mut controls: Vec<Vec<Control>> = p.agents.iter().map(|a| project(&a.guess, a.previous, p.steps, &b)).collect();
-    let mut rolls: Vec<Rollout> = p.agents.iter().zip(&controls).map(|(a, u)| roll_out(a.start, u, p.dt, p.extension)).collect();
+    let mut rolls: Vec<Rollout> = p.agents.iter().zip(&controls).map(|(a, u)| roll_out(a.start, u, p.dt, p.extension, stop_model(p))).collect();
     let hard = settings.obstacle_penalty_factor;
     let rho = (settings.penalty, settings.penalty * hard);
     let (mut cost, mut worst, total) = evaluate(p, &controls, &rolls, hard);
@@ -548,7 +602,7 @@ pub fn solve(p: &Problem, settings: &SqpSettings) -> Solution {
                 project(&(0..p.steps).map(step).collect::<Vec<_>>(), p.agents[a].previous, p.steps, &b)
             })
             .collect();
-        let c_rolls: Vec<Rollout> = p.agents.iter().zip(&candidate).map(|(a, u)| roll_out(a.start, u, p.dt, p.extension)).collect();
+        let c_rolls: Vec<Rollout> = p.agents.iter().zip(&candidate).map(|(a, u)| roll_out(a.start, u, p.dt, p.extension, stop_model(p))).collect();
         let (c_cost, c_worst, c_total) = evaluate(p, &candidate, &c_rolls, hard);
         let c_merit = c_cost + settings.penalty * c_total;
         let actual = merit - c_merit;
@@ -570,9 +624,17 @@ pub fn solve(p: &Problem, settings: &SqpSettings) -> Solution {
 
 /// The problem's objective J and largest violation at given controls (for cross-checks).
 pub fn cost_and_violation(p: &Problem, controls: &[Vec<Control>]) -> (f64, f64) {
-    let rolls: Vec<Rollout> = p.agents.iter().zip(controls).map(|(a, u)| roll_out(a.start, u, p.dt, p.extension)).collect();
+    let rolls: Vec<Rollout> = p.agents.iter().zip(controls).map(|(a, u)| roll_out(a.start, u, p.dt, p.extension, stop_model(p))).collect();
     let (cost, worst, _) = evaluate(p, controls, &rolls, 1.0);
     (cost, worst)
+}
+
+/// The problem of agent `a` alone, keeping only what it must never give up: its obstacles
+/// and the world's edge (no separation), starting from `guess`.
+pub fn clearance_only(p: &Problem, a: usize, guess: Vec<Control>) -> Problem {
+    let mut agent = p.agents[a].clone();
+    agent.guess = guess;
+    Problem { agents: vec![agent], others: Vec::new(), ..p.clone() }
 }
 
 #[cfg(test)]
@@ -613,7 +675,7 @@ mod tests {
     fn rollout_jacobians_match_finite_differences() {
         let start = pose(3.0, -2.0, 0.4);
         let u: Vec<Control> = (0..6).map(|k| Control { speed_mps: 20.0 + k as f64, turn_rate_radps: 0.1 * k as f64 - 0.2 }).collect();
-        let r = roll_out(start, &u, 0.1, Extension { samples: 3, stride: 2 });
+        let r = roll_out(start, &u, 0.1, Extension { samples: 3, stride: 2 }, Some(StopModel { v_min: 10.0, decel: 20.0, tail: 16.0 }));
         let h = 1e-6;
         for c in 0..12 {
             let mut up = u.clone();
@@ -626,7 +688,8 @@ mod tests {
                 dn[c / 2].turn_rate_radps -= h;
             }
             let ext = Extension { samples: 3, stride: 2 };
-            let (pu, pd) = (roll_out(start, &up, 0.1, ext), roll_out(start, &dn, 0.1, ext));
+            let stop = Some(StopModel { v_min: 10.0, decel: 20.0, tail: 16.0 });
+            let (pu, pd) = (roll_out(start, &up, 0.1, ext, stop), roll_out(start, &dn, 0.1, ext, stop));
             for s in 0..r.points.len() {
                 let fd = (pu.points[s] - pd.points[s]) / (2.0 * h);
                 assert!((fd - r.jac[s][c]).length() < 1e-5, "sample {s} c={c}: {fd} vs {}", r.jac[s][c]);
@@ -639,7 +702,7 @@ mod tests {
     fn rollout_is_the_engines_unicycle() {
         let start = pose(0.0, 0.0, 1.0);
         let u = vec![Control { speed_mps: 30.0, turn_rate_radps: 0.5 }; 5];
-        let r = roll_out(start, &u, 0.1, Extension { samples: 3, stride: 2 });
+        let r = roll_out(start, &u, 0.1, Extension { samples: 3, stride: 2 }, Some(StopModel { v_min: 10.0, decel: 20.0, tail: 16.0 }));
         let mut p = start;
         for c in &u {
             p = crate::kinematics::unicycle_step(p, *c, 0.1);

@@ -17,8 +17,10 @@
 //!
 //! Fallback when a step's SQP is `Infeasible` or `SolverFailed`, per member: the previous
 //! plan shifted by one step, if it still meets every constraint this UAV knows; else, for an
-//! infeasible step, the least-violating (elastic) solution the SQP found; else brake: v_min,
-//! turning at ω_max away from the nearest believed obstacle. Each is counted.
+//! infeasible step, the least-violating (elastic) solution the SQP found if it gives up only
+//! separation, never clearance; else the UAV re-solved alone with its obstacles and the
+//! world's edge only; else brake: v_min, turning at ω_max away from the nearest believed
+//! obstacle. Each is counted.
 
 use std::collections::BTreeMap;
 
@@ -33,7 +35,7 @@ use sortie_engine::scenario::{Issues, Scenario, SensorSpec, UavSpec};
 
 use super::grouping::form_groups;
 use super::messages::PredictedTrajectory;
-use super::nmpc::{Agent, InputBounds, Problem, Solution, SqpStatus, predict, solve};
+use super::nmpc::{Agent, InputBounds, Problem, Solution, SqpStatus, clearance_only, cost_and_violation, predict, solve};
 use super::params::{MpcParams, Strategy};
 use super::transition::transition_pose;
 use crate::comms::Radio;
@@ -67,6 +69,7 @@ struct MpcFigures {
     solver_failed: u64,
     fallback_shifted: u64,
     fallback_elastic: u64,
+    fallback_clearance: u64,
     fallback_brake: u64,
     sqp_iterations: u64,
     qp_iterations: u64,
@@ -416,15 +419,20 @@ fn choose_plan(
             Some((solution.controls[a].clone(), solution.poses[a].clone()))
         }
         SqpStatus::Infeasible | SqpStatus::SolverFailed => {
-            let shifted = planner.plan.as_ref().and_then(|(u, _)| shifted_if_feasible(problem, a, u, params));
+            let shifted = planner.plan.as_ref().and_then(|(u, _)| shifted_if_feasible(problem, solution, a, u, params));
+            let elastic = (solution.status == SqpStatus::Infeasible).then(|| (solution.controls[a].clone(), solution.poses[a].clone()));
             if let Some(plan) = shifted {
                 planner.stats.fallback_shifted += 1;
                 note_fallback(log, tick, m.id, planner.stats.fallback_shifted, "the previous plan, shifted");
                 Some(plan)
-            } else if solution.status == SqpStatus::Infeasible {
+            } else if let Some(plan) = elastic.filter(|(u, _)| clearance_violation(problem, a, u) <= params.sqp.feasibility_tolerance) {
                 planner.stats.fallback_elastic += 1;
-                note_fallback(log, tick, m.id, planner.stats.fallback_elastic, "the least-violating solution");
-                Some((solution.controls[a].clone(), solution.poses[a].clone()))
+                note_fallback(log, tick, m.id, planner.stats.fallback_elastic, "the least-violating solution (separation given up, clearance kept)");
+                Some(plan)
+            } else if let Some(plan) = clear_of_obstacles(problem, a, solution, m, params) {
+                planner.stats.fallback_clearance += 1;
+                note_fallback(log, tick, m.id, planner.stats.fallback_clearance, "a plan that keeps clear of obstacles only");
+                Some(plan)
             } else {
                 planner.stats.fallback_brake += 1;
                 note_fallback(log, tick, m.id, planner.stats.fallback_brake, "braking away from the nearest obstacle");
@@ -449,21 +457,52 @@ fn note_fallback(log: &mut EventLog, tick: u64, uav_id: u32, count: u64, what: &
 }
 
 /// The previous plan shifted one step, if it still meets every constraint of this problem
-/// for agent `a` alone (its beliefs, and everyone else's predicted positions).
-fn shifted_if_feasible(problem: &Problem, a: usize, previous: &[Control], params: &MpcParams) -> Option<(Vec<Control>, Vec<Pose>)> {
+/// for agent `a` (its beliefs, the world's edge, everyone outside the group, and the group's
+/// other members as the SQP left them), the terminal extension included.
+fn shifted_if_feasible(
+    problem: &Problem,
+    solution: &Solution,
+    a: usize,
+    previous: &[Control],
+    params: &MpcParams,
+) -> Option<(Vec<Control>, Vec<Pose>)> {
     if previous.len() < 2 {
         return None;
     }
-    let agent = &problem.agents[a];
     let mut controls = previous[1..].to_vec();
     controls.push(*previous.last()?);
-    let poses = predict(agent.start, &controls, problem.dt);
-    let others: Vec<Vec<DVec2>> = problem.others.clone();
-    let ok = poses.iter().enumerate().skip(1).all(|(n, p)| {
-        agent.obstacles.iter().all(|c| p.position.distance(c.center) >= c.radius + problem.r_safe - params.sqp.feasibility_tolerance)
-            && others.iter().all(|t| t.get(n).or(t.last()).is_none_or(|q| p.position.distance(*q) >= problem.d_safe - params.sqp.feasibility_tolerance))
-    });
-    ok.then_some((controls, poses))
+    let mut alone = clearance_only(problem, a, controls.clone());
+    alone.others = problem.others.clone();
+    alone.others.extend(
+        solution.poses.iter().enumerate().filter(|(b, _)| *b != a).map(|(_, poses)| poses.iter().map(|p| p.position).collect()),
+    );
+    let (_, violation) = cost_and_violation(&alone, std::slice::from_ref(&controls));
+    (violation <= params.sqp.feasibility_tolerance).then(|| {
+        let poses = predict(problem.agents[a].start, &controls, problem.dt);
+        (controls, poses)
+    })
+}
+
+/// The largest violation of agent `a`'s obstacle and world-edge constraints under `controls`.
+fn clearance_violation(problem: &Problem, a: usize, controls: &[Control]) -> f64 {
+    let alone = clearance_only(problem, a, controls.to_vec());
+    cost_and_violation(&alone, &[controls.to_vec()]).1
+}
+
+/// Agent `a` re-solved alone with only its obstacles and the world's edge (from the group's
+/// solution), if that meets them.
+fn clear_of_obstacles(
+    problem: &Problem,
+    a: usize,
+    solution: &Solution,
+    m: &Member,
+    params: &MpcParams,
+) -> Option<(Vec<Control>, Vec<Pose>)> {
+    let guess = solution.controls.get(a).cloned().unwrap_or_else(|| vec![m.previous; problem.steps]);
+    let alone = clearance_only(problem, a, guess);
+    let s = solve(&alone, &params.sqp);
+    (s.status != SqpStatus::SolverFailed && s.violation <= params.sqp.feasibility_tolerance)
+        .then(|| (s.controls[0].clone(), s.poses[0].clone()))
 }
 
 /// Brake: v_min, turning at ω_max away from the nearest believed obstacle (straight if none).
@@ -515,6 +554,7 @@ pub fn measure_mpc(
         metrics.set(id, "status_solver_failed", s.solver_failed as f64);
         metrics.set(id, "fallback_shifted", s.fallback_shifted as f64);
         metrics.set(id, "fallback_elastic", s.fallback_elastic as f64);
+        metrics.set(id, "fallback_clearance", s.fallback_clearance as f64);
         metrics.set(id, "fallback_brake", s.fallback_brake as f64);
         metrics.set(id, "sqp_iterations_mean", s.sqp_iterations as f64 / steps);
         metrics.set(id, "qp_iterations_mean", s.qp_iterations as f64 / steps);
@@ -543,6 +583,7 @@ impl Planner for Mpc {
         "status_solver_failed",
         "fallback_shifted",
         "fallback_elastic",
+        "fallback_clearance",
         "fallback_brake",
         "sqp_iterations_mean",
         "qp_iterations_mean",
