@@ -1,9 +1,9 @@
 //! Convex quadratic programs, solved by Clarabel (a pure-Rust interior-point solver):
-//! minimise ½ xᵀPx + qᵀx subject to rows aᵢᵀx ≤ bᵢ. The sequential convex programs of the
+//! minimise ½ xᵀPx + qᵀx subject to rows aᵢᵀx = bᵢ and aⱼᵀx ≤ bⱼ. The sequential convex programs of the
 //! planners (paper 000 §4's MPC) build one per iteration.
 //!
 //! Determinism (checked against clarabel 0.11.1's sources, see ARCHITECTURE.md): with only
-//! the non-negative cone the solver uses `sqrt` and arithmetic (its `ln` barrier is used by
+//! the zero and non-negative cones the solver uses `sqrt` and arithmetic (its `ln` barrier is used by
 //! the non-symmetric cones only), factorises with its own single-threaded QDLDL after an AMD
 //! ordering, keeps no hash-map state on the path, and reads the wall clock only to compare
 //! with `time_limit`, which stays infinite here. Same problem → same bits.
@@ -49,6 +49,7 @@ pub struct QuadraticProgram {
     n: usize,
     p: Vec<(usize, usize, f64)>,
     q: Vec<f64>,
+    equalities: Vec<(Vec<(usize, f64)>, f64)>,
     rows: Vec<(Vec<(usize, f64)>, f64)>,
 }
 
@@ -63,7 +64,7 @@ pub const QP_MAX_ITERATIONS: u32 = 100;
 impl QuadraticProgram {
     /// A QP in `n` variables with P = 0, q = 0 and no rows.
     pub fn new(n: usize) -> Self {
-        Self { n, p: Vec::new(), q: vec![0.0; n], rows: Vec::new() }
+        Self { n, p: Vec::new(), q: vec![0.0; n], equalities: Vec::new(), rows: Vec::new() }
     }
 
     pub fn variables(&self) -> usize {
@@ -71,7 +72,7 @@ impl QuadraticProgram {
     }
 
     pub fn rows(&self) -> usize {
-        self.rows.len()
+        self.equalities.len() + self.rows.len()
     }
 
     /// Adds `v` to P[i][j] and P[j][i] (one entry of the symmetric matrix: call once per
@@ -99,6 +100,11 @@ impl QuadraticProgram {
         }
     }
 
+    /// Adds the row aᵀx = b.
+    pub fn equal(&mut self, a: Vec<(usize, f64)>, b: f64) {
+        self.equalities.push((a, b));
+    }
+
     /// Adds the row aᵀx ≤ b.
     pub fn less_equal(&mut self, a: Vec<(usize, f64)>, b: f64) {
         self.rows.push((a, b));
@@ -116,15 +122,22 @@ impl QuadraticProgram {
         let failed =
             || QpOutcome { status: QpStatus::Failed, x: vec![0.0; self.n], objective: f64::NAN, iterations: 0 };
         let p = upper_csc(self.n, &self.p);
-        let a = rows_csc(self.n, &self.rows);
-        let b: Vec<f64> = self.rows.iter().map(|r| r.1).collect();
-        let cones = [SupportedConeT::NonnegativeConeT(self.rows.len())];
+        let all: Vec<(Vec<(usize, f64)>, f64)> = self.equalities.iter().chain(&self.rows).cloned().collect();
+        let a = rows_csc(self.n, &all);
+        let b: Vec<f64> = all.iter().map(|r| r.1).collect();
+        let cones =
+            [SupportedConeT::ZeroConeT(self.equalities.len()), SupportedConeT::NonnegativeConeT(self.rows.len())];
         let settings = DefaultSettings {
             verbose: false,
             max_iter: QP_MAX_ITERATIONS,
             tol_gap_abs: QP_TOLERANCE,
             tol_gap_rel: QP_TOLERANCE,
             tol_feas: QP_TOLERANCE,
+            // Refinement of each KKT solve: its defaults (10 passes to 1e-13) cost more than
+            // the factorisation on these sparse problems, for accuracy an SQP step never uses.
+            iterative_refinement_max_iter: 3,
+            iterative_refinement_reltol: 1e-10,
+            iterative_refinement_abstol: 1e-10,
             ..DefaultSettings::default()
         };
         let Ok(mut solver) = DefaultSolver::new(&p, &self.q, &a, &b, &cones, settings) else {
@@ -211,6 +224,19 @@ mod tests {
         assert!((out.x[1] - 6.0 / 28.0).abs() < 1e-6, "{:?}", out.x);
         assert!((out.x[0] - 12.0 / 28.0).abs() < 1e-6, "{:?}", out.x);
         assert!((out.objective - qp.objective_at(&out.x)).abs() < 1e-6);
+    }
+
+    /// min x² + y² subject to x + y = 2 → (1, 1).
+    #[test]
+    fn equality_rows_hold_at_the_optimum() {
+        let mut qp = QuadraticProgram::new(2);
+        qp.add_hessian(0, 0, 2.0);
+        qp.add_hessian(1, 1, 2.0);
+        qp.equal(vec![(0, 1.0), (1, 1.0)], 2.0);
+        qp.less_equal(vec![(0, 1.0)], 5.0);
+        let out = qp.solve();
+        assert_eq!(out.status, QpStatus::Solved);
+        assert!((out.x[0] - 1.0).abs() < 1e-6 && (out.x[1] - 1.0).abs() < 1e-6, "{:?}", out.x);
     }
 
     #[test]

@@ -78,16 +78,17 @@ pub struct Problem {
     /// The world rectangle (min, max) the UAVs must stay inside (leaving it is a crash).
     pub arena: Option<(DVec2, DVec2)>,
     /// Distance constraints also hold at this many points beyond the horizon, `stride` steps
-    /// apart, each UAV flying on straight at its last speed (others extrapolated from their
-    /// last two points): see [`Extension`].
+    /// apart, each UAV flying on at its last speed while its turn unwinds (others
+    /// extrapolated from their last two points): see [`Extension`].
     pub extension: Extension,
 }
 
 /// The terminal extension (ours, not the paper's): with Table 6's N_p Δt = 1.5 s, two UAVs
 /// closing at 160 m/s see each other's d_safe only 240 m out, and a rate of turn of
 /// 0.3 rad/s² cannot move them 100 m apart in time; checking the distance constraints on
-/// the straight continuation of each plan for a few more seconds makes the MPC slow down or
-/// turn early instead. `samples: 0` is the paper's formulation.
+/// each plan's continuation with its last input held for a few more seconds (a feasible
+/// continuation: the unicycle keeps flying that arc) makes the MPC slow down or turn early
+/// instead. `samples: 0` is the paper's formulation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Extension {
@@ -172,6 +173,11 @@ struct Rollout {
     points: Vec<DVec2>,
     steps: Vec<usize>,
     jac: Vec<Vec<DVec2>>,
+    /// Each sample's differential in the sparse QP's variables: δpoint = δp_k + c_v δv_{N−1}
+    /// + c_θ δθ_N + c_ω δω_{N−1}, as (k, c_v, c_θ, c_ω).
+    forms: Vec<(usize, DVec2, DVec2, DVec2)>,
+    /// Unwrapped θ_0 … θ_N.
+    thetas: Vec<f64>,
     /// Unwrapped θ_N.
     theta_end: f64,
 }
@@ -179,23 +185,25 @@ struct Rollout {
 /// Eq. (3) over the horizon: θ_{k+1} = θ_k + ω_k Δt, p_{k+1} = p_k + Δt v_k (cos θ_{k+1},
 /// sin θ_{k+1}); the Jacobians follow by the chain rule, ∂p_n/∂v_k = Δt (cos θ_{k+1},
 /// sin θ_{k+1}) and ∂p_n/∂ω_j = Σ_{k=j}^{n−1} Δt² v_k (−sin θ_{k+1}, cos θ_{k+1}).
-/// The extension points continue straight from p_N at v_{N−1}: p_N + τ v_{N−1} (cos θ_N,
-/// sin θ_N), so their Jacobian adds τ (cos θ_N, sin θ_N) on v_{N−1} and τ v_{N−1} Δt
-/// (−sin θ_N, cos θ_N) on every ω_j.
+/// The extension points continue the unicycle from the horizon's end at v_{N−1}, its turn
+/// rate unwinding to zero as fast as the rate limit allows (`unwind` per step).
 ///
 /// With `stop`, one more sample, at step [`STOP`]: where the UAV would be after braking from
 /// p_N at full deceleration to v_min and turning a quarter circle at v_min, straight ahead:
 /// p_N + (max(v² − v_min², 0) / 2a + v_min/ω_max) (cos θ_N, sin θ_N), v = v_{N−1}. Obstacles and
 /// the world's edge bind it ("can it still get clear?"); other UAVs do not.
-fn roll_out(start: Pose, controls: &[Control], dt: f64, ext: Extension, stop: Option<StopModel>) -> Rollout {
+fn roll_out(start: Pose, controls: &[Control], dt: f64, ext: Extension, unwind: f64, stop: Option<StopModel>) -> Rollout {
     let n = controls.len();
     let mut poses = Vec::with_capacity(n + 1);
     let mut jac: Vec<Vec<DVec2>> = Vec::with_capacity(n);
     poses.push(start);
     let (mut p, mut theta) = (start.position, start.heading_rad);
     let mut row = vec![DVec2::ZERO; 2 * n];
+    let mut thetas = Vec::with_capacity(n + 1);
+    thetas.push(theta);
     for (k, u) in controls.iter().enumerate() {
         theta += u.turn_rate_radps * dt;
+        thetas.push(theta);
         let (s, c) = (libm::sin(theta), libm::cos(theta));
         p += DVec2::new(c, s) * (dt * u.speed_mps);
         row[2 * k] = DVec2::new(c, s) * dt;
@@ -208,17 +216,41 @@ fn roll_out(start: Pose, controls: &[Control], dt: f64, ext: Extension, stop: Op
     }
     let mut points: Vec<DVec2> = poses[1..].iter().map(|q| q.position).collect();
     let mut steps: Vec<usize> = (1..=n).collect();
+    let mut forms: Vec<(usize, DVec2, DVec2, DVec2)> = (1..=n).map(|k| (k, DVec2::ZERO, DVec2::ZERO, DVec2::ZERO)).collect();
     if let Some(last) = controls.last() {
-        let (dir, perp) = (DVec2::new(libm::cos(theta), libm::sin(theta)), DVec2::new(-libm::sin(theta), libm::cos(theta)));
+        // v_{N−1} held and ω_{N−1} unwound to 0 at the largest rate change per step (`unwind`):
+        // ω_j = ω − sgn(ω) min(|ω|, j·unwind), θ_{N+j} = θ_{N+j−1} + Δt ω_j,
+        // p_{N+j} = p_{N+j−1} + Δt v dir(θ_{N+j}). Sensitivities of each point: to v
+        // Σ Δt dir(θ), to θ_N Σ Δt v perp(θ), to ω (beyond its effect through θ_N)
+        // Σ Δt v perp(θ) ∂θ/∂ω, where ∂θ_{N+j}/∂ω grows by Δt for every step still turning.
+        let (v, w) = (last.speed_mps, last.turn_rate_radps);
+        let (mut q, mut th, mut dth_dw) = (p, theta, 0.0);
+        let (mut c_v, mut c_theta, mut c_w) = (DVec2::ZERO, DVec2::ZERO, DVec2::ZERO);
+        let mut held = 0usize;
         for m in 1..=ext.samples as usize {
             let k = m * ext.stride as usize;
-            let tau = k as f64 * dt;
-            points.push(p + dir * (tau * last.speed_mps));
+            while held < k {
+                held += 1;
+                let left = (w.abs() - held as f64 * unwind).max(0.0);
+                let w_j = left * w.signum();
+                th += dt * w_j;
+                if left > 0.0 {
+                    dth_dw += dt;
+                }
+                let (dir, perp) = (DVec2::new(libm::cos(th), libm::sin(th)), DVec2::new(-libm::sin(th), libm::cos(th)));
+                q += dir * (dt * v);
+                c_v += dir * dt;
+                c_theta += perp * (dt * v);
+                c_w += perp * (dt * v * dth_dw);
+            }
+            points.push(q);
             steps.push(n + k);
+            forms.push((n, c_v, c_theta, c_w));
             let mut r = row.clone();
-            r[2 * (n - 1)] += dir * tau;
+            r[2 * (n - 1)] += c_v;
+            r[2 * (n - 1) + 1] += c_w;
             for j in 0..n {
-                r[2 * j + 1] += perp * (tau * last.speed_mps * dt);
+                r[2 * j + 1] += c_theta * dt;
             }
             jac.push(r);
         }
@@ -230,16 +262,16 @@ fn roll_out(start: Pose, controls: &[Control], dt: f64, ext: Extension, stop: Op
         let dist = brake + stop.tail;
         points.push(p + dir * dist);
         steps.push(STOP);
+        let dv = if v > stop.v_min { dir * (v / stop.decel) } else { DVec2::ZERO };
+        forms.push((n, dv, perp * dist, DVec2::ZERO));
         let mut r = row.clone();
-        if v > stop.v_min {
-            r[2 * (n - 1)] += dir * (v / stop.decel);
-        }
+        r[2 * (n - 1)] += dv;
         for j in 0..n {
             r[2 * j + 1] += perp * (dist * dt);
         }
         jac.push(r);
     }
-    Rollout { poses, points, steps, jac, theta_end: theta }
+    Rollout { poses, points, steps, jac, forms, thetas, theta_end: theta }
 }
 
 /// The step index of the stopping sample (see [`roll_out`]).
@@ -265,7 +297,7 @@ fn stop_model(p: &Problem) -> Option<StopModel> {
 
 /// The poses eq. (3) gives from `start` under `controls` (N + 1 of them).
 pub fn predict(start: Pose, controls: &[Control], dt: f64) -> Vec<Pose> {
-    roll_out(start, controls, dt, Extension { samples: 0, stride: 1 }, None).poses
+    roll_out(start, controls, dt, Extension { samples: 0, stride: 1 }, 0.0, None).poses
 }
 
 /// Paper 000 §4.3's J for one agent (see [`Weights`]).
@@ -338,7 +370,7 @@ fn evaluate(p: &Problem, controls: &[Vec<Control>], rolls: &[Rollout], hard: f64
             for (m, c) in a.obstacles.iter().enumerate() {
                 add((i, SourceKind::Obstacle, m), c.radius + p.r_safe - pos.distance(c.center));
             }
-            // The world's edge binds the horizon only: near a goal by the edge the straight
+            // The world's edge binds the horizon only: near a goal by the edge the
             // continuation would leave the world though the UAV is about to slow and arrive.
             if let Some((lo, hi)) = p.arena.filter(|_| n <= p.steps || n == STOP) {
                 for (side, v) in [lo.x - pos.x, pos.x - hi.x, lo.y - pos.y, pos.y - hi.y].into_iter().enumerate() {
@@ -373,9 +405,15 @@ fn position_at(trajectory: &[DVec2], n: usize) -> Option<DVec2> {
     Some(last + (last - before) * (n + 1 - trajectory.len()) as f64)
 }
 
-/// Index of agent a's input c at step k among the QP's variables.
+/// Index of agent a's input c (0: v, 1: ω) at step k among the QP's variables. Each agent
+/// has 5N: its N inputs, then its N states (x, y, θ) at steps 1..=N.
 fn var(p: &Problem, a: usize, k: usize, c: usize) -> usize {
-    2 * (a * p.steps + k) + c
+    5 * p.steps * a + 2 * k + c
+}
+
+/// Index of agent a's state component d (0: x, 1: y, 2: θ) at step k ∈ 1..=N.
+fn state_var(p: &Problem, a: usize, k: usize, d: usize) -> usize {
+    5 * p.steps * a + 2 * p.steps + 3 * (k - 1) + d
 }
 
 /// How far agent a's position at step n can move inside the trust region (an L1 bound of
@@ -472,7 +510,9 @@ fn distance_rows(p: &Problem, rolls: &[Rollout], trust: (f64, f64)) -> Vec<Dista
 fn build_qp(p: &Problem, controls: &[Vec<Control>], rolls: &[Rollout], trust: (f64, f64), rho: (f64, f64)) -> (QuadraticProgram, f64) {
     let (b, w) = (&p.bounds, &p.weights);
     let rows = distance_rows(p, rolls, trust);
-    let n_inputs = 2 * p.steps * p.agents.len();
+    // Multiple shooting: inputs and states are variables, tied by the linearised dynamics
+    // (equality rows), so every row is sparse and the KKT system factorises in O(N).
+    let n_inputs = 5 * p.steps * p.agents.len();
     // One slack per source, numbered in source order.
     let sources: std::collections::BTreeMap<Source, usize> = {
         let mut keys: Vec<Source> = rows.iter().map(|r| r.source).collect();
@@ -484,18 +524,33 @@ fn build_qp(p: &Problem, controls: &[Vec<Control>], rolls: &[Rollout], trust: (f
     let reach = reach(p);
     let per_step = 1.0 / p.steps.max(1) as f64;
     for (a, ((agent, u), r)) in p.agents.iter().zip(controls).zip(rolls).enumerate() {
-        // Terminal position (Gauss–Newton): w₁/L² ‖r + J δ‖², one square per axis.
+        // Terminal position: w₁/L² ‖p̄_N + δp_N − p_t‖², one square per axis.
         let res = r.poses[p.steps].position - agent.target.position;
-        let jac = &r.jac[p.steps - 1];
         let scale = w.terminal / (reach * reach);
-        let x_terms: Vec<(usize, f64)> = (0..2 * p.steps).map(|c| (var(p, a, c / 2, c % 2), jac[c].x)).collect();
-        let y_terms: Vec<(usize, f64)> = (0..2 * p.steps).map(|c| (var(p, a, c / 2, c % 2), jac[c].y)).collect();
-        qp.add_square(scale, res.x, &x_terms);
-        qp.add_square(scale, res.y, &y_terms);
-        // Terminal heading: exactly linear in ω, θ_N = θ₀ + Δt Σ ω_k.
+        qp.add_square(scale, res.x, &[(state_var(p, a, p.steps, 0), 1.0)]);
+        qp.add_square(scale, res.y, &[(state_var(p, a, p.steps, 1), 1.0)]);
+        // Terminal heading: wrap(θ̄_N − θ_t) + δθ_N.
         let e = wrap_angle(r.theta_end - agent.target.heading_rad);
-        let h_terms: Vec<(usize, f64)> = (0..p.steps).map(|k| (var(p, a, k, 1), p.dt)).collect();
-        qp.add_square(w.heading, e, &h_terms);
+        qp.add_square(w.heading, e, &[(state_var(p, a, p.steps, 2), 1.0)]);
+        // Eq. (3) linearised about the rollout (whose defects are zero): for k = 0..N−1,
+        // δθ_{k+1} = δθ_k + Δt δω_k and δp_{k+1} = δp_k + Δt dir(θ̄_{k+1}) δv_k
+        // + Δt v̄_k perp(θ̄_{k+1}) δθ_{k+1}, with δx_0 = 0.
+        for (k, (uk, &th)) in u.iter().zip(&r.thetas[1..]).enumerate() {
+            let (c, sn) = (libm::cos(th), libm::sin(th));
+            let v = uk.speed_mps;
+            let (tx, ty, tt) = (state_var(p, a, k + 1, 0), state_var(p, a, k + 1, 1), state_var(p, a, k + 1, 2));
+            let mut theta_row = vec![(tt, 1.0), (var(p, a, k, 1), -p.dt)];
+            let mut x_row = vec![(tx, 1.0), (var(p, a, k, 0), -p.dt * c), (tt, p.dt * v * sn)];
+            let mut y_row = vec![(ty, 1.0), (var(p, a, k, 0), -p.dt * sn), (tt, -p.dt * v * c)];
+            if k > 0 {
+                theta_row.push((state_var(p, a, k, 2), -1.0));
+                x_row.push((state_var(p, a, k, 0), -1.0));
+                y_row.push((state_var(p, a, k, 1), -1.0));
+            }
+            qp.equal(theta_row, 0.0);
+            qp.equal(x_row, 0.0);
+            qp.equal(y_row, 0.0);
+        }
         // Running terms: exact quadratics in δ.
         let prev = effective_previous(agent.previous, b);
         for k in 0..p.steps {
@@ -541,11 +596,18 @@ fn build_qp(p: &Problem, controls: &[Vec<Control>], rolls: &[Rollout], trust: (f
         let slack = sources[&row.source];
         let mut coeffs: Vec<(usize, f64)> = vec![(slack, -1.0)];
         for &(a, normal, sample) in &row.terms {
-            for (c, j) in rolls[a].jac[sample].iter().enumerate() {
-                let v = -normal.dot(*j);
-                if v != 0.0 {
-                    coeffs.push((var(p, a, c / 2, c % 2), v));
-                }
+            let (k, c_v, c_theta, c_w) = rolls[a].forms[sample];
+            coeffs.push((state_var(p, a, k, 0), -normal.x));
+            coeffs.push((state_var(p, a, k, 1), -normal.y));
+            let (dv, dth, dw) = (-normal.dot(c_v), -normal.dot(c_theta), -normal.dot(c_w));
+            if dv != 0.0 {
+                coeffs.push((var(p, a, p.steps - 1, 0), dv));
+            }
+            if dw != 0.0 {
+                coeffs.push((var(p, a, p.steps - 1, 1), dw));
+            }
+            if dth != 0.0 {
+                coeffs.push((state_var(p, a, p.steps, 2), dth));
             }
         }
         qp.less_equal(coeffs, row.g);
@@ -566,7 +628,7 @@ fn build_qp(p: &Problem, controls: &[Vec<Control>], rolls: &[Rollout], trust: (f
 pub fn solve(p: &Problem, settings: &SqpSettings) -> Solution {
     let b = p.bounds;
     let mut controls: Vec<Vec<Control>> = p.agents.iter().map(|a| project(&a.guess, a.previous, p.steps, &b)).collect();
-    let mut rolls: Vec<Rollout> = p.agents.iter().zip(&controls).map(|(a, u)| roll_out(a.start, u, p.dt, p.extension, stop_model(p))).collect();
+    let mut rolls: Vec<Rollout> = p.agents.iter().zip(&controls).map(|(a, u)| roll_out(a.start, u, p.dt, p.extension, p.bounds.dw_max, stop_model(p))).collect();
     let hard = settings.obstacle_penalty_factor;
     let rho = (settings.penalty, settings.penalty * hard);
     let (mut cost, mut worst, total) = evaluate(p, &controls, &rolls, hard);
@@ -602,7 +664,7 @@ pub fn solve(p: &Problem, settings: &SqpSettings) -> Solution {
                 project(&(0..p.steps).map(step).collect::<Vec<_>>(), p.agents[a].previous, p.steps, &b)
             })
             .collect();
-        let c_rolls: Vec<Rollout> = p.agents.iter().zip(&candidate).map(|(a, u)| roll_out(a.start, u, p.dt, p.extension, stop_model(p))).collect();
+        let c_rolls: Vec<Rollout> = p.agents.iter().zip(&candidate).map(|(a, u)| roll_out(a.start, u, p.dt, p.extension, p.bounds.dw_max, stop_model(p))).collect();
         let (c_cost, c_worst, c_total) = evaluate(p, &candidate, &c_rolls, hard);
         let c_merit = c_cost + settings.penalty * c_total;
         let actual = merit - c_merit;
@@ -624,7 +686,7 @@ pub fn solve(p: &Problem, settings: &SqpSettings) -> Solution {
 
 /// The problem's objective J and largest violation at given controls (for cross-checks).
 pub fn cost_and_violation(p: &Problem, controls: &[Vec<Control>]) -> (f64, f64) {
-    let rolls: Vec<Rollout> = p.agents.iter().zip(controls).map(|(a, u)| roll_out(a.start, u, p.dt, p.extension, stop_model(p))).collect();
+    let rolls: Vec<Rollout> = p.agents.iter().zip(controls).map(|(a, u)| roll_out(a.start, u, p.dt, p.extension, p.bounds.dw_max, stop_model(p))).collect();
     let (cost, worst, _) = evaluate(p, controls, &rolls, 1.0);
     (cost, worst)
 }
@@ -675,7 +737,7 @@ mod tests {
     fn rollout_jacobians_match_finite_differences() {
         let start = pose(3.0, -2.0, 0.4);
         let u: Vec<Control> = (0..6).map(|k| Control { speed_mps: 20.0 + k as f64, turn_rate_radps: 0.1 * k as f64 - 0.2 }).collect();
-        let r = roll_out(start, &u, 0.1, Extension { samples: 3, stride: 2 }, Some(StopModel { v_min: 10.0, decel: 20.0, tail: 16.0 }));
+        let r = roll_out(start, &u, 0.1, Extension { samples: 3, stride: 2 }, 0.03, Some(StopModel { v_min: 10.0, decel: 20.0, tail: 16.0 }));
         let h = 1e-6;
         for c in 0..12 {
             let mut up = u.clone();
@@ -689,7 +751,7 @@ mod tests {
             }
             let ext = Extension { samples: 3, stride: 2 };
             let stop = Some(StopModel { v_min: 10.0, decel: 20.0, tail: 16.0 });
-            let (pu, pd) = (roll_out(start, &up, 0.1, ext, stop), roll_out(start, &dn, 0.1, ext, stop));
+            let (pu, pd) = (roll_out(start, &up, 0.1, ext, 0.03, stop), roll_out(start, &dn, 0.1, ext, 0.03, stop));
             for s in 0..r.points.len() {
                 let fd = (pu.points[s] - pd.points[s]) / (2.0 * h);
                 assert!((fd - r.jac[s][c]).length() < 1e-5, "sample {s} c={c}: {fd} vs {}", r.jac[s][c]);
@@ -702,7 +764,7 @@ mod tests {
     fn rollout_is_the_engines_unicycle() {
         let start = pose(0.0, 0.0, 1.0);
         let u = vec![Control { speed_mps: 30.0, turn_rate_radps: 0.5 }; 5];
-        let r = roll_out(start, &u, 0.1, Extension { samples: 3, stride: 2 }, Some(StopModel { v_min: 10.0, decel: 20.0, tail: 16.0 }));
+        let r = roll_out(start, &u, 0.1, Extension { samples: 3, stride: 2 }, 0.03, Some(StopModel { v_min: 10.0, decel: 20.0, tail: 16.0 }));
         let mut p = start;
         for c in &u {
             p = crate::kinematics::unicycle_step(p, *c, 0.1);

@@ -105,8 +105,8 @@ pub struct MpcParams {
     /// Extra clearance the transition pose keeps from a believed obstacle beyond r_safe, m.
     pub transition_margin: f64,
     pub weights: Weights,
-    /// Distance constraints on the straight continuation of each plan (ours; `samples: 0`
-    /// is the paper's formulation): 4 points 0.5 s apart by default.
+    /// Distance constraints on the continuation of each plan, its turn unwinding (ours;
+    /// `samples: 0` is the paper's formulation): 4 points 0.5 s apart by default.
     pub extension: Extension,
     pub sqp: SqpSettings,
     pub grouping: Grouping,

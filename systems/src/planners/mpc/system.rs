@@ -19,8 +19,9 @@
 //! plan shifted by one step, if it still meets every constraint this UAV knows; else, for an
 //! infeasible step, the least-violating (elastic) solution the SQP found if it gives up only
 //! separation, never clearance; else the UAV re-solved alone with its obstacles and the
-//! world's edge only; else brake: v_min, turning at ω_max away from the nearest believed
-//! obstacle. Each is counted.
+//! world's edge only (the least clearance violation it can find); else, if that solver
+//! failed, brake: v_min, turning at ω_max away from the nearest believed obstacle. Each is
+//! counted.
 
 use std::collections::BTreeMap;
 
@@ -490,7 +491,7 @@ fn clearance_violation(problem: &Problem, a: usize, controls: &[Control]) -> f64
 }
 
 /// Agent `a` re-solved alone with only its obstacles and the world's edge (from the group's
-/// solution), if that meets them.
+/// solution): the plan that violates clearance least, unless the solver failed.
 fn clear_of_obstacles(
     problem: &Problem,
     a: usize,
@@ -501,8 +502,9 @@ fn clear_of_obstacles(
     let guess = solution.controls.get(a).cloned().unwrap_or_else(|| vec![m.previous; problem.steps]);
     let alone = clearance_only(problem, a, guess);
     let s = solve(&alone, &params.sqp);
-    (s.status != SqpStatus::SolverFailed && s.violation <= params.sqp.feasibility_tolerance)
-        .then(|| (s.controls[0].clone(), s.poses[0].clone()))
+    // Even when clearance cannot fully hold, this is the plan that violates it least: better
+    // than braking blind.
+    (s.status != SqpStatus::SolverFailed).then(|| (s.controls[0].clone(), s.poses[0].clone()))
 }
 
 /// Brake: v_min, turning at ω_max away from the nearest believed obstacle (straight if none).
