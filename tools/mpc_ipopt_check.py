@@ -11,7 +11,8 @@ systems/src/planners/mpc/crosscheck.rs), builds the same nonlinear program for e
   subject to the unicycle of paper 000 eq. (3), v_min <= v <= v_max, |w| <= w_max,
              |v_k - v_{k-1}| <= dv, |w_k - w_{k-1}| <= dw,
              |p - c_m| >= r_m + r_safe and |p_i - p_j| >= d_safe at every step and at the
-             terminal extension points (p_N + tau v_{N-1} (cos theta_N, sin theta_N)),
+             terminal extension points (flying on at v_{N-1}, the turn rate unwound to zero
+             at the rate limit), and |p - c_m| >= r_m + r_safe at the stopping point,
 
 solves it with IPOPT from the same starting guess, and compares the optimum cost and the
 largest constraint violation with sortie's. Exit status 1 if the costs differ by more than
@@ -56,9 +57,7 @@ def build(p, ca):
             opti.subject_to(opti.bounded(-b["w_max"], om, b["w_max"]))
             opti.subject_to(opti.bounded(-b["dv_max"], v - pv, b["dv_max"]))
             opti.subject_to(opti.bounded(-b["dw_max"], om - pw, b["dw_max"]))
-        for m in range(1, ext["samples"] + 1):
-            tau = m * ext["stride"] * dt
-            pts.append((x + tau * u[n - 1, 0] * ca.cos(th), y + tau * u[n - 1, 0] * ca.sin(th), n + m * ext["stride"]))
+        pts += continuation(ca, x, y, th, u[n - 1, 0], u[n - 1, 1], p)
         tx, ty, tth = a["target"]
         # wrap(theta_0 - theta_t) + dt sum(w): the wrapped heading error sortie uses.
         e0 = math.remainder(a["start"][2] - tth, 2 * math.pi)
@@ -67,7 +66,7 @@ def build(p, ca):
         for c in a["obstacles"]:
             for px, py, _ in pts:
                 opti.subject_to((px - c[0]) ** 2 + (py - c[1]) ** 2 >= (c[2] + p["r_safe"]) ** 2)
-        samples.append(pts)
+        samples.append([q for q in pts if q[2] is not None])
         guesses.append((a["guess"], (prev_v, prev_w)))
     for i in range(len(samples)):
         for j in range(i + 1, len(samples)):
@@ -77,6 +76,32 @@ def build(p, ca):
     for u, (g, prev) in zip(controls, guesses):
         opti.set_initial(u, ca.DM(projected(g, prev, b)))
     return opti, controls, cost
+
+
+def continuation(m, x, y, th, v, w, p):
+    """The terminal extension and the stopping point, as sortie builds them (nmpc.rs):
+    points every `stride` steps flying on at v with the turn rate unwound to zero at the rate
+    limit, then the point reached by braking to v_min plus the turning radius at v_min,
+    straight ahead (obstacles only: its step is None). `m` is casadi or math."""
+    dt, b, ext = p["dt"], p["bounds"], p["extension"]
+    n, out, held = p["steps"], [], 0
+    qx, qy, qth = x, y, th
+    sign = m.sign(w) if m is not math else math.copysign(1.0, w) if w != 0 else 0.0
+    fabs = m.fabs if m is not math else abs
+    fmax = m.fmax if m is not math else max
+    for k in range(1, ext["samples"] + 1):
+        steps = k * ext["stride"]
+        while held < steps:
+            held += 1
+            qth = qth + dt * sign * fmax(fabs(w) - held * b["dw_max"], 0)
+            qx = qx + dt * v * m.cos(qth)
+            qy = qy + dt * v * m.sin(qth)
+        out.append((qx, qy, n + steps))
+    if ext["samples"] > 0 and b["dv_max"] > 0 and b["w_max"] > 0:
+        decel = b["dv_max"] / dt
+        dist = fmax(v * v - b["v_min"] ** 2, 0) / (2 * decel) + b["v_min"] / b["w_max"]
+        out.append((x + dist * m.cos(th), y + dist * m.sin(th), None))
+    return out
 
 
 def projected(guess, previous, b):
@@ -109,16 +134,15 @@ def evaluate(p, controls):
             running += w["smooth"] * (((v - pv) / b["dv_max"]) ** 2 + ((om - pw) / b["dw_max"]) ** 2)
             worst = max(worst, b["v_min"] - v, v - b["v_max"], abs(om) - b["w_max"])
             pv, pw = v, om
-        for m in range(1, ext["samples"] + 1):
-            tau = m * ext["stride"] * dt
-            pts.append((x + tau * u[-1][0] * math.cos(th), y + tau * u[-1][0] * math.sin(th)))
+        pts += [(qx, qy) for qx, qy, _ in continuation(math, x, y, th, u[-1][0], u[-1][1], p)]
+        steps_of = list(range(1, n + 1)) + [q[2] for q in continuation(math, x, y, th, u[-1][0], u[-1][1], p)]
         tx, ty, tth = a["target"]
         e = math.remainder(th - tth, 2 * math.pi)
         cost += w["terminal"] * ((x - tx) ** 2 + (y - ty) ** 2) / reach**2 + w["heading"] * e * e + running / n
         for c in a["obstacles"]:
             for px, py in pts:
                 worst = max(worst, c[2] + p["r_safe"] - math.hypot(px - c[0], py - c[1]))
-        tracks.append(pts)
+        tracks.append([q for q, s_ in zip(pts, steps_of) if s_ is not None])
     for i in range(len(tracks)):
         for j in range(i + 1, len(tracks)):
             for (xi, yi), (xj, yj) in zip(tracks[i], tracks[j]):
