@@ -696,7 +696,19 @@ pub fn cost_and_violation(p: &Problem, controls: &[Vec<Control>]) -> (f64, f64) 
 pub fn clearance_only(p: &Problem, a: usize, guess: Vec<Control>) -> Problem {
     let mut agent = p.agents[a].clone();
     agent.guess = guess;
-    Problem { agents: vec![agent], others: Vec::new(), ..p.clone() }
+    // Field by field: `..p.clone()` would copy every agent and trajectory only to drop them.
+    Problem {
+        dt: p.dt,
+        steps: p.steps,
+        bounds: p.bounds,
+        weights: p.weights,
+        r_safe: p.r_safe,
+        d_safe: p.d_safe,
+        agents: vec![agent],
+        others: Vec::new(),
+        arena: p.arena,
+        extension: p.extension,
+    }
 }
 
 #[cfg(test)]
