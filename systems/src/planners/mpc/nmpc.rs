@@ -3,7 +3,8 @@
 //! eq. (3) about the current guess, turns every distance constraint into the half-plane
 //! tangent to its circle (conservative: the half-plane lies outside the circle), bounds the
 //! step by a trust region, and solves the resulting QP with Clarabel. Constraints are soft in
-//! the QP (one slack per row, L1 penalty ρ: the exact-penalty "elastic" SQP), so every QP is
+//! the QP (one slack per constraint source and tier, L1 penalty ρ: the exact-penalty
+//! "elastic" SQP), so every QP is
 //! feasible and an infeasible NMPC shows as a positive violation, never as a solver failure.
 //! Pure: no bevy.
 
@@ -366,15 +367,17 @@ fn evaluate(p: &Problem, controls: &[Vec<Control>], rolls: &[Rollout], hard: f64
         }
     };
     for (i, (a, r)) in p.agents.iter().zip(rolls).enumerate() {
+        let gaps = obstacle_gaps(p, a, r);
         for (s, (&pos, &n)) in r.points.iter().zip(&r.steps).enumerate() {
-            for (m, c) in a.obstacles.iter().enumerate() {
-                add((i, SourceKind::Obstacle, m), c.radius + p.r_safe - pos.distance(c.center));
+            let beyond = n > p.steps;
+            for (m, &(_, g)) in gaps[s].iter().enumerate() {
+                add((i, SourceKind::Obstacle, m, beyond), -g);
             }
             // The world's edge binds the horizon only: near a goal by the edge the
             // continuation would leave the world though the UAV is about to slow and arrive.
             if let Some((lo, hi)) = p.arena.filter(|_| n <= p.steps || n == STOP) {
                 for (side, v) in [lo.x - pos.x, pos.x - hi.x, lo.y - pos.y, pos.y - hi.y].into_iter().enumerate() {
-                    add((i, SourceKind::Arena, side), v);
+                    add((i, SourceKind::Arena, side, beyond), v);
                 }
             }
             if n == STOP {
@@ -382,11 +385,11 @@ fn evaluate(p: &Problem, controls: &[Vec<Control>], rolls: &[Rollout], hard: f64
             }
             for (j, other) in p.others.iter().enumerate() {
                 if let Some(q) = position_at(other, n) {
-                    add((i, SourceKind::Other, j), p.d_safe - pos.distance(q));
+                    add((i, SourceKind::Other, j, beyond), p.d_safe - pos.distance(q));
                 }
             }
             for (j, r2) in rolls.iter().enumerate().skip(i + 1) {
-                add((i, SourceKind::Pair, j), p.d_safe - pos.distance(r2.points[s]));
+                add((i, SourceKind::Pair, j, beyond), p.d_safe - pos.distance(r2.points[s]));
             }
         }
     }
@@ -438,8 +441,11 @@ impl SourceKind {
     }
 }
 
-/// (agent, kind, index of the obstacle / side / other / partner).
-type Source = (usize, SourceKind, usize);
+/// (agent, kind, index of the obstacle / side / other / partner, beyond the horizon). The
+/// samples of the terminal extension and the stopping point have their own slack: one
+/// slack per source would let an unavoidable violation far ahead (a stopping point inside an
+/// obstacle) excuse a violation just as deep within the horizon, which the UAV then flies.
+type Source = (usize, SourceKind, usize, bool);
 
 /// One linearised distance row: value g at the guess, unit normal, and the agents' terms.
 struct DistanceRow {
@@ -454,29 +460,62 @@ fn unit_or_x(d: DVec2) -> DVec2 {
     if l > 1e-9 { d / l } else { DVec2::X }
 }
 
+/// Per sample and believed obstacle of agent `a`: the outward normal of the half-plane that
+/// stands for the circle, and the gap g = nᵀ(p − c) − (r + r_safe) (violated when negative).
+/// Outside, or inside on the near side, n is the sample's own direction from the centre (the
+/// tangent half-plane: g is the distance to the inflated circle). Inside and past the centre,
+/// n is the direction at the last sample outside (the side the path came from): the
+/// sample's own tangent would push it on through, against the samples before it, and the
+/// SQP stalled with the path through the obstacle. The merit measures the same g, so pulling
+/// such a sample back counts as progress (through the centre the true distance first shrinks).
+fn obstacle_gaps(p: &Problem, a: &Agent, r: &Rollout) -> Vec<Vec<(DVec2, f64)>> {
+    let mut approach: Vec<Option<DVec2>> = a
+        .obstacles
+        .iter()
+        .map(|c| (a.start.position.distance(c.center) > c.radius + p.r_safe).then(|| unit_or_x(a.start.position - c.center)))
+        .collect();
+    r.points
+        .iter()
+        .map(|&pos| {
+            a.obstacles
+                .iter()
+                .zip(approach.iter_mut())
+                .map(|(c, approach)| {
+                    let (d, limit) = (pos - c.center, c.radius + p.r_safe);
+                    let own = unit_or_x(d);
+                    let normal = if d.length() >= limit {
+                        *approach = Some(own);
+                        own
+                    } else {
+                        approach.filter(|n| n.dot(own) < 0.0).unwrap_or(own)
+                    };
+                    (normal, normal.dot(d) - limit)
+                })
+                .collect()
+        })
+        .collect()
+}
+
 /// The distance rows that could bind within the trust region.
 fn distance_rows(p: &Problem, rolls: &[Rollout], trust: (f64, f64)) -> Vec<DistanceRow> {
     let mut rows = Vec::new();
     let shift: Vec<Vec<f64>> = rolls.iter().map(|r| r.jac.iter().map(|j| reach_in_trust(j, trust)).collect()).collect();
     for (i, (a, r)) in p.agents.iter().zip(rolls).enumerate() {
+        let gaps = obstacle_gaps(p, a, r);
         for (k, (&pos, &n)) in r.points.iter().zip(&r.steps).enumerate() {
             let s = shift[i][k];
-            let mut single = |centre: DVec2, limit: f64, source: Source| {
-                let d = pos - centre;
-                let g = d.length() - limit;
+            let beyond = n > p.steps;
+            for (m, &(normal, g)) in gaps[k].iter().enumerate() {
                 if g <= s {
-                    rows.push(DistanceRow { g, source, terms: vec![(i, unit_or_x(d), k)] });
+                    rows.push(DistanceRow { g, source: (i, SourceKind::Obstacle, m, beyond), terms: vec![(i, normal, k)] });
                 }
-            };
-            for (m, c) in a.obstacles.iter().enumerate() {
-                single(c.center, c.radius + p.r_safe, (i, SourceKind::Obstacle, m));
             }
             if let Some((lo, hi)) = p.arena.filter(|_| n <= p.steps || n == STOP) {
                 // Inside the world: nᵀp ≥ nᵀ(edge point) for each inward normal n.
                 let sides = [(pos.x - lo.x, DVec2::X), (hi.x - pos.x, -DVec2::X), (pos.y - lo.y, DVec2::Y), (hi.y - pos.y, -DVec2::Y)];
                 for (side, (g, normal)) in sides.into_iter().enumerate() {
                     if g <= s {
-                        rows.push(DistanceRow { g, source: (i, SourceKind::Arena, side), terms: vec![(i, normal, k)] });
+                        rows.push(DistanceRow { g, source: (i, SourceKind::Arena, side, beyond), terms: vec![(i, normal, k)] });
                     }
                 }
             }
@@ -488,7 +527,7 @@ fn distance_rows(p: &Problem, rolls: &[Rollout], trust: (f64, f64)) -> Vec<Dista
                     let d = pos - q;
                     let g = d.length() - p.d_safe;
                     if g <= s {
-                        rows.push(DistanceRow { g, source: (i, SourceKind::Other, j), terms: vec![(i, unit_or_x(d), k)] });
+                        rows.push(DistanceRow { g, source: (i, SourceKind::Other, j, beyond), terms: vec![(i, unit_or_x(d), k)] });
                     }
                 }
             }
@@ -497,7 +536,7 @@ fn distance_rows(p: &Problem, rolls: &[Rollout], trust: (f64, f64)) -> Vec<Dista
                 let g = d.length() - p.d_safe;
                 if g <= s + shift[j][k] {
                     let normal = unit_or_x(d);
-                    rows.push(DistanceRow { g, source: (i, SourceKind::Pair, j), terms: vec![(i, normal, k), (j, -normal, k)] });
+                    rows.push(DistanceRow { g, source: (i, SourceKind::Pair, j, beyond), terms: vec![(i, normal, k), (j, -normal, k)] });
                 }
             }
         }
@@ -840,5 +879,24 @@ mod tests {
         let s = solve(&p, &SqpSettings::default());
         assert_eq!(s.status, SqpStatus::Infeasible);
         assert!(s.violation > 0.5);
+    }
+
+    /// Flying at v_max straight at a circle whose centre lies inside the terminal extension:
+    /// the extension's samples past the centre must not pin the SQP (their own tangents push
+    /// them on through while the samples before them are pushed back). It turns or brakes
+    /// until the whole continuation is clear.
+    #[test]
+    fn a_continuation_through_an_obstacle_is_pulled_out_not_stalled() {
+        let start = pose(0.0, 0.0, 0.0);
+        let rock = Circle { center: DVec2::new(250.0, 0.0), radius: 40.0 };
+        let mut a = agent(1, start, pose(600.0, 0.0, 0.0), vec![rock]);
+        a.previous = Control { speed_mps: 80.0, turn_rate_radps: 0.0 };
+        a.guess = vec![a.previous; 15];
+        let mut p = problem(vec![a]);
+        p.extension = Extension::default();
+        let (_, before) = cost_and_violation(&p, &[p.agents[0].guess.clone()]);
+        assert!(before > 30.0, "the guess flies through: {before}");
+        let s = solve(&p, &SqpSettings { max_iterations: 60, tolerance: 1e-6, ..SqpSettings::default() });
+        assert!(s.violation <= 0.5, "{:?} after {} iterations: violation {}", s.status, s.iterations, s.violation);
     }
 }

@@ -38,7 +38,7 @@ use super::grouping::form_groups;
 use super::messages::PredictedTrajectory;
 use super::nmpc::{Agent, InputBounds, Problem, Solution, SqpStatus, clearance_only, cost_and_violation, predict, solve};
 use super::params::{MpcParams, Strategy};
-use super::transition::transition_pose;
+use super::transition::{terminal_heading, transition_pose};
 use crate::comms::Radio;
 use crate::kinematics::heading_error_to;
 use crate::perception::{Circle, ObstacleBeliefs};
@@ -370,7 +370,8 @@ fn group_problem(
         .map(|(m, plan)| {
             // The farthest point along the line the UAV can know about: R_sensor by default.
             let lookahead = params.lookahead.unwrap_or(m.sensor_range).max(bounds.v_max * dt * steps as f64);
-            let target = transition_pose(m.pose.position, m.goal, lookahead, inflate, &m.obstacles);
+            let mut target = transition_pose(m.pose.position, m.goal, lookahead, inflate, &m.obstacles);
+            target.heading_rad = terminal_heading(m.pose, target.heading_rad, (arena.0 + arena.1) * 0.5);
             let guess = match plan {
                 Some(u) if !u.is_empty() => u[1.min(u.len() - 1)..].to_vec(),
                 _ => vec![m.previous; steps],

@@ -12,6 +12,7 @@
 use glam::DVec2;
 use sortie_engine::components::Pose;
 
+use crate::kinematics::wrap_angle;
 use crate::perception::Circle;
 
 /// Moves after which the point is kept wherever it is (the MPC's constraints still hold).
@@ -34,6 +35,24 @@ pub fn transition_pose(position: DVec2, goal: DVec2, lookahead: f64, inflate: f6
     let heading = goal - point;
     let heading_rad = if heading.length() > 1e-9 { libm::atan2(heading.y, heading.x) } else { libm::atan2(along.y, along.x) };
     Pose { position: point, heading_rad }
+}
+
+/// Heading errors beyond this (rad) count as "the goal is behind".
+const BEHIND: f64 = 2.0 * core::f64::consts::FRAC_PI_3;
+
+/// The terminal heading to aim for (ours, not the paper's): θ_trans, unless the transition
+/// pose lies behind the UAV (|wrap(θ_trans − θ)| > 2π/3). Then J is nearly symmetric in the
+/// turn's direction, and a UAV flying along the world's edge that plans the turn toward the
+/// edge defers it tick after tick (the edge forbids it now, never later in the horizon),
+/// crawling on away from its goal. So a U-turn aims a quarter turn toward the side of
+/// `interior` (the world's centre; left on a tie).
+pub fn terminal_heading(pose: Pose, transition_heading: f64, interior: DVec2) -> f64 {
+    if wrap_angle(transition_heading - pose.heading_rad).abs() <= BEHIND {
+        return transition_heading;
+    }
+    let forward = DVec2::new(libm::cos(pose.heading_rad), libm::sin(pose.heading_rad));
+    let side = if forward.perp_dot(interior - pose.position) < 0.0 { -1.0 } else { 1.0 };
+    wrap_angle(pose.heading_rad + side * core::f64::consts::FRAC_PI_2)
 }
 
 #[cfg(test)]
@@ -59,5 +78,19 @@ mod tests {
         assert!(t.position.distance(c.center) >= 50.0 - 1e-9);
         let expected = libm::atan2(0.0 - t.position.y, 1000.0 - t.position.x);
         assert!((t.heading_rad - expected).abs() < 1e-15);
+    }
+
+    /// Flying north along the east edge with the goal due south: the U-turn aims west (into
+    /// the world), a quarter turn left; a goal ahead keeps θ_trans.
+    #[test]
+    fn a_goal_behind_turns_toward_the_interior() {
+        let north_at_east_edge = Pose { position: DVec2::new(996.0, 800.0), heading_rad: core::f64::consts::FRAC_PI_2 };
+        let centre = DVec2::new(500.0, 500.0);
+        let south = -core::f64::consts::FRAC_PI_2;
+        let aim = terminal_heading(north_at_east_edge, south, centre);
+        assert!((aim - core::f64::consts::PI).abs() < 1e-12, "{aim}");
+        let at_west_edge = Pose { position: DVec2::new(4.0, 800.0), ..north_at_east_edge };
+        assert!(terminal_heading(at_west_edge, south, centre).abs() < 1e-12, "east, into the world");
+        assert_eq!(terminal_heading(north_at_east_edge, 1.0, centre), 1.0);
     }
 }
