@@ -94,6 +94,46 @@ enum Command {
         #[arg(long, default_value = "out/grid_maps")]
         out: PathBuf,
     },
+    /// Paper 001's Table 3: the population optimisers on the 13 benchmark functions, mean ± std.
+    #[command(
+        name = "benchmark-functions",
+        long_about = "Paper 001's Table 3: the population optimisers on the 13 benchmark functions, mean ± std.\n\n\
+        Runs every chosen optimiser (CACHHO, HHO, ABC, WPA, PSO, ACO_R, and paper 002's WOA and GWO) RUNS times on \
+        every chosen function of the paper's Table 1 (D dimensions, its search spaces) and prints the final best \
+        value's mean ± std beside the paper's (D = 30, population 50, 5 000 iterations, 50 runs: pass \
+        `--iterations 5000 --runs 50` for the paper's budget; the default is a tenth of it). Writes report.md and \
+        results.csv (one line per run, with its wall time) into OUT. Values are deterministic per --seed whatever \
+        --jobs; times are wall-clock."
+    )]
+    BenchmarkFunctions {
+        /// Iterations per run (the paper: 5000).
+        #[arg(long, default_value_t = 500, value_parser = clap::value_parser!(u64).range(1..=100_000))]
+        iterations: u64,
+        /// Independent runs per optimiser and function (the paper: 50).
+        #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u64).range(1..=1000))]
+        runs: u64,
+        /// Population size.
+        #[arg(long, default_value_t = 50, value_parser = clap::value_parser!(u64).range(2..=10_000))]
+        population: u64,
+        /// Dimensions D.
+        #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u64).range(1..=1000))]
+        dimensions: u64,
+        /// Functions, comma-separated (f1 … f13) [default: all].
+        #[arg(long, value_delimiter = ',')]
+        functions: Vec<String>,
+        /// Optimisers, comma-separated (cachho, hho, abc, wpa, pso, aco, woa, gwo) [default: all].
+        #[arg(long, value_delimiter = ',')]
+        optimisers: Vec<String>,
+        /// Seed of every run's stream.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Parallel runs [default: number of cores].
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Output folder for report.md and results.csv.
+        #[arg(long, default_value = "out/benchmark_functions")]
+        out: PathBuf,
+    },
     /// Run an experiment (scenarios × seeds × variants) headless, in parallel, resumably.
     #[command(long_about = "Run an experiment (scenarios × seeds × variants) headless, in parallel, resumably.\n\n\
         Each finished run appends one line to OUT/results.jsonl; a killed batch resumed with \
@@ -260,6 +300,26 @@ fn main() -> ExitCode {
         }
         Some(Command::GridMaps { seeds, size, patches, replans, out }) => {
             grid_maps(seeds, size, patches, replans, &out)
+        }
+        Some(Command::BenchmarkFunctions {
+            iterations,
+            runs,
+            population,
+            dimensions,
+            functions,
+            optimisers,
+            seed,
+            jobs,
+            out,
+        }) => {
+            let spec = sortie_systems::optim::comparison::Spec {
+                dimensions: dimensions as usize,
+                population: population as usize,
+                iterations: iterations as usize,
+                runs: runs as usize,
+                seed,
+            };
+            benchmark_functions(spec, &functions, &optimisers, jobs, &out)
         }
     };
     match result {
@@ -532,6 +592,58 @@ fn grid_maps(seeds: u64, size: u64, patches: u64, replans: u64, out: &Path) -> R
     progress.finish();
     if cmp.results.is_empty() {
         return Err(Failure { code: 1, message: "no map had a route; try fewer --patches".into() });
+    }
+    let md = cmp.markdown();
+    output::write_atomically(&out.join("report.md"), md.as_bytes())
+        .with_context(|| format!("cannot write {}", out.join("report.md").display()))?;
+    output::write_atomically(&out.join("results.csv"), cmp.csv().as_bytes())
+        .with_context(|| format!("cannot write {}", out.join("results.csv").display()))?;
+    println!("{md}\nwrote {} and {}", out.join("report.md").display(), out.join("results.csv").display());
+    Ok(())
+}
+
+fn benchmark_functions(
+    spec: sortie_systems::optim::comparison::Spec,
+    functions: &[String],
+    optimisers: &[String],
+    jobs: Option<usize>,
+    out: &Path,
+) -> Result<(), Failure> {
+    use sortie_systems::optim::Method;
+    use sortie_systems::optim::benchmarks::Benchmark;
+    let bad = |what: &str, name: &str, known: String| Failure {
+        code: 2,
+        message: format!("unknown {what} `{name}`: expected one of {known}"),
+    };
+    let functions = if functions.is_empty() {
+        Benchmark::ALL.to_vec()
+    } else {
+        let known = || Benchmark::ALL.map(|b| b.label()).join(", ");
+        functions
+            .iter()
+            .map(|f| Benchmark::parse(f).ok_or_else(|| bad("function", f, known())))
+            .collect::<Result<Vec<_>, _>>()?
+    };
+    let methods = if optimisers.is_empty() {
+        Method::ALL.to_vec()
+    } else {
+        let known = || Method::ALL.map(|m| m.label()).join(", ");
+        optimisers
+            .iter()
+            .map(|m| Method::parse(m).ok_or_else(|| bad("optimiser", m, known())))
+            .collect::<Result<Vec<_>, _>>()?
+    };
+    let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
+    let total = functions.len() * methods.len() * spec.runs;
+    let progress =
+        std::sync::Mutex::new(output::BatchProgress::new(std::io::IsTerminal::is_terminal(&std::io::stderr())));
+    let cmp = sortie_systems::optim::comparison::compare(spec, &methods, &functions, jobs, &|done| {
+        if let Ok(mut p) = progress.lock() {
+            p.update(done, total, 0);
+        }
+    });
+    if let Ok(mut p) = progress.lock() {
+        p.finish();
     }
     let md = cmp.markdown();
     output::write_atomically(&out.join("report.md"), md.as_bytes())

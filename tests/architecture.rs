@@ -76,6 +76,7 @@ fn planner_cores_and_shared_layers_import_no_bevy() {
         "formation/",
         "perception.rs",
         "clustering.rs",
+        "regions.rs",
     ];
     let mut found = Vec::new();
     for (path, text) in sources("systems/src") {
@@ -104,6 +105,7 @@ fn no_import_from_a_lower_layer_to_a_higher_one() {
         "formation/",
         "perception.rs",
         "clustering.rs",
+        "regions.rs",
         "comms.rs",
         "physics.rs",
         "sensing.rs",

@@ -15,7 +15,9 @@ use sortie_engine::components::{Pose, SimClock, Uav};
 use sortie_engine::replay::foxglove::{Color, LinePrimitive, LineType, SceneEntity, SceneUpdate};
 use sortie_engine::replay::record::{ReplayBuffer, WORLD_FRAME};
 use sortie_engine::replay::{OutMessage, Topic};
-use sortie_engine::scenario::LinkSpec;
+use sortie_engine::scenario::{LinkSpec, PathLossSpec};
+
+use crate::physics::PhysicsWorld;
 use sortie_engine::schedule::{RecordSet, TickSet};
 
 /// A UAV's radio.
@@ -39,16 +41,37 @@ pub struct RadioEnd {
 /// A link's quality in [0, 1]: 1 is a perfect link, values near 0 barely hold.
 pub type LinkQuality = f64;
 
+/// Whether the straight segment between two points crosses no obstacle (the real geometry:
+/// the physics world's obstacle shapes).
+pub trait LineOfSight {
+    fn clear(&self, a: DVec2, b: DVec2) -> bool;
+}
+
+/// No obstacles at all.
+pub struct OpenSky;
+
+impl LineOfSight for OpenSky {
+    fn clear(&self, _: DVec2, _: DVec2) -> bool {
+        true
+    }
+}
+
+impl LineOfSight for crate::physics::ObstacleQuery<'_> {
+    fn clear(&self, a: DVec2, b: DVec2) -> bool {
+        self.segment_clear(a, b, 0.0)
+    }
+}
+
 /// Whether radio `to` hears radio `from` this tick, and how well.
 pub trait LinkModel: Send + Sync + 'static {
-    fn link(&self, from: RadioEnd, to: RadioEnd) -> Option<LinkQuality>;
+    fn link(&self, from: RadioEnd, to: RadioEnd, sight: &dyn LineOfSight) -> Option<LinkQuality>;
 }
 
 /// Every radio hears every other one (paper 004's network).
 pub struct CompleteLinks;
 
 impl LinkModel for CompleteLinks {
-    fn link(&self, _from: RadioEnd, _to: RadioEnd) -> Option<LinkQuality> {
+    fn link(&self, _from: RadioEnd, _to: RadioEnd, _: &dyn LineOfSight) -> Option<LinkQuality> {
         Some(1.0)
     }
 }
@@ -59,9 +82,79 @@ pub struct DiscLinks {
 }
 
 impl LinkModel for DiscLinks {
-    fn link(&self, from: RadioEnd, to: RadioEnd) -> Option<LinkQuality> {
+    fn link(&self, from: RadioEnd, to: RadioEnd, _: &dyn LineOfSight) -> Option<LinkQuality> {
         let d = from.position.distance(to.position);
         (d <= self.range).then(|| 1.0 - d / self.range)
+    }
+}
+
+/// Paper 001 §2.1's path loss (see [`PathLossSpec`]), the pure part: what planners evaluate
+/// on their own candidate paths and what the radio uses between the UAVs' positions.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathLoss {
+    /// β₀·10^((P_t − P_n)/10): the SNR at 1 m in line of sight.
+    snr_at_1m: f64,
+    nlos_factor: f64,
+    exponent: f64,
+    threshold: f64,
+    /// The longest links in line of sight and behind an obstacle (SNR = SNR_t), m.
+    range_los: f64,
+    range_nlos: f64,
+}
+
+impl PathLoss {
+    pub fn new(spec: PathLossSpec) -> Self {
+        let beta0 = {
+            let r = spec.speed_of_light / (4.0 * core::f64::consts::PI * spec.carrier_hz);
+            r * r
+        };
+        let gain = libm::pow(10.0, (spec.transmit_dbm - spec.noise_dbm) / 10.0);
+        let snr_at_1m = beta0 * gain;
+        let range = |k: f64| libm::pow(k * snr_at_1m / spec.snr_threshold, 1.0 / spec.exponent);
+        Self {
+            snr_at_1m,
+            nlos_factor: spec.nlos_factor,
+            exponent: spec.exponent,
+            threshold: spec.snr_threshold,
+            range_los: range(1.0),
+            range_nlos: range(spec.nlos_factor),
+        }
+    }
+
+    /// SNR = β(d)·10^((P_t − P_n)/10) at distance `d` m, `los` or behind an obstacle.
+    pub fn snr(&self, d: f64, los: bool) -> f64 {
+        let k = if los { 1.0 } else { self.nlos_factor };
+        k * self.snr_at_1m * libm::pow(d.max(1e-9), -self.exponent)
+    }
+
+    /// Whether the SNR exceeds the threshold (paper 001: no link when SNR ≤ SNR_t): as SNR
+    /// falls with d, exactly when d is below the range.
+    pub fn linked(&self, d: f64, los: bool) -> bool {
+        d < self.range(los)
+    }
+
+    /// The longest link: d where SNR = SNR_t.
+    pub fn range(&self, los: bool) -> f64 {
+        if los { self.range_los } else { self.range_nlos }
+    }
+
+    /// Whether `a` and `b` are linked, asking `line_of_sight` only when the distance alone
+    /// does not decide (between the NLOS and the LOS range).
+    pub fn linked_between(&self, a: DVec2, b: DVec2, line_of_sight: impl FnOnce() -> bool) -> bool {
+        let d = a.distance(b);
+        d < self.range_nlos || d < self.range_los && line_of_sight()
+    }
+}
+
+impl LinkModel for PathLoss {
+    /// Quality 1 − SNR_t / SNR: 0 at the threshold, → 1 close by.
+    fn link(&self, from: RadioEnd, to: RadioEnd, sight: &dyn LineOfSight) -> Option<LinkQuality> {
+        let d = from.position.distance(to.position);
+        if !self.linked_between(from.position, to.position, || sight.clear(from.position, to.position)) {
+            return None;
+        }
+        let los = d < self.range_nlos || sight.clear(from.position, to.position);
+        Some((1.0 - self.threshold / self.snr(d, los)).max(0.0))
     }
 }
 
@@ -78,6 +171,7 @@ impl Network {
         let model: Box<dyn LinkModel> = match spec {
             LinkSpec::Complete => Box::new(CompleteLinks),
             LinkSpec::Disc { range } => Box::new(DiscLinks { range }),
+            LinkSpec::PathLoss(p) => Box::new(PathLoss::new(p)),
         };
         Self { model, live: Vec::new() }
     }
@@ -101,7 +195,11 @@ pub fn records_links(spec: LinkSpec) -> bool {
 
 /// Communicate phase: last tick's outboxes become this tick's inboxes, over the links the
 /// model gives between the UAVs' current positions.
-pub fn deliver_packets(mut network: ResMut<Network>, mut radios: Query<(&Uav, &Pose, &mut Radio)>) {
+pub fn deliver_packets(
+    mut network: ResMut<Network>,
+    physics: Option<Res<PhysicsWorld>>,
+    mut radios: Query<(&Uav, &Pose, &mut Radio)>,
+) {
     let mut sent: Vec<(RadioEnd, Vec<Vec<u8>>)> = radios
         .iter_mut()
         .map(|(u, pose, mut r)| (RadioEnd { uav_id: u.id, position: pose.position }, std::mem::take(&mut r.outbox)))
@@ -109,10 +207,15 @@ pub fn deliver_packets(mut network: ResMut<Network>, mut radios: Query<(&Uav, &P
     sent.sort_by_key(|(end, _)| end.uav_id);
     let network = &mut *network;
     network.live.clear();
+    let obstacles = physics.as_ref().map(|p| p.obstacles());
+    let sight: &dyn LineOfSight = match &obstacles {
+        Some(q) => q,
+        None => &OpenSky,
+    };
     for (from, _) in &sent {
         for (to, _) in &sent {
             if from.uav_id != to.uav_id
-                && let Some(q) = network.model.link(*from, *to)
+                && let Some(q) = network.model.link(*from, *to, sight)
             {
                 network.live.push((from.uav_id, to.uav_id, q));
             }
@@ -214,5 +317,34 @@ mod tests {
         assert_eq!(live.len(), 2);
         assert_eq!((live[0].0, live[0].1), (0, 1));
         assert!((live[0].2 - 0.25).abs() < 1e-12, "quality 1 − 75/100");
+    }
+
+    /// Paper 001's defaults: β₀ = (3e8 / 4π·2.4e9)², 10^(136/10) → a link up to 39.7 km in
+    /// line of sight and 12.55 km behind an obstacle (k = 0.1 shortens it by √10).
+    #[test]
+    fn path_loss_thresholds_match_paper_001s_parameters() {
+        let model = PathLoss::new(PathLossSpec::default());
+        assert!((model.range(true) - 39_700.0).abs() < 50.0, "LOS range {}", model.range(true));
+        assert!((model.range(false) - 12_550.0).abs() < 10.0, "NLOS range {}", model.range(false));
+        assert!(model.linked(39_600.0, true) && !model.linked(39_800.0, true));
+        assert!(model.linked(12_500.0, false) && !model.linked(12_600.0, false));
+        assert!((model.snr(1000.0, true) / model.snr(1000.0, false) - 10.0).abs() < 1e-9);
+    }
+
+    /// Behind an obstacle the same pair loses its link; in the open it keeps it.
+    #[test]
+    fn an_obstacle_between_two_radios_attenuates_their_link() {
+        struct Wall;
+        impl LineOfSight for Wall {
+            fn clear(&self, a: DVec2, b: DVec2) -> bool {
+                (a.x < 0.0) == (b.x < 0.0)
+            }
+        }
+        let model = PathLoss::new(PathLossSpec::default());
+        let end = |id, x| RadioEnd { uav_id: id, position: DVec2::new(x, 0.0) };
+        let (a, b) = (end(1, -10_000.0), end(2, 10_000.0));
+        assert!(model.link(a, b, &OpenSky).is_some_and(|q| q > 0.0 && q < 1.0), "20 km in the open");
+        assert_eq!(model.link(a, b, &Wall), None, "20 km behind a wall is beyond 12.55 km");
+        assert!(model.link(end(1, -5000.0), end(2, 5000.0), &Wall).is_some(), "10 km behind it holds");
     }
 }

@@ -14,6 +14,7 @@ pub mod optim;
 pub mod perception;
 pub mod physics;
 pub mod planners;
+pub mod regions;
 pub mod scenes;
 pub mod sensing;
 pub mod sim;

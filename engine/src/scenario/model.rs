@@ -217,6 +217,45 @@ pub enum LinkSpec {
     /// A link exists while the two UAVs are within `range` metres (a unit-disc graph);
     /// quality falls linearly from 1 at distance 0 to 0 at `range`.
     Disc { range: f64 },
+    /// Paper 001 §2.1's line-of-sight / non-line-of-sight path loss: a link while the SNR
+    /// reaches a threshold, attenuated when the segment between the UAVs crosses an obstacle.
+    PathLoss(PathLossSpec),
+}
+
+/// Paper 001 §2.1: β(d) = β₀ d^(−α) in line of sight, k β₀ d^(−α) when the segment between the
+/// two UAVs crosses an obstacle, β₀ = (c / 4π f_c)², SNR = β(d)·10^((P_t − P_n)/10), a link
+/// when SNR ≥ SNR_t. Defaults: the paper's values.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct PathLossSpec {
+    /// c, m/s.
+    pub speed_of_light: f64,
+    /// f_c, Hz.
+    pub carrier_hz: f64,
+    /// P_t, dBm.
+    pub transmit_dbm: f64,
+    /// P_n, dBm.
+    pub noise_dbm: f64,
+    /// k: the extra attenuation behind an obstacle (a power factor, 0 < k ≤ 1).
+    pub nlos_factor: f64,
+    /// α: the path-loss exponent.
+    pub exponent: f64,
+    /// SNR_t: the least SNR (a power ratio) of a link.
+    pub snr_threshold: f64,
+}
+
+impl Default for PathLossSpec {
+    fn default() -> Self {
+        Self {
+            speed_of_light: 3e8,
+            carrier_hz: 2.4e9,
+            transmit_dbm: 26.0,
+            noise_dbm: -110.0,
+            nlos_factor: 0.1,
+            exponent: 2.0,
+            snr_threshold: 2.5,
+        }
+    }
 }
 
 /// What is recorded.

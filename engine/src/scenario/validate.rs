@@ -189,6 +189,18 @@ pub fn validate_with<P: PlannerChoice>(s: &Scenario<P>, limits: Limits) -> Vec<F
     match s.radio.link {
         LinkSpec::Complete => {}
         LinkSpec::Disc { range } => is.positive("radio.link.Disc.range", range),
+        LinkSpec::PathLoss(p) => {
+            let at = |f: &str| format!("radio.link.PathLoss.{f}");
+            is.positive(&at("speed_of_light"), p.speed_of_light);
+            is.positive(&at("carrier_hz"), p.carrier_hz);
+            is.positive(&at("exponent"), p.exponent);
+            is.positive(&at("snr_threshold"), p.snr_threshold);
+            is.finite(&at("transmit_dbm"), p.transmit_dbm);
+            is.finite(&at("noise_dbm"), p.noise_dbm);
+            if !(p.nlos_factor > 0.0 && p.nlos_factor <= 1.0) {
+                is.push(at("nlos_factor"), format!("expected 0 < k ≤ 1 (a power attenuation), got {}", p.nlos_factor));
+            }
+        }
     }
 
     if s.uavs.is_empty() {

@@ -6,12 +6,67 @@
 //! stream). The outcome is data ([`OptimStatus`], like Clarabel's `SolverStatus`), with the
 //! best value after every iteration for convergence plots.
 
+mod abc;
+mod aco;
+pub mod benchmarks;
+pub mod comparison;
+mod gwo;
+mod hho;
 mod pso;
 pub mod qp;
+mod woa;
+mod wpa;
 
 use sortie_engine::rng::RandomStream;
 
+pub use abc::Abc;
+pub use aco::AcoR;
+pub use gwo::Gwo;
+pub use hho::{EscapeEnergy, Hho, Initialisation};
 pub use pso::Pso;
+pub use woa::Woa;
+pub use wpa::Wpa;
+
+/// The population optimisers by name: what a scenario's `optimizer:` and the benchmark
+/// command's `--optimisers` choose from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
+pub enum Method {
+    Cachho,
+    Hho,
+    Abc,
+    Wpa,
+    Pso,
+    Aco,
+    Woa,
+    Gwo,
+}
+
+impl Method {
+    pub const ALL: [Method; 8] =
+        [Method::Cachho, Method::Hho, Method::Abc, Method::Wpa, Method::Pso, Method::Aco, Method::Woa, Method::Gwo];
+
+    /// The method with its papers' default coefficients.
+    pub fn optimiser(self) -> Box<dyn Optimiser + Send + Sync> {
+        match self {
+            Method::Cachho => Box::new(Hho::cachho()),
+            Method::Hho => Box::new(Hho::standard()),
+            Method::Abc => Box::new(Abc::default()),
+            Method::Wpa => Box::new(Wpa::default()),
+            Method::Pso => Box::new(Pso::default()),
+            Method::Aco => Box::new(AcoR::default()),
+            Method::Woa => Box::new(Woa::default()),
+            Method::Gwo => Box::new(Gwo),
+        }
+    }
+
+    pub fn label(self) -> &'static str {
+        ["cachho", "hho", "abc", "wpa", "pso", "aco", "woa", "gwo"][self as usize]
+    }
+
+    pub fn parse(label: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| m.label().eq_ignore_ascii_case(label))
+    }
+}
 
 /// A box-bounded minimisation: per-dimension `[lo, hi]`, and points the caller places in
 /// the initial population (e.g. a known feasible configuration); the rest start uniformly.
@@ -53,10 +108,49 @@ pub struct Optimum {
     pub evaluations: u64,
 }
 
+/// Where a run is: iteration `t` of `total` (t = 0 is the first update after the initial
+/// population), for the schedules that depend on t/T (HHO's escape energy, WOA's and GWO's
+/// a, WPA's α).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Progress {
+    pub t: usize,
+    pub total: usize,
+}
+
+impl Progress {
+    /// t / T in [0, 1).
+    pub fn fraction(self) -> f64 {
+        self.t as f64 / self.total.max(1) as f64
+    }
+}
+
+/// A population in flight: one [`Optimiser`]'s state between iterations, so callers can
+/// interleave several (paper 001's cooperative search: one population per UAV, each
+/// iteration reading the others' current bests).
+pub trait Swarm {
+    /// One iteration: update every member and evaluate it.
+    fn iterate(&mut self, objective: &mut dyn FnMut(&[f64]) -> f64, progress: Progress, rng: &mut RandomStream);
+    /// The best point found so far, and its value.
+    fn best(&self) -> (&[f64], f64);
+    /// Objective evaluations so far.
+    fn evaluations(&self) -> u64;
+}
+
 /// A population optimiser over a box.
 pub trait Optimiser {
     /// Its name in reports (`pso`).
     fn name(&self) -> &'static str;
+
+    /// Draws and evaluates the initial population (`budget.population` members), or says
+    /// why it cannot ([`OptimStatus::PopulationTooLarge`]).
+    fn start(
+        &self,
+        objective: &mut dyn FnMut(&[f64]) -> f64,
+        problem: BoxProblem,
+        population: usize,
+        rng: &mut RandomStream,
+    ) -> Result<Box<dyn Swarm>, OptimStatus>;
+
     /// Minimises `objective` over `problem`'s box within `budget`, drawing from `rng`.
     fn minimise(
         &self,
@@ -64,7 +158,71 @@ pub trait Optimiser {
         problem: BoxProblem,
         budget: Budget,
         rng: &mut RandomStream,
-    ) -> Optimum;
+    ) -> Optimum {
+        let mut swarm = match self.start(objective, problem, budget.population, rng) {
+            Ok(swarm) => swarm,
+            Err(_) => return population_too_large(),
+        };
+        let mut curve = Vec::with_capacity(budget.iterations.min(1 << 20));
+        for t in 0..budget.iterations {
+            swarm.iterate(objective, Progress { t, total: budget.iterations }, rng);
+            curve.push(swarm.best().1);
+        }
+        let (best, best_value) = swarm.best();
+        Optimum {
+            status: status_of(best_value),
+            best: best.to_vec(),
+            best_value,
+            curve,
+            evaluations: swarm.evaluations(),
+        }
+    }
+}
+
+/// The best of `values` (lowest index on ties; NaN never wins).
+fn argmin(values: &[f64]) -> usize {
+    let mut best = 0;
+    for (i, v) in values.iter().enumerate() {
+        if *v < values[best] || values[best].is_nan() && !v.is_nan() {
+            best = i;
+        }
+    }
+    best
+}
+
+/// Whether `value` is better than `best` (a NaN best is beaten by anything that is not NaN).
+fn improves(value: f64, best: f64) -> bool {
+    value < best || best.is_nan() && !value.is_nan()
+}
+
+/// Clamps every coordinate of `x` into the box.
+fn clamp_into(x: &mut [f64], bounds: &[(f64, f64)]) {
+    for (v, (lo, hi)) in x.iter_mut().zip(bounds) {
+        *v = if v.is_nan() { *lo } else { v.clamp(*lo, *hi) };
+    }
+}
+
+/// The initial population: the caller's seed points (clamped), then uniform draws, member
+/// by member, dimension by dimension.
+fn uniform_population(problem: BoxProblem, n: usize, rng: &mut RandomStream) -> Vec<Vec<f64>> {
+    (0..n)
+        .map(|i| match problem.seeds.get(i) {
+            Some(seed) => {
+                let mut x = seed.clone();
+                x.resize(problem.bounds.len(), 0.0);
+                clamp_into(&mut x, problem.bounds);
+                x
+            }
+            None => problem.bounds.iter().map(|(lo, hi)| rng.uniform(*lo, *hi)).collect(),
+        })
+        .collect()
+}
+
+/// A standard normal draw (Box–Muller on two uniforms; `libm` for the transcendentals).
+fn gaussian(rng: &mut RandomStream) -> f64 {
+    let u1 = 1.0 - rng.unit();
+    let u2 = rng.unit();
+    libm::sqrt(-2.0 * libm::log(u1)) * libm::cos(2.0 * core::f64::consts::PI * u2)
 }
 
 /// Whether `population × dimensions` values, `copies` times over, can be allocated; checked
@@ -88,4 +246,83 @@ fn population_too_large() -> Optimum {
 /// The status of a finished run, from its best value.
 fn status_of(best_value: f64) -> OptimStatus {
     if best_value.is_finite() { OptimStatus::IterationLimit } else { OptimStatus::NoFiniteValue }
+}
+
+#[cfg(test)]
+mod suite {
+    //! Every optimiser against Table 1's functions: deterministic per seed, the curve never
+    //! rises, and the easy unimodal functions reach their optimum.
+
+    use super::benchmarks::Benchmark;
+    use super::*;
+
+    fn run(method: Method, function: Benchmark, dimensions: usize, budget: Budget, seed: u64) -> Optimum {
+        let mut rng = RandomStream::new(seed, "test/suite");
+        let mut noise = RandomStream::new(seed, "test/noise");
+        let bounds = function.bounds(dimensions);
+        method.optimiser().minimise(
+            &mut |x| function.evaluate(x, &mut noise),
+            BoxProblem { bounds: &bounds, seeds: &[] },
+            budget,
+            &mut rng,
+        )
+    }
+
+    #[test]
+    fn every_optimiser_is_byte_deterministic_and_monotone_on_every_function() {
+        let budget = Budget { population: 12, iterations: 15 };
+        for method in Method::ALL {
+            for function in Benchmark::ALL {
+                let a = run(method, function, 6, budget, 9);
+                let b = run(method, function, 6, budget, 9);
+                let bits = |o: &Optimum| {
+                    (o.best.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), o.best_value.to_bits(), o.evaluations)
+                };
+                assert_eq!(bits(&a), bits(&b), "{} on {}", method.label(), function.label());
+                assert_eq!(a.status, OptimStatus::IterationLimit);
+                assert_eq!(a.curve.len(), 15);
+                assert!(
+                    a.curve.windows(2).all(|w| w[1] <= w[0]),
+                    "{} on {}: the best got worse",
+                    method.label(),
+                    function.label()
+                );
+                let bounds = function.bounds(6);
+                assert!(
+                    a.best.iter().zip(&bounds).all(|(v, (lo, hi))| (lo..=hi).contains(&v)),
+                    "{} left the box",
+                    method.label()
+                );
+                assert!(a.evaluations >= 12 * 16 / 2, "{}: {} evaluations", method.label(), a.evaluations);
+                let c = run(method, function, 6, budget, 10);
+                assert_ne!(a.best, c.best, "{} on {}: another seed, another run", method.label(), function.label());
+            }
+        }
+    }
+
+    /// Sphere (f1), Schwefel 2.22 (f3) and De Jong (f5) in 10 dimensions, population 50, 300
+    /// iterations: each optimiser gets within its stated tolerance of 0. The tolerances are
+    /// what each method reaches with its papers' coefficients, an order of magnitude or more
+    /// below what it reached on seed 0: HHO, CACHHO and WOA 1e-30, GWO 1e-15, ABC 1e-4, ACO_R
+    /// and WPA (fixed steps of 1/1000 of the box) 1e-3. PSO with Table 2's ω = 0.8,
+    /// c₁ = c₂ = 2 converges slowly (paper 001's own Table 3 has it at 12.4 on f1 after 5 000
+    /// iterations): within 1 % of D·h² (h the box's half-width).
+    #[test]
+    fn the_easy_unimodal_functions_reach_their_optimum() {
+        let budget = Budget { population: 50, iterations: 300 };
+        for method in Method::ALL {
+            for function in [Benchmark::F1, Benchmark::F3, Benchmark::F5] {
+                let h = function.half_width();
+                let tolerance = match method {
+                    Method::Cachho | Method::Hho | Method::Woa => 1e-30,
+                    Method::Gwo => 1e-15,
+                    Method::Abc => 1e-4,
+                    Method::Aco | Method::Wpa => 1e-3,
+                    Method::Pso => 1e-2 * 10.0 * h * h,
+                };
+                let got = run(method, function, 10, budget, 1).best_value;
+                assert!(got <= tolerance, "{} on {}: {got:e} > {tolerance:e}", method.label(), function.label());
+            }
+        }
+    }
 }

@@ -3,7 +3,7 @@
 
 use sortie_engine::rng::RandomStream;
 
-use super::{BoxProblem, Budget, Optimiser, Optimum, population_fits, population_too_large, status_of};
+use super::{BoxProblem, OptimStatus, Optimiser, Progress, Swarm, argmin, population_fits, uniform_population};
 
 /// PSO's coefficients (paper 000 Table 2: ω = 0.8, c₁ = c₂ = 2; paper 001 uses the same).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -32,75 +32,74 @@ impl Optimiser for Pso {
         "pso"
     }
 
-    fn minimise(
+    fn start(
         &self,
         f: &mut dyn FnMut(&[f64]) -> f64,
         problem: BoxProblem,
-        budget: Budget,
+        population: usize,
         rng: &mut RandomStream,
-    ) -> Optimum {
-        let (bounds, seeds) = (problem.bounds, problem.seeds);
-        let dim = bounds.len();
-        let n = budget.population.max(1);
+    ) -> Result<Box<dyn Swarm>, OptimStatus> {
+        let bounds = problem.bounds.to_vec();
+        let n = population.max(1);
         // Positions, velocities and personal bests.
-        if !population_fits(n, dim, 3) {
-            return population_too_large();
+        if !population_fits(n, bounds.len(), 3) {
+            return Err(OptimStatus::PopulationTooLarge);
         }
-        let mut x: Vec<Vec<f64>> = (0..n)
-            .map(|i| match seeds.get(i) {
-                Some(seed) => seed.iter().zip(bounds).map(|(v, (lo, hi))| v.clamp(*lo, *hi)).collect(),
-                None => bounds.iter().map(|(lo, hi)| rng.uniform(*lo, *hi)).collect(),
-            })
-            .collect();
-        let mut v: Vec<Vec<f64>> =
+        let x = uniform_population(problem, n, rng);
+        let v: Vec<Vec<f64>> =
             (0..n).map(|_| bounds.iter().map(|(lo, hi)| rng.uniform(-(hi - lo), hi - lo) * 0.1).collect()).collect();
-        let mut evaluations = 0;
-        let mut fx: Vec<f64> = x
-            .iter()
-            .map(|xi| {
-                evaluations += 1;
-                f(xi)
-            })
-            .collect();
-        let mut p = x.clone();
-        let mut fp = fx.clone();
-        let mut g = 0;
-        for i in 1..n {
-            if fp[i] < fp[g] {
-                g = i;
-            }
-        }
-        let mut curve = Vec::with_capacity(budget.iterations);
-        for _ in 0..budget.iterations {
-            let gbest = p[g].clone();
-            for i in 0..n {
-                for d in 0..dim {
-                    let (lo, hi) = bounds[d];
-                    let (r1, r2) = (rng.unit(), rng.unit());
-                    let vmax = hi - lo;
-                    v[i][d] = (self.inertia * v[i][d]
-                        + self.c1 * r1 * (p[i][d] - x[i][d])
-                        + self.c2 * r2 * (gbest[d] - x[i][d]))
-                        .clamp(-vmax, vmax);
-                    x[i][d] += v[i][d];
-                    if x[i][d] < lo || x[i][d] > hi {
-                        x[i][d] = x[i][d].clamp(lo, hi);
-                        v[i][d] = -v[i][d] * 0.5;
-                    }
-                }
-                fx[i] = f(&x[i]);
-                evaluations += 1;
-                if fx[i] < fp[i] {
-                    fp[i] = fx[i];
-                    p[i].clone_from(&x[i]);
-                    if fp[i] < fp[g] {
-                        g = i;
-                    }
+        let fx: Vec<f64> = x.iter().map(|xi| f(xi)).collect();
+        let g = argmin(&fx);
+        Ok(Box::new(PsoSwarm { coefficients: *self, bounds, p: x.clone(), fp: fx, x, v, g, evaluations: n as u64 }))
+    }
+}
+
+struct PsoSwarm {
+    coefficients: Pso,
+    bounds: Vec<(f64, f64)>,
+    x: Vec<Vec<f64>>,
+    v: Vec<Vec<f64>>,
+    /// Personal bests and their values; `g` indexes the global best.
+    p: Vec<Vec<f64>>,
+    fp: Vec<f64>,
+    g: usize,
+    evaluations: u64,
+}
+
+impl Swarm for PsoSwarm {
+    fn iterate(&mut self, f: &mut dyn FnMut(&[f64]) -> f64, _: Progress, rng: &mut RandomStream) {
+        let Pso { inertia, c1, c2 } = self.coefficients;
+        let gbest = self.p[self.g].clone();
+        for i in 0..self.x.len() {
+            for (d, &(lo, hi)) in self.bounds.iter().enumerate() {
+                let (r1, r2) = (rng.unit(), rng.unit());
+                let vmax = hi - lo;
+                let (x, v) = (&mut self.x[i][d], &mut self.v[i][d]);
+                *v = (inertia * *v + c1 * r1 * (self.p[i][d] - *x) + c2 * r2 * (gbest[d] - *x)).clamp(-vmax, vmax);
+                *x += *v;
+                if *x < lo || *x > hi {
+                    *x = x.clamp(lo, hi);
+                    *v = -*v * 0.5;
                 }
             }
-            curve.push(fp[g]);
+            let value = f(&self.x[i]);
+            self.evaluations += 1;
+            if value < self.fp[i] {
+                self.fp[i] = value;
+                self.p[i].clone_from(&self.x[i]);
+                if value < self.fp[self.g] {
+                    self.g = i;
+                }
+            }
         }
-        Optimum { status: status_of(fp[g]), best: p[g].clone(), best_value: fp[g], curve, evaluations }
+    }
+
+    fn best(&self) -> (&[f64], f64) {
+        (&self.p[self.g], self.fp[self.g])
+    }
+
+    fn evaluations(&self) -> u64 {
+        self.evaluations
     }
 }
 
@@ -108,7 +107,7 @@ impl Optimiser for Pso {
 mod tests {
     use super::*;
 
-    use crate::optim::OptimStatus;
+    use crate::optim::Budget;
 
     const BUDGET: Budget = Budget { population: 50, iterations: 100 };
 

@@ -108,6 +108,9 @@ planners! {
     /// Paper 000 §4: per-tick nonlinear MPC on sensed obstacles (SQP + Clarabel), distributed,
     /// centralized or K-means hybrid.
     Mpc => mpc::Mpc,
+    /// Paper 001: cooperative waypoint paths under a LOS/NLOS link model, baked before tick 0
+    /// by CACHHO (or HHO, PSO, ABC, WPA, ACO_R).
+    Cachho => cachho::Cachho,
     /// A test-only planner that shows what adding a planner takes: its folder and this line.
     #[cfg(test)]
     TestCircler => test_circler::TestCircler,

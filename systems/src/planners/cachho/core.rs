@@ -1,0 +1,388 @@
+//! Paper 001 §1.3: the cooperative waypoint problem and its penalty objective, and §2.4's
+//! cooperative search (Steps 1–4: one population per UAV, each iteration reading the other
+//! UAVs' current bests). Pure: no bevy.
+//!
+//! A UAV's decision vector is its N − 2 free waypoints (x, y), each in the world's box;
+//! start and goal are fixed. Its objective, given the other UAVs' paths, is eq. (10):
+//! F = ω₁ L / unit + penalty·(ω₂ n_T + ω₃ n_S + ω₄ n_R + ω₅ n_C), with
+//! - L the polyline length (eq. 1),
+//! - n_T the waypoints turning more than θ_max (eqs. 2–3: the angle between consecutive
+//!   segments by arccos of the normalised dot product),
+//! - n_S the (instant, other UAV) pairs closer than d_min (eq. 4) at the swarm's shared
+//!   instants (N_s division points per segment; every UAV passes waypoint j together),
+//!   except the last: every UAV ends at the one search target at the same time (Table 4),
+//!   so counting it would make every swarm infeasible,
+//! - n_R the risk points inside an obstacle grown by the margin (eq. 5), N_r per segment
+//!   (plus one for a segment that cuts a corner between its risk points),
+//! - n_C the instants at which the swarm's link graph (path-loss links, LOS or NLOS by the
+//!   straight segment between two UAVs, relays allowed) is not connected (eqs. 6–9).
+//!
+//! Each violation counts once, so an infeasible path's F grows with the number of violations
+//! and a feasible one's F is its length (the paper's requirements 1–3 of §1.3).
+
+use glam::DVec2;
+
+use super::params::{CachhoParams, Encoding};
+use crate::comms::PathLoss;
+use crate::optim::{BoxProblem, Method, Progress, Swarm};
+use crate::regions::Region;
+use sortie_engine::rng::RandomStream;
+
+/// The swarm's planning problem.
+#[derive(Debug, Clone)]
+pub struct CooperativeProblem {
+    pub starts: Vec<DVec2>,
+    pub goals: Vec<DVec2>,
+    /// Obstacles grown by the margin and the UAV radius: risk points must stay outside.
+    pub keep_out: Vec<Region>,
+    /// Obstacles as they are: what blocks line of sight.
+    pub blockers: Vec<Region>,
+    pub bounds: (DVec2, DVec2),
+    pub params: CachhoParams,
+    pub radio: PathLoss,
+}
+
+/// One UAV's objective and what it is made of.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Breakdown {
+    pub objective: f64,
+    pub length_m: f64,
+    pub turn: u32,
+    pub separation: u32,
+    pub risk: u32,
+    pub communication: u32,
+}
+
+impl Breakdown {
+    pub fn feasible(&self) -> bool {
+        self.turn + self.separation + self.risk + self.communication == 0
+    }
+}
+
+impl CooperativeProblem {
+    /// Free coordinates per UAV: 2(N − 2).
+    pub fn dimensions(&self) -> usize {
+        2 * (self.params.waypoints as usize).saturating_sub(2)
+    }
+
+    /// Where UAV i's free waypoint k sits when its decision coordinates are 0: the world's
+    /// origin (`Absolute`) or the k-th point of its straight line (`Offsets`).
+    fn origin(&self, i: usize, k: usize) -> DVec2 {
+        match self.params.encoding {
+            Encoding::Absolute => DVec2::ZERO,
+            Encoding::Offsets => {
+                let n = self.params.waypoints as usize;
+                self.starts[i].lerp(self.goals[i], (k + 1) as f64 / (n - 1) as f64)
+            }
+        }
+    }
+
+    /// UAV i's decision box: every free waypoint inside the world's rectangle.
+    pub fn box_bounds(&self, i: usize) -> Vec<(f64, f64)> {
+        (0..self.dimensions())
+            .map(|d| {
+                let o = self.origin(i, d / 2);
+                if d % 2 == 0 { (self.bounds.0.x - o.x, self.bounds.1.x - o.x) } else { (self.bounds.0.y - o.y, self.bounds.1.y - o.y) }
+            })
+            .collect()
+    }
+
+    /// UAV i's polyline: start, the free waypoints of `x`, goal.
+    pub fn path(&self, i: usize, x: &[f64]) -> Vec<DVec2> {
+        let mut p = Vec::with_capacity(x.len() / 2 + 2);
+        p.push(self.starts[i]);
+        p.extend(x.chunks_exact(2).enumerate().map(|(k, c)| self.origin(i, k) + DVec2::new(c[0], c[1])));
+        p.push(self.goals[i]);
+        p
+    }
+
+    /// The straight line from start to goal with its free waypoints evenly spaced: where a
+    /// UAV is assumed to be before its population exists.
+    pub fn straight(&self, i: usize) -> Vec<DVec2> {
+        let n = self.params.waypoints as usize;
+        (0..n).map(|k| self.starts[i].lerp(self.goals[i], k as f64 / (n - 1) as f64)).collect()
+    }
+
+    /// The positions at the swarm's shared instants: per segment, N_s − 1 evenly spaced
+    /// points from its start, then the goal.
+    pub fn instants(&self, path: &[DVec2]) -> Vec<DVec2> {
+        let per = (self.params.division_points as usize).max(2) - 1;
+        let mut out: Vec<DVec2> =
+            path.windows(2).flat_map(|w| (0..per).map(move |u| w[0].lerp(w[1], u as f64 / per as f64))).collect();
+        out.extend(path.last());
+        out
+    }
+
+    /// What UAV i's objective needs of the others while its population iterates (they do
+    /// not move meanwhile): their positions at every instant (`instants[j]`, i's own entry
+    /// ignored) and the links among them, so a candidate costs only its own links.
+    pub fn others(&self, i: usize, instants: &[Vec<DVec2>]) -> Others {
+        let m = instants.len();
+        let steps = instants.iter().map(Vec::len).max().unwrap_or(0);
+        let at = |j: usize, t: usize| instants[j].get(t).or(instants[j].last()).copied().unwrap_or(DVec2::ZERO);
+        let links = (0..steps)
+            .map(|t| {
+                let mut adjacency = vec![0u64; m];
+                for a in (0..m).filter(|&a| a != i) {
+                    for b in (a + 1..m).filter(|&b| b != i) {
+                        if self.linked(at(a, t), at(b, t)) {
+                            adjacency[a] |= 1 << b;
+                            adjacency[b] |= 1 << a;
+                        }
+                    }
+                }
+                adjacency
+            })
+            .collect();
+        Others { i, positions: (0..steps).map(|t| (0..m).map(|j| at(j, t)).collect()).collect(), links }
+    }
+
+    /// UAV i's objective with path `own` among the `others` (eq. (10); see the module).
+    pub fn evaluate(&self, own: &[DVec2], others: &Others) -> Breakdown {
+        let (i, p) = (others.i, &self.params);
+        let length_m: f64 = own.windows(2).map(|w| w[0].distance(w[1])).sum();
+        let turn = turn_violations(own, p.turn_max_deg.to_radians());
+        let risk = self.risk_violations(own);
+        let mine = self.instants(own);
+        let mut separation = 0;
+        let mut communication = 0;
+        for (t, &q) in mine.iter().enumerate() {
+            let (Some(positions), Some(links)) = (others.positions.get(t), others.links.get(t)) else { break };
+            let mut adjacency = links.clone();
+            for (j, &at) in positions.iter().enumerate() {
+                if j == i {
+                    continue;
+                }
+                if t + 1 < mine.len() && at.distance(q) < p.separation_min {
+                    separation += 1;
+                }
+                if self.linked(q, at) {
+                    adjacency[i] |= 1 << j;
+                    adjacency[j] |= 1 << i;
+                }
+            }
+            if !all_reached(&adjacency) {
+                communication += 1;
+            }
+        }
+        let w = &p.weights;
+        let violations = w.turn * f64::from(turn) + w.separation * f64::from(separation) + w.risk * f64::from(risk) + w.communication * f64::from(communication);
+        let objective = w.length * length_m / p.length_unit + p.penalty * violations;
+        Breakdown { objective, length_m, turn, separation, risk, communication }
+    }
+
+    fn risk_violations(&self, path: &[DVec2]) -> u32 {
+        let per = (self.params.risk_points as usize).max(2) - 1;
+        let inside = |q: DVec2| self.keep_out.iter().any(|r| r.contains(q));
+        let along: usize = path
+            .windows(2)
+            .map(|w| {
+                let hits = (0..per).filter(|&k| inside(w[0].lerp(w[1], k as f64 / per as f64))).count();
+                if hits == 0 && self.keep_out.iter().any(|r| r.segment_hits(w[0], w[1])) { 1 } else { hits }
+            })
+            .sum();
+        (along + path.last().is_some_and(|g| inside(*g)) as usize) as u32
+    }
+
+    /// Whether every UAV reaches every other over path-loss links (relays allowed).
+    pub fn connected(&self, positions: &[DVec2]) -> bool {
+        let mut adjacency = vec![0u64; positions.len()];
+        for a in 0..positions.len() {
+            for b in a + 1..positions.len() {
+                if self.linked(positions[a], positions[b]) {
+                    adjacency[a] |= 1 << b;
+                    adjacency[b] |= 1 << a;
+                }
+            }
+        }
+        all_reached(&adjacency)
+    }
+
+    fn linked(&self, a: DVec2, b: DVec2) -> bool {
+        self.radio.linked_between(a, b, || !self.blockers.iter().any(|r| r.segment_hits(a, b)))
+    }
+}
+
+/// The positions and links of the UAVs other than `i` at every instant (see
+/// [`CooperativeProblem::others`]).
+#[derive(Debug, Clone)]
+pub struct Others {
+    i: usize,
+    positions: Vec<Vec<DVec2>>,
+    links: Vec<Vec<u64>>,
+}
+
+/// Largest fleet the objective's link bitmasks hold.
+pub const MAX_UAVS: usize = 64;
+
+/// Whether node 0 reaches every node over the symmetric `adjacency` bitmasks.
+fn all_reached(adjacency: &[u64]) -> bool {
+    let n = adjacency.len();
+    if n <= 1 {
+        return true;
+    }
+    let all = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
+    let mut reached = 1u64;
+    loop {
+        let grown = (0..n).filter(|&k| reached & (1 << k) != 0).fold(reached, |r, k| r | adjacency[k]);
+        if grown == reached {
+            return reached == all;
+        }
+        reached = grown;
+    }
+}
+
+/// Waypoints (not the ends) where the path turns by more than `limit` radians.
+pub fn turn_violations(path: &[DVec2], limit: f64) -> u32 {
+    path.windows(3)
+        .filter(|w| {
+            let (a, b) = (w[1] - w[0], w[2] - w[1]);
+            let den = a.length() * b.length();
+            den > 0.0 && libm::acos((a.dot(b) / den).clamp(-1.0, 1.0)) > limit
+        })
+        .count() as u32
+}
+
+/// The swarm's outcome: each UAV's path and breakdown (among the others' final paths), the
+/// swarm objective (their mean: the Table 6 value) per iteration, and evaluations spent.
+#[derive(Debug, Clone)]
+pub struct SearchOutcome {
+    pub paths: Vec<Vec<DVec2>>,
+    pub breakdowns: Vec<Breakdown>,
+    pub curve: Vec<f64>,
+    pub evaluations: u64,
+}
+
+impl SearchOutcome {
+    /// F_obj of the swarm: the mean of the UAVs' objectives.
+    pub fn objective(&self) -> f64 {
+        self.breakdowns.iter().map(|b| b.objective).sum::<f64>() / self.breakdowns.len().max(1) as f64
+    }
+
+    pub fn feasible(&self) -> bool {
+        self.breakdowns.iter().all(Breakdown::feasible)
+    }
+}
+
+/// The swarm's objectives with every UAV on `paths`.
+pub fn judge(problem: &CooperativeProblem, paths: &[Vec<DVec2>]) -> Vec<Breakdown> {
+    let instants: Vec<Vec<DVec2>> = paths.iter().map(|p| problem.instants(p)).collect();
+    paths.iter().enumerate().map(|(i, p)| problem.evaluate(p, &problem.others(i, &instants))).collect()
+}
+
+/// Steps 1–4 (paper 001 §2.4). UAV i's population draws from `streams[i]`. Initial
+/// populations are drawn in id order, each scored among the bests known so far (a UAV
+/// without a population yet is taken on its straight line); then, every iteration, each UAV
+/// in turn runs one iteration of `method` on its objective among the others' current bests,
+/// and its best becomes the one the UAVs after it read (Gauss–Seidel order, deterministic).
+/// A population's stored best keeps the value it had when found, as in the paper's scheme;
+/// the outcome re-scores the final bests together.
+pub fn cooperative_search(problem: &CooperativeProblem, method: Method, streams: &mut [RandomStream]) -> Result<SearchOutcome, crate::optim::OptimStatus> {
+    let m = problem.starts.len();
+    let params = &problem.params;
+    let optimiser = method.optimiser();
+    let mut bests: Vec<Vec<DVec2>> = (0..m).map(|i| problem.straight(i)).collect();
+    let mut instants: Vec<Vec<DVec2>> = bests.iter().map(|p| problem.instants(p)).collect();
+    let mut swarms: Vec<Box<dyn Swarm>> = Vec::with_capacity(m);
+    for (i, stream) in streams.iter_mut().enumerate().take(m) {
+        let others = problem.others(i, &instants);
+        let mut f = |x: &[f64]| problem.evaluate(&problem.path(i, x), &others).objective;
+        let bounds = problem.box_bounds(i);
+        let swarm = optimiser.start(&mut f, BoxProblem { bounds: &bounds, seeds: &[] }, params.population as usize, stream)?;
+        bests[i] = problem.path(i, swarm.best().0);
+        instants[i] = problem.instants(&bests[i]);
+        swarms.push(swarm);
+    }
+    let total = params.iterations as usize;
+    let mut curve = Vec::with_capacity(total);
+    for t in 0..total {
+        for (i, swarm) in swarms.iter_mut().enumerate() {
+            let others = problem.others(i, &instants);
+            let mut f = |x: &[f64]| problem.evaluate(&problem.path(i, x), &others).objective;
+            swarm.iterate(&mut f, Progress { t, total }, &mut streams[i]);
+            bests[i] = problem.path(i, swarm.best().0);
+            instants[i] = problem.instants(&bests[i]);
+        }
+        let scores = judge(problem, &bests);
+        curve.push(scores.iter().map(|b| b.objective).sum::<f64>() / m.max(1) as f64);
+    }
+    let breakdowns = judge(problem, &bests);
+    let evaluations = swarms.iter().map(|s| s.evaluations()).sum();
+    Ok(SearchOutcome { paths: bests, breakdowns, curve, evaluations })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    use sortie_engine::scenario::PathLossSpec;
+
+    fn problem(starts: Vec<DVec2>, goals: Vec<DVec2>, keep_out: Vec<Region>) -> CooperativeProblem {
+        CooperativeProblem {
+            starts,
+            goals,
+            blockers: keep_out.clone(),
+            keep_out,
+            bounds: (DVec2::ZERO, DVec2::splat(100_000.0)),
+            params: CachhoParams { waypoints: 4, ..CachhoParams::default() },
+            radio: PathLoss::new(PathLossSpec::default()),
+        }
+    }
+
+    #[test]
+    fn a_clear_straight_path_scores_its_length_in_km() {
+        let p = problem(vec![DVec2::new(10_000.0, 10_000.0)], vec![DVec2::new(40_000.0, 50_000.0)], vec![]);
+        let path = p.straight(0);
+        let b = p.evaluate(&path, &p.others(0, &[p.instants(&path)]));
+        assert!(b.feasible(), "{b:?}");
+        assert!((b.objective - 50.0).abs() < 1e-9, "3-4-5: 50 km, {}", b.objective);
+    }
+
+    #[test]
+    fn each_violation_adds_the_penalty() {
+        let rock = Region::Disc { center: DVec2::new(50_000.0, 50_000.0), radius: 6_000.0 };
+        let p = problem(vec![DVec2::new(10_000.0, 50_000.0)], vec![DVec2::new(90_000.0, 50_000.0)], vec![rock]);
+        let through = p.straight(0);
+        let b = p.evaluate(&through, &p.others(0, &[p.instants(&through)]));
+        // Segment 2 of 3 (26.7–53.3 km… 53.3–80 km): risk points every 1/19 of 26.7 km inside the 12 km chord.
+        assert!(b.risk >= 8, "{b:?}");
+        assert!((b.objective - (80.0 + 10.0 * f64::from(b.risk))).abs() < 1e-9);
+        // A hairpin turns by 180° > 45° at both inner waypoints.
+        let hairpin = vec![DVec2::new(0.0, 0.0), DVec2::new(10.0, 0.0), DVec2::new(0.0, 0.0), DVec2::new(10.0, 0.0)];
+        assert_eq!(turn_violations(&hairpin, 45f64.to_radians()), 2);
+    }
+
+    /// Two UAVs 60 km apart in the open cannot talk (39.7 km); a third between them relays.
+    #[test]
+    fn connectivity_allows_relays_and_sees_obstacles() {
+        let p = problem(vec![DVec2::ZERO; 3], vec![DVec2::ZERO; 3], vec![]);
+        let (a, b, mid) = (DVec2::new(20_000.0, 50_000.0), DVec2::new(80_000.0, 50_000.0), DVec2::new(50_000.0, 50_000.0));
+        assert!(!p.connected(&[a, b]));
+        assert!(p.connected(&[a, b, mid]));
+        let wall = Region::Convex { vertices: vec![DVec2::new(49_000.0, 0.0), DVec2::new(51_000.0, 0.0), DVec2::new(51_000.0, 100_000.0), DVec2::new(49_000.0, 100_000.0)] };
+        let walled = problem(vec![], vec![], vec![wall]);
+        let (c, d) = (DVec2::new(40_000.0, 50_000.0), DVec2::new(60_000.0, 50_000.0));
+        assert!(p.connected(&[c, d]) && !walled.connected(&[c, d]), "20 km: LOS yes, behind the wall no (12.55 km)");
+    }
+
+    /// The search is a function of its streams, and it improves on the straight lines
+    /// through an obstacle.
+    #[test]
+    fn the_cooperative_search_is_deterministic_and_finds_a_way_round() {
+        let rock = Region::Disc { center: DVec2::new(50_000.0, 50_000.0), radius: 6_000.0 };
+        let mut p = problem(
+            vec![DVec2::new(10_000.0, 48_000.0), DVec2::new(10_000.0, 56_000.0)],
+            vec![DVec2::new(90_000.0, 50_000.0), DVec2::new(90_000.0, 54_000.0)],
+            vec![rock],
+        );
+        p.params.iterations = 60;
+        p.params.population = 20;
+        let streams = || (0..2).map(|i| RandomStream::new(5, &format!("test/{i}"))).collect::<Vec<_>>();
+        let a = cooperative_search(&p, Method::Cachho, &mut streams()).unwrap();
+        let b = cooperative_search(&p, Method::Cachho, &mut streams()).unwrap();
+        assert_eq!(a.paths, b.paths);
+        assert!(a.feasible(), "{:?}", a.breakdowns);
+        assert!(a.objective() < 100.0, "{}", a.objective());
+        assert_eq!(a.curve.len(), 60);
+    }
+}

@@ -1,0 +1,156 @@
+//! Parameters of the `cachho` planner. Defaults are paper 001's (§1.3, §3.1, Table 2) where
+//! it gives a value; the rest are ours, documented here and in ARCHITECTURE.md.
+
+use serde::{Deserialize, Serialize};
+use sortie_engine::scenario::{Issues, PathLossSpec};
+
+use crate::optim::Method;
+
+/// ω₁ … ω₅ of F_obj = ω₁ f_L + ω₂ f_T + ω₃ f_S + ω₄ f_R + ω₅ f_C (paper 001 eq. (10)).
+///
+/// The paper asks for Σω = 1 and also says "when a feasible path is found, F_obj is the path
+/// length": both cannot hold. Ours keep the second (all ω = 1): a feasible swarm's F_obj is
+/// its mean path length in km, the unit its Table 6 reports, and every violation adds the
+/// paper's penalty of 10.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Weights {
+    pub length: f64,
+    pub turn: f64,
+    pub separation: f64,
+    pub risk: f64,
+    pub communication: f64,
+}
+
+impl Default for Weights {
+    fn default() -> Self {
+        Self { length: 1.0, turn: 1.0, separation: 1.0, risk: 1.0, communication: 1.0 }
+    }
+}
+
+/// What a UAV's decision coordinates mean. HHO's and CACHHO's updates (Heidari et al.'s
+/// soft siege ΔX − E|J X_rabbit − X|, the exploration (X_rabbit − X_m) − r(lb + r(ub − lb)),
+/// and CACHHO's ω X_rabbit → 0 late in the run) produce differences of positions and so pull
+/// the population toward the coordinate origin: on the benchmark functions, whose optimum is
+/// the origin, that is a help; on waypoints in world coordinates it drags every path toward
+/// the world's corner (0, 0). The origin has to be somewhere; ours puts it on the straight
+/// line, which the paper does not specify.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Encoding {
+    /// Waypoint k = its point on the straight start–goal line + (x, y).
+    #[default]
+    Offsets,
+    /// Waypoint k = (x, y) in world coordinates (the paper's literal reading).
+    Absolute,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CachhoParams {
+    /// The optimiser of the cooperative search: `Cachho` (the paper's) or a baseline.
+    pub optimizer: Method,
+    /// N: waypoints per UAV, start and goal included (10: D = 16 free coordinates).
+    pub waypoints: u32,
+    /// What the decision coordinates mean (see [`Encoding`]).
+    pub encoding: Encoding,
+    /// N_s: division points per segment, both ends included (5), where separation and
+    /// connectivity are checked. All UAVs pass waypoint j at the same time (§1.3: speeds
+    /// are constant per segment and differ between segments), so division point u of
+    /// segment j is one instant for the whole swarm.
+    pub division_points: u32,
+    /// N_r: risk points per segment, both ends included (20). The paper spreads N_r over
+    /// the whole path; 20 points 4 km apart would miss a 6 km circle's chord, so ours are per
+    /// segment.
+    pub risk_points: u32,
+    /// θ_max, degrees (45).
+    pub turn_max_deg: f64,
+    /// d_min, m (0.02 km).
+    pub separation_min: f64,
+    /// The penalty per violation (10).
+    pub penalty: f64,
+    pub weights: Weights,
+    /// Metres per unit of f_L in F_obj (1000: km, as the paper's tables).
+    pub length_unit: f64,
+    /// Population per UAV (50) and iterations (T_max = 500).
+    pub population: u32,
+    pub iterations: u32,
+    /// The communication model of f_C (§2.1; the paper's values).
+    pub comm: PathLossSpec,
+    /// Risk points must keep this far from obstacles, m, on top of the UAV's radius (ours,
+    /// 50 m: the paper's no-fly zones have no margin, and a path the optimiser makes tangent
+    /// to one would graze it in flight).
+    pub obstacle_margin: f64,
+}
+
+impl Default for CachhoParams {
+    fn default() -> Self {
+        Self {
+            optimizer: Method::Cachho,
+            waypoints: 10,
+            encoding: Encoding::Offsets,
+            division_points: 5,
+            risk_points: 20,
+            turn_max_deg: 45.0,
+            separation_min: 20.0,
+            penalty: 10.0,
+            weights: Weights::default(),
+            length_unit: 1000.0,
+            population: 50,
+            iterations: 500,
+            comm: PathLossSpec::default(),
+            obstacle_margin: 50.0,
+        }
+    }
+}
+
+/// Largest counts the objective's cost is checked against (it grows with their product).
+pub const MAX_WAYPOINTS: u32 = 100;
+pub const MAX_POINTS_PER_SEGMENT: u32 = 1000;
+
+impl CachhoParams {
+    pub fn validate(&self, path: &str, is: &mut Issues) {
+        let at = |f: &str| format!("{path}.{f}");
+        if !(3..=MAX_WAYPOINTS).contains(&self.waypoints) {
+            is.push(at("waypoints"), format!("expected 3 to {MAX_WAYPOINTS} waypoints (start and goal included)"));
+        }
+        for (name, v) in [("division_points", self.division_points), ("risk_points", self.risk_points)] {
+            if !(2..=MAX_POINTS_PER_SEGMENT).contains(&v) {
+                is.push(at(name), format!("expected 2 to {MAX_POINTS_PER_SEGMENT} points per segment (both ends included)"));
+            }
+        }
+        if !(self.turn_max_deg > 0.0 && self.turn_max_deg <= 180.0) {
+            is.push(at("turn_max_deg"), "expected an angle in (0, 180] degrees");
+        }
+        is.positive(&at("length_unit"), self.length_unit);
+        for (name, v) in [
+            ("separation_min", self.separation_min),
+            ("penalty", self.penalty),
+            ("obstacle_margin", self.obstacle_margin),
+            ("weights.length", self.weights.length),
+            ("weights.turn", self.weights.turn),
+            ("weights.separation", self.weights.separation),
+            ("weights.risk", self.weights.risk),
+            ("weights.communication", self.weights.communication),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                is.push(at(name), format!("expected a finite value ≥ 0, found {v}"));
+            }
+        }
+        if self.population < 2 {
+            is.push(at("population"), "expected a population of at least 2");
+        }
+        if self.iterations == 0 {
+            is.push(at("iterations"), "expected at least 1 iteration");
+        }
+        let p = &self.comm;
+        for (name, v) in [("comm.speed_of_light", p.speed_of_light), ("comm.carrier_hz", p.carrier_hz), ("comm.exponent", p.exponent), ("comm.snr_threshold", p.snr_threshold)] {
+            is.positive(&at(name), v);
+        }
+        if !(p.nlos_factor > 0.0 && p.nlos_factor <= 1.0) {
+            is.push(at("comm.nlos_factor"), "expected 0 < k ≤ 1");
+        }
+        if !(p.transmit_dbm.is_finite() && p.noise_dbm.is_finite()) {
+            is.push(at("comm"), "expected finite transmit_dbm and noise_dbm");
+        }
+    }
+}

@@ -1,0 +1,197 @@
+//! The ECS wrapper of `cachho`: one cooperative bake of every `cachho` UAV before tick 0
+//! (paper 001 §2.4), then each UAV flies its waypoint polyline, all passing waypoint j at the
+//! same time (§3: "take off simultaneously … arrive simultaneously"; speeds constant per
+//! segment). The common segment time is set by the longest segment flown at the slowest
+//! `speed_max` of the fleet.
+
+use bevy_ecs::prelude::*;
+use glam::DVec2;
+use sortie_engine::components::*;
+use sortie_engine::events::{EventKind, EventLog};
+use sortie_engine::metrics::PlannerMetrics;
+use sortie_engine::rng::RandomStream;
+use sortie_engine::scenario::{Issues, Scenario, UavSpec};
+
+use super::core::{CooperativeProblem, cooperative_search};
+use super::params::CachhoParams;
+use crate::comms::{PathLoss, Radio};
+use crate::planners::{Planner, PlannerConfig, PlannerSystems};
+use crate::regions::{Region, shortest_path};
+
+const NAME: &str = "cachho";
+
+/// A UAV flown by `cachho`: its parameters and, once baked, its polyline and timing.
+#[derive(Component, Debug, Clone)]
+pub struct CachhoPlanner {
+    pub params: CachhoParams,
+    pub path: Vec<DVec2>,
+    /// Seconds per segment (the same for the whole fleet).
+    pub segment_s: f64,
+    pub elapsed_s: f64,
+}
+
+/// Bake phase: the cooperative search for every `cachho` UAV at once.
+pub fn bake_cachho(
+    seed: Res<RunSeed>,
+    bounds: Res<WorldBounds>,
+    obstacles: Query<&Obstacle>,
+    mut log: ResMut<EventLog>,
+    mut metrics: ResMut<PlannerMetrics>,
+    mut fault: ResMut<Fault>,
+    mut q: Query<(&Uav, &StartPose, &Goal, &Limits, &mut CachhoPlanner, &mut PlannedPath, &mut StagePaths)>,
+) {
+    let mut fleet: Vec<_> = q.iter_mut().collect();
+    if fleet.is_empty() {
+        return;
+    }
+    fleet.sort_by_key(|(u, ..)| u.id);
+    let params = fleet[0].4.params.clone();
+    let radius = fleet.iter().map(|f| f.0.radius).fold(0.0, f64::max);
+    let mut shapes: Vec<&Obstacle> = obstacles.iter().collect();
+    shapes.sort_by_key(|o| o.id);
+    let problem = CooperativeProblem {
+        starts: fleet.iter().map(|f| f.1.0.position).collect(),
+        goals: fleet.iter().map(|f| f.2.position).collect(),
+        keep_out: shapes.iter().map(|o| Region::from_shape(&o.shape, params.obstacle_margin + radius)).collect(),
+        blockers: shapes.iter().map(|o| Region::from_shape(&o.shape, 0.0)).collect(),
+        bounds: (bounds.min, bounds.max),
+        params: params.clone(),
+        radio: PathLoss::new(params.comm),
+    };
+    let mut streams: Vec<RandomStream> = fleet.iter().map(|f| RandomStream::for_uav(seed.0, f.0.id, NAME)).collect();
+    let outcome = match cooperative_search(&problem, params.optimizer, &mut streams) {
+        Ok(o) => o,
+        Err(status) => {
+            let first = fleet[0].0.id;
+            fault.raise(FaultKind::Planner { uav_id: first, planner: NAME, message: format!("the search could not start: {status:?}") });
+            return;
+        }
+    };
+    let speed = fleet.iter().map(|f| f.3.0.speed_max).fold(f64::INFINITY, f64::min);
+    let longest = outcome.paths.iter().flat_map(|p| p.windows(2).map(|w| w[0].distance(w[1]))).fold(0.0, f64::max);
+    let segment_s = (longest / speed.max(1e-9)).max(1e-9);
+    let (objective, feasible) = (outcome.objective(), outcome.feasible());
+    let curve: Vec<Option<f64>> = outcome.curve.iter().map(|v| Some(*v)).collect();
+    for (k, (uav, _, _, _, mut planner, mut plan, mut stages)) in fleet.into_iter().enumerate() {
+        let (path, b) = (&outcome.paths[k], outcome.breakdowns[k]);
+        let bound = shortest_path(problem.starts[k], problem.goals[k], &problem.keep_out, problem.bounds).map(|(l, _)| l);
+        let figures = [
+            ("objective", b.objective),
+            ("swarm_objective", objective),
+            ("completed", f64::from(u8::from(feasible))),
+            ("path_length_km", b.length_m / 1000.0),
+            ("turn_violations", f64::from(b.turn)),
+            ("separation_violations", f64::from(b.separation)),
+            ("risk_violations", f64::from(b.risk)),
+            ("comm_violations", f64::from(b.communication)),
+            ("lower_bound_km", bound.map_or(f64::NAN, |l| l / 1000.0)),
+            ("optimality_gap", bound.map_or(f64::NAN, |l| b.length_m / l - 1.0)),
+            ("straight_km", problem.starts[k].distance(problem.goals[k]) / 1000.0),
+            ("evaluations", outcome.evaluations as f64),
+        ];
+        for (name, value) in figures {
+            metrics.set(uav.id, name, value);
+        }
+        metrics.set_curve(uav.id, "swarm_objective", curve.clone());
+        let status = if feasible { "found" } else { "infeasible" };
+        log.push(
+            0,
+            uav.id,
+            EventKind::PlanStatus {
+                planner: NAME.into(),
+                status: status.into(),
+                detail: format!("{:?}: F_obj {objective:.3}, own {:.2} km, {} violations", params.optimizer, b.length_m / 1000.0, b.turn + b.separation + b.risk + b.communication),
+            },
+        );
+        plan.replace(path.clone());
+        stages.stages = vec![("waypoints".into(), path.clone())];
+        stages.revision += 1;
+        planner.path = path.clone();
+        planner.segment_s = segment_s;
+    }
+}
+
+/// Plan phase: the pose `elapsed` seconds along the polyline, each segment taking
+/// `segment_s`.
+pub fn follow_waypoints(clock: Res<SimClock>, mut q: Query<(&mut CachhoPlanner, &FlightStatus, &mut ControlCommand, &mut PoseOverride)>) {
+    let dt = clock.dt_s();
+    for (mut planner, status, mut cmd, mut pinned) in &mut q {
+        if *status != FlightStatus::Flying || planner.path.len() < 2 {
+            continue;
+        }
+        planner.elapsed_s += dt;
+        let segments = planner.path.len() - 1;
+        let s = planner.elapsed_s / planner.segment_s;
+        let j = (s.floor() as usize).min(segments - 1);
+        let fraction = (s - j as f64).min(1.0);
+        let (a, b) = (planner.path[j], planner.path[j + 1]);
+        let d = b - a;
+        let heading = if d.length() > 0.0 { libm::atan2(d.y, d.x) } else { 0.0 };
+        *cmd = ControlCommand { speed_mps: d.length() / planner.segment_s, turn_rate_radps: 0.0 };
+        pinned.0 = Some(Pose { position: a + d * fraction, heading_rad: heading });
+    }
+}
+
+/// The figures `bake_cachho` reports (`pm.*`).
+const FIGURES: [&str; 12] = [
+    "objective",
+    "swarm_objective",
+    "completed",
+    "path_length_km",
+    "turn_violations",
+    "separation_violations",
+    "risk_violations",
+    "comm_violations",
+    "lower_bound_km",
+    "optimality_gap",
+    "straight_km",
+    "evaluations",
+];
+
+/// The `cachho` planner in the registry.
+pub struct Cachho;
+
+impl Planner for Cachho {
+    const NAME: &'static str = NAME;
+    const METRICS: &'static [&'static str] = &FIGURES;
+    type Params = CachhoParams;
+
+    fn validate(params: &CachhoParams, path: &str, issues: &mut Issues) {
+        params.validate(path, issues);
+    }
+
+    fn validate_uav(params: &CachhoParams, scenario: &Scenario<PlannerConfig>, _uav: &UavSpec<PlannerConfig>, path: &str, issues: &mut Issues) {
+        let fleet: Vec<&CachhoParams> =
+            scenario.uavs.iter().filter_map(|u| if let PlannerConfig::Cachho(p) = &u.planner { Some(p) } else { None }).collect();
+        if let Some(first) = fleet.first()
+            && *first != params
+        {
+            issues.push(
+                format!("{path}.planner.Cachho"),
+                "expected the same Cachho parameters as the first cachho UAV (one cooperative search plans them all): give every cachho UAV the same Cachho(...)",
+            );
+        }
+        if fleet.len() > super::core::MAX_UAVS {
+            issues.push(format!("{path}.planner"), format!("expected at most {} cachho UAVs (one cooperative search), found {}", super::core::MAX_UAVS, fleet.len()));
+        }
+        // Evaluations of the whole search, each costing O(UAVs) more per UAV: checked as
+        // UAVs² × population × (iterations + 1) against the optimiser-evaluation limit.
+        let n = fleet.len() as f64;
+        let work = n * n * f64::from(params.population) * (f64::from(params.iterations) + 1.0);
+        issues.within_limit(
+            &format!("{path}.planner.Cachho.iterations"),
+            "objective evaluations × UAVs (cachho UAVs² × population × (iterations + 1))",
+            work,
+            issues.limits().evaluations.saturating_mul(100),
+        );
+    }
+
+    fn attach(params: &CachhoParams, uav: &mut EntityWorldMut) {
+        let planner = CachhoPlanner { params: params.clone(), path: Vec::new(), segment_s: 1.0, elapsed_s: 0.0 };
+        uav.insert((planner, PoseOverride::default(), Radio::default()));
+    }
+
+    fn build(systems: &mut PlannerSystems) {
+        systems.bake(bake_cachho).plan(follow_waypoints);
+    }
+}

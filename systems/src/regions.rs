@@ -1,0 +1,244 @@
+//! Obstacles as plain convex regions (discs and convex polygons) for queries that run
+//! millions of times in an optimiser's objective, where building parry shapes per query
+//! would dominate: point inside, segment through the interior, and the shortest path around
+//! them (a visibility graph). Pure: no bevy, no parry. Paper 001's penalties and its
+//! line-of-sight test use the first two; the third is the lower bound its report lacks.
+
+use glam::DVec2;
+use sortie_engine::geometry::ObstacleShape;
+
+/// A convex obstacle region.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Region {
+    Disc {
+        center: DVec2,
+        radius: f64,
+    },
+    /// Counter-clockwise vertices.
+    Convex {
+        vertices: Vec<DVec2>,
+    },
+}
+
+impl Region {
+    /// The region of a world obstacle grown by `margin` (a disc's radius grows; a polygon's
+    /// edges move out by `margin` along their normals, corners stay sharp: a superset of the
+    /// rounded offset, so "outside the region" still keeps the margin).
+    pub fn from_shape(shape: &ObstacleShape, margin: f64) -> Self {
+        match shape {
+            ObstacleShape::Circle { center, radius } => Region::Disc { center: *center, radius: radius + margin },
+            other => {
+                let mut vertices = other.outline(4);
+                if sortie_engine::geometry::signed_area(&vertices) < 0.0 {
+                    vertices.reverse();
+                }
+                Region::Convex { vertices: grow(&vertices, margin) }
+            }
+        }
+    }
+
+    /// Whether `p` lies strictly inside.
+    pub fn contains(&self, p: DVec2) -> bool {
+        match self {
+            Region::Disc { center, radius } => p.distance_squared(*center) < radius * radius,
+            Region::Convex { vertices } => edges(vertices).all(|(a, b)| (b - a).perp_dot(p - a) > 0.0),
+        }
+    }
+
+    /// Whether the segment `a`–`b` passes through the interior (touching the boundary does
+    /// not count).
+    pub fn segment_hits(&self, a: DVec2, b: DVec2) -> bool {
+        match self {
+            Region::Disc { center, radius } => distance_to_segment(*center, a, b) < *radius,
+            Region::Convex { vertices } => {
+                // Cyrus–Beck against the open half-planes of the edges: the segment meets the
+                // interior iff the parameter interval left is non-empty.
+                let d = b - a;
+                let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
+                for (p, q) in edges(vertices) {
+                    let edge = q - p;
+                    // Inside: edge × (x − p) > 0; along the segment: num + t·den.
+                    let num = edge.perp_dot(a - p);
+                    let den = edge.perp_dot(d);
+                    let eps = 1e-9 * edge.length() * (1.0 + d.length());
+                    if den.abs() <= eps {
+                        if num <= eps {
+                            return false;
+                        }
+                    } else {
+                        let t = -num / den;
+                        if den > 0.0 { lo = lo.max(t) } else { hi = hi.min(t) }
+                    }
+                }
+                hi - lo > 1e-12
+            }
+        }
+    }
+
+    /// Vertices for the visibility graph: a polygon's own, a disc's regular n-gon inscribed
+    /// in it (inside the disc, so paths around it are never longer than around the disc).
+    fn corners(&self, sides: usize) -> Vec<DVec2> {
+        match self {
+            Region::Disc { center, radius } => (0..sides)
+                .map(|i| {
+                    let a = core::f64::consts::TAU * i as f64 / sides as f64;
+                    *center + DVec2::new(libm::cos(a), libm::sin(a)) * *radius
+                })
+                .collect(),
+            Region::Convex { vertices } => vertices.clone(),
+        }
+    }
+
+    /// This region as the inscribed polygon the visibility graph avoids.
+    fn inscribed(&self, sides: usize) -> Region {
+        match self {
+            Region::Disc { .. } => Region::Convex { vertices: self.corners(sides) },
+            convex => convex.clone(),
+        }
+    }
+}
+
+fn edges(vertices: &[DVec2]) -> impl Iterator<Item = (DVec2, DVec2)> + '_ {
+    vertices.iter().zip(vertices.iter().cycle().skip(1)).map(|(a, b)| (*a, *b))
+}
+
+/// Each edge moved out by `margin`; the new corners where neighbouring moved edges meet.
+fn grow(vertices: &[DVec2], margin: f64) -> Vec<DVec2> {
+    if margin == 0.0 || vertices.len() < 3 {
+        return vertices.to_vec();
+    }
+    let n = vertices.len();
+    let out = |i: usize| {
+        let (a, b) = (vertices[i], vertices[(i + 1) % n]);
+        let normal = (b - a).perp().normalize_or_zero() * -1.0;
+        (a + normal * margin, b - a)
+    };
+    (0..n)
+        .map(|i| {
+            let (p0, d0) = out((i + n - 1) % n);
+            let (p1, d1) = out(i);
+            let den = d0.perp_dot(d1);
+            if den.abs() < 1e-12 { p1 } else { p0 + d0 * ((p1 - p0).perp_dot(d1) / den) }
+        })
+        .collect()
+}
+
+/// Distance from `p` to the segment `a`–`b`.
+pub fn distance_to_segment(p: DVec2, a: DVec2, b: DVec2) -> f64 {
+    let d = b - a;
+    let len2 = d.length_squared();
+    let t = if len2 > 0.0 { ((p - a).dot(d) / len2).clamp(0.0, 1.0) } else { 0.0 };
+    p.distance(a + d * t)
+}
+
+/// Sides of the polygon inscribed in each disc for [`shortest_path`]: its perimeter is
+/// 0.16 % shorter than the circle's.
+pub const INSCRIBED_SIDES: usize = 64;
+
+/// The shortest path from `start` to `goal` around `regions` inside `bounds`, ignoring
+/// turning limits: Dijkstra on the visibility graph of the regions' corners (discs as
+/// inscribed 64-gons). A lower bound on any path that avoids the true regions and stays in
+/// the bounds: the inscribed polygons lie inside the discs. `None` when no path exists
+/// (e.g. the start is inside a region).
+pub fn shortest_path(
+    start: DVec2,
+    goal: DVec2,
+    regions: &[Region],
+    bounds: (DVec2, DVec2),
+) -> Option<(f64, Vec<DVec2>)> {
+    let blockers: Vec<Region> = regions.iter().map(|r| r.inscribed(INSCRIBED_SIDES)).collect();
+    let inside = |p: DVec2| p.x >= bounds.0.x && p.y >= bounds.0.y && p.x <= bounds.1.x && p.y <= bounds.1.y;
+    let mut nodes = vec![start, goal];
+    nodes.extend(blockers.iter().flat_map(|r| r.corners(0)).filter(|p| inside(*p)));
+    let visible = |a: DVec2, b: DVec2| !blockers.iter().any(|r| r.segment_hits(a, b));
+    if blockers.iter().any(|r| r.contains(start) || r.contains(goal)) {
+        return None;
+    }
+    let n = nodes.len();
+    let mut dist = vec![f64::INFINITY; n];
+    let mut prev = vec![usize::MAX; n];
+    let mut done = vec![false; n];
+    dist[0] = 0.0;
+    // O(n²) Dijkstra: n is a few hundred at most here.
+    while let Some(u) = (0..n).filter(|&i| !done[i] && dist[i].is_finite()).min_by(|&a, &b| dist[a].total_cmp(&dist[b]))
+    {
+        if u == 1 {
+            break;
+        }
+        done[u] = true;
+        for v in 0..n {
+            if !done[v] && v != u {
+                let d = dist[u] + nodes[u].distance(nodes[v]);
+                if d < dist[v] && visible(nodes[u], nodes[v]) {
+                    dist[v] = d;
+                    prev[v] = u;
+                }
+            }
+        }
+    }
+    if !dist[1].is_finite() {
+        return None;
+    }
+    let mut path = vec![goal];
+    let mut at = 1;
+    while prev[at] != usize::MAX {
+        at = prev[at];
+        path.push(nodes[at]);
+    }
+    path.reverse();
+    Some((dist[1], path))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square(c: DVec2, h: f64) -> Region {
+        Region::Convex {
+            vertices: vec![c + DVec2::new(-h, -h), c + DVec2::new(h, -h), c + DVec2::new(h, h), c + DVec2::new(-h, h)],
+        }
+    }
+
+    #[test]
+    fn inside_and_through_follow_the_geometry() {
+        let s = square(DVec2::ZERO, 1.0);
+        assert!(
+            s.contains(DVec2::new(0.5, -0.5)) && !s.contains(DVec2::new(1.5, 0.0)) && !s.contains(DVec2::new(1.0, 0.0))
+        );
+        assert!(s.segment_hits(DVec2::new(-2.0, 0.0), DVec2::new(2.0, 0.3)));
+        assert!(!s.segment_hits(DVec2::new(-2.0, 1.0), DVec2::new(2.0, 1.0)), "along an edge is not through");
+        assert!(!s.segment_hits(DVec2::new(-1.0, -1.0), DVec2::new(1.0, -1.0)));
+        assert!(s.segment_hits(DVec2::new(-1.0, -1.0), DVec2::new(1.0, 1.0)), "a diagonal is");
+        assert!(!s.segment_hits(DVec2::new(2.0, 2.0), DVec2::new(3.0, -5.0)));
+        let d = Region::Disc { center: DVec2::ZERO, radius: 1.0 };
+        assert!(
+            d.segment_hits(DVec2::new(-2.0, 0.9), DVec2::new(2.0, 0.9))
+                && !d.segment_hits(DVec2::new(-2.0, 1.1), DVec2::new(2.0, 1.1))
+        );
+    }
+
+    #[test]
+    fn a_grown_rectangle_keeps_its_margin() {
+        let rect = ObstacleShape::Rect { center: DVec2::ZERO, half_extents: DVec2::new(2.0, 1.0), angle: 0.0 };
+        let grown = Region::from_shape(&rect, 0.5);
+        assert!(grown.contains(DVec2::new(2.4, 1.4)) && !grown.contains(DVec2::new(2.6, 0.0)));
+    }
+
+    /// Around one disc of radius 1 from (−2, 0) to (2, 0): two tangents and an arc,
+    /// 2√3 + π/3 = 4.511; the bound on the inscribed 64-gon is at most that and within 0.2 %.
+    #[test]
+    fn the_visibility_bound_is_just_below_the_true_detour() {
+        let disc = Region::Disc { center: DVec2::ZERO, radius: 1.0 };
+        let bounds = (DVec2::splat(-10.0), DVec2::splat(10.0));
+        let (len, path) = shortest_path(DVec2::new(-2.0, 0.0), DVec2::new(2.0, 0.0), &[disc], bounds).unwrap();
+        let exact = 2.0 * libm::sqrt(3.0) + core::f64::consts::PI / 3.0;
+        assert!(len <= exact && len > exact * 0.998, "{len} vs {exact}");
+        assert!(path.len() > 2);
+        let free =
+            shortest_path(DVec2::new(-2.0, 5.0), DVec2::new(2.0, 5.0), &[square(DVec2::ZERO, 1.0)], bounds).unwrap();
+        assert!((free.0 - 4.0).abs() < 1e-12, "a clear line is the straight line");
+        let around =
+            shortest_path(DVec2::new(-3.0, 0.0), DVec2::new(3.0, 0.0), &[square(DVec2::ZERO, 1.0)], bounds).unwrap();
+        assert!((around.0 - (2.0 * libm::sqrt(5.0) + 2.0)).abs() < 1e-9, "over two corners: {}", around.0);
+    }
+}
