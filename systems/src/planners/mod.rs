@@ -111,6 +111,9 @@ planners! {
     /// Paper 001: cooperative waypoint paths under a LOS/NLOS link model, baked before tick 0
     /// by CACHHO (or HHO, PSO, ABC, WPA, ACO_R).
     Cachho => cachho::Cachho,
+    /// Paper 002: ASWOA grid search for an unknown target (or WOA / PSO / GWO), one
+    /// iteration per tick.
+    Woa => woa::Woa,
     /// A test-only planner that shows what adding a planner takes: its folder and this line.
     #[cfg(test)]
     TestCircler => test_circler::TestCircler,

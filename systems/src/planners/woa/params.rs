@@ -1,0 +1,78 @@
+//! Parameters of the `woa` planner: paper 002 Table 1 and §3.1 where it gives a value (τ = 300,
+//! θ = π/9, h_max = 150 m, λ₁ = 0.6 with λ₁ + λ₂ = 1); the rest are ours, documented here and
+//! in ARCHITECTURE.md.
+
+use serde::{Deserialize, Serialize};
+use sortie_engine::scenario::Issues;
+
+/// The search method (paper 002's ASWOA and the baselines it compares against).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum SearchMethod {
+    /// Adaptive whale search with path marking (eqs. 1–11): the shared map η steers each
+    /// move to the least-searched admissible neighbour, the whale update breaks ties.
+    #[default]
+    Aswoa,
+    /// Plain WOA: the whale update alone (no marking), fitness with ω = 1.
+    Woa,
+    /// PSO on the same grid and fitness (ω 0.8, c₁ = c₂ = 2).
+    Pso,
+    /// GWO on the same grid and fitness (α, β, δ = the three fittest UAVs).
+    Gwo,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct WoaParams {
+    pub method: SearchMethod,
+    /// λ₁ of eq. (7); λ₂ = 1 − λ₁ (§3.1: λ₁ + λ₂ = 1; Table 2 picks 0.6).
+    pub lambda1: f64,
+    /// τ: search steps at most (300); β = 2 − 2t/τ.
+    pub horizon: u32,
+    /// b: the logarithmic spiral's constant (1, as in WOA).
+    pub spiral: f64,
+    /// Flying height, m (Table 1's h_max = 150 m): with θ = π/9 the coverage radius is
+    /// R = h·tan θ = 54.6 m, and a cell is 2R wide (§2.1: "R is half of the cell").
+    pub altitude: f64,
+    /// θ: the detector's cone half angle, rad (π/9).
+    pub detector_half_angle: f64,
+}
+
+impl Default for WoaParams {
+    fn default() -> Self {
+        Self {
+            method: SearchMethod::Aswoa,
+            lambda1: 0.6,
+            horizon: 300,
+            spiral: 1.0,
+            altitude: 150.0,
+            detector_half_angle: core::f64::consts::PI / 9.0,
+        }
+    }
+}
+
+/// Steps of one search at most.
+pub const MAX_HORIZON: u32 = 1_000_000;
+
+impl WoaParams {
+    /// R = h·tan θ.
+    pub fn coverage_radius(&self) -> f64 {
+        self.altitude * libm::tan(self.detector_half_angle)
+    }
+
+    pub fn validate(&self, path: &str, is: &mut Issues) {
+        let at = |f: &str| format!("{path}.{f}");
+        if !(self.lambda1 >= 0.0 && self.lambda1 <= 1.0) {
+            is.push(at("lambda1"), format!("expected λ₁ in [0, 1] (λ₂ = 1 − λ₁), found {}", self.lambda1));
+        }
+        if !(1..=MAX_HORIZON).contains(&self.horizon) {
+            is.push(at("horizon"), format!("expected 1 to {MAX_HORIZON} steps"));
+        }
+        is.positive(&at("altitude"), self.altitude);
+        if !(self.detector_half_angle > 0.0 && self.detector_half_angle < core::f64::consts::FRAC_PI_2) {
+            is.push(at("detector_half_angle"), "expected an angle in (0, π/2) rad");
+        }
+        if !self.spiral.is_finite() {
+            is.push(at("spiral"), "expected a finite number");
+        }
+    }
+}

@@ -1,0 +1,222 @@
+//! The ECS wrapper of `woa`: the whole fleet's search ([`Search`], kept in the plan system's
+//! `Local`), one iteration per tick. The world's rectangle becomes a grid of 2R cells; a cell
+//! is an obstacle when its centre lies inside one of the scenario's obstacles; the target is
+//! the UAVs' common `goal` (the engine's arrival test with `goal_tolerance` = R is
+//! Definition 3), which the planner reads only to test Definition 3. Each UAV flies pinned to
+//! its cell's centre; maps are shared along the radio's links of the last communicate phase.
+
+use bevy_ecs::prelude::*;
+use glam::DVec2;
+use sortie_engine::components::*;
+use sortie_engine::events::{EventKind, EventLog};
+use sortie_engine::metrics::PlannerMetrics;
+use sortie_engine::rng::RandomStream;
+use sortie_engine::scenario::{Issues, Scenario, UavSpec};
+
+use super::core::{Area, Cell, Search};
+use super::params::WoaParams;
+use crate::comms::{Network, Radio};
+use crate::grid::GridFrame;
+use crate::planners::{Planner, PlannerConfig, PlannerSystems};
+
+const NAME: &str = "woa";
+
+/// A UAV flown by `woa`.
+#[derive(Component, Debug, Clone)]
+pub struct WoaPlanner {
+    pub params: WoaParams,
+}
+
+/// The fleet's search and where it lies in the world.
+pub struct FleetSearch {
+    search: Search,
+    frame: GridFrame,
+    ids: Vec<u32>,
+    rng: RandomStream,
+    reported: Vec<bool>,
+}
+
+/// Largest area, cells.
+pub const MAX_CELLS: u64 = 4_000_000;
+
+fn build_search(
+    params: &WoaParams,
+    bounds: &WorldBounds,
+    obstacles: &[&Obstacle],
+    fleet: &[(u32, DVec2, DVec2)],
+    body_radius: f64,
+    seed: u64,
+) -> FleetSearch {
+    let cell = 2.0 * params.coverage_radius();
+    let frame = GridFrame::covering(bounds.min, bounds.max, cell);
+    let centre = |c: Cell| frame.origin + (DVec2::new(f64::from(c.0), f64::from(c.1)) + 0.5) * cell;
+    let (w, h) = (frame.w as i32, frame.h as i32);
+    // A cell is an obstacle cell when any part of it, grown by the UAV's radius, touches an
+    // obstacle: then a move between two free cells' centres (inside their union) is clear.
+    let reach = cell * core::f64::consts::FRAC_1_SQRT_2 + body_radius;
+    let blocked: Vec<bool> = (0..h)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .map(|c| obstacles.iter().any(|o| o.shape.signed_distance(centre(c)) < reach))
+        .collect();
+    let to_cell = |p: DVec2| frame.cell_of(p).map_or((0, 0), |(x, y)| (x as i32, y as i32));
+    let target = fleet.first().map_or((0, 0), |f| to_cell(f.2));
+    let starts: Vec<Cell> = fleet.iter().map(|f| to_cell(f.1)).collect();
+    let n = fleet.len();
+    FleetSearch {
+        search: Search::new(Area { w, h, blocked, target }, &starts, params.clone()),
+        frame,
+        ids: fleet.iter().map(|f| f.0).collect(),
+        rng: RandomStream::new(seed, "woa/search"),
+        reported: vec![false; n],
+    }
+}
+
+/// Plan phase: one search iteration, then every UAV's pose pinned to its cell's centre.
+#[allow(clippy::too_many_arguments)]
+pub fn plan_woa(
+    mut state: Local<Option<FleetSearch>>,
+    seed: Res<RunSeed>,
+    clock: Res<SimClock>,
+    bounds: Res<WorldBounds>,
+    network: Option<Res<Network>>,
+    obstacles: Query<&Obstacle>,
+    mut log: ResMut<EventLog>,
+    mut metrics: ResMut<PlannerMetrics>,
+    mut q: Query<(&Uav, &StartPose, &Goal, &WoaPlanner, &FlightStatus, &mut ControlCommand, &mut PoseOverride, &mut PlannedPath)>,
+) {
+    if state.is_none() {
+        let mut fleet: Vec<(u32, DVec2, DVec2, WoaParams)> =
+            q.iter().map(|(u, s, g, p, ..)| (u.id, s.0.position, g.position, p.params.clone())).collect();
+        let body_radius = q.iter().map(|(u, ..)| u.radius).fold(0.0, f64::max);
+        if fleet.is_empty() {
+            return;
+        }
+        fleet.sort_by_key(|f| f.0);
+        let mut shapes: Vec<&Obstacle> = obstacles.iter().collect();
+        shapes.sort_by_key(|o| o.id);
+        let params = fleet[0].3.clone();
+        let plain: Vec<(u32, DVec2, DVec2)> = fleet.iter().map(|f| (f.0, f.1, f.2)).collect();
+        *state = Some(build_search(&params, &bounds, &shapes, &plain, body_radius, seed.0));
+    }
+    let Some(fs) = state.as_mut() else { return };
+    let n = fs.ids.len();
+    // Who can share maps: the radio's links of this tick (every UAV with itself).
+    let groups: Vec<Vec<usize>> = (0..n)
+        .map(|i| {
+            (0..n)
+                .filter(|&j| {
+                    j == i
+                        || network.as_ref().is_none_or(|net| {
+                            net.live.binary_search_by(|l| (l.0, l.1).cmp(&(fs.ids[j], fs.ids[i]))).is_ok()
+                        })
+                })
+                .collect()
+        })
+        .collect();
+    fs.search.step(&groups, &mut fs.rng);
+    let figures = figures_of(&fs.search);
+    for (k, &id) in fs.ids.iter().enumerate() {
+        for (name, value) in &figures {
+            metrics.set(id, name, *value);
+        }
+        metrics.set(id, "path_cells", fs.search.uavs[k].length());
+    }
+    let dt = clock.dt_s();
+    let cell = fs.frame.cell;
+    for (uav, _, _, _, status, mut cmd, mut pinned, mut plan) in &mut q {
+        let Some(k) = fs.ids.iter().position(|&id| id == uav.id) else { continue };
+        if *status != FlightStatus::Flying {
+            continue;
+        }
+        let u = &fs.search.uavs[k];
+        let at = |c: Cell| fs.frame.origin + (DVec2::new(f64::from(c.0), f64::from(c.1)) + 0.5) * cell;
+        let here = at(u.cell);
+        let before = u.path.len().checked_sub(2).map_or(here, |p| at(u.path[p]));
+        let d = here - before;
+        let heading = if d.length() > 0.0 { libm::atan2(d.y, d.x) } else { 0.0 };
+        *cmd = ControlCommand { speed_mps: d.length() / dt, turn_rate_radps: 0.0 };
+        pinned.0 = Some(Pose { position: here, heading_rad: heading });
+        if u.found_at.is_some() && !fs.reported[k] {
+            fs.reported[k] = true;
+            plan.replace(u.path.iter().map(|&c| at(c)).collect());
+            log.push(
+                clock.tick,
+                uav.id,
+                EventKind::PlanStatus { planner: NAME.into(), status: "found".into(), detail: format!("target found at step {}", fs.search.t) },
+            );
+        }
+    }
+}
+
+/// The figures every `woa` UAV reports: the fleet's Table 2 columns and invariant counters,
+/// then its own path length (cells).
+const FIGURES: [&str; 10] = [
+    "n_iteration",
+    "n_uavs_found",
+    "n_repeat",
+    "l_average",
+    "l_shortest",
+    "shared_cell_steps",
+    "obstacle_cell_steps",
+    "outside_steps",
+    "refused_obstacle_moves",
+    "path_cells",
+];
+
+/// The figures of the search as it stands (cells; L in cells).
+pub fn figures_of(search: &Search) -> Vec<(&'static str, f64)> {
+    let (n_iteration, n_found, n_repeat, l_average, l_shortest) = search.table2();
+    let inv = search.invariants;
+    let values = [
+        f64::from(n_iteration),
+        f64::from(n_found),
+        f64::from(n_repeat),
+        l_average,
+        l_shortest,
+        f64::from(inv.shared_cells),
+        f64::from(inv.obstacle_cells),
+        f64::from(inv.outside),
+        f64::from(search.refused_obstacle_moves),
+    ];
+    FIGURES.iter().copied().zip(values).collect()
+    // (`path_cells` is per UAV: set by `plan_woa`.)
+}
+
+/// The `woa` planner in the registry.
+pub struct Woa;
+
+impl Planner for Woa {
+    const NAME: &'static str = NAME;
+    const METRICS: &'static [&'static str] = &FIGURES;
+    type Params = WoaParams;
+
+    fn validate(params: &WoaParams, path: &str, issues: &mut Issues) {
+        params.validate(path, issues);
+    }
+
+    fn validate_uav(params: &WoaParams, scenario: &Scenario<PlannerConfig>, uav: &UavSpec<PlannerConfig>, path: &str, issues: &mut Issues) {
+        let fleet: Vec<&UavSpec<PlannerConfig>> = scenario.uavs.iter().filter(|u| matches!(u.planner, PlannerConfig::Woa(_))).collect();
+        if let Some(first) = fleet.first() {
+            if let PlannerConfig::Woa(p) = &first.planner
+                && p != params
+            {
+                issues.push(format!("{path}.planner.Woa"), "expected the same Woa parameters as the first woa UAV (one search for the fleet)");
+            }
+            if (first.goal.x, first.goal.y) != (uav.goal.x, uav.goal.y) {
+                issues.push(format!("{path}.goal"), "expected the same goal as the first woa UAV: the goal is the one target they search for");
+            }
+        }
+        let cell = 2.0 * params.coverage_radius();
+        let w = (scenario.world.max.0 - scenario.world.min.0) / cell;
+        let h = (scenario.world.max.1 - scenario.world.min.1) / cell;
+        issues.within_limit(&format!("{path}.planner.Woa.altitude"), "search cells (world area / (2R)²)", (w.ceil() * h.ceil()).max(0.0), MAX_CELLS);
+    }
+
+    fn attach(params: &WoaParams, uav: &mut EntityWorldMut) {
+        uav.insert((WoaPlanner { params: params.clone() }, PoseOverride::default(), Radio::default()));
+    }
+
+    fn build(systems: &mut PlannerSystems) {
+        systems.plan(plan_woa);
+    }
+}
