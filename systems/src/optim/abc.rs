@@ -15,9 +15,7 @@
 
 use sortie_engine::rng::RandomStream;
 
-use super::{
-    BoxProblem, OptimStatus, Optimiser, Progress, Swarm, argmin, improves, population_fits, uniform_population,
-};
+use super::{BoxProblem, OptimStatus, Optimiser, Progress, Swarm, first_population, improves, uniform_population};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Abc {
@@ -44,12 +42,7 @@ impl Optimiser for Abc {
         rng: &mut RandomStream,
     ) -> Result<Box<dyn Swarm>, OptimStatus> {
         let sources = population.max(2).div_ceil(2);
-        if !population_fits(sources, problem.bounds.len(), 2) {
-            return Err(OptimStatus::PopulationTooLarge);
-        }
-        let x = uniform_population(problem, sources, rng);
-        let fx: Vec<f64> = x.iter().map(|xi| f(xi)).collect();
-        let best = argmin(&fx);
+        let (x, fx, best) = first_population(f, problem, sources, 2, rng)?;
         Ok(Box::new(Colony {
             limit: self.limit,
             bounds: problem.bounds.to_vec(),

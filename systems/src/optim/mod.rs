@@ -218,6 +218,25 @@ fn uniform_population(problem: BoxProblem, n: usize, rng: &mut RandomStream) -> 
         .collect()
 }
 
+/// The first population of most optimisers: `n` members (`copies` vectors of them must fit),
+/// drawn by [`uniform_population`] and evaluated in order; with the index of the best.
+#[allow(clippy::type_complexity)]
+fn first_population(
+    f: &mut dyn FnMut(&[f64]) -> f64,
+    problem: BoxProblem,
+    n: usize,
+    copies: usize,
+    rng: &mut RandomStream,
+) -> Result<(Vec<Vec<f64>>, Vec<f64>, usize), OptimStatus> {
+    if !population_fits(n, problem.bounds.len(), copies) {
+        return Err(OptimStatus::PopulationTooLarge);
+    }
+    let x = uniform_population(problem, n, rng);
+    let fx: Vec<f64> = x.iter().map(|xi| f(xi)).collect();
+    let best = argmin(&fx);
+    Ok((x, fx, best))
+}
+
 /// A standard normal draw (Box–Muller on two uniforms; `libm` for the transcendentals).
 fn gaussian(rng: &mut RandomStream) -> f64 {
     let u1 = 1.0 - rng.unit();

@@ -13,10 +13,7 @@
 
 use sortie_engine::rng::RandomStream;
 
-use super::{
-    BoxProblem, OptimStatus, Optimiser, Progress, Swarm, argmin, clamp_into, improves, population_fits,
-    uniform_population,
-};
+use super::{BoxProblem, OptimStatus, Optimiser, Progress, Swarm, clamp_into, first_population, improves};
 
 /// WOA's spiral constant b (1 in the paper).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -43,12 +40,7 @@ impl Optimiser for Woa {
         rng: &mut RandomStream,
     ) -> Result<Box<dyn Swarm>, OptimStatus> {
         let n = population.max(1);
-        if !population_fits(n, problem.bounds.len(), 2) {
-            return Err(OptimStatus::PopulationTooLarge);
-        }
-        let x = uniform_population(problem, n, rng);
-        let fx: Vec<f64> = x.iter().map(|xi| f(xi)).collect();
-        let best = argmin(&fx);
+        let (x, fx, best) = first_population(f, problem, n, 2, rng)?;
         Ok(Box::new(Pod {
             spiral: self.spiral,
             bounds: problem.bounds.to_vec(),

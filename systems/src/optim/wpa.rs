@@ -21,9 +21,7 @@
 
 use sortie_engine::rng::RandomStream;
 
-use super::{
-    BoxProblem, OptimStatus, Optimiser, Progress, Swarm, argmin, improves, population_fits, uniform_population,
-};
+use super::{BoxProblem, OptimStatus, Optimiser, Progress, Swarm, first_population, improves, uniform_population};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Wpa {
@@ -56,12 +54,7 @@ impl Optimiser for Wpa {
         rng: &mut RandomStream,
     ) -> Result<Box<dyn Swarm>, OptimStatus> {
         let n = population.max(2);
-        if !population_fits(n, problem.bounds.len(), 2) {
-            return Err(OptimStatus::PopulationTooLarge);
-        }
-        let x = uniform_population(problem, n, rng);
-        let fx: Vec<f64> = x.iter().map(|xi| f(xi)).collect();
-        let lead = argmin(&fx);
+        let (x, fx, lead) = first_population(f, problem, n, 2, rng)?;
         Ok(Box::new(Pack {
             params: *self,
             bounds: problem.bounds.to_vec(),

@@ -409,14 +409,18 @@ mod tests {
         assert_eq!(s.fitness(0), 0.0, "at the target");
     }
 
-    /// ASWOA with ten UAVs finds the target behind the wall within τ on these seeds, and the
-    /// run is a function of its seed.
+    /// ASWOA with ten UAVs finds the target behind the wall within τ on at least 3 of 8 seeds
+    /// (4 when written), sooner
+    /// than plain WOA on the same seeds, and a run is a function of its seed.
     #[test]
-    fn aswoa_finds_the_target_and_is_deterministic() {
+    fn aswoa_finds_the_target_sooner_than_woa_and_is_deterministic() {
         let starts: Vec<Cell> = (0..10).map(|i| (2 + 2 * i, 2)).collect();
         let a = run(SearchMethod::Aswoa, 3, &starts);
         let b = run(SearchMethod::Aswoa, 3, &starts);
         assert_eq!(a.uavs.iter().map(|u| u.path.clone()).collect::<Vec<_>>(), b.uavs.iter().map(|u| u.path.clone()).collect::<Vec<_>>());
-        assert!(a.first_found.is_some(), "{:?}", a.table2());
+        let first = |m: SearchMethod| (0..8).map(|seed| run(m, seed, &starts).table2().0).collect::<Vec<u32>>();
+        let (aswoa, woa) = (first(SearchMethod::Aswoa), first(SearchMethod::Woa));
+        assert!(aswoa.iter().filter(|&&t| t < 300).count() >= 3, "ASWOA found it on too few seeds: {aswoa:?}");
+        assert!(aswoa.iter().sum::<u32>() < woa.iter().sum::<u32>(), "{aswoa:?} vs WOA {woa:?}");
     }
 }
