@@ -51,6 +51,11 @@ impl Area {
         (c.1 * self.w + c.0) as usize
     }
 
+    /// The cell of an index.
+    pub fn cell(&self, k: usize) -> Cell {
+        ((k as i32) % self.w, (k as i32) / self.w)
+    }
+
     pub fn is_blocked(&self, c: Cell) -> bool {
         !self.inside(c) || self.blocked[self.index(c)]
     }
@@ -69,6 +74,8 @@ pub struct Searcher {
     /// Obstacle cells it knows of (found by trying, eq. 4, or told by its group).
     pub known_blocked: Vec<bool>,
     pub visited: Vec<bool>,
+    /// Cells whose η or obstacle knowledge changed in its map during the last step.
+    pub changed: Vec<usize>,
     /// The step at which it found the target.
     pub found_at: Option<u32>,
     /// PSO's velocity and personal best (cell, fitness).
@@ -114,7 +121,7 @@ impl Search {
                 if area.inside(c) {
                     visited[area.index(c)] = true;
                 }
-                Searcher { cell: c, path: vec![c], searched: 1, repeated: 0, eta: vec![0; n], known_blocked: vec![false; n], visited, found_at: None, velocity: (0.0, 0.0), personal: (c, f64::INFINITY) }
+                Searcher { cell: c, path: vec![c], searched: 1, repeated: 0, eta: vec![0; n], known_blocked: vec![false; n], visited, changed: Vec::new(), found_at: None, velocity: (0.0, 0.0), personal: (c, f64::INFINITY) }
             })
             .collect();
         let mut s = Search { area, params, uavs, t: 0, first_found: None, refused_obstacle_moves: 0, invariants: Invariants::default() };
@@ -174,9 +181,9 @@ impl Search {
             return;
         }
         let k = self.area.index(c);
-        self.uavs[i].eta[k] += 1;
-        for &j in group.iter().filter(|&&j| j != i) {
+        for j in std::iter::once(i).chain(group.iter().copied().filter(|&j| j != i)) {
             self.uavs[j].eta[k] += 1;
+            self.uavs[j].changed.push(k);
         }
     }
 
@@ -259,6 +266,9 @@ impl Search {
             return;
         }
         let ranked = self.ranked();
+        for u in &mut self.uavs {
+            u.changed.clear();
+        }
         for i in 0..self.uavs.len() {
             if !self.active(i) {
                 continue;
@@ -287,6 +297,7 @@ impl Search {
                 let k = self.area.index(next);
                 for &j in groups.get(i).map_or(&[][..], |g| g.as_slice()).iter().chain([&i]) {
                     self.uavs[j].known_blocked[k] = true;
+                    self.uavs[j].changed.push(k);
                 }
                 continue;
             }

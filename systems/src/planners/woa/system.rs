@@ -4,6 +4,7 @@
 //! the UAVs' common `goal` (the engine's arrival test with `goal_tolerance` = R is
 //! Definition 3), which the planner reads only to test Definition 3. Each UAV flies pinned to
 //! its cell's centre; maps are shared along the radio's links of the last communicate phase.
+//! The lowest-id UAV's map η fills in on `/maps` (shaded by searches); finds are events.
 
 use bevy_ecs::prelude::*;
 use glam::DVec2;
@@ -83,6 +84,7 @@ pub fn plan_woa(
     mut log: ResMut<EventLog>,
     mut metrics: ResMut<PlannerMetrics>,
     mut q: Query<(&Uav, &StartPose, &Goal, &WoaPlanner, &FlightStatus, &mut ControlCommand, &mut PoseOverride, &mut PlannedPath)>,
+    mut maps: Query<(&Uav, &mut CostMapChanges)>,
 ) {
     if state.is_none() {
         let mut fleet: Vec<(u32, DVec2, DVec2, WoaParams)> =
@@ -121,6 +123,7 @@ pub fn plan_woa(
         }
         metrics.set(id, "path_cells", fs.search.uavs[k].length());
     }
+    record_map(fs, &mut maps);
     let dt = clock.dt_s();
     let cell = fs.frame.cell;
     for (uav, _, _, _, status, mut cmd, mut pinned, mut plan) in &mut q {
@@ -144,6 +147,30 @@ pub fn plan_woa(
                 uav.id,
                 EventKind::PlanStatus { planner: NAME.into(), status: "found".into(), detail: format!("target found at step {}", fs.search.t) },
             );
+        }
+    }
+}
+
+/// η of the lowest-id UAV's map (with `Complete` links, everyone's), the cells that changed
+/// this step, for `/maps`: shade by searches (5 and more darkest), known obstacles darkest.
+fn record_map(fs: &FleetSearch, maps: &mut Query<(&Uav, &mut CostMapChanges)>) {
+    const DARKEST: f64 = 5.0;
+    for (uav, mut map) in maps.iter_mut() {
+        map.cells.clear();
+        if fs.ids.first() != Some(&uav.id) {
+            continue;
+        }
+        let u = &fs.search.uavs[0];
+        map.origin = fs.frame.origin;
+        map.cell = fs.frame.cell;
+        map.max_cost = DARKEST;
+        let mut cells: Vec<usize> = u.changed.clone();
+        cells.sort_unstable();
+        cells.dedup();
+        for k in cells {
+            let (x, y) = fs.search.area.cell(k);
+            let value = if u.known_blocked[k] { DARKEST } else { f64::from(u.eta[k]) };
+            map.cells.push((x as u32, y as u32, value));
         }
     }
 }
@@ -213,7 +240,7 @@ impl Planner for Woa {
     }
 
     fn attach(params: &WoaParams, uav: &mut EntityWorldMut) {
-        uav.insert((WoaPlanner { params: params.clone() }, PoseOverride::default(), Radio::default()));
+        uav.insert((WoaPlanner { params: params.clone() }, PoseOverride::default(), Radio::default(), CostMapChanges::default()));
     }
 
     fn build(systems: &mut PlannerSystems) {
