@@ -236,7 +236,13 @@ impl Planner for Woa {
         let cell = 2.0 * params.coverage_radius();
         let w = (scenario.world.max.0 - scenario.world.min.0) / cell;
         let h = (scenario.world.max.1 - scenario.world.min.1) / cell;
-        issues.within_limit(&format!("{path}.planner.Woa.altitude"), "search cells (world area / (2R)²)", (w.ceil() * h.ceil()).max(0.0), MAX_CELLS);
+        let cells = (w.ceil() * h.ceil()).max(0.0);
+        if issues.within_limit(&format!("{path}.planner.Woa.altitude"), "search cells (world area / (2R)²)", cells, MAX_CELLS) {
+            // Every woa UAV keeps its own map of the area: the maps' cells summed over the
+            // fleet, against the planner-grid limit field_dstar's grids share.
+            let limit = issues.limits().grid_cells;
+            issues.within_limit(&format!("{path}.planner.Woa"), "map cells (search cells × woa UAVs)", cells * fleet.len() as f64, limit);
+        }
     }
 
     fn attach(params: &WoaParams, uav: &mut EntityWorldMut) {
