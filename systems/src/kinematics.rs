@@ -34,6 +34,41 @@ pub fn track_waypoint(pose: Pose, target: DVec2, cruise: f64, slow: f64, gain: f
     ControlCommand { speed_mps: cruise + (slow - cruise) * t, turn_rate_radps: gain * error }
 }
 
+/// The pose after flying `t` seconds at speed `v` and constant yaw rate `omega` (positive =
+/// left) from `pose`: paper 003 eq. (6). The chord of a constant-rate arc has length
+/// (2v/ω)·sin(ωt/2) and lies along the *mean* heading θ + ωt/2; the paper prints the chord's
+/// direction as π/2 − θ_k − ωt in its north-clockwise frame, which does not bisect the arc,
+/// so the geometric form is used (`arc_end_matches_integrated_flight` checks it). ω = 0 is
+/// the straight line.
+pub fn arc_end(pose: Pose, v: f64, omega: f64, t: f64) -> Pose {
+    let turn = omega * t;
+    let chord = if omega.abs() < 1e-12 { v * t } else { 2.0 * v / omega * libm::sin(0.5 * turn) };
+    let along = pose.heading_rad + 0.5 * turn;
+    Pose {
+        position: pose.position + DVec2::new(libm::cos(along), libm::sin(along)) * chord,
+        heading_rad: wrap_angle(pose.heading_rad + turn),
+    }
+}
+
+/// The constant-rate arc from `pose` through `target` at speed `v`: (ω, t) with the chord
+/// at the mean heading (ωt/2 = the heading error η₀, chord = d), `None` when the target lies
+/// straight behind. Straight ahead gives ω = 0, t = d/v.
+pub fn arc_through(pose: Pose, v: f64, target: DVec2) -> Option<(f64, f64)> {
+    let d = pose.position.distance(target);
+    let eta = heading_error_to(pose, target);
+    if d == 0.0 || v <= 0.0 {
+        return Some((0.0, 0.0));
+    }
+    if eta.abs() < 1e-12 {
+        return Some((0.0, d / v));
+    }
+    if eta.abs() >= std::f64::consts::PI - 1e-9 {
+        return None;
+    }
+    let omega = 2.0 * v * libm::sin(eta) / d;
+    Some((omega, 2.0 * eta / omega))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -70,5 +105,38 @@ mod tests {
         assert!(left.turn_rate_radps > 0.0 && left.speed_mps < 12.0 && left.speed_mps > 4.0);
         let behind = track_waypoint(pose, DVec2::new(-10.0, -0.1), 12.0, 4.0, 2.0, 1.0);
         assert!(behind.turn_rate_radps < 0.0 && behind.speed_mps == 4.0);
+    }
+
+    /// Eq. (6) against many small unicycle steps: the chord form lands where the flight does.
+    #[test]
+    fn arc_end_matches_integrated_flight() {
+        let start = pose(3.0, -2.0, 0.7);
+        for &omega in &[0.0, 0.05, -0.03, 0.2] {
+            let t = 40.0;
+            let n = 400_000;
+            let mut p = start;
+            let (mut heading, dt) = (start.heading_rad, t / n as f64);
+            for _ in 0..n {
+                // Midpoint rule: exact for a constant rate up to O(dt²).
+                let mid = heading + 0.5 * omega * dt;
+                p.position += DVec2::new(libm::cos(mid), libm::sin(mid)) * (50.0 * dt);
+                heading += omega * dt;
+            }
+            let end = arc_end(start, 50.0, omega, t);
+            assert!(end.position.distance(p.position) < 1e-6, "ω {omega}: {:?} vs {:?}", end.position, p.position);
+            assert!((end.heading_rad - wrap_angle(heading)).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn the_arc_through_a_target_ends_on_it() {
+        let start = pose(0.0, 0.0, 0.3);
+        for target in [DVec2::new(1000.0, 200.0), DVec2::new(-50.0, 900.0), DVec2::new(800.0, -600.0)] {
+            let (omega, t) = arc_through(start, 50.0, target).expect("not straight behind");
+            assert!(t > 0.0);
+            assert!(arc_end(start, 50.0, omega, t).position.distance(target) < 1e-6);
+        }
+        assert_eq!(arc_through(pose(0.0, 0.0, 0.0), 50.0, DVec2::new(500.0, 0.0)), Some((0.0, 10.0)));
+        assert_eq!(arc_through(pose(0.0, 0.0, 0.0), 50.0, DVec2::new(-500.0, 0.0)), None);
     }
 }

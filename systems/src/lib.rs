@@ -15,6 +15,7 @@ pub mod perception;
 pub mod physics;
 pub mod planners;
 pub mod regions;
+pub mod risk;
 pub mod scenes;
 pub mod sensing;
 pub mod sim;

@@ -189,6 +189,89 @@ pub fn shortest_path(
     Some((dist[1], path))
 }
 
+/// Shortest distances to one goal around discs, from any point: Dijkstra from the goal on
+/// the visibility graph of the corners of a polygon circumscribed about each disc (so every
+/// edge between neighbouring corners stays outside its disc). Built once, then queried for
+/// many points (paper 003's candidate waypoints): a query is the best visible corner's
+/// distance plus the straight line to it. Ignores turning limits; a point inside a disc, or
+/// one no corner sees, is at infinity.
+#[derive(Debug, Clone)]
+pub struct CostToGo {
+    goal: DVec2,
+    discs: Vec<(DVec2, f64)>,
+    corners: Vec<DVec2>,
+    distance: Vec<f64>,
+}
+
+impl CostToGo {
+    /// `discs` as (centre, radius); `sides` corners per disc (≥ 3).
+    pub fn new(goal: DVec2, discs: &[(DVec2, f64)], sides: usize) -> Self {
+        let sides = sides.max(3);
+        let out = 1.0 / libm::cos(std::f64::consts::PI / sides as f64) * (1.0 + 1e-9);
+        let discs: Vec<(DVec2, f64)> = discs.to_vec();
+        let inside_any = |p: DVec2| discs.iter().any(|&(c, r)| p.distance(c) < r);
+        let corners: Vec<DVec2> = discs
+            .iter()
+            .flat_map(|&(c, r)| {
+                (0..sides).map(move |k| {
+                    let a = std::f64::consts::TAU * k as f64 / sides as f64;
+                    c + DVec2::new(libm::cos(a), libm::sin(a)) * (r * out)
+                })
+            })
+            .filter(|&p| !inside_any(p))
+            .collect();
+        let mut field = Self { goal, discs, corners, distance: Vec::new() };
+        field.distance = field.dijkstra();
+        field
+    }
+
+    fn clear(&self, a: DVec2, b: DVec2) -> bool {
+        self.discs.iter().all(|&(c, r)| distance_to_segment(c, a, b) >= r)
+    }
+
+    /// O(n²) Dijkstra over the corners, seeded by those that see the goal.
+    fn dijkstra(&self) -> Vec<f64> {
+        let n = self.corners.len();
+        let mut dist: Vec<f64> = self
+            .corners
+            .iter()
+            .map(|&p| if self.clear(p, self.goal) { p.distance(self.goal) } else { f64::INFINITY })
+            .collect();
+        let mut done = vec![false; n];
+        while let Some(u) = (0..n).filter(|&i| !done[i] && dist[i].is_finite()).min_by(|&a, &b| dist[a].total_cmp(&dist[b]))
+        {
+            done[u] = true;
+            for v in 0..n {
+                let d = dist[u] + self.corners[u].distance(self.corners[v]);
+                if !done[v] && d < dist[v] && self.clear(self.corners[u], self.corners[v]) {
+                    dist[v] = d;
+                }
+            }
+        }
+        dist
+    }
+
+    /// The shortest distance from `p` to the goal around the discs.
+    pub fn from(&self, p: DVec2) -> f64 {
+        if self.discs.iter().any(|&(c, r)| p.distance(c) < r) {
+            return f64::INFINITY;
+        }
+        if self.clear(p, self.goal) {
+            return p.distance(self.goal);
+        }
+        // The best corner is the first visible one in order of its total.
+        let mut via: Vec<(f64, DVec2)> = self
+            .corners
+            .iter()
+            .zip(&self.distance)
+            .filter(|(_, d)| d.is_finite())
+            .map(|(&c, &d)| (d + p.distance(c), c))
+            .collect();
+        via.sort_by(|a, b| a.0.total_cmp(&b.0));
+        via.into_iter().find(|&(_, c)| self.clear(p, c)).map_or(f64::INFINITY, |(total, _)| total)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -240,5 +323,36 @@ mod tests {
         let around =
             shortest_path(DVec2::new(-3.0, 0.0), DVec2::new(3.0, 0.0), &[square(DVec2::ZERO, 1.0)], bounds).unwrap();
         assert!((around.0 - (2.0 * libm::sqrt(5.0) + 2.0)).abs() < 1e-9, "over two corners: {}", around.0);
+    }
+
+    /// Around one disc of radius 1 from (−2, 0) to (2, 0): 2√3 + π/3 = 4.511 exactly; the
+    /// circumscribed 32-gon's detour is a little longer (an upper bound), straight when clear.
+    #[test]
+    fn cost_to_go_goes_round_a_disc_and_straight_when_clear() {
+        let field = CostToGo::new(DVec2::new(2.0, 0.0), &[(DVec2::ZERO, 1.0)], 32);
+        let exact = 2.0 * 3f64.sqrt() + std::f64::consts::PI / 3.0;
+        let got = field.from(DVec2::new(-2.0, 0.0));
+        assert!(got >= exact - 1e-9 && got < exact * 1.01, "{got} vs {exact}");
+        assert!((field.from(DVec2::new(-2.0, 3.0)) - DVec2::new(-2.0, 3.0).distance(DVec2::new(2.0, 0.0))).abs() < 1e-12);
+        assert_eq!(field.from(DVec2::new(0.5, 0.0)), f64::INFINITY, "inside");
+    }
+
+    /// A U of discs opening away from the goal: from inside it the way out of the mouth and
+    /// round is far longer than from beside it.
+    #[test]
+    fn cost_to_go_sees_a_dead_end() {
+        let mut discs = Vec::new();
+        for k in -3..=3 {
+            discs.push((DVec2::new(10.0, f64::from(k) * 1.5), 1.0)); // the bottom, facing the goal
+        }
+        for k in 1..=4 {
+            discs.push((DVec2::new(10.0 - f64::from(k) * 1.5, 4.5), 1.0));
+            discs.push((DVec2::new(10.0 - f64::from(k) * 1.5, -4.5), 1.0));
+        }
+        let field = CostToGo::new(DVec2::new(20.0, 0.0), &discs, 16);
+        let inside = field.from(DVec2::new(8.0, 0.0));
+        let beside = field.from(DVec2::new(8.0, 7.0));
+        assert!(inside.is_finite() && beside.is_finite());
+        assert!(inside > beside + 8.0, "inside {inside}, beside {beside}");
     }
 }

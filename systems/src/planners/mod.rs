@@ -114,6 +114,9 @@ planners! {
     /// Paper 002: ASWOA grid search for an unknown target (or WOA / PSO / GWO), one
     /// iteration per tick.
     Woa => woa::Woa,
+    /// Paper 003: smooth online planning for one UAV, a waypoint per planning event from a
+    /// two-level leader-follower model and Table I's rule set (or the fixed-interval M2).
+    LeaderFollower => leader_follower::LeaderFollower,
     /// A test-only planner that shows what adding a planner takes: its folder and this line.
     #[cfg(test)]
     TestCircler => test_circler::TestCircler,

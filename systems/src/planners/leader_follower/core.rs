@@ -1,0 +1,542 @@
+//! Paper 003's decision at one planning event, pure: the conditions b₁–b₃, the decision
+//! rule set of Table I, the two-level leader-follower model (eqs. 5–16) solved by Steps 2–8,
+//! and the M2 baseline's greedy fixed-interval turn.
+//!
+//! Frame: sortie's headings are anticlockwise from +x; the paper's are clockwise from north.
+//! Eq. (5)'s η_{k+1} = θ_k + ωt − (bearing of the target from w_{k+1}) is taken with the
+//! bearing from `atan2` (the printed `arccos` loses the side), and eq. (6)'s waypoint is
+//! [`arc_end`].
+
+use glam::DVec2;
+use sortie_engine::components::Pose;
+
+use super::params::{Greedy, LeaderFollowerParams};
+use crate::kinematics::{arc_end, arc_through, heading_error_to};
+use crate::regions::CostToGo;
+use crate::risk::{RiskModel, Threat};
+
+/// What a UAV knows and may do at a planning event.
+#[derive(Debug, Clone)]
+pub struct Setup {
+    /// v, m/s.
+    pub v: f64,
+    /// The largest yaw rate (Ω for M1, the baseline's for M2), rad/s.
+    pub omega_max: f64,
+    /// ρ.
+    pub rho: f64,
+    /// R, m.
+    pub sensor_range: f64,
+    /// Step 2's (ω_i), ascending.
+    pub yaw_rates: Vec<f64>,
+    /// Step 2's (t_i), ascending; the last is R/v for M1, the interval for M2.
+    pub times: Vec<f64>,
+    /// Eq. (14) is checked this far apart along an arc, m.
+    pub spacing: f64,
+    /// The risk the planner plans with (worst case over its errors, and twice the flown
+    /// path's deviation from the planned arc, so a waypoint chosen at the edge of what is
+    /// admissible is still admissible from where the UAV actually arrives).
+    pub model: RiskModel,
+    /// The same with the deviation counted once: what the fallback's loiter must satisfy.
+    pub fallback_model: RiskModel,
+    /// What M2's greedy step minimises.
+    pub greedy: Greedy,
+}
+
+/// The UAV at a planning event: its pose, the target and the threats it knows.
+#[derive(Debug, Clone, Copy)]
+pub struct Situation<'a> {
+    pub pose: Pose,
+    pub target: DVec2,
+    pub threats: &'a [Threat],
+}
+
+/// Which line of Table I (or which fallback) made the decision.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Line {
+    /// b₁ ∧ b₃ (lines 1, and 1's b₂ = false twin): the one-shot arc to the target.
+    OneShot,
+    /// b₁ ∧ b₂ ∧ ¬b₃, or ¬b₁ ∧ b₂: the full leader-follower solve (Steps 4–7).
+    LeaderFollower,
+    /// b₁ ∧ ¬b₂ ∧ ¬b₃: turn at ±Ω toward the target.
+    TurnHard,
+    /// ¬b₁ ∧ ¬b₂: t = R/v, the leader picks ω.
+    LongestLeg,
+    /// M2: the greedy fixed-interval turn.
+    Greedy,
+    /// Nothing admissible: loiter if that is admissible, else the least risky short arc.
+    NoAdmissible,
+}
+
+impl Line {
+    pub const ALL: [Line; 6] =
+        [Line::OneShot, Line::LeaderFollower, Line::TurnHard, Line::LongestLeg, Line::Greedy, Line::NoAdmissible];
+
+    /// The metric that counts decisions of this line.
+    pub fn metric(self) -> &'static str {
+        match self {
+            Line::OneShot => "line_one_shot",
+            Line::LeaderFollower => "line_leader_follower",
+            Line::TurnHard => "line_turn_hard",
+            Line::LongestLeg => "line_longest_leg",
+            Line::Greedy => "line_greedy",
+            Line::NoAdmissible => "no_admissible",
+        }
+    }
+}
+
+/// b₁ (target within R), b₂ (the line to it crosses a known threat: P ≥ ρ somewhere on it),
+/// b₃ (the constant-rate arc through the target is feasible), and that arc.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Conditions {
+    pub b1: bool,
+    pub b2: bool,
+    pub b3: bool,
+    pub one_shot: Option<(f64, f64)>,
+}
+
+/// A decision (ω, t): fly at yaw rate ω for t seconds; the next waypoint is where that ends.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Decision {
+    pub omega: f64,
+    pub t: f64,
+    pub line: Line,
+}
+
+/// A candidate of the inducible region: (ω_i, t_min) with the leader's |η| and the
+/// follower's D at its waypoint.
+#[derive(Debug, Clone, Copy)]
+struct Candidate {
+    omega: f64,
+    t: f64,
+    eta: f64,
+    distance: f64,
+    /// How much of the line from the waypoint to the target is inadmissible, m (0 = b₂
+    /// false there).
+    blocked: f64,
+}
+
+impl Setup {
+    /// M1's setup (eqs. 11–13 discretised): ω over [−Ω, Ω], t over (0, R/v].
+    pub fn m1(p: &LeaderFollowerParams, sensor_range: f64, flown_error: f64) -> Self {
+        let horizon = sensor_range / p.speed;
+        let steps = (horizon / p.time_step).ceil().max(1.0) as usize;
+        let mut times: Vec<f64> = (1..=steps).map(|i| (i as f64 * p.time_step).min(horizon)).collect();
+        times.dedup();
+        Self {
+            v: p.speed,
+            omega_max: p.max_yaw_rate,
+            rho: p.risk_threshold,
+            sensor_range,
+            yaw_rates: yaw_rate_grid(p.max_yaw_rate, p.yaw_rate_steps),
+            times,
+            spacing: p.sample_spacing,
+            model: p.planning_model(2.0 * flown_error),
+            fallback_model: p.planning_model(flown_error),
+            greedy: p.m2_greedy,
+        }
+    }
+
+    /// M2's setup: ω over [−Ω₂, Ω₂], t = the interval.
+    pub fn m2(p: &LeaderFollowerParams, sensor_range: f64, flown_error: f64) -> Self {
+        Self {
+            omega_max: p.m2_max_yaw_rate,
+            yaw_rates: yaw_rate_grid(p.m2_max_yaw_rate, p.yaw_rate_steps),
+            times: vec![p.interval],
+            ..Self::m1(p, sensor_range, flown_error)
+        }
+    }
+
+    /// Whether the arc (ω) from `pose` stays admissible (P < ρ) from time `t0` to `t1`,
+    /// sampled at most `spacing` apart (the start itself excluded: the UAV is already there).
+    pub fn arc_clear(&self, threats: &[Threat], pose: Pose, omega: f64, t0: f64, t1: f64) -> bool {
+        let n = ((self.v * (t1 - t0) / self.spacing).ceil() as usize).max(1);
+        (1..=n).all(|j| {
+            let t = t0 + (t1 - t0) * j as f64 / n as f64;
+            self.model.risk(threats, arc_end(pose, self.v, omega, t).position) < self.rho
+        })
+    }
+
+    /// Whether the UAV could circle at ±`omega_max` from `pose` without leaving the admissible
+    /// region: a constant-speed UAV must always keep a way to keep flying, so a waypoint is
+    /// only feasible if it leaves one (ours; without it the follower's D ends arcs at the
+    /// edge of a threat, pointing into it).
+    pub fn can_loiter(&self, threats: &[Threat], pose: Pose) -> bool {
+        let turn = std::f64::consts::TAU / self.omega_max;
+        [self.omega_max, -self.omega_max].iter().any(|&w| self.arc_clear(threats, pose, w, 0.0, turn))
+    }
+
+    /// b₁, b₂, b₃ at the UAV's pose.
+    pub fn conditions(&self, s: &Situation) -> Conditions {
+        let d = s.pose.position.distance(s.target);
+        let b1 = d <= self.sensor_range;
+        let b2 = self.blocked_length(s.threats, s.pose.position, s.target) > 0.0;
+        let horizon = self.sensor_range / self.v;
+        let one_shot = arc_through(s.pose, self.v, s.target).filter(|&(omega, t)| {
+            b1 && omega.abs() <= self.omega_max + 1e-12
+                && t <= horizon + 1e-9
+                && self.arc_clear(s.threats, s.pose, omega, 0.0, t)
+        });
+        Conditions { b1, b2, b3: one_shot.is_some(), one_shot }
+    }
+
+    /// Steps 4–5 for one ω_i: the follower's feasible t (searched ascending; the first t
+    /// whose arc leaves the admissible region ends the search), and among them the one with
+    /// the least D_{k+1} whose waypoint leaves a way to keep flying. D_{k+1} is eq. (6)'s
+    /// distance to the target measured round the known threats ([`CostToGo`]): the straight
+    /// distance whenever the line is clear, as printed; behind a threat the straight
+    /// distance would pull every arc into the pocket in front of it (ours).
+    fn follower(&self, s: &Situation, field: &CostToGo, omega: f64, times: &[f64]) -> Option<Candidate> {
+        let mut feasible: Vec<Candidate> = Vec::new();
+        let mut reached = 0.0;
+        for &t in times.iter().filter(|&&t| (omega * t).abs() <= MAX_TURN) {
+            if !self.arc_clear(s.threats, s.pose, omega, reached, t) {
+                break;
+            }
+            reached = t;
+            let end = arc_end(s.pose, self.v, omega, t);
+            feasible.push(Candidate {
+                omega,
+                t,
+                eta: heading_error_to(end, s.target).abs(),
+                distance: field.from(end.position),
+                blocked: 0.0,
+            });
+        }
+        feasible.sort_by(|a, b| a.distance.total_cmp(&b.distance));
+        let mut best = feasible.into_iter().find(|c| self.can_loiter(s.threats, arc_end(s.pose, self.v, c.omega, c.t)))?;
+        best.blocked = self.blocked_length(s.threats, arc_end(s.pose, self.v, omega, best.t).position, s.target);
+        Some(best)
+    }
+
+    /// Steps 6–7: the inducible region over every ω_i with its follower's t_min; the leader
+    /// takes the least |η_{k+1}| (eq. 5) among the waypoints from which the line to the
+    /// target is clear (b₂ false there, so the next event can fly §III.B's long leg); when
+    /// no waypoint has a clear line, the one with the shortest way round the known threats
+    /// ([`CostToGo`]). Ties by D, then by |ω|. Both keys before eq. (5) are ours: eq. (5)
+    /// alone stops every arc where it points at the target, which in front of a threat is
+    /// its edge (and from there the least |η| is a short hook back toward it), and inside a
+    /// dead end it points at the dead end's wall.
+    fn leader_follower(&self, s: &Situation, times: &[f64]) -> Option<Candidate> {
+        let field = self.cost_field(s);
+        let region: Vec<Candidate> = self.yaw_rates.iter().filter_map(|&w| self.follower(s, &field, w, times)).collect();
+        let key = |c: &Candidate| if c.blocked > 0.0 { (1, c.distance, c.blocked) } else { (0, 0.0, 0.0) };
+        region.into_iter().min_by(|a, b| {
+            let (ka, kb) = (key(a), key(b));
+            ka.0.cmp(&kb.0)
+                .then(ka.1.total_cmp(&kb.1))
+                .then(ka.2.total_cmp(&kb.2))
+                .then(a.eta.total_cmp(&b.eta))
+                .then(a.distance.total_cmp(&b.distance))
+                .then(a.omega.abs().total_cmp(&b.omega.abs()))
+        })
+    }
+
+    /// The known threats as discs for [`CostToGo`]: each purview grown to where that threat
+    /// alone reaches ρ/2 (1 − Step = ρ/2 at d − R = k₁·(1 − ρ)/√(1 − (1 − ρ)²)), so a gap
+    /// that two threats' risks close together is closed, plus the planning margin and the
+    /// least turning radius v/Ω (a passage the UAV cannot turn round in is no way through);
+    /// 16 corners each.
+    pub fn cost_field(&self, s: &Situation) -> CostToGo {
+        let edge = 1.0 - self.rho;
+        let beyond = (self.model.outer_softness * edge / libm::sqrt((1.0 - edge * edge).max(1e-12))).max(0.0);
+        let grown = beyond + self.model.distance_margin + self.v / self.omega_max;
+        let discs: Vec<(DVec2, f64)> = s.threats.iter().map(|t| (t.center, t.purview + grown)).collect();
+        CostToGo::new(s.target, &discs, 16)
+    }
+
+    /// The length of the segment `from` → `to` where P ≥ ρ, m, sampled `spacing` apart.
+    pub fn blocked_length(&self, threats: &[Threat], from: DVec2, to: DVec2) -> f64 {
+        let d = from.distance(to);
+        let n = ((d / self.spacing).ceil() as usize).max(1);
+        let hits = (1..=n).filter(|&j| self.model.risk(threats, from.lerp(to, j as f64 / n as f64)) >= self.rho).count();
+        hits as f64 * d / n as f64
+    }
+
+    /// M1 at one planning event: Table I's line for (b₁, b₂, b₃), then Steps 3–8.
+    ///
+    /// Steps 3 and 5 as extracted attach "t = R/v" to b₁ = b₂ = true and "ω = Ω" to
+    /// b₁ = b₂ = false, against Table I (line 5: ¬b₁ ∧ ¬b₂ → t = R/v; line 3: b₁ ∧ ¬b₂ ∧ ¬b₃ →
+    /// ω = Ω) and the three rules of §III.B; the table is followed. Line 3's t: the turn
+    /// stops at the first t after which the one-shot arc is feasible (the rule's stated
+    /// intent), else where |η_{k+1}| is least within one turn; its printed follower (least D)
+    /// stops the turn with the target abeam, from where the same line repeats the same
+    /// circle forever.
+    pub fn decide_m1(&self, s: &Situation) -> (Decision, Conditions) {
+        let c = self.conditions(s);
+        let decision = match (c.b1, c.b2, c.one_shot) {
+            (true, _, Some((omega, t))) => Some(Decision { omega, t, line: Line::OneShot }),
+            (true, false, None) => self.turn_hard(s),
+            (false, false, _) => {
+                let longest = [*self.times.last().unwrap_or(&0.0)];
+                self.leader_follower(s, &longest).map(|k| Decision { omega: k.omega, t: k.t, line: Line::LongestLeg })
+            }
+            _ => None,
+        };
+        let decision = decision
+            .or_else(|| {
+                self.leader_follower(s, &self.times).map(|k| Decision { omega: k.omega, t: k.t, line: Line::LeaderFollower })
+            })
+            .unwrap_or_else(|| self.fallback(s));
+        (decision, c)
+    }
+
+    /// Line 3: ω = ±Ω toward the target, for the least t (in whole seconds, up to
+    /// [`MAX_TURN`]) after which the one-shot arc is feasible; `None` when no such t exists.
+    fn turn_hard(&self, s: &Situation) -> Option<Decision> {
+        let eta = heading_error_to(s.pose, s.target);
+        let omega = if eta < 0.0 { -self.omega_max } else { self.omega_max };
+        let longest = (MAX_TURN / self.omega_max).floor() as u32;
+        let mut reached = 0.0;
+        for t in (1..=longest).map(f64::from) {
+            if !self.arc_clear(s.threats, s.pose, omega, reached, t) {
+                return None;
+            }
+            reached = t;
+            let at_end = Situation { pose: arc_end(s.pose, self.v, omega, t), ..*s };
+            if self.conditions(&at_end).b3 {
+                return Some(Decision { omega, t, line: Line::TurnHard });
+            }
+        }
+        None
+    }
+
+    /// M2 at one planning event: the one-shot arc when the target is within one interval's
+    /// flight, else the admissible turn over the interval that ends nearest the target
+    /// ([`Greedy::Distance`]: straight-line distance; [`Greedy::RoundThreats`]: the shortest
+    /// way round the known threats), ties by |η|.
+    pub fn decide_m2(&self, s: &Situation) -> (Decision, Conditions) {
+        let c = self.conditions(s);
+        let interval = self.times.first().copied().unwrap_or(1.0);
+        if let Some((omega, t)) = c.one_shot.filter(|&(_, t)| t <= interval) {
+            return (Decision { omega, t, line: Line::OneShot }, c);
+        }
+        let field = self.cost_field(s);
+        let best = self
+            .yaw_rates
+            .iter()
+            .filter(|&&w| self.arc_clear(s.threats, s.pose, w, 0.0, interval))
+            .map(|&w| {
+                let end = arc_end(s.pose, self.v, w, interval);
+                let to_go = match self.greedy {
+                    Greedy::Distance => end.position.distance(s.target),
+                    Greedy::RoundThreats => field.from(end.position),
+                };
+                (w, to_go, heading_error_to(end, s.target).abs(), end)
+            })
+            .filter(|k| self.can_loiter(s.threats, k.3))
+            .min_by(|a, b| a.1.total_cmp(&b.1).then(a.2.total_cmp(&b.2)).then(a.0.abs().total_cmp(&b.0.abs())));
+        let decision = best
+            .map(|(omega, ..)| Decision { omega, t: interval, line: Line::Greedy })
+            .unwrap_or_else(|| self.fallback(s));
+        (decision, c)
+    }
+
+    /// Nothing admissible: the shortest arc whose worst point is least risky (it turns away
+    /// from the nearest threat). A loiter circle instead would bring a memoryless planner
+    /// back to the same pose, and the same decision, forever.
+    fn fallback(&self, s: &Situation) -> Decision {
+        let t = self.times.first().copied().unwrap_or(1.0);
+        let relaxed = Setup { model: self.fallback_model, ..self.clone() };
+        let worst = |w: f64| relaxed.worst_risk(s, w, t);
+        let omega = self.yaw_rates.iter().copied().min_by(|&a, &b| worst(a).total_cmp(&worst(b))).unwrap_or(0.0);
+        Decision { omega, t, line: Line::NoAdmissible }
+    }
+
+    fn worst_risk(&self, s: &Situation, omega: f64, t: f64) -> f64 {
+        let n = ((self.v * t / self.spacing).ceil() as usize).max(1);
+        (1..=n)
+            .map(|j| self.model.risk(s.threats, arc_end(s.pose, self.v, omega, t * j as f64 / n as f64).position))
+            .fold(0.0, f64::max)
+    }
+
+    /// Whether the rest of a decision (ω for `remaining` s from `pose`) is still admissible
+    /// with what the UAV knows now, and still leaves a way to keep flying (§II.C: a new
+    /// waypoint is planned immediately when the yaw rate must change to avoid a threat).
+    pub fn still_admissible(&self, s: &Situation, d: &Decision, remaining: f64) -> bool {
+        if remaining <= 0.0 {
+            return true;
+        }
+        let ends_at_target = d.line == Line::OneShot;
+        self.arc_clear(s.threats, s.pose, d.omega, 0.0, remaining)
+            && (ends_at_target || self.can_loiter(s.threats, arc_end(s.pose, self.v, d.omega, remaining)))
+    }
+}
+
+/// The largest turn one decision makes, rad: eq. (13) allows |ωt| up to Ω·R/v (13.3 rad at
+/// the defaults), but a turn past 3π/2 only loops back over itself; a full circle returns
+/// to the same pose, and repeating it is a livelock.
+pub const MAX_TURN: f64 = 1.5 * std::f64::consts::PI;
+
+/// `steps` evenly spaced values over [−Ω, Ω], ascending (odd `steps` includes 0 exactly).
+pub fn yaw_rate_grid(omega_max: f64, steps: u32) -> Vec<f64> {
+    let half = (steps / 2) as i64;
+    (-half..=half).map(|i| omega_max * i as f64 / half.max(1) as f64).collect()
+}
+
+/// Paper 003's smoothness from the planning events, as Definitions 1–2 count them: PT is
+/// the number of planning events (eq. 1's "total number of planning times", the first
+/// included), C_i = |ω_i − ω_{i−1}| with ω₀ = 0 (the UAV starts flying straight), GS = Σ C_i
+/// / PT, LS = max C_i.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Smoothness {
+    pub planning_times: u64,
+    pub sum_changes: f64,
+    pub largest_change: f64,
+    last_omega: f64,
+}
+
+impl Smoothness {
+    pub fn record(&mut self, omega: f64) {
+        let change = (omega - self.last_omega).abs();
+        self.planning_times += 1;
+        self.sum_changes += change;
+        self.largest_change = self.largest_change.max(change);
+        self.last_omega = omega;
+    }
+
+    /// GS (rad/s), 0 before any event.
+    pub fn global(&self) -> f64 {
+        if self.planning_times == 0 { 0.0 } else { self.sum_changes / self.planning_times as f64 }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn setup() -> Setup {
+        Setup::m1(&LeaderFollowerParams { threat_position_error: 0.0, ..Default::default() }, 40_000.0, 0.0)
+    }
+
+    fn pose(x: f64, y: f64, h: f64) -> Pose {
+        Pose { position: DVec2::new(x, y), heading_rad: h }
+    }
+
+    #[test]
+    fn step_2_discretises_within_equations_11_to_13() {
+        let s = setup();
+        assert_eq!(s.yaw_rates.len(), 41);
+        assert_eq!(s.yaw_rates[20], 0.0);
+        assert!((s.yaw_rates[40] - std::f64::consts::PI / 60.0).abs() < 1e-15);
+        assert_eq!(s.times.len(), 80);
+        assert_eq!(*s.times.last().unwrap(), 800.0, "t ≤ R/v");
+        assert!(s.yaw_rates.iter().all(|w| (w * 800.0).abs() <= s.omega_max * 800.0 + 1e-12));
+    }
+
+    /// Table I, line 1: a visible, reachable target is flown to in one arc that ends on it.
+    #[test]
+    fn a_reachable_target_is_one_shot() {
+        let s = setup();
+        let target = DVec2::new(30_000.0, 5000.0);
+        let sit = Situation { pose: pose(0.0, 0.0, 0.0), target, threats: &[] };
+        let (d, c) = s.decide_m1(&sit);
+        assert!(c.b1 && !c.b2 && c.b3);
+        assert_eq!(d.line, Line::OneShot);
+        assert!(arc_end(sit.pose, s.v, d.omega, d.t).position.distance(target) < 1e-6);
+    }
+
+    /// Table I, line 5: nothing known on the line and the target out of range → t = R/v and
+    /// the leader's ω points the UAV at the target (ω = 0 when it already does).
+    #[test]
+    fn a_clear_line_beyond_range_is_the_longest_leg() {
+        let s = setup();
+        let sit = Situation { pose: pose(0.0, 0.0, 0.0), target: DVec2::new(200_000.0, 0.0), threats: &[] };
+        let (d, c) = s.decide_m1(&sit);
+        assert!(!c.b1 && !c.b2);
+        assert_eq!((d.line, d.omega, d.t), (Line::LongestLeg, 0.0, 800.0));
+        let turned = Situation { pose: pose(0.0, 0.0, 0.3), ..sit };
+        let (d, _) = s.decide_m1(&turned);
+        assert_eq!(d.line, Line::LongestLeg);
+        assert!(d.omega < 0.0, "turns right, toward the target");
+        let end = arc_end(turned.pose, s.v, d.omega, d.t);
+        assert!(heading_error_to(end, sit.target).abs() < heading_error_to(turned.pose, sit.target).abs());
+    }
+
+    /// Table I, line 3: a visible target behind the UAV, nothing in the way → turn at Ω toward
+    /// it until the one-shot arc becomes feasible, which the next event then flies.
+    #[test]
+    fn a_visible_target_behind_means_a_hard_turn_then_one_shot() {
+        let s = setup();
+        let sit = Situation { pose: pose(0.0, 0.0, 0.0), target: DVec2::new(-20_000.0, 3000.0), threats: &[] };
+        let (d, c) = s.decide_m1(&sit);
+        assert!(c.b1 && !c.b2 && !c.b3, "{c:?}");
+        assert_eq!(d.line, Line::TurnHard);
+        assert_eq!(d.omega, s.omega_max, "the target is to the left");
+        let next = Situation { pose: arc_end(sit.pose, s.v, d.omega, d.t), ..sit };
+        assert_eq!(s.decide_m1(&next).0.line, Line::OneShot);
+    }
+
+    /// Table I, line 4: a threat on the line → the leader-follower solve; every point of the
+    /// chosen arc is admissible (eq. 14) and the waypoint leaves a way to keep flying.
+    #[test]
+    fn a_blocked_line_is_solved_by_the_leader_follower_model() {
+        let s = setup();
+        let threats = [Threat { center: DVec2::new(30_000.0, 0.0), purview: 10_000.0 }];
+        let sit = Situation { pose: pose(0.0, 0.0, 0.0), target: DVec2::new(200_000.0, 0.0), threats: &threats };
+        let (d, c) = s.decide_m1(&sit);
+        assert!(!c.b1 && c.b2);
+        assert_eq!(d.line, Line::LeaderFollower);
+        assert!(s.arc_clear(&threats, sit.pose, d.omega, 0.0, d.t));
+        assert!(s.can_loiter(&threats, arc_end(sit.pose, s.v, d.omega, d.t)));
+        // The leader's choice is the least |η| over the inducible region: no other ω with its
+        // follower's t ends pointing closer to the target.
+        let eta = heading_error_to(arc_end(sit.pose, s.v, d.omega, d.t), sit.target).abs();
+        for &w in &s.yaw_rates {
+            if let Some(k) = s.follower(&sit, &s.cost_field(&sit), w, &s.times) {
+                assert!(k.eta >= eta - 1e-12, "ω {w}: |η| {} < {eta}", k.eta);
+            }
+        }
+    }
+
+    /// The follower stops its ascending search at the first inadmissible t: no feasible t
+    /// lies past a threat, however close to the target it would end.
+    #[test]
+    fn the_follower_never_jumps_a_threat() {
+        let s = setup();
+        let threats = [Threat { center: DVec2::new(20_000.0, 0.0), purview: 5000.0 }];
+        let sit = Situation { pose: pose(0.0, 0.0, 0.0), target: DVec2::new(200_000.0, 0.0), threats: &threats };
+        let k = s.follower(&sit, &s.cost_field(&sit), 0.0, &s.times).expect("the start is clear");
+        assert!(k.t * s.v < 15_000.0, "stopped before the threat, at {} m", k.t * s.v);
+    }
+
+    /// M2 turns every interval toward the least distance after it, within its own Ω₂.
+    #[test]
+    fn m2_is_greedy_over_its_interval() {
+        let p = LeaderFollowerParams { method: super::super::Method::M2, threat_position_error: 0.0, ..Default::default() };
+        let s = Setup::m2(&p, 40_000.0, 0.0);
+        let target = DVec2::new(0.0, 100_000.0);
+        let sit = Situation { pose: pose(0.0, 0.0, 0.0), target, threats: &[] };
+        let (d, _) = s.decide_m2(&sit);
+        assert_eq!((d.line, d.t), (Line::Greedy, 22.0));
+        assert_eq!(d.omega, s.omega_max, "hard left: the target is 90° to the left");
+        let end = arc_end(sit.pose, s.v, d.omega, d.t);
+        for &w in &s.yaw_rates {
+            assert!(arc_end(sit.pose, s.v, w, d.t).position.distance(target) >= end.position.distance(target) - 1e-9);
+        }
+    }
+
+    /// Definitions 1–2 on a hand-made sequence of decisions: ω = 0.01, 0.01, −0.02, 0 →
+    /// C = 0.01, 0, 0.03, 0.02, PT = 4, GS = 0.015, LS = 0.03.
+    #[test]
+    fn smoothness_counts_planning_events_as_definitions_1_and_2() {
+        let mut m = Smoothness::default();
+        for w in [0.01, 0.01, -0.02, 0.0] {
+            m.record(w);
+        }
+        assert_eq!(m.planning_times, 4);
+        assert!((m.global() - 0.015).abs() < 1e-15);
+        assert!((m.largest_change - 0.03).abs() < 1e-15);
+    }
+
+    #[test]
+    fn the_loiter_check_sees_a_threat_beside_the_waypoint() {
+        let s = setup();
+        let free = pose(0.0, 0.0, 0.0);
+        assert!(s.can_loiter(&[], free));
+        // A threat whose admissible edge passes 1 km to the left and 1 km to the right: the
+        // 1.9 km circle fits neither side.
+        let left = Threat { center: DVec2::new(0.0, 1000.0 + 1333.4 + 10_000.0), purview: 10_000.0 };
+        let right = Threat { center: DVec2::new(0.0, -(1000.0 + 1333.4 + 10_000.0)), purview: 10_000.0 };
+        assert!(!s.can_loiter(&[left, right], free));
+    }
+}

@@ -1,0 +1,174 @@
+//! Parameters of the `leader_follower` planner: paper 003 §IV where it gives a value
+//! (v = 0.05 km/s, Ω = π/60 rad/s, ρ = 0.1; R = 40 km is the UAV's `RangeDisc` sensor), the
+//! risk constants it leaves open (see [`crate::risk::RiskModel`]), the discretisation of
+//! Step 2, and the M2 baseline's settings inferred from Table II. Everything here is in
+//! ARCHITECTURE.md's paper-003 section.
+
+use serde::{Deserialize, Serialize};
+use sortie_engine::scenario::Issues;
+
+use crate::risk::RiskModel;
+
+/// Which planner of Table II.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Method {
+    /// Paper 003's solution: a waypoint at planning events only, (ω, t) from the two-level
+    /// leader-follower model (eqs. 5–16) and the decision rule set of Table I.
+    #[default]
+    M1,
+    /// The baseline of Table II (its ref. [5]): a new heading change every `interval`
+    /// seconds, picked greedily (least distance to the target after the interval) among the
+    /// turns the same risk model admits.
+    M2,
+}
+
+/// What M2's greedy step minimises after its interval.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Greedy {
+    /// The distance to the target (Table II's M2, its ref. [5]): no memory and no map, so a
+    /// dead end can hold it until `end.max_ticks`.
+    #[default]
+    Distance,
+    /// The shortest way to the target round the known threats (the same estimate M1's
+    /// leader falls back on): a stronger baseline that no dead end traps.
+    RoundThreats,
+}
+
+/// Eq. (4)'s constants as a scenario gives them (the paper gives none).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RiskParams {
+    /// k₁, m.
+    pub outer_softness: f64,
+    /// k₂, m.
+    pub inner_softness: f64,
+    /// k₃, rad.
+    pub elevation_softness: f64,
+    /// h, m.
+    pub altitude: f64,
+    /// γ, rad.
+    pub min_elevation: f64,
+    /// The inner edge as a fraction of the purview (eq. 4 prints 0.1).
+    pub inner_fraction: f64,
+}
+
+impl Default for RiskParams {
+    fn default() -> Self {
+        let m = RiskModel::default();
+        Self {
+            outer_softness: m.outer_softness,
+            inner_softness: m.inner_softness,
+            elevation_softness: m.elevation_softness,
+            altitude: m.altitude,
+            min_elevation: m.min_elevation,
+            inner_fraction: m.inner_fraction,
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LeaderFollowerParams {
+    pub method: Method,
+    /// v, m/s (§IV: 0.05 km/s), constant.
+    pub speed: f64,
+    /// Ω, rad/s (§IV: π/60): |ω| ≤ Ω (eq. 12).
+    pub max_yaw_rate: f64,
+    /// ρ (§IV: 0.1): a point is admissible when P(w) < ρ (eq. 14).
+    pub risk_threshold: f64,
+    pub risk: RiskParams,
+    /// Step 2: ω takes this many evenly spaced values in [−Ω, Ω] (odd, so ω = 0 is one).
+    pub yaw_rate_steps: u32,
+    /// Step 2: t takes the values Δt, 2Δt, … up to R/v, s (R/v = 800 s at the defaults: 80).
+    pub time_step: f64,
+    /// Eq. (14) is checked at points this far apart along a candidate arc, m.
+    pub sample_spacing: f64,
+    /// Each threat's position is known to within this much on each axis, m: the seed draws
+    /// the error once per threat when it is detected, and the risk is the worst case over
+    /// it (ours: the paper's positions are exact; 0 restores them, and 30 seeds then repeat
+    /// one run).
+    pub threat_position_error: f64,
+    /// M2: seconds between heading changes. Table II's M2 plans every 21.6–23.4 s (flight
+    /// distance / v / PT on all ten scenarios), so 22 s.
+    pub interval: f64,
+    /// M2: what its greedy step minimises.
+    pub m2_greedy: Greedy,
+    /// M2: its largest yaw rate, rad/s. Table II's M2 local smoothness tops out at 0.1571 =
+    /// 2·π/40 (a full reversal) in four scenarios and is π/40 in (V), so π/40.
+    pub m2_max_yaw_rate: f64,
+}
+
+impl Default for LeaderFollowerParams {
+    fn default() -> Self {
+        use std::f64::consts::PI;
+        Self {
+            method: Method::M1,
+            speed: 50.0,
+            max_yaw_rate: PI / 60.0,
+            risk_threshold: 0.1,
+            risk: RiskParams::default(),
+            yaw_rate_steps: 201,
+            time_step: 10.0,
+            sample_spacing: 250.0,
+            threat_position_error: 100.0,
+            interval: 22.0,
+            m2_greedy: Greedy::Distance,
+            m2_max_yaw_rate: PI / 40.0,
+        }
+    }
+}
+
+/// ω values at most.
+pub const MAX_YAW_RATE_STEPS: u32 = 1001;
+/// t values (R/v / time_step) at most.
+pub const MAX_TIME_STEPS: f64 = 100_000.0;
+/// Risk evaluations of one planning event at most (ω values × samples along the longest
+/// arc × the scenario's obstacles): a scenario over it is refused before tick 0.
+pub const MAX_EVENT_WORK: f64 = 5e8;
+
+impl LeaderFollowerParams {
+    /// The risk model the planner plans with: eq. (4) with the distances shortened by the
+    /// position error's worst case (√2 × the per-axis bound) and by `flown_error` (how far
+    /// the flown path may stray from the planned arc, m).
+    pub fn planning_model(&self, flown_error: f64) -> RiskModel {
+        RiskModel { distance_margin: self.threat_position_error * std::f64::consts::SQRT_2 + flown_error, ..self.true_model() }
+    }
+
+    /// Eq. (4) exactly, for the measured peak risk.
+    pub fn true_model(&self) -> RiskModel {
+        let r = self.risk;
+        RiskModel {
+            outer_softness: r.outer_softness,
+            inner_softness: r.inner_softness,
+            elevation_softness: r.elevation_softness,
+            altitude: r.altitude,
+            min_elevation: r.min_elevation,
+            inner_fraction: r.inner_fraction,
+            distance_margin: 0.0,
+        }
+    }
+
+    pub fn validate(&self, path: &str, is: &mut Issues) {
+        let at = |f: &str| format!("{path}.{f}");
+        is.positive(&at("speed"), self.speed);
+        is.positive(&at("max_yaw_rate"), self.max_yaw_rate);
+        is.positive(&at("m2_max_yaw_rate"), self.m2_max_yaw_rate);
+        if !(self.risk_threshold > 0.0 && self.risk_threshold < 1.0) {
+            is.push(at("risk_threshold"), "expected ρ in (0, 1)");
+        }
+        let r = self.risk;
+        is.positive(&at("risk.outer_softness"), r.outer_softness);
+        is.positive(&at("risk.inner_softness"), r.inner_softness);
+        is.positive(&at("risk.elevation_softness"), r.elevation_softness);
+        is.positive(&at("risk.altitude"), r.altitude);
+        is.within(&at("risk.min_elevation"), r.min_elevation, -std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2);
+        is.within(&at("risk.inner_fraction"), r.inner_fraction, 0.0, 1.0);
+        if self.yaw_rate_steps % 2 == 0 || !(3..=MAX_YAW_RATE_STEPS).contains(&self.yaw_rate_steps) {
+            is.push(at("yaw_rate_steps"), format!("expected an odd count from 3 to {MAX_YAW_RATE_STEPS} (ω = 0 must be one)"));
+        }
+        is.positive(&at("time_step"), self.time_step);
+        is.positive(&at("sample_spacing"), self.sample_spacing);
+        is.non_negative(&at("threat_position_error"), self.threat_position_error);
+        is.positive(&at("interval"), self.interval);
+    }
+}

@@ -1,0 +1,299 @@
+//! The ECS wrapper of `leader_follower`: every tick it takes in what the UAV's `RangeDisc`
+//! reports (a circle obstacle is a threat; its radius is its purview R{l,m,s}), and plans a
+//! new waypoint only at planning events: when the UAV has flown the chosen t, or when a
+//! newly detected threat makes the rest of the arc inadmissible (§II.C). Between events ω
+//! is constant and the engine's dynamics fly the arc. The measure phase keeps the peak of
+//! eq. (4)'s risk at the flown positions, over every threat of the scenario at its true
+//! position.
+
+use std::collections::BTreeMap;
+
+use bevy_ecs::prelude::*;
+use glam::DVec2;
+use sortie_engine::components::*;
+use sortie_engine::events::{EventKind, EventLog};
+use sortie_engine::geometry::ObstacleShape;
+use sortie_engine::metrics::{FlightMetrics, PlannerMetrics, PlanningWallTime};
+use sortie_engine::rng::RandomStream;
+use sortie_engine::scenario::{Issues, ObstacleSpec, Scenario, SensorSpec, UavSpec};
+
+use super::core::{Decision, Line, Setup, Situation, Smoothness};
+use super::params::{LeaderFollowerParams, MAX_EVENT_WORK, MAX_TIME_STEPS, Method};
+use crate::kinematics::arc_end;
+use crate::planners::{Planner, PlannerConfig, PlannerSystems, check_cruise_speed};
+use crate::risk::Threat;
+use crate::wall_time::Stopwatch;
+
+const NAME: &str = "leader_follower";
+
+/// A UAV flown by `leader_follower`, with its flight's planning state.
+#[derive(Component, Debug, Clone)]
+pub struct LeaderFollowerPlanner {
+    pub params: LeaderFollowerParams,
+    flight: Option<Flight>,
+}
+
+/// One UAV's planning state.
+#[derive(Debug, Clone)]
+struct Flight {
+    setup: Setup,
+    /// Threats detected so far, by obstacle id, at their believed positions.
+    known: BTreeMap<u32, Threat>,
+    errors: RandomStream,
+    /// The decision being flown, the tick it was taken, and whether the line to the target
+    /// was blocked then (b₂).
+    current: Option<(Decision, u64, bool)>,
+    smoothness: Smoothness,
+    lines: [u64; Line::ALL.len()],
+    threat_replans: u64,
+    peak_risk: f64,
+}
+
+/// The threats of the scenario's obstacles (circles; `validate_uav` refuses others).
+fn threat_of(shape: &ObstacleShape) -> Option<Threat> {
+    match shape {
+        ObstacleShape::Circle { center, radius } => Some(Threat { center: *center, purview: *radius }),
+        _ => None,
+    }
+}
+
+/// Plan phase: detections in, a decision at planning events, ω out.
+#[allow(clippy::too_many_arguments)]
+pub fn plan_leader_follower(
+    seed: Res<RunSeed>,
+    clock: Res<SimClock>,
+    obstacles: Query<&Obstacle>,
+    discs: Query<(&Sensor, &RangeDisc, &RangeReading)>,
+    mut log: ResMut<EventLog>,
+    mut metrics: ResMut<PlannerMetrics>,
+    mut wall: ResMut<PlanningWallTime>,
+    mut q: Query<(&Uav, &Pose, &Goal, &FlightStatus, &mut LeaderFollowerPlanner, &mut ControlCommand, &mut PlannedPath)>,
+) {
+    let dt = clock.dt_s();
+    for (uav, pose, goal, status, mut planner, mut cmd, mut path) in &mut q {
+        if *status != FlightStatus::Flying {
+            continue;
+        }
+        let own = discs.iter().filter(|(s, ..)| s.uav_id == uav.id);
+        let range = own.clone().map(|(_, d, _)| d.range_m).fold(0.0, f64::max);
+        let params = planner.params.clone();
+        let flight = planner.flight.get_or_insert_with(|| {
+            // The flown path strays from the planned arc by at most one tick's flight (the
+            // heading turns before the move, eq. 3 of paper 000).
+            let flown_error = params.speed * dt;
+            let setup = match params.method {
+                Method::M1 => Setup::m1(&params, range, flown_error),
+                Method::M2 => Setup::m2(&params, range, flown_error),
+            };
+            Flight {
+                setup,
+                known: BTreeMap::new(),
+                errors: RandomStream::for_uav(seed.0, uav.id, "leader_follower/threat_error"),
+                current: None,
+                smoothness: Smoothness::default(),
+                lines: [0; Line::ALL.len()],
+                threat_replans: 0,
+                peak_risk: 0.0,
+            }
+        });
+        let learned = learn_threats(flight, &params, own.flat_map(|(_, _, r)| r.detections.iter()), &obstacles);
+        let threats: Vec<Threat> = flight.known.values().copied().collect();
+        let situation = Situation { pose: *pose, target: goal.position, threats: &threats };
+        let due = match flight.current {
+            None => Some("start"),
+            Some((d, since, blocked)) => {
+                let remaining = d.t - (clock.tick - since) as f64 * dt;
+                if remaining <= 0.5 * dt {
+                    Some("waypoint reached")
+                } else if learned && !flight.setup.still_admissible(&situation, &d, remaining) {
+                    Some("new threat on the arc")
+                } else if learned && !blocked && flight.setup.conditions(&situation).b2 {
+                    // Table I's line was chosen for a clear line to the target; a new threat
+                    // on it changes the line (b₂), so the decision is taken again.
+                    Some("new threat on the line to the target")
+                } else {
+                    None
+                }
+            }
+        };
+        if let Some(reason) = due {
+            let watch = Stopwatch::start();
+            let (decision, conditions) = match params.method {
+                Method::M1 => flight.setup.decide_m1(&situation),
+                Method::M2 => flight.setup.decide_m2(&situation),
+            };
+            wall.add(watch.elapsed());
+            if std::env::var_os("LF_DEBUG").is_some() { eprintln!("DBG tick {} pos ({:.1},{:.1}) h {:.3} -> {:?} reason {reason} eta_now {:.3}", clock.tick, pose.position.x/1000.0, pose.position.y/1000.0, pose.heading_rad, decision, crate::kinematics::heading_error_to(*pose, goal.position)); }
+            flight.smoothness.record(decision.omega);
+            flight.lines[Line::ALL.iter().position(|l| *l == decision.line).unwrap_or(0)] += 1;
+            if reason.starts_with("new threat") {
+                flight.threat_replans += 1;
+                log.push(clock.tick, uav.id, EventKind::Replanned { planner: NAME.into(), reason: reason.into() });
+            }
+            if decision.line == Line::NoAdmissible {
+                log.push(
+                    clock.tick,
+                    uav.id,
+                    EventKind::PlanStatus {
+                        planner: NAME.into(),
+                        status: "no_admissible".into(),
+                        detail: format!("no admissible (ω, t); flying ω = {:.5} rad/s for {:.0} s", decision.omega, decision.t),
+                    },
+                );
+            }
+            flight.current = Some((decision, clock.tick, conditions.b2));
+            path.replace(arc_points(*pose, flight.setup.v, &decision));
+        }
+        if let Some((d, ..)) = flight.current {
+            *cmd = ControlCommand { speed_mps: flight.setup.v, turn_rate_radps: d.omega };
+        }
+        report(uav.id, flight, &mut metrics);
+    }
+}
+
+/// Adds the threats of new detections, each at its position plus the seed's error (drawn
+/// once, uniform within ± the bound on each axis). Whether any was new.
+fn learn_threats<'a>(
+    flight: &mut Flight,
+    params: &LeaderFollowerParams,
+    detections: impl Iterator<Item = &'a ObstacleDetection>,
+    obstacles: &Query<&Obstacle>,
+) -> bool {
+    let mut ids: Vec<u32> = detections.map(|d| d.obstacle_id).filter(|id| !flight.known.contains_key(id)).collect();
+    ids.sort_unstable();
+    ids.dedup();
+    let e = params.threat_position_error;
+    let mut shapes: Vec<(u32, Threat)> =
+        obstacles.iter().filter(|o| ids.binary_search(&o.id).is_ok()).filter_map(|o| Some((o.id, threat_of(&o.shape)?))).collect();
+    shapes.sort_by_key(|s| s.0);
+    for (id, threat) in &shapes {
+        let error = DVec2::new(flight.errors.uniform(-e, e), flight.errors.uniform(-e, e));
+        flight.known.insert(*id, Threat { center: threat.center + error, purview: threat.purview });
+    }
+    !shapes.is_empty()
+}
+
+/// The planned arc as a polyline, one point per ~500 m (for the replay's `/paths`).
+fn arc_points(pose: Pose, v: f64, d: &Decision) -> Vec<DVec2> {
+    let n = ((v * d.t / 500.0).ceil() as usize).clamp(1, 2000);
+    (0..=n).map(|j| arc_end(pose, v, d.omega, d.t * j as f64 / n as f64).position).collect()
+}
+
+/// The figures every `leader_follower` UAV reports.
+const FIGURES: [&str; 13] = [
+    "flight_distance_km",
+    "planning_times",
+    "global_smoothness",
+    "local_smoothness",
+    "peak_risk",
+    "threat_replans",
+    "known_threats",
+    "line_one_shot",
+    "line_leader_follower",
+    "line_turn_hard",
+    "line_longest_leg",
+    "line_greedy",
+    "no_admissible",
+];
+
+fn report(id: u32, f: &Flight, metrics: &mut PlannerMetrics) {
+    let s = &f.smoothness;
+    metrics.set(id, "planning_times", s.planning_times as f64);
+    metrics.set(id, "global_smoothness", s.global());
+    metrics.set(id, "local_smoothness", s.largest_change);
+    metrics.set(id, "peak_risk", f.peak_risk);
+    metrics.set(id, "threat_replans", f.threat_replans as f64);
+    metrics.set(id, "known_threats", f.known.len() as f64);
+    for (line, count) in Line::ALL.iter().zip(f.lines) {
+        metrics.set(id, line.metric(), count as f64);
+    }
+}
+
+/// Measure phase: eq. (4) at the flown position over every threat at its true position
+/// (detected or not), the peak kept; the flown distance in Table II's km.
+pub fn measure_leader_follower_risk(
+    obstacles: Query<&Obstacle>,
+    mut metrics: ResMut<PlannerMetrics>,
+    mut q: Query<(&Uav, &Pose, &FlightMetrics, &mut LeaderFollowerPlanner)>,
+) {
+    let mut threats: Vec<(u32, Threat)> = obstacles.iter().filter_map(|o| Some((o.id, threat_of(&o.shape)?))).collect();
+    threats.sort_by_key(|t| t.0);
+    let threats: Vec<Threat> = threats.into_iter().map(|t| t.1).collect();
+    for (uav, pose, flown, mut planner) in &mut q {
+        let model = planner.params.true_model();
+        if let Some(flight) = planner.flight.as_mut() {
+            flight.peak_risk = flight.peak_risk.max(model.risk(&threats, pose.position));
+            metrics.set(uav.id, "peak_risk", flight.peak_risk);
+            metrics.set(uav.id, "flight_distance_km", flown.path_length * 1e-3);
+        }
+    }
+}
+
+/// The `leader_follower` planner in the registry.
+pub struct LeaderFollower;
+
+impl Planner for LeaderFollower {
+    const NAME: &'static str = NAME;
+    const METRICS: &'static [&'static str] = &FIGURES;
+    type Params = LeaderFollowerParams;
+
+    fn validate(params: &LeaderFollowerParams, path: &str, issues: &mut Issues) {
+        params.validate(path, issues);
+    }
+
+    fn validate_uav(
+        params: &LeaderFollowerParams,
+        scenario: &Scenario<PlannerConfig>,
+        uav: &UavSpec<PlannerConfig>,
+        path: &str,
+        issues: &mut Issues,
+    ) {
+        let at = |f: &str| format!("{path}.planner.LeaderFollower.{f}");
+        check_cruise_speed(&at("speed"), params.speed, uav, issues);
+        let (omega, field) = match params.method {
+            Method::M1 => (params.max_yaw_rate, "max_yaw_rate"),
+            Method::M2 => (params.m2_max_yaw_rate, "m2_max_yaw_rate"),
+        };
+        if omega > uav.limits.turn_rate_max {
+            issues.push(
+                at(field),
+                format!(
+                    "expected at most the UAV's limits.turn_rate_max = {} rad/s, found {omega} (the engine would clamp the arcs the planner flies)",
+                    uav.limits.turn_rate_max
+                ),
+            );
+        }
+        let range = uav.sensors.iter().filter_map(|s| if let SensorSpec::RangeDisc { range } = s { Some(*range) } else { None }).fold(0.0, f64::max);
+        if range <= 0.0 {
+            issues.push(format!("{path}.sensors"), "expected a RangeDisc sensor: its range is paper 003's sensory range R");
+            return;
+        }
+        for (i, o) in scenario.obstacles.iter().enumerate() {
+            if !matches!(o, ObstacleSpec::Circle { .. }) {
+                issues.push(
+                    format!("obstacles[{i}]"),
+                    "expected a Circle: leader_follower's threats are points with a purview (centre and radius)",
+                );
+            }
+        }
+        if !(params.speed > 0.0 && params.time_step > 0.0 && params.sample_spacing > 0.0) {
+            return; // `validate` has said why
+        }
+        let times = range / params.speed / params.time_step;
+        if issues.within_limit(&at("time_step"), "t values (R/v / time_step)", times.ceil(), MAX_TIME_STEPS as u64) {
+            let (w, h) = (scenario.world.max.0 - scenario.world.min.0, scenario.world.max.1 - scenario.world.min.1);
+            let longest = range.max(libm::hypot(w, h));
+            let threats = scenario.obstacles.len() as f64 + scenario.random_obstacles.as_ref().map_or(0.0, |r| f64::from(r.count));
+            let work = f64::from(params.yaw_rate_steps) * (longest / params.sample_spacing).ceil() * threats.max(1.0);
+            issues.within_limit(&at("sample_spacing"), "risk evaluations per planning event", work, MAX_EVENT_WORK as u64);
+        }
+    }
+
+    fn attach(params: &LeaderFollowerParams, uav: &mut EntityWorldMut) {
+        uav.insert(LeaderFollowerPlanner { params: params.clone(), flight: None });
+    }
+
+    fn build(systems: &mut PlannerSystems) {
+        systems.plan(plan_leader_follower).measure(measure_leader_follower_risk);
+    }
+}
