@@ -238,7 +238,8 @@ impl CostToGo {
             .map(|&p| if self.clear(p, self.goal) { p.distance(self.goal) } else { f64::INFINITY })
             .collect();
         let mut done = vec![false; n];
-        while let Some(u) = (0..n).filter(|&i| !done[i] && dist[i].is_finite()).min_by(|&a, &b| dist[a].total_cmp(&dist[b]))
+        while let Some(u) =
+            (0..n).filter(|&i| !done[i] && dist[i].is_finite()).min_by(|&a, &b| dist[a].total_cmp(&dist[b]))
         {
             done[u] = true;
             for v in 0..n {
@@ -333,7 +334,9 @@ mod tests {
         let exact = 2.0 * 3f64.sqrt() + std::f64::consts::PI / 3.0;
         let got = field.from(DVec2::new(-2.0, 0.0));
         assert!(got >= exact - 1e-9 && got < exact * 1.01, "{got} vs {exact}");
-        assert!((field.from(DVec2::new(-2.0, 3.0)) - DVec2::new(-2.0, 3.0).distance(DVec2::new(2.0, 0.0))).abs() < 1e-12);
+        assert!(
+            (field.from(DVec2::new(-2.0, 3.0)) - DVec2::new(-2.0, 3.0).distance(DVec2::new(2.0, 0.0))).abs() < 1e-12
+        );
         assert_eq!(field.from(DVec2::new(0.5, 0.0)), f64::INFINITY, "inside");
     }
 

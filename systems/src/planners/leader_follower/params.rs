@@ -163,7 +163,7 @@ impl LeaderFollowerParams {
         is.positive(&at("risk.altitude"), r.altitude);
         is.within(&at("risk.min_elevation"), r.min_elevation, -std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2);
         is.within(&at("risk.inner_fraction"), r.inner_fraction, 0.0, 1.0);
-        if self.yaw_rate_steps % 2 == 0 || !(3..=MAX_YAW_RATE_STEPS).contains(&self.yaw_rate_steps) {
+        if self.yaw_rate_steps.is_multiple_of(2) || !(3..=MAX_YAW_RATE_STEPS).contains(&self.yaw_rate_steps) {
             is.push(at("yaw_rate_steps"), format!("expected an odd count from 3 to {MAX_YAW_RATE_STEPS} (ω = 0 must be one)"));
         }
         is.positive(&at("time_step"), self.time_step);

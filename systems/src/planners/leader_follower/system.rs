@@ -123,7 +123,6 @@ pub fn plan_leader_follower(
                 Method::M2 => flight.setup.decide_m2(&situation),
             };
             wall.add(watch.elapsed());
-            if std::env::var_os("LF_DEBUG").is_some() { eprintln!("DBG tick {} pos ({:.1},{:.1}) h {:.3} -> {:?} reason {reason} eta_now {:.3}", clock.tick, pose.position.x/1000.0, pose.position.y/1000.0, pose.heading_rad, decision, crate::kinematics::heading_error_to(*pose, goal.position)); }
             flight.smoothness.record(decision.omega);
             flight.lines[Line::ALL.iter().position(|l| *l == decision.line).unwrap_or(0)] += 1;
             if reason.starts_with("new threat") {
