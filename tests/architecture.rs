@@ -77,6 +77,7 @@ fn planner_cores_and_shared_layers_import_no_bevy() {
         "perception.rs",
         "clustering.rs",
         "regions.rs",
+        "risk.rs",
     ];
     let mut found = Vec::new();
     for (path, text) in sources("systems/src") {
@@ -106,6 +107,7 @@ fn no_import_from_a_lower_layer_to_a_higher_one() {
         "perception.rs",
         "clustering.rs",
         "regions.rs",
+        "risk.rs",
         "comms.rs",
         "physics.rs",
         "sensing.rs",

@@ -260,16 +260,15 @@ impl CostToGo {
         if self.clear(p, self.goal) {
             return p.distance(self.goal);
         }
-        // The best corner is the first visible one in order of its total.
-        let mut via: Vec<(f64, DVec2)> = self
-            .corners
-            .iter()
-            .zip(&self.distance)
-            .filter(|(_, d)| d.is_finite())
-            .map(|(&c, &d)| (d + p.distance(c), c))
-            .collect();
-        via.sort_by(|a, b| a.0.total_cmp(&b.0));
-        via.into_iter().find(|&(_, c)| self.clear(p, c)).map_or(f64::INFINITY, |(total, _)| total)
+        // Only a corner that would beat the best so far is worth its visibility test.
+        let mut best = f64::INFINITY;
+        for (&c, &d) in self.corners.iter().zip(&self.distance) {
+            let total = d + p.distance(c);
+            if total < best && self.clear(p, c) {
+                best = total;
+            }
+        }
+        best
     }
 }
 

@@ -110,9 +110,8 @@ struct Candidate {
     t: f64,
     eta: f64,
     distance: f64,
-    /// How much of the line from the waypoint to the target is inadmissible, m (0 = b₂
-    /// false there).
-    blocked: f64,
+    /// Whether the line from the waypoint to the target crosses a known threat (b₂ there).
+    blocked: bool,
 }
 
 impl Setup {
@@ -169,7 +168,7 @@ impl Setup {
     pub fn conditions(&self, s: &Situation) -> Conditions {
         let d = s.pose.position.distance(s.target);
         let b1 = d <= self.sensor_range;
-        let b2 = self.blocked_length(s.threats, s.pose.position, s.target) > 0.0;
+        let b2 = self.line_blocked(s.threats, s.pose.position, s.target);
         let horizon = self.sensor_range / self.v;
         let one_shot = arc_through(s.pose, self.v, s.target).filter(|&(omega, t)| {
             b1 && omega.abs() <= self.omega_max + 1e-12
@@ -199,12 +198,12 @@ impl Setup {
                 t,
                 eta: heading_error_to(end, s.target).abs(),
                 distance: field.from(end.position),
-                blocked: 0.0,
+                blocked: false,
             });
         }
         feasible.sort_by(|a, b| a.distance.total_cmp(&b.distance));
         let mut best = feasible.into_iter().find(|c| self.can_loiter(s.threats, arc_end(s.pose, self.v, c.omega, c.t)))?;
-        best.blocked = self.blocked_length(s.threats, arc_end(s.pose, self.v, omega, best.t).position, s.target);
+        best.blocked = self.line_blocked(s.threats, arc_end(s.pose, self.v, omega, best.t).position, s.target);
         Some(best)
     }
 
@@ -219,12 +218,11 @@ impl Setup {
     fn leader_follower(&self, s: &Situation, times: &[f64]) -> Option<Candidate> {
         let field = self.cost_field(s);
         let region: Vec<Candidate> = self.yaw_rates.iter().filter_map(|&w| self.follower(s, &field, w, times)).collect();
-        let key = |c: &Candidate| if c.blocked > 0.0 { (1, c.distance, c.blocked) } else { (0, 0.0, 0.0) };
+        let key = |c: &Candidate| if c.blocked { (1, c.distance) } else { (0, 0.0) };
         region.into_iter().min_by(|a, b| {
             let (ka, kb) = (key(a), key(b));
             ka.0.cmp(&kb.0)
                 .then(ka.1.total_cmp(&kb.1))
-                .then(ka.2.total_cmp(&kb.2))
                 .then(a.eta.total_cmp(&b.eta))
                 .then(a.distance.total_cmp(&b.distance))
                 .then(a.omega.abs().total_cmp(&b.omega.abs()))
@@ -244,12 +242,10 @@ impl Setup {
         CostToGo::new(s.target, &discs, 16)
     }
 
-    /// The length of the segment `from` → `to` where P ≥ ρ, m, sampled `spacing` apart.
-    pub fn blocked_length(&self, threats: &[Threat], from: DVec2, to: DVec2) -> f64 {
-        let d = from.distance(to);
-        let n = ((d / self.spacing).ceil() as usize).max(1);
-        let hits = (1..=n).filter(|&j| self.model.risk(threats, from.lerp(to, j as f64 / n as f64)) >= self.rho).count();
-        hits as f64 * d / n as f64
+    /// Whether P ≥ ρ somewhere on the segment `from` → `to` (sampled `spacing` apart).
+    pub fn line_blocked(&self, threats: &[Threat], from: DVec2, to: DVec2) -> bool {
+        let n = ((from.distance(to) / self.spacing).ceil() as usize).max(1);
+        (1..=n).any(|j| self.model.risk(threats, from.lerp(to, j as f64 / n as f64)) >= self.rho)
     }
 
     /// M1 at one planning event: Table I's line for (b₁, b₂, b₃), then Steps 3–8.

@@ -122,9 +122,6 @@ impl Default for LeaderFollowerParams {
 pub const MAX_YAW_RATE_STEPS: u32 = 1001;
 /// t values (R/v / time_step) at most.
 pub const MAX_TIME_STEPS: f64 = 100_000.0;
-/// Risk evaluations of one planning event at most (ω values × samples along the longest
-/// arc × the scenario's obstacles): a scenario over it is refused before tick 0.
-pub const MAX_EVENT_WORK: f64 = 5e8;
 
 impl LeaderFollowerParams {
     /// The risk model the planner plans with: eq. (4) with the distances shortened by the

@@ -18,7 +18,7 @@ use sortie_engine::rng::RandomStream;
 use sortie_engine::scenario::{Issues, ObstacleSpec, Scenario, SensorSpec, UavSpec};
 
 use super::core::{Decision, Line, Setup, Situation, Smoothness};
-use super::params::{LeaderFollowerParams, MAX_EVENT_WORK, MAX_TIME_STEPS, Method};
+use super::params::{LeaderFollowerParams, MAX_TIME_STEPS, Method};
 use crate::kinematics::arc_end;
 use crate::planners::{Planner, PlannerConfig, PlannerSystems, check_cruise_speed};
 use crate::risk::Threat;
@@ -278,14 +278,21 @@ impl Planner for LeaderFollower {
         if !(params.speed > 0.0 && params.time_step > 0.0 && params.sample_spacing > 0.0) {
             return; // `validate` has said why
         }
-        let times = range / params.speed / params.time_step;
-        if issues.within_limit(&at("time_step"), "t values (R/v / time_step)", times.ceil(), MAX_TIME_STEPS as u64) {
-            let (w, h) = (scenario.world.max.0 - scenario.world.min.0, scenario.world.max.1 - scenario.world.min.1);
-            let longest = range.max(libm::hypot(w, h));
-            let threats = scenario.obstacles.len() as f64 + scenario.random_obstacles.as_ref().map_or(0.0, |r| f64::from(r.count));
-            let work = f64::from(params.yaw_rate_steps) * (longest / params.sample_spacing).ceil() * threats.max(1.0);
-            issues.within_limit(&at("sample_spacing"), "risk evaluations per planning event", work, MAX_EVENT_WORK as u64);
+        let times = (range / params.speed / params.time_step).ceil();
+        if times > MAX_TIME_STEPS {
+            issues.push(
+                at("time_step"),
+                format!("expected at most {MAX_TIME_STEPS} t values (R/v / time_step), found {times}: raise time_step"),
+            );
+            return;
         }
+        // The longest line sampled at an event (b₂ to the target) is the world's diagonal.
+        let (w, h) = (scenario.world.max.0 - scenario.world.min.0, scenario.world.max.1 - scenario.world.min.1);
+        let longest = range.max(libm::hypot(w, h));
+        let threats = scenario.obstacles.len() as f64 + scenario.random_obstacles.as_ref().map_or(0.0, |r| f64::from(r.count));
+        let work = f64::from(params.yaw_rate_steps) * (longest / params.sample_spacing).ceil() * threats.max(1.0);
+        let limit = issues.limits().event_risk_terms;
+        issues.within_limit(&at("sample_spacing"), "risk terms per planning event (ω values × samples × threats)", work, limit);
     }
 
     fn attach(params: &LeaderFollowerParams, uav: &mut EntityWorldMut) {
