@@ -63,10 +63,18 @@ pub struct TableLayout {
     #[serde(default)]
     pub title: String,
     pub metric: String,
-    /// Axis names (their `name`, or the path's last field).
+    /// Axis names (their `name`, or the path's last field), or `scenario` for one table
+    /// with a row (or column) per scenario, as paper 003's Table II prints its ten.
     pub rows: String,
     pub columns: String,
+    /// `axis=value` restrictions on the other axes (e.g. `["m2_greedy=Distance"]`): without
+    /// one, a cell takes the first group with its row and column values.
+    #[serde(default)]
+    pub only: Vec<String>,
 }
+
+/// The pseudo-axis a table can lay out along: the scenario's name.
+pub const SCENARIO_AXIS: &str = "scenario";
 
 /// Which seeds.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -385,8 +393,24 @@ fn check_layouts(experiment: &Experiment) -> Result<(), (String, String)> {
     }
     for (i, t) in experiment.tables.iter().enumerate() {
         for (field, axis) in [("rows", &t.rows), ("columns", &t.columns)] {
-            if !axes.contains(axis) {
-                return Err((format!("tables[{i}].{field}"), unknown("axis", axis, &axis_names)));
+            if !axes.contains(axis) && axis != SCENARIO_AXIS {
+                let mut known = axis_names.clone();
+                known.push(SCENARIO_AXIS);
+                return Err((format!("tables[{i}].{field}"), unknown("axis", axis, &known)));
+            }
+        }
+        for (k, only) in t.only.iter().enumerate() {
+            let field = format!("tables[{i}].only[{k}]");
+            let Some((axis, value)) = only.split_once('=') else {
+                return Err((field, format!("expected `axis=value`, found `{only}`")));
+            };
+            let Some(a) = experiment.variants.iter().find(|a| a.label() == axis) else {
+                return Err((field, unknown("axis", axis, &axis_names)));
+            };
+            let values: Vec<String> = a.values.iter().map(value_label).collect();
+            if !values.iter().any(|v| v == value) {
+                let refs: Vec<&str> = values.iter().map(String::as_str).collect();
+                return Err((field, unknown(&format!("value of {axis}"), value, &refs)));
             }
         }
         if !crate::results::is_known_metric(&t.metric) {

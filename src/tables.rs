@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use crate::experiment::{Experiment, Reference, TableLayout};
+use crate::experiment::{Experiment, Reference, SCENARIO_AXIS, TableLayout};
 use crate::results::ResultLine;
 use crate::stats::{Paired, Summary};
 
@@ -134,53 +134,80 @@ pub struct LaidOut {
     pub cells: Vec<Vec<Cell>>,
 }
 
-/// Lays out `layout` for every scenario in the groups, rows and columns sorted as the axes sort.
+/// Lays out `layout` for every scenario in the groups (one table across them when an axis
+/// is [`SCENARIO_AXIS`]), rows and columns sorted as the axes sort (scenarios by name).
 pub fn lay_out(
     experiment: &Experiment,
     layout: &TableLayout,
     groups: &BTreeMap<(String, String), Vec<&ResultLine>>,
     references: &[Reference],
 ) -> Vec<LaidOut> {
+    let mut scenarios: Vec<String> = groups.keys().map(|(s, _)| s.clone()).collect();
+    scenarios.dedup();
     let sorted = |axis: &str| {
+        if axis == SCENARIO_AXIS {
+            return scenarios.clone();
+        }
         let mut v = value_labels(experiment, axis);
         v.sort_by(|a, b| value_key(experiment, axis, a).total_cmp(&value_key(experiment, axis, b)));
         v
     };
     let (rows, columns) = (sorted(&layout.rows), sorted(&layout.columns));
-    let mut scenarios: Vec<&String> = groups.keys().map(|(s, _)| s).collect();
-    scenarios.dedup();
-    let mut out = Vec::new();
-    for scenario in scenarios {
-        let cell = |r: &str, c: &str| {
-            // The group whose label has these two values (other axes: the only value seen).
-            let hit = groups.iter().find(|((s, v), _)| {
-                let vals: BTreeMap<String, String> = parse_variant(v).into_iter().collect();
-                s == scenario
-                    && vals.get(&layout.rows).is_some_and(|x| x == r)
-                    && vals.get(&layout.columns).is_some_and(|x| x == c)
-            });
-            let Some(((_, variant), runs)) = hit else { return Cell { summary: None, paper: None } };
-            let values: Vec<f64> =
-                runs.iter().filter_map(|l| l.metrics.get(&layout.metric).copied().flatten()).collect();
-            let paper = references
-                .iter()
-                .find(|p| &p.scenario == scenario && &p.variant == variant && p.metric == layout.metric)
-                .map(|p| p.value);
-            Cell { summary: Summary::of(&values), paper }
-        };
-        let cells = rows.iter().map(|r| columns.iter().map(|c| cell(r, c)).collect()).collect();
-        out.push(LaidOut {
-            title: layout.title.clone(),
-            scenario: scenario.clone(),
-            metric: layout.metric.clone(),
-            row_axis: layout.rows.clone(),
-            column_axis: layout.columns.clone(),
-            rows: rows.clone(),
-            columns: columns.clone(),
-            cells,
+    let only: Vec<(&str, &str)> = layout.only.iter().filter_map(|o| o.split_once('=')).collect();
+    // The group of `scenario` whose label has `value` on `axis` for each (axis, value) given.
+    let cell = |scenario: &str, wanted: &[(&str, &str)]| {
+        let hit = groups.iter().find(|((s, v), _)| {
+            let vals: BTreeMap<String, String> = parse_variant(v).into_iter().collect();
+            s == scenario && wanted.iter().chain(&only).all(|(axis, value)| vals.get(*axis).is_some_and(|x| x == value))
         });
+        let Some(((_, variant), runs)) = hit else { return Cell { summary: None, paper: None } };
+        let values: Vec<f64> = runs.iter().filter_map(|l| l.metrics.get(&layout.metric).copied().flatten()).collect();
+        let paper = references
+            .iter()
+            .find(|p| p.scenario == scenario && &p.variant == variant && p.metric == layout.metric)
+            .map(|p| p.value);
+        Cell { summary: Summary::of(&values), paper }
+    };
+    let table = |scenario: &str, cells: Vec<Vec<Cell>>| LaidOut {
+        title: layout.title.clone(),
+        scenario: scenario.to_owned(),
+        metric: layout.metric.clone(),
+        row_axis: layout.rows.clone(),
+        column_axis: layout.columns.clone(),
+        rows: rows.clone(),
+        columns: columns.clone(),
+        cells,
+    };
+    let across = |r: &str, c: &str| -> (String, Vec<(String, String)>) {
+        let mut wanted = Vec::new();
+        let mut scenario = String::new();
+        for (axis, value) in [(&layout.rows, r), (&layout.columns, c)] {
+            if axis == SCENARIO_AXIS {
+                scenario = value.to_owned();
+            } else {
+                wanted.push((axis.clone(), value.to_owned()));
+            }
+        }
+        (scenario, wanted)
+    };
+    let fill = |fixed: Option<&str>| -> Vec<Vec<Cell>> {
+        rows.iter()
+            .map(|r| {
+                columns
+                    .iter()
+                    .map(|c| {
+                        let (scenario, wanted) = across(r, c);
+                        let wanted: Vec<(&str, &str)> = wanted.iter().map(|(a, v)| (a.as_str(), v.as_str())).collect();
+                        cell(fixed.unwrap_or(&scenario), &wanted)
+                    })
+                    .collect()
+            })
+            .collect()
+    };
+    if layout.rows == SCENARIO_AXIS || layout.columns == SCENARIO_AXIS {
+        return vec![table("all scenarios", fill(None))];
     }
-    out
+    scenarios.iter().map(|s| table(s, fill(Some(s)))).collect()
 }
 
 #[cfg(test)]

@@ -452,6 +452,34 @@ fn reports_lay_out_paper_tables_and_pair_variants_with_a_baseline() {
     assert!(stderr(&o).contains("compare.baseline: unknown axis `speed`"), "{}", stderr(&o));
 }
 
+/// Paper 003's Table II shape: one table with a row per scenario and a column per method,
+/// the other axis pinned by `only`; an `only` naming no value of its axis is refused.
+#[test]
+fn a_table_can_run_down_the_scenarios_with_other_axes_pinned() {
+    let (work, exp) = experiment(
+        "scenario_rows",
+        r#"(name: "rows", scenarios: ["demo.ron", "demo2.ron"], seeds: Range(start: 0, count: 2),
+            variants: [(path: "uavs[0].planner.Direct.cruise_speed", name: Some("speed"), values: [20.0, 25.0]),
+                       (path: "uavs[*].radius", name: Some("r"), values: [1.0, 2.0])],
+            metrics: ["arrival_time_s"],
+            tables: [(title: "Across", metric: "arrival_time_s", rows: "scenario", columns: "speed", only: ["r=2.0"])])"#,
+    );
+    let demo = std::fs::read_to_string(work.join("demo.ron")).unwrap();
+    std::fs::write(work.join("demo2.ron"), demo.replacen("name: \"demo\"", "name: \"demo2\"", 1)).unwrap();
+    let out = work.join("out");
+    assert!(sortie(&["batch", s(&exp), "--out", s(&out)]).status.success());
+    let md = report(&[&out]);
+    assert!(md.contains("## Across — arrival_time_s (all scenarios)"), "{md}");
+    assert!(md.contains("| scenario \\ speed | 20.0 | 25.0 |"), "{md}");
+    let (a, b) = (md.find("| demo |").expect("a row for demo"), md.find("| demo2 |").expect("a row for demo2"));
+    assert!(a < b);
+    std::fs::write(&exp, std::fs::read_to_string(&exp).unwrap().replace("only: [\"r=2.0\"]", "only: [\"r=3.0\"]"))
+        .unwrap();
+    let o = sortie(&["check", s(&exp)]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("tables[0].only[0]: unknown value of r `3.0`"), "{}", stderr(&o));
+}
+
 /// A reference no run could reach is flagged (paper 000 reports 1237 m where the straight
 /// line is 1272.8 m): here a path length far below the start-to-goal distance.
 #[test]
