@@ -419,9 +419,9 @@ fn paired_markdown(s: &mut String, rows: &[PairedRow]) {
     );
     let _ = writeln!(
         s,
-        "| scenario | variant | baseline | metric | pairs | mean difference [95 % CI] | below / equal / above | p | verdict |"
+        "| scenario | variant | baseline | metric | pairs | mean difference [95 % CI] | below / equal / above | p | verdict | variant / baseline |"
     );
-    let _ = writeln!(s, "| --- | --- | --- | --- | ---: | ---: | ---: | ---: | --- |");
+    let _ = writeln!(s, "| --- | --- | --- | --- | ---: | ---: | ---: | ---: | --- | ---: |");
     for row in rows {
         let p = &row.paired;
         let diff = match p.ci95 {
@@ -436,7 +436,7 @@ fn paired_markdown(s: &mut String, rows: &[PairedRow]) {
         };
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} / {} / {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} / {} / {} | {} | {} | {} |",
             row.scenario,
             row.variant,
             row.baseline,
@@ -447,7 +447,8 @@ fn paired_markdown(s: &mut String, rows: &[PairedRow]) {
             p.equal,
             p.above,
             p.p_value.map_or_else(|| "—".to_owned(), |v| if v < 1e-3 { format!("{v:.1e}") } else { format!("{v:.3}") }),
-            verdict
+            verdict,
+            p.ratio.map_or_else(|| "—".to_owned(), |r| format!("{r:.3}"))
         );
     }
 }

@@ -110,6 +110,9 @@ pub struct Paired {
     /// Two-sided Wilcoxon signed-rank p-value (zeros dropped, average ranks for ties); exact
     /// for up to [`EXACT_MAX`] non-zero differences, normal approximation beyond.
     pub p_value: Option<f64>,
+    /// Mean of the variant over mean of the baseline, on the same pairs (`None` when the
+    /// baseline's mean is 0).
+    pub ratio: Option<f64>,
 }
 
 /// Up to this many non-zero differences the Wilcoxon p-value is exact.
@@ -128,6 +131,11 @@ impl Paired {
             equal: diffs.iter().filter(|d| **d == 0.0).count(),
             above: diffs.iter().filter(|d| **d > 0.0).count(),
             p_value: wilcoxon_p(&diffs),
+            ratio: {
+                let mean = |f: fn(&(f64, f64)) -> f64| pairs.iter().map(f).sum::<f64>() / pairs.len() as f64;
+                let base = mean(|p| p.1);
+                (base != 0.0).then(|| mean(|p| p.0) / base)
+            },
         })
     }
 
@@ -256,5 +264,8 @@ mod tests {
         assert!((p.mean_diff - (-2.0 - 1.5 + 0.0 + 1.0) / 4.0).abs() < 1e-12);
         assert!(p.ci95.unwrap().0 < p.mean_diff && p.mean_diff < p.ci95.unwrap().1);
         assert!(!p.significant());
+        // Means 43/4 over 45.5/4.
+        assert!((p.ratio.unwrap() - 43.0 / 45.5).abs() < 1e-12);
+        assert_eq!(Paired::of(&[(1.0, 0.0), (2.0, 0.0)]).unwrap().ratio, None, "a zero baseline has no ratio");
     }
 }

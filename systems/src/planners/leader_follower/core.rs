@@ -411,9 +411,9 @@ mod tests {
     #[test]
     fn step_2_discretises_within_equations_11_to_13() {
         let s = setup();
-        assert_eq!(s.yaw_rates.len(), 41);
-        assert_eq!(s.yaw_rates[20], 0.0);
-        assert!((s.yaw_rates[40] - std::f64::consts::PI / 60.0).abs() < 1e-15);
+        assert_eq!(s.yaw_rates.len(), 201);
+        assert_eq!(s.yaw_rates[100], 0.0);
+        assert!((s.yaw_rates[200] - std::f64::consts::PI / 60.0).abs() < 1e-15);
         assert_eq!(s.times.len(), 80);
         assert_eq!(*s.times.last().unwrap(), 800.0, "t ≤ R/v");
         assert!(s.yaw_rates.iter().all(|w| (w * 800.0).abs() <= s.omega_max * 800.0 + 1e-12));
@@ -474,14 +474,17 @@ mod tests {
         assert_eq!(d.line, Line::LeaderFollower);
         assert!(s.arc_clear(&threats, sit.pose, d.omega, 0.0, d.t));
         assert!(s.can_loiter(&threats, arc_end(sit.pose, s.v, d.omega, d.t)));
-        // The leader's choice is the least |η| over the inducible region: no other ω with its
-        // follower's t ends pointing closer to the target.
-        let eta = heading_error_to(arc_end(sit.pose, s.v, d.omega, d.t), sit.target).abs();
-        for &w in &s.yaw_rates {
-            if let Some(k) = s.follower(&sit, &s.cost_field(&sit), w, &s.times) {
-                assert!(k.eta >= eta - 1e-12, "ω {w}: |η| {} < {eta}", k.eta);
-            }
+        // The leader's choice: a waypoint with a clear line to the target exists here (past
+        // the threat's side), and among those the least |η|.
+        let field = s.cost_field(&sit);
+        let region: Vec<Candidate> = s.yaw_rates.iter().filter_map(|&w| s.follower(&sit, &field, w, &s.times)).collect();
+        let end = arc_end(sit.pose, s.v, d.omega, d.t);
+        assert!(!s.line_blocked(&threats, end.position, sit.target), "a clear line was reachable");
+        let eta = heading_error_to(end, sit.target).abs();
+        for k in region.iter().filter(|k| !k.blocked) {
+            assert!(k.eta >= eta - 1e-12, "ω {}: |η| {} < {eta}", k.omega, k.eta);
         }
+        assert!(region.iter().any(|k| k.blocked), "and some waypoints are behind the threat");
     }
 
     /// The follower stops its ascending search at the first inadmissible t: no feasible t
