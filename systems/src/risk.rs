@@ -27,8 +27,9 @@ pub struct Threat {
     pub purview: f64,
 }
 
-/// The constants of eq. (4).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// The constants of eq. (4), as a scenario gives them (`risk: (outer_softness: 1000, …)`).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct RiskModel {
     /// k₁, m: softness of the purview's edge.
     pub outer_softness: f64,
@@ -45,7 +46,9 @@ pub struct RiskModel {
     /// m: every distance is shortened by this much before eq. (4) is applied, so the risk is
     /// the worst case over threat positions known to within it and a flown path within it of
     /// the planned one (0 = eq. (4) exactly). Worst case for a UAV outside the inner ring,
-    /// where the risk falls with distance.
+    /// where the risk falls with distance. Set by the planner from its errors, not by a
+    /// scenario.
+    #[serde(skip)]
     pub distance_margin: f64,
 }
 

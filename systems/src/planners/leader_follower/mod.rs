@@ -16,5 +16,5 @@ pub mod core;
 pub mod params;
 mod system;
 
-pub use params::{Greedy, LeaderFollowerParams, Method, RiskParams};
+pub use params::{Greedy, LeaderFollowerParams, Method};
 pub use system::{LeaderFollower, LeaderFollowerPlanner};

@@ -34,38 +34,6 @@ pub enum Greedy {
     RoundThreats,
 }
 
-/// Eq. (4)'s constants as a scenario gives them (the paper gives none).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct RiskParams {
-    /// k₁, m.
-    pub outer_softness: f64,
-    /// k₂, m.
-    pub inner_softness: f64,
-    /// k₃, rad.
-    pub elevation_softness: f64,
-    /// h, m.
-    pub altitude: f64,
-    /// γ, rad.
-    pub min_elevation: f64,
-    /// The inner edge as a fraction of the purview (eq. 4 prints 0.1).
-    pub inner_fraction: f64,
-}
-
-impl Default for RiskParams {
-    fn default() -> Self {
-        let m = RiskModel::default();
-        Self {
-            outer_softness: m.outer_softness,
-            inner_softness: m.inner_softness,
-            elevation_softness: m.elevation_softness,
-            altitude: m.altitude,
-            min_elevation: m.min_elevation,
-            inner_fraction: m.inner_fraction,
-        }
-    }
-}
-
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LeaderFollowerParams {
@@ -76,7 +44,8 @@ pub struct LeaderFollowerParams {
     pub max_yaw_rate: f64,
     /// ρ (§IV: 0.1): a point is admissible when P(w) < ρ (eq. 14).
     pub risk_threshold: f64,
-    pub risk: RiskParams,
+    /// Eq. (4)'s constants (the paper gives none; defaults in [`RiskModel::default`]).
+    pub risk: RiskModel,
     /// Step 2: ω takes this many evenly spaced values in [−Ω, Ω] (odd, so ω = 0 is one).
     pub yaw_rate_steps: u32,
     /// Step 2: t takes the values Δt, 2Δt, … up to R/v, s (R/v = 800 s at the defaults: 80).
@@ -106,7 +75,7 @@ impl Default for LeaderFollowerParams {
             speed: 50.0,
             max_yaw_rate: PI / 60.0,
             risk_threshold: 0.1,
-            risk: RiskParams::default(),
+            risk: RiskModel::default(),
             yaw_rate_steps: 201,
             time_step: 10.0,
             sample_spacing: 250.0,
@@ -133,16 +102,7 @@ impl LeaderFollowerParams {
 
     /// Eq. (4) exactly, for the measured peak risk.
     pub fn true_model(&self) -> RiskModel {
-        let r = self.risk;
-        RiskModel {
-            outer_softness: r.outer_softness,
-            inner_softness: r.inner_softness,
-            elevation_softness: r.elevation_softness,
-            altitude: r.altitude,
-            min_elevation: r.min_elevation,
-            inner_fraction: r.inner_fraction,
-            distance_margin: 0.0,
-        }
+        RiskModel { distance_margin: 0.0, ..self.risk }
     }
 
     pub fn validate(&self, path: &str, is: &mut Issues) {
