@@ -41,9 +41,10 @@ pub struct Limits {
     /// Decision variables of one QP, e.g. a centralized MPC problem's 2 × horizon × UAVs
     /// (default: 20 000; an interior-point solve of that size takes seconds per tick).
     pub qp_variables: u64,
-    /// Risk terms evaluated at one planning event of paper 003's planner: ω values × points
-    /// along its longest arc or line × threats (default: 500 000 000; about a second).
-    pub event_risk_terms: u64,
+    /// Work of one planning event of paper 003's planner, in risk terms and corner visits
+    /// (`LeaderFollowerParams::event_work`, a worst case; default: 5 000 000 000, some
+    /// seconds; scenario (X) of paper 003 needs 2·10⁸).
+    pub event_work: u64,
 }
 
 /// How much `--allow-large` raises every limit.
@@ -66,7 +67,7 @@ impl Default for Limits {
             evaluations: 1_000_000,
             rrt_samples: 50_000,
             qp_variables: 20_000,
-            event_risk_terms: 500_000_000,
+            event_work: 5_000_000_000,
         }
     }
 }
@@ -91,7 +92,7 @@ impl Limits {
             evaluations: x(d.evaluations),
             rrt_samples: x(d.rrt_samples),
             qp_variables: x(d.qp_variables),
-            event_risk_terms: x(d.event_risk_terms),
+            event_work: x(d.event_work),
         }
     }
 

@@ -233,13 +233,13 @@ impl Setup {
     /// alone reaches ρ/2 (1 − Step = ρ/2 at d − R = k₁·(1 − ρ)/√(1 − (1 − ρ)²)), so a gap
     /// that two threats' risks close together is closed, plus the planning margin and the
     /// least turning radius v/Ω (a passage the UAV cannot turn round in is no way through);
-    /// 16 corners each.
+    /// [`super::params::COST_FIELD_SIDES`] corners each.
     pub fn cost_field(&self, s: &Situation) -> CostToGo {
         let edge = 1.0 - self.rho;
         let beyond = (self.model.outer_softness * edge / libm::sqrt((1.0 - edge * edge).max(1e-12))).max(0.0);
         let grown = beyond + self.model.distance_margin + self.v / self.omega_max;
         let discs: Vec<(DVec2, f64)> = s.threats.iter().map(|t| (t.center, t.purview + grown)).collect();
-        CostToGo::new(s.target, &discs, 16)
+        CostToGo::new(s.target, &discs, super::params::COST_FIELD_SIDES)
     }
 
     /// Whether P ≥ ρ somewhere on the segment `from` → `to` (sampled `spacing` apart).
@@ -276,14 +276,16 @@ impl Setup {
         (decision, c)
     }
 
-    /// Line 3: ω = ±Ω toward the target, for the least t (in whole seconds, up to
-    /// [`MAX_TURN`]) after which the one-shot arc is feasible; `None` when no such t exists.
+    /// Line 3: ω = ±Ω toward the target, for the least t (whole seconds, or
+    /// [`TURN_HARD_STEPS`] even steps when the turn is longer, up to [`MAX_TURN`] and R/v)
+    /// after which the one-shot arc is feasible; `None` when no such t exists.
     fn turn_hard(&self, s: &Situation) -> Option<Decision> {
         let eta = heading_error_to(s.pose, s.target);
         let omega = if eta < 0.0 { -self.omega_max } else { self.omega_max };
-        let longest = (MAX_TURN / self.omega_max).floor() as u32;
+        let longest = (MAX_TURN / self.omega_max).min(self.sensor_range / self.v);
+        let step = (longest / TURN_HARD_STEPS as f64).max(1.0);
         let mut reached = 0.0;
-        for t in (1..=longest).map(f64::from) {
+        for t in (1..=(longest / step).floor() as usize).map(|k| k as f64 * step) {
             if !self.arc_clear(s.threats, s.pose, omega, reached, t) {
                 return None;
             }
@@ -362,6 +364,9 @@ impl Setup {
 /// the defaults), but a turn past 3π/2 only loops back over itself; a full circle returns
 /// to the same pose, and repeating it is a livelock.
 pub const MAX_TURN: f64 = 1.5 * std::f64::consts::PI;
+
+/// Line 3 tries at most this many turn lengths.
+pub const TURN_HARD_STEPS: usize = 1000;
 
 /// `steps` evenly spaced values over [−Ω, Ω], ascending (odd `steps` includes 0 exactly).
 pub fn yaw_rate_grid(omega_max: f64, steps: u32) -> Vec<f64> {

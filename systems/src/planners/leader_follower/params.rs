@@ -92,7 +92,34 @@ pub const MAX_YAW_RATE_STEPS: u32 = 1001;
 /// t values (R/v / time_step) at most.
 pub const MAX_TIME_STEPS: f64 = 100_000.0;
 
+/// Corners [`crate::regions::CostToGo`] puts round each threat (`Setup::cost_field`).
+pub const COST_FIELD_SIDES: usize = 16;
+
 impl LeaderFollowerParams {
+    /// An upper bound on the work of one planning event, in risk terms (one threat's term of
+    /// eq. 4 at one point) and corner visits of the way round the threats: the candidates
+    /// (ω values and line 3's turn lengths) × the points along the longest arc, line to the
+    /// target and loiter circle × the threats; the cost-to-go's Dijkstra (n² corner pairs ×
+    /// threats) and its queries (every (ω, t) × corners × threats). `longest_line` is the
+    /// world's diagonal or R, whichever is longer.
+    pub fn event_work(&self, sensor_range: f64, longest_line: f64, threats: f64) -> f64 {
+        let omega = match self.method {
+            Method::M1 => self.max_yaw_rate,
+            Method::M2 => self.m2_max_yaw_rate,
+        };
+        let interval = if self.method == Method::M2 { self.interval } else { 0.0 };
+        let points = (sensor_range.max(longest_line)
+            + std::f64::consts::TAU * self.speed / omega
+            + self.speed * interval)
+            / self.sample_spacing;
+        let candidates = f64::from(self.yaw_rate_steps) + super::core::TURN_HARD_STEPS as f64;
+        let corners = COST_FIELD_SIDES as f64 * threats;
+        let times = (sensor_range / self.speed / self.time_step).ceil().max(1.0);
+        let m = threats.max(1.0);
+        candidates * points * m + corners * corners * m + f64::from(self.yaw_rate_steps) * times * corners * m
+    }
+
+
     /// The risk model the planner plans with: eq. (4) with the distances shortened by the
     /// position error's worst case (√2 × the per-axis bound) and by `flown_error` (how far
     /// the flown path may stray from the planned arc, m).

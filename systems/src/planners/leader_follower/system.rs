@@ -275,7 +275,8 @@ impl Planner for LeaderFollower {
                 );
             }
         }
-        if !(params.speed > 0.0 && params.time_step > 0.0 && params.sample_spacing > 0.0) {
+        let omega_ok = params.max_yaw_rate > 0.0 && params.m2_max_yaw_rate > 0.0;
+        if !(params.speed > 0.0 && params.time_step > 0.0 && params.sample_spacing > 0.0 && params.interval > 0.0 && omega_ok) {
             return; // `validate` has said why
         }
         let times = (range / params.speed / params.time_step).ceil();
@@ -290,9 +291,10 @@ impl Planner for LeaderFollower {
         let (w, h) = (scenario.world.max.0 - scenario.world.min.0, scenario.world.max.1 - scenario.world.min.1);
         let longest = range.max(libm::hypot(w, h));
         let threats = scenario.obstacles.len() as f64 + scenario.random_obstacles.as_ref().map_or(0.0, |r| f64::from(r.count));
-        let work = f64::from(params.yaw_rate_steps) * (longest / params.sample_spacing).ceil() * threats.max(1.0);
-        let limit = issues.limits().event_risk_terms;
-        issues.within_limit(&at("sample_spacing"), "risk terms per planning event (ω values × samples × threats)", work, limit);
+        let work = params.event_work(range, longest, threats);
+        let limit = issues.limits().event_work;
+        let planner = format!("{path}.planner.LeaderFollower");
+        issues.within_limit(&planner, "units of work per planning event (ω values, sample spacing, Ω, threats; LeaderFollowerParams::event_work)", work, limit);
     }
 
     fn attach(params: &LeaderFollowerParams, uav: &mut EntityWorldMut) {
