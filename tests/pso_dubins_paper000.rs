@@ -30,7 +30,7 @@ fn metric(l: &ResultLine, name: &str) -> f64 {
 #[test]
 fn table5_dubins_paths_meet_every_constraint_on_every_seed() {
     let lines = run_experiment("paper000_table5.ron");
-    assert_eq!(lines.len(), 270, "3 obstacle counts × 3 methods × 30 seeds");
+    assert_eq!(lines.len(), 450, "3 obstacle counts × 5 methods × 30 seeds");
     let dubins: Vec<&ResultLine> = lines.iter().filter(|l| l.variant.ends_with("method=DubinsPso")).collect();
     assert_eq!(dubins.len(), 90);
     for l in dubins {
@@ -52,6 +52,18 @@ fn table5_dubins_paths_meet_every_constraint_on_every_seed() {
     }
     // The baselines fly too (they are compared, not dropped).
     assert!(lines.iter().all(|l| l.status == RunStatus::Ok), "every baseline run completes");
+    // Table 5's direction against the paper's B-spline baseline (smoothing the raw RRT path):
+    // Dubins + PSO is shorter on every seed and obstacle count.
+    for l in lines.iter().filter(|l| l.variant.ends_with("method=DubinsPso")) {
+        let raw = l.variant.replace("method=DubinsPso", "method=BSplineRaw");
+        let b = lines.iter().find(|b| b.variant == raw && b.seed == l.seed).expect("paired run");
+        assert!(
+            metric(l, "pm.final_length") < metric(b, "pm.final_length"),
+            "{}: not shorter than {}",
+            l.key(),
+            b.key()
+        );
+    }
 }
 
 #[test]

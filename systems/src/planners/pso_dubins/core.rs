@@ -62,7 +62,9 @@ pub fn bake(
         goal_tolerance: params.rrt_goal_tolerance,
     };
     let tree = match params.method {
-        Method::RrtStar => rrt_star(space, start.position, goal.position, &settings, params.rrt_star_radius, rng),
+        Method::RrtStar | Method::RrtStarRaw => {
+            rrt_star(space, start.position, goal.position, &settings, params.rrt_star_radius, rng)
+        }
         _ => rrt(space, start.position, goal.position, &settings, rng),
     };
     let raw = match tree {
@@ -79,6 +81,7 @@ pub fn bake(
         Method::Rrt => (Track::polyline(raw.clone()), Vec::new(), 0),
         Method::Pruned => (Track::polyline(pruned.clone()), Vec::new(), 0),
         Method::BSpline | Method::RrtStar => (bspline_track(space, &pruned, start, goal, r_min)?, Vec::new(), 0),
+        Method::BSplineRaw | Method::RrtStarRaw => (bspline_track(space, &raw, start, goal, r_min)?, Vec::new(), 0),
         Method::DubinsPso => {
             let (segments, history, evals) = dubins_pso(space, &pruned, start, goal, r_min, params, rng)?;
             (Track::Dubins(segments), history, evals)

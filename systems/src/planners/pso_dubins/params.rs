@@ -13,11 +13,18 @@ pub enum Method {
     Rrt,
     /// The pruned polyline.
     Pruned,
-    /// Cubic B-spline smoothing of the pruned path (paper 000 §3.5's B-spline baseline).
+    /// Cubic B-spline smoothing of the pruned path: a stronger variant of §3.5's B-spline
+    /// baseline (it starts from the path the proposed method starts from).
     BSpline,
-    /// RRT* with the same sample budget, pruned and B-spline smoothed (§3.5's "literature
-    /// method": an RRT*-based planner).
+    /// RRT* with the same sample budget, pruned and B-spline smoothed: a stronger variant of
+    /// §3.5's "literature method".
     RrtStar,
+    /// §3.5's B-spline baseline as the paper describes it: cubic B-spline smoothing of the
+    /// raw RRT path (no pruning; "compared it with B-spline smoothing").
+    BSplineRaw,
+    /// §3.5's "recently published RRT*-based method" as the paper describes it: RRT* with the
+    /// same sample budget, its path B-spline smoothed, without the pruning step.
+    RrtStarRaw,
 }
 
 /// How each Dubins curve's word (ξ_s, ξ_g) is chosen.
