@@ -4,7 +4,7 @@
 
 use std::fmt::Write as _;
 
-use super::random_maps::{MapResult, MapSpec, Outcome, run_map};
+use super::random_maps::{MapResult, MapSpec, Outcome, TIMING_REPEATS, run_map};
 
 /// Ferguson & Stentz's figures as paper 004 quotes them.
 pub const REFERENCE_COST_RATIO: f64 = 0.96;
@@ -45,10 +45,19 @@ impl Comparison {
         mean(self.results.iter().map(|r| r.field_dstar.path_cost / r.dstar_lite.path_cost))
     }
 
-    /// Total initial planning time of Field D* over D* Lite's.
+    /// Total initial planning time of Field D* over D* Lite's (each with its own heuristic).
     pub fn time_ratio(&self) -> f64 {
         let t = |f: fn(&MapResult) -> f64| self.results.iter().map(f).sum::<f64>();
         t(|r| r.field_dstar.plan_s) / t(|r| r.dstar_lite.plan_s)
+    }
+
+    /// Per-map ratios of Field D*'s initial planning time over D* Lite's with the same
+    /// heuristic: their lower quartile, median and upper quartile.
+    pub fn shared_time_ratio_quartiles(&self) -> (f64, f64, f64) {
+        let mut v: Vec<f64> = self.results.iter().map(|r| r.field_dstar.plan_s / r.dstar_lite_shared.plan_s).collect();
+        v.sort_by(f64::total_cmp);
+        let q = |p: f64| v.get((v.len().saturating_sub(1) as f64 * p).round() as usize).copied().unwrap_or(f64::NAN);
+        (q(0.25), q(0.5), q(0.75))
     }
 
     pub fn markdown(&self) -> String {
@@ -69,8 +78,12 @@ impl Comparison {
             "| planner | path cost | path length (cells) | expanded (plan) | plan ms | expanded (all replans) | replans ms |"
         );
         let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---:|");
-        let rows: [(&str, fn(&MapResult) -> &Outcome); 3] =
-            [("Field D*", |r| &r.field_dstar), ("D* Lite", |r| &r.dstar_lite), ("A* (from scratch)", |r| &r.astar)];
+        let rows: [(&str, fn(&MapResult) -> &Outcome); 4] = [
+            ("Field D*", |r| &r.field_dstar),
+            ("D* Lite", |r| &r.dstar_lite),
+            ("D* Lite, Field D*'s heuristic", |r| &r.dstar_lite_shared),
+            ("A* (from scratch)", |r| &r.astar),
+        ];
         for (name, f) in rows {
             let _ = writeln!(
                 s,
@@ -99,11 +112,30 @@ impl Comparison {
         );
         let value_ratio = mean(self.results.iter().map(|r| r.field_dstar.value / r.dstar_lite.value));
         let _ = writeln!(s, "| planned value g(s_start) (mean of per-map ratios) | {value_ratio:.3} | — |");
-        let _ = writeln!(s, "| initial planning time (total) | {:.2} | {REFERENCE_TIME_RATIO:.1} |", self.time_ratio());
-        let _ = writeln!(s, "| nodes expanded (mean of per-map ratios) | {expanded_ratio:.2} | — |");
         let _ = writeln!(
             s,
-            "\nPath costs and expansions are deterministic; times are wall-clock on this machine (release build) and vary run to run."
+            "| initial planning time, each search its own heuristic (total) | {:.2} | {REFERENCE_TIME_RATIO:.1} |",
+            self.time_ratio()
+        );
+        let (q1, median, q3) = self.shared_time_ratio_quartiles();
+        let _ = writeln!(
+            s,
+            "| initial planning time, the same heuristic (median of per-map ratios [IQR]) | {median:.2} [{q1:.2}, {q3:.2}] | {REFERENCE_TIME_RATIO:.1} |"
+        );
+        let _ = writeln!(s, "| nodes expanded (mean of per-map ratios) | {expanded_ratio:.2} | — |");
+        let shared_expanded = mean(
+            self.results.iter().map(|r| r.field_dstar.expanded as f64 / r.dstar_lite_shared.expanded.max(1) as f64),
+        );
+        let _ = writeln!(s, "| nodes expanded, the same heuristic (mean of per-map ratios) | {shared_expanded:.2} | — |");
+        let cheaper = self.results.iter().filter(|r| r.field_dstar.path_cost < r.dstar_lite.path_cost).count();
+        let _ = writeln!(
+            s,
+            "| maps where Field D*'s route costs less than D* Lite's | {cheaper} of {} | — |",
+            self.results.len()
+        );
+        let _ = writeln!(
+            s,
+            "\nPath costs and expansions are deterministic; times are wall-clock on this machine (release build), each initial plan the median of {TIMING_REPEATS} plans from scratch, and vary run to run."
         );
         s
     }
@@ -111,7 +143,12 @@ impl Comparison {
     pub fn csv(&self) -> String {
         let mut s = String::from("seed,planner,path_cost,value,path_length,expanded,plan_s,replan_expanded,replan_s,continuous_extraction_cost\n");
         for r in &self.results {
-            for (name, o) in [("field_dstar", &r.field_dstar), ("dstar_lite", &r.dstar_lite), ("astar", &r.astar)] {
+            for (name, o) in [
+                ("field_dstar", &r.field_dstar),
+                ("dstar_lite", &r.dstar_lite),
+                ("dstar_lite_shared_heuristic", &r.dstar_lite_shared),
+                ("astar", &r.astar),
+            ] {
                 let _ = writeln!(
                     s,
                     "{},{name},{},{},{},{},{},{},{},{}",

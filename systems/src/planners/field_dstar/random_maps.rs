@@ -6,12 +6,14 @@
 //! each of a random cost from 2 to 16 or, one in five, impassable; start and goal are near
 //! opposite edges (at any height) and kept free. After the initial plan the start advances `replans` times
 //! along the route while a new patch appears just ahead of it, and each planner replans
-//! (Field D* and D* Lite incrementally, A* from scratch).
+//! (Field D* and D* Lite incrementally, A* from scratch). D* Lite runs twice: with its own
+//! octile heuristic and with Field D*'s (Euclidean / √2), so its planning time can be set
+//! beside Field D*'s like for like; initial plans are timed [`TIMING_REPEATS`] times.
 
 
 use sortie_engine::rng::RandomStream;
 
-use super::core::{DStar, Extraction, Interpolation};
+use super::core::{DStar, Extraction, Heuristic, Interpolation};
 use crate::grid::{CostGrid, astar_path, path_cost};
 use crate::wall_time::Stopwatch;
 
@@ -40,6 +42,7 @@ pub struct Outcome {
     /// Euclidean length of the route, cells.
     pub path_length: f64,
     pub expanded: u64,
+    /// The initial plan's wall time, s: the median of [`TIMING_REPEATS`] plans from scratch.
     pub plan_s: f64,
     /// Sum over the replans.
     pub replan_expanded: u64,
@@ -54,7 +57,24 @@ pub struct MapResult {
     /// Field D*'s initial plan extracted with [`Extraction::Continuous`] instead of Alg. 5.
     pub field_dstar_continuous_cost: f64,
     pub dstar_lite: Outcome,
+    /// D* Lite with Field D*'s heuristic ([`Heuristic::Shared`]): the like-for-like timing.
+    pub dstar_lite_shared: Outcome,
     pub astar: Outcome,
+}
+
+/// Initial plans are timed this many times from scratch; the median is reported.
+pub const TIMING_REPEATS: usize = 5;
+
+/// The median of `TIMING_REPEATS` timings of `plan` (it must succeed each time).
+fn median_time(mut plan: impl FnMut() -> Option<()>) -> Option<f64> {
+    let mut times = Vec::with_capacity(TIMING_REPEATS);
+    for _ in 0..TIMING_REPEATS {
+        let t = Stopwatch::start();
+        plan()?;
+        times.push(t.elapsed().as_secs_f64());
+    }
+    times.sort_by(f64::total_cmp);
+    Some(times[TIMING_REPEATS / 2])
 }
 
 struct Map {
@@ -133,12 +153,15 @@ pub fn run_map(spec: &MapSpec, seed: u64) -> Option<MapResult> {
     let map = make_map(spec, seed);
     let columns: Vec<f64> =
         map.changes.iter().map(|c| c.iter().map(|p| p.0 as f64).fold(f64::INFINITY, f64::min)).collect();
-    let incremental = |mode: Interpolation| -> Option<(Outcome, f64)> {
-        let t = Stopwatch::start();
-        let mut d = DStar::new(map.grid.clone(), map.start, map.goal, mode).ok()?;
+    let incremental = |mode: Interpolation, heuristic: Heuristic| -> Option<(Outcome, f64)> {
+        let plan_s = median_time(|| {
+            let mut d = DStar::with_heuristic(map.grid.clone(), map.start, map.goal, mode, heuristic).ok()?;
+            d.compute().ok()?;
+            d.extract_path(Extraction::Exact).ok().map(|_| ())
+        })?;
+        let mut d = DStar::with_heuristic(map.grid.clone(), map.start, map.goal, mode, heuristic).ok()?;
         let value = d.compute().ok()?;
         let points = d.extract_path(Extraction::Exact).ok()?;
-        let plan_s = t.elapsed().as_secs_f64();
         let continuous = d.extract_path(Extraction::Continuous).map(|p| path_cost(&map.grid, &p)).ok()?;
         let first = Outcome {
             path_cost: path_cost(&map.grid, &points),
@@ -166,11 +189,11 @@ pub fn run_map(spec: &MapSpec, seed: u64) -> Option<MapResult> {
         }
         Some((Outcome { replan_expanded, replan_s, ..first }, continuous))
     };
-    let (field_dstar, field_dstar_continuous_cost) = incremental(Interpolation::Field)?;
-    let (dstar_lite, _) = incremental(Interpolation::NodeToNode)?;
-    let t = Stopwatch::start();
+    let (field_dstar, field_dstar_continuous_cost) = incremental(Interpolation::Field, Heuristic::Native)?;
+    let (dstar_lite, _) = incremental(Interpolation::NodeToNode, Heuristic::Native)?;
+    let (dstar_lite_shared, _) = incremental(Interpolation::NodeToNode, Heuristic::Shared)?;
+    let plan_s = median_time(|| astar_path(&map.grid, map.start, map.goal).ok().map(|_| ()))?;
     let (value, expanded, points) = astar_path(&map.grid, map.start, map.goal).ok()?;
-    let plan_s = t.elapsed().as_secs_f64();
     let mut astar = Outcome {
         path_cost: path_cost(&map.grid, &points),
         value,
@@ -192,7 +215,7 @@ pub fn run_map(spec: &MapSpec, seed: u64) -> Option<MapResult> {
         astar.replan_expanded += e;
         route = p;
     }
-    Some(MapResult { seed, field_dstar, field_dstar_continuous_cost, dstar_lite, astar })
+    Some(MapResult { seed, field_dstar, field_dstar_continuous_cost, dstar_lite, dstar_lite_shared, astar })
 }
 
 #[cfg(test)]
@@ -210,6 +233,10 @@ mod tests {
         for r in &results {
             // A* and D* Lite search the same 8-connected graph: same optimal cost.
             assert!((r.astar.path_cost - r.dstar_lite.path_cost).abs() < 1e-6 * r.astar.path_cost, "seed {}", r.seed);
+            // Field D*'s heuristic is admissible for D* Lite too: the same optimal value, and
+            // a weaker heuristic never expands fewer nodes.
+            assert!((r.dstar_lite_shared.value - r.dstar_lite.value).abs() < 1e-9 * r.dstar_lite.value, "seed {}", r.seed);
+            assert!(r.dstar_lite_shared.expanded >= r.dstar_lite.expanded, "seed {}", r.seed);
         }
         let ratio: f64 = results.iter().map(|r| r.field_dstar.path_cost / r.dstar_lite.path_cost).sum::<f64>()
             / results.len() as f64;

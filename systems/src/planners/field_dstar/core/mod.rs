@@ -16,6 +16,17 @@ mod search;
 pub use compute_cost::{compute_cost, edge_cost};
 pub use search::DStar;
 
+/// Which heuristic the search uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Heuristic {
+    /// Each search its own: octile distance for D* Lite, Euclidean / √2 for Field D* (the
+    /// largest each admits while staying causal; see `DStar::h`).
+    #[default]
+    Native,
+    /// Euclidean / √2 for both, so D* Lite and Field D* expand under the same guidance.
+    Shared,
+}
+
 /// Which cost the planner computes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Interpolation {

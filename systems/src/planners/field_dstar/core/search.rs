@@ -3,7 +3,7 @@
 
 use std::collections::BTreeSet;
 
-use super::Interpolation;
+use super::{Heuristic, Interpolation};
 use super::compute_cost::edge_cost;
 use crate::grid::{CostGrid, NBRS, PlanError, QueueKey as Key, try_filled};
 
@@ -23,10 +23,23 @@ pub struct DStar {
     pub expanded: u64,
     /// Heuristic scale: the cheapest cell cost at construction (at most 1).
     pub(super) h_scale: f64,
+    pub(super) heuristic: Heuristic,
 }
 
 impl DStar {
     pub fn new(grid: CostGrid, start: (i64, i64), goal: (i64, i64), mode: Interpolation) -> Result<Self, PlanError> {
+        Self::with_heuristic(grid, start, goal, mode, Heuristic::Native)
+    }
+
+    /// [`DStar::new`] with a chosen heuristic ([`Heuristic::Shared`] gives D* Lite Field D*'s,
+    /// for timing the two searches like for like).
+    pub fn with_heuristic(
+        grid: CostGrid,
+        start: (i64, i64),
+        goal: (i64, i64),
+        mode: Interpolation,
+        heuristic: Heuristic,
+    ) -> Result<Self, PlanError> {
         let n = grid.nodes();
         let start = grid.node(start.0, start.1).ok_or(PlanError::OutsideGrid)?;
         let goal = grid.node(goal.0, goal.1).ok_or(PlanError::OutsideGrid)?;
@@ -42,6 +55,7 @@ impl DStar {
             goal,
             expanded: 0,
             h_scale: 1.0,
+            heuristic,
         };
         d.h_scale = d.grid.cost.iter().copied().fold(1.0, f64::min).max(1e-9);
         d.rhs[goal] = 0.0;
@@ -61,15 +75,19 @@ impl DStar {
     /// neighbour re-opened it: 284 178 expansions for 40 401 nodes on the 200 × 200 bench map
     /// with a wall, and a value that depended on the order. Weighted by 1/√2 the heuristic is
     /// causal for every branch, each node is settled once, and the value equals the
-    /// converged fixed point (17 586 expansions on the same map). Both are scaled by the
+    /// converged fixed point (17 586 expansions on the same map). [`Heuristic::Shared`] gives
+    /// D* Lite the same weighted Euclidean distance (consistent: a consistent heuristic
+    /// scaled by ≤ 1 stays consistent), so the two can be timed like for like. Both are scaled by the
     /// cheapest cell cost (cells later made cheaper than that would break admissibility; the
     /// paper's maps only raise costs).
     fn h(&self, a: usize, b: usize) -> f64 {
         let ((ax, ay), (bx, by)) = (self.grid.xy(a), self.grid.xy(b));
         let (dx, dy) = ((ax - bx).abs() as f64, (ay - by).abs() as f64);
-        let d = match self.mode {
-            Interpolation::Field => (dx * dx + dy * dy).sqrt() * std::f64::consts::FRAC_1_SQRT_2,
-            Interpolation::NodeToNode => dx.max(dy) + (std::f64::consts::SQRT_2 - 1.0) * dx.min(dy),
+        let d = match (self.mode, self.heuristic) {
+            (Interpolation::Field, _) | (Interpolation::NodeToNode, Heuristic::Shared) => {
+                (dx * dx + dy * dy).sqrt() * std::f64::consts::FRAC_1_SQRT_2
+            }
+            (Interpolation::NodeToNode, Heuristic::Native) => dx.max(dy) + (std::f64::consts::SQRT_2 - 1.0) * dx.min(dy),
         };
         d * self.h_scale
     }
