@@ -30,6 +30,20 @@ pub fn compare(spec: MapSpec, seeds: &[u64], mut progress: impl FnMut(usize)) ->
     Comparison { spec, results, no_route }
 }
 
+/// The Wilson score interval of a proportion `k` of `n` at 95 % (z = 1.96): the interval a
+/// win count needs, which stays inside [0, 1] even at 0 or n of n.
+pub fn wilson_95(k: usize, n: usize) -> (f64, f64) {
+    if n == 0 {
+        return (0.0, 1.0);
+    }
+    const Z: f64 = 1.959_964;
+    let (p, n) = (k as f64 / n as f64, n as f64);
+    let d = 1.0 + Z * Z / n;
+    let centre = (p + Z * Z / (2.0 * n)) / d;
+    let half = Z * (p * (1.0 - p) / n + Z * Z / (4.0 * n * n)).sqrt() / d;
+    ((centre - half).max(0.0), (centre + half).min(1.0))
+}
+
 fn mean(v: impl Iterator<Item = f64>) -> f64 {
     let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
     if n == 0 { f64::NAN } else { s / n as f64 }
@@ -128,10 +142,13 @@ impl Comparison {
         );
         let _ = writeln!(s, "| nodes expanded, the same heuristic (mean of per-map ratios) | {shared_expanded:.2} | — |");
         let cheaper = self.results.iter().filter(|r| r.field_dstar.path_cost < r.dstar_lite.path_cost).count();
+        let (lo, hi) = wilson_95(cheaper, self.results.len());
         let _ = writeln!(
             s,
-            "| maps where Field D*'s route costs less than D* Lite's | {cheaper} of {} | — |",
-            self.results.len()
+            "| maps where Field D*'s route costs less than D* Lite's [95 % Wilson CI of the share] | {cheaper} of {} [{:.0} %, {:.0} %] | — |",
+            self.results.len(),
+            lo * 100.0,
+            hi * 100.0
         );
         let _ = writeln!(
             s,
@@ -171,6 +188,15 @@ impl Comparison {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The Wilson interval against values computed by hand (22 of 24; 0 of 24).
+    #[test]
+    fn wilson_interval_matches_the_formula() {
+        let (lo, hi) = wilson_95(22, 24);
+        assert!((lo - 0.741_512).abs() < 1e-5 && (hi - 0.976_841).abs() < 1e-5, "{lo} {hi}");
+        let (lo, hi) = wilson_95(0, 24);
+        assert!(lo == 0.0 && (hi - 0.137_976).abs() < 1e-5, "{hi}");
+    }
 
     /// Regression: the header named 9 columns for rows of 10 (the continuous-extraction cost
     /// had no name), so pandas shifted every column.
