@@ -36,7 +36,7 @@ pub struct Setup {
     /// path's deviation from the planned arc, so a waypoint chosen at the edge of what is
     /// admissible is still admissible from where the UAV actually arrives).
     pub model: RiskModel,
-    /// The same with the deviation counted once: what the fallback's loiter must satisfy.
+    /// The same with the deviation counted once: what the fallback scores its arcs with.
     pub fallback_model: RiskModel,
     /// What M2's greedy step minimises.
     pub greedy: Greedy,
@@ -169,13 +169,17 @@ impl Setup {
         let d = s.pose.position.distance(s.target);
         let b1 = d <= self.sensor_range;
         let b2 = self.line_blocked(s.threats, s.pose.position, s.target);
-        let horizon = self.sensor_range / self.v;
-        let one_shot = arc_through(s.pose, self.v, s.target).filter(|&(omega, t)| {
-            b1 && omega.abs() <= self.omega_max + 1e-12
-                && t <= horizon + 1e-9
-                && self.arc_clear(s.threats, s.pose, omega, 0.0, t)
-        });
+        let one_shot = if b1 { self.one_shot(s) } else { None };
         Conditions { b1, b2, b3: one_shot.is_some(), one_shot }
+    }
+
+    /// The constant-rate arc through the target when it is feasible (b₃): |ω| ≤ Ω, t ≤ R/v,
+    /// admissible all the way.
+    fn one_shot(&self, s: &Situation) -> Option<(f64, f64)> {
+        let horizon = self.sensor_range / self.v;
+        arc_through(s.pose, self.v, s.target).filter(|&(omega, t)| {
+            omega.abs() <= self.omega_max + 1e-12 && t <= horizon + 1e-9 && self.arc_clear(s.threats, s.pose, omega, 0.0, t)
+        })
     }
 
     /// Steps 4–5 for one ω_i: the follower's feasible t (searched ascending; the first t
@@ -291,7 +295,7 @@ impl Setup {
             }
             reached = t;
             let at_end = Situation { pose: arc_end(s.pose, self.v, omega, t), ..*s };
-            if self.conditions(&at_end).b3 {
+            if at_end.pose.position.distance(s.target) <= self.sensor_range && self.one_shot(&at_end).is_some() {
                 return Some(Decision { omega, t, line: Line::TurnHard });
             }
         }
@@ -308,17 +312,14 @@ impl Setup {
         if let Some((omega, t)) = c.one_shot.filter(|&(_, t)| t <= interval) {
             return (Decision { omega, t, line: Line::OneShot }, c);
         }
-        let field = self.cost_field(s);
+        let field = (self.greedy == Greedy::RoundThreats).then(|| self.cost_field(s));
         let best = self
             .yaw_rates
             .iter()
             .filter(|&&w| self.arc_clear(s.threats, s.pose, w, 0.0, interval))
             .map(|&w| {
                 let end = arc_end(s.pose, self.v, w, interval);
-                let to_go = match self.greedy {
-                    Greedy::Distance => end.position.distance(s.target),
-                    Greedy::RoundThreats => field.from(end.position),
-                };
+                let to_go = field.as_ref().map_or_else(|| end.position.distance(s.target), |f| f.from(end.position));
                 (w, to_go, heading_error_to(end, s.target).abs(), end)
             })
             .filter(|k| self.can_loiter(s.threats, k.3))
@@ -334,16 +335,16 @@ impl Setup {
     /// back to the same pose, and the same decision, forever.
     fn fallback(&self, s: &Situation) -> Decision {
         let t = self.times.first().copied().unwrap_or(1.0);
-        let relaxed = Setup { model: self.fallback_model, ..self.clone() };
-        let worst = |w: f64| relaxed.worst_risk(s, w, t);
+        let worst = |w: f64| self.worst_risk(s, w, t);
         let omega = self.yaw_rates.iter().copied().min_by(|&a, &b| worst(a).total_cmp(&worst(b))).unwrap_or(0.0);
         Decision { omega, t, line: Line::NoAdmissible }
     }
 
+    /// The worst risk along the arc (ω, t), under the fallback's model.
     fn worst_risk(&self, s: &Situation, omega: f64, t: f64) -> f64 {
         let n = ((self.v * t / self.spacing).ceil() as usize).max(1);
         (1..=n)
-            .map(|j| self.model.risk(s.threats, arc_end(s.pose, self.v, omega, t * j as f64 / n as f64).position))
+            .map(|j| self.fallback_model.risk(s.threats, arc_end(s.pose, self.v, omega, t * j as f64 / n as f64).position))
             .fold(0.0, f64::max)
     }
 
@@ -422,6 +423,8 @@ mod tests {
         assert_eq!(s.times.len(), 80);
         assert_eq!(*s.times.last().unwrap(), 800.0, "t ≤ R/v");
         assert!(s.yaw_rates.iter().all(|w| (w * 800.0).abs() <= s.omega_max * 800.0 + 1e-12));
+        // The lines' counters are indexed by declaration order, which `Line::ALL` follows.
+        assert!(Line::ALL.iter().enumerate().all(|(i, l)| *l as usize == i));
     }
 
     /// Table I, line 1: a visible, reachable target is flown to in one arc that ends on it.

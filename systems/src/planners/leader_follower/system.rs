@@ -39,6 +39,8 @@ struct Flight {
     setup: Setup,
     /// Threats detected so far, by obstacle id, at their believed positions.
     known: BTreeMap<u32, Threat>,
+    /// `known`'s values in id order, rebuilt when a threat is learned (what the core reads).
+    threats: Vec<Threat>,
     errors: RandomStream,
     /// The decision being flown, the tick it was taken, and whether the line to the target
     /// was blocked then (b₂).
@@ -47,6 +49,28 @@ struct Flight {
     lines: [u64; Line::ALL.len()],
     threat_replans: u64,
     peak_risk: f64,
+}
+
+/// Why a planning event happens.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Trigger {
+    Start,
+    WaypointReached,
+    /// A new threat makes the rest of the arc inadmissible.
+    ThreatOnArc,
+    /// A new threat blocks the line to the target the decision was taken with clear (b₂).
+    ThreatOnLine,
+}
+
+impl Trigger {
+    fn reason(self) -> &'static str {
+        match self {
+            Trigger::Start => "start",
+            Trigger::WaypointReached => "waypoint reached",
+            Trigger::ThreatOnArc => "new threat on the arc",
+            Trigger::ThreatOnLine => "new threat on the line to the target",
+        }
+    }
 }
 
 /// The threats of the scenario's obstacles (circles; `validate_uav` refuses others).
@@ -88,6 +112,7 @@ pub fn plan_leader_follower(
             Flight {
                 setup,
                 known: BTreeMap::new(),
+                threats: Vec::new(),
                 errors: RandomStream::for_uav(seed.0, uav.id, "leader_follower/threat_error"),
                 current: None,
                 smoothness: Smoothness::default(),
@@ -97,26 +122,25 @@ pub fn plan_leader_follower(
             }
         });
         let learned = learn_threats(flight, &params, own.flat_map(|(_, _, r)| r.detections.iter()), &obstacles);
-        let threats: Vec<Threat> = flight.known.values().copied().collect();
-        let situation = Situation { pose: *pose, target: goal.position, threats: &threats };
+        let situation = Situation { pose: *pose, target: goal.position, threats: &flight.threats };
         let due = match flight.current {
-            None => Some("start"),
+            None => Some(Trigger::Start),
             Some((d, since, blocked)) => {
                 let remaining = d.t - (clock.tick - since) as f64 * dt;
                 if remaining <= 0.5 * dt {
-                    Some("waypoint reached")
+                    Some(Trigger::WaypointReached)
                 } else if learned && !flight.setup.still_admissible(&situation, &d, remaining) {
-                    Some("new threat on the arc")
-                } else if learned && !blocked && flight.setup.conditions(&situation).b2 {
+                    Some(Trigger::ThreatOnArc)
+                } else if learned && !blocked && flight.setup.line_blocked(situation.threats, pose.position, goal.position) {
                     // Table I's line was chosen for a clear line to the target; a new threat
                     // on it changes the line (b₂), so the decision is taken again.
-                    Some("new threat on the line to the target")
+                    Some(Trigger::ThreatOnLine)
                 } else {
                     None
                 }
             }
         };
-        if let Some(reason) = due {
+        if let Some(trigger) = due {
             let watch = Stopwatch::start();
             let (decision, conditions) = match params.method {
                 Method::M1 => flight.setup.decide_m1(&situation),
@@ -124,10 +148,10 @@ pub fn plan_leader_follower(
             };
             wall.add(watch.elapsed());
             flight.smoothness.record(decision.omega);
-            flight.lines[Line::ALL.iter().position(|l| *l == decision.line).unwrap_or(0)] += 1;
-            if reason.starts_with("new threat") {
+            flight.lines[decision.line as usize] += 1;
+            if matches!(trigger, Trigger::ThreatOnArc | Trigger::ThreatOnLine) {
                 flight.threat_replans += 1;
-                log.push(clock.tick, uav.id, EventKind::Replanned { planner: NAME.into(), reason: reason.into() });
+                log.push(clock.tick, uav.id, EventKind::Replanned { planner: NAME.into(), reason: trigger.reason().into() });
             }
             if decision.line == Line::NoAdmissible {
                 log.push(
@@ -146,7 +170,9 @@ pub fn plan_leader_follower(
         if let Some((d, ..)) = flight.current {
             *cmd = ControlCommand { speed_mps: flight.setup.v, turn_rate_radps: d.omega };
         }
-        report(uav.id, flight, &mut metrics);
+        if due.is_some() || learned {
+            report(uav.id, flight, &mut metrics);
+        }
     }
 }
 
@@ -159,6 +185,9 @@ fn learn_threats<'a>(
     obstacles: &Query<&Obstacle>,
 ) -> bool {
     let mut ids: Vec<u32> = detections.map(|d| d.obstacle_id).filter(|id| !flight.known.contains_key(id)).collect();
+    if ids.is_empty() {
+        return false;
+    }
     ids.sort_unstable();
     ids.dedup();
     let e = params.threat_position_error;
@@ -169,6 +198,7 @@ fn learn_threats<'a>(
         let error = DVec2::new(flight.errors.uniform(-e, e), flight.errors.uniform(-e, e));
         flight.known.insert(*id, Threat { center: threat.center + error, purview: threat.purview });
     }
+    flight.threats = flight.known.values().copied().collect();
     !shapes.is_empty()
 }
 
@@ -209,19 +239,23 @@ fn report(id: u32, f: &Flight, metrics: &mut PlannerMetrics) {
 }
 
 /// Measure phase: eq. (4) at the flown position over every threat at its true position
-/// (detected or not), the peak kept; the flown distance in Table II's km.
+/// (detected or not), the peak kept; the flown distance in Table II's km. Obstacles never
+/// move, so their threats are read once.
 pub fn measure_leader_follower_risk(
+    mut all_threats: Local<Option<Vec<Threat>>>,
     obstacles: Query<&Obstacle>,
     mut metrics: ResMut<PlannerMetrics>,
     mut q: Query<(&Uav, &Pose, &FlightMetrics, &mut LeaderFollowerPlanner)>,
 ) {
-    let mut threats: Vec<(u32, Threat)> = obstacles.iter().filter_map(|o| Some((o.id, threat_of(&o.shape)?))).collect();
-    threats.sort_by_key(|t| t.0);
-    let threats: Vec<Threat> = threats.into_iter().map(|t| t.1).collect();
+    let threats = all_threats.get_or_insert_with(|| {
+        let mut by_id: Vec<(u32, Threat)> = obstacles.iter().filter_map(|o| Some((o.id, threat_of(&o.shape)?))).collect();
+        by_id.sort_by_key(|t| t.0);
+        by_id.into_iter().map(|t| t.1).collect()
+    });
     for (uav, pose, flown, mut planner) in &mut q {
         let model = planner.params.true_model();
         if let Some(flight) = planner.flight.as_mut() {
-            flight.peak_risk = flight.peak_risk.max(model.risk(&threats, pose.position));
+            flight.peak_risk = flight.peak_risk.max(model.risk(threats, pose.position));
             metrics.set(uav.id, "peak_risk", flight.peak_risk);
             metrics.set(uav.id, "flight_distance_km", flown.path_length * 1e-3);
         }
