@@ -1,7 +1,9 @@
 //! `pso_dubins` against paper 000's claims, through the real pipeline: every seed of the
 //! Table 5 experiment gives a collision-free path with clearance ≥ d_min, curvature within
 //! 1/r_min, continuous heading, and the scenario's end poses; lengths fall stage by stage;
-//! the flown path matches the baked one; impossible scenarios end with a clear error.
+//! a placed flight is the baked curve, a tracked one keeps eq. (3)'s limits on every tick;
+//! Dubins + PSO beats the paper's B-spline baseline with a paired 95 % CI; impossible
+//! scenarios end with a clear error.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -9,6 +11,7 @@ use std::process::Command;
 use sortie::batch::{BatchOptions, run_batch};
 use sortie::experiment::RunList;
 use sortie::results::{ResultLine, RunStatus, read_results};
+use sortie::stats::Paired;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -26,6 +29,10 @@ fn run_experiment(name: &str) -> Vec<ResultLine> {
 fn metric(l: &ResultLine, name: &str) -> f64 {
     l.metrics.get(name).copied().flatten().unwrap_or_else(|| panic!("{} has no {name}", l.key()))
 }
+
+/// ω_max and a_ω of the table-3 UAV (Table 6's defaults: 0.6 rad/s, 0.3 rad/s²).
+const TURN_RATE_MAX: f64 = 0.6;
+const TURN_ACCEL_MAX: f64 = 0.3;
 
 #[test]
 fn table5_dubins_paths_meet_every_constraint_on_every_seed() {
@@ -49,32 +56,81 @@ fn table5_dubins_paths_meet_every_constraint_on_every_seed() {
             assert!(metric(l, &format!("pm.{end}_position_error")) < 1e-6, "{k}: {end} position");
             assert!(metric(l, &format!("pm.{end}_heading_error")) < 1e-6, "{k}: {end} heading");
         }
+        // Flown through eq. (3): every tick within ω_max and the turn-acceleration limit
+        // (the figures are the flown poses' heading changes), near the curve all the way.
+        assert!(metric(l, "pm.flown_max_turn_rate") <= TURN_RATE_MAX + 1e-9, "{k}: flown turn rate");
+        assert!(metric(l, "pm.flown_max_turn_accel") <= TURN_ACCEL_MAX + 1e-9, "{k}: flown turn acceleration");
+        let error = metric(l, "pm.tracking_error_max");
+        assert!(error > 0.0 && error < 10.0, "{k}: tracking error {error}");
     }
     // The baselines fly too (they are compared, not dropped).
     assert!(lines.iter().all(|l| l.status == RunStatus::Ok), "every baseline run completes");
-    // Table 5's direction against the paper's B-spline baseline (smoothing the raw RRT path):
-    // Dubins + PSO is shorter on every seed and obstacle count.
-    for l in lines.iter().filter(|l| l.variant.ends_with("method=DubinsPso")) {
-        let raw = l.variant.replace("method=DubinsPso", "method=BSplineRaw");
-        let b = lines.iter().find(|b| b.variant == raw && b.seed == l.seed).expect("paired run");
-        assert!(
-            metric(l, "pm.final_length") < metric(b, "pm.final_length"),
-            "{}: not shorter than {}",
-            l.key(),
-            b.key()
-        );
+    // Table 5's direction against the paper's B-spline baseline (smoothing the raw RRT path),
+    // at every obstacle count: Dubins + PSO shorter, the paired 95 % CI below zero.
+    for count in [5, 10, 15] {
+        let pairs: Vec<(f64, f64)> = lines
+            .iter()
+            .filter(|l| l.variant == format!("obstacles={count},method=DubinsPso"))
+            .map(|l| {
+                let raw = l.variant.replace("method=DubinsPso", "method=BSplineRaw");
+                let b = lines.iter().find(|b| b.variant == raw && b.seed == l.seed).expect("paired run");
+                (metric(l, "pm.final_length"), metric(b, "pm.final_length"))
+            })
+            .collect();
+        let paired = Paired::of(&pairs).expect("30 pairs");
+        assert_eq!(paired.n, 30);
+        let (_, high) = paired.ci95.expect("a CI");
+        assert!(high < 0.0 && paired.significant(), "{count} obstacles: {paired:?}");
+    }
+}
+
+/// Runs the table-3 scenario over `seeds` seeds, flown one way.
+fn run_table3_flown(flight: &str, seeds: u32) -> Vec<ResultLine> {
+    let dir = std::env::temp_dir().join(format!("sortie-p000-flight-{}-{flight}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scenario = root().join("scenarios/paper000/table3.ron");
+    let file = dir.join("experiment.ron");
+    std::fs::write(
+        &file,
+        format!(
+            r#"(name: "table3_{flight}", scenarios: [{scenario:?}], seeds: Range(start: 0, count: {seeds}),
+               variants: [(path: "uavs[*].planner.PsoDubins.flight", values: ["{flight}"])],
+               metrics: ["success", "path_length", "pm.rrt_length", "pm.pruned_length", "pm.final_length",
+                         "pm.rrt_waypoints", "pm.pruned_waypoints", "pm.tracking_error_max", "pm.flown_max_turn_accel"])"#
+        ),
+    )
+    .unwrap();
+    let plan = RunList::load(&file).expect("experiment loads");
+    let out = dir.join("out");
+    let _ = std::fs::remove_dir_all(&out);
+    run_batch(&plan, &BatchOptions::in_process(out.clone(), 2), &mut |_, _, _| {}).expect("batch runs");
+    read_results(&out.join("results.jsonl")).unwrap()
+}
+
+#[test]
+fn lengths_fall_stage_by_stage_and_a_placed_flight_is_the_bake() {
+    for l in run_table3_flown("Placed", 10) {
+        let k = l.key();
+        assert!(metric(&l, "pm.rrt_length") >= metric(&l, "pm.pruned_length") - 1e-9, "{k}: RRT ≥ pruned");
+        assert!(metric(&l, "pm.rrt_waypoints") >= metric(&l, "pm.pruned_waypoints"), "{k}");
+        // Placed on the curve, 20 m/s × 0.1 s per tick, arriving within the 5 m tolerance.
+        let (flown, baked) = (metric(&l, "path_length"), metric(&l, "pm.final_length"));
+        assert!(flown <= baked + 1e-6 && flown >= baked - 5.0 - 2.0, "{k}: flown {flown} vs baked {baked}");
+        assert!(metric(&l, "pm.tracking_error_max") < 1e-9, "{k}: placed means on the curve");
+        // Placing ignores eq. (3)'s turn-acceleration limit: a Dubins arc starts at full rate.
+        assert!(metric(&l, "pm.flown_max_turn_accel") > 10.0 * TURN_ACCEL_MAX, "{k}");
     }
 }
 
 #[test]
-fn lengths_fall_stage_by_stage_and_the_flight_matches_the_bake() {
-    for l in run_experiment("paper000_table3.ron") {
+fn a_tracked_flight_keeps_the_limits_and_stays_near_the_curve() {
+    for l in run_table3_flown("Tracked", 10) {
         let k = l.key();
-        assert!(metric(&l, "pm.rrt_length") >= metric(&l, "pm.pruned_length") - 1e-9, "{k}: RRT ≥ pruned");
-        assert!(metric(&l, "pm.rrt_waypoints") >= metric(&l, "pm.pruned_waypoints"), "{k}");
-        // Flown vs baked: the UAV advances 20 m/s × 0.1 s per tick and arrives within 0.5 m.
+        assert_eq!(metric(&l, "success"), 1.0, "{k}");
+        assert!(metric(&l, "pm.flown_max_turn_accel") <= TURN_ACCEL_MAX + 1e-9, "{k}");
         let (flown, baked) = (metric(&l, "path_length"), metric(&l, "pm.final_length"));
-        assert!((baked - flown).abs() <= 2.0 + 0.5, "{k}: flown {flown} vs baked {baked}");
+        assert!((flown - baked).abs() <= 0.03 * baked, "{k}: flown {flown} vs baked {baked}");
+        assert!(metric(&l, "pm.tracking_error_max") < 10.0, "{k}");
     }
 }
 

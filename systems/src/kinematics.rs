@@ -34,6 +34,17 @@ pub fn track_waypoint(pose: Pose, target: DVec2, cruise: f64, slow: f64, gain: f
     ControlCommand { speed_mps: cruise + (slow - cruise) * t, turn_rate_radps: gain * error }
 }
 
+/// Pure pursuit (Coulter 1992): the turn rate that flies the circle through `target` tangent
+/// to the current heading, ω = 2·v·sin α / d, with α the heading error to the target and d its
+/// distance. The control phase clamps ω to the limits of eq. (3); a target on the UAV is 0.
+pub fn pure_pursuit_turn_rate(pose: Pose, target: DVec2, speed: f64) -> f64 {
+    let d = pose.position.distance(target);
+    if d < 1e-9 {
+        return 0.0;
+    }
+    2.0 * speed * libm::sin(heading_error_to(pose, target)) / d
+}
+
 /// The pose after flying `t` seconds at speed `v` and constant yaw rate `omega` (positive =
 /// left) from `pose`: paper 003 eq. (6). The chord of a constant-rate arc has length
 /// (2v/ω)·sin(ωt/2) and lies along the *mean* heading θ + ωt/2; the paper prints the chord's
@@ -75,6 +86,22 @@ mod tests {
 
     fn pose(x: f64, y: f64, h: f64) -> Pose {
         Pose { position: DVec2::new(x, y), heading_rad: h }
+    }
+
+    /// Pure pursuit's circle passes through the target: flying ω = 2v·sin α / d for the
+    /// circle's arc length reaches it.
+    #[test]
+    fn pure_pursuit_arc_reaches_its_target() {
+        let (start, target, v) = (pose(0.0, 0.0, 0.3), DVec2::new(40.0, 25.0), 10.0);
+        let omega = pure_pursuit_turn_rate(start, target, v);
+        let alpha = heading_error_to(start, target);
+        let radius = v / omega.abs();
+        let arc = 2.0 * alpha.abs() * radius;
+        let end = arc_end(start, v, omega, arc / v);
+        assert!(end.position.distance(target) < 1e-9, "{end:?}");
+        assert_eq!(pure_pursuit_turn_rate(start, start.position, v), 0.0);
+        // Straight ahead: no turn.
+        assert!(pure_pursuit_turn_rate(pose(0.0, 0.0, 0.0), DVec2::new(30.0, 0.0), v).abs() < 1e-15);
     }
 
     /// Paper 000 eq. (3) by hand: θ=0, v=10, ω=0.5, Δt=0.1 → θ' = 0.05,

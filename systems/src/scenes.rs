@@ -46,6 +46,7 @@ pub fn benchmark_fleet(uavs: u32, obstacles: u32, seed: u64, max_ticks: u64) -> 
             radius: (20.0, 40.0),
             clearance: 5.0,
             attempts_per_obstacle: 1000,
+            on_line: 0,
         }),
         uavs: fleet,
         radio: Default::default(),

@@ -113,6 +113,12 @@ pub struct RandomObstacles {
     /// Candidates tried per circle before the scenario is declared impossible.
     #[serde(default = "defaults::attempts")]
     pub attempts_per_obstacle: u32,
+    /// How many of the circles block the first UAV's straight line from start to goal
+    /// (default 0): each is drawn with its centre on that line, at a uniform fraction
+    /// [0.15, 0.85] of the way, moved sideways by a uniform ±half its radius, so the line
+    /// crosses its inner half. They are placed first, under the same clearance rules.
+    #[serde(default)]
+    pub on_line: u32,
 }
 
 /// A pose `(x, y, heading)`, heading in radians counter-clockwise from +x.

@@ -178,6 +178,12 @@ pub fn validate_with<P: PlannerChoice>(s: &Scenario<P>, limits: Limits) -> Vec<F
         if r.attempts_per_obstacle == 0 {
             is.push("random_obstacles.attempts_per_obstacle", "expected at least 1");
         }
+        if r.on_line > r.count {
+            is.push("random_obstacles.on_line", format!("expected at most `count` ({}), found {}", r.count, r.on_line));
+        }
+        if r.on_line > 0 && s.uavs.is_empty() {
+            is.push("random_obstacles.on_line", "expected a UAV whose start–goal line the circles block");
+        }
     }
     if s.recording.every_k_ticks == 0 {
         is.push("recording.every_k_ticks", "expected at least 1");

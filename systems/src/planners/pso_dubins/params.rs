@@ -27,6 +27,17 @@ pub enum Method {
     RrtStarRaw,
 }
 
+/// How the UAV follows the baked path.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Flight {
+    /// Flown: pure pursuit of a point `lookahead` ahead on the path, through the unicycle of
+    /// eq. (3) with the UAV's limits (|ω| ≤ ω_max, |Δω| ≤ a_ω·Δt each tick).
+    Tracked,
+    /// Placed: the pose is set on the curve every tick (v·Δt further along); eq. (3)'s limits
+    /// do not apply. For comparing the geometry of the methods' paths.
+    Placed,
+}
+
 /// How each Dubins curve's word (ξ_s, ξ_g) is chosen.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum WordChoice {
@@ -77,6 +88,13 @@ pub struct PsoDubinsParams {
     pub word_choice: WordChoice,
     /// Also allow the CCC words RLR, LRL (the paper uses only LSL, LSR, RSL, RSR).
     pub allow_ccc: bool,
+    /// How the path is flown (sortie: `Tracked`; the paper's simulations place the UAV on
+    /// the curve, `Placed`).
+    pub flight: Flight,
+    /// Pure pursuit's look-ahead distance along the path, m. Default (`None`): the distance
+    /// flown while the turn rate ramps from 0 to ω_max, v·ω_max/a_ω (40 m at Table 6's limits
+    /// and 20 m/s), at least two ticks of flight; ARCHITECTURE.md has the sweep behind it.
+    pub lookahead: Option<f64>,
 }
 
 impl Default for PsoDubinsParams {
@@ -100,11 +118,24 @@ impl Default for PsoDubinsParams {
             heading_window: std::f64::consts::FRAC_PI_3,
             word_choice: WordChoice::Pso,
             allow_ccc: false,
+            flight: Flight::Tracked,
+            lookahead: None,
         }
     }
 }
 
+/// The longest look-ahead, m, and the longest stretch of path the tracker's per-tick
+/// projection searches (every 0.1 m: at most 5 000 pose evaluations a tick).
+pub const MAX_LOOKAHEAD: f64 = 500.0;
+
 impl PsoDubinsParams {
+    /// The look-ahead flown with, m: the parameter, or v·ω_max/a_ω (at least 2·v·Δt), within
+    /// [`MAX_LOOKAHEAD`].
+    pub fn lookahead_at(&self, speed: f64, turn_rate_max: f64, turn_accel_max: f64, dt: f64) -> f64 {
+        let ramp = if turn_accel_max > 0.0 { speed * turn_rate_max / turn_accel_max } else { MAX_LOOKAHEAD };
+        self.lookahead.unwrap_or(ramp.max(2.0 * speed * dt)).min(MAX_LOOKAHEAD)
+    }
+
     pub fn validate(&self, path: &str, is: &mut Issues) {
         is.non_negative(&format!("{path}.safety_distance"), self.safety_distance);
         is.positive(&format!("{path}.cruise_speed"), self.cruise_speed);
@@ -133,6 +164,10 @@ impl PsoDubinsParams {
             );
         }
         is.non_negative(&format!("{path}.position_radius"), self.position_radius);
+        if let Some(lookahead) = self.lookahead {
+            is.positive(&format!("{path}.lookahead"), lookahead);
+            is.within(&format!("{path}.lookahead"), lookahead, 0.0, MAX_LOOKAHEAD);
+        }
         is.within(&format!("{path}.heading_window"), self.heading_window, 0.0, std::f64::consts::PI);
     }
 }

@@ -8,13 +8,14 @@ use sortie_engine::metrics::PlannerMetrics;
 use sortie_engine::rng::RandomStream;
 use sortie_engine::scenario::{Issues, Scenario, UavSpec};
 
+use super::params::{Flight, MAX_LOOKAHEAD};
 use super::PsoDubinsParams;
 use super::core::{Baked, PENALTY, bake};
 use super::rrt::length;
 use super::track::Track;
 use crate::physics::PhysicsWorld;
 use crate::planners::{Planner, PlannerConfig, PlannerSystems, check_cruise_speed};
-use crate::kinematics::wrap_angle;
+use crate::kinematics::{pure_pursuit_turn_rate, wrap_angle};
 use crate::space::{Clearance, InflatedObstacles};
 
 /// Marks a UAV flown by `pso_dubins`: its parameters, and once baked, the curve and the arc
@@ -23,7 +24,45 @@ use crate::space::{Clearance, InflatedObstacles};
 pub struct PsoDubinsPlanner {
     pub params: PsoDubinsParams,
     pub track: Option<Track>,
+    /// Arc length reached on the curve: placed, v·Δt a tick; tracked, the projection of the
+    /// UAV's position (searched forward from the last).
     pub travelled: f64,
+    pub flown: FlownFigures,
+}
+
+/// What the flight did against the baked curve and eq. (3)'s limits, from the flown poses.
+#[derive(Debug, Clone, Default)]
+pub struct FlownFigures {
+    error_sum: f64,
+    error_max: f64,
+    samples: u64,
+    last_turn_rate: f64,
+    max_turn_rate: f64,
+    max_turn_accel: f64,
+    max_curvature: f64,
+}
+
+impl FlownFigures {
+    /// One flown tick: the turn rate and speed flown, and the distance from the curve (while
+    /// the curve is not yet done).
+    fn observe(&mut self, turn_rate: f64, speed: f64, dt: f64, tracking_error: Option<f64>) {
+        self.max_turn_rate = self.max_turn_rate.max(turn_rate.abs());
+        self.max_turn_accel = self.max_turn_accel.max((turn_rate - self.last_turn_rate).abs() / dt);
+        if speed > 0.0 {
+            self.max_curvature = self.max_curvature.max(turn_rate.abs() / speed);
+        }
+        self.last_turn_rate = turn_rate;
+        if let Some(e) = tracking_error {
+            self.error_sum += e;
+            self.error_max = self.error_max.max(e);
+            self.samples += 1;
+        }
+    }
+
+    fn values(&self) -> [f64; 5] {
+        let mean = if self.samples > 0 { self.error_sum / self.samples as f64 } else { 0.0 };
+        [self.error_max, mean, self.max_turn_rate, self.max_turn_accel, self.max_curvature]
+    }
 }
 
 /// Bake phase: plan every `pso_dubins` UAV's path. A UAV whose bake fails gets a
@@ -110,7 +149,7 @@ fn bake_figures(
     (from, to): (Pose, Pose),
     r_min: f64,
     body_radius: f64,
-) -> [(&'static str, f64); BAKE_FIGURES.len()] {
+) -> [(&'static str, f64); BAKE_COUNT] {
     let (kappa, jump) = b.track.shape_figures(1.0);
     let samples = b.track.sample(2.0);
     let clearance = samples.iter().map(|s| space.clearance(s.position) - body_radius).fold(f64::INFINITY, f64::min);
@@ -135,11 +174,20 @@ fn bake_figures(
         end_d,
         end_h,
     ];
-    std::array::from_fn(|i| (BAKE_FIGURES[i], values[i]))
+    std::array::from_fn(|i| (ALL_FIGURES[i], values[i]))
 }
 
-/// The bake's figures, in the order `bake_figures` computes them.
-const BAKE_FIGURES: [&str; 14] = [
+/// The tracker's look-ahead for the UAV's limits at `speed`.
+fn lookahead(params: &PsoDubinsParams, limits: &Limits, speed: f64, dt: f64) -> f64 {
+    params.lookahead_at(speed, limits.turn_rate_max_at(speed), limits.0.turn_accel_max, dt)
+}
+
+/// How many of [`ALL_FIGURES`] the bake sets; the flight's follow.
+const BAKE_COUNT: usize = 14;
+
+/// The planner's figures: the bake's in the order `bake_figures` computes them, then the
+/// flight's in the order `FlownFigures::values` gives them.
+const ALL_FIGURES: [&str; BAKE_COUNT + 5] = [
     "rrt_waypoints",
     "rrt_length",
     "pruned_waypoints",
@@ -154,26 +202,77 @@ const BAKE_FIGURES: [&str; 14] = [
     "start_heading_error",
     "end_position_error",
     "end_heading_error",
+    "tracking_error_max",
+    "tracking_error_mean",
+    "flown_max_turn_rate",
+    "flown_max_turn_accel",
+    "flown_max_curvature",
 ];
 
-/// Plan phase: advance v·dt along the baked curve and take the pose there, with the turn rate
-/// of the curve at that point (±v/R on arcs, 0 on straights).
+/// Plan phase. Placed: advance v·dt along the baked curve and take the pose there, with the
+/// curve's turn rate (±v/R on arcs, 0 on straights). Tracked: command pure pursuit of the
+/// point one look-ahead past the UAV's projection; the control phase applies the limits.
 pub fn follow_baked_track(
     clock: Res<SimClock>,
-    mut q: Query<(&mut PsoDubinsPlanner, &Limits, &FlightStatus, &mut ControlCommand, &mut PoseOverride)>,
+    mut q: Query<(&mut PsoDubinsPlanner, &Pose, &Limits, &FlightStatus, &mut ControlCommand, &mut PoseOverride)>,
 ) {
     let dt = clock.dt_s();
-    for (mut planner, limits, status, mut cmd, mut pinned) in &mut q {
+    for (mut planner, pose, limits, status, mut cmd, mut pinned) in &mut q {
         if *status != FlightStatus::Flying {
             continue;
         }
         let speed = planner.params.cruise_speed.clamp(limits.0.speed_min, limits.0.speed_max);
         let Some(track) = planner.track.as_ref() else { continue };
-        let s = (planner.travelled + speed * dt).min(track.length());
-        let q = track.pose_at(s);
-        *cmd = ControlCommand { speed_mps: speed, turn_rate_radps: track.curvature_at(s) * speed };
-        pinned.0 = Some(q);
-        planner.travelled = s;
+        match planner.params.flight {
+            Flight::Placed => {
+                let s = (planner.travelled + speed * dt).min(track.length());
+                let q = track.pose_at(s);
+                *cmd = ControlCommand { speed_mps: speed, turn_rate_radps: track.curvature_at(s) * speed };
+                pinned.0 = Some(q);
+                planner.travelled = s;
+            }
+            Flight::Tracked => {
+                let lookahead = lookahead(&planner.params, limits, speed, dt);
+                let target = track.point_ahead(planner.travelled, lookahead);
+                *cmd = ControlCommand { speed_mps: speed, turn_rate_radps: pure_pursuit_turn_rate(*pose, target, speed) };
+            }
+        }
+    }
+}
+
+/// Measure phase: the flown turn rate (heading change over Δt), its change per second, the
+/// flown curvature, and the distance from the curve (tracked: at the new projection).
+#[allow(clippy::type_complexity)]
+pub fn measure_flown_track(
+    clock: Res<SimClock>,
+    mut metrics: ResMut<PlannerMetrics>,
+    mut q: Query<(&Uav, &mut PsoDubinsPlanner, &Pose, &PreviousPose, &Control, &Limits, &FlightStatus)>,
+) {
+    let dt = clock.dt_s();
+    for (uav, mut planner, pose, prev, control, limits, status) in &mut q {
+        if *status == FlightStatus::Crashed || prev.0.position == pose.position {
+            continue;
+        }
+        let planner = &mut *planner;
+        let Some(track) = planner.track.as_ref() else { continue };
+        let on_curve = planner.travelled < track.length();
+        let error = match planner.params.flight {
+            Flight::Placed => track.pose_at(planner.travelled).position.distance(pose.position),
+            Flight::Tracked => {
+                // Four ticks of flight and 5 m past the last projection: the projection moves
+                // about v·Δt a tick (more where the UAV cuts a corner; it then catches up).
+                let speed = planner.params.cruise_speed.clamp(limits.0.speed_min, limits.0.speed_max);
+                let window = (4.0 * speed * dt + 5.0).min(MAX_LOOKAHEAD);
+                let (s, d) = track.project(pose.position, planner.travelled, window);
+                planner.travelled = s;
+                d
+            }
+        };
+        let turn_rate = wrap_angle(pose.heading_rad - prev.0.heading_rad) / dt;
+        planner.flown.observe(turn_rate, control.speed_mps, dt, on_curve.then_some(error));
+        for (name, value) in ALL_FIGURES[BAKE_COUNT..].iter().zip(planner.flown.values()) {
+            metrics.set(uav.id, name, value);
+        }
     }
 }
 
@@ -182,7 +281,7 @@ pub struct PsoDubins;
 
 impl Planner for PsoDubins {
     const NAME: &'static str = "pso_dubins";
-    const METRICS: &'static [&'static str] = &BAKE_FIGURES;
+    const METRICS: &'static [&'static str] = &ALL_FIGURES;
     type Params = PsoDubinsParams;
 
     fn validate(params: &PsoDubinsParams, path: &str, issues: &mut Issues) {
@@ -200,11 +299,16 @@ impl Planner for PsoDubins {
     }
 
     fn attach(params: &PsoDubinsParams, uav: &mut EntityWorldMut) {
-        let planner = PsoDubinsPlanner { params: params.clone(), track: None, travelled: 0.0 };
+        let planner = PsoDubinsPlanner {
+            params: params.clone(),
+            track: None,
+            travelled: 0.0,
+            flown: FlownFigures::default(),
+        };
         uav.insert((planner, PoseOverride::default()));
     }
 
     fn build(systems: &mut PlannerSystems) {
-        systems.bake(bake_pso_dubins).plan(follow_baked_track);
+        systems.bake(bake_pso_dubins).plan(follow_baked_track).measure(measure_flown_track);
     }
 }

@@ -8,6 +8,10 @@ use super::dubins::{curvature_at, pose_at};
 use sortie_engine::components::Pose;
 use crate::kinematics::wrap_angle;
 
+/// Arc-length spacing of [`Track::project`]'s samples, m: the projection is off the true
+/// nearest point by at most half of it along the curve.
+pub const PROJECTION_STEP: f64 = 0.1;
+
 /// A flyable curve.
 #[derive(Debug, Clone)]
 pub enum Track {
@@ -76,6 +80,36 @@ impl Track {
         }
     }
 
+    /// The point of the curve nearest `p` among arc lengths [from, from + window], sampled
+    /// every [`PROJECTION_STEP`]: (arc length, distance). Searching forward from the last
+    /// projection keeps the progress monotone where the curve passes near itself.
+    pub fn project(&self, p: DVec2, from: f64, window: f64) -> (f64, f64) {
+        let from = from.clamp(0.0, self.length());
+        let to = (from + window).min(self.length());
+        let n = ((to - from) / PROJECTION_STEP).ceil() as usize;
+        let mut best = (from, self.pose_at(from).position.distance(p));
+        for i in 1..=n {
+            let s = from + (to - from) * i as f64 / n as f64;
+            let d = self.pose_at(s).position.distance(p);
+            if d < best.1 {
+                best = (s, d);
+            }
+        }
+        best
+    }
+
+    /// The point `ahead` metres of arc length past `s`; past the end, on the straight line
+    /// through the end along its heading (a pursuer then settles on the goal's heading).
+    pub fn point_ahead(&self, s: f64, ahead: f64) -> DVec2 {
+        let want = s + ahead;
+        let length = self.length();
+        if want <= length {
+            return self.pose_at(want).position;
+        }
+        let end = self.pose_at(length);
+        end.position + (want - length) * DVec2::new(libm::cos(end.heading_rad), libm::sin(end.heading_rad))
+    }
+
     /// Points every `step` of arc length, ends included.
     pub fn sample(&self, step: f64) -> Vec<Pose> {
         let n = (self.length() / step).ceil().max(1.0) as usize;
@@ -102,5 +136,34 @@ impl Track {
         }
         let jump = pts.windows(2).map(|w| wrap_angle(w[1].heading_rad - w[0].heading_rad).abs()).fold(0.0, f64::max);
         (kappa, jump)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An L-shaped polyline: 100 m east, then 100 m north.
+    fn ell() -> Track {
+        Track::polyline(vec![DVec2::ZERO, DVec2::new(100.0, 0.0), DVec2::new(100.0, 100.0)])
+    }
+
+    #[test]
+    fn projection_finds_the_nearest_point_ahead() {
+        let t = ell();
+        let (s, d) = t.project(DVec2::new(40.0, 3.0), 30.0, 20.0);
+        assert!((s - 40.0).abs() <= PROJECTION_STEP / 2.0 + 1e-12 && (d - 3.0).abs() < 1e-6, "{s} {d}");
+        // Inside the corner the second leg is nearer; the search only looks ahead of `from`.
+        let (s, d) = t.project(DVec2::new(97.0, 10.0), 95.0, 20.0);
+        assert!((s - 110.0).abs() <= PROJECTION_STEP && (d - 3.0).abs() < 1e-6, "{s} {d}");
+        let (s, _) = t.project(DVec2::new(0.0, 0.0), 150.0, 20.0);
+        assert_eq!(s, 150.0, "never behind the last projection");
+    }
+
+    #[test]
+    fn the_point_ahead_continues_straight_past_the_end() {
+        let t = ell();
+        assert!(t.point_ahead(50.0, 20.0).distance(DVec2::new(70.0, 0.0)) < 1e-9);
+        assert!(t.point_ahead(190.0, 20.0).distance(DVec2::new(100.0, 110.0)) < 1e-9);
     }
 }
