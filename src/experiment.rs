@@ -114,11 +114,25 @@ pub struct Axis {
     #[serde(default)]
     pub name: Option<String>,
     pub values: Vec<ron::Value>,
+    /// How each value prints in variant labels, one per value (default: strings bare, other
+    /// values as RON). Needed when values are whole structs, e.g. a planner's parameters.
+    #[serde(default)]
+    pub labels: Vec<String>,
 }
 
 impl Axis {
     pub fn label(&self) -> String {
         self.name.clone().unwrap_or_else(|| self.path.rsplit('.').next().unwrap_or(&self.path).to_owned())
+    }
+
+    /// How value `i` prints in variant labels.
+    pub fn value_label_at(&self, i: usize) -> String {
+        self.labels.get(i).cloned().unwrap_or_else(|| value_label(&self.values[i]))
+    }
+
+    /// Every value's label, in order.
+    pub fn value_labels(&self) -> Vec<String> {
+        (0..self.values.len()).map(|i| self.value_label_at(i)).collect()
     }
 }
 
@@ -246,6 +260,19 @@ impl RunList {
         for (i, a) in experiment.variants.iter().enumerate() {
             if a.values.is_empty() {
                 return Err(invalid(&format!("variants[{i}].values"), "expected at least one value".into()));
+            }
+            if !a.labels.is_empty() && a.labels.len() != a.values.len() {
+                let message = format!("expected one label per value ({}), found {}", a.values.len(), a.labels.len());
+                return Err(invalid(&format!("variants[{i}].labels"), message));
+            }
+            if let Some(k) = a.labels.iter().position(|l| l.is_empty() || l.contains([',', '='])) {
+                let message = format!("expected a label without `,` or `=`, found `{}`", a.labels[k]);
+                return Err(invalid(&format!("variants[{i}].labels[{k}]"), message));
+            }
+            let labels = a.value_labels();
+            if let Some(k) = (1..labels.len()).find(|&k| labels[..k].contains(&labels[k])) {
+                let message = format!("expected distinct labels, found `{}` twice", labels[k]);
+                return Err(invalid(&format!("variants[{i}].labels[{k}]"), message));
             }
         }
         // Bound the run grid before expanding anything.
@@ -380,7 +407,7 @@ fn check_layouts(experiment: &Experiment) -> Result<(), (String, String)> {
         let Some(a) = experiment.variants.iter().find(|a| a.label() == axis) else {
             return Err(("compare.baseline".into(), unknown("axis", axis, &axis_names)));
         };
-        let values: Vec<String> = a.values.iter().map(value_label).collect();
+        let values: Vec<String> = a.value_labels();
         if !values.iter().any(|v| v == value) {
             let refs: Vec<&str> = values.iter().map(String::as_str).collect();
             return Err(("compare.baseline".into(), unknown(&format!("value of {axis}"), value, &refs)));
@@ -407,7 +434,7 @@ fn check_layouts(experiment: &Experiment) -> Result<(), (String, String)> {
             let Some(a) = experiment.variants.iter().find(|a| a.label() == axis) else {
                 return Err((field, unknown("axis", axis, &axis_names)));
             };
-            let values: Vec<String> = a.values.iter().map(value_label).collect();
+            let values: Vec<String> = a.value_labels();
             if !values.iter().any(|v| v == value) {
                 let refs: Vec<&str> = values.iter().map(String::as_str).collect();
                 return Err((field, unknown(&format!("value of {axis}"), value, &refs)));
@@ -443,7 +470,7 @@ fn variant_grid(axes: &[Axis]) -> Vec<(String, Vec<usize>)> {
             let label = axes
                 .iter()
                 .zip(&choice)
-                .map(|(a, &i)| format!("{}={}", a.label(), value_label(&a.values[i])))
+                .map(|(a, &i)| format!("{}={}", a.label(), a.value_label_at(i)))
                 .collect::<Vec<_>>()
                 .join(",");
             (label, choice)
@@ -652,16 +679,45 @@ mod tests {
     #[test]
     fn grid_is_the_cartesian_product_in_axis_order() {
         let axes = vec![
-            Axis { path: "a.x".into(), name: None, values: vec![ron::Value::Bool(true), ron::Value::Bool(false)] },
+            Axis {
+                path: "a.x".into(),
+                name: None,
+                values: vec![ron::Value::Bool(true), ron::Value::Bool(false)],
+                labels: vec![],
+            },
             Axis {
                 path: "b".into(),
                 name: Some("n".into()),
                 values: vec![ron::Value::Unit, ron::Value::Unit, ron::Value::Unit],
+                labels: vec!["a".into(), "b".into(), "c".into()],
             },
         ];
         let g = variant_grid(&axes);
         assert_eq!(g.len(), 6);
-        assert_eq!(g[0].0, "x=true,n=()");
+        assert_eq!(g[0].0, "x=true,n=a");
+        assert_eq!(g[5].0, "x=false,n=c");
         assert_eq!(g[5].1, vec![1, 2]);
+    }
+
+    /// Axis labels: one per value, distinct, without the label syntax's `,` and `=`.
+    #[test]
+    fn axis_labels_are_checked_before_anything_runs() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+        let with = |labels: &str| {
+            format!(
+                r#"(name: "x", scenarios: ["demo.ron"], seeds: List([1]),
+                   variants: [(path: "uavs[*].planner.Direct.cruise_speed", values: [10.0, 20.0], labels: {labels})])"#
+            )
+        };
+        let err = |labels: &str| match RunList::from_text("x.ron", &with(labels), &dir, None) {
+            Err(e) => e.to_string(),
+            Ok(_) => String::new(),
+        };
+        assert!(err(r#"["slow"]"#).contains("variants[0].labels: expected one label per value (2), found 1"));
+        assert!(err(r#"["a", "a"]"#).contains("variants[0].labels[1]: expected distinct labels, found `a` twice"));
+        assert!(err(r#"["a,b", "c"]"#).contains("variants[0].labels[0]: expected a label without `,` or `=`"));
+        let ok = RunList::from_text("x.ron", &with(r#"["slow", "fast"]"#), &dir, None).expect("valid labels");
+        let variants: Vec<&str> = ok.runs.iter().map(|r| r.variant.as_str()).collect();
+        assert_eq!(variants, ["cruise_speed=slow", "cruise_speed=fast"]);
     }
 }

@@ -20,7 +20,7 @@ pub fn parse_variant(label: &str) -> Vec<(String, String)> {
 
 fn value_labels(experiment: &Experiment, axis: &str) -> Vec<String> {
     let Some(a) = experiment.variants.iter().find(|a| a.label() == axis) else { return Vec::new() };
-    a.values.iter().map(crate::experiment::value_label).collect()
+    a.value_labels()
 }
 
 /// Where a value of `axis` sorts: as a number when every value of the axis is one, else by

@@ -154,15 +154,31 @@ fn the_in_flight_comparison_runs_every_search_on_every_seed() {
     let opts = BatchOptions::in_process(out.clone(), 2);
     run_batch(&plan, &opts, &mut |_, _, _| {}).expect("batch runs");
     let lines = read_results(&out.join("results.jsonl")).unwrap();
-    assert_eq!(lines.len(), 60);
-    for search in ["FieldDStar", "DStarLite", "AStar"] {
-        let runs: Vec<_> = lines.iter().filter(|l| l.variant == format!("search={search}")).collect();
-        assert_eq!(runs.len(), 20, "{search}");
+    assert_eq!(lines.len(), 150);
+    let value = |l: &sortie::results::ResultLine, m: &str| l.metrics.get(m).copied().flatten();
+    let planners = ["FieldDStar/Exact", "FieldDStar/StraightToS2", "FieldDStar/Continuous", "DStarLite", "AStar"];
+    for planner in planners {
+        let runs: Vec<_> = lines.iter().filter(|l| l.variant == format!("planner={planner}")).collect();
+        assert_eq!(runs.len(), 30, "{planner}");
         for l in runs {
-            assert_eq!(l.metrics.get("success").copied().flatten(), Some(1.0), "{}: {:?}", l.key(), l.error);
-            assert!(l.metrics.get("pm.replans").copied().flatten().unwrap_or(0.0) >= 1.0, "{}", l.key());
+            assert_eq!(value(l, "success"), Some(1.0), "{}: {:?}", l.key(), l.error);
+            assert!(value(l, "pm.replans").unwrap_or(0.0) >= 1.0, "{}", l.key());
+            // The true map knows every cell the radar marked (a radar return lies on a
+            // surface, in a cell the obstacle overlaps): the flight costs at least as much.
+            let (truth, own) = (value(l, "pm.true_path_cost").unwrap(), value(l, "pm.path_cost").unwrap());
+            assert!(truth >= own - 1e-9, "{}: true {truth} < own-map {own}", l.key());
         }
     }
+    // Scored on the true map, the continuous extraction is cheaper than Algorithm 5's seed by
+    // seed (paired over the 30 courses).
+    let cost = |planner: &str| -> Vec<f64> {
+        let mut runs: Vec<_> = lines.iter().filter(|l| l.variant == format!("planner={planner}")).collect();
+        runs.sort_by_key(|l| l.seed);
+        runs.iter().map(|l| value(l, "pm.true_path_cost").unwrap()).collect()
+    };
+    let pairs: Vec<(f64, f64)> = cost("FieldDStar/Continuous").into_iter().zip(cost("FieldDStar/Exact")).collect();
+    let paired = sortie::stats::Paired::of(&pairs).unwrap();
+    assert!(paired.ci95.unwrap().1 < 0.0 && paired.significant(), "{paired:?}");
     let _ = std::fs::remove_dir_all(&out);
 }
 

@@ -60,6 +60,32 @@ impl RadarMap {
         changed
     }
 
+    /// The map a radar that had seen every surface would build: each cell an obstacle
+    /// overlaps (its centre inside, or within half a cell diagonal of a surface) is a hit,
+    /// with the same costs and buffer rings. `signed_distance(p)` is the distance from `p`
+    /// to the nearest obstacle surface (negative inside; anything above half a diagonal
+    /// may be reported as infinite). Flown routes are scored on it.
+    pub fn of_obstacles(
+        frame: GridFrame,
+        obstacle_cost: f64,
+        buffer_cells: u32,
+        signed_distance: impl Fn(DVec2) -> f64,
+    ) -> Result<Self, PlanError> {
+        let mut map = Self::try_new(frame, obstacle_cost, buffer_cells)?;
+        let half_diagonal = frame.cell * std::f64::consts::FRAC_1_SQRT_2;
+        let mut hits = Vec::new();
+        for y in 0..frame.h {
+            for x in 0..frame.w {
+                let centre = frame.to_world((x as f64 + 0.5, y as f64 + 0.5));
+                if signed_distance(centre) <= half_diagonal {
+                    hits.push(centre);
+                }
+            }
+        }
+        map.mark(&hits);
+        Ok(map)
+    }
+
     /// The cost of the cell containing `p` (1 outside the grid: unknown = free).
     pub fn cost_at(&self, p: DVec2) -> f64 {
         self.frame.cell_of(p).map_or(1.0, |(x, y)| self.grid.cell(x as i64, y as i64))
@@ -128,6 +154,28 @@ impl GridRoute {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The true map of one disc: every cell it overlaps costs c, the ring around them c/2,
+    /// and cells farther away stay free.
+    #[test]
+    fn the_true_map_marks_every_cell_an_obstacle_overlaps() {
+        let frame = GridFrame::covering(DVec2::ZERO, DVec2::new(100.0, 100.0), 5.0);
+        let (centre, radius) = (DVec2::new(50.0, 50.0), 12.0);
+        let map = RadarMap::of_obstacles(frame, 40.0, 1, |p| p.distance(centre) - radius).unwrap();
+        assert_eq!(map.cost_at(centre), 40.0, "inside");
+        assert_eq!(map.cost_at(DVec2::new(50.0 + radius + 1.0, 50.0)), 40.0, "overlapped");
+        assert_eq!(map.cost_at(DVec2::new(50.0 + radius + 6.0, 50.0)), 20.0, "buffer");
+        assert_eq!(map.cost_at(DVec2::new(90.0, 90.0)), 1.0, "free");
+        // Exactly the cells within half a diagonal of the disc are hits.
+        let half_diagonal = 5.0 * std::f64::consts::FRAC_1_SQRT_2;
+        for y in 0..frame.h {
+            for x in 0..frame.w {
+                let c = frame.to_world((x as f64 + 0.5, y as f64 + 0.5));
+                let hit = c.distance(centre) - radius <= half_diagonal;
+                assert_eq!(map.grid.cell(x as i64, y as i64) == 40.0, hit, "cell ({x}, {y})");
+            }
+        }
+    }
 
     #[test]
     fn a_return_marks_its_cell_and_a_buffer_of_half_the_cost() {

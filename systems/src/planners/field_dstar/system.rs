@@ -23,6 +23,7 @@ use sortie_engine::scenario::{Issues, Scenario, SensorSpec, UavSpec};
 use super::cost_map::{GridRoute, RadarMap};
 use super::params::FieldDStarParams;
 use crate::comms::Radio;
+use crate::physics::{ObstacleQuery, PhysicsWorld};
 use crate::formation::{
     BROADCAST, FloodMax, FormationEvent, FormationState, Packet, Role, leg_heading, offset_in_leader_frame, slot,
     transition,
@@ -46,6 +47,8 @@ pub struct FieldDStarPlanner {
     pub alone: bool,
     election: Option<FloodMax>,
     map: Option<RadarMap>,
+    /// The map as it truly is (every obstacle known), for scoring the flight only.
+    truth: Option<RadarMap>,
     route: Option<GridRoute>,
     waypoints: Vec<DVec2>,
     next: usize,
@@ -66,6 +69,8 @@ struct PlannerFigures {
     expanded_per_plan: Vec<Option<f64>>,
     /// Cost of the flown track over the map as known when flown, in cost × cells.
     flown_cost: f64,
+    /// Cost of the flown track over the true map (every obstacle known), cost × cells.
+    true_cost: f64,
     dropped_packets: u32,
     formation_sq_sum: f64,
     formation_max: f64,
@@ -83,6 +88,7 @@ impl FieldDStarPlanner {
             alone: false,
             election: None,
             map: None,
+            truth: None,
             route: None,
             waypoints: vec![],
             next: 0,
@@ -108,6 +114,7 @@ struct Ctx<'a> {
     tick: u64,
     dt_s: f64,
     bounds: &'a WorldBounds,
+    obstacles: ObstacleQuery<'a>,
     log: &'a mut EventLog,
     /// Wall time spent planning (never recorded).
     wall: &'a mut PlanningWallTime,
@@ -118,6 +125,7 @@ struct Ctx<'a> {
 pub fn plan_field_dstar(
     clock: Res<SimClock>,
     bounds: Res<WorldBounds>,
+    physics: Res<PhysicsWorld>,
     mut log: ResMut<EventLog>,
     mut fault: ResMut<Fault>,
     mut wall: ResMut<PlanningWallTime>,
@@ -144,7 +152,14 @@ pub fn plan_field_dstar(
     }
     let mut fleet: Vec<_> = q.iter_mut().collect();
     fleet.sort_by_key(|f| f.0.id);
-    let mut ctx = Ctx { tick: clock.tick, dt_s: clock.dt_s(), bounds: &bounds, log: &mut log, wall: &mut wall };
+    let mut ctx = Ctx {
+        tick: clock.tick,
+        dt_s: clock.dt_s(),
+        bounds: &bounds,
+        obstacles: physics.obstacles(),
+        log: &mut log,
+        wall: &mut wall,
+    };
     for (uav, pose, prev, start, goal, limits, status, mut planner, mut radio, mut cmd, mut path, mut learned) in fleet
     {
         learned.cells.clear();
@@ -166,7 +181,7 @@ pub fn plan_field_dstar(
             .range((uav.id, 0)..=(uav.id, u32::MAX))
             .flat_map(|(_, scan)| scan.returns.iter().map(|r| radar_target_world(pose.position, pose.heading_rad, *r)))
             .collect();
-        let changed = match update_map(fd, &hits, (prev.0.position, pose.position), &mut learned, ctx.bounds) {
+        let changed = match update_map(fd, &hits, (prev.0.position, pose.position), &mut learned, &ctx) {
             Ok(changed) => changed,
             Err(e) => {
                 let message = format!("cannot build the cost map: {e:?}");
@@ -204,19 +219,23 @@ fn radio_id(uav_id: u32) -> Option<u8> {
     u8::try_from(uav_id).ok().filter(|&i| i != BROADCAST)
 }
 
-/// Marks this tick's radar hits in the UAV's own map (made on first use) and adds the last
-/// move's cost over the map as known; returns the changed cells, which also go to
-/// `CostMapChanges` for the recorder.
+/// Marks this tick's radar hits in the UAV's own map (made on first use, with the true map
+/// beside it) and adds the last move's cost over the map as known and over the true map;
+/// returns the changed cells, which also go to `CostMapChanges` for the recorder.
 fn update_map(
     fd: &mut FieldDStarPlanner,
     hits: &[DVec2],
     (from, to): (DVec2, DVec2),
     learned: &mut CostMapChanges,
-    bounds: &WorldBounds,
+    ctx: &Ctx,
 ) -> Result<Vec<(usize, usize, f64)>, PlanError> {
     if fd.map.is_none() {
-        let frame = GridFrame::covering(bounds.min, bounds.max, fd.params.cell_size);
-        fd.map = Some(RadarMap::try_new(frame, fd.params.obstacle_cost, fd.params.buffer_cells)?);
+        let frame = GridFrame::covering(ctx.bounds.min, ctx.bounds.max, fd.params.cell_size);
+        let (cost, rings) = (fd.params.obstacle_cost, fd.params.buffer_cells);
+        fd.map = Some(RadarMap::try_new(frame, cost, rings)?);
+        let reach = frame.cell;
+        let signed_distance = |p| ctx.obstacles.nearest(p, reach).map_or(f64::INFINITY, |(_, d, _)| d);
+        fd.truth = Some(RadarMap::of_obstacles(frame, cost, rings, signed_distance)?);
     }
     let Some(map) = fd.map.as_mut() else { return Ok(Vec::new()) };
     let changed = map.mark(hits);
@@ -225,7 +244,11 @@ fn update_map(
     learned.cells.extend(changed.iter().map(|&(x, y, c)| (x as u32, y as u32, c)));
     // The flown track's cost over the map as known (the last tick's move).
     let mid = (from + to) * 0.5;
-    fd.stats.flown_cost += map.cost_at(mid) * from.distance(to) / map.frame.cell;
+    let cells = from.distance(to) / map.frame.cell;
+    fd.stats.flown_cost += map.cost_at(mid) * cells;
+    if let Some(truth) = &fd.truth {
+        fd.stats.true_cost += truth.cost_at(mid) * cells;
+    }
     Ok(changed)
 }
 
@@ -512,6 +535,7 @@ pub fn measure_field_dstar(
         metrics.set(id, "replans", f64::from(s.replans));
         metrics.set(id, "expanded_nodes", s.expanded as f64);
         metrics.set(id, "path_cost", s.flown_cost);
+        metrics.set(id, "true_path_cost", s.true_cost);
         metrics.set(id, "dropped_packets", f64::from(s.dropped_packets));
         if s.formation_samples > 0 {
             metrics.set(id, "formation_error_rms", (s.formation_sq_sum / s.formation_samples as f64).sqrt());
@@ -533,6 +557,7 @@ impl Planner for FieldDStar {
         "replans",
         "expanded_nodes",
         "path_cost",
+        "true_path_cost",
         "dropped_packets",
         "formation_error_rms",
         "formation_error_max",
@@ -606,7 +631,9 @@ mod tests {
             WorldBounds { min: DVec2::ZERO, max: DVec2::splat(10.0), length_unit: "m".into(), uav_collisions: true };
         let mut log = EventLog::default();
         let mut wall = PlanningWallTime::default();
-        let mut ctx = Ctx { tick: 7, dt_s: 0.1, bounds: &bounds, log: &mut log, wall: &mut wall };
+        let physics = PhysicsWorld::new(&[], &[], true);
+        let mut ctx =
+            Ctx { tick: 7, dt_s: 0.1, bounds: &bounds, obstacles: physics.obstacles(), log: &mut log, wall: &mut wall };
         let mut fd = FieldDStarPlanner::new(FieldDStarParams::default());
         let good = Packet::Waypoint { source: 3, destination: 1, waypoint: DVec2::new(1.0, 2.0) }.encode();
         let other = Packet::Waypoint { source: 3, destination: 2, waypoint: DVec2::new(1.0, 2.0) }.encode();
