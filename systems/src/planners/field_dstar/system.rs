@@ -124,8 +124,7 @@ struct Ctx<'a> {
 #[allow(clippy::type_complexity)]
 pub fn plan_field_dstar(
     clock: Res<SimClock>,
-    bounds: Res<WorldBounds>,
-    physics: Res<PhysicsWorld>,
+    (bounds, physics): (Res<WorldBounds>, Res<PhysicsWorld>),
     mut log: ResMut<EventLog>,
     mut fault: ResMut<Fault>,
     mut wall: ResMut<PlanningWallTime>,
