@@ -2,7 +2,8 @@
 //! replay): the course is flown without a crash, replanning as the radar finds obstacles;
 //! the V reaches the goal with its formation error reported; FloodMax elects the highest id
 //! and every state change is a replay event; a follower whose radio is dead falls back to
-//! flying to its own goal; the baselines fly the same course.
+//! flying to its own goal; a leader whose radio fails is replaced by re-election; the
+//! baselines fly the same course; the in-flight and formation experiments run on every seed.
 
 use std::path::PathBuf;
 
@@ -140,6 +141,63 @@ fn a_follower_whose_leader_falls_silent_times_out_and_flies_alone() {
     assert!(n.iter().any(|t| t.contains("flying to own goal")), "{n:?}");
     let u = r.report.uavs.iter().find(|u| u.id == 1).unwrap();
     assert!(u.arrived && u.metrics.crashes == 0, "{:?}", r.report.outcome);
+}
+
+#[test]
+fn a_leader_whose_radio_fails_is_replaced_by_re_election() {
+    // UAV 3 leads until its radio fails at 12 s; the followers re-elect.
+    let base = scenario("v_formation.ron");
+    let text = base
+        .replace("planner: FieldDStar(buffer_cells: 3),", "planner: FieldDStar(buffer_cells: 3, radio_fails_at: 12.0),")
+        .replace("planner: FieldDStar(),", "planner: FieldDStar(leader_loss: Reelect),");
+    assert_eq!(text.matches("radio_fails_at").count(), 1);
+    assert_eq!(text.matches("Reelect").count(), 2);
+    let r = run("re-election", &text);
+    for u in &r.report.uavs {
+        assert!(u.arrived && u.metrics.crashes == 0, "UAV {}: {:?}", u.id, r.report.outcome);
+    }
+    assert!(notes(&r, 3).iter().any(|t| t.starts_with("radio failed")));
+    // Both followers time out together, FloodMax runs again without UAV 3: 2 is the highest id.
+    let n2 = notes(&r, 2);
+    let n1 = notes(&r, 1);
+    assert!(n2.iter().any(|t| t.ends_with("re-electing")) && n1.iter().any(|t| t.ends_with("re-electing")));
+    assert!(n2.iter().any(|t| t == "INIT → RUN (elected leader)"), "{n2:?}");
+    assert!(n1.iter().any(|t| t == "INIT → F_WAIT (leader is UAV 2)"), "{n1:?}");
+    assert_eq!(pm(&r, 2, "elections"), Some(2.0));
+    assert!(pm(&r, 2, "replans").unwrap() >= 1.0, "the new leader plans");
+    // From the last word of UAV 3 to the new election: the 3 s timeout and two ticks.
+    let gap = pm(&r, 2, "time_without_leader_s").unwrap();
+    assert!((3.0..=3.5).contains(&gap), "{gap}");
+    // UAV 1 is measured against its new leader's slot, so it has formation samples throughout.
+    assert!(pm(&r, 1, "formation_error_rms").unwrap() > 0.0);
+}
+
+#[test]
+fn the_formation_experiment_measures_drop_out_and_re_election_on_every_seed() {
+    use sortie::batch::{BatchOptions, run_batch};
+    use sortie::experiment::RunList;
+    use sortie::results::read_results;
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let plan = RunList::load(&root.join("scenarios/experiments/paper004_formation.ron")).expect("experiment loads");
+    let out = std::env::temp_dir().join(format!("sortie-p004-formation-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    run_batch(&plan, &BatchOptions::in_process(out.clone(), 2), &mut |_, _, _| {}).expect("batch runs");
+    let lines = read_results(&out.join("results.jsonl")).unwrap();
+    assert_eq!(lines.len(), 120, "2 drop-outs × 2 responses × 30 seeds");
+    let value = |l: &sortie::results::ResultLine, m: &str| l.metrics.get(m).copied().flatten();
+    for l in &lines {
+        let k = l.key();
+        assert!(value(l, "pm.formation_error_rms").is_some_and(|e| e > 0.0), "{k}: formation error measured");
+        if l.variant == "dropout=leader_at_15s,on_loss=Reelect" {
+            // Leader 1 election; each follower 2 (the start and the re-election), at least.
+            assert!(value(l, "pm.elections").unwrap() >= 5.0 / 3.0 - 1e-9, "{k}");
+            assert!(value(l, "pm.time_without_leader_s").unwrap() >= 3.0, "{k}: the timeout passes first");
+        }
+        if l.variant.ends_with("FlyAlone") {
+            assert_eq!(value(l, "pm.elections"), Some(1.0), "{k}: nobody re-elects");
+        }
+    }
+    let _ = std::fs::remove_dir_all(&out);
 }
 
 #[test]

@@ -69,6 +69,9 @@ pub enum FormationEvent {
     WaypointReceived,
     WaypointReached,
     GoalReached,
+    /// A follower has heard nothing from its leader for the timeout and re-elects (sortie's
+    /// extension: Table 3.1 has no way back to INIT).
+    LeaderLost,
 }
 
 /// The transition of Table 3.1's state machine; `None` when the event does not apply in
@@ -82,6 +85,7 @@ pub fn transition(s: FormationState, e: FormationEvent) -> Option<FormationState
         (S::FWait, E::WaypointReceived) | (S::FRun, E::WaypointReceived) => Some(S::FRun),
         (S::FRun, E::WaypointReached) => Some(S::FWait),
         (S::Run | S::FRun | S::FWait, E::GoalReached) => Some(S::End),
+        (S::FRun | S::FWait, E::LeaderLost) => Some(S::Init),
         _ => None,
     }
 }
@@ -162,5 +166,7 @@ mod tests {
         assert_eq!(transition(S::Run, E::GoalReached), Some(S::End));
         assert_eq!(transition(S::End, E::WaypointReceived), None);
         assert_eq!(transition(S::Run, E::WaypointReached), None);
+        assert_eq!(transition(S::FRun, E::LeaderLost), Some(S::Init));
+        assert_eq!(transition(S::Run, E::LeaderLost), None, "a leader has no leader to lose");
     }
 }

@@ -86,6 +86,24 @@ impl RadarMap {
         Ok(map)
     }
 
+    /// Widens the buffer zone to `rings` around every hit so far (every cell costing `c`);
+    /// returns the cells whose cost rose. Narrower than today's is no change: costs only rise.
+    pub fn widen(&mut self, rings: u32) -> Vec<(usize, usize, f64)> {
+        if rings <= self.buffer_cells {
+            return Vec::new();
+        }
+        self.buffer_cells = rings;
+        let mut hits = Vec::new();
+        for y in 0..self.frame.h {
+            for x in 0..self.frame.w {
+                if self.grid.cell(x as i64, y as i64) >= self.obstacle_cost {
+                    hits.push(self.frame.to_world((x as f64 + 0.5, y as f64 + 0.5)));
+                }
+            }
+        }
+        self.mark(&hits)
+    }
+
     /// The cost of the cell containing `p` (1 outside the grid: unknown = free).
     pub fn cost_at(&self, p: DVec2) -> f64 {
         self.frame.cell_of(p).map_or(1.0, |(x, y)| self.grid.cell(x as i64, y as i64))
@@ -175,6 +193,21 @@ mod tests {
                 assert_eq!(map.grid.cell(x as i64, y as i64) == 40.0, hit, "cell ({x}, {y})");
             }
         }
+    }
+
+    #[test]
+    fn widening_rings_every_hit_so_far_and_never_narrows() {
+        let frame = GridFrame::covering(DVec2::ZERO, DVec2::new(50.0, 50.0), 5.0);
+        let mut map = RadarMap::new(frame, 40.0, 1);
+        map.mark(&[DVec2::new(22.0, 22.0)]);
+        assert!(map.widen(1).is_empty() && map.widen(0).is_empty());
+        let changed = map.widen(2);
+        assert_eq!(changed.len(), 25 - 9, "the second ring");
+        assert!(changed.iter().all(|&(_, _, c)| c == 20.0));
+        assert_eq!(map.grid.cell(2, 2), 20.0);
+        assert_eq!(map.grid.cell(4, 4), 40.0);
+        // New hits get the wider ring too.
+        assert_eq!(map.mark(&[DVec2::new(47.0, 47.0)]).len(), 9, "a corner hit: 3 × 3 inside the grid");
     }
 
     #[test]

@@ -41,6 +41,17 @@ impl From<PathExtraction> for Extraction {
     }
 }
 
+/// What a follower does when its leader falls silent for `leader_timeout` (the paper says
+/// nothing; both are sortie's).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum LeaderLoss {
+    /// Plan with its own radar map and fly to its own goal (the formation dissolves).
+    FlyAlone,
+    /// Run FloodMax again with whoever still answers; the new leader plans for the
+    /// survivors, who keep the shape they are in when the election ends.
+    Reelect,
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FieldDStarParams {
@@ -69,8 +80,13 @@ pub struct FieldDStarParams {
     /// A follower that has heard nothing from its leader for this long, s, flies to its own
     /// goal with its own planner (the documented safe behaviour).
     pub leader_timeout: f64,
+    /// What a follower does when its leader falls silent (default `FlyAlone`).
+    pub leader_loss: LeaderLoss,
     /// Drop every packet addressed to this UAV (a radio failure, for the drop-out test).
     pub deaf: bool,
+    /// Sim time, s, at which this UAV's radio fails for good: from then it sends and hears
+    /// nothing (a leader drop-out; default: never). The UAV flies on with its own planner.
+    pub radio_fails_at: Option<f64>,
 }
 
 impl Default for FieldDStarParams {
@@ -87,7 +103,9 @@ impl Default for FieldDStarParams {
             waypoint_radius: 4.0,
             election_rounds: 1,
             leader_timeout: 3.0,
+            leader_loss: LeaderLoss::FlyAlone,
             deaf: false,
+            radio_fails_at: None,
         }
     }
 }
@@ -115,6 +133,9 @@ impl FieldDStarParams {
             is.push(format!("{path}.election_rounds"), "expected at least 1 (the network's diameter)");
         }
         is.positive(&format!("{path}.leader_timeout"), self.leader_timeout);
+        if let Some(t) = self.radio_fails_at {
+            is.non_negative(&format!("{path}.radio_fails_at"), t);
+        }
         if self.buffer_cells > MAX_BUFFER_CELLS {
             is.push(
                 format!("{path}.buffer_cells"),

@@ -21,7 +21,7 @@ use sortie_engine::scenario::limits::count;
 use sortie_engine::scenario::{Issues, Scenario, SensorSpec, UavSpec};
 
 use super::cost_map::{GridRoute, RadarMap};
-use super::params::FieldDStarParams;
+use super::params::{FieldDStarParams, LeaderLoss, MAX_BUFFER_CELLS};
 use crate::comms::Radio;
 use crate::physics::{ObstacleQuery, PhysicsWorld};
 use crate::formation::{
@@ -59,6 +59,13 @@ pub struct FieldDStarPlanner {
     /// Follower: the waypoint the leader assigned, and the tick it last heard from it.
     assigned: Option<DVec2>,
     last_heard: u64,
+    /// The pose the formation's offsets are taken in: the start for the first election, the
+    /// pose when a re-election ended after that (`None` until then: the start).
+    frame: Option<Pose>,
+    /// The tick the current election began (its first round is sent then, read after).
+    election_began: u64,
+    /// Set once `radio_fails_at` has passed.
+    radio_failed: bool,
     stats: PlannerFigures,
 }
 
@@ -75,6 +82,11 @@ struct PlannerFigures {
     formation_sq_sum: f64,
     formation_max: f64,
     formation_samples: u64,
+    /// Elections this UAV finished (1 + re-elections), leaders it lost, and the time from
+    /// last hearing a lost leader to the end of the re-election, s.
+    elections: u32,
+    leader_losses: u32,
+    time_without_leader_s: f64,
     /// How many plans the curves in `PlannerMetrics` hold.
     curves_published: usize,
 }
@@ -96,6 +108,9 @@ impl FieldDStarPlanner {
             last_sent: None,
             assigned: None,
             last_heard: 0,
+            frame: None,
+            election_began: 0,
+            radio_failed: false,
             stats: PlannerFigures::default(),
         }
     }
@@ -175,6 +190,13 @@ pub fn plan_field_dstar(
             radio.inbox.clear();
             continue;
         }
+        if !fd.radio_failed && fd.params.radio_fails_at.is_some_and(|t| clock.tick as f64 * ctx.dt_s >= t) {
+            fd.radio_failed = true;
+            radio.deaf = true;
+            radio.inbox.clear();
+            let text = "radio failed: sends and hears nothing from now on".to_string();
+            ctx.log.push(ctx.tick, uav.id, EventKind::Note { source: "radio".into(), text });
+        }
         let packets = receive(fd, id, uav.id, &mut radio.inbox, &mut ctx);
         let hits: Vec<DVec2> = scans
             .range((uav.id, 0)..=(uav.id, u32::MAX))
@@ -191,14 +213,20 @@ pub fn plan_field_dstar(
         let out = &mut radio.outbox;
         match fd.state {
             FormationState::Init => {
-                elect(fd, id, uav.id, start.0, &packets, out, &mut ctx);
+                elect(fd, id, uav.id, (start.0, *pose), &packets, out, &mut ctx);
                 *cmd = hold(limits);
             }
             FormationState::Run => {
+                let mut changed = changed;
                 for pk in &packets {
                     if let Packet::InitialPosition { source, position, .. } = *pk {
-                        fd.followers.insert(source, offset_in_leader_frame(start.0, position));
+                        fd.followers.insert(source, offset_in_leader_frame(fd.frame.unwrap_or(start.0), position));
                     }
+                }
+                if let Some(map) = fd.map.as_mut() {
+                    let widened = map.widen(formation_rings(&fd.followers, map.frame.cell));
+                    learned.cells.extend(widened.iter().map(|&(x, y, c)| (x as u32, y as u32, c)));
+                    changed.extend(widened);
                 }
                 if let Err(message) = lead(fd, id, uav.id, *pose, goal, &changed, &mut path, out, &mut ctx) {
                     fault.raise(FaultKind::Planner { uav_id: uav.id, planner: NAME, message });
@@ -209,6 +237,9 @@ pub fn plan_field_dstar(
             }
             FormationState::FRun | FormationState::FWait => *cmd = follow(fd, uav.id, *pose, limits, &packets, &mut ctx),
             FormationState::End => {}
+        }
+        if fd.radio_failed {
+            radio.outbox.clear();
         }
     }
 }
@@ -252,7 +283,8 @@ fn update_map(
 }
 
 /// F_RUN / F_WAIT: take the leader's waypoints, fly to the assigned one, wait there; after
-/// `leader_timeout` of silence, switch to RUN and fly alone to the UAV's own goal.
+/// `leader_timeout` of silence, by `leader_loss`: switch to RUN and fly alone to the UAV's
+/// own goal, or go back to INIT and re-elect.
 fn follow(
     fd: &mut FieldDStarPlanner,
     uav_id: u32,
@@ -270,11 +302,26 @@ fn follow(
     }
     let silent_s = (ctx.tick - fd.last_heard) as f64 * ctx.dt_s;
     if silent_s > fd.params.leader_timeout {
-        // The documented safe behaviour: plan and fly to its own goal.
-        fd.alone = true;
-        let text = format!("no word from the leader for {silent_s:.1} s: flying to own goal; F_WAIT → RUN");
-        ctx.log.push(ctx.tick, uav_id, EventKind::Note { source: "formation".into(), text });
-        fd.state = FormationState::Run;
+        fd.stats.leader_losses += 1;
+        match fd.params.leader_loss {
+            LeaderLoss::FlyAlone => {
+                // The documented safe behaviour: plan and fly to its own goal.
+                fd.alone = true;
+                let text = format!("no word from the leader for {silent_s:.1} s: flying to own goal; F_WAIT → RUN");
+                ctx.log.push(ctx.tick, uav_id, EventKind::Note { source: "formation".into(), text });
+                fd.state = FormationState::Run;
+            }
+            LeaderLoss::Reelect => {
+                let text = format!("no word from the leader for {silent_s:.1} s: re-electing");
+                ctx.log.push(ctx.tick, uav_id, EventKind::Note { source: "formation".into(), text });
+                change_state(fd, FormationEvent::LeaderLost, uav_id, ctx.tick, ctx.log);
+                fd.role = None;
+                fd.assigned = None;
+                fd.election = None;
+                // The first round goes out next tick, in INIT, and is read the tick after.
+                fd.election_began = ctx.tick + 1;
+            }
+        }
         return hold(limits);
     }
     match (fd.state, fd.assigned) {
@@ -287,6 +334,14 @@ fn follow(
         // Waiting: hold the heading at the slowest speed.
         _ => hold(limits),
     }
+}
+
+/// The buffer rings that keep a leader's followers clear of what it avoids: the widest
+/// follower's offset across the leader's heading, in cells, rounded up, plus one; at most
+/// [`MAX_BUFFER_CELLS`]. The leader's map never narrows below its `buffer_cells`.
+fn formation_rings(followers: &BTreeMap<u8, DVec2>, cell: f64) -> u32 {
+    let widest = followers.values().map(|o| o.y.abs()).fold(0.0, f64::max);
+    ((libm::ceil(widest / cell) + 1.0).min(f64::from(MAX_BUFFER_CELLS))) as u32
 }
 
 /// Hold the heading at the slowest speed.
@@ -338,29 +393,36 @@ fn receive(
 }
 
 /// One FloodMax round per tick (Algorithm 6): a round's messages are sent in one tick and
-/// read in the next, so D rounds take D + 1 ticks.
+/// read in the next, so D rounds take D + 1 ticks. The formation's frame is the start pose
+/// for the first election and the pose at the end of a re-election.
 fn elect(
     fd: &mut FieldDStarPlanner,
     id: u8,
     uav_id: u32,
-    start: Pose,
+    (start, pose): (Pose, Pose),
     packets: &[Packet],
     out: &mut Vec<Vec<u8>>,
     ctx: &mut Ctx,
 ) {
     let fm = fd.election.get_or_insert_with(|| FloodMax::new(id, fd.params.election_rounds));
-    if ctx.tick > 0 {
+    if ctx.tick > fd.election_began {
         let seen: Vec<u8> = packets
             .iter()
             .filter_map(|pk| if let Packet::Election { max_id, .. } = *pk { Some(max_id) } else { None })
             .collect();
         if let Some(role) = fm.finish_round(&seen) {
+            let frame = if fd.stats.elections == 0 { start } else { pose };
+            if fd.stats.elections > 0 {
+                fd.stats.time_without_leader_s += (ctx.tick - fd.last_heard) as f64 * ctx.dt_s;
+            }
+            fd.stats.elections += 1;
+            fd.frame = Some(frame);
             fd.role = Some(role);
             change_state(fd, FormationEvent::Elected(role), uav_id, ctx.tick, ctx.log);
             if let Role::Follower { leader } = role {
                 fd.last_heard = ctx.tick;
                 out.push(
-                    Packet::InitialPosition { source: id, destination: leader, position: start.position }.encode(),
+                    Packet::InitialPosition { source: id, destination: leader, position: frame.position }.encode(),
                 );
             }
             return;
@@ -509,8 +571,9 @@ pub fn measure_field_dstar(
     mut metrics: ResMut<PlannerMetrics>,
     mut q: Query<(&Uav, &Pose, &StartPose, &FlightStatus, &mut FieldDStarPlanner)>,
 ) {
+    // Each UAV's pose, the frame its formation offsets are taken in, and its status.
     let poses: BTreeMap<u32, (Pose, Pose, FlightStatus)> =
-        q.iter().map(|(u, pose, start, st, _)| (u.id, (*pose, start.0, *st))).collect();
+        q.iter().map(|(u, pose, start, st, fd)| (u.id, (*pose, fd.frame.unwrap_or(start.0), *st))).collect();
     let mut fleet: Vec<_> = q.iter_mut().collect();
     fleet.sort_by_key(|f| f.0.id);
     for (uav, pose, start, status, mut planner) in fleet {
@@ -523,7 +586,7 @@ pub fn measure_field_dstar(
             && *status == FlightStatus::Flying
             && lst == FlightStatus::Flying
         {
-            let offset = offset_in_leader_frame(ls, start.0.position);
+            let offset = offset_in_leader_frame(ls, fd.frame.unwrap_or(start.0).position);
             let e = pose.position.distance(slot(lp.position, lp.heading_rad, offset));
             fd.stats.formation_sq_sum += e * e;
             fd.stats.formation_max = fd.stats.formation_max.max(e);
@@ -536,6 +599,11 @@ pub fn measure_field_dstar(
         metrics.set(id, "path_cost", s.flown_cost);
         metrics.set(id, "true_path_cost", s.true_cost);
         metrics.set(id, "dropped_packets", f64::from(s.dropped_packets));
+        metrics.set(id, "elections", f64::from(s.elections));
+        metrics.set(id, "leader_losses", f64::from(s.leader_losses));
+        if s.elections > 1 {
+            metrics.set(id, "time_without_leader_s", s.time_without_leader_s);
+        }
         if s.formation_samples > 0 {
             metrics.set(id, "formation_error_rms", (s.formation_sq_sum / s.formation_samples as f64).sqrt());
             metrics.set(id, "formation_error_max", s.formation_max);
@@ -558,6 +626,9 @@ impl Planner for FieldDStar {
         "path_cost",
         "true_path_cost",
         "dropped_packets",
+        "elections",
+        "leader_losses",
+        "time_without_leader_s",
         "formation_error_rms",
         "formation_error_max",
     ];
