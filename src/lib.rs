@@ -8,7 +8,7 @@ pub mod output;
 pub mod plot;
 pub mod report;
 pub mod results;
-pub mod stats;
+pub use sortie_systems::stats;
 pub mod svg;
 pub mod tables;
 pub mod worker;

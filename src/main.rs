@@ -79,7 +79,7 @@ enum Command {
     )]
     GridMaps {
         /// Number of maps (seeds 0..N); maps with no route are skipped and listed.
-        #[arg(long, default_value_t = 24, value_parser = clap::value_parser!(u64).range(1..))]
+        #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u64).range(1..))]
         seeds: u64,
         /// Map edge, cells.
         #[arg(long, default_value_t = 150, value_parser = clap::value_parser!(u64).range(8..=2000))]

@@ -20,6 +20,7 @@ pub mod scenes;
 pub mod sensing;
 pub mod sim;
 pub mod space;
+pub mod stats;
 pub mod wall_time;
 
 pub use planners::PlannerConfig;

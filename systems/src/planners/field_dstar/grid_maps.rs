@@ -5,6 +5,7 @@
 use std::fmt::Write as _;
 
 use super::random_maps::{MapResult, MapSpec, Outcome, TIMING_REPEATS, run_map};
+use crate::stats::{Summary, wilson_95};
 
 /// Ferguson & Stentz's figures as paper 004 quotes them.
 pub const REFERENCE_COST_RATIO: f64 = 0.96;
@@ -30,20 +31,6 @@ pub fn compare(spec: MapSpec, seeds: &[u64], mut progress: impl FnMut(usize)) ->
     Comparison { spec, results, no_route }
 }
 
-/// The Wilson score interval of a proportion `k` of `n` at 95 % (z = 1.96): the interval a
-/// win count needs, which stays inside [0, 1] even at 0 or n of n.
-pub fn wilson_95(k: usize, n: usize) -> (f64, f64) {
-    if n == 0 {
-        return (0.0, 1.0);
-    }
-    const Z: f64 = 1.959_964;
-    let (p, n) = (k as f64 / n as f64, n as f64);
-    let d = 1.0 + Z * Z / n;
-    let centre = (p + Z * Z / (2.0 * n)) / d;
-    let half = Z * (p * (1.0 - p) / n + Z * Z / (4.0 * n * n)).sqrt() / d;
-    ((centre - half).max(0.0), (centre + half).min(1.0))
-}
-
 fn mean(v: impl Iterator<Item = f64>) -> f64 {
     let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
     if n == 0 { f64::NAN } else { s / n as f64 }
@@ -57,6 +44,23 @@ impl Comparison {
     /// Mean over maps of Field D*'s path cost over D* Lite's.
     pub fn cost_ratio(&self) -> f64 {
         mean(self.results.iter().map(|r| r.field_dstar.path_cost / r.dstar_lite.path_cost))
+    }
+
+    /// The per-map cost ratios' summary (mean with its 95 % Student-t CI).
+    pub fn cost_ratio_summary(&self) -> Option<Summary> {
+        let v: Vec<f64> = self.results.iter().map(|r| r.field_dstar.path_cost / r.dstar_lite.path_cost).collect();
+        Summary::of(&v)
+    }
+
+    /// The geometric mean over maps of Field D*'s initial planning time over D* Lite's with
+    /// the same heuristic, with its 95 % CI (Student t on the logarithms; a time ratio is
+    /// multiplicative).
+    pub fn shared_time_ratio_geometric(&self) -> Option<(f64, (f64, f64))> {
+        let logs: Vec<f64> =
+            self.results.iter().map(|r| libm::log(r.field_dstar.plan_s / r.dstar_lite_shared.plan_s)).collect();
+        let s = Summary::of(&logs)?;
+        let (lo, hi) = s.ci95?;
+        Some((libm::exp(s.mean), (libm::exp(lo), libm::exp(hi))))
     }
 
     /// Total initial planning time of Field D* over D* Lite's (each with its own heuristic).
@@ -114,15 +118,22 @@ impl Comparison {
             mean(self.results.iter().map(|r| r.field_dstar.expanded as f64 / r.dstar_lite.expanded.max(1) as f64));
         let _ = writeln!(s, "\n| ratio (Field D* / D* Lite) | measured | Ferguson & Stentz 2006 |");
         let _ = writeln!(s, "|---|---:|---:|");
+        let ci = |sm: Option<Summary>| match sm {
+            Some(Summary { mean, ci95: Some((lo, hi)), .. }) => format!("{mean:.3} [{lo:.3}, {hi:.3}]"),
+            Some(Summary { mean, .. }) => format!("{mean:.3}"),
+            None => "—".into(),
+        };
         let _ = writeln!(
             s,
-            "| path cost (mean of per-map ratios) | {:.3} | {REFERENCE_COST_RATIO:.2} |",
-            self.cost_ratio()
+            "| path cost (mean of per-map ratios [95 % CI]) | {} | {REFERENCE_COST_RATIO:.2} |",
+            ci(self.cost_ratio_summary())
         );
-        let continuous = mean(self.results.iter().map(|r| r.field_dstar_continuous_cost / r.dstar_lite.path_cost));
+        let continuous: Vec<f64> =
+            self.results.iter().map(|r| r.field_dstar_continuous_cost / r.dstar_lite.path_cost).collect();
         let _ = writeln!(
             s,
-            "| path cost, continuous extraction instead of Alg. 5 (mean of per-map ratios) | {continuous:.3} | — |"
+            "| path cost, continuous extraction instead of Alg. 5 (mean of per-map ratios [95 % CI]) | {} | — |",
+            ci(Summary::of(&continuous))
         );
         let value_ratio = mean(self.results.iter().map(|r| r.field_dstar.value / r.dstar_lite.value));
         let _ = writeln!(s, "| planned value g(s_start) (mean of per-map ratios) | {value_ratio:.3} | — |");
@@ -136,6 +147,12 @@ impl Comparison {
             s,
             "| initial planning time, the same heuristic (median of per-map ratios [IQR]) | {median:.2} [{q1:.2}, {q3:.2}] | {REFERENCE_TIME_RATIO:.1} |"
         );
+        if let Some((g, (lo, hi))) = self.shared_time_ratio_geometric() {
+            let _ = writeln!(
+                s,
+                "| initial planning time, the same heuristic (geometric mean of per-map ratios [95 % CI]) | {g:.2} [{lo:.2}, {hi:.2}] | {REFERENCE_TIME_RATIO:.1} |"
+            );
+        }
         let _ = writeln!(s, "| nodes expanded (mean of per-map ratios) | {expanded_ratio:.2} | — |");
         let shared_expanded = mean(
             self.results.iter().map(|r| r.field_dstar.expanded as f64 / r.dstar_lite_shared.expanded.max(1) as f64),
@@ -190,14 +207,6 @@ mod tests {
     use super::*;
 
     /// The Wilson interval against values computed by hand (22 of 24; 0 of 24).
-    #[test]
-    fn wilson_interval_matches_the_formula() {
-        let (lo, hi) = wilson_95(22, 24);
-        assert!((lo - 0.741_512).abs() < 1e-5 && (hi - 0.976_841).abs() < 1e-5, "{lo} {hi}");
-        let (lo, hi) = wilson_95(0, 24);
-        assert!(lo == 0.0 && (hi - 0.137_976).abs() < 1e-5, "{hi}");
-    }
-
     /// Regression: the header named 9 columns for rows of 10 (the continuous-extraction cost
     /// had no name), so pandas shifted every column.
     #[test]

@@ -36,6 +36,20 @@ pub fn t975(df: usize) -> f64 {
     1.960
 }
 
+/// The Wilson score interval of a proportion `k` of `n` at 95 % (z = 1.96): the interval a
+/// win count needs, which stays inside [0, 1] even at 0 or n of n.
+pub fn wilson_95(k: usize, n: usize) -> (f64, f64) {
+    if n == 0 {
+        return (0.0, 1.0);
+    }
+    const Z: f64 = 1.959_964;
+    let (p, n) = (k as f64 / n as f64, n as f64);
+    let d = 1.0 + Z * Z / n;
+    let centre = (p + Z * Z / (2.0 * n)) / d;
+    let half = Z * (p * (1.0 - p) / n + Z * Z / (4.0 * n * n)).sqrt() / d;
+    ((centre - half).max(0.0), (centre + half).min(1.0))
+}
+
 /// Summary of one metric in one group.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Summary {
@@ -267,5 +281,13 @@ mod tests {
         // Means 43/4 over 45.5/4.
         assert!((p.ratio.unwrap() - 43.0 / 45.5).abs() < 1e-12);
         assert_eq!(Paired::of(&[(1.0, 0.0), (2.0, 0.0)]).unwrap().ratio, None, "a zero baseline has no ratio");
+    }
+
+    #[test]
+    fn wilson_interval_matches_the_formula() {
+        let (lo, hi) = wilson_95(22, 24);
+        assert!((lo - 0.741_512).abs() < 1e-5 && (hi - 0.976_841).abs() < 1e-5, "{lo} {hi}");
+        let (lo, hi) = wilson_95(0, 24);
+        assert!(lo == 0.0 && (hi - 0.137_976).abs() < 1e-5, "{hi}");
     }
 }
