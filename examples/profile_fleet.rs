@@ -8,7 +8,7 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let uavs: u32 = args.next().and_then(|a| a.parse().ok()).unwrap_or(1000);
     let ticks: u64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(200);
-    let src = benchmark_fleet(uavs, 100, 1, 100_000);
+    let src = benchmark_fleet(uavs, 100, 1, ticks + 1);
     let mut sim = Simulation::new(&src, &RunOptions { seed: None, threads: 1, record: false }).expect("builds");
     sim.bake().expect("bakes");
     let t = std::time::Instant::now();

@@ -10,6 +10,7 @@ pub mod formation;
 pub mod grid;
 pub mod kinematics;
 pub mod measure;
+pub mod neighbours;
 pub mod optim;
 pub mod perception;
 pub mod physics;

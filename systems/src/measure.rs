@@ -1,13 +1,13 @@
 //! The measure phase: metrics every run reports, arrivals, and the end condition.
 
 use bevy_ecs::prelude::*;
-use glam::DVec2;
 use sortie_engine::components::*;
 use sortie_engine::events::{EventKind, EventLog};
 use sortie_engine::metrics::FlightMetrics;
 use sortie_engine::scenario::EndCondition;
 
 use crate::kinematics::wrap_angle;
+use crate::neighbours::{Body, FleetGrid};
 use crate::physics::PhysicsWorld;
 
 /// Whether the run has met its end condition.
@@ -47,51 +47,39 @@ pub fn measure_flight(
     }
 }
 
-/// Least separation (centre distance minus both radii) between UAVs not yet arrived, by sort
-/// and sweep along x.
-pub fn measure_separation(mut q: Query<(&Uav, &Pose, &FlightStatus, &mut FlightMetrics)>) {
-    let mut fleet: Vec<(u32, DVec2, f64)> = q
-        .iter()
-        .filter(|(_, _, s, _)| **s != FlightStatus::Arrived)
-        .map(|(u, p, _, _)| (u.id, p.position, u.radius))
-        .collect();
-    if fleet.len() < 2 {
+/// Least separation (centre distance minus both radii) between UAVs not yet arrived: each
+/// UAV's exact nearest neighbour through the fleet grid (O(N) a tick for a spread-out fleet),
+/// with buffers kept between ticks.
+pub fn measure_separation(
+    mut scratch: Local<SeparationScratch>,
+    mut q: Query<(&Uav, &Pose, &FlightStatus, &mut FlightMetrics)>,
+) {
+    let SeparationScratch { bodies, grid, best } = &mut *scratch;
+    bodies.clear();
+    bodies.extend(q.iter().filter(|(_, _, s, _)| **s != FlightStatus::Arrived).map(|(u, p, _, _)| Body {
+        id: u.id,
+        position: p.position,
+        radius: u.radius,
+    }));
+    if bodies.len() < 2 {
         return;
     }
-    fleet.sort_by(|a, b| a.1.x.total_cmp(&b.1.x).then(a.0.cmp(&b.0)));
-    let best = nearest_separations(&fleet);
-    let mut by_id: Vec<(u32, f64)> = fleet.iter().zip(&best).map(|(f, b)| (f.0, *b)).collect();
-    by_id.sort_by_key(|(id, _)| *id);
+    bodies.sort_by_key(|b| b.id);
+    grid.rebuild(bodies);
+    grid.nearest_separations(best);
     for (uav, _, _, mut m) in &mut q {
-        if let Ok(i) = by_id.binary_search_by_key(&uav.id, |(id, _)| *id) {
-            m.min_separation = m.min_separation.min(by_id[i].1);
+        if let Ok(i) = bodies.binary_search_by_key(&uav.id, |b| b.id) {
+            m.min_separation = m.min_separation.min(best[i]);
         }
     }
 }
 
-/// For UAVs sorted by x: each one's least separation to any other. Each UAV sweeps left and
-/// right and stops once |Δx| − r_i − r_max can no longer beat its best, so the work is about
-/// n·√n for a spread-out fleet instead of n².
-pub fn nearest_separations(sorted: &[(u32, DVec2, f64)]) -> Vec<f64> {
-    let max_r = sorted.iter().map(|f| f.2).fold(0.0, f64::max);
-    let mut best = vec![f64::INFINITY; sorted.len()];
-    for (i, &(_, pi, ri)) in sorted.iter().enumerate() {
-        let mut b = f64::INFINITY;
-        for &(_, pj, rj) in &sorted[i + 1..] {
-            if (pj.x - pi.x) - ri - max_r > b {
-                break;
-            }
-            b = b.min(pi.distance(pj) - ri - rj);
-        }
-        for &(_, pj, rj) in sorted[..i].iter().rev() {
-            if (pi.x - pj.x) - ri - max_r > b {
-                break;
-            }
-            b = b.min(pi.distance(pj) - ri - rj);
-        }
-        best[i] = b;
-    }
-    best
+/// `measure_separation`'s buffers, kept between ticks.
+#[derive(Default)]
+pub struct SeparationScratch {
+    bodies: Vec<Body>,
+    grid: FleetGrid,
+    best: Vec<f64>,
 }
 
 /// Sets `RunState::finished` once the end condition holds.
@@ -101,28 +89,4 @@ pub fn check_end_condition(clock: Res<SimClock>, mut state: ResMut<RunState>, q:
     state.finished = clock.tick + 1 >= state.end.max_ticks
         || (state.end.when_all_done && all_done)
         || (state.end.on_first_crash && any_crash);
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn sweep_separation_equals_brute_force() {
-        let mut rng = sortie_engine::rng::RandomStream::new(3, "test/separation");
-        let mut pts: Vec<(u32, DVec2, f64)> = (0..300)
-            .map(|i| (i, DVec2::new(rng.uniform(0.0, 1000.0), rng.uniform(0.0, 1000.0)), rng.uniform(0.5, 3.0)))
-            .collect();
-        pts.sort_by(|a, b| a.1.x.total_cmp(&b.1.x));
-        let fast = nearest_separations(&pts);
-        for (i, a) in pts.iter().enumerate() {
-            let brute = pts
-                .iter()
-                .enumerate()
-                .filter(|(j, _)| *j != i)
-                .map(|(_, b)| a.1.distance(b.1) - a.2 - b.2)
-                .fold(f64::INFINITY, f64::min);
-            assert_eq!(fast[i], brute, "UAV {}", a.0);
-        }
-    }
 }

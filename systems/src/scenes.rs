@@ -55,7 +55,8 @@ pub fn benchmark_fleet(uavs: u32, obstacles: u32, seed: u64, max_ticks: u64) -> 
     let config = ron::ser::PrettyConfig::default()
         .extensions(ron::extensions::Extensions::IMPLICIT_SOME | ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES);
     let text = ron::ser::to_string_pretty(&scenario, config).expect("scenario serialises");
-    Source::from_text(scenario.name.clone(), text)
+    // A benchmark scene is large on purpose: validated as `--allow-large` would.
+    Source::from_text_with(scenario.name.clone(), text, Limits::large())
         .unwrap_or_else(|e| panic!("generated scene is invalid: {}", e.report()))
 }
 

@@ -26,6 +26,7 @@
 use std::collections::BTreeMap;
 
 use bevy_ecs::prelude::*;
+use crate::neighbours::{Body, FleetGrid};
 use glam::DVec2;
 use sortie_engine::components::*;
 use sortie_engine::events::{EventKind, EventLog};
@@ -529,11 +530,17 @@ pub fn measure_mpc(
     mut metrics: ResMut<PlannerMetrics>,
     mut q: Query<(&Uav, &Pose, &FlightStatus, &mut MpcPlanner)>,
 ) {
-    let mut flying: Vec<(u32, DVec2, f64)> =
-        q.iter().filter(|f| *f.2 == FlightStatus::Flying).map(|(u, p, ..)| (u.id, p.position, 0.0)).collect();
-    flying.sort_by(|a, b| a.1.x.total_cmp(&b.1.x).then(a.0.cmp(&b.0)));
-    let nearest = crate::measure::nearest_separations(&flying);
-    let separation: BTreeMap<u32, f64> = flying.iter().zip(&nearest).map(|(f, d)| (f.0, *d)).collect();
+    let mut flying: Vec<Body> = q
+        .iter()
+        .filter(|f| *f.2 == FlightStatus::Flying)
+        .map(|(u, p, ..)| Body { id: u.id, position: p.position, radius: 0.0 })
+        .collect();
+    flying.sort_by_key(|b| b.id);
+    let mut grid = FleetGrid::default();
+    grid.rebuild(&flying);
+    let mut nearest = Vec::new();
+    grid.nearest_separations(&mut nearest);
+    let separation: BTreeMap<u32, f64> = flying.iter().zip(&nearest).map(|(f, d)| (f.id, *d)).collect();
     let obstacles = physics.obstacles();
     let mut fleet: Vec<_> = q.iter_mut().collect();
     fleet.sort_by_key(|f| f.0.id);

@@ -1,0 +1,229 @@
+//! The fleet's neighbour structure: a uniform grid over the UAVs' positions, rebuilt once per
+//! use in O(N) by a counting sort, with exact nearest-neighbour and within-distance queries.
+//!
+//! Deterministic by construction: cells are visited in a fixed order and each cell lists its
+//! UAVs in input order (the caller's order, by UAV id), no hashing; and every answer is an
+//! exact minimum or an exact set, so it does not depend on the visiting order at all. The
+//! per-pair figure is computed exactly as the brute-force one (`|pᵢ − pⱼ| − rᵢ − rⱼ`, i's
+//! radius first), so results are bit-identical to an all-pairs scan.
+
+use glam::DVec2;
+
+/// One UAV as the grid sees it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Body {
+    pub id: u32,
+    pub position: DVec2,
+    pub radius: f64,
+}
+
+/// The most cells the grid uses per body (it is sized for about one body per cell).
+const CELLS_PER_BODY: f64 = 1.0;
+/// The most cells along an axis.
+const MAX_CELLS_PER_AXIS: usize = 4096;
+
+/// A uniform grid over bodies. Reuse one value across ticks: `rebuild` keeps its buffers.
+#[derive(Debug, Clone, Default)]
+pub struct FleetGrid {
+    origin: DVec2,
+    cell: f64,
+    w: usize,
+    h: usize,
+    /// Cell c's bodies are `order[starts[c]..starts[c + 1]]`, indices into `bodies`.
+    starts: Vec<u32>,
+    order: Vec<u32>,
+    cell_of: Vec<u32>,
+    fill: Vec<u32>,
+    bodies: Vec<Body>,
+    max_radius: f64,
+}
+
+impl FleetGrid {
+    /// Rebuilds the grid over `bodies` (finite positions; a non-finite one lands in a corner
+    /// cell and is still compared exactly).
+    pub fn rebuild(&mut self, bodies: &[Body]) {
+        self.bodies.clear();
+        self.bodies.extend_from_slice(bodies);
+        self.max_radius = bodies.iter().map(|b| b.radius).fold(0.0, f64::max);
+        let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
+        for b in bodies.iter().filter(|b| b.position.is_finite()) {
+            lo = lo.min(b.position);
+            hi = hi.max(b.position);
+        }
+        if !(lo.is_finite() && hi.is_finite()) {
+            (lo, hi) = (DVec2::ZERO, DVec2::ZERO);
+        }
+        // About one body per cell over the fleet's bounding box, and no thinner than twice
+        // the largest body, so a contact query looks at one ring.
+        let extent = (hi - lo).max(DVec2::splat(1e-9));
+        let area_per_body = extent.x * extent.y / (bodies.len().max(1) as f64 * CELLS_PER_BODY);
+        let cell =
+            area_per_body.sqrt().max(2.0 * self.max_radius).max(extent.max_element() / MAX_CELLS_PER_AXIS as f64);
+        let cell = if cell.is_finite() && cell > 0.0 { cell } else { 1.0 };
+        self.origin = lo;
+        self.cell = cell;
+        self.w = ((extent.x / cell) as usize + 1).min(MAX_CELLS_PER_AXIS);
+        self.h = ((extent.y / cell) as usize + 1).min(MAX_CELLS_PER_AXIS);
+        self.starts.clear();
+        self.starts.resize(self.w * self.h + 1, 0);
+        self.cell_of.clear();
+        for b in bodies {
+            let (x, y) = self.cell_xy(b.position);
+            let c = (y * self.w + x) as u32;
+            self.cell_of.push(c);
+            self.starts[c as usize + 1] += 1;
+        }
+        for c in 0..self.w * self.h {
+            self.starts[c + 1] += self.starts[c];
+        }
+        self.order.clear();
+        self.order.resize(bodies.len(), 0);
+        self.fill.clear();
+        self.fill.extend_from_slice(&self.starts);
+        for (i, &c) in self.cell_of.iter().enumerate() {
+            self.order[self.fill[c as usize] as usize] = i as u32;
+            self.fill[c as usize] += 1;
+        }
+    }
+
+    fn cell_xy(&self, p: DVec2) -> (usize, usize) {
+        let q = (p - self.origin) / self.cell;
+        let clamp = |v: f64, n: usize| if v.is_nan() || v < 0.0 { 0 } else { (v as usize).min(n - 1) };
+        (clamp(q.x, self.w), clamp(q.y, self.h))
+    }
+
+    /// The bodies of the cells at Chebyshev distance exactly `ring` from cell (cx, cy).
+    fn ring(&self, (cx, cy): (usize, usize), ring: usize, mut visit: impl FnMut(usize)) {
+        let (x0, x1) = (cx as i64 - ring as i64, cx as i64 + ring as i64);
+        let (y0, y1) = (cy as i64 - ring as i64, cy as i64 + ring as i64);
+        let mut cell = |x: i64, y: i64| {
+            if x >= 0 && x < self.w as i64 {
+                let c = y as usize * self.w + x as usize;
+                for &j in &self.order[self.starts[c] as usize..self.starts[c + 1] as usize] {
+                    visit(j as usize);
+                }
+            }
+        };
+        for y in y0.max(0)..=y1.min(self.h as i64 - 1) {
+            if y == y0 || y == y1 {
+                for x in x0..=x1 {
+                    cell(x, y);
+                }
+            } else {
+                cell(x0, y);
+                cell(x1, y);
+            }
+        }
+    }
+
+    /// For each body (in input order), its least separation `|pᵢ − pⱼ| − rᵢ − rⱼ` to any
+    /// other body (∞ when alone), written into `out`.
+    pub fn nearest_separations(&self, out: &mut Vec<f64>) {
+        out.clear();
+        let rings = self.w.max(self.h);
+        for (i, bi) in self.bodies.iter().enumerate() {
+            let home = self.cell_xy(bi.position);
+            let mut best = f64::INFINITY;
+            for ring in 0..=rings {
+                // Any body in this ring or beyond is at least (ring − 1) cells away.
+                if ring > 0 && (ring - 1) as f64 * self.cell - bi.radius - self.max_radius > best {
+                    break;
+                }
+                self.ring(home, ring, |j| {
+                    if j != i {
+                        let bj = &self.bodies[j];
+                        best = best.min(bi.position.distance(bj.position) - bi.radius - bj.radius);
+                    }
+                });
+            }
+            out.push(best);
+        }
+    }
+
+    /// The pairs (i, j), i < j (input indices), whose separation is below `gap`
+    /// (`|pᵢ − pⱼ| − rᵢ − rⱼ < gap`), sorted.
+    pub fn pairs_closer_than(&self, gap: f64, out: &mut Vec<(usize, usize)>) {
+        out.clear();
+        let reach = gap + 2.0 * self.max_radius;
+        let rings = if reach <= self.cell { 1 } else { (reach / self.cell).ceil() as usize };
+        for (i, bi) in self.bodies.iter().enumerate() {
+            let home = self.cell_xy(bi.position);
+            for ring in 0..=rings.min(self.w.max(self.h)) {
+                self.ring(home, ring, |j| {
+                    let bj = &self.bodies[j];
+                    if j > i && bi.position.distance(bj.position) - bi.radius - bj.radius < gap {
+                        out.push((i, j));
+                    }
+                });
+            }
+        }
+        out.sort_unstable();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sortie_engine::rng::RandomStream;
+
+    fn scatter(n: u32, side: f64, seed: u64) -> Vec<Body> {
+        let mut rng = RandomStream::new(seed, "test/neighbours");
+        (0..n)
+            .map(|id| Body {
+                id,
+                position: DVec2::new(rng.uniform(0.0, side), rng.uniform(0.0, side)),
+                radius: rng.uniform(0.5, 3.0),
+            })
+            .collect()
+    }
+
+    fn brute(bodies: &[Body], i: usize) -> f64 {
+        let a = &bodies[i];
+        bodies
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| *j != i)
+            .map(|(_, b)| a.position.distance(b.position) - a.radius - b.radius)
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    #[test]
+    fn nearest_separations_equal_brute_force_bit_for_bit() {
+        let mut grid = FleetGrid::default();
+        let mut out = Vec::new();
+        // Spread out, clustered (a big box with a tight knot), a line, two bodies, one.
+        let mut clustered = scatter(200, 10_000.0, 1);
+        clustered.extend(scatter(100, 20.0, 2).into_iter().map(|b| Body { id: b.id + 1000, ..b }));
+        let line: Vec<Body> =
+            (0..50).map(|i| Body { id: i, position: DVec2::new(f64::from(i) * 7.5, 3.0), radius: 1.0 }).collect();
+        for bodies in [scatter(300, 1000.0, 3), clustered, line, scatter(2, 100.0, 4), scatter(1, 1.0, 5)] {
+            grid.rebuild(&bodies);
+            grid.nearest_separations(&mut out);
+            assert_eq!(out.len(), bodies.len());
+            for i in 0..bodies.len() {
+                assert_eq!(out[i].to_bits(), brute(&bodies, i).to_bits(), "body {i} of {}", bodies.len());
+            }
+        }
+    }
+
+    #[test]
+    fn close_pairs_equal_brute_force() {
+        let mut grid = FleetGrid::default();
+        let bodies = scatter(400, 300.0, 6);
+        grid.rebuild(&bodies);
+        let mut got = Vec::new();
+        for gap in [0.0, 2.0, 25.0] {
+            grid.pairs_closer_than(gap, &mut got);
+            let mut want = Vec::new();
+            for i in 0..bodies.len() {
+                for j in i + 1..bodies.len() {
+                    let (a, b) = (&bodies[i], &bodies[j]);
+                    if a.position.distance(b.position) - a.radius - b.radius < gap {
+                        want.push((i, j));
+                    }
+                }
+            }
+            assert_eq!(got, want, "gap {gap}");
+        }
+    }
+}
