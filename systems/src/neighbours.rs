@@ -200,8 +200,8 @@ mod tests {
             grid.rebuild(&bodies);
             grid.nearest_separations(&mut out);
             assert_eq!(out.len(), bodies.len());
-            for i in 0..bodies.len() {
-                assert_eq!(out[i].to_bits(), brute(&bodies, i).to_bits(), "body {i} of {}", bodies.len());
+            for (i, got) in out.iter().enumerate() {
+                assert_eq!(got.to_bits(), brute(&bodies, i).to_bits(), "body {i} of {}", bodies.len());
             }
         }
     }
