@@ -8,7 +8,8 @@ use sortie_engine::scenario::EndCondition;
 
 use crate::kinematics::wrap_angle;
 use crate::neighbours::{Body, FleetGrid};
-use crate::physics::PhysicsWorld;
+use crate::physics::{ObstacleQuery, PhysicsWorld};
+use glam::DVec2;
 
 /// Whether the run has met its end condition.
 #[derive(Resource, Debug, Clone)]
@@ -26,14 +27,13 @@ pub fn measure_flight(
 ) {
     let obstacles = physics.obstacles();
     for (uav, pose, prev, goal, mut status, mut m) in &mut q {
-        m.path_length += (pose.position - prev.0.position).length();
+        let step = (pose.position - prev.0.position).length();
+        m.path_length += step;
         if *status == FlightStatus::Crashed {
             m.crashes = m.crashes.max(1);
         }
-        if (pose.position != prev.0.position || clock.tick == 0)
-            && let Some((_, d, _)) = obstacles.nearest(pose.position, f64::MAX)
-        {
-            m.min_clearance = m.min_clearance.min(d - uav.radius);
+        if step > 0.0 || clock.tick == 0 {
+            observe_clearance(&mut m, &obstacles, pose.position, uav.radius, step);
         }
         if *status != FlightStatus::Flying {
             continue;
@@ -44,6 +44,25 @@ pub fn measure_flight(
             m.arrival_time_s = Some(clock.next_ns() as f64 * 1e-9);
             log.push(clock.tick, uav.id, EventKind::Arrived);
         }
+    }
+}
+
+/// Lowers the least clearance when the nearest obstacle surface is nearer than ever. The
+/// query is skipped while the lower bound on the distance (the last measured one minus the
+/// distance flown since, with 1 µm to spare for rounding) says no surface can be that near,
+/// so the result is the same as querying every tick.
+fn observe_clearance(m: &mut FlightMetrics, obstacles: &ObstacleQuery, p: DVec2, radius: f64, step: f64) {
+    const SPARE: f64 = 1e-6;
+    m.clearance_bound -= step;
+    if m.clearance_bound - radius > m.min_clearance + SPARE {
+        return;
+    }
+    match obstacles.nearest(p, f64::MAX) {
+        Some((_, d, _)) => {
+            m.clearance_bound = d;
+            m.min_clearance = m.min_clearance.min(d - radius);
+        }
+        None => m.clearance_bound = f64::INFINITY,
     }
 }
 

@@ -123,10 +123,14 @@ impl FleetGrid {
         let rings = self.w.max(self.h);
         for (i, bi) in self.bodies.iter().enumerate() {
             let home = self.cell_xy(bi.position);
+            // How far the body is inside its cell: a body in ring k ≥ 1 is at least
+            // edge + (k − 1) cells away (along the axis where its cell is k away).
+            let corner = self.origin + DVec2::new(home.0 as f64, home.1 as f64) * self.cell;
+            let inside = bi.position - corner;
+            let edge = inside.x.min(self.cell - inside.x).min(inside.y).min(self.cell - inside.y).max(0.0);
             let mut best = f64::INFINITY;
             for ring in 0..=rings {
-                // Any body in this ring or beyond is at least (ring − 1) cells away.
-                if ring > 0 && (ring - 1) as f64 * self.cell - bi.radius - self.max_radius > best {
+                if ring > 0 && edge + (ring - 1) as f64 * self.cell - bi.radius - self.max_radius > best {
                     break;
                 }
                 self.ring(home, ring, |j| {

@@ -1,16 +1,15 @@
-//! rapier2d (f64, `enhanced-determinism`) as the collision and query back end.
+//! rapier2d (f64, `enhanced-determinism`) as the query back end over the obstacles, and
+//! the collide phase.
 //!
-//! Obstacles are parentless colliders (rapier treats them as fixed); UAVs are kinematic
-//! position-based bodies whose pose is copied in every tick. Only the collision pipeline
-//! runs: sortie does its own kinematics, so there is no dynamics solver.
-//!
-//! Library pitfall (ARCHITECTURE.md): `ActiveCollisionTypes::default()` leaves KINEMATIC_FIXED out, so a UAV
-//! flying into an obstacle would raise nothing. UAV colliders enable KINEMATIC_FIXED (and
-//! KINEMATIC_KINEMATIC when UAV–UAV collisions are on) plus COLLISION_EVENTS; the test
-//! `uav_flying_into_obstacle_crashes` keeps that honest.
+//! Obstacles are parentless colliders (rapier treats them as fixed) in one BVH built once:
+//! they never move, so sensor, clearance and line-of-sight queries never walk past a fleet.
+//! UAVs are not in rapier at all. The collide phase finds a UAV's obstacle contact by
+//! sweeping its disc from the last pose to the new one (continuous, so a fast UAV cannot
+//! tunnel through a thin wall), and UAV–UAV contacts through the fleet grid
+//! (`neighbours::FleetGrid`, O(N) a tick) — no per-tick broad phase, BVH refit or narrow
+//! phase over a thousand kinematic bodies (ARCHITECTURE.md, "Engine speed").
 
 use std::collections::BTreeMap;
-use std::sync::Mutex;
 
 use bevy_ecs::prelude::*;
 use glam::DVec2;
@@ -19,6 +18,8 @@ use rapier2d_f64::prelude::*;
 use sortie_engine::components::{FlightStatus, Pose as UavPose, SimClock, Uav, WorldBounds};
 use sortie_engine::events::{CrashCause, EventKind, EventLog};
 use sortie_engine::geometry::{ObstacleShape, signed_distance_to_shape};
+
+use crate::neighbours::{Body, FleetGrid};
 
 /// What a collider stands for, stored in its `user_data`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -45,19 +46,9 @@ impl Owner {
     }
 }
 
-/// The rapier world.
+/// The obstacles as rapier colliders, with the BVH every query walks.
 #[derive(Resource)]
 pub struct PhysicsWorld {
-    bodies: RigidBodySet,
-    colliders: ColliderSet,
-    broad_phase: BroadPhaseBvh,
-    narrow_phase: NarrowPhase,
-    islands: IslandManager,
-    pipeline: CollisionPipeline,
-    /// UAV id → (body, collider). Ordered, so iteration never depends on hashing.
-    uavs: BTreeMap<u32, (RigidBodyHandle, ColliderHandle)>,
-    /// Obstacles alone, for queries. Obstacles never move, so this BVH is built once and
-    /// sensor, clearance and line-of-sight queries never walk past the fleet's leaves.
     static_obstacles: StaticObstacles,
 }
 
@@ -77,7 +68,9 @@ impl StaticObstacles {
             broad_phase: BroadPhaseBvh::new(),
             narrow_phase: NarrowPhase::new(),
         };
-        for c in obstacle_colliders(obstacles) {
+        for (id, o) in obstacles.iter().enumerate() {
+            let (pose, shape) = o.to_parry();
+            let c = ColliderBuilder::new(shape).position(pose).user_data(Owner::Obstacle(id as u32).encode()).build();
             w.colliders.insert(c);
         }
         // One collision step builds the BVH.
@@ -95,117 +88,10 @@ impl StaticObstacles {
     }
 }
 
-fn obstacle_colliders(obstacles: &[ObstacleShape]) -> impl Iterator<Item = Collider> + '_ {
-    obstacles.iter().enumerate().map(|(id, o)| {
-        let (pose, shape) = o.to_parry();
-        ColliderBuilder::new(shape).position(pose).user_data(Owner::Obstacle(id as u32).encode()).build()
-    })
-}
-
-/// Collects `Started` collision events during a step.
-#[derive(Default)]
-struct StartedContacts(Mutex<Vec<(Owner, Owner)>>);
-
-impl EventHandler for StartedContacts {
-    fn handle_collision_event(
-        &self,
-        _: &RigidBodySet,
-        colliders: &ColliderSet,
-        event: CollisionEvent,
-        _: Option<&ContactPair>,
-    ) {
-        if let CollisionEvent::Started(a, b, _) = event {
-            let owner = |h| colliders.get(h).and_then(|c: &Collider| Owner::decode(c.user_data));
-            if let (Some(a), Some(b)) = (owner(a), owner(b)) {
-                self.0.lock().expect("collision event lock").push((a, b));
-            }
-        }
-    }
-
-    fn handle_contact_force_event(&self, _: Real, _: &RigidBodySet, _: &ColliderSet, _: &ContactPair, _: Real) {}
-
-    fn handle_soft_body_tear_event(&self, _: &SoftBodySet, _: &SoftBodyTearEvent) {}
-}
-
 impl PhysicsWorld {
-    /// Builds the world: obstacles, then UAVs at their start poses, then one collision step
-    /// so the broad phase (and so every query) sees everything before tick 0.
-    pub fn new(obstacles: &[ObstacleShape], uavs: &[(u32, f64, UavPose)], uav_collisions: bool) -> Self {
-        let mut w = Self {
-            bodies: RigidBodySet::new(),
-            colliders: ColliderSet::new(),
-            broad_phase: BroadPhaseBvh::new(),
-            narrow_phase: NarrowPhase::new(),
-            islands: IslandManager::new(),
-            pipeline: CollisionPipeline::new(),
-            uavs: BTreeMap::new(),
-            static_obstacles: StaticObstacles::new(obstacles),
-        };
-        for c in obstacle_colliders(obstacles) {
-            w.colliders.insert(c);
-        }
-        let mut types = ActiveCollisionTypes::KINEMATIC_FIXED;
-        if uav_collisions {
-            types |= ActiveCollisionTypes::KINEMATIC_KINEMATIC;
-        }
-        for &(id, radius, pose) in uavs {
-            let body = RigidBodyBuilder::kinematic_position_based().pose(to_rapier(pose)).build();
-            let bh = w.bodies.insert(body);
-            let c = ColliderBuilder::ball(radius)
-                .active_collision_types(types)
-                .active_events(ActiveEvents::COLLISION_EVENTS)
-                .user_data(Owner::Uav(id).encode())
-                .build();
-            let ch = w.colliders.insert_with_parent(c, bh, &mut w.bodies);
-            w.uavs.insert(id, (bh, ch));
-        }
-        w.step();
-        w
-    }
-
-    /// Runs the collision pipeline; returns new contacts as (UAV, other), sorted.
-    fn step(&mut self) -> Vec<(u32, Owner)> {
-        let events = StartedContacts::default();
-        // Prediction distance 0: a contact is a real touch, not a near miss.
-        self.pipeline.step(
-            0.0,
-            &mut self.islands,
-            &mut self.broad_phase,
-            &mut self.narrow_phase,
-            &mut self.bodies,
-            &mut self.colliders,
-            &(),
-            &events,
-        );
-        let mut out = Vec::new();
-        for (a, b) in events.0.into_inner().expect("collision event lock") {
-            if let Owner::Uav(id) = a {
-                out.push((id, b));
-            }
-            if let Owner::Uav(id) = b {
-                out.push((id, a));
-            }
-        }
-        out.sort();
-        out.dedup();
-        out
-    }
-
-    fn move_uav(&mut self, id: u32, pose: UavPose) {
-        if let Some(&(bh, _)) = self.uavs.get(&id)
-            && let Some(b) = self.bodies.get_mut(bh)
-        {
-            b.set_position(to_rapier(pose), true);
-        }
-    }
-
-    /// Takes a settled UAV out of collisions.
-    fn retire_uav(&mut self, id: u32) {
-        if let Some(&(_, ch)) = self.uavs.get(&id)
-            && let Some(c) = self.colliders.get_mut(ch)
-        {
-            c.set_enabled(false);
-        }
+    /// Builds the obstacles' BVH once, before tick 0.
+    pub fn new(obstacles: &[ObstacleShape]) -> Self {
+        Self { static_obstacles: StaticObstacles::new(obstacles) }
     }
 
     /// Spatial queries against obstacles only.
@@ -220,10 +106,6 @@ impl PhysicsWorld {
             ),
         }
     }
-}
-
-fn to_rapier(p: UavPose) -> rapier2d_f64::math::Pose {
-    rapier2d_f64::math::Pose::new(p.position, p.heading_rad)
 }
 
 /// Queries against the obstacle set, as they stood after the last collision step. The
@@ -304,56 +186,59 @@ impl ObstacleQuery<'_> {
     }
 }
 
-/// Collide phase: move every flying UAV's body to its new pose, step rapier, and turn new
-/// contacts, swept hits (so a fast UAV cannot tunnel through a thin wall between ticks) and
-/// bounds exits into crashes. A UAV that crashed or arrived leaves the collision world.
+/// Collide phase: bounds exits, obstacle contacts by the swept disc (the UAV stops where it
+/// touched) and UAV–UAV contacts (centres closer than the two radii, at the poses after the
+/// sweep, among the UAVs flying this tick, when `uav_collisions` is on) become crashes; a
+/// UAV's first cause wins, obstacle before UAV, lower other id first.
 pub fn detect_collisions(
     clock: Res<SimClock>,
     bounds: Res<WorldBounds>,
-    mut physics: ResMut<PhysicsWorld>,
+    physics: Res<PhysicsWorld>,
     mut log: ResMut<EventLog>,
+    mut scratch: Local<CollisionScratch>,
     mut uavs: Query<(&Uav, &mut UavPose, &sortie_engine::components::PreviousPose, &mut FlightStatus)>,
 ) {
-    let mut fleet: Vec<_> = uavs.iter_mut().collect();
+    let mut fleet: Vec<_> = uavs.iter_mut().filter(|(.., status)| **status == FlightStatus::Flying).collect();
     fleet.sort_by_key(|(u, ..)| u.id);
     let mut crashes: BTreeMap<u32, CrashCause> = BTreeMap::new();
-    {
-        let q = physics.obstacles();
-        for (uav, pose, prev, status) in fleet.iter_mut() {
-            if **status != FlightStatus::Flying {
-                continue;
-            }
-            if !bounds.contains(pose.position) {
-                crashes.entry(uav.id).or_insert(CrashCause::OutOfBounds);
-            } else if let Some((obstacle_id, t)) = q.swept_disc_hit(prev.0.position, pose.position, uav.radius) {
-                // The crash happened part-way through the step: the UAV stops where it touched.
-                pose.position = prev.0.position.lerp(pose.position, t);
-                crashes.entry(uav.id).or_insert(CrashCause::Obstacle { obstacle_id });
-            }
+    let q = physics.obstacles();
+    for (uav, pose, prev, _) in fleet.iter_mut() {
+        if !bounds.contains(pose.position) {
+            crashes.entry(uav.id).or_insert(CrashCause::OutOfBounds);
+        } else if let Some((obstacle_id, t)) = q.swept_disc_hit(prev.0.position, pose.position, uav.radius) {
+            // The crash happened part-way through the step: the UAV stops where it touched.
+            pose.position = prev.0.position.lerp(pose.position, t);
+            crashes.entry(uav.id).or_insert(CrashCause::Obstacle { obstacle_id });
         }
     }
-    for (uav, pose, _, status) in &fleet {
-        match **status {
-            FlightStatus::Flying => physics.move_uav(uav.id, **pose),
-            _ => physics.retire_uav(uav.id),
+    if bounds.uav_collisions && fleet.len() > 1 {
+        let CollisionScratch { bodies, grid, pairs, contacts } = &mut *scratch;
+        bodies.clear();
+        bodies.extend(fleet.iter().map(|(u, pose, ..)| Body { id: u.id, position: pose.position, radius: u.radius }));
+        grid.rebuild(bodies);
+        grid.pairs_closer_than(0.0, pairs);
+        contacts.clear();
+        contacts.extend(pairs.iter().flat_map(|&(i, j)| [(bodies[i].id, bodies[j].id), (bodies[j].id, bodies[i].id)]));
+        contacts.sort_unstable();
+        for &(uav_id, other_id) in contacts.iter() {
+            crashes.entry(uav_id).or_insert(CrashCause::Uav { other_id });
         }
-    }
-    for (uav_id, other) in physics.step() {
-        let cause = match other {
-            Owner::Obstacle(obstacle_id) => CrashCause::Obstacle { obstacle_id },
-            Owner::Uav(other_id) => CrashCause::Uav { other_id },
-        };
-        crashes.entry(uav_id).or_insert(cause);
     }
     for (uav, _, _, status) in fleet.iter_mut() {
-        if **status != FlightStatus::Flying {
-            continue;
-        }
         if let Some(cause) = crashes.get(&uav.id) {
             **status = FlightStatus::Crashed;
             log.push(clock.tick, uav.id, EventKind::Crash { cause: *cause });
         }
     }
+}
+
+/// `detect_collisions`' buffers, kept between ticks.
+#[derive(Default)]
+pub struct CollisionScratch {
+    bodies: Vec<Body>,
+    grid: FleetGrid,
+    pairs: Vec<(usize, usize)>,
+    contacts: Vec<(u32, u32)>,
 }
 
 #[cfg(test)]
@@ -364,35 +249,77 @@ mod tests {
         UavPose { position: DVec2::new(x, y), heading_rad: 0.0 }
     }
 
-    /// Library pitfall (ARCHITECTURE.md): rapier's default collision types leave KINEMATIC_FIXED out. This test
-    /// talks to rapier alone (no swept check), so it fails if the flags regress.
-    #[test]
-    fn uav_flying_into_obstacle_crashes() {
-        let wall =
-            ObstacleShape::Rect { center: DVec2::new(10.0, 0.0), half_extents: DVec2::new(1.0, 5.0), angle: 0.0 };
-        let mut w = PhysicsWorld::new(&[wall], &[(7, 0.5, at(0.0, 0.0))], true);
-        w.move_uav(7, at(5.0, 0.0));
-        assert!(w.step().is_empty(), "no contact while clear of the wall");
-        w.move_uav(7, at(9.8, 0.0));
-        assert_eq!(w.step(), vec![(7, Owner::Obstacle(0))]);
+    /// Runs the collide phase once over UAVs given as (id, radius, previous pose, pose).
+    fn collide(obstacles: &[ObstacleShape], fleet: &[(u32, f64, UavPose, UavPose)], uav_collisions: bool) -> World {
+        use bevy_ecs::system::RunSystemOnce;
+        use sortie_engine::components::PreviousPose;
+        let mut world = World::new();
+        world.insert_resource(SimClock { tick: 3, dt_ns: 100_000_000 });
+        world.insert_resource(WorldBounds {
+            min: DVec2::splat(-100.0),
+            max: DVec2::splat(100.0),
+            length_unit: "m".into(),
+            uav_collisions,
+        });
+        world.insert_resource(PhysicsWorld::new(obstacles));
+        world.insert_resource(EventLog::default());
+        for &(id, radius, prev, pose) in fleet {
+            world.spawn((Uav { id, radius }, pose, PreviousPose(prev), FlightStatus::Flying));
+        }
+        world.run_system_once(detect_collisions).unwrap();
+        world
     }
 
+    fn outcome(world: &mut World) -> Vec<(u32, FlightStatus, DVec2)> {
+        let mut v: Vec<_> = world
+            .query::<(&Uav, &FlightStatus, &UavPose)>()
+            .iter(world)
+            .map(|(u, s, p)| (u.id, *s, p.position))
+            .collect();
+        v.sort_by_key(|x| x.0);
+        v
+    }
+
+    /// A UAV whose step crosses a thin wall crashes where it first touched it, however far
+    /// past the wall the step ends (no tunnelling).
     #[test]
-    fn uavs_touching_each_other_both_report_only_when_enabled() {
+    fn uav_flying_into_obstacle_crashes_where_it_touched() {
+        let wall =
+            ObstacleShape::Rect { center: DVec2::new(10.0, 0.0), half_extents: DVec2::new(0.1, 5.0), angle: 0.0 };
+        let mut w = collide(&[wall.clone()], &[(7, 0.5, at(0.0, 0.0), at(5.0, 0.0))], true);
+        assert_eq!(outcome(&mut w), vec![(7, FlightStatus::Flying, DVec2::new(5.0, 0.0))], "clear of the wall");
+        let mut w = collide(&[wall], &[(7, 0.5, at(5.0, 0.0), at(30.0, 0.0))], true);
+        let (_, status, p) = outcome(&mut w)[0];
+        assert_eq!(status, FlightStatus::Crashed);
+        assert!((p.x - 9.4).abs() < 1e-9 && p.y == 0.0, "stopped at the wall's face: {p}");
+        let log = w.resource::<EventLog>();
+        assert!(format!("{:?}", log).contains("Obstacle { obstacle_id: 0 }"), "{log:?}");
+    }
+
+    /// Touching (centres closer than the radii) crashes both, only with UAV collisions on;
+    /// exactly the sum of the radii apart is no contact.
+    #[test]
+    fn uavs_touching_each_other_both_crash_only_when_enabled() {
         for enabled in [true, false] {
-            let mut w = PhysicsWorld::new(&[], &[(1, 1.0, at(0.0, 0.0)), (2, 1.0, at(10.0, 0.0))], enabled);
-            w.move_uav(2, at(1.5, 0.0));
-            let expected = if enabled { vec![(1, Owner::Uav(2)), (2, Owner::Uav(1))] } else { vec![] };
-            assert_eq!(w.step(), expected, "uav_collisions = {enabled}");
+            let fleet = [
+                (1, 1.0, at(0.0, 0.0), at(0.0, 0.0)),
+                (2, 1.0, at(10.0, 0.0), at(1.5, 0.0)),
+                (3, 1.0, at(20.0, 0.0), at(20.0, 0.0)),
+                (4, 1.0, at(22.0, 0.0), at(22.0, 0.0)),
+            ];
+            let mut w = collide(&[], &fleet, enabled);
+            let crashed: Vec<u32> =
+                outcome(&mut w).into_iter().filter(|o| o.1 == FlightStatus::Crashed).map(|o| o.0).collect();
+            assert_eq!(crashed, if enabled { vec![1, 2] } else { vec![] }, "uav_collisions = {enabled}");
         }
     }
 
     #[test]
-    fn queries_see_obstacles_and_ignore_uavs() {
+    fn queries_see_obstacles() {
         let disc = ObstacleShape::Circle { center: DVec2::new(20.0, 0.0), radius: 5.0 };
-        let w = PhysicsWorld::new(&[disc], &[(1, 1.0, at(5.0, 0.0))], true);
+        let w = PhysicsWorld::new(&[disc]);
         let q = w.obstacles();
-        let (id, d) = q.cast_ray(DVec2::ZERO, DVec2::X, 100.0).expect("ray hits the disc, not the UAV");
+        let (id, d) = q.cast_ray(DVec2::ZERO, DVec2::X, 100.0).expect("ray hits the disc");
         assert_eq!((id, d), (0, 15.0));
         let (_, s, p) = q.nearest(DVec2::new(20.0, 10.0), f64::MAX).unwrap();
         assert!((s - 5.0).abs() < 1e-9 && (p - DVec2::new(20.0, 5.0)).length() < 1e-9);

@@ -107,8 +107,10 @@ impl Simulation {
         for (id, shape) in obstacles.iter().enumerate() {
             world.spawn(Obstacle { id: id as u32, shape: shape.clone() });
         }
-        let bodies: Vec<(u32, f64, Pose)> = s.uavs.iter().map(|u| spawn_uav(&mut world, u)).collect();
-        world.insert_resource(PhysicsWorld::new(&obstacles, &bodies, s.world.uav_collisions));
+        for u in &s.uavs {
+            spawn_uav(&mut world, u);
+        }
+        world.insert_resource(PhysicsWorld::new(&obstacles));
 
         let (mut tick, mut bake) = (new_tick_schedule(), new_bake_schedule());
         add_engine_systems(&mut tick, &mut bake, opts.record);
@@ -264,9 +266,8 @@ fn insert_resources(world: &mut World, s: &ScenarioOf, seed: u64, dt_ns: u64) {
     world.insert_resource(RunState { end: s.end.clone(), finished: false });
 }
 
-/// Spawns a UAV with its planner's components and its sensors; returns what the collision
-/// world needs of it.
-fn spawn_uav(world: &mut World, u: &UavSpec<PlannerConfig>) -> (u32, f64, Pose) {
+/// Spawns a UAV with its planner's components and its sensors.
+fn spawn_uav(world: &mut World, u: &UavSpec<PlannerConfig>) {
     let pose = Pose { position: DVec2::new(u.start.x, u.start.y), heading_rad: wrap_angle(u.start.heading) };
     let v0 = u.initial_speed.unwrap_or(u.limits.speed_min);
     let mut e = world.spawn((
@@ -301,7 +302,6 @@ fn spawn_uav(world: &mut World, u: &UavSpec<PlannerConfig>) -> (u32, f64, Pose) 
             }
         };
     }
-    (u.id, u.radius, pose)
 }
 
 /// The engine's own systems in their phases: sensing, limits, integration, collision,

@@ -701,7 +701,7 @@ mod tests {
             WorldBounds { min: DVec2::ZERO, max: DVec2::splat(10.0), length_unit: "m".into(), uav_collisions: true };
         let mut log = EventLog::default();
         let mut wall = PlanningWallTime::default();
-        let physics = PhysicsWorld::new(&[], &[], true);
+        let physics = PhysicsWorld::new(&[]);
         let mut ctx =
             Ctx { tick: 7, dt_s: 0.1, bounds: &bounds, obstacles: physics.obstacles(), log: &mut log, wall: &mut wall };
         let mut fd = FieldDStarPlanner::new(FieldDStarParams::default());
