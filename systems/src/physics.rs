@@ -286,7 +286,7 @@ mod tests {
     fn uav_flying_into_obstacle_crashes_where_it_touched() {
         let wall =
             ObstacleShape::Rect { center: DVec2::new(10.0, 0.0), half_extents: DVec2::new(0.1, 5.0), angle: 0.0 };
-        let mut w = collide(&[wall.clone()], &[(7, 0.5, at(0.0, 0.0), at(5.0, 0.0))], true);
+        let mut w = collide(std::slice::from_ref(&wall), &[(7, 0.5, at(0.0, 0.0), at(5.0, 0.0))], true);
         assert_eq!(outcome(&mut w), vec![(7, FlightStatus::Flying, DVec2::new(5.0, 0.0))], "clear of the wall");
         let mut w = collide(&[wall], &[(7, 0.5, at(5.0, 0.0), at(30.0, 0.0))], true);
         let (_, status, p) = outcome(&mut w)[0];
