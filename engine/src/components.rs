@@ -260,6 +260,39 @@ pub fn beam_direction(heading_rad: f64, azimuth_rad: f64) -> DVec2 {
 #[derive(Component, Debug, Clone, Copy)]
 pub struct PreviousPose(pub Pose);
 
+/// A lower bound on the distance from a UAV to every obstacle surface: `distance` was the
+/// distance from `at` to the nearest surface when last measured, so from any point p it is at
+/// least `distance − |p − at|` (distance to a set is 1-Lipschitz). The measure phase keeps it
+/// (querying only when it no longer proves what it must); sensing and collision read it to
+/// skip queries whose answer it already gives. Engine-internal: never recorded, and the
+/// answers it skips are the ones the queries would give.
+#[derive(Component, Debug, Clone, Copy)]
+pub struct ClearanceBound {
+    pub at: DVec2,
+    pub distance: f64,
+}
+
+impl Default for ClearanceBound {
+    fn default() -> Self {
+        Self { at: DVec2::ZERO, distance: f64::NEG_INFINITY }
+    }
+}
+
+impl ClearanceBound {
+    /// Slack for rounding in the distances compared against the bound, m.
+    pub const SPARE: f64 = 1e-6;
+
+    /// The least distance to any surface from `p` this bound proves (−∞: nothing known).
+    pub fn from(&self, p: DVec2) -> f64 {
+        self.distance - self.at.distance(p) - Self::SPARE
+    }
+
+    /// Whether no surface lies within `reach` of `p` (so a query out to `reach` finds none).
+    pub fn clears(&self, p: DVec2, reach: f64) -> bool {
+        self.from(p) > reach
+    }
+}
+
 /// A pose a planner has placed the UAV at for the end of this tick, bypassing the unicycle:
 /// for planners that fly a baked curve exactly ("takes the pose on the curve", paper 000
 /// §3). The integrate phase applies and clears it; the control phase then passes the

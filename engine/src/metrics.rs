@@ -26,12 +26,6 @@ pub struct FlightMetrics {
     pub yaw_rate_changes: u64,
     #[serde(skip)]
     pub smoothness: YawRateChanges,
-    /// A lower bound on the distance from the UAV to the nearest obstacle surface: the last
-    /// measured distance minus the distance flown since (distance to a set is 1-Lipschitz).
-    /// While it exceeds the least clearance so far, no surface can lower it, so the measure
-    /// phase skips the query (−∞: measure next time).
-    #[serde(skip)]
-    pub clearance_bound: f64,
 }
 
 /// The running state behind paper 003's smoothness measures, from the yaw rate each UAV flew.
@@ -62,7 +56,6 @@ impl Default for FlightMetrics {
             local_smoothness: 0.0,
             yaw_rate_changes: 0,
             smoothness: YawRateChanges::default(),
-            clearance_bound: f64::NEG_INFINITY,
         }
     }
 }

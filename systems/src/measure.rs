@@ -23,17 +23,17 @@ pub fn measure_flight(
     clock: Res<SimClock>,
     physics: Res<PhysicsWorld>,
     mut log: ResMut<EventLog>,
-    mut q: Query<(&Uav, &Pose, &PreviousPose, &Goal, &mut FlightStatus, &mut FlightMetrics)>,
+    mut q: Query<(&Uav, &Pose, &PreviousPose, &Goal, &mut FlightStatus, &mut FlightMetrics, &mut ClearanceBound)>,
 ) {
     let obstacles = physics.obstacles();
-    for (uav, pose, prev, goal, mut status, mut m) in &mut q {
+    for (uav, pose, prev, goal, mut status, mut m, mut bound) in &mut q {
         let step = (pose.position - prev.0.position).length();
         m.path_length += step;
         if *status == FlightStatus::Crashed {
             m.crashes = m.crashes.max(1);
         }
         if step > 0.0 || clock.tick == 0 {
-            observe_clearance(&mut m, &obstacles, pose.position, uav.radius, step);
+            observe_clearance(&mut m, &mut bound, &obstacles, pose.position, uav.radius);
         }
         if *status != FlightStatus::Flying {
             continue;
@@ -48,21 +48,24 @@ pub fn measure_flight(
 }
 
 /// Lowers the least clearance when the nearest obstacle surface is nearer than ever. The
-/// query is skipped while the lower bound on the distance (the last measured one minus the
-/// distance flown since, with 1 µm to spare for rounding) says no surface can be that near,
-/// so the result is the same as querying every tick.
-fn observe_clearance(m: &mut FlightMetrics, obstacles: &ObstacleQuery, p: DVec2, radius: f64, step: f64) {
-    const SPARE: f64 = 1e-6;
-    m.clearance_bound -= step;
-    if m.clearance_bound - radius > m.min_clearance + SPARE {
+/// query is skipped while the UAV's clearance bound proves no surface is nearer than the
+/// least clearance so far, so the result is the same as querying every tick.
+fn observe_clearance(
+    m: &mut FlightMetrics,
+    bound: &mut ClearanceBound,
+    obstacles: &ObstacleQuery,
+    p: DVec2,
+    radius: f64,
+) {
+    if bound.clears(p, m.min_clearance + radius) {
         return;
     }
     match obstacles.nearest(p, f64::MAX) {
         Some((_, d, _)) => {
-            m.clearance_bound = d;
+            *bound = ClearanceBound { at: p, distance: d };
             m.min_clearance = m.min_clearance.min(d - radius);
         }
-        None => m.clearance_bound = f64::INFINITY,
+        None => *bound = ClearanceBound { at: p, distance: f64::INFINITY },
     }
 }
 

@@ -17,7 +17,8 @@ pub struct Body {
     pub radius: f64,
 }
 
-/// The most cells the grid uses per body (it is sized for about one body per cell).
+/// Cells per body: about one body per cell (0.25, 0.5 and 2 cells per body all cost more
+/// instructions per tick on the benchmark fleet).
 const CELLS_PER_BODY: f64 = 1.0;
 /// The most cells along an axis.
 const MAX_CELLS_PER_AXIS: usize = 4096;
@@ -29,12 +30,13 @@ pub struct FleetGrid {
     cell: f64,
     w: usize,
     h: usize,
-    /// Cell c's bodies are `order[starts[c]..starts[c + 1]]`, indices into `bodies`.
+    /// Cell c's bodies are `sorted[starts[c]..starts[c + 1]]`, each with its input index,
+    /// in input order within the cell (a stable counting sort).
     starts: Vec<u32>,
-    order: Vec<u32>,
+    sorted: Vec<(Body, u32)>,
     cell_of: Vec<u32>,
     fill: Vec<u32>,
-    bodies: Vec<Body>,
+    len: usize,
     max_radius: f64,
 }
 
@@ -42,8 +44,7 @@ impl FleetGrid {
     /// Rebuilds the grid over `bodies` (finite positions; a non-finite one lands in a corner
     /// cell and is still compared exactly).
     pub fn rebuild(&mut self, bodies: &[Body]) {
-        self.bodies.clear();
-        self.bodies.extend_from_slice(bodies);
+        self.len = bodies.len();
         self.max_radius = bodies.iter().map(|b| b.radius).fold(0.0, f64::max);
         let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
         for b in bodies.iter().filter(|b| b.position.is_finite()) {
@@ -76,12 +77,12 @@ impl FleetGrid {
         for c in 0..self.w * self.h {
             self.starts[c + 1] += self.starts[c];
         }
-        self.order.clear();
-        self.order.resize(bodies.len(), 0);
         self.fill.clear();
         self.fill.extend_from_slice(&self.starts);
-        for (i, &c) in self.cell_of.iter().enumerate() {
-            self.order[self.fill[c as usize] as usize] = i as u32;
+        self.sorted.clear();
+        self.sorted.resize(bodies.len(), (Body { id: 0, position: DVec2::ZERO, radius: 0.0 }, 0));
+        for (i, (&c, b)) in self.cell_of.iter().zip(bodies).enumerate() {
+            self.sorted[self.fill[c as usize] as usize] = (*b, i as u32);
             self.fill[c as usize] += 1;
         }
     }
@@ -93,15 +94,14 @@ impl FleetGrid {
     }
 
     /// The bodies of the cells at Chebyshev distance exactly `ring` from cell (cx, cy).
-    fn ring(&self, (cx, cy): (usize, usize), ring: usize, mut visit: impl FnMut(usize)) {
+    fn ring(&self, (cx, cy): (usize, usize), ring: usize, mut visit: impl FnMut(&(Body, u32))) {
         let (x0, x1) = (cx as i64 - ring as i64, cx as i64 + ring as i64);
         let (y0, y1) = (cy as i64 - ring as i64, cy as i64 + ring as i64);
         let mut cell = |x: i64, y: i64| {
             if x >= 0 && x < self.w as i64 {
                 let c = y as usize * self.w + x as usize;
-                for &j in &self.order[self.starts[c] as usize..self.starts[c + 1] as usize] {
-                    visit(j as usize);
-                }
+                let (a, b) = (self.starts[c] as usize, self.starts[c + 1] as usize);
+                self.sorted[a..b].iter().for_each(&mut visit);
             }
         };
         for y in y0.max(0)..=y1.min(self.h as i64 - 1) {
@@ -120,27 +120,34 @@ impl FleetGrid {
     /// other body (∞ when alone), written into `out`.
     pub fn nearest_separations(&self, out: &mut Vec<f64>) {
         out.clear();
+        out.resize(self.len, f64::INFINITY);
         let rings = self.w.max(self.h);
-        for (i, bi) in self.bodies.iter().enumerate() {
+        for (bi, i) in &self.sorted {
             let home = self.cell_xy(bi.position);
             // How far the body is inside its cell: a body in ring k ≥ 1 is at least
             // edge + (k − 1) cells away (along the axis where its cell is k away).
             let corner = self.origin + DVec2::new(home.0 as f64, home.1 as f64) * self.cell;
             let inside = bi.position - corner;
             let edge = inside.x.min(self.cell - inside.x).min(inside.y).min(self.cell - inside.y).max(0.0);
-            let mut best = f64::INFINITY;
+            let best = std::cell::Cell::new(f64::INFINITY);
             for ring in 0..=rings {
-                if ring > 0 && edge + (ring - 1) as f64 * self.cell - bi.radius - self.max_radius > best {
+                if ring > 0 && edge + (ring - 1) as f64 * self.cell - bi.radius - self.max_radius >= best.get() {
                     break;
                 }
-                self.ring(home, ring, |j| {
-                    if j != i {
-                        let bj = &self.bodies[j];
-                        best = best.min(bi.position.distance(bj.position) - bi.radius - bj.radius);
+                self.ring(home, ring, |(bj, j)| {
+                    if j == i {
+                        return;
+                    }
+                    // The square root only for a body that may beat `best` (the bound is
+                    // conservative; the value kept is the exact `distance − rᵢ − rⱼ`).
+                    let d2 = (bi.position - bj.position).length_squared();
+                    let lim = best.get() + bi.radius + bj.radius;
+                    if d2 <= lim * lim * (1.0 + 1e-9) || lim.is_nan() {
+                        best.set(best.get().min(d2.sqrt() - bi.radius - bj.radius));
                     }
                 });
             }
-            out.push(best);
+            out[*i as usize] = best.get();
         }
     }
 
@@ -149,14 +156,21 @@ impl FleetGrid {
     pub fn pairs_closer_than(&self, gap: f64, out: &mut Vec<(usize, usize)>) {
         out.clear();
         let reach = gap + 2.0 * self.max_radius;
+        let axis_reach = reach * (1.0 + 1e-9);
         let rings = if reach <= self.cell { 1 } else { (reach / self.cell).ceil() as usize };
-        for (i, bi) in self.bodies.iter().enumerate() {
+        for (bi, i) in &self.sorted {
             let home = self.cell_xy(bi.position);
             for ring in 0..=rings.min(self.w.max(self.h)) {
-                self.ring(home, ring, |j| {
-                    let bj = &self.bodies[j];
-                    if j > i && bi.position.distance(bj.position) - bi.radius - bj.radius < gap {
-                        out.push((i, j));
+                self.ring(home, ring, |(bj, j)| {
+                    let d = bi.position - bj.position;
+                    // |d| ≥ |dx|, |dy| (with rounding to spare): a body farther than `reach`
+                    // along an axis is no pair.
+                    if j > i
+                        && d.x.abs() <= axis_reach
+                        && d.y.abs() <= axis_reach
+                        && bi.position.distance(bj.position) - bi.radius - bj.radius < gap
+                    {
+                        out.push((*i as usize, *j as usize));
                     }
                 });
             }

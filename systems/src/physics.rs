@@ -15,7 +15,7 @@ use bevy_ecs::prelude::*;
 use glam::DVec2;
 use rapier2d_f64::parry::query::ShapeCastOptions;
 use rapier2d_f64::prelude::*;
-use sortie_engine::components::{FlightStatus, Pose as UavPose, SimClock, Uav, WorldBounds};
+use sortie_engine::components::{ClearanceBound, FlightStatus, Pose as UavPose, SimClock, Uav, WorldBounds};
 use sortie_engine::events::{CrashCause, EventKind, EventLog};
 use sortie_engine::geometry::{ObstacleShape, signed_distance_to_shape};
 
@@ -196,16 +196,22 @@ pub fn detect_collisions(
     physics: Res<PhysicsWorld>,
     mut log: ResMut<EventLog>,
     mut scratch: Local<CollisionScratch>,
-    mut uavs: Query<(&Uav, &mut UavPose, &sortie_engine::components::PreviousPose, &mut FlightStatus)>,
+    mut uavs: Query<(&Uav, &mut UavPose, &sortie_engine::components::PreviousPose, &ClearanceBound, &mut FlightStatus)>,
 ) {
     let mut fleet: Vec<_> = uavs.iter_mut().filter(|(.., status)| **status == FlightStatus::Flying).collect();
     fleet.sort_by_key(|(u, ..)| u.id);
     let mut crashes: BTreeMap<u32, CrashCause> = BTreeMap::new();
     let q = physics.obstacles();
-    for (uav, pose, prev, _) in fleet.iter_mut() {
+    for (uav, pose, prev, clearance, _) in fleet.iter_mut() {
+        // Every point of the step is within the farther end's distance of where the bound was
+        // taken; a bound clearing the body there proves the sweep touches nothing.
+        let (a, b) = (prev.0.position, pose.position);
+        let far_end = if clearance.at.distance(a) > clearance.at.distance(b) { a } else { b };
         if !bounds.contains(pose.position) {
             crashes.entry(uav.id).or_insert(CrashCause::OutOfBounds);
-        } else if let Some((obstacle_id, t)) = q.swept_disc_hit(prev.0.position, pose.position, uav.radius) {
+        } else if !clearance.clears(far_end, uav.radius)
+            && let Some((obstacle_id, t)) = q.swept_disc_hit(a, b, uav.radius)
+        {
             // The crash happened part-way through the step: the UAV stops where it touched.
             pose.position = prev.0.position.lerp(pose.position, t);
             crashes.entry(uav.id).or_insert(CrashCause::Obstacle { obstacle_id });
@@ -224,7 +230,7 @@ pub fn detect_collisions(
             crashes.entry(uav_id).or_insert(CrashCause::Uav { other_id });
         }
     }
-    for (uav, _, _, status) in fleet.iter_mut() {
+    for (uav, _, _, _, status) in fleet.iter_mut() {
         if let Some(cause) = crashes.get(&uav.id) {
             **status = FlightStatus::Crashed;
             log.push(clock.tick, uav.id, EventKind::Crash { cause: *cause });
@@ -264,7 +270,13 @@ mod tests {
         world.insert_resource(PhysicsWorld::new(obstacles));
         world.insert_resource(EventLog::default());
         for &(id, radius, prev, pose) in fleet {
-            world.spawn((Uav { id, radius }, pose, PreviousPose(prev), FlightStatus::Flying));
+            world.spawn((
+                Uav { id, radius },
+                pose,
+                PreviousPose(prev),
+                ClearanceBound::default(),
+                FlightStatus::Flying,
+            ));
         }
         world.run_system_once(detect_collisions).unwrap();
         world

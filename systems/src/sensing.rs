@@ -20,15 +20,19 @@ pub fn radar_target_world(position: DVec2, heading_rad: f64, r: RadarReturn) -> 
 /// Range-disc sensing: every obstacle within range, sorted by id.
 pub fn sense_range_discs(
     physics: Res<PhysicsWorld>,
-    uavs: Query<(&Pose, &FlightStatus)>,
+    uavs: Query<(&Pose, &FlightStatus, &ClearanceBound)>,
     mut sensors: Query<(&RangeDisc, &ChildOf, &mut RangeReading)>,
 ) {
     let q = physics.obstacles();
     for (disc, parent, mut reading) in &mut sensors {
         reading.detections.clear();
-        let Ok((pose, FlightStatus::Flying)) = uavs.get(parent.parent()) else {
+        let Ok((pose, FlightStatus::Flying, clearance)) = uavs.get(parent.parent()) else {
             continue;
         };
+        // Nothing within range: the UAV's clearance bound already proves it.
+        if clearance.clears(pose.position, disc.range_m) {
+            continue;
+        }
         reading.detections.extend(
             q.within(pose.position, disc.range_m)
                 .into_iter()

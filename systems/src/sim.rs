@@ -281,6 +281,7 @@ fn spawn_uav(world: &mut World, u: &UavSpec<PlannerConfig>) {
         Goal { position: DVec2::new(u.goal.x, u.goal.y), heading_rad: u.goal.heading, tolerance: u.goal_tolerance },
         FlightStatus::Flying,
         FlightMetrics::default(),
+        ClearanceBound::default(),
         PlannedPath::default(),
         StagePaths::default(),
         PlannerName(u.planner.name()),
