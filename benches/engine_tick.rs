@@ -1,8 +1,13 @@
-//! UAV-ticks per second of the whole tick (sense → … → record) for 10 to 10 000 UAVs with the
-//! `direct` planner, a range disc each and 100 obstacles, recording off and on.
+//! UAV-ticks per second of the whole tick (sense → … → record) for 10 to 100 000 UAVs with the
+//! `direct` planner, a range disc each and 100 obstacles, recording off and on (on up to
+//! 10 000 UAVs: a recorded 100 000-UAV tick is ~15 MB of JSON before compression).
 //!
 //! `cargo bench --bench engine_tick`. Each sample builds the scene and bakes outside the
-//! timed region, then times `TICKS` ticks; throughput is reported in UAV-ticks.
+//! timed region, then times `TICKS` ticks; throughput is reported in UAV-ticks (elements), so
+//! ns per UAV-tick is 10⁹ / throughput. Targets (issue 17, one core): ≥ 5 M UAV-ticks/s at
+//! 1 000 UAVs; ns per UAV-tick within 1.5× from 1 000 to 100 000; recording overhead ≤ 25 %.
+//! `cargo run --release --example engine_scaling` writes the same figures as a table, a CSV
+//! and the cost-growth figure in `docs/`.
 
 use std::hint::black_box;
 
@@ -15,9 +20,12 @@ const TICKS: u64 = 20;
 fn engine_tick(c: &mut Criterion) {
     let mut group = c.benchmark_group("engine_tick");
     group.sample_size(10);
-    for uavs in [10u32, 100, 1_000, 10_000] {
-        let src = benchmark_fleet(uavs, 100, 1, 10_000);
+    for uavs in [10u32, 100, 1_000, 10_000, 100_000] {
+        let src = benchmark_fleet(uavs, 100, 1, TICKS + 1);
         for record in [false, true] {
+            if record && uavs > 10_000 {
+                continue;
+            }
             group.throughput(Throughput::Elements(u64::from(uavs) * TICKS));
             let label = format!("{uavs}_uavs/{}", if record { "recording" } else { "no_recording" });
             group.bench_function(label, |b| {

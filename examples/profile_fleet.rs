@@ -9,7 +9,8 @@ fn main() {
     let uavs: u32 = args.next().and_then(|a| a.parse().ok()).unwrap_or(1000);
     let ticks: u64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(200);
     let src = benchmark_fleet(uavs, 100, 1, ticks + 1);
-    let mut sim = Simulation::new(&src, &RunOptions { seed: None, threads: 1, record: false }).expect("builds");
+    let record = std::env::var("RECORD").is_ok();
+    let mut sim = Simulation::new(&src, &RunOptions { seed: None, threads: 1, record }).expect("builds");
     sim.bake().expect("bakes");
     let t = std::time::Instant::now();
     for _ in 0..ticks {

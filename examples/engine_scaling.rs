@@ -1,0 +1,111 @@
+//! The engine's cost growth: ns per UAV-tick of the whole tick (sense → … → record) for 10 to
+//! 100 000 UAVs of the benchmark fleet (`scenes::benchmark_fleet`: a range disc each, 100
+//! circles, the `direct` planner, one core), recording off and on, written as a table, a CSV
+//! and a figure (ns per UAV-tick against N, log axes).
+//!
+//! `cargo run --release --example engine_scaling -- [OUT_DIR]` (default `docs/`): writes
+//! `engine_scaling.csv` and `engine_scaling.svg`. Each figure is the best of 3 timings of
+//! enough ticks for ~2 M UAV-ticks (at least 10, and before any UAV can arrive); the scene is
+//! built and baked outside the timing. Wall-clock: the numbers are this machine's.
+
+use std::fmt::Write as _;
+use std::time::Instant;
+
+use sortie::svg::{Style, Svg};
+use sortie_systems::scenes::benchmark_fleet;
+use sortie_systems::{RunOptions, Simulation};
+
+const FLEETS: [u32; 5] = [10, 100, 1_000, 10_000, 100_000];
+const REPEATS: usize = 3;
+/// The fleet's right-most UAVs are 1 950 m from their goals at 2 m a tick.
+const MAX_TICKS: u64 = 900;
+
+/// Best-of-`REPEATS` seconds per tick for `uavs` UAVs.
+fn seconds_per_tick(uavs: u32, record: bool) -> (f64, u64) {
+    let budget = if record { 400_000.0 } else { 2_000_000.0 };
+    let ticks = ((budget / f64::from(uavs)) as u64).clamp(10, MAX_TICKS);
+    let src = benchmark_fleet(uavs, 100, 1, ticks + 1);
+    let mut best = f64::INFINITY;
+    for _ in 0..REPEATS {
+        let mut sim = Simulation::new(&src, &RunOptions { seed: None, threads: 1, record }).expect("builds");
+        sim.bake().expect("bakes");
+        let t = Instant::now();
+        for _ in 0..ticks {
+            sim.step().expect("steps");
+        }
+        best = best.min(t.elapsed().as_secs_f64() / ticks as f64);
+    }
+    (best, ticks)
+}
+
+fn main() {
+    let out = std::path::PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| "docs".into()));
+    std::fs::create_dir_all(&out).expect("output folder");
+    let mut csv = String::from("uavs,recording,ticks,ns_per_uav_tick,uav_ticks_per_s\n");
+    let mut rows: Vec<(u32, f64, f64)> = Vec::new();
+    println!("| UAVs | ns / UAV-tick | M UAV-ticks/s | recording on: ns / UAV-tick | recording overhead |");
+    println!("|---:|---:|---:|---:|---:|");
+    for uavs in FLEETS {
+        let mut ns = [0.0; 2];
+        for (k, record) in [false, true].into_iter().enumerate() {
+            let (s, ticks) = seconds_per_tick(uavs, record);
+            ns[k] = s * 1e9 / f64::from(uavs);
+            let _ = writeln!(csv, "{uavs},{record},{ticks},{:.1},{:.0}", ns[k], 1e9 / ns[k]);
+        }
+        println!(
+            "| {uavs} | {:.0} | {:.2} | {:.0} | {:+.0} % |",
+            ns[0],
+            1e3 / ns[0],
+            ns[1],
+            (ns[1] / ns[0] - 1.0) * 100.0
+        );
+        rows.push((uavs, ns[0], ns[1]));
+    }
+    std::fs::write(out.join("engine_scaling.csv"), csv).expect("write csv");
+    std::fs::write(out.join("engine_scaling.svg"), figure(&rows)).expect("write svg");
+    println!("\nwrote {0}/engine_scaling.csv and {0}/engine_scaling.svg", out.display());
+}
+
+/// ns per UAV-tick against fleet size, both axes logarithmic, one line per recording mode.
+fn figure(rows: &[(u32, f64, f64)]) -> String {
+    let (w, h, left, right, top, bottom) = (720.0, 440.0, 80.0, 30.0, 40.0, 60.0);
+    let mut svg = Svg::new(w, h);
+    let log = |v: f64| libm::log10(v);
+    let (x0, x1) = (log(f64::from(rows[0].0)), log(f64::from(rows[rows.len() - 1].0)));
+    let ys: Vec<f64> = rows.iter().flat_map(|r| [r.1, r.2]).collect();
+    let y_lo = libm::floor(log(ys.iter().copied().fold(f64::INFINITY, f64::min)));
+    let y_hi = libm::ceil(log(ys.iter().copied().fold(0.0, f64::max)));
+    let (y0, y1) = (y_lo, y_hi.max(y_lo + 1.0));
+    let px = |x: f64| left + (log(x) - x0) / (x1 - x0) * (w - left - right);
+    let py = |y: f64| top + (y1 - log(y)) / (y1 - y0) * (h - top - bottom);
+    svg.text((w / 2.0, 24.0), 15.0, "middle", "#222", "sortie engine: cost per UAV-tick against fleet size (one core)");
+    let axis = Style::stroke("#444", 1.0);
+    svg.line((left, h - bottom), (w - right, h - bottom), axis);
+    svg.line((left, top), (left, h - bottom), axis);
+    for &(n, ..) in rows {
+        let x = px(f64::from(n));
+        svg.line((x, h - bottom), (x, h - bottom + 5.0), axis);
+        svg.text((x, h - bottom + 20.0), 12.0, "middle", "#222", &n.to_string());
+    }
+    let mut e = y0;
+    while e <= y1 + 1e-9 {
+        let v = libm::pow(10.0, e);
+        let y = py(v);
+        svg.line((left, y), (w - right, y), Style::stroke("#ddd", 1.0));
+        svg.text((left - 8.0, y + 4.0), 12.0, "end", "#222", &format!("{v:.0}"));
+        e += 1.0;
+    }
+    svg.text((w / 2.0, h - 18.0), 13.0, "middle", "#222", "UAVs (log scale)");
+    svg.text_rotated((22.0, (top + h - bottom) / 2.0), 13.0, -90.0, "ns per UAV-tick (log scale)");
+    for (k, (color, label)) in [("#1f77b4", "recording off"), ("#d62728", "recording every tick")].into_iter().enumerate() {
+        let pts: Vec<(f64, f64)> = rows.iter().map(|r| (px(f64::from(r.0)), py(if k == 0 { r.1 } else { r.2 }))).collect();
+        svg.polyline(&pts, Style::stroke(color, 2.0));
+        for &p in &pts {
+            svg.circle(p, 3.5, Style::fill(color));
+        }
+        let ly = top + 14.0 + 18.0 * k as f64;
+        svg.line((w - right - 170.0, ly), (w - right - 145.0, ly), Style::stroke(color, 2.0));
+        svg.text((w - right - 140.0, ly + 4.0), 12.0, "start", "#222", label);
+    }
+    svg.finish()
+}
