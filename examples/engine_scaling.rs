@@ -97,8 +97,11 @@ fn figure(rows: &[(u32, f64, f64)]) -> String {
     }
     svg.text((w / 2.0, h - 18.0), 13.0, "middle", "#222", "UAVs (log scale)");
     svg.text_rotated((22.0, (top + h - bottom) / 2.0), 13.0, -90.0, "ns per UAV-tick (log scale)");
-    for (k, (color, label)) in [("#1f77b4", "recording off"), ("#d62728", "recording every tick")].into_iter().enumerate() {
-        let pts: Vec<(f64, f64)> = rows.iter().map(|r| (px(f64::from(r.0)), py(if k == 0 { r.1 } else { r.2 }))).collect();
+    for (k, (color, label)) in
+        [("#1f77b4", "recording off"), ("#d62728", "recording every tick")].into_iter().enumerate()
+    {
+        let pts: Vec<(f64, f64)> =
+            rows.iter().map(|r| (px(f64::from(r.0)), py(if k == 0 { r.1 } else { r.2 }))).collect();
         svg.polyline(&pts, Style::stroke(color, 2.0));
         for &p in &pts {
             svg.circle(p, 3.5, Style::fill(color));

@@ -30,6 +30,19 @@ fn v_with(id: u32, args: &str) -> String {
     text
 }
 
+/// Runs `scenarios/experiments/NAME` in process on 2 threads; its results, the folder removed.
+fn run_experiment(name: &str) -> Vec<sortie::results::ResultLine> {
+    use sortie::batch::{BatchOptions, run_batch};
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/experiments").join(name);
+    let plan = sortie::experiment::RunList::load(&path).expect("experiment loads");
+    let out = std::env::temp_dir().join(format!("sortie-p004-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    run_batch(&plan, &BatchOptions::in_process(out.clone(), 2), &mut |_, _, _| {}).expect("batch runs");
+    let lines = sortie::results::read_results(&out.join("results.jsonl")).unwrap();
+    let _ = std::fs::remove_dir_all(&out);
+    lines
+}
+
 fn pm(r: &RunResult, uav: u32, name: &str) -> Option<f64> {
     r.report.planner_metrics.iter().find(|m| m.uav_id == uav && m.name == name).map(|m| m.value)
 }
@@ -174,15 +187,7 @@ fn a_leader_whose_radio_fails_is_replaced_by_re_election() {
 
 #[test]
 fn the_formation_experiment_measures_drop_out_and_re_election_on_every_seed() {
-    use sortie::batch::{BatchOptions, run_batch};
-    use sortie::experiment::RunList;
-    use sortie::results::read_results;
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let plan = RunList::load(&root.join("scenarios/experiments/paper004_formation.ron")).expect("experiment loads");
-    let out = std::env::temp_dir().join(format!("sortie-p004-formation-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&out);
-    run_batch(&plan, &BatchOptions::in_process(out.clone(), 2), &mut |_, _, _| {}).expect("batch runs");
-    let lines = read_results(&out.join("results.jsonl")).unwrap();
+    let lines = run_experiment("paper004_formation.ron");
     assert_eq!(lines.len(), 120, "2 drop-outs × 2 responses × 30 seeds");
     let value = |l: &sortie::results::ResultLine, m: &str| l.metrics.get(m).copied().flatten();
     for l in &lines {
@@ -197,21 +202,11 @@ fn the_formation_experiment_measures_drop_out_and_re_election_on_every_seed() {
             assert_eq!(value(l, "pm.elections"), Some(1.0), "{k}: nobody re-elects");
         }
     }
-    let _ = std::fs::remove_dir_all(&out);
 }
 
 #[test]
 fn the_in_flight_comparison_runs_every_search_on_every_seed() {
-    use sortie::batch::{BatchOptions, run_batch};
-    use sortie::experiment::RunList;
-    use sortie::results::read_results;
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let plan = RunList::load(&root.join("scenarios/experiments/paper004_searches.ron")).expect("experiment loads");
-    let out = std::env::temp_dir().join(format!("sortie-p004-searches-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&out);
-    let opts = BatchOptions::in_process(out.clone(), 2);
-    run_batch(&plan, &opts, &mut |_, _, _| {}).expect("batch runs");
-    let lines = read_results(&out.join("results.jsonl")).unwrap();
+    let lines = run_experiment("paper004_searches.ron");
     assert_eq!(lines.len(), 150);
     let value = |l: &sortie::results::ResultLine, m: &str| l.metrics.get(m).copied().flatten();
     let planners = ["FieldDStar/Exact", "FieldDStar/StraightToS2", "FieldDStar/Continuous", "DStarLite", "AStar"];
@@ -237,7 +232,6 @@ fn the_in_flight_comparison_runs_every_search_on_every_seed() {
     let pairs: Vec<(f64, f64)> = cost("FieldDStar/Continuous").into_iter().zip(cost("FieldDStar/Exact")).collect();
     let paired = sortie::stats::Paired::of(&pairs).unwrap();
     assert!(paired.ci95.unwrap().1 < 0.0 && paired.significant(), "{paired:?}");
-    let _ = std::fs::remove_dir_all(&out);
 }
 
 #[test]
