@@ -157,25 +157,58 @@ impl FleetGrid {
         out.clear();
         let reach = gap + 2.0 * self.max_radius;
         let axis_reach = reach * (1.0 + 1e-9);
-        let rings = if reach <= self.cell { 1 } else { (reach / self.cell).ceil() as usize };
-        for (bi, i) in &self.sorted {
-            let home = self.cell_xy(bi.position);
-            for ring in 0..=rings.min(self.w.max(self.h)) {
-                self.ring(home, ring, |(bj, j)| {
-                    let d = bi.position - bj.position;
-                    // |d| ≥ |dx|, |dy| (with rounding to spare): a body farther than `reach`
-                    // along an axis is no pair.
-                    if j > i
-                        && d.x.abs() <= axis_reach
-                        && d.y.abs() <= axis_reach
-                        && bi.position.distance(bj.position) - bi.radius - bj.radius < gap
-                    {
-                        out.push((*i as usize, *j as usize));
+        let rings = (if reach <= self.cell { 1 } else { (reach / self.cell).ceil() as usize }).min(self.w.max(self.h));
+        let rings = rings as i64;
+        let mut test = |(a, ia): &(Body, u32), (b, ib): &(Body, u32)| {
+            // The pair from its lower input index's side, as an all-pairs scan computes it.
+            let ((p, i), (q, j)) = if ia < ib { ((a, *ia), (b, *ib)) } else { ((b, *ib), (a, *ia)) };
+            let d = p.position - q.position;
+            // |d| ≥ |dx|, |dy| (with rounding to spare): farther than `reach` along an axis is
+            // no pair.
+            if d.x.abs() <= axis_reach
+                && d.y.abs() <= axis_reach
+                && p.position.distance(q.position) - p.radius - q.radius < gap
+            {
+                out.push((i as usize, j as usize));
+            }
+        };
+        // Each unordered pair of cells once: a cell with itself, then with the cells after it
+        // (later row, or the same row to the right) within `rings`.
+        for y in 0..self.h as i64 {
+            for x in 0..self.w as i64 {
+                let here = self.cell_bodies(x, y);
+                for (k, a) in here.iter().enumerate() {
+                    for b in &here[k + 1..] {
+                        test(a, b);
                     }
-                });
+                }
+                if here.is_empty() {
+                    continue;
+                }
+                for dy in 0..=rings {
+                    for dx in -rings..=rings {
+                        if dy == 0 && dx <= 0 {
+                            continue;
+                        }
+                        for b in self.cell_bodies(x + dx, y + dy) {
+                            for a in here {
+                                test(a, b);
+                            }
+                        }
+                    }
+                }
             }
         }
         out.sort_unstable();
+    }
+
+    /// The bodies of cell (x, y); none outside the grid.
+    fn cell_bodies(&self, x: i64, y: i64) -> &[(Body, u32)] {
+        if x < 0 || y < 0 || x >= self.w as i64 || y >= self.h as i64 {
+            return &[];
+        }
+        let c = y as usize * self.w + x as usize;
+        &self.sorted[self.starts[c] as usize..self.starts[c + 1] as usize]
     }
 }
 
