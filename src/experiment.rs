@@ -270,7 +270,8 @@ impl RunList {
                 return Err(invalid(&format!("variants[{i}].labels[{k}]"), message));
             }
             let labels = a.value_labels();
-            if let Some(k) = (1..labels.len()).find(|&k| labels[..k].contains(&labels[k])) {
+            let mut seen = std::collections::BTreeSet::new();
+            if let Some(k) = (0..labels.len()).find(|&k| !seen.insert(&labels[k])) {
                 let message = format!("expected distinct labels, found `{}` twice", labels[k]);
                 return Err(invalid(&format!("variants[{i}].labels[{k}]"), message));
             }

@@ -97,13 +97,7 @@ impl FleetGrid {
     fn ring(&self, (cx, cy): (usize, usize), ring: usize, mut visit: impl FnMut(&(Body, u32))) {
         let (x0, x1) = (cx as i64 - ring as i64, cx as i64 + ring as i64);
         let (y0, y1) = (cy as i64 - ring as i64, cy as i64 + ring as i64);
-        let mut cell = |x: i64, y: i64| {
-            if x >= 0 && x < self.w as i64 {
-                let c = y as usize * self.w + x as usize;
-                let (a, b) = (self.starts[c] as usize, self.starts[c + 1] as usize);
-                self.sorted[a..b].iter().for_each(&mut visit);
-            }
-        };
+        let mut cell = |x: i64, y: i64| self.cell_bodies(x, y).iter().for_each(&mut visit);
         for y in y0.max(0)..=y1.min(self.h as i64 - 1) {
             if y == y0 || y == y1 {
                 for x in x0..=x1 {
