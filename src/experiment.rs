@@ -179,7 +179,7 @@ impl RunSpec {
 /// Why an experiment cannot run.
 #[derive(Debug, thiserror::Error)]
 pub enum ExperimentError {
-    #[error("{0}")]
+    #[error(transparent)]
     Parse(#[from] ScenarioError),
     #[error("{origin}: {field}: {message}")]
     Invalid { origin: String, field: String, message: String },

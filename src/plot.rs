@@ -4,6 +4,7 @@
 use std::collections::BTreeMap;
 
 use glam::DVec2;
+use prost::Message as _;
 use serde::Deserialize;
 use sortie_engine::components::{beam_azimuth, beam_direction};
 use sortie_engine::events::{EventKind, SimEvent};
@@ -21,7 +22,7 @@ use crate::svg::{Style, Svg};
 /// What can go wrong reading a replay for plotting.
 #[derive(Debug, thiserror::Error)]
 pub enum PlotError {
-    #[error("{0}")]
+    #[error(transparent)]
     Replay(#[from] sortie_engine::replay::ReplayError),
     #[error("embedded scenario: {0}")]
     Scenario(String),
@@ -71,6 +72,17 @@ fn parse<T: for<'de> Deserialize<'de>>(m: &sortie_engine::replay::read::ReadMess
     })
 }
 
+/// A `/sortie/state` message (protobuf), with every coordinate finite: protobuf carries NaN
+/// and infinities where JSON could not, and a hostile file must not reach the drawing.
+fn parse_state(m: &sortie_engine::replay::read::ReadMessage) -> Result<UavStates, PlotError> {
+    let bad = |message: String| PlotError::Message { topic: m.topic.clone(), log_time: m.log_time, message };
+    let st = UavStates::decode(m.data.as_slice()).map_err(|e| bad(e.to_string()))?;
+    if let Some(u) = st.uavs.iter().find(|u| ![u.x, u.y, u.heading].iter().all(|v| v.is_finite())) {
+        return Err(bad(format!("UAV {} has a non-finite position or heading", u.id)));
+    }
+    Ok(st)
+}
+
 fn points(line: &LinePrimitive) -> Vec<DVec2> {
     line.points.iter().map(|p| DVec2::new(p.x, p.y)).collect()
 }
@@ -95,10 +107,11 @@ struct Recorded {
 
 impl Recorded {
     fn read(replay: &Replay) -> Result<Self, PlotError> {
+        replay.ensure_current_format()?;
         let mut r = Recorded::default();
         for m in &replay.messages {
             match m.topic.as_str() {
-                "/sortie/state" => r.add_state(parse(m)?),
+                "/sortie/state" => r.add_state(parse_state(m)?),
                 "/plans" => {
                     let scene: SceneUpdate = parse(m)?;
                     for e in scene.entities {

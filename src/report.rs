@@ -127,7 +127,7 @@ pub struct Report {
 pub enum ReportError {
     #[error("{0}: no results.jsonl (is this a `sortie batch --out` folder?)")]
     NoResults(PathBuf),
-    #[error("{0}")]
+    #[error(transparent)]
     Io(#[from] std::io::Error),
     #[error("{path}: {message}")]
     Experiment { path: PathBuf, message: String },

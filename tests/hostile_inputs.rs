@@ -131,6 +131,42 @@ fn verify_refuses_an_embedded_scenario_past_the_limits() {
     assert_refused(&sortie(&[os("verify"), path.as_os_str()]), "end.max_ticks: needs 1e12 ticks", "verify endless");
 }
 
+/// Well-formed replays of this format whose binary `/sortie/state` lies: bytes that are not
+/// protobuf, and a state with a NaN position (protobuf carries NaN where JSON could not).
+/// `plot` refuses both, naming the channel, and draws nothing.
+#[test]
+fn plot_refuses_state_messages_that_do_not_decode_or_are_not_finite() {
+    use prost::Message as _;
+    use sortie_engine::replay::messages::{UavState, UavStates};
+    use sortie_engine::replay::{OutMessage, ReplayWriter, RunInfo, Topic};
+    let text = std::fs::read_to_string(root().join("scenarios/demo.ron")).unwrap();
+    let nan = UavStates { tick: 1, uavs: vec![UavState { id: 0, x: f64::NAN, ..Default::default() }] }.encode_to_vec();
+    let cases = [("garbage", vec![0xff; 40], "failed to decode"), ("nan", nan, "non-finite position")];
+    let dir = tmp("state");
+    for (name, data, why) in cases {
+        let info = RunInfo {
+            scenario_name: "demo".into(),
+            scenario_text: text.clone(),
+            seed: 0,
+            dt_ns: 1,
+            optional_topics: vec![],
+        };
+        let mut w = ReplayWriter::new(&info).unwrap();
+        w.write(&OutMessage { topic: Topic::State, log_time_ns: 0, data }).unwrap();
+        let path = dir.join(format!("{name}.mcap"));
+        std::fs::write(&path, w.finish("complete", 1).unwrap()).unwrap();
+        let svg = dir.join(format!("{name}.svg"));
+        let o = sortie(&[os("plot"), path.as_os_str(), os("--out"), svg.as_os_str()]);
+        assert_refused(&o, "message on /sortie/state at 0 ns is not what sortie writes", &format!("plot {name}"));
+        assert!(
+            String::from_utf8_lossy(&o.stderr).contains(why),
+            "plot {name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert!(!svg.exists(), "plot {name}: wrote a figure");
+    }
+}
+
 #[test]
 fn plot_refuses_a_tick_past_the_replay() {
     let golden = root().join("replays/crash_wall.mcap");

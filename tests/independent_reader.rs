@@ -110,3 +110,57 @@ fn the_checker_rejects_a_corrupted_replay() {
         .unwrap();
     assert!(!out.status.success(), "a corrupted replay passed the checker");
 }
+
+/// The protobuf checks must bite too: a replay whose `sortie.UavStates` descriptor swaps the
+/// names of `x` and `y` still decodes, so only the checker's `/sortie/state`-against-`/tf`
+/// comparison can catch it, and it must.
+#[test]
+fn the_checker_rejects_a_state_schema_that_mislabels_its_fields() {
+    use prost::Message as _;
+    use prost_types::FileDescriptorSet;
+
+    let dir = std::env::temp_dir().join(format!("sortie-indep-schema-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let demo = std::fs::read_to_string(root().join("scenarios/demo.ron")).unwrap();
+    let bytes = std::fs::read(run_fresh(&dir, "demo", &demo)).unwrap();
+    let mut set = FileDescriptorSet::decode(sortie_engine::replay::messages::uav_states_schema()).unwrap();
+    let state = set.file[0].message_type.iter_mut().find(|m| m.name() == "UavState").unwrap();
+    for f in &mut state.field {
+        let swapped = match f.name() {
+            "x" => "y",
+            "y" => "x",
+            _ => continue,
+        };
+        f.name = Some(swapped.to_owned());
+        f.json_name = Some(swapped.to_owned());
+    }
+    let mislabelled = set.encode_to_vec();
+
+    let mut out = mcap::WriteOptions::new().create(std::io::Cursor::new(Vec::new())).unwrap();
+    let mut channels = std::collections::BTreeMap::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        let id = *channels.entry(m.channel.topic.clone()).or_insert_with(|| {
+            let schema = m.channel.schema.as_ref().unwrap();
+            let data = if schema.name == "sortie.UavStates" { &mislabelled[..] } else { &schema.data[..] };
+            let schema_id = out.add_schema(&schema.name, &schema.encoding, data).unwrap();
+            out.add_channel(schema_id, &m.channel.topic, &m.channel.message_encoding, &m.channel.metadata).unwrap()
+        });
+        let header = mcap::records::MessageHeader {
+            channel_id: id,
+            sequence: m.sequence,
+            log_time: m.log_time,
+            publish_time: m.publish_time,
+        };
+        out.write_to_known_channel(&header, &m.data).unwrap();
+    }
+    out.finish().unwrap();
+    let file = dir.join("mislabelled.mcap");
+    std::fs::write(&file, out.into_inner().into_inner()).unwrap();
+    let out =
+        Command::new(checker_python()).arg(tools().join("mcap_check.py")).arg("--quiet").arg(&file).output().unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    let said = String::from_utf8_lossy(&out.stdout);
+    assert!(!out.status.success(), "a mislabelled state schema passed the checker");
+    assert!(said.contains("is not where /tf puts"), "rejected for the wrong reason:\n{said}");
+}

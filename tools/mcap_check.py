@@ -12,6 +12,11 @@ miss about sortie's writer:
 - every message on a `json` channel is UTF-8 JSON valid against its channel's JSON Schema,
   and, with --foxglove-schemas DIR, a channel whose schema is `foxglove.<Name>` also validates
   against Foxglove's published `DIR/foxglove.<Name>.json`;
+- every message on a `protobuf` channel decodes with the `FileDescriptorSet` the file embeds
+  (Google's `protobuf` package) and re-encodes to the same bytes (no unknown or duplicated
+  fields); with --foxglove-schemas, an embedded `foxglove.<Name>` descriptor equals the one in
+  Foxglove's published `foxglove-schemas-protobuf` package, message for message;
+- `/sortie/state` agrees with `/tf`: the same positions and headings at the same times;
 - sortie's run metadata (`sortie.run` with a seed, `sortie.end`) and the embedded scenario.
 
 Exit 0: every check passed; 1: a check failed (each failure printed); 2: unreadable.
@@ -20,6 +25,7 @@ Exit 0: every check passed; 1: a check failed (each failure printed); 2: unreada
 import argparse
 import io
 import json
+import math
 import struct
 import sys
 import zlib
@@ -27,6 +33,7 @@ from collections import Counter
 from pathlib import Path
 
 import jsonschema
+from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 from mcap.reader import NonSeekingReader, SeekingReader
 from mcap.stream_reader import StreamReader
 
@@ -188,6 +195,111 @@ def check_messages(summary, linear, published, failures):
             failures.add(f"{topic}: {n} invalid messages in all")
 
 
+def protobuf_class(schema):
+    """The message class a protobuf channel's embedded FileDescriptorSet defines."""
+    files = list(descriptor_pb2.FileDescriptorSet.FromString(schema.data).file)
+    pool, added = descriptor_pool.DescriptorPool(), set()
+    while files:
+        ready = [f for f in files if all(d in added for d in f.dependency)]
+        if not ready:
+            raise ValueError(f"files with unresolved imports: {[f.name for f in files]}")
+        for f in ready:
+            pool.Add(f)
+            added.add(f.name)
+            files.remove(f)
+    return message_factory.GetMessageClass(pool.FindMessageTypeByName(schema.name))
+
+
+def published_mismatches(descriptor):
+    """Where an embedded foxglove.* message differs from Foxglove's published package."""
+    import importlib
+
+    out, seen, todo = [], set(), [descriptor]
+    while todo:
+        d = todo.pop()
+        if d.full_name in seen or not d.full_name.startswith("foxglove."):
+            continue
+        seen.add(d.full_name)
+        name = d.full_name.removeprefix("foxglove.")
+        try:
+            ref = getattr(importlib.import_module(f"foxglove_schemas_protobuf.{name}_pb2"), name).DESCRIPTOR
+        except (ImportError, AttributeError):
+            out.append(f"{d.full_name} is not in foxglove-schemas-protobuf")
+            continue
+        mine, theirs = descriptor_pb2.DescriptorProto(), descriptor_pb2.DescriptorProto()
+        d.CopyToProto(mine)
+        ref.CopyToProto(theirs)
+        for proto in (mine, theirs):  # json_name is derived from the name; compilers differ in writing it
+            for f in proto.field:
+                f.ClearField("json_name")
+        if mine != theirs:
+            out.append(f"{d.full_name} differs from Foxglove's published definition")
+        todo.extend(f.message_type for f in d.fields if f.message_type is not None)
+    return out
+
+
+def check_protobuf_messages(summary, linear, published, failures):
+    classes, bad, decoded = {}, Counter(), {}
+    for channel in summary.channels.values():
+        schema = summary.schemas.get(channel.schema_id)
+        if channel.message_encoding != "protobuf" or schema is None:
+            continue
+        if schema.encoding != "protobuf":
+            failures.add(f"{channel.topic}: protobuf channel with schema encoding {schema.encoding!r}")
+            continue
+        try:
+            classes[channel.topic] = protobuf_class(schema)
+        except Exception as e:
+            failures.add(f"{channel.topic}: schema {schema.name} is not a usable FileDescriptorSet: {e}")
+            continue
+        if published is not None and schema.name.startswith("foxglove."):
+            for m in published_mismatches(classes[channel.topic].DESCRIPTOR):
+                failures.add(f"{channel.topic}: {m}")
+    for topic, seq, log_time, _, payload in linear or []:
+        if topic not in classes:
+            continue
+        try:
+            msg = classes[topic].FromString(payload)
+            if msg.SerializeToString(deterministic=True) != payload:
+                raise ValueError("it does not re-encode to the same bytes (unknown or repeated fields)")
+        except Exception as e:
+            bad[topic] += 1
+            if bad[topic] <= 3:
+                failures.add(f"{topic} message {seq} at {log_time} ns does not decode with its schema: {e}")
+            continue
+        decoded.setdefault(topic, []).append((log_time, msg))
+    for topic, n in bad.items():
+        if n > 3:
+            failures.add(f"{topic}: {n} undecodable messages in all")
+    check_state_matches_tf(decoded, failures)
+
+
+def check_state_matches_tf(decoded, failures):
+    """Two channels written by different code: a UAV's /sortie/state position and heading must
+    be its /tf transform at the same time."""
+    tf = {}
+    for t, msg in decoded.get("/tf", []):
+        for x in msg.transforms:
+            tf[(t, x.child_frame_id)] = x
+    wrong = 0
+    for t, msg in decoded.get("/sortie/state", []):
+        for u in msg.uavs:
+            x = tf.get((t, f"uav/{u.id}"))
+            half = u.heading / 2
+            ok = (
+                x is not None
+                and (x.translation.x, x.translation.y) == (u.x, u.y)
+                and abs(x.rotation.z - math.sin(half)) < 1e-12
+                and abs(x.rotation.w - math.cos(half)) < 1e-12
+            )
+            if not ok:
+                wrong += 1
+                if wrong <= 3:
+                    failures.add(f"/sortie/state at {t} ns: UAV {u.id} is not where /tf puts uav/{u.id}")
+    if wrong > 3:
+        failures.add(f"/sortie/state: {wrong} UAV states disagree with /tf in all")
+
+
 def check_sortie_records(reader, failures):
     metadata = {m.name: m.metadata for m in reader.iter_metadata()}
     run = metadata.get("sortie.run")
@@ -215,6 +327,7 @@ def check_file(path, published):
         return failures, {}
     if summary is not None:
         check_messages(summary, linear, published, failures)
+        check_protobuf_messages(summary, linear, published, failures)
         try:
             check_sortie_records(reader, failures)
         except Exception as e:
@@ -226,7 +339,7 @@ def check_file(path, published):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("replays", nargs="+", help="MCAP files")
-    parser.add_argument("--foxglove-schemas", type=Path, help="folder of Foxglove's published foxglove.*.json schemas")
+    parser.add_argument("--foxglove-schemas", type=Path, help="folder of Foxglove's published foxglove.*.json schemas; protobuf channels are then also checked against the foxglove-schemas-protobuf package")
     parser.add_argument("--quiet", action="store_true", help="print failures only")
     args = parser.parse_args()
     failed = False

@@ -14,13 +14,14 @@ pub mod record;
 
 use std::collections::BTreeMap;
 use std::io::Cursor;
+use std::sync::OnceLock;
 
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Attachment, Compression, WriteOptions, Writer};
 
 /// Version of sortie's replay layout (channels, schemas, metadata keys). Bump it whenever
 /// a change makes old replays differ from what this build writes.
-pub const REPLAY_FORMAT: u32 = 3;
+pub const REPLAY_FORMAT: u32 = 4;
 
 /// The header's `library` string.
 pub fn library_string() -> String {
@@ -106,26 +107,64 @@ impl Topic {
         }
     }
 
-    /// Schema name and JSON Schema text.
-    pub fn schema(self) -> (&'static str, &'static str) {
+    /// The channel's schema: name, schema encoding and schema data.
+    pub fn schema(self) -> ChannelSchema {
         const SCENE: &str = include_str!("schemas/foxglove.SceneUpdate.json");
-        const TF: &str = include_str!("schemas/foxglove.FrameTransforms.json");
+        let json = |name: &'static str, text: &'static str| ChannelSchema {
+            name,
+            encoding: "jsonschema",
+            data: text.as_bytes(),
+            message_encoding: "json",
+        };
         match self {
             Topic::World
             | Topic::Uavs
-            | Topic::Trails
             | Topic::Plans
             | Topic::Stages
             | Topic::CostMaps
-            | Topic::Detections
             | Topic::Links
-            | Topic::Beliefs => ("foxglove.SceneUpdate", SCENE),
-            Topic::Transforms => ("foxglove.FrameTransforms", TF),
-            Topic::State => ("sortie.UavStates", include_str!("schemas/sortie.UavStates.json")),
-            Topic::Events => ("sortie.Event", include_str!("schemas/sortie.Event.json")),
-            Topic::Metrics => ("sortie.RunReport", include_str!("schemas/sortie.RunReport.json")),
+            | Topic::Beliefs => json("foxglove.SceneUpdate", SCENE),
+            Topic::Trails | Topic::Detections => ChannelSchema {
+                name: "foxglove.SceneUpdate",
+                encoding: "protobuf",
+                data: published_schema::<::foxglove::messages::SceneUpdate>(&SCENE_UPDATE),
+                message_encoding: "protobuf",
+            },
+            Topic::Transforms => ChannelSchema {
+                name: "foxglove.FrameTransforms",
+                encoding: "protobuf",
+                data: published_schema::<::foxglove::messages::FrameTransforms>(&FRAME_TRANSFORMS),
+                message_encoding: "protobuf",
+            },
+            Topic::State => ChannelSchema {
+                name: "sortie.UavStates",
+                encoding: "protobuf",
+                data: messages::uav_states_schema(),
+                message_encoding: "protobuf",
+            },
+            Topic::Events => json("sortie.Event", include_str!("schemas/sortie.Event.json")),
+            Topic::Metrics => json("sortie.RunReport", include_str!("schemas/sortie.RunReport.json")),
         }
     }
+}
+
+/// A channel's schema as the MCAP file declares it.
+#[derive(Debug, Clone, Copy)]
+pub struct ChannelSchema {
+    pub name: &'static str,
+    /// `jsonschema` or `protobuf` (a binary `FileDescriptorSet`).
+    pub encoding: &'static str,
+    pub data: &'static [u8],
+    /// `json` or `protobuf`.
+    pub message_encoding: &'static str,
+}
+
+static SCENE_UPDATE: OnceLock<Vec<u8>> = OnceLock::new();
+static FRAME_TRANSFORMS: OnceLock<Vec<u8>> = OnceLock::new();
+
+/// Foxglove's published descriptor (`FileDescriptorSet`) of `M`, from the `foxglove` crate.
+fn published_schema<M: ::foxglove::Encode>(cell: &'static OnceLock<Vec<u8>>) -> &'static [u8] {
+    cell.get_or_init(|| M::get_schema().map(|s| s.data.into_owned()).unwrap_or_default())
 }
 
 /// One message on its way into the file.
@@ -142,6 +181,11 @@ impl OutMessage {
     pub fn json(topic: Topic, log_time_ns: u64, value: &impl serde::Serialize) -> Self {
         let data = serde_json::to_vec(value).expect("replay messages serialise to JSON");
         Self { topic, log_time_ns, data }
+    }
+
+    /// Encodes `value` as protobuf (it cannot fail: the buffer is sized to the message).
+    pub fn protobuf(topic: Topic, log_time_ns: u64, value: &impl prost::Message) -> Self {
+        Self { topic, log_time_ns, data: value.encode_to_vec() }
     }
 }
 
@@ -166,6 +210,10 @@ pub enum ReplayError {
     NotSortie(String),
     #[error("corrupt replay: {0}")]
     Corrupt(String),
+    #[error(
+        "replay format {found}, this sortie reads format {expected}: re-record it with this build from its scenario"
+    )]
+    OtherFormat { found: u32, expected: u32 },
 }
 
 /// Writes one replay into memory; the caller puts the bytes on disk atomically.
@@ -191,9 +239,9 @@ impl ReplayWriter {
         optional.sort_unstable();
         optional.dedup();
         for topic in Topic::ALL.into_iter().chain(optional) {
-            let (schema_name, schema_text) = topic.schema();
-            let schema_id = writer.add_schema(schema_name, "jsonschema", schema_text.as_bytes())?;
-            let id = writer.add_channel(schema_id, topic.name(), "json", &BTreeMap::new())?;
+            let schema = topic.schema();
+            let schema_id = writer.add_schema(schema.name, schema.encoding, schema.data)?;
+            let id = writer.add_channel(schema_id, topic.name(), schema.message_encoding, &BTreeMap::new())?;
             channels.insert(topic, id);
         }
         writer.write_metadata(&Metadata {

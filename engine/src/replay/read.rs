@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use mcap::{MessageStream, Summary};
 use sha2::{Digest, Sha256};
 
-use super::{END_METADATA, RUN_METADATA, ReplayError, SCENARIO_ATTACHMENT};
+use super::{END_METADATA, REPLAY_FORMAT, RUN_METADATA, ReplayError, SCENARIO_ATTACHMENT};
 
 /// One decoded message.
 #[derive(Debug, Clone, PartialEq)]
@@ -88,6 +88,21 @@ impl Replay {
             .and_then(|m| m.get(key))
             .map(String::as_str)
             .ok_or_else(|| ReplayError::NotSortie(format!("metadata `{RUN_METADATA}` has no `{key}`")))
+    }
+
+    /// The replay-format number in the header's library string (`sortie replay format N`).
+    pub fn format(&self) -> Option<u32> {
+        self.library.strip_prefix("sortie replay format ")?.parse().ok()
+    }
+
+    /// An error unless this build writes the same replay format: readers that decode
+    /// messages (`sortie plot`) cannot read another format's channels.
+    pub fn ensure_current_format(&self) -> Result<(), ReplayError> {
+        match self.format() {
+            Some(REPLAY_FORMAT) => Ok(()),
+            Some(found) => Err(ReplayError::OtherFormat { found, expected: REPLAY_FORMAT }),
+            None => Err(ReplayError::NotSortie(format!("header library {:?} is not sortie's", self.library))),
+        }
     }
 
     /// The scenario text the run was made from.

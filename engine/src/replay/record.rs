@@ -11,7 +11,9 @@ use bevy_ecs::system::SystemParam;
 use glam::DVec2;
 
 use super::foxglove::{self as fg, *};
-use super::messages::{UavState, UavStates};
+use ::foxglove::messages::{self as pb, FrameTransforms};
+
+use super::messages::{StatusCode, UavState, UavStates};
 use super::{OutMessage, Topic};
 use crate::components::Pose;
 use crate::components::*;
@@ -22,14 +24,26 @@ use crate::geometry::ObstacleShape;
 #[derive(Resource, Debug, Default)]
 pub struct ReplayBuffer {
     pub messages: Vec<OutMessage>,
-    /// Points flown since the last trail segment, per UAV.
-    trail_pending: BTreeMap<u32, Vec<DVec2>>,
-    trail_segments: BTreeMap<u32, u32>,
-    plan_revisions: BTreeMap<u32, u32>,
+    /// Per UAV, in id order (the order of every fleet-wide message).
+    fleet: Vec<UavRecord>,
+    /// `/tf` and `/sortie/state`, kept between ticks with one entry per UAV in id order, so
+    /// a recorded tick rewrites numbers in place instead of building strings and vectors.
+    transforms: FrameTransforms,
+    states: UavStates,
     stage_revisions: BTreeMap<u32, u32>,
     belief_revisions: BTreeMap<u32, u32>,
-    statuses: BTreeMap<u32, FlightStatus>,
     recorded_ticks: u64,
+}
+
+/// What the recorder remembers of one UAV.
+#[derive(Debug)]
+struct UavRecord {
+    id: u32,
+    status: FlightStatus,
+    /// Points flown since the last trail segment.
+    trail_pending: Vec<DVec2>,
+    trail_segments: u32,
+    plan_revision: Option<u32>,
 }
 
 impl ReplayBuffer {
@@ -39,28 +53,56 @@ impl ReplayBuffer {
 
     /// Publishes every pending trail point (called once more when the run ends).
     pub fn flush_trails(&mut self, time_ns: u64) {
-        let ids: Vec<u32> = self.trail_pending.keys().copied().collect();
-        let mut update = SceneUpdate::default();
-        for id in ids {
-            self.trail_segment(id, time_ns, &mut update);
+        let mut update = pb::SceneUpdate::default();
+        for uav in &mut self.fleet {
+            uav.trail_segment(time_ns, &mut update);
         }
         if !update.entities.is_empty() {
-            self.messages.push(OutMessage::json(Topic::Trails, time_ns, &update));
+            self.messages.push(OutMessage::protobuf(Topic::Trails, time_ns, &update));
         }
     }
 
-    fn trail_segment(&mut self, id: u32, time_ns: u64, update: &mut SceneUpdate) {
-        let Some(points) = self.trail_pending.get_mut(&id) else {
+    /// Keeps one record per UAV, in the order of `fleet` (sorted by id). The fleet never
+    /// changes during a run, so after the first tick this is one comparison per UAV.
+    fn align(&mut self, fleet: &[FleetRow]) {
+        let same = self.fleet.len() == fleet.len() && self.fleet.iter().zip(fleet).all(|(r, (u, ..))| r.id == u.id);
+        if same {
             return;
-        };
+        }
+        let mut old: BTreeMap<u32, UavRecord> = self.fleet.drain(..).map(|r| (r.id, r)).collect();
+        self.fleet = fleet
+            .iter()
+            .map(|(u, _, _, status, _)| {
+                old.remove(&u.id).unwrap_or(UavRecord {
+                    id: u.id,
+                    status: **status,
+                    trail_pending: Vec::new(),
+                    trail_segments: 0,
+                    plan_revision: None,
+                })
+            })
+            .collect();
+        self.transforms.transforms = fleet
+            .iter()
+            .map(|(u, ..)| pb::FrameTransform {
+                parent_frame_id: WORLD_FRAME.to_owned(),
+                child_frame_id: uav_frame(u.id),
+                ..Default::default()
+            })
+            .collect();
+        self.states.uavs = fleet.iter().map(|(u, ..)| UavState { id: u.id, ..Default::default() }).collect();
+    }
+}
+
+impl UavRecord {
+    fn trail_segment(&mut self, time_ns: u64, update: &mut pb::SceneUpdate) {
+        let points = &mut self.trail_pending;
         if points.len() < 2 {
             return;
         }
-        let k = self.trail_segments.entry(id).or_insert(0);
-        let mut e = SceneEntity::new(time_ns, WORLD_FRAME, format!("trail/{id}/{k}"));
-        *k += 1;
-        e.lines.push(LinePrimitive::planar(LineType::Strip, points, 0.5, 2.0, TRAIL));
-        update.entities.push(e);
+        let id = format!("trail/{}/{}", self.id, self.trail_segments);
+        self.trail_segments += 1;
+        update.entities.push(line_entity(time_ns, id, pb::line_primitive::Type::LineStrip, points, 0.5, 2.0, TRAIL));
         let last = *points.last().expect("at least two points");
         points.clear();
         points.push(last);
@@ -198,6 +240,7 @@ fn record_state(mut inp: RecordInputs, ticks_done: u64, t: u64) {
     let mut fleet: Vec<_> = inp.uavs.iter().collect();
     fleet.sort_by_key(|(u, ..)| u.id);
     let buffer = &mut *inp.buffer;
+    buffer.align(&fleet);
     let on_rate = ticks_done.is_multiple_of(u64::from(inp.options.0.every_k_ticks));
     record_poses(buffer, &fleet, on_rate, ticks_done, t);
     record_plans(buffer, &fleet, t);
@@ -228,50 +271,51 @@ type FleetRow<'a> = (&'a Uav, &'a Pose, &'a Control, &'a FlightStatus, Option<&'
 /// arrival), with the body recoloured.
 fn record_poses(buffer: &mut ReplayBuffer, fleet: &[FleetRow], on_rate: bool, ticks_done: u64, t: u64) {
     let mut recolour = SceneUpdate::default();
-    for (uav, _, _, status, _) in fleet {
-        let prev = buffer.statuses.insert(uav.id, **status);
-        if prev.is_some_and(|p| p != **status) {
+    for (record, (uav, _, _, status, _)) in buffer.fleet.iter_mut().zip(fleet) {
+        if record.status != **status {
+            record.status = **status;
             recolour.entities.push(uav_entity(t, uav, **status, Vec::new()));
         }
     }
     if on_rate || !recolour.entities.is_empty() {
-        let transforms = fleet
-            .iter()
-            .map(|(u, pose, ..)| FrameTransform {
-                timestamp: Time::from_ns(t),
-                parent_frame_id: WORLD_FRAME.to_owned(),
-                child_frame_id: uav_frame(u.id),
-                translation: Vector3::xy(pose.position, 0.0),
-                rotation: Quaternion::yaw(pose.heading_rad),
-            })
-            .collect();
-        buffer.messages.push(OutMessage::json(Topic::Transforms, t, &FrameTransforms { transforms }));
-        let uavs = fleet
-            .iter()
-            .map(|(u, p, c, s, _)| UavState {
-                id: u.id,
-                x: p.position.x,
-                y: p.position.y,
-                heading: p.heading_rad,
-                speed: c.speed_mps,
-                turn_rate: c.turn_rate_radps,
-                status: **s,
-            })
-            .collect();
-        buffer.messages.push(OutMessage::json(Topic::State, t, &UavStates { tick: ticks_done, uavs }));
+        let stamp = timestamp(t);
+        for (tf, (_, pose, ..)) in buffer.transforms.transforms.iter_mut().zip(fleet) {
+            let (sin, cos) = libm::sincos(pose.heading_rad * 0.5);
+            tf.timestamp = Some(stamp);
+            tf.translation = Some(pb::Vector3 { x: pose.position.x, y: pose.position.y, z: 0.0 });
+            tf.rotation = Some(pb::Quaternion { x: 0.0, y: 0.0, z: sin, w: cos });
+        }
+        buffer.messages.push(OutMessage::protobuf(Topic::Transforms, t, &buffer.transforms));
+        buffer.states.tick = ticks_done;
+        for (st, (_, p, c, s, _)) in buffer.states.uavs.iter_mut().zip(fleet) {
+            st.x = p.position.x;
+            st.y = p.position.y;
+            st.heading = p.heading_rad;
+            st.speed = c.speed_mps;
+            st.turn_rate = c.turn_rate_radps;
+            st.status = StatusCode::from(**s) as i32;
+        }
+        buffer.messages.push(OutMessage::protobuf(Topic::State, t, &buffer.states));
     }
     if !recolour.entities.is_empty() {
         buffer.messages.push(OutMessage::json(Topic::Uavs, t, &recolour));
     }
 }
 
+/// Sim time as a protobuf timestamp. Whole seconds beyond `u32` (136 years of simulated
+/// time, far past any tick budget the limits allow) saturate.
+fn timestamp(t_ns: u64) -> pb::Timestamp {
+    let sec = u32::try_from(t_ns / 1_000_000_000).unwrap_or(u32::MAX);
+    pb::Timestamp::new(sec, (t_ns % 1_000_000_000) as u32)
+}
+
 /// Planned paths, when they change.
 fn record_plans(buffer: &mut ReplayBuffer, fleet: &[FleetRow], t: u64) {
     let mut plans = SceneUpdate::default();
-    for (uav, _, _, _, plan) in fleet {
+    for (record, (uav, _, _, _, plan)) in buffer.fleet.iter_mut().zip(fleet) {
         let Some(plan) = plan else { continue };
-        if buffer.plan_revisions.get(&uav.id) != Some(&plan.revision) {
-            buffer.plan_revisions.insert(uav.id, plan.revision);
+        if record.plan_revision != Some(plan.revision) {
+            record.plan_revision = Some(plan.revision);
             let mut e = SceneEntity::new(t, WORLD_FRAME, format!("plan/{}", uav.id));
             e.lines.push(LinePrimitive::planar(LineType::Strip, &plan.points, 0.3, 2.0, PLAN));
             plans.entities.push(e);
@@ -356,20 +400,19 @@ fn record_beliefs(buffer: &mut ReplayBuffer, believed: &[(&Uav, &BelievedObstacl
 fn record_trails(buffer: &mut ReplayBuffer, fleet: &[FleetRow], trail_every: u32, t: u64) {
     buffer.recorded_ticks += 1;
     let publish = buffer.recorded_ticks.is_multiple_of(u64::from(trail_every));
-    let mut trails = SceneUpdate::default();
-    for (uav, pose, _, status, _) in fleet {
+    let mut trails = pb::SceneUpdate::default();
+    for (record, (_, pose, _, status, _)) in buffer.fleet.iter_mut().zip(fleet) {
         let settled = **status != FlightStatus::Flying;
-        let pending = buffer.trail_pending.entry(uav.id).or_default();
-        if settled && pending.len() == 1 {
+        if settled && record.trail_pending.len() == 1 {
             continue; // already flushed at the moment it settled
         }
-        pending.push(pose.position);
+        record.trail_pending.push(pose.position);
         if publish || settled {
-            buffer.trail_segment(uav.id, t, &mut trails);
+            record.trail_segment(t, &mut trails);
         }
     }
     if !trails.entities.is_empty() {
-        buffer.messages.push(OutMessage::json(Topic::Trails, t, &trails));
+        buffer.messages.push(OutMessage::protobuf(Topic::Trails, t, &trails));
     }
 }
 
@@ -411,13 +454,45 @@ fn record_detections(
         return;
     }
     beams.sort_by_key(|(u, i, _)| (*u, *i));
-    let mut update = SceneUpdate::default();
+    let mut update = pb::SceneUpdate::default();
     for (uav, index, pts) in beams {
-        let mut e = SceneEntity::new(t, WORLD_FRAME, format!("detections/{uav}/{index}"));
-        e.lines.push(LinePrimitive::planar(LineType::List, &pts, 0.4, 1.0, BEAM));
-        update.entities.push(e);
+        let id = format!("detections/{uav}/{index}");
+        update.entities.push(line_entity(t, id, pb::line_primitive::Type::LineList, &pts, 0.4, 1.0, BEAM));
     }
-    buffer.messages.push(OutMessage::json(Topic::Detections, t, &update));
+    buffer.messages.push(OutMessage::protobuf(Topic::Detections, t, &update));
+}
+
+/// A world-frame polyline entity in protobuf (the channels written every recorded tick), the
+/// same shape [`LinePrimitive::planar`] gives the JSON channels: height `z`, thickness in
+/// pixels, one colour.
+fn line_entity(
+    t: u64,
+    id: String,
+    kind: pb::line_primitive::Type,
+    points: &[DVec2],
+    z: f64,
+    thickness_px: f64,
+    color: Color,
+) -> pb::SceneEntity {
+    let line = pb::LinePrimitive {
+        r#type: kind as i32,
+        pose: Some(pb::Pose {
+            position: Some(pb::Vector3 { x: 0.0, y: 0.0, z: 0.0 }),
+            orientation: Some(pb::Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 1.0 }),
+        }),
+        thickness: thickness_px,
+        scale_invariant: true,
+        points: points.iter().map(|p| pb::Point3 { x: p.x, y: p.y, z }).collect(),
+        color: Some(pb::Color { r: color.r, g: color.g, b: color.b, a: color.a }),
+        ..Default::default()
+    };
+    pb::SceneEntity {
+        timestamp: Some(timestamp(t)),
+        frame_id: WORLD_FRAME.to_owned(),
+        id,
+        lines: vec![line],
+        ..Default::default()
+    }
 }
 
 fn uav_entity(t: u64, uav: &Uav, status: FlightStatus, footprints: Vec<LinePrimitive>) -> SceneEntity {
