@@ -1,6 +1,6 @@
 //! UAV-ticks per second of the whole tick (sense → … → record) for 10 to 100 000 UAVs with the
 //! `direct` planner, a range disc each and 100 obstacles, recording off and on (on up to
-//! 10 000 UAVs: a recorded 100 000-UAV tick is ~15 MB of JSON before compression).
+//! 10 000 UAVs: a recorded 100 000-UAV tick is ~15 MB of protobuf before compression).
 //!
 //! `cargo bench --bench engine_tick`. Each sample builds the scene and bakes outside the
 //! timed region, then times `TICKS` ticks; throughput is reported in UAV-ticks (elements), so

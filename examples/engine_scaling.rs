@@ -106,7 +106,8 @@ fn figure(rows: &[(u32, f64, f64)]) -> String {
         for &p in &pts {
             svg.circle(p, 3.5, Style::fill(color));
         }
-        let ly = top + 14.0 + 18.0 * k as f64;
+        // Bottom right: the lines rise to the right, so the top right is where they are.
+        let ly = h - bottom - 40.0 + 18.0 * k as f64;
         svg.line((w - right - 170.0, ly), (w - right - 145.0, ly), Style::stroke(color, 2.0));
         svg.text((w - right - 140.0, ly + 4.0), 12.0, "start", "#222", label);
     }

@@ -17,7 +17,7 @@ fn venv_python() -> PathBuf {
 
 #[test]
 fn csv_and_sqlite_exports_agree_with_the_results_file() {
-    let work = std::env::temp_dir().join(format!("sortie-export-{}", std::process::id()));
+    let work = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("sortie-export-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&work);
     std::fs::create_dir_all(&work).unwrap();
     for f in ["demo.ron", "paper000/table3.ron"] {
@@ -64,7 +64,7 @@ fn ompl_benchmark_statistics_reads_the_export_into_a_planner_arena_database() {
         eprintln!("ompl_benchmark_statistics not found (apt-get install ompl-demos): the OMPL round trip was not run");
         return;
     };
-    let work = std::env::temp_dir().join(format!("sortie-ompl-{}", std::process::id()));
+    let work = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("sortie-ompl-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&work);
     std::fs::create_dir_all(&work).unwrap();
     std::fs::copy(root().join("scenarios/demo.ron"), work.join("demo.ron")).unwrap();

@@ -35,7 +35,8 @@ fn run_experiment(name: &str) -> Vec<sortie::results::ResultLine> {
     use sortie::batch::{BatchOptions, run_batch};
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/experiments").join(name);
     let plan = sortie::experiment::RunList::load(&path).expect("experiment loads");
-    let out = std::env::temp_dir().join(format!("sortie-p004-{}-{name}", std::process::id()));
+    let out =
+        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("sortie-p004-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     run_batch(&plan, &BatchOptions::in_process(out.clone(), 2), &mut |_, _, _| {}).expect("batch runs");
     let lines = sortie::results::read_results(&out.join("results.jsonl")).unwrap();

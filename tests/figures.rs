@@ -32,7 +32,7 @@ fn render(svg: &Path, png: &Path) -> f64 {
 
 #[test]
 fn every_figure_kind_renders_to_png() {
-    let work = std::env::temp_dir().join(format!("sortie-figures-{}", std::process::id()));
+    let work = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("sortie-figures-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&work);
     std::fs::create_dir_all(&work).unwrap();
     std::fs::copy(root().join("scenarios/paper000/table3.ron"), work.join("table3.ron")).unwrap();
@@ -68,7 +68,7 @@ fn every_figure_kind_renders_to_png() {
 /// every recorded tick, and each UAV's poses from the replay; nothing is fetched from anywhere.
 #[test]
 fn an_animated_replay_is_one_self_contained_html_page() {
-    let dir = std::env::temp_dir().join(format!("sortie-animate-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("sortie-animate-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let (replay, html) = (root().join("replays/paper004_v_formation.mcap"), dir.join("v.html"));
     sortie(&["plot", replay.to_str().unwrap(), "--animate", "--out", html.to_str().unwrap()]);

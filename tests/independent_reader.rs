@@ -72,7 +72,7 @@ fn golden_and_fresh_replays_pass_the_independent_checker() {
     }
 
     // A fresh replay with every recording rate path exercised (k = 3, trails every 2).
-    let dir = std::env::temp_dir().join(format!("sortie-indep-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("sortie-indep-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let text = std::fs::read_to_string(root().join("scenarios/demo.ron")).unwrap().replace(
         "end: (max_ticks: 1500),",
@@ -98,7 +98,8 @@ fn the_checker_rejects_a_corrupted_replay() {
     let mut bad = bytes.clone();
     let i = bad.len() / 3;
     bad[i] ^= 0x55;
-    let dir = std::env::temp_dir().join(format!("sortie-indep-bad-{}", std::process::id()));
+    let dir =
+        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("sortie-indep-bad-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join("corrupt.mcap");
     std::fs::write(&file, bad).unwrap();
@@ -119,7 +120,8 @@ fn the_checker_rejects_a_state_schema_that_mislabels_its_fields() {
     use prost::Message as _;
     use prost_types::FileDescriptorSet;
 
-    let dir = std::env::temp_dir().join(format!("sortie-indep-schema-{}", std::process::id()));
+    let dir =
+        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("sortie-indep-schema-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let demo = std::fs::read_to_string(root().join("scenarios/demo.ron")).unwrap();
     let bytes = std::fs::read(run_fresh(&dir, "demo", &demo)).unwrap();

@@ -17,7 +17,8 @@ fn sqp_optima_match_ipopt_on_the_exported_problems() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let python = common::venv_python(root, "mpc-ipopt-venv", &root.join("tools/requirements-mpc.txt"));
     let problems = vec![export("single", &single_uav_problem(), 20), export("four", &four_uav_problem(), 5)];
-    let dir = std::env::temp_dir().join(format!("sortie-mpc-ipopt-{}", std::process::id()));
+    let dir =
+        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("sortie-mpc-ipopt-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join("problems.json");
     std::fs::write(&file, serde_json::to_vec_pretty(&problems).unwrap()).unwrap();

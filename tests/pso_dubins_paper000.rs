@@ -19,7 +19,8 @@ fn root() -> PathBuf {
 
 fn run_experiment(name: &str) -> Vec<ResultLine> {
     let plan = RunList::load(&root().join("scenarios/experiments").join(name)).expect("experiment loads");
-    let out = std::env::temp_dir().join(format!("sortie-p000-{}-{name}", std::process::id()));
+    let out =
+        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("sortie-p000-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     let opts = BatchOptions::in_process(out.clone(), 2);
     run_batch(&plan, &opts, &mut |_, _, _| {}).expect("batch runs");
@@ -86,7 +87,8 @@ fn table5_dubins_paths_meet_every_constraint_on_every_seed() {
 
 /// Runs the table-3 scenario over `seeds` seeds, flown one way.
 fn run_table3_flown(flight: &str, seeds: u32) -> Vec<ResultLine> {
-    let dir = std::env::temp_dir().join(format!("sortie-p000-flight-{}-{flight}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("sortie-p000-flight-{}-{flight}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let scenario = root().join("scenarios/paper000/table3.ron");
     let file = dir.join("experiment.ron");
@@ -135,7 +137,8 @@ fn a_tracked_flight_keeps_the_limits_and_stays_near_the_curve() {
 }
 
 fn run_scenario(name: &str, text: &str) -> (Option<i32>, String, PathBuf) {
-    let dir = std::env::temp_dir().join(format!("sortie-impossible-{}", std::process::id()));
+    let dir =
+        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("sortie-impossible-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join(format!("{name}.ron"));
     std::fs::write(&file, text).unwrap();

@@ -10,7 +10,7 @@ fn demo() -> String {
 
 /// Writes `text` as a scenario, runs it, and returns (exit code, stderr, replay exists).
 fn run_text(name: &str, text: &str) -> (Option<i32>, String, bool) {
-    let dir = std::env::temp_dir().join(format!("sortie-errors-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("sortie-errors-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let scenario = dir.join(format!("{name}.ron"));
     let out = dir.join(format!("{name}.mcap"));

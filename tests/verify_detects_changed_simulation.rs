@@ -19,7 +19,7 @@ fn verify_names_channel_and_tick_of_a_changed_simulation() {
     p.cruise_speed += 1.0;
     let bytes = simulate(&changed, &RunOptions::default(), &mut |_, _| {}).unwrap().replay.unwrap();
 
-    let dir = std::env::temp_dir().join(format!("sortie-verify-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("sortie-verify-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join("changed.mcap");
     std::fs::write(&file, &bytes).unwrap();
