@@ -86,13 +86,14 @@ pub fn measure_separation(
     if bodies.len() < 2 {
         return;
     }
-    bodies.sort_by_key(|b| b.id);
+    // In query order, not sorted by id: each UAV's nearest separation is an exact minimum,
+    // the same whatever order the grid holds the fleet in, and the loop below walks the
+    // query in the order the bodies were collected (no structural change in between).
     grid.rebuild(bodies);
     grid.nearest_separations(best);
-    for (uav, _, _, mut m) in &mut q {
-        if let Ok(i) = bodies.binary_search_by_key(&uav.id, |b| b.id) {
-            m.min_separation = m.min_separation.min(best[i]);
-        }
+    let in_air = q.iter_mut().filter(|(_, _, s, _)| **s != FlightStatus::Arrived);
+    for ((_, _, _, mut m), nearest) in in_air.zip(best.iter()) {
+        m.min_separation = m.min_separation.min(*nearest);
     }
 }
 

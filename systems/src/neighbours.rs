@@ -112,37 +112,63 @@ impl FleetGrid {
 
     /// For each body (in input order), its least separation `|pᵢ − pⱼ| − rᵢ − rⱼ` to any
     /// other body (∞ when alone), written into `out`.
+    ///
+    /// Two passes: every pair of bodies in the same or neighbouring cells once (each unordered
+    /// pair of cells once, both bodies' figures from one distance), then, for a body whose
+    /// best so far a body two or more cells away could still beat, the rings beyond.
     pub fn nearest_separations(&self, out: &mut Vec<f64>) {
         out.clear();
         out.resize(self.len, f64::INFINITY);
-        let rings = self.w.max(self.h);
-        for (bi, i) in &self.sorted {
-            let home = self.cell_xy(bi.position);
-            // How far the body is inside its cell: a body in ring k ≥ 1 is at least
-            // edge + (k − 1) cells away (along the axis where its cell is k away).
-            let corner = self.origin + DVec2::new(home.0 as f64, home.1 as f64) * self.cell;
-            let inside = bi.position - corner;
-            let edge = inside.x.min(self.cell - inside.x).min(inside.y).min(self.cell - inside.y).max(0.0);
-            let best = std::cell::Cell::new(f64::INFINITY);
-            for ring in 0..=rings {
-                if ring > 0 && edge + (ring - 1) as f64 * self.cell - bi.radius - self.max_radius >= best.get() {
-                    break;
+        let mut offer = |(a, ia): &(Body, u32), (b, ib): &(Body, u32)| {
+            let d2 = (a.position - b.position).length_squared();
+            offer_side(&mut out[*ia as usize], d2, a.radius, b.radius);
+            offer_side(&mut out[*ib as usize], d2, b.radius, a.radius);
+        };
+        for y in 0..self.h as i64 {
+            for x in 0..self.w as i64 {
+                let here = self.cell_bodies(x, y);
+                for (k, a) in here.iter().enumerate() {
+                    for b in &here[k + 1..] {
+                        offer(a, b);
+                    }
                 }
-                self.ring(home, ring, |(bj, j)| {
-                    if j == i {
-                        return;
+                for (dx, dy) in [(1, 0), (-1, 1), (0, 1), (1, 1)] {
+                    for b in self.cell_bodies(x + dx, y + dy) {
+                        for a in here {
+                            offer(a, b);
+                        }
                     }
-                    // The square root only for a body that may beat `best` (the bound is
-                    // conservative; the value kept is the exact `distance − rᵢ − rⱼ`).
-                    let d2 = (bi.position - bj.position).length_squared();
-                    let lim = best.get() + bi.radius + bj.radius;
-                    if d2 <= lim * lim * (1.0 + 1e-9) || lim.is_nan() {
-                        best.set(best.get().min(d2.sqrt() - bi.radius - bj.radius));
-                    }
-                });
+                }
             }
-            out[*i as usize] = best.get();
         }
+        for (bi, i) in &self.sorted {
+            out[*i as usize] = self.nearest_beyond_ring_one(bi, *i, out[*i as usize]);
+        }
+    }
+
+    /// `best` lowered by any body two or more rings from `bi`'s cell (rings outward until
+    /// no farther ring can beat it).
+    fn nearest_beyond_ring_one(&self, bi: &Body, i: u32, best: f64) -> f64 {
+        let home = self.cell_xy(bi.position);
+        // How far the body is inside its cell: a body in ring k ≥ 1 is at least
+        // edge + (k − 1) cells away (along the axis where its cell is k away).
+        let corner = self.origin + DVec2::new(home.0 as f64, home.1 as f64) * self.cell;
+        let inside = bi.position - corner;
+        let edge = inside.x.min(self.cell - inside.x).min(inside.y).min(self.cell - inside.y).max(0.0);
+        let best = std::cell::Cell::new(best);
+        for ring in 2..=self.w.max(self.h) {
+            if edge + (ring - 1) as f64 * self.cell - bi.radius - self.max_radius >= best.get() {
+                break;
+            }
+            self.ring(home, ring, |(bj, j)| {
+                if *j != i {
+                    let mut b = best.get();
+                    offer_side(&mut b, (bi.position - bj.position).length_squared(), bi.radius, bj.radius);
+                    best.set(b);
+                }
+            });
+        }
+        best.get()
     }
 
     /// The pairs (i, j), i < j (input indices), whose separation is below `gap`
@@ -206,6 +232,16 @@ impl FleetGrid {
     }
 }
 
+/// Lowers `best` to `√d2 − r_self − r_other` (the brute-force figure, own radius first) when
+/// that is smaller. The square root only for a body that may beat `best`: the bound is
+/// conservative, and the value kept is exact.
+fn offer_side(best: &mut f64, d2: f64, r_self: f64, r_other: f64) {
+    let lim = *best + r_self + r_other;
+    if d2 <= lim * lim * (1.0 + 1e-9) || lim.is_nan() {
+        *best = best.min(d2.sqrt() - r_self - r_other);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -248,6 +284,26 @@ mod tests {
             for (i, got) in out.iter().enumerate() {
                 assert_eq!(got.to_bits(), brute(&bodies, i).to_bits(), "body {i} of {}", bodies.len());
             }
+        }
+    }
+
+    /// `measure_separation` hands the grid the fleet in query order, not by id: each body's
+    /// answer must not depend on where the others are in the input.
+    #[test]
+    fn nearest_separations_do_not_depend_on_input_order() {
+        let mut grid = FleetGrid::default();
+        let bodies = scatter(300, 800.0, 8);
+        let mut by_id = Vec::new();
+        grid.rebuild(&bodies);
+        grid.nearest_separations(&mut by_id);
+        let mut shuffled = bodies.clone();
+        shuffled.reverse();
+        shuffled.rotate_left(117);
+        let mut out = Vec::new();
+        grid.rebuild(&shuffled);
+        grid.nearest_separations(&mut out);
+        for (b, got) in shuffled.iter().zip(&out) {
+            assert_eq!(got.to_bits(), by_id[b.id as usize].to_bits(), "body {}", b.id);
         }
     }
 

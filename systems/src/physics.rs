@@ -145,21 +145,25 @@ impl ObstacleQuery<'_> {
     /// Every obstacle whose surface is within `radius` of `p`, sorted by id: (id, distance
     /// to surface clamped at 0, closest boundary point).
     pub fn within(&self, p: DVec2, radius: f64) -> Vec<(u32, f64, DVec2)> {
-        let ball = Ball::new(radius);
-        let pose = rapier2d_f64::math::Pose::from_translation(p);
-        let mut out: Vec<(u32, f64, DVec2)> = self
-            .pipeline
-            .intersect_shape(pose, &ball)
-            .filter_map(|(h, c)| {
-                let id = self.owner(h)?;
-                let proj = c.shape().project_point(c.position(), p, false);
-                let d = signed_distance_to_shape(c.shape(), c.position(), p).max(0.0);
-                let closest = if proj.point.is_finite() { proj.point } else { p };
-                Some((id, d, closest))
-            })
-            .collect();
+        let mut out = Vec::new();
+        self.each_within(p, radius, |id, d, closest| out.push((id, d, closest)));
         out.sort_by_key(|(id, ..)| *id);
         out
+    }
+
+    /// [`Self::within`] without the vector: each obstacle in the BVH's order (fixed for a
+    /// fixed obstacle set), for a caller that appends into a buffer it keeps and sorts it by
+    /// id (stably, so equal ids keep this order and the result is `within`'s).
+    pub fn each_within(&self, p: DVec2, radius: f64, mut visit: impl FnMut(u32, f64, DVec2)) {
+        let ball = Ball::new(radius);
+        let pose = rapier2d_f64::math::Pose::from_translation(p);
+        for (h, c) in self.pipeline.intersect_shape(pose, &ball) {
+            let Some(id) = self.owner(h) else { continue };
+            let proj = c.shape().project_point(c.position(), p, false);
+            let d = signed_distance_to_shape(c.shape(), c.position(), p).max(0.0);
+            let closest = if proj.point.is_finite() { proj.point } else { p };
+            visit(id, d, closest);
+        }
     }
 
     /// Whether the segment `a`→`b` is clear of every obstacle inflated by `margin`

@@ -33,11 +33,12 @@ pub fn sense_range_discs(
         if clearance.clears(pose.position, disc.range_m) {
             continue;
         }
-        reading.detections.extend(
-            q.within(pose.position, disc.range_m)
-                .into_iter()
-                .map(|(obstacle_id, distance_m, closest)| ObstacleDetection { obstacle_id, distance_m, closest }),
-        );
+        // Into the reading's own buffer (no vector per UAV and tick), then by id as `within`.
+        let detections = &mut reading.detections;
+        q.each_within(pose.position, disc.range_m, |obstacle_id, distance_m, closest| {
+            detections.push(ObstacleDetection { obstacle_id, distance_m, closest });
+        });
+        reading.detections.sort_by_key(|d| d.obstacle_id);
     }
 }
 
