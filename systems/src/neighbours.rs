@@ -124,23 +124,7 @@ impl FleetGrid {
             offer_side(&mut out[*ia as usize], d2, a.radius, b.radius);
             offer_side(&mut out[*ib as usize], d2, b.radius, a.radius);
         };
-        for y in 0..self.h as i64 {
-            for x in 0..self.w as i64 {
-                let here = self.cell_bodies(x, y);
-                for (k, a) in here.iter().enumerate() {
-                    for b in &here[k + 1..] {
-                        offer(a, b);
-                    }
-                }
-                for (dx, dy) in [(1, 0), (-1, 1), (0, 1), (1, 1)] {
-                    for b in self.cell_bodies(x + dx, y + dy) {
-                        for a in here {
-                            offer(a, b);
-                        }
-                    }
-                }
-            }
-        }
+        self.each_pair_within_rings(1, &mut offer);
         for (bi, i) in &self.sorted {
             out[*i as usize] = self.nearest_beyond_ring_one(bi, *i, out[*i as usize]);
         }
@@ -192,14 +176,20 @@ impl FleetGrid {
                 out.push((i as usize, j as usize));
             }
         };
-        // Each unordered pair of cells once: a cell with itself, then with the cells after it
-        // (later row, or the same row to the right) within `rings`.
+        self.each_pair_within_rings(rings, &mut test);
+        out.sort_unstable();
+    }
+
+    /// Every unordered pair of bodies whose cells are at most `rings` apart (Chebyshev), once:
+    /// each cell with itself, then with the cells after it (later row, or the same row to the
+    /// right) within `rings`.
+    fn each_pair_within_rings(&self, rings: i64, mut visit: impl FnMut(&(Body, u32), &(Body, u32))) {
         for y in 0..self.h as i64 {
             for x in 0..self.w as i64 {
                 let here = self.cell_bodies(x, y);
                 for (k, a) in here.iter().enumerate() {
                     for b in &here[k + 1..] {
-                        test(a, b);
+                        visit(a, b);
                     }
                 }
                 if here.is_empty() {
@@ -212,14 +202,13 @@ impl FleetGrid {
                         }
                         for b in self.cell_bodies(x + dx, y + dy) {
                             for a in here {
-                                test(a, b);
+                                visit(a, b);
                             }
                         }
                     }
                 }
             }
         }
-        out.sort_unstable();
     }
 
     /// The bodies of cell (x, y); none outside the grid.
