@@ -91,17 +91,18 @@ pub fn replay_info(path: &Path, bytes: &[u8], r: &Replay) -> String {
     }
     let _ = writeln!(s, "  channels");
     for (topic, schema) in &r.channels {
+        let encoding = r.encodings.get(topic).map_or("", String::as_str);
         match per.get(topic.as_str()) {
             Some((n, first, last, size)) => {
                 let _ = writeln!(
                     s,
-                    "    {topic:<16} {schema:<26} {n:>6} msgs  {:>9.2} s … {:>9.2} s  {size} bytes",
+                    "    {topic:<16} {schema:<26} {encoding:<9} {n:>6} msgs  {:>9.2} s … {:>9.2} s  {size} bytes",
                     *first as f64 * 1e-9,
                     *last as f64 * 1e-9
                 );
             }
             None => {
-                let _ = writeln!(s, "    {topic:<16} {schema:<26}      0 msgs");
+                let _ = writeln!(s, "    {topic:<16} {schema:<26} {encoding:<9}      0 msgs");
             }
         }
     }

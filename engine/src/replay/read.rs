@@ -27,6 +27,8 @@ pub struct Replay {
     pub messages: Vec<ReadMessage>,
     /// Schema name per topic.
     pub channels: BTreeMap<String, String>,
+    /// Message encoding per topic (`json`, `protobuf`).
+    pub encodings: BTreeMap<String, String>,
 }
 
 impl Replay {
@@ -63,10 +65,11 @@ impl Replay {
             let a = mcap::read::attachment(bytes, idx)?;
             attachments.push((a.name, a.media_type, a.data.into_owned()));
         }
-        let mut channels = BTreeMap::new();
+        let (mut channels, mut encodings) = (BTreeMap::new(), BTreeMap::new());
         for ch in summary.channels.values() {
             let schema = ch.schema.as_ref().map(|s| s.name.clone()).unwrap_or_default();
             channels.insert(ch.topic.clone(), schema);
+            encodings.insert(ch.topic.clone(), ch.message_encoding.clone());
         }
         let mut messages = Vec::new();
         for m in MessageStream::new(bytes)? {
@@ -79,7 +82,7 @@ impl Replay {
                 data: m.data.into_owned(),
             });
         }
-        Ok(Self { library, metadata, attachments, messages, channels })
+        Ok(Self { library, metadata, attachments, messages, channels, encodings })
     }
 
     fn run_field(&self, key: &str) -> Result<&str, ReplayError> {
