@@ -1,6 +1,7 @@
 //! Foxglove's well-known message types (JSON encoding), field for field as the published
-//! schemas in `schemas/foxglove.*.json` require them. Only what sortie writes is here. They
-//! serialise for the recorder and deserialise for the readers (`sortie plot`), one definition.
+//! schemas in `schemas/foxglove.*.json` require them. Only what sortie writes as JSON is here
+//! (the protobuf channels use the `foxglove` crate's types). They serialise for the recorder
+//! and deserialise for the readers (`sortie plot`), one definition.
 
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
@@ -244,20 +245,4 @@ pub struct SceneEntityDeletion {
 pub struct SceneUpdate {
     pub deletions: Vec<SceneEntityDeletion>,
     pub entities: Vec<SceneEntity>,
-}
-
-/// `foxglove.FrameTransform`.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct FrameTransform {
-    pub timestamp: Time,
-    pub parent_frame_id: String,
-    pub child_frame_id: String,
-    pub translation: Vector3,
-    pub rotation: Quaternion,
-}
-
-/// `foxglove.FrameTransforms`.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct FrameTransforms {
-    pub transforms: Vec<FrameTransform>,
 }
