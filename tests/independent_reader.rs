@@ -1,7 +1,9 @@
 //! Every golden replay, and fresh ones, must pass the project's independent MCAP checker
 //! (`tools/mcap_check.py`, built on the official Python `mcap` package, none of sortie's
 //! code) with Foxglove's published schemas (`tools/foxglove-schemas/`): CRCs, lengths,
-//! indexes, summary, and every JSON message valid against its channel's schema.
+//! indexes, summary, every JSON message valid against its channel's schema, every protobuf
+//! message decoding with the descriptors the file embeds (Foxglove's compared with the
+//! published package), and `/sortie/state` agreeing with `/tf`.
 //!
 //! The checker's venv is created under `target/mcap-check-venv` on first use, from
 //! `tools/requirements.txt`, so `cargo test` needs no set-up beyond Python 3 with venv.
