@@ -23,6 +23,7 @@ Exit 0: every check passed; 1: a check failed (each failure printed); 2: unreada
 """
 
 import argparse
+import importlib
 import io
 import json
 import math
@@ -212,8 +213,6 @@ def protobuf_class(schema):
 
 def published_mismatches(descriptor):
     """Where an embedded foxglove.* message differs from Foxglove's published package."""
-    import importlib
-
     out, seen, todo = [], set(), [descriptor]
     while todo:
         d = todo.pop()

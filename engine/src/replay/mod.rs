@@ -164,7 +164,9 @@ static FRAME_TRANSFORMS: OnceLock<Vec<u8>> = OnceLock::new();
 
 /// Foxglove's published descriptor (`FileDescriptorSet`) of `M`, from the `foxglove` crate.
 fn published_schema<M: ::foxglove::Encode>(cell: &'static OnceLock<Vec<u8>>) -> &'static [u8] {
-    cell.get_or_init(|| M::get_schema().map(|s| s.data.into_owned()).unwrap_or_default())
+    cell.get_or_init(|| {
+        M::get_schema().expect("the foxglove crate ships a descriptor for its message types").data.into_owned()
+    })
 }
 
 /// One message on its way into the file.

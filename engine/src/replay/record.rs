@@ -302,11 +302,12 @@ fn record_poses(buffer: &mut ReplayBuffer, fleet: &[FleetRow], on_rate: bool, ti
     }
 }
 
-/// Sim time as a protobuf timestamp. Whole seconds beyond `u32` (136 years of simulated
-/// time, far past any tick budget the limits allow) saturate.
+/// Sim time as a protobuf timestamp, whose seconds are a `u32`: beyond 2³² s (136 years,
+/// which only a run of millions of ticks near the 1 000 s `dt` bound reaches) they saturate.
+/// The messages' log times (u64 ns) stay exact.
 fn timestamp(t_ns: u64) -> pb::Timestamp {
-    let sec = u32::try_from(t_ns / 1_000_000_000).unwrap_or(u32::MAX);
-    pb::Timestamp::new(sec, (t_ns % 1_000_000_000) as u32)
+    let t = Time::from_ns(t_ns);
+    pb::Timestamp::new(u32::try_from(t.sec).unwrap_or(u32::MAX), t.nsec)
 }
 
 /// Planned paths, when they change.
