@@ -293,6 +293,36 @@ impl ClearanceBound {
     }
 }
 
+/// A lower bound on a UAV's separation (centre distance minus both radii) from every other
+/// UAV still in the air: `distance` was its exact least separation at `at` when the measure
+/// phase of tick `tick` ended. Until others move, that holds from p up to `|p − at|` less;
+/// the collide phase of tick `tick + 1` subtracts the farthest any UAV moved since, and needs
+/// no neighbour search for a UAV the bound keeps clear of contact. Engine-internal: never
+/// recorded, and it skips only searches whose answer it already gives.
+#[derive(Component, Debug, Clone, Copy)]
+pub struct SeparationBound {
+    pub tick: u64,
+    pub at: DVec2,
+    pub distance: f64,
+}
+
+impl SeparationBound {
+    /// Slack for rounding in the distances compared against the bound, m.
+    pub const SPARE: f64 = 1e-6;
+
+    /// Whether the UAV, now at `p`, is clear of every other UAV, each of which has moved at
+    /// most `others_moved` since the bound was measured (false for NaN: nothing proven).
+    pub fn clears(&self, p: DVec2, others_moved: f64) -> bool {
+        self.distance - self.at.distance(p) - others_moved > Self::SPARE
+    }
+}
+
+impl Default for SeparationBound {
+    fn default() -> Self {
+        Self { tick: u64::MAX, at: DVec2::ZERO, distance: f64::NEG_INFINITY }
+    }
+}
+
 /// A pose a planner has placed the UAV at for the end of this tick, bypassing the unicycle:
 /// for planners that fly a baked curve exactly ("takes the pose on the curve", paper 000
 /// §3). The integrate phase applies and clears it; the control phase then passes the

@@ -7,8 +7,8 @@ use sortie_engine::metrics::FlightMetrics;
 use sortie_engine::scenario::EndCondition;
 
 use crate::kinematics::wrap_angle;
-use crate::neighbours::{Body, FleetGrid};
-use crate::physics::{ObstacleQuery, PhysicsWorld};
+use crate::neighbours::{Body, NearestSeparations};
+use crate::physics::{NearbyObstacles, ObstacleQuery, PhysicsWorld};
 use glam::DVec2;
 
 /// Whether the run has met its end condition.
@@ -23,17 +23,27 @@ pub fn measure_flight(
     clock: Res<SimClock>,
     physics: Res<PhysicsWorld>,
     mut log: ResMut<EventLog>,
-    mut q: Query<(&Uav, &Pose, &PreviousPose, &Goal, &mut FlightStatus, &mut FlightMetrics, &mut ClearanceBound)>,
+    mut q: Query<(
+        &Uav,
+        &Pose,
+        &PreviousPose,
+        &Goal,
+        &mut FlightStatus,
+        &mut FlightMetrics,
+        &mut ClearanceBound,
+        &mut NearbyObstacles,
+    )>,
 ) {
     let obstacles = physics.obstacles();
-    for (uav, pose, prev, goal, mut status, mut m, mut bound) in &mut q {
+    for (uav, pose, prev, goal, mut status, mut m, mut bound, mut nearby) in &mut q {
         let step = (pose.position - prev.0.position).length();
         m.path_length += step;
         if *status == FlightStatus::Crashed {
             m.crashes = m.crashes.max(1);
         }
         if step > 0.0 || clock.tick == 0 {
-            observe_clearance(&mut m, &mut bound, &obstacles, pose.position, uav.radius);
+            let at = Footing { p: pose.position, radius: uav.radius, step };
+            observe_clearance(&mut m, &mut bound, &mut nearby, &obstacles, at);
         }
         if *status != FlightStatus::Flying {
             continue;
@@ -47,21 +57,29 @@ pub fn measure_flight(
     }
 }
 
+/// Where a UAV stands for its clearance: position, radius and its latest move.
+struct Footing {
+    p: DVec2,
+    radius: f64,
+    step: f64,
+}
+
 /// Lowers the least clearance when the nearest obstacle surface is nearer than ever. The
-/// query is skipped while the UAV's clearance bound proves no surface is nearer than the
-/// least clearance so far, so the result is the same as querying every tick.
+/// search is skipped while the UAV's clearance bound proves no surface is nearer than the
+/// least clearance so far, and is the least over its nearby obstacles while those still
+/// hold the nearest, so the result is the same as searching every tick.
 fn observe_clearance(
     m: &mut FlightMetrics,
     bound: &mut ClearanceBound,
+    nearby: &mut NearbyObstacles,
     obstacles: &ObstacleQuery,
-    p: DVec2,
-    radius: f64,
+    Footing { p, radius, step }: Footing,
 ) {
     if bound.clears(p, m.min_clearance + radius) {
         return;
     }
-    match obstacles.nearest(p, f64::MAX) {
-        Some((_, d, _)) => {
+    match obstacles.nearest_distance_tracked(p, step, nearby) {
+        Some(d) => {
             *bound = ClearanceBound { at: p, distance: d };
             m.min_clearance = m.min_clearance.min(d - radius);
         }
@@ -70,15 +88,16 @@ fn observe_clearance(
 }
 
 /// Least separation (centre distance minus both radii) between UAVs not yet arrived: each
-/// UAV's exact nearest neighbour through the fleet grid (O(N) a tick for a spread-out fleet),
-/// with buffers kept between ticks.
+/// UAV's exact nearest neighbour (neighbour lists over the fleet grid, O(N) a tick for a
+/// spread-out fleet), kept as the UAV's `SeparationBound` for the next collide phase.
 pub fn measure_separation(
+    clock: Res<SimClock>,
     mut scratch: Local<SeparationScratch>,
-    mut q: Query<(&Uav, &Pose, &FlightStatus, &mut FlightMetrics)>,
+    mut q: Query<(&Uav, &Pose, &FlightStatus, &mut FlightMetrics, &mut SeparationBound)>,
 ) {
-    let SeparationScratch { bodies, grid, best } = &mut *scratch;
+    let SeparationScratch { bodies, nearest, best } = &mut *scratch;
     bodies.clear();
-    bodies.extend(q.iter().filter(|(_, _, s, _)| **s != FlightStatus::Arrived).map(|(u, p, _, _)| Body {
+    bodies.extend(q.iter().filter(|(_, _, s, ..)| **s != FlightStatus::Arrived).map(|(u, p, ..)| Body {
         id: u.id,
         position: p.position,
         radius: u.radius,
@@ -87,13 +106,13 @@ pub fn measure_separation(
         return;
     }
     // In query order, not sorted by id: each UAV's nearest separation is an exact minimum,
-    // the same whatever order the grid holds the fleet in, and the loop below walks the
+    // the same whatever order the lists hold the fleet in, and the loop below walks the
     // query in the order the bodies were collected (no structural change in between).
-    grid.rebuild(bodies);
-    grid.nearest_separations(best);
-    let in_air = q.iter_mut().filter(|(_, _, s, _)| **s != FlightStatus::Arrived);
-    for ((_, _, _, mut m), nearest) in in_air.zip(best.iter()) {
+    nearest.update(bodies, best);
+    let in_air = q.iter_mut().filter(|(_, _, s, ..)| **s != FlightStatus::Arrived);
+    for ((_, pose, _, mut m, mut bound), nearest) in in_air.zip(best.iter()) {
         m.min_separation = m.min_separation.min(*nearest);
+        *bound = SeparationBound { tick: clock.tick, at: pose.position, distance: *nearest };
     }
 }
 
@@ -101,7 +120,7 @@ pub fn measure_separation(
 #[derive(Default)]
 pub struct SeparationScratch {
     bodies: Vec<Body>,
-    grid: FleetGrid,
+    nearest: NearestSeparations,
     best: Vec<f64>,
 }
 

@@ -93,6 +93,14 @@ impl FleetGrid {
         (clamp(q.x, self.w), clamp(q.y, self.h))
     }
 
+    /// How far `p` is inside its cell `home`: a body in ring k ≥ 1 is at least
+    /// edge + (k − 1) cells away (along the axis where its cell is k away).
+    fn edge_distance(&self, p: DVec2, home: (usize, usize)) -> f64 {
+        let corner = self.origin + DVec2::new(home.0 as f64, home.1 as f64) * self.cell;
+        let inside = p - corner;
+        inside.x.min(self.cell - inside.x).min(inside.y).min(self.cell - inside.y).max(0.0)
+    }
+
     /// The bodies of the cells at Chebyshev distance exactly `ring` from cell (cx, cy).
     fn ring(&self, (cx, cy): (usize, usize), ring: usize, mut visit: impl FnMut(&(Body, u32))) {
         let (x0, x1) = (cx as i64 - ring as i64, cx as i64 + ring as i64);
@@ -134,11 +142,7 @@ impl FleetGrid {
     /// no farther ring can beat it).
     fn nearest_beyond_ring_one(&self, bi: &Body, i: u32, best: f64) -> f64 {
         let home = self.cell_xy(bi.position);
-        // How far the body is inside its cell: a body in ring k ≥ 1 is at least
-        // edge + (k − 1) cells away (along the axis where its cell is k away).
-        let corner = self.origin + DVec2::new(home.0 as f64, home.1 as f64) * self.cell;
-        let inside = bi.position - corner;
-        let edge = inside.x.min(self.cell - inside.x).min(inside.y).min(self.cell - inside.y).max(0.0);
+        let edge = self.edge_distance(bi.position, home);
         let best = std::cell::Cell::new(best);
         for ring in 2..=self.w.max(self.h) {
             if edge + (ring - 1) as f64 * self.cell - bi.radius - self.max_radius >= best.get() {
@@ -221,6 +225,150 @@ impl FleetGrid {
     }
 }
 
+/// Exact nearest separations tick after tick, cheaply: Verlet neighbour lists.
+///
+/// A rebuild runs the grid's exact nearest-neighbour search and keeps, for each body i,
+/// every body whose separation was within `nnᵢ + 2s` (s, the skin). While no body has moved
+/// more than s/2 from where it stood then, no separation has changed by more than s, so
+/// each body's nearest neighbour is still on its list: the answer is the exact minimum over
+/// the list, with the same per-pair figure as the grid and the brute-force scan (own radius
+/// first), so it is bit-identical to both. A new body set (an arrival, another order), a body
+/// past s/2, or a list that would exceed [`Self::MAX_CANDIDATES_PER_BODY`] on average
+/// (a dense knot) means a rebuild; while lists would be too long the grid answers each call,
+/// and gathering lists is retried after a back-off (1, 4, 9, … calls, at most 64).
+#[derive(Debug, Clone, Default)]
+pub struct NearestSeparations {
+    grid: FleetGrid,
+    /// The bodies the lists are for, as (id, radius), in input order.
+    members: Vec<(u32, f64)>,
+    built_at: Vec<DVec2>,
+    /// Body i's candidates are `candidates[starts[i]..starts[i + 1]]` (input indices).
+    starts: Vec<u32>,
+    candidates: Vec<u32>,
+    skin: f64,
+    /// The largest distance a body moved per call, as last measured (sizes the skin).
+    speed: f64,
+    lists_valid: bool,
+    ticks_since_build: u32,
+    /// Lists that grew too long in a row, and calls left before trying lists again: a
+    /// dense knot costs the grid search each call, not a failed gathering as well.
+    failed_gathers: u32,
+    gather_in: u32,
+    /// How many times the lists were (re)built: for tests and benchmarks.
+    pub rebuilds: u64,
+}
+
+impl NearestSeparations {
+    /// Above this many candidates per body on average, the lists are not kept.
+    pub const MAX_CANDIDATES_PER_BODY: usize = 24;
+    /// The skin is sized so that the fleet's recent speed takes this many calls to use it up.
+    const TICKS_PER_BUILD: f64 = 12.0;
+
+    /// For each body (in input order), its least separation `|pᵢ − pⱼ| − rᵢ − rⱼ` to any
+    /// other body (∞ when alone), written into `out`: the same bits as
+    /// [`FleetGrid::nearest_separations`].
+    pub fn update(&mut self, bodies: &[Body], out: &mut Vec<f64>) {
+        self.ticks_since_build = self.ticks_since_build.saturating_add(1);
+        let drift = self.drift(bodies);
+        // Rounding in the drift itself: a hair of the skin is kept back.
+        if self.lists_valid && drift <= 0.5 * self.skin * (1.0 - 1e-9) {
+            self.nearest_from_lists(bodies, out);
+            return;
+        }
+        if drift.is_finite() {
+            self.speed = drift / f64::from(self.ticks_since_build);
+        }
+        self.rebuild(bodies, out);
+    }
+
+    /// The largest distance a body has moved since the lists were built (∞: another body set).
+    fn drift(&self, bodies: &[Body]) -> f64 {
+        if bodies.len() != self.members.len()
+            || bodies.iter().zip(&self.members).any(|(b, &(id, r))| b.id != id || b.radius.to_bits() != r.to_bits())
+        {
+            return f64::INFINITY;
+        }
+        let most =
+            bodies.iter().zip(&self.built_at).map(|(b, at)| b.position.distance_squared(*at)).fold(0.0, f64::max);
+        if most.is_nan() { f64::INFINITY } else { most.sqrt() }
+    }
+
+    fn nearest_from_lists(&self, bodies: &[Body], out: &mut Vec<f64>) {
+        out.clear();
+        out.extend(bodies.iter().enumerate().map(|(i, a)| {
+            let list = &self.candidates[self.starts[i] as usize..self.starts[i + 1] as usize];
+            list.iter().fold(f64::INFINITY, |best, &j| {
+                let b = &bodies[j as usize];
+                best.min((a.position - b.position).length_squared().sqrt() - a.radius - b.radius)
+            })
+        }));
+    }
+
+    /// The exact answer through the grid, then lists for the calls after it.
+    fn rebuild(&mut self, bodies: &[Body], out: &mut Vec<f64>) {
+        self.rebuilds += 1;
+        self.ticks_since_build = 0;
+        self.grid.rebuild(bodies);
+        self.grid.nearest_separations(out);
+        self.members.clear();
+        self.members.extend(bodies.iter().map(|b| (b.id, b.radius)));
+        self.built_at.clear();
+        self.built_at.extend(bodies.iter().map(|b| b.position));
+        // Never thinner than a thousandth of a cell (a fleet at rest keeps its lists anyway).
+        self.skin = (2.0 * self.speed * Self::TICKS_PER_BUILD).max(1e-3 * self.grid.cell);
+        if self.gather_in > 0 {
+            self.gather_in -= 1;
+            self.lists_valid = false;
+            return;
+        }
+        self.lists_valid = self.skin.is_finite() && self.gather_candidates(bodies, out);
+        if self.lists_valid {
+            self.failed_gathers = 0;
+        } else {
+            // Back off: 1, 4, 9, … calls (at most 64) before the next try.
+            self.failed_gathers = self.failed_gathers.saturating_add(1);
+            self.gather_in = self.failed_gathers.saturating_mul(self.failed_gathers).min(64);
+        }
+    }
+
+    /// Each body's list: the bodies within `nnᵢ + 2s` of separation (a margin for rounding).
+    /// False when a list cannot be made (a non-finite figure) or the lists grow too long.
+    fn gather_candidates(&mut self, bodies: &[Body], nearest: &[f64]) -> bool {
+        let cap = Self::MAX_CANDIDATES_PER_BODY * bodies.len();
+        self.starts.clear();
+        self.candidates.clear();
+        self.starts.push(0);
+        let grid = &self.grid;
+        for (i, (bi, &nn)) in bodies.iter().zip(nearest).enumerate() {
+            let reach = (nn + 2.0 * self.skin) * (1.0 + 1e-9) + 1e-9;
+            if !(reach.is_finite() && bi.position.is_finite()) {
+                return false;
+            }
+            let centre_reach = reach + bi.radius + grid.max_radius;
+            let home = grid.cell_xy(bi.position);
+            let edge = grid.edge_distance(bi.position, home);
+            for ring in 0..=grid.w.max(grid.h) {
+                if ring >= 2 && edge + (ring - 1) as f64 * grid.cell > centre_reach {
+                    break;
+                }
+                let candidates = &mut self.candidates;
+                grid.ring(home, ring, |(bj, j)| {
+                    if *j as usize != i
+                        && (bi.position - bj.position).length_squared().sqrt() - bi.radius - bj.radius <= reach
+                    {
+                        candidates.push(*j);
+                    }
+                });
+                if self.candidates.len() > cap {
+                    return false;
+                }
+            }
+            self.starts.push(self.candidates.len() as u32);
+        }
+        true
+    }
+}
+
 /// Lowers `best` to `√d2 − r_self − r_other` (the brute-force figure, own radius first) when
 /// that is smaller. The square root only for a body that may beat `best`: the bound is
 /// conservative, and the value kept is exact.
@@ -294,6 +442,54 @@ mod tests {
         for (b, got) in shuffled.iter().zip(&out) {
             assert_eq!(got.to_bits(), by_id[b.id as usize].to_bits(), "body {}", b.id);
         }
+    }
+
+    /// Neighbour lists give the grid's bits call after call: a fleet drifting at mixed
+    /// speeds, an arrival (a body leaves), a reordering, and a dense knot (lists too long).
+    #[test]
+    fn neighbour_lists_equal_the_grid_bit_for_bit_as_bodies_move() {
+        let mut lists = NearestSeparations::default();
+        let (mut grid, mut want, mut got) = (FleetGrid::default(), Vec::new(), Vec::new());
+        let mut rng = RandomStream::new(11, "test/neighbour-lists");
+        let mut bodies = scatter(400, 2000.0, 9);
+        let velocity: Vec<DVec2> =
+            bodies.iter().map(|_| DVec2::new(rng.uniform(-3.0, 3.0), rng.uniform(-3.0, 3.0))).collect();
+        for call in 0..120 {
+            if call == 40 {
+                bodies.remove(17);
+            }
+            if call == 70 {
+                bodies.reverse();
+            }
+            if call == 90 {
+                // Everyone into a 5 m knot: far more than 24 neighbours each within nn + 2s.
+                bodies = scatter(400, 5.0, 10);
+            }
+            for (b, v) in bodies.iter_mut().zip(velocity.iter().cycle()) {
+                b.position += *v * (1.0 + f64::from(call % 7));
+            }
+            lists.update(&bodies, &mut got);
+            grid.rebuild(&bodies);
+            grid.nearest_separations(&mut want);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&got), bits(&want), "call {call}");
+        }
+    }
+
+    /// A spread-out fleet flying in step keeps its lists for many ticks.
+    #[test]
+    fn a_fleet_in_step_rebuilds_its_lists_rarely() {
+        let mut lists = NearestSeparations::default();
+        let mut out = Vec::new();
+        let mut bodies: Vec<Body> = (0..900u32)
+            .map(|i| Body { id: i, position: DVec2::new(f64::from(i % 30), f64::from(i / 30)) * 100.0, radius: 1.0 })
+            .collect();
+        for _ in 0..120 {
+            lists.update(&bodies, &mut out);
+            bodies.iter_mut().for_each(|b| b.position.x += 2.0);
+        }
+        assert!(out.iter().all(|&s| s == 98.0), "{:?}", &out[..4]);
+        assert!(lists.rebuilds <= 120 / 8, "{} rebuilds in 120 calls", lists.rebuilds);
     }
 
     #[test]

@@ -15,7 +15,9 @@ use bevy_ecs::prelude::*;
 use glam::DVec2;
 use rapier2d_f64::parry::query::ShapeCastOptions;
 use rapier2d_f64::prelude::*;
-use sortie_engine::components::{ClearanceBound, FlightStatus, Pose as UavPose, SimClock, Uav, WorldBounds};
+use sortie_engine::components::{
+    ClearanceBound, FlightStatus, Pose as UavPose, SeparationBound, SimClock, Uav, WorldBounds,
+};
 use sortie_engine::events::{CrashCause, EventKind, EventLog};
 use sortie_engine::geometry::{ObstacleShape, signed_distance_to_shape};
 
@@ -142,6 +144,30 @@ impl ObstacleQuery<'_> {
         Some((self.owner(h)?, d, closest))
     }
 
+    /// The signed distance from `p` to the nearest obstacle surface, as `nearest(p, ∞)` gives
+    /// it (None: no obstacles), through the UAV's `nearby` list while that still applies and
+    /// `p` is outside every obstacle on it; otherwise by the BVH search, refreshing the list
+    /// with a skin of `SKIN_STEPS` × `step` (the UAV's latest move).
+    pub fn nearest_distance_tracked(&self, p: DVec2, step: f64, nearby: &mut NearbyObstacles) -> Option<f64> {
+        if nearby.valid && p.distance(nearby.at) <= nearby.skin * (1.0 - 1e-9) {
+            let colliders = self.pipeline.colliders;
+            let d = nearby
+                .handles
+                .iter()
+                .filter_map(|h| colliders.get(*h))
+                .map(|c| signed_distance_to_shape(c.shape(), c.position(), p))
+                .fold(f64::INFINITY, f64::min);
+            // Outside them all (so outside every obstacle): the BVH's nearest surface is the
+            // nearest of these. Inside one, the search decides (it projects onto boundaries).
+            if d > 0.0 {
+                return Some(d);
+            }
+        }
+        let (_, d, _) = self.nearest(p, f64::MAX)?;
+        nearby.refresh(self, p, d, NearbyObstacles::SKIN_STEPS * step);
+        Some(d)
+    }
+
     /// Every obstacle whose surface is within `radius` of `p`, sorted by id: (id, distance
     /// to surface clamped at 0, closest boundary point).
     pub fn within(&self, p: DVec2, radius: f64) -> Vec<(u32, f64, DVec2)> {
@@ -190,6 +216,45 @@ impl ObstacleQuery<'_> {
     }
 }
 
+/// The obstacles near a UAV, kept between ticks so that its clearance is the least of a few
+/// exact shape distances instead of a BVH search each tick. `handles` holds every obstacle
+/// whose surface was within `d + 2·skin` of `at`, d the nearest surface's distance there: from
+/// any p within `skin` of `at` the nearest surface is within `d + skin` and every obstacle
+/// left off is farther than that, so the nearest is on the list (Verlet's neighbour list,
+/// with obstacles that never move). Engine-internal: never recorded.
+#[derive(Component, Debug, Clone, Default)]
+pub struct NearbyObstacles {
+    at: DVec2,
+    skin: f64,
+    handles: Vec<ColliderHandle>,
+    valid: bool,
+}
+
+impl NearbyObstacles {
+    /// A list longer than this is not kept (the BVH search answers instead).
+    pub const MAX_HANDLES: usize = 32;
+    /// The skin, in the UAV's latest moves: the list serves about this many ticks.
+    pub const SKIN_STEPS: f64 = 8.0;
+
+    fn refresh(&mut self, obstacles: &ObstacleQuery, at: DVec2, nearest: f64, skin: f64) {
+        self.handles.clear();
+        let reach = (nearest + 2.0 * skin) * (1.0 + 1e-9) + 1e-9;
+        self.valid = nearest > 0.0 && reach.is_finite() && at.is_finite();
+        if !self.valid {
+            return;
+        }
+        let pose = rapier2d_f64::math::Pose::from_translation(at);
+        for (h, _) in obstacles.pipeline.intersect_shape(pose, &Ball::new(reach)) {
+            if self.handles.len() == Self::MAX_HANDLES {
+                self.valid = false;
+                return;
+            }
+            self.handles.push(h);
+        }
+        (self.at, self.skin) = (at, skin);
+    }
+}
+
 /// Collide phase: bounds exits, obstacle contacts by the swept disc (the UAV stops where it
 /// touched) and UAV–UAV contacts (centres closer than the two radii, at the poses after the
 /// sweep, among the UAVs flying this tick, when `uav_collisions` is on) become crashes; a
@@ -200,13 +265,20 @@ pub fn detect_collisions(
     physics: Res<PhysicsWorld>,
     mut log: ResMut<EventLog>,
     mut scratch: Local<CollisionScratch>,
-    mut uavs: Query<(&Uav, &mut UavPose, &sortie_engine::components::PreviousPose, &ClearanceBound, &mut FlightStatus)>,
+    mut uavs: Query<(
+        &Uav,
+        &mut UavPose,
+        &sortie_engine::components::PreviousPose,
+        &ClearanceBound,
+        &SeparationBound,
+        &mut FlightStatus,
+    )>,
 ) {
     let mut fleet: Vec<_> = uavs.iter_mut().filter(|(.., status)| **status == FlightStatus::Flying).collect();
     fleet.sort_by_key(|(u, ..)| u.id);
     let mut crashes: BTreeMap<u32, CrashCause> = BTreeMap::new();
     let q = physics.obstacles();
-    for (uav, pose, prev, clearance, _) in fleet.iter_mut() {
+    for (uav, pose, prev, clearance, ..) in fleet.iter_mut() {
         // Every point of the step is within the farther end's distance of where the bound was
         // taken; a bound clearing the body there proves the sweep touches nothing.
         let (a, b) = (prev.0.position, pose.position);
@@ -222,9 +294,11 @@ pub fn detect_collisions(
         }
     }
     if bounds.uav_collisions && fleet.len() > 1 {
-        let CollisionScratch { bodies, grid, pairs, contacts } = &mut *scratch;
+        let CollisionScratch { placed, bodies, grid, pairs, contacts } = &mut *scratch;
+        placed.clear();
+        placed.extend(fleet.iter().map(|(u, pose, _, _, separation, _)| (**u, pose.position, **separation)));
         bodies.clear();
-        bodies.extend(fleet.iter().map(|(u, pose, ..)| Body { id: u.id, position: pose.position, radius: u.radius }));
+        bodies.extend(may_touch(placed, clock.tick));
         grid.rebuild(bodies);
         grid.pairs_closer_than(0.0, pairs);
         contacts.clear();
@@ -234,7 +308,7 @@ pub fn detect_collisions(
             crashes.entry(uav_id).or_insert(CrashCause::Uav { other_id });
         }
     }
-    for (uav, _, _, _, status) in fleet.iter_mut() {
+    for (uav, .., status) in fleet.iter_mut() {
         if let Some(cause) = crashes.get(&uav.id) {
             **status = FlightStatus::Crashed;
             log.push(clock.tick, uav.id, EventKind::Crash { cause: *cause });
@@ -242,9 +316,33 @@ pub fn detect_collisions(
     }
 }
 
+/// The flying UAVs (id, position now, separation bound) that may touch another: a contact
+/// needs both UAVs of the pair, so a UAV whose bound proves it clear of every other drops
+/// out, and the pairs among the rest are all the contacts there are. The bounds prove
+/// anything only when every one was measured at the end of the last tick: then each other UAV
+/// moved at most `farthest` since, so UAV i's separation is at least its bound less its own
+/// move less `farthest`.
+fn may_touch(fleet: &[(Uav, DVec2, SeparationBound)], tick: u64) -> impl Iterator<Item = Body> + '_ {
+    let fresh = tick.checked_sub(1).is_some_and(|last| fleet.iter().all(|(_, _, s)| s.tick == last));
+    let farthest = if fresh {
+        fleet.iter().fold(0.0, |most, (_, p, s)| {
+            let moved = p.distance(s.at);
+            if moved.is_nan() { f64::INFINITY } else { most.max(moved) }
+        })
+    } else {
+        f64::INFINITY
+    };
+    fleet.iter().filter(move |(_, p, s)| !s.clears(*p, farthest)).map(|(u, p, _)| Body {
+        id: u.id,
+        position: *p,
+        radius: u.radius,
+    })
+}
+
 /// `detect_collisions`' buffers, kept between ticks.
 #[derive(Default)]
 pub struct CollisionScratch {
+    placed: Vec<(Uav, DVec2, SeparationBound)>,
     bodies: Vec<Body>,
     grid: FleetGrid,
     pairs: Vec<(usize, usize)>,
@@ -279,6 +377,7 @@ mod tests {
                 pose,
                 PreviousPose(prev),
                 ClearanceBound::default(),
+                SeparationBound::default(),
                 FlightStatus::Flying,
             ));
         }
@@ -328,6 +427,122 @@ mod tests {
                 outcome(&mut w).into_iter().filter(|o| o.1 == FlightStatus::Crashed).map(|o| o.0).collect();
             assert_eq!(crashed, if enabled { vec![1, 2] } else { vec![] }, "uav_collisions = {enabled}");
         }
+    }
+
+    /// The collide phase trusts a UAV's separation bound only when every bound is from the
+    /// last tick, and drops only UAVs it keeps clear of everyone.
+    #[test]
+    fn only_uavs_a_fresh_bound_clears_skip_the_contact_search() {
+        let uav = |id| Uav { id, radius: 1.0 };
+        let bound = |tick, x: f64, distance| SeparationBound { tick, at: DVec2::new(x, 0.0), distance };
+        // 1 and 2 were 1.5 m apart (surfaces) and moved 1 m each towards each other (now
+        // touching); 3 is at least 50 m clear and moved 1 m.
+        let fleet = [
+            (uav(1), DVec2::new(1.0, 0.0), bound(6, 0.0, 1.5)),
+            (uav(2), DVec2::new(2.5, 0.0), bound(6, 3.5, 1.5)),
+            (uav(3), DVec2::new(101.0, 0.0), bound(6, 100.0, 50.0)),
+        ];
+        let ids = |tick| may_touch(&fleet, tick).map(|b| b.id).collect::<Vec<_>>();
+        assert_eq!(ids(7), vec![1, 2], "3's bound keeps it clear: 50 − 1 − 1 > 0");
+        assert_eq!(ids(8), vec![1, 2, 3], "bounds from two ticks ago prove nothing");
+        assert_eq!(ids(0), vec![1, 2, 3], "tick 0 has no last tick");
+        let mut stale = fleet;
+        stale[0].2.tick = 5;
+        assert_eq!(may_touch(&stale, 7).count(), 3, "one stale bound: nobody is trusted");
+        let mut lost = fleet;
+        lost[1].1 = DVec2::NAN;
+        assert_eq!(may_touch(&lost, 7).count(), 3, "a NaN move is unbounded");
+    }
+
+    /// Several ticks of collide + measure: UAVs closing head-on crash on the tick their
+    /// centres first come within the radii, with every bound fresh from the tick before; a
+    /// far UAV flies on.
+    #[test]
+    fn closing_uavs_crash_on_the_first_touching_tick_through_fresh_bounds() {
+        use crate::measure::measure_separation;
+        use sortie_engine::components::PreviousPose;
+        use sortie_engine::metrics::FlightMetrics;
+        let mut world = World::new();
+        world.insert_resource(WorldBounds {
+            min: DVec2::splat(-1000.0),
+            max: DVec2::splat(1000.0),
+            length_unit: "m".into(),
+            uav_collisions: true,
+        });
+        world.insert_resource(PhysicsWorld::new(&[]));
+        world.insert_resource(EventLog::default());
+        // (id, x at tick 0, velocity per tick)
+        let fleet = [(1, -30.0, 1.5), (2, 30.0, -1.5), (3, 0.0, 0.0), (4, 300.0, 2.0)];
+        let start = |x: f64| if x == 0.0 { at(0.0, 500.0) } else { at(x, 0.0) };
+        for &(id, x, _) in &fleet {
+            world.spawn((
+                Uav { id, radius: 1.0 },
+                start(x),
+                PreviousPose(start(x)),
+                ClearanceBound::default(),
+                SeparationBound::default(),
+                FlightStatus::Flying,
+                FlightMetrics::default(),
+            ));
+        }
+        let mut schedule = Schedule::default();
+        schedule.add_systems((detect_collisions, measure_separation).chain());
+        // 1 and 2 close 3 m a tick from 60 m: centres under 2 m apart first after tick 20
+        // (60 − 3·20 = 0 → touching by tick 20 at the latest; 60 − 3·19 = 3 is still clear).
+        let mut crashed_at = None;
+        for tick in 0..30u64 {
+            world.insert_resource(SimClock { tick, dt_ns: 100_000_000 });
+            let mut q = world.query::<(&Uav, &FlightStatus, &mut UavPose, &mut PreviousPose)>();
+            for (u, status, mut pose, mut prev) in q.iter_mut(&mut world) {
+                prev.0 = *pose;
+                let v = fleet.iter().find(|f| f.0 == u.id).unwrap().2;
+                if *status == FlightStatus::Flying {
+                    pose.position.x += v;
+                }
+            }
+            schedule.run(&mut world);
+            let crashed =
+                outcome(&mut world).iter().filter(|o| o.1 == FlightStatus::Crashed).map(|o| o.0).collect::<Vec<_>>();
+            if !crashed.is_empty() && crashed_at.is_none() {
+                crashed_at = Some((tick, crashed));
+            }
+        }
+        // At tick t (after t + 1 moves) the gap is 60 − 3(t + 1): below 2 first at t = 19.
+        assert_eq!(crashed_at, Some((19, vec![1, 2])));
+    }
+
+    /// The nearby-obstacle list gives the BVH search's distance bit for bit along a path
+    /// that weaves between circles and boxes, speeds up and slows down, and passes through
+    /// an obstacle (inside, the search decides).
+    #[test]
+    fn nearby_obstacles_give_the_searched_distance_bit_for_bit() {
+        let mut obstacles = Vec::new();
+        for i in 0..40 {
+            let c = DVec2::new(f64::from(i % 8) * 60.0, f64::from(i / 8) * 60.0 + f64::from(i % 3) * 7.0);
+            obstacles.push(if i % 2 == 0 {
+                ObstacleShape::Circle { center: c, radius: 8.0 + f64::from(i % 5) }
+            } else {
+                ObstacleShape::Rect { center: c, half_extents: DVec2::new(9.0, 4.0), angle: 0.3 * f64::from(i) }
+            });
+        }
+        let world = PhysicsWorld::new(&obstacles);
+        let q = world.obstacles();
+        let mut nearby = NearbyObstacles::default();
+        let mut p = DVec2::new(-20.0, -15.0);
+        let (mut searched, mut inside) = (0, 0);
+        for k in 0..2000 {
+            let step = 0.2 + f64::from(k % 13) * 0.4;
+            let heading = 0.4 + 0.0015 * f64::from(k);
+            p += DVec2::new(libm::cos(heading), libm::sin(heading)) * step;
+            let (_, want, _) = q.nearest(p, f64::MAX).unwrap();
+            let was_valid = nearby.valid && p.distance(nearby.at) <= nearby.skin;
+            let got = q.nearest_distance_tracked(p, step, &mut nearby).unwrap();
+            assert_eq!(got.to_bits(), want.to_bits(), "step {k} at {p}");
+            searched += usize::from(!was_valid);
+            inside += usize::from(want < 0.0);
+        }
+        assert!(inside > 0, "the path never entered an obstacle");
+        assert!(searched < 2000 / 3, "the list served too few ticks: {searched} searches");
     }
 
     #[test]

@@ -282,10 +282,12 @@ fn spawn_uav(world: &mut World, u: &UavSpec<PlannerConfig>) {
         FlightStatus::Flying,
         FlightMetrics::default(),
         ClearanceBound::default(),
+        SeparationBound::default(),
         PlannedPath::default(),
         StagePaths::default(),
         PlannerName(u.planner.name()),
     ));
+    e.insert(crate::physics::NearbyObstacles::default());
     u.planner.attach(&mut e);
     let uav = e.id();
     for (index, spec) in u.sensors.iter().enumerate() {
