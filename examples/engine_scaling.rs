@@ -5,8 +5,8 @@
 //!
 //! `cargo run --release --example engine_scaling -- [OUT_DIR]` (default `docs/`): writes
 //! `engine_scaling.csv` and `engine_scaling.svg`. Each figure is the best of 3 timings of
-//! enough ticks for ~2 M UAV-ticks (at least 10, and before any UAV can arrive); the scene is
-//! built and baked outside the timing. Wall-clock: the numbers are this machine's.
+//! enough ticks for ~2 M UAV-ticks (at least 10, and before any UAV can arrive) after 10 ticks of
+//! warm-up; the scene is built, baked and warmed up outside the timing. Wall-clock: the numbers are this machine's.
 
 use std::fmt::Write as _;
 use std::time::Instant;
@@ -19,16 +19,24 @@ const FLEETS: [u32; 5] = [10, 100, 1_000, 10_000, 100_000];
 const REPEATS: usize = 3;
 /// The fleet's right-most UAVs are 1 950 m from their goals at 2 m a tick.
 const MAX_TICKS: u64 = 900;
+/// Ticks run before the timing: the first ticks do once-per-UAV work (each UAV's first
+/// clearance and range searches, the first neighbour lists) that a 20-tick timing of a
+/// 100 000-UAV fleet would spread over 20 ticks and a 900-tick one over 900; the figure is
+/// the steady tick.
+const WARM_UP_TICKS: u64 = 10;
 
 /// Best-of-`REPEATS` seconds per tick for `uavs` UAVs.
 fn seconds_per_tick(uavs: u32, record: bool) -> (f64, u64) {
     let budget = if record { 400_000.0 } else { 2_000_000.0 };
     let ticks = ((budget / f64::from(uavs)) as u64).clamp(10, MAX_TICKS);
-    let src = benchmark_fleet(uavs, 100, 1, ticks + 1);
+    let src = benchmark_fleet(uavs, 100, 1, WARM_UP_TICKS + ticks + 1);
     let mut best = f64::INFINITY;
     for _ in 0..REPEATS {
         let mut sim = Simulation::new(&src, &RunOptions { seed: None, threads: 1, record }).expect("builds");
         sim.bake().expect("bakes");
+        for _ in 0..WARM_UP_TICKS {
+            sim.step().expect("steps");
+        }
         let t = Instant::now();
         for _ in 0..ticks {
             sim.step().expect("steps");
