@@ -266,6 +266,7 @@ pub fn detect_collisions(
     mut log: ResMut<EventLog>,
     mut scratch: Local<CollisionScratch>,
     mut uavs: Query<(
+        Entity,
         &Uav,
         &mut UavPose,
         &sortie_engine::components::PreviousPose,
@@ -274,79 +275,95 @@ pub fn detect_collisions(
         &mut FlightStatus,
     )>,
 ) {
-    let mut fleet: Vec<_> = uavs.iter_mut().filter(|(.., status)| **status == FlightStatus::Flying).collect();
-    fleet.sort_by_key(|(u, ..)| u.id);
-    let mut crashes: BTreeMap<u32, CrashCause> = BTreeMap::new();
+    // One pass in query order (each UAV's own causes do not depend on the others), then
+    // contacts, then crashes applied in id order: the event log's order is the id order.
+    let mut crashes: BTreeMap<u32, (Entity, CrashCause)> = BTreeMap::new();
+    let CollisionScratch { placed, bodies, touching, grid, pairs, contacts } = &mut *scratch;
+    placed.clear();
     let q = physics.obstacles();
-    for (uav, pose, prev, clearance, ..) in fleet.iter_mut() {
+    for (entity, uav, mut pose, prev, clearance, separation, status) in &mut uavs {
+        if *status != FlightStatus::Flying {
+            continue;
+        }
         // Every point of the step is within the farther end's distance of where the bound was
         // taken; a bound clearing the body there proves the sweep touches nothing.
         let (a, b) = (prev.0.position, pose.position);
         let far_end = if clearance.at.distance(a) > clearance.at.distance(b) { a } else { b };
         if !bounds.contains(pose.position) {
-            crashes.entry(uav.id).or_insert(CrashCause::OutOfBounds);
+            crashes.entry(uav.id).or_insert((entity, CrashCause::OutOfBounds));
         } else if !clearance.clears(far_end, uav.radius)
             && let Some((obstacle_id, t)) = q.swept_disc_hit(a, b, uav.radius)
         {
             // The crash happened part-way through the step: the UAV stops where it touched.
             pose.position = prev.0.position.lerp(pose.position, t);
-            crashes.entry(uav.id).or_insert(CrashCause::Obstacle { obstacle_id });
+            crashes.entry(uav.id).or_insert((entity, CrashCause::Obstacle { obstacle_id }));
         }
+        placed.push(Placed { entity, uav: *uav, position: pose.position, separation: *separation });
     }
-    if bounds.uav_collisions && fleet.len() > 1 {
-        let CollisionScratch { placed, bodies, grid, pairs, contacts } = &mut *scratch;
-        placed.clear();
-        placed.extend(fleet.iter().map(|(u, pose, _, _, separation, _)| (**u, pose.position, **separation)));
+    if bounds.uav_collisions && placed.len() > 1 {
         bodies.clear();
-        bodies.extend(may_touch(placed, clock.tick));
+        touching.clear();
+        for p in may_touch(placed, clock.tick) {
+            bodies.push(Body { id: p.uav.id, position: p.position, radius: p.uav.radius });
+            touching.push(p.entity);
+        }
         grid.rebuild(bodies);
         grid.pairs_closer_than(0.0, pairs);
         contacts.clear();
-        contacts.extend(pairs.iter().flat_map(|&(i, j)| [(bodies[i].id, bodies[j].id), (bodies[j].id, bodies[i].id)]));
+        contacts.extend(
+            pairs.iter().flat_map(|&(i, j)| [(bodies[i].id, bodies[j].id, i), (bodies[j].id, bodies[i].id, j)]),
+        );
         contacts.sort_unstable();
-        for &(uav_id, other_id) in contacts.iter() {
-            crashes.entry(uav_id).or_insert(CrashCause::Uav { other_id });
+        for &(uav_id, other_id, i) in contacts.iter() {
+            crashes.entry(uav_id).or_insert((touching[i], CrashCause::Uav { other_id }));
         }
     }
-    for (uav, .., status) in fleet.iter_mut() {
-        if let Some(cause) = crashes.get(&uav.id) {
-            **status = FlightStatus::Crashed;
-            log.push(clock.tick, uav.id, EventKind::Crash { cause: *cause });
+    for (&uav_id, &(entity, cause)) in &crashes {
+        if let Ok((.., mut status)) = uavs.get_mut(entity) {
+            *status = FlightStatus::Crashed;
+            log.push(clock.tick, uav_id, EventKind::Crash { cause });
         }
     }
 }
 
-/// The flying UAVs (id, position now, separation bound) that may touch another: a contact
-/// needs both UAVs of the pair, so a UAV whose bound proves it clear of every other drops
-/// out, and the pairs among the rest are all the contacts there are. The bounds prove
-/// anything only when every one was measured at the end of the last tick: then each other UAV
-/// moved at most `farthest` since, so UAV i's separation is at least its bound less its own
-/// move less `farthest`.
-fn may_touch(fleet: &[(Uav, DVec2, SeparationBound)], tick: u64) -> impl Iterator<Item = Body> + '_ {
-    let fresh = tick.checked_sub(1).is_some_and(|last| fleet.iter().all(|(_, _, s)| s.tick == last));
+/// A flying UAV as the contact search sees it, after its obstacle sweep.
+#[derive(Debug, Clone, Copy)]
+struct Placed {
+    entity: Entity,
+    uav: Uav,
+    position: DVec2,
+    separation: SeparationBound,
+}
+
+/// The flying UAVs that may touch another: a contact needs both UAVs of the pair, so a UAV
+/// whose bound proves it clear of every other drops out, and the pairs among the rest are
+/// all the contacts there are. The bounds prove anything only when every one was measured
+/// at the end of the last tick: then each other UAV moved at most `farthest` since, so UAV
+/// i's separation is at least its bound less its own move less `farthest`.
+fn may_touch(fleet: &[Placed], tick: u64) -> impl Iterator<Item = &Placed> + '_ {
+    let fresh = tick.checked_sub(1).is_some_and(|last| fleet.iter().all(|p| p.separation.tick == last));
     let farthest = if fresh {
-        fleet.iter().fold(0.0, |most, (_, p, s)| {
-            let moved = p.distance(s.at);
+        fleet.iter().fold(0.0, |most, p| {
+            let moved = p.position.distance(p.separation.at);
             if moved.is_nan() { f64::INFINITY } else { most.max(moved) }
         })
     } else {
         f64::INFINITY
     };
-    fleet.iter().filter(move |(_, p, s)| !s.clears(*p, farthest)).map(|(u, p, _)| Body {
-        id: u.id,
-        position: *p,
-        radius: u.radius,
-    })
+    fleet.iter().filter(move |p| !p.separation.clears(p.position, farthest))
 }
 
 /// `detect_collisions`' buffers, kept between ticks.
 #[derive(Default)]
 pub struct CollisionScratch {
-    placed: Vec<(Uav, DVec2, SeparationBound)>,
+    placed: Vec<Placed>,
     bodies: Vec<Body>,
+    /// The entity of each of `bodies`.
+    touching: Vec<Entity>,
     grid: FleetGrid,
     pairs: Vec<(usize, usize)>,
-    contacts: Vec<(u32, u32)>,
+    /// (UAV id, other id, index in `bodies`)
+    contacts: Vec<(u32, u32, usize)>,
 }
 
 #[cfg(test)]
@@ -433,24 +450,29 @@ mod tests {
     /// last tick, and drops only UAVs it keeps clear of everyone.
     #[test]
     fn only_uavs_a_fresh_bound_clears_skip_the_contact_search() {
-        let uav = |id| Uav { id, radius: 1.0 };
+        let placed = |id, x: f64, bound: SeparationBound| Placed {
+            entity: Entity::PLACEHOLDER,
+            uav: Uav { id, radius: 1.0 },
+            position: DVec2::new(x, 0.0),
+            separation: bound,
+        };
         let bound = |tick, x: f64, distance| SeparationBound { tick, at: DVec2::new(x, 0.0), distance };
         // 1 and 2 were 1.5 m apart (surfaces) and moved 1 m each towards each other (now
         // touching); 3 is at least 50 m clear and moved 1 m.
         let fleet = [
-            (uav(1), DVec2::new(1.0, 0.0), bound(6, 0.0, 1.5)),
-            (uav(2), DVec2::new(2.5, 0.0), bound(6, 3.5, 1.5)),
-            (uav(3), DVec2::new(101.0, 0.0), bound(6, 100.0, 50.0)),
+            placed(1, 1.0, bound(6, 0.0, 1.5)),
+            placed(2, 2.5, bound(6, 3.5, 1.5)),
+            placed(3, 101.0, bound(6, 100.0, 50.0)),
         ];
-        let ids = |tick| may_touch(&fleet, tick).map(|b| b.id).collect::<Vec<_>>();
+        let ids = |tick| may_touch(&fleet, tick).map(|p| p.uav.id).collect::<Vec<_>>();
         assert_eq!(ids(7), vec![1, 2], "3's bound keeps it clear: 50 − 1 − 1 > 0");
         assert_eq!(ids(8), vec![1, 2, 3], "bounds from two ticks ago prove nothing");
         assert_eq!(ids(0), vec![1, 2, 3], "tick 0 has no last tick");
         let mut stale = fleet;
-        stale[0].2.tick = 5;
+        stale[0].separation.tick = 5;
         assert_eq!(may_touch(&stale, 7).count(), 3, "one stale bound: nobody is trusted");
         let mut lost = fleet;
-        lost[1].1 = DVec2::NAN;
+        lost[1].position = DVec2::NAN;
         assert_eq!(may_touch(&lost, 7).count(), 3, "a NaN move is unbounded");
     }
 
