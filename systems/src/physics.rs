@@ -149,7 +149,7 @@ impl ObstacleQuery<'_> {
     /// `p` is outside every obstacle on it; otherwise by the BVH search, refreshing the list
     /// with a skin of `SKIN_STEPS` × `step` (the UAV's latest move).
     pub fn nearest_distance_tracked(&self, p: DVec2, step: f64, nearby: &mut NearbyObstacles) -> Option<f64> {
-        if nearby.valid && p.distance(nearby.at) <= nearby.skin * (1.0 - 1e-9) {
+        if nearby.serves(p) {
             let colliders = self.pipeline.colliders;
             let d = nearby
                 .handles
@@ -164,7 +164,9 @@ impl ObstacleQuery<'_> {
             }
         }
         let (_, d, _) = self.nearest(p, f64::MAX)?;
-        nearby.refresh(self, p, d, NearbyObstacles::SKIN_STEPS * step);
+        // From within `skin` of here the nearest is within d + skin, any other farther.
+        let skin = NearbyObstacles::SKIN_STEPS * step;
+        nearby.refresh(self, p, (d > 0.0).then_some(d + 2.0 * skin), skin);
         Some(d)
     }
 
@@ -185,11 +187,54 @@ impl ObstacleQuery<'_> {
         let pose = rapier2d_f64::math::Pose::from_translation(p);
         for (h, c) in self.pipeline.intersect_shape(pose, &ball) {
             let Some(id) = self.owner(h) else { continue };
-            let proj = c.shape().project_point(c.position(), p, false);
-            let d = signed_distance_to_shape(c.shape(), c.position(), p).max(0.0);
-            let closest = if proj.point.is_finite() { proj.point } else { p };
+            let (d, closest) = Self::surface_figures(c, p);
             visit(id, d, closest);
         }
+    }
+
+    /// [`Self::each_within`] through the sensor's `nearby` list while that still applies
+    /// (refreshed otherwise, skin `SKIN_STEPS` × `step`): the same obstacles, each with the
+    /// same figures, since a candidate is kept by the very intersection test the BVH walk
+    /// ends in; the order differs, so the caller sorts by id as for `each_within`.
+    pub fn each_within_tracked(
+        &self,
+        p: DVec2,
+        radius: f64,
+        step: f64,
+        nearby: &mut NearbyObstacles,
+        mut visit: impl FnMut(u32, f64, DVec2),
+    ) {
+        if !nearby.serves(p) {
+            // An obstacle within `radius` of a point within `skin` of here is within
+            // radius + skin of here.
+            let skin = NearbyObstacles::SKIN_STEPS * step;
+            nearby.refresh(self, p, Some(radius + skin), skin);
+        }
+        if !nearby.valid {
+            return self.each_within(p, radius, visit);
+        }
+        let ball = Ball::new(radius);
+        let pose = rapier2d_f64::math::Pose::from_translation(p);
+        for h in &nearby.handles {
+            let Some(c) = self.pipeline.colliders.get(*h) else { continue };
+            let touches = self
+                .pipeline
+                .dispatcher
+                .intersection_test(&pose.inv_mul(c.position()), &ball, c.shape())
+                .is_ok_and(|hit| hit.intersecting);
+            if touches && let Some(id) = self.owner(*h) {
+                let (d, closest) = Self::surface_figures(c, p);
+                visit(id, d, closest);
+            }
+        }
+    }
+
+    /// Distance to the surface clamped at 0 and the closest boundary point, as `within`
+    /// reports them.
+    fn surface_figures(c: &Collider, p: DVec2) -> (f64, DVec2) {
+        let proj = c.shape().project_point(c.position(), p, false);
+        let d = signed_distance_to_shape(c.shape(), c.position(), p).max(0.0);
+        (d, if proj.point.is_finite() { proj.point } else { p })
     }
 
     /// Whether the segment `a`→`b` is clear of every obstacle inflated by `margin`
@@ -216,12 +261,13 @@ impl ObstacleQuery<'_> {
     }
 }
 
-/// The obstacles near a UAV, kept between ticks so that its clearance is the least of a few
-/// exact shape distances instead of a BVH search each tick. `handles` holds every obstacle
-/// whose surface was within `d + 2·skin` of `at`, d the nearest surface's distance there: from
-/// any p within `skin` of `at` the nearest surface is within `d + skin` and every obstacle
-/// left off is farther than that, so the nearest is on the list (Verlet's neighbour list,
-/// with obstacles that never move). Engine-internal: never recorded.
+/// The obstacles near a UAV or a sensor, kept between ticks so that a query is a few exact
+/// shape tests instead of a BVH walk (Verlet's neighbour list, with obstacles that never
+/// move): `handles` holds every obstacle within `reach` of `at`, and serves queries from
+/// points within `skin` of `at`. The clearance metric lists d + 2·skin (d the nearest
+/// surface's distance at `at`: from within the skin the nearest is within d + skin and every
+/// obstacle left off is farther, so the nearest is on the list); a range disc of radius r
+/// lists r + skin. Engine-internal: never recorded.
 #[derive(Component, Debug, Clone, Default)]
 pub struct NearbyObstacles {
     at: DVec2,
@@ -236,13 +282,19 @@ impl NearbyObstacles {
     /// The skin, in the UAV's latest moves: the list serves about this many ticks.
     pub const SKIN_STEPS: f64 = 8.0;
 
-    fn refresh(&mut self, obstacles: &ObstacleQuery, at: DVec2, nearest: f64, skin: f64) {
+    /// Whether the list holds for a query from `p`.
+    fn serves(&self, p: DVec2) -> bool {
+        self.valid && p.distance(self.at) <= self.skin * (1.0 - 1e-9)
+    }
+
+    /// Lists every obstacle within `reach` of `at` (None, or a reach or point that is not
+    /// finite: no list), for queries within `skin` of `at`.
+    fn refresh(&mut self, obstacles: &ObstacleQuery, at: DVec2, reach: Option<f64>, skin: f64) {
         self.handles.clear();
-        let reach = (nearest + 2.0 * skin) * (1.0 + 1e-9) + 1e-9;
-        self.valid = nearest > 0.0 && reach.is_finite() && at.is_finite();
-        if !self.valid {
-            return;
-        }
+        // A margin for rounding in the reach and the distances compared against it.
+        let reach = reach.map(|r| r * (1.0 + 1e-9) + 1e-9).filter(|r| r.is_finite() && *r > 0.0);
+        self.valid = reach.is_some() && at.is_finite() && skin.is_finite();
+        let Some(reach) = reach.filter(|_| self.valid) else { return };
         let pose = rapier2d_f64::math::Pose::from_translation(at);
         for (h, _) in obstacles.pipeline.intersect_shape(pose, &Ball::new(reach)) {
             if self.handles.len() == Self::MAX_HANDLES {
@@ -533,7 +585,8 @@ mod tests {
         assert_eq!(crashed_at, Some((19, vec![1, 2])));
     }
 
-    /// The nearby-obstacle list gives the BVH search's distance bit for bit along a path
+    /// Nearby-obstacle lists give the BVH searches' answers bit for bit (the clearance, and a
+    /// range disc's detections) along a path
     /// that weaves between circles and boxes, speeds up and slows down, and passes through
     /// an obstacle (inside, the search decides).
     #[test]
@@ -549,9 +602,9 @@ mod tests {
         }
         let world = PhysicsWorld::new(&obstacles);
         let q = world.obstacles();
-        let mut nearby = NearbyObstacles::default();
+        let (mut nearby, mut disc) = (NearbyObstacles::default(), NearbyObstacles::default());
         let mut p = DVec2::new(-20.0, -15.0);
-        let (mut searched, mut inside) = (0, 0);
+        let (mut searched, mut inside, mut seen) = (0, 0, 0);
         for k in 0..2000 {
             let step = 0.2 + f64::from(k % 13) * 0.4;
             let heading = 0.4 + 0.0015 * f64::from(k);
@@ -561,9 +614,18 @@ mod tests {
             let got = q.nearest_distance_tracked(p, step, &mut nearby).unwrap();
             assert_eq!(got.to_bits(), want.to_bits(), "step {k} at {p}");
             searched += usize::from(!was_valid);
+            // The range disc: the same obstacles with the same figures, sorted by id.
+            let mut within = Vec::new();
+            q.each_within_tracked(p, 35.0, step, &mut disc, |id, d, c| within.push((id, d.to_bits(), c.x.to_bits())));
+            within.sort_by_key(|w| w.0);
+            let listed: Vec<_> =
+                q.within(p, 35.0).into_iter().map(|(id, d, c)| (id, d.to_bits(), c.x.to_bits())).collect();
+            assert_eq!(within, listed, "range disc, step {k} at {p}");
+            seen += listed.len();
             inside += usize::from(want < 0.0);
         }
-        assert!(inside > 0, "the path never entered an obstacle");
+        assert!(inside > 0 && seen > 200, "the path never entered an obstacle or saw few: {seen}");
+        assert!(disc.valid, "the disc's list was never kept");
         assert!(searched < 2000 / 3, "the list served too few ticks: {searched} searches");
     }
 

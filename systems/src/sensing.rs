@@ -7,7 +7,7 @@ use bevy_ecs::prelude::*;
 use glam::DVec2;
 use sortie_engine::components::*;
 
-use crate::physics::PhysicsWorld;
+use crate::physics::{NearbyObstacles, PhysicsWorld};
 
 /// Paper 004 §2.2.1, direct form: a return at range d and azimuth α (clockwise from the
 /// heading β) lies at `position + d·(cos γ, sin γ)` with γ = β − α (eq. 2.8). Eqs. 2.4–2.10
@@ -20,22 +20,24 @@ pub fn radar_target_world(position: DVec2, heading_rad: f64, r: RadarReturn) -> 
 /// Range-disc sensing: every obstacle within range, sorted by id.
 pub fn sense_range_discs(
     physics: Res<PhysicsWorld>,
-    uavs: Query<(&Pose, &FlightStatus, &ClearanceBound)>,
-    mut sensors: Query<(&RangeDisc, &ChildOf, &mut RangeReading)>,
+    uavs: Query<(&Pose, &PreviousPose, &FlightStatus, &ClearanceBound)>,
+    mut sensors: Query<(&RangeDisc, &ChildOf, &mut RangeReading, &mut NearbyObstacles)>,
 ) {
     let q = physics.obstacles();
-    for (disc, parent, mut reading) in &mut sensors {
+    for (disc, parent, mut reading, mut nearby) in &mut sensors {
         reading.detections.clear();
-        let Ok((pose, FlightStatus::Flying, clearance)) = uavs.get(parent.parent()) else {
+        let Ok((pose, prev, FlightStatus::Flying, clearance)) = uavs.get(parent.parent()) else {
             continue;
         };
         // Nothing within range: the UAV's clearance bound already proves it.
         if clearance.clears(pose.position, disc.range_m) {
             continue;
         }
-        // Into the reading's own buffer (no vector per UAV and tick), then by id as `within`.
+        // Into the reading's own buffer (no vector per UAV and tick), then by id as `within`;
+        // through the sensor's nearby obstacles, sized from the UAV's last move.
+        let step = pose.position.distance(prev.0.position);
         let detections = &mut reading.detections;
-        q.each_within(pose.position, disc.range_m, |obstacle_id, distance_m, closest| {
+        q.each_within_tracked(pose.position, disc.range_m, step, &mut nearby, |obstacle_id, distance_m, closest| {
             detections.push(ObstacleDetection { obstacle_id, distance_m, closest });
         });
         reading.detections.sort_by_key(|d| d.obstacle_id);

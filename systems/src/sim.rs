@@ -18,7 +18,7 @@ use sortie_engine::schedule::{BakeSet, MeasureSet, RecordSet, TickSet, new_bake_
 use crate::dynamics::{apply_limits, integrate_unicycle};
 use crate::kinematics::wrap_angle;
 use crate::measure::{RunState, check_end_condition, measure_flight, measure_separation};
-use crate::physics::{PhysicsWorld, detect_collisions};
+use crate::physics::{NearbyObstacles, PhysicsWorld, detect_collisions};
 use crate::planners::{PlannerConfig, register_all};
 use crate::sensing::{cast_radar, cast_ray_fans, sense_range_discs};
 use crate::wall_time::Stopwatch;
@@ -287,16 +287,20 @@ fn spawn_uav(world: &mut World, u: &UavSpec<PlannerConfig>) {
         StagePaths::default(),
         PlannerName(u.planner.name()),
     ));
-    e.insert(crate::physics::NearbyObstacles::default());
+    e.insert(NearbyObstacles::default());
     u.planner.attach(&mut e);
     let uav = e.id();
     for (index, spec) in u.sensors.iter().enumerate() {
         let sensor = Sensor { uav_id: u.id, index: index as u32 };
         let parent = bevy_ecs::hierarchy::ChildOf(uav);
         match *spec {
-            SensorSpec::RangeDisc { range } => {
-                world.spawn((sensor, parent, RangeDisc { range_m: range }, RangeReading::default()))
-            }
+            SensorSpec::RangeDisc { range } => world.spawn((
+                sensor,
+                parent,
+                RangeDisc { range_m: range },
+                RangeReading::default(),
+                NearbyObstacles::default(),
+            )),
             SensorSpec::Radar { range, fov, beams } => {
                 world.spawn((sensor, parent, Radar { range_m: range, fov_rad: fov, beams }, RadarScan::default()))
             }
