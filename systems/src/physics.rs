@@ -327,11 +327,11 @@ pub fn detect_collisions(
         &mut FlightStatus,
     )>,
 ) {
-    // One pass in query order (each UAV's own causes do not depend on the others), then
-    // contacts, then crashes applied in id order: the event log's order is the id order.
+    // One pass in query order (each UAV's own causes do not depend on the others), a second
+    // for the UAVs that may touch another, then crashes applied in id order: the event log's
+    // order is the id order.
     let mut crashes: BTreeMap<u32, (Entity, CrashCause)> = BTreeMap::new();
-    let CollisionScratch { placed, bodies, touching, grid, pairs, contacts } = &mut *scratch;
-    placed.clear();
+    let mut motion = FleetMotion::since(clock.tick);
     let q = physics.obstacles();
     for (entity, uav, mut pose, prev, clearance, separation, status) in &mut uavs {
         if *status != FlightStatus::Flying {
@@ -350,14 +350,17 @@ pub fn detect_collisions(
             pose.position = prev.0.position.lerp(pose.position, t);
             crashes.entry(uav.id).or_insert((entity, CrashCause::Obstacle { obstacle_id }));
         }
-        placed.push(Placed { entity, uav: *uav, position: pose.position, separation: *separation });
+        motion.observe(pose.position, separation);
     }
-    if bounds.uav_collisions && placed.len() > 1 {
+    if bounds.uav_collisions && motion.flying > 1 {
+        let CollisionScratch { bodies, touching, grid, pairs, contacts } = &mut *scratch;
         bodies.clear();
         touching.clear();
-        for p in may_touch(placed, clock.tick) {
-            bodies.push(Body { id: p.uav.id, position: p.position, radius: p.uav.radius });
-            touching.push(p.entity);
+        for (entity, uav, pose, _, _, separation, status) in &uavs {
+            if *status == FlightStatus::Flying && !motion.clears(pose.position, separation) {
+                bodies.push(Body { id: uav.id, position: pose.position, radius: uav.radius });
+                touching.push(entity);
+            }
         }
         grid.rebuild(bodies);
         grid.pairs_closer_than(0.0, pairs);
@@ -378,37 +381,43 @@ pub fn detect_collisions(
     }
 }
 
-/// A flying UAV as the contact search sees it, after its obstacle sweep.
+/// What the collide phase needs of the flying fleet's motion to trust separation bounds: a
+/// contact needs both UAVs of the pair, so a UAV whose bound proves it clear of every other
+/// drops out of the contact search, and the pairs among the rest are all the contacts there
+/// are. The bounds prove anything only when every one was measured at the end of the last
+/// tick; then each other UAV moved at most `farthest` since, so UAV i's separation is at
+/// least its bound less its own move less `farthest`.
 #[derive(Debug, Clone, Copy)]
-struct Placed {
-    entity: Entity,
-    uav: Uav,
-    position: DVec2,
-    separation: SeparationBound,
+struct FleetMotion {
+    last_tick: Option<u64>,
+    fresh: bool,
+    farthest: f64,
+    flying: usize,
 }
 
-/// The flying UAVs that may touch another: a contact needs both UAVs of the pair, so a UAV
-/// whose bound proves it clear of every other drops out, and the pairs among the rest are
-/// all the contacts there are. The bounds prove anything only when every one was measured
-/// at the end of the last tick: then each other UAV moved at most `farthest` since, so UAV
-/// i's separation is at least its bound less its own move less `farthest`.
-fn may_touch(fleet: &[Placed], tick: u64) -> impl Iterator<Item = &Placed> + '_ {
-    let fresh = tick.checked_sub(1).is_some_and(|last| fleet.iter().all(|p| p.separation.tick == last));
-    let farthest = if fresh {
-        fleet.iter().fold(0.0, |most, p| {
-            let moved = p.position.distance(p.separation.at);
-            if moved.is_nan() { f64::INFINITY } else { most.max(moved) }
-        })
-    } else {
-        f64::INFINITY
-    };
-    fleet.iter().filter(move |p| !p.separation.clears(p.position, farthest))
+impl FleetMotion {
+    fn since(tick: u64) -> Self {
+        Self { last_tick: tick.checked_sub(1), fresh: true, farthest: 0.0, flying: 0 }
+    }
+
+    /// A flying UAV, now at `p` (after its obstacle sweep).
+    fn observe(&mut self, p: DVec2, bound: &SeparationBound) {
+        self.flying += 1;
+        self.fresh &= self.last_tick == Some(bound.tick);
+        let moved = p.distance(bound.at);
+        self.farthest = if moved.is_nan() { f64::INFINITY } else { self.farthest.max(moved) };
+    }
+
+    /// Whether the UAV now at `p` is proven clear of every other (never before every flying
+    /// UAV has been observed).
+    fn clears(&self, p: DVec2, bound: &SeparationBound) -> bool {
+        self.fresh && bound.clears(p, self.farthest)
+    }
 }
 
 /// `detect_collisions`' buffers, kept between ticks.
 #[derive(Default)]
 pub struct CollisionScratch {
-    placed: Vec<Placed>,
     bodies: Vec<Body>,
     /// The entity of each of `bodies`.
     touching: Vec<Entity>,
@@ -502,30 +511,25 @@ mod tests {
     /// last tick, and drops only UAVs it keeps clear of everyone.
     #[test]
     fn only_uavs_a_fresh_bound_clears_skip_the_contact_search() {
-        let placed = |id, x: f64, bound: SeparationBound| Placed {
-            entity: Entity::PLACEHOLDER,
-            uav: Uav { id, radius: 1.0 },
-            position: DVec2::new(x, 0.0),
-            separation: bound,
-        };
         let bound = |tick, x: f64, distance| SeparationBound { tick, at: DVec2::new(x, 0.0), distance };
         // 1 and 2 were 1.5 m apart (surfaces) and moved 1 m each towards each other (now
         // touching); 3 is at least 50 m clear and moved 1 m.
-        let fleet = [
-            placed(1, 1.0, bound(6, 0.0, 1.5)),
-            placed(2, 2.5, bound(6, 3.5, 1.5)),
-            placed(3, 101.0, bound(6, 100.0, 50.0)),
-        ];
-        let ids = |tick| may_touch(&fleet, tick).map(|p| p.uav.id).collect::<Vec<_>>();
-        assert_eq!(ids(7), vec![1, 2], "3's bound keeps it clear: 50 − 1 − 1 > 0");
-        assert_eq!(ids(8), vec![1, 2, 3], "bounds from two ticks ago prove nothing");
-        assert_eq!(ids(0), vec![1, 2, 3], "tick 0 has no last tick");
+        let fleet = [(1.0, bound(6, 0.0, 1.5)), (2.5, bound(6, 3.5, 1.5)), (101.0, bound(6, 100.0, 50.0))];
+        let uncertain = |fleet: &[(f64, SeparationBound)], tick| {
+            let mut motion = FleetMotion::since(tick);
+            let at = |x: f64| if x.is_nan() { DVec2::NAN } else { DVec2::new(x, 0.0) };
+            fleet.iter().for_each(|(x, b)| motion.observe(at(*x), b));
+            (1..).zip(fleet).filter(|(_, (x, b))| !motion.clears(at(*x), b)).map(|(id, _)| id).collect::<Vec<u32>>()
+        };
+        assert_eq!(uncertain(&fleet, 7), vec![1, 2], "3's bound keeps it clear: 50 − 1 − 1 > 0");
+        assert_eq!(uncertain(&fleet, 8), vec![1, 2, 3], "bounds from two ticks ago prove nothing");
+        assert_eq!(uncertain(&fleet, 0), vec![1, 2, 3], "tick 0 has no last tick");
         let mut stale = fleet;
-        stale[0].separation.tick = 5;
-        assert_eq!(may_touch(&stale, 7).count(), 3, "one stale bound: nobody is trusted");
+        stale[0].1.tick = 5;
+        assert_eq!(uncertain(&stale, 7), vec![1, 2, 3], "one stale bound: nobody is trusted");
         let mut lost = fleet;
-        lost[1].position = DVec2::NAN;
-        assert_eq!(may_touch(&lost, 7).count(), 3, "a NaN move is unbounded");
+        lost[1].0 = f64::NAN;
+        assert_eq!(uncertain(&lost, 7), vec![1, 2, 3], "a NaN move is unbounded");
     }
 
     /// Several ticks of collide + measure: UAVs closing head-on crash on the tick their
