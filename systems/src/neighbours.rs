@@ -233,7 +233,7 @@ impl FleetGrid {
 /// each body's nearest neighbour is still on its list: the answer is the exact minimum over
 /// the list, with the same per-pair figure as the grid and the brute-force scan (own radius
 /// first), so it is bit-identical to both. A new body set (an arrival, another order), a body
-/// past s/2, or a list that would exceed [`Self::MAX_CANDIDATES_PER_BODY`] on average
+/// past s/2, or lists that would exceed [`Self::MAX_PAIRS_PER_BODY`] pairs a body on average
 /// (a dense knot) means a rebuild; while lists would be too long the grid answers each call,
 /// and gathering lists is retried after a back-off (1, 4, 9, … calls, at most 64).
 #[derive(Debug, Clone, Default)]
@@ -242,9 +242,11 @@ pub struct NearestSeparations {
     /// The bodies the lists are for, as (id, radius), in input order.
     members: Vec<(u32, f64)>,
     built_at: Vec<DVec2>,
-    /// Body i's candidates are `candidates[starts[i]..starts[i + 1]]` (input indices).
-    starts: Vec<u32>,
-    candidates: Vec<u32>,
+    /// The pairs (i < j, input indices) whose separation was within the larger of the two
+    /// bodies' reaches `nn + 2s`: each body's list is the pairs it is in, and each pair's
+    /// distance serves both bodies.
+    pairs: Vec<(u32, u32)>,
+    reach: Vec<f64>,
     skin: f64,
     /// The largest distance a body moved per call, as last measured (sizes the skin).
     speed: f64,
@@ -259,8 +261,11 @@ pub struct NearestSeparations {
 }
 
 impl NearestSeparations {
-    /// Above this many candidates per body on average, the lists are not kept.
-    pub const MAX_CANDIDATES_PER_BODY: usize = 24;
+    /// Above this many pairs per body on average, the lists are not kept.
+    pub const MAX_PAIRS_PER_BODY: usize = 12;
+    /// The rings of cells the symmetric gathering pass covers; a body reaching farther walks
+    /// the rings beyond on its own.
+    const GATHER_RINGS: i64 = 2;
     /// The skin is sized so that the fleet's recent speed takes this many calls to use it up.
     const TICKS_PER_BUILD: f64 = 12.0;
 
@@ -295,13 +300,14 @@ impl NearestSeparations {
 
     fn nearest_from_lists(&self, bodies: &[Body], out: &mut Vec<f64>) {
         out.clear();
-        out.extend(bodies.iter().enumerate().map(|(i, a)| {
-            let list = &self.candidates[self.starts[i] as usize..self.starts[i + 1] as usize];
-            list.iter().fold(f64::INFINITY, |best, &j| {
-                let b = &bodies[j as usize];
-                best.min((a.position - b.position).length_squared().sqrt() - a.radius - b.radius)
-            })
-        }));
+        out.resize(bodies.len(), f64::INFINITY);
+        for &(i, j) in &self.pairs {
+            let (a, b) = (&bodies[i as usize], &bodies[j as usize]);
+            // The brute-force figure from each side, own radius first.
+            let d = (a.position - b.position).length_squared().sqrt();
+            out[i as usize] = out[i as usize].min(d - a.radius - b.radius);
+            out[j as usize] = out[j as usize].min(d - b.radius - a.radius);
+        }
     }
 
     /// The exact answer through the grid, then lists for the calls after it.
@@ -321,7 +327,7 @@ impl NearestSeparations {
             self.lists_valid = false;
             return;
         }
-        self.lists_valid = self.skin.is_finite() && self.gather_candidates(bodies, out);
+        self.lists_valid = self.skin.is_finite() && self.gather_pairs(bodies, out);
         if self.lists_valid {
             self.failed_gathers = 0;
         } else {
@@ -331,41 +337,53 @@ impl NearestSeparations {
         }
     }
 
-    /// Each body's list: the bodies within `nnᵢ + 2s` of separation (a margin for rounding).
-    /// False when a list cannot be made (a non-finite figure) or the lists grow too long.
-    fn gather_candidates(&mut self, bodies: &[Body], nearest: &[f64]) -> bool {
-        let cap = Self::MAX_CANDIDATES_PER_BODY * bodies.len();
-        self.starts.clear();
-        self.candidates.clear();
-        self.starts.push(0);
-        let grid = &self.grid;
-        for (i, (bi, &nn)) in bodies.iter().zip(nearest).enumerate() {
+    /// The pairs within either body's reach `nnᵢ + 2s` of separation (a margin for rounding):
+    /// one pass over every pair of cells at most `GATHER_RINGS` apart, then the rings beyond
+    /// for a body whose reach goes past them. False when a reach is not finite or the pairs
+    /// grow too many.
+    fn gather_pairs(&mut self, bodies: &[Body], nearest: &[f64]) -> bool {
+        let cap = Self::MAX_PAIRS_PER_BODY * bodies.len();
+        self.pairs.clear();
+        self.reach.clear();
+        for (b, &nn) in bodies.iter().zip(nearest) {
             let reach = (nn + 2.0 * self.skin) * (1.0 + 1e-9) + 1e-9;
-            if !(reach.is_finite() && bi.position.is_finite()) {
+            if !(reach.is_finite() && b.position.is_finite()) {
                 return false;
             }
-            let centre_reach = reach + bi.radius + grid.max_radius;
-            let home = grid.cell_xy(bi.position);
-            let edge = grid.edge_distance(bi.position, home);
-            for ring in 0..=grid.w.max(grid.h) {
-                if ring >= 2 && edge + (ring - 1) as f64 * grid.cell > centre_reach {
-                    break;
-                }
-                let candidates = &mut self.candidates;
-                grid.ring(home, ring, |(bj, j)| {
-                    if *j as usize != i
-                        && (bi.position - bj.position).length_squared().sqrt() - bi.radius - bj.radius <= reach
-                    {
-                        candidates.push(*j);
-                    }
-                });
-                if self.candidates.len() > cap {
-                    return false;
+            self.reach.push(reach);
+        }
+        let (grid, reach, pairs) = (&self.grid, &self.reach, &mut self.pairs);
+        let mut overflow = false;
+        grid.each_pair_within_rings(Self::GATHER_RINGS, |(a, ia), (b, ib)| {
+            let lim = reach[*ia as usize].max(reach[*ib as usize]) + a.radius + b.radius;
+            if (a.position - b.position).length_squared() <= lim * lim {
+                overflow |= pairs.len() == cap;
+                if !overflow {
+                    pairs.push((*ia.min(ib), *ia.max(ib)));
                 }
             }
-            self.starts.push(self.candidates.len() as u32);
+        });
+        // A body in a ring past GATHER_RINGS is at least edge + GATHER_RINGS cells away.
+        for (bi, i) in &grid.sorted {
+            let centre_reach = reach[*i as usize] + bi.radius + grid.max_radius;
+            let home = grid.cell_xy(bi.position);
+            let edge = grid.edge_distance(bi.position, home);
+            for ring in Self::GATHER_RINGS as usize + 1..=grid.w.max(grid.h) {
+                if overflow || edge + (ring - 1) as f64 * grid.cell > centre_reach {
+                    break;
+                }
+                grid.ring(home, ring, |(bj, j)| {
+                    let lim = reach[*i as usize] + bi.radius + bj.radius;
+                    if (bi.position - bj.position).length_squared() <= lim * lim {
+                        overflow |= pairs.len() == cap;
+                        if !overflow {
+                            pairs.push((*i.min(j), *i.max(j)));
+                        }
+                    }
+                });
+            }
         }
-        true
+        !overflow
     }
 }
 
