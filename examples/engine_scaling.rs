@@ -114,10 +114,10 @@ fn figure(rows: &[(u32, f64, f64)]) -> String {
         for &p in &pts {
             svg.circle(p, 3.5, Style::fill(color));
         }
-        // Bottom right: the lines rise to the right, so the top right is where they are.
-        let ly = h - bottom - 40.0 + 18.0 * k as f64;
-        svg.line((w - right - 170.0, ly), (w - right - 145.0, ly), Style::stroke(color, 2.0));
-        svg.text((w - right - 140.0, ly + 4.0), 12.0, "start", "#222", label);
+        // Top left: both lines stay below the decade's top there.
+        let ly = top + 20.0 + 18.0 * k as f64;
+        svg.line((left + 20.0, ly), (left + 45.0, ly), Style::stroke(color, 2.0));
+        svg.text((left + 50.0, ly + 4.0), 12.0, "start", "#222", label);
     }
     svg.finish()
 }
