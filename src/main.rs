@@ -428,6 +428,8 @@ fn read_replay(path: &Path) -> Result<(Vec<u8>, Replay)> {
 
 fn verify(limits: Limits, path: &Path, threads: usize) -> Result<(), Failure> {
     let (bytes, recorded) = read_replay(path)?;
+    // Another format's bytes cannot come out of this build: say so before re-simulating.
+    recorded.ensure_current_format().with_context(|| format!("{} cannot be verified", path.display()))?;
     let text = recorded.scenario_text().context("cannot re-simulate")?;
     let seed = recorded.seed().context("cannot re-simulate")?;
     let origin = format!("{}#scenario.ron", path.display());

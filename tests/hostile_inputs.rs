@@ -119,6 +119,21 @@ fn corrupted_replays_are_refused_by_info_verify_and_plot() {
     }
 }
 
+/// A replay another build wrote in replay format 3 (the golden `crash_wall` before format 4):
+/// `verify` and `plot` refuse it with the reason and what to do, before any work; `info`
+/// still reads it.
+#[test]
+fn another_replay_format_is_refused_by_verify_and_plot_with_the_reason() {
+    let path = root().join("tests/hostile/old_format/crash_wall_format3.mcap");
+    let why = "replay format 3, this sortie reads format 4: re-record it";
+    assert_refused(&sortie(&[os("verify"), path.as_os_str()]), why, "verify format 3");
+    let svg = tmp("old-format").join("old.svg");
+    assert_refused(&sortie(&[os("plot"), path.as_os_str(), os("--out"), svg.as_os_str()]), why, "plot format 3");
+    assert!(!svg.exists(), "plot drew a replay it cannot read");
+    let o = sortie(&[os("info"), path.as_os_str()]);
+    assert!(o.status.success(), "info of a format-3 replay: {}", String::from_utf8_lossy(&o.stderr));
+}
+
 /// A well-formed replay whose embedded scenario would run for ever: `verify` validates it
 /// with the same limits before re-simulating.
 #[test]
