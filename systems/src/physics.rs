@@ -149,10 +149,10 @@ impl ObstacleQuery<'_> {
     /// `p` is outside every obstacle on it; otherwise by the BVH search, refreshing the list
     /// with a skin of `SKIN_STEPS` × `step` (the UAV's latest move).
     pub fn nearest_distance_tracked(&self, p: DVec2, step: f64, nearby: &mut NearbyObstacles) -> Option<f64> {
-        if nearby.serves(p) {
+        let serves = nearby.serves(p);
+        if serves && let Some(handles) = nearby.listed() {
             let colliders = self.pipeline.colliders;
-            let d = nearby
-                .handles
+            let d = handles
                 .iter()
                 .filter_map(|h| colliders.get(*h))
                 .map(|c| signed_distance_to_shape(c.shape(), c.position(), p))
@@ -164,9 +164,11 @@ impl ObstacleQuery<'_> {
             }
         }
         let (_, d, _) = self.nearest(p, f64::MAX)?;
-        // From within `skin` of here the nearest is within d + skin, any other farther.
-        let skin = NearbyObstacles::SKIN_STEPS * step;
-        nearby.refresh(self, p, (d > 0.0).then_some(d + 2.0 * skin), skin);
+        if !serves {
+            // From within `skin` of here the nearest is within d + skin, any other farther.
+            let skin = NearbyObstacles::SKIN_STEPS * step;
+            nearby.refresh(self, p, (d > 0.0).then_some(d + 2.0 * skin), skin);
+        }
         Some(d)
     }
 
@@ -210,12 +212,12 @@ impl ObstacleQuery<'_> {
             let skin = NearbyObstacles::SKIN_STEPS * step;
             nearby.refresh(self, p, Some(radius + skin), skin);
         }
-        if !nearby.valid {
+        let Some(handles) = nearby.listed() else {
             return self.each_within(p, radius, visit);
-        }
+        };
         let ball = Ball::new(radius);
         let pose = rapier2d_f64::math::Pose::from_translation(p);
-        for h in &nearby.handles {
+        for h in handles {
             let Some(c) = self.pipeline.colliders.get(*h) else { continue };
             let touches = self
                 .pipeline
@@ -273,7 +275,20 @@ pub struct NearbyObstacles {
     at: DVec2,
     skin: f64,
     handles: Vec<ColliderHandle>,
-    valid: bool,
+    state: ListState,
+}
+
+/// What a `NearbyObstacles` knows of the points within its skin.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+enum ListState {
+    /// Nothing: the next query lists afresh.
+    #[default]
+    Unset,
+    /// `handles` holds every obstacle within reach.
+    Listed,
+    /// More than `MAX_HANDLES` are within reach: the BVH search answers there, with no
+    /// listing tried again until the UAV leaves the skin.
+    Crowded,
 }
 
 impl NearbyObstacles {
@@ -282,28 +297,35 @@ impl NearbyObstacles {
     /// The skin, in the UAV's latest moves: the list serves about this many ticks.
     pub const SKIN_STEPS: f64 = 8.0;
 
-    /// Whether the list holds for a query from `p`.
+    /// Whether what is known holds for a query from `p` (listed or crowded).
     fn serves(&self, p: DVec2) -> bool {
-        self.valid && p.distance(self.at) <= self.skin * (1.0 - 1e-9)
+        self.state != ListState::Unset && p.distance(self.at) <= self.skin * (1.0 - 1e-9)
+    }
+
+    /// The obstacles within reach, when they were few enough to list.
+    fn listed(&self) -> Option<&[ColliderHandle]> {
+        (self.state == ListState::Listed).then_some(&self.handles[..])
     }
 
     /// Lists every obstacle within `reach` of `at` (None, or a reach or point that is not
-    /// finite: no list), for queries within `skin` of `at`.
+    /// finite: nothing known), for queries within `skin` of `at`.
     fn refresh(&mut self, obstacles: &ObstacleQuery, at: DVec2, reach: Option<f64>, skin: f64) {
         self.handles.clear();
+        self.state = ListState::Unset;
         // A margin for rounding in the reach and the distances compared against it.
         let reach = reach.map(|r| r * (1.0 + 1e-9) + 1e-9).filter(|r| r.is_finite() && *r > 0.0);
-        self.valid = reach.is_some() && at.is_finite() && skin.is_finite();
-        let Some(reach) = reach.filter(|_| self.valid) else { return };
+        let Some(reach) = reach.filter(|_| at.is_finite() && skin.is_finite()) else { return };
+        (self.at, self.skin) = (at, skin);
         let pose = rapier2d_f64::math::Pose::from_translation(at);
         for (h, _) in obstacles.pipeline.intersect_shape(pose, &Ball::new(reach)) {
             if self.handles.len() == Self::MAX_HANDLES {
-                self.valid = false;
+                self.handles.clear();
+                self.state = ListState::Crowded;
                 return;
             }
             self.handles.push(h);
         }
-        (self.at, self.skin) = (at, skin);
+        self.state = ListState::Listed;
     }
 }
 
@@ -614,7 +636,7 @@ mod tests {
             let heading = 0.4 + 0.0015 * f64::from(k);
             p += DVec2::new(libm::cos(heading), libm::sin(heading)) * step;
             let (_, want, _) = q.nearest(p, f64::MAX).unwrap();
-            let was_valid = nearby.valid && p.distance(nearby.at) <= nearby.skin;
+            let was_valid = nearby.listed().is_some() && p.distance(nearby.at) <= nearby.skin;
             let got = q.nearest_distance_tracked(p, step, &mut nearby).unwrap();
             assert_eq!(got.to_bits(), want.to_bits(), "step {k} at {p}");
             searched += usize::from(!was_valid);
@@ -629,7 +651,7 @@ mod tests {
             inside += usize::from(want < 0.0);
         }
         assert!(inside > 0 && seen > 200, "the path never entered an obstacle or saw few: {seen}");
-        assert!(disc.valid, "the disc's list was never kept");
+        assert!(disc.listed().is_some(), "the disc's list was never kept");
         assert!(searched < 2000 / 3, "the list served too few ticks: {searched} searches");
     }
 

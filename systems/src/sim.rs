@@ -281,13 +281,12 @@ fn spawn_uav(world: &mut World, u: &UavSpec<PlannerConfig>) {
         Goal { position: DVec2::new(u.goal.x, u.goal.y), heading_rad: u.goal.heading, tolerance: u.goal_tolerance },
         FlightStatus::Flying,
         FlightMetrics::default(),
-        ClearanceBound::default(),
-        SeparationBound::default(),
+        // The engine's own bookkeeping, nested: a bundle tuple holds at most 15.
+        (ClearanceBound::default(), SeparationBound::default(), NearbyObstacles::default()),
         PlannedPath::default(),
         StagePaths::default(),
         PlannerName(u.planner.name()),
     ));
-    e.insert(NearbyObstacles::default());
     u.planner.attach(&mut e);
     let uav = e.id();
     for (index, spec) in u.sensors.iter().enumerate() {
