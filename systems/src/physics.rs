@@ -655,6 +655,42 @@ mod tests {
         assert!(searched < 2000 / 3, "the list served too few ticks: {searched} searches");
     }
 
+    /// Over 32 obstacles within a disc's reach: the skin is marked crowded, the BVH answers
+    /// there (the same detections), and no listing is tried again until the UAV leaves it.
+    #[test]
+    fn a_crowded_disc_asks_the_bvh_without_listing_every_tick() {
+        let obstacles: Vec<_> = (0..100)
+            .map(|i| ObstacleShape::Circle {
+                center: DVec2::new(f64::from(i % 10) * 6.0, f64::from(i / 10) * 6.0),
+                radius: 1.0,
+            })
+            .collect();
+        let world = PhysicsWorld::new(&obstacles);
+        let q = world.obstacles();
+        let mut disc = NearbyObstacles::default();
+        let mut p = DVec2::new(-40.0, 27.0);
+        let mut crowded_at = None;
+        for k in 0..60 {
+            p.x += 1.0;
+            let mut got = Vec::new();
+            q.each_within_tracked(p, 40.0, 1.0, &mut disc, |id, d, c| got.push((id, d.to_bits(), c.x.to_bits())));
+            got.sort_by_key(|g| g.0);
+            let want: Vec<_> =
+                q.within(p, 40.0).into_iter().map(|(id, d, c)| (id, d.to_bits(), c.x.to_bits())).collect();
+            assert_eq!(got, want, "step {k}");
+            if disc.state == ListState::Crowded {
+                // Marked where it was refreshed; it stays put while the UAV is in the skin.
+                let at = *crowded_at.get_or_insert(disc.at);
+                if p.distance(at) <= disc.skin * 0.99 {
+                    assert_eq!(disc.at, at, "re-listed inside a crowded skin at step {k}");
+                } else {
+                    crowded_at = Some(disc.at);
+                }
+            }
+        }
+        assert!(crowded_at.is_some(), "the field never crowded the disc");
+    }
+
     #[test]
     fn queries_see_obstacles() {
         let disc = ObstacleShape::Circle { center: DVec2::new(20.0, 0.0), radius: 5.0 };
