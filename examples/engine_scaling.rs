@@ -1,7 +1,8 @@
 //! The engine's cost growth: ns per UAV-tick of the whole tick (sense → … → record) for 10 to
 //! 100 000 UAVs of the benchmark fleet (`scenes::benchmark_fleet`: a range disc each, 100
-//! circles, the `direct` planner, one core), recording off and on, written as a table, a CSV
-//! and a figure (ns per UAV-tick against N, log axes).
+//! circles, the `direct` planner, one core), recording off, on in the default layout (`Auto`:
+//! per-UAV frames up to 64 UAVs, the fleet layout above) and on in the per-UAV layout at every
+//! size, written as a table, a CSV and a figure (ns per UAV-tick against N, log axes).
 //!
 //! `cargo run --release --example engine_scaling -- [OUT_DIR]` (default `docs/`): writes
 //! `engine_scaling.csv` and `engine_scaling.svg`. Each figure is the best of 3 timings of
@@ -12,7 +13,8 @@ use std::fmt::Write as _;
 use std::time::Instant;
 
 use sortie::svg::{Style, Svg};
-use sortie_systems::scenes::benchmark_fleet;
+use sortie_engine::scenario::RecordingLayout;
+use sortie_systems::scenes::benchmark_fleet_recorded;
 use sortie_systems::{RunOptions, Simulation};
 
 const FLEETS: [u32; 5] = [10, 100, 1_000, 10_000, 100_000];
@@ -25,11 +27,17 @@ const MAX_TICKS: u64 = 900;
 /// the steady tick.
 const WARM_UP_TICKS: u64 = 10;
 
+/// What is timed: recording off, or on in a layout.
+const MODES: [(&str, Option<RecordingLayout>); 3] =
+    [("off", None), ("auto", Some(RecordingLayout::Auto)), ("per_uav", Some(RecordingLayout::PerUav))];
+
 /// Best-of-`REPEATS` seconds per tick for `uavs` UAVs.
-fn seconds_per_tick(uavs: u32, record: bool) -> (f64, u64) {
+fn seconds_per_tick(uavs: u32, layout: Option<RecordingLayout>) -> (f64, u64) {
+    let record = layout.is_some();
     let budget = if record { 400_000.0 } else { 2_000_000.0 };
     let ticks = ((budget / f64::from(uavs)) as u64).clamp(10, MAX_TICKS);
-    let src = benchmark_fleet(uavs, 100, 1, WARM_UP_TICKS + ticks + 1);
+    let layout = layout.unwrap_or(RecordingLayout::Auto);
+    let src = benchmark_fleet_recorded(uavs, 100, 1, WARM_UP_TICKS + ticks + 1, layout);
     let mut best = f64::INFINITY;
     for _ in 0..REPEATS {
         let mut sim = Simulation::new(&src, &RunOptions { seed: None, threads: 1, record }).expect("builds");
@@ -50,24 +58,29 @@ fn main() {
     let out = std::path::PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| "docs".into()));
     std::fs::create_dir_all(&out).expect("output folder");
     let mut csv = String::from("uavs,recording,ticks,ns_per_uav_tick,uav_ticks_per_s\n");
-    let mut rows: Vec<(u32, f64, f64)> = Vec::new();
-    println!("| UAVs | ns / UAV-tick | M UAV-ticks/s | recording on: ns / UAV-tick | recording overhead |");
-    println!("|---:|---:|---:|---:|---:|");
+    let mut rows: Vec<(u32, [f64; 3])> = Vec::new();
+    println!(
+        "| UAVs | off: ns / UAV-tick | M UAV-ticks/s | default layout: ns / UAV-tick | overhead | per-UAV layout: ns / UAV-tick | overhead |"
+    );
+    println!("|---:|---:|---:|---:|---:|---:|---:|");
     for uavs in FLEETS {
-        let mut ns = [0.0; 2];
-        for (k, record) in [false, true].into_iter().enumerate() {
-            let (s, ticks) = seconds_per_tick(uavs, record);
+        let mut ns = [0.0; 3];
+        for (k, (name, layout)) in MODES.into_iter().enumerate() {
+            let (s, ticks) = seconds_per_tick(uavs, layout);
             ns[k] = s * 1e9 / f64::from(uavs);
-            let _ = writeln!(csv, "{uavs},{record},{ticks},{:.1},{:.0}", ns[k], 1e9 / ns[k]);
+            let _ = writeln!(csv, "{uavs},{name},{ticks},{:.1},{:.0}", ns[k], 1e9 / ns[k]);
         }
+        let overhead = |on: f64| (on / ns[0] - 1.0) * 100.0;
         println!(
-            "| {uavs} | {:.0} | {:.2} | {:.0} | {:+.0} % |",
+            "| {uavs} | {:.0} | {:.2} | {:.0} | {:+.0} % | {:.0} | {:+.0} % |",
             ns[0],
             1e3 / ns[0],
             ns[1],
-            (ns[1] / ns[0] - 1.0) * 100.0
+            overhead(ns[1]),
+            ns[2],
+            overhead(ns[2])
         );
-        rows.push((uavs, ns[0], ns[1]));
+        rows.push((uavs, ns));
     }
     std::fs::write(out.join("engine_scaling.csv"), csv).expect("write csv");
     std::fs::write(out.join("engine_scaling.svg"), figure(&rows)).expect("write svg");
@@ -75,12 +88,12 @@ fn main() {
 }
 
 /// ns per UAV-tick against fleet size, both axes logarithmic, one line per recording mode.
-fn figure(rows: &[(u32, f64, f64)]) -> String {
+fn figure(rows: &[(u32, [f64; 3])]) -> String {
     let (w, h, left, right, top, bottom) = (720.0, 440.0, 80.0, 30.0, 40.0, 60.0);
     let mut svg = Svg::new(w, h);
     let log = |v: f64| libm::log10(v);
     let (x0, x1) = (log(f64::from(rows[0].0)), log(f64::from(rows[rows.len() - 1].0)));
-    let ys: Vec<f64> = rows.iter().flat_map(|r| [r.1, r.2]).collect();
+    let ys: Vec<f64> = rows.iter().flat_map(|r| r.1).collect();
     let y_lo = libm::floor(log(ys.iter().copied().fold(f64::INFINITY, f64::min)));
     let y_hi = libm::ceil(log(ys.iter().copied().fold(0.0, f64::max)));
     let (y0, y1) = (y_lo, y_hi.max(y_lo + 1.0));
@@ -105,16 +118,18 @@ fn figure(rows: &[(u32, f64, f64)]) -> String {
     }
     svg.text((w / 2.0, h - 18.0), 13.0, "middle", "#222", "UAVs (log scale)");
     svg.text_rotated((22.0, (top + h - bottom) / 2.0), 13.0, -90.0, "ns per UAV-tick (log scale)");
-    for (k, (color, label)) in
-        [("#1f77b4", "recording off"), ("#d62728", "recording every tick")].into_iter().enumerate()
-    {
-        let pts: Vec<(f64, f64)> =
-            rows.iter().map(|r| (px(f64::from(r.0)), py(if k == 0 { r.1 } else { r.2 }))).collect();
+    let lines = [
+        ("#1f77b4", "recording off"),
+        ("#d62728", "recording every tick, default layout (fleet layout above 64 UAVs)"),
+        ("#ff7f0e", "recording every tick, per-UAV layout"),
+    ];
+    for (k, (color, label)) in lines.into_iter().enumerate() {
+        let pts: Vec<(f64, f64)> = rows.iter().map(|r| (px(f64::from(r.0)), py(r.1[k]))).collect();
         svg.polyline(&pts, Style::stroke(color, 2.0));
         for &p in &pts {
             svg.circle(p, 3.5, Style::fill(color));
         }
-        // Top left: both lines stay below the decade's top there.
+        // Top left: the lines stay below the decade's top there.
         let ly = top + 20.0 + 18.0 * k as f64;
         svg.line((left + 20.0, ly), (left + 45.0, ly), Style::stroke(color, 2.0));
         svg.text((left + 50.0, ly + 4.0), 12.0, "start", "#222", label);

@@ -10,7 +10,7 @@ use sortie_engine::components::{beam_azimuth, beam_direction};
 use sortie_engine::events::{EventKind, SimEvent};
 use sortie_engine::geometry::ObstacleShape;
 use sortie_engine::replay::foxglove::{LinePrimitive, SceneUpdate};
-use sortie_engine::replay::messages::UavStates;
+use sortie_engine::replay::messages::{FleetState, UavStates};
 use sortie_engine::replay::read::Replay;
 use sortie_engine::scenario::{SensorSpec, resolve_obstacles};
 use sortie_systems::Source;
@@ -72,11 +72,17 @@ fn parse<T: for<'de> Deserialize<'de>>(m: &sortie_engine::replay::read::ReadMess
     })
 }
 
-/// A `/sortie/state` message (protobuf), with every coordinate finite: protobuf carries NaN
+/// A `/sortie/state` message (protobuf), or the fleet layout's `/sortie/fleet` (its columns
+/// as rows), with every coordinate finite: protobuf carries NaN
 /// and infinities where JSON could not, and a hostile file must not reach the drawing.
 fn parse_state(m: &sortie_engine::replay::read::ReadMessage) -> Result<UavStates, PlotError> {
     let bad = |message: String| PlotError::Message { topic: m.topic.clone(), log_time: m.log_time, message };
-    let st = UavStates::decode(m.data.as_slice()).map_err(|e| bad(e.to_string()))?;
+    let st = if m.topic == "/sortie/fleet" {
+        let columns = FleetState::decode(m.data.as_slice()).map_err(|e| bad(e.to_string()))?;
+        columns.to_rows().ok_or_else(|| bad("its columns differ in length".to_owned()))?
+    } else {
+        UavStates::decode(m.data.as_slice()).map_err(|e| bad(e.to_string()))?
+    };
     if let Some(u) = st.uavs.iter().find(|u| ![u.x, u.y, u.heading].iter().all(|v| v.is_finite())) {
         return Err(bad(format!("UAV {} has a non-finite position or heading", u.id)));
     }
@@ -111,7 +117,7 @@ impl Recorded {
         let mut r = Recorded::default();
         for m in &replay.messages {
             match m.topic.as_str() {
-                "/sortie/state" => r.add_state(parse_state(m)?),
+                "/sortie/state" | "/sortie/fleet" => r.add_state(parse_state(m)?),
                 "/plans" => {
                     let scene: SceneUpdate = parse(m)?;
                     for e in scene.entities {

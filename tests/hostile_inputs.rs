@@ -140,7 +140,14 @@ fn another_replay_format_is_refused_by_verify_and_plot_with_the_reason() {
 fn verify_refuses_an_embedded_scenario_past_the_limits() {
     use sortie_engine::replay::{ReplayWriter, RunInfo};
     let text = std::fs::read_to_string(root().join("tests/hostile/scenarios/dt_1ns_1e12_ticks.ron")).unwrap();
-    let info = RunInfo { scenario_name: "h".into(), scenario_text: text, seed: 0, dt_ns: 1, optional_topics: vec![] };
+    let info = RunInfo {
+        scenario_name: "h".into(),
+        scenario_text: text,
+        seed: 0,
+        dt_ns: 1,
+        optional_topics: vec![],
+        layout: sortie_engine::replay::ReplayLayout::PerUav,
+    };
     let bytes = ReplayWriter::new(&info).unwrap().finish("complete", 0).unwrap();
     let path = tmp("crafted").join("endless.mcap");
     std::fs::write(&path, bytes).unwrap();
@@ -166,6 +173,7 @@ fn plot_refuses_state_messages_that_do_not_decode_or_are_not_finite() {
             seed: 0,
             dt_ns: 1,
             optional_topics: vec![],
+            layout: sortie_engine::replay::ReplayLayout::PerUav,
         };
         let mut w = ReplayWriter::new(&info).unwrap();
         w.write(&OutMessage { topic: Topic::State, log_time_ns: 0, data }).unwrap();

@@ -17,6 +17,9 @@ miss about sortie's writer:
   fields); with --foxglove-schemas, an embedded `foxglove.<Name>` descriptor equals the one in
   Foxglove's published `foxglove-schemas-protobuf` package, message for message;
 - `/sortie/state` agrees with `/tf`: the same positions and headings at the same times;
+- in fleet-layout replays, every `/sortie/fleet` message's columns have one entry per UAV,
+  and every `/fleet` point cloud is the fleet of the `/sortie/fleet` message at its time
+  (positions rounded to float32, statuses equal);
 - sortie's run metadata (`sortie.run` with a seed, `sortie.end`) and the embedded scenario.
 
 Exit 0: every check passed; 1: a check failed (each failure printed); 2: unreadable.
@@ -271,6 +274,7 @@ def check_protobuf_messages(summary, linear, published, failures):
         if n > 3:
             failures.add(f"{topic}: {n} undecodable messages in all")
     check_state_matches_tf(decoded, failures)
+    check_fleet_view(decoded, failures)
 
 
 def check_state_matches_tf(decoded, failures):
@@ -297,6 +301,47 @@ def check_state_matches_tf(decoded, failures):
                     failures.add(f"/sortie/state at {t} ns: UAV {u.id} is not where /tf puts uav/{u.id}")
     if wrong > 3:
         failures.add(f"/sortie/state: {wrong} UAV states disagree with /tf in all")
+
+
+FLEET_COLUMNS = ("x", "y", "heading", "speed", "turn_rate", "status")
+# foxglove.PackedElementField numeric types this checker reads: FLOAT32, FLOAT64, UINT8.
+POINT_FORMATS = {7: "<f", 8: "<d", 1: "<B"}
+
+
+def check_fleet_view(decoded, failures):
+    """Fleet layout: `/sortie/fleet` columns of equal length, and each `/fleet` point cloud the
+    picture of the `/sortie/fleet` state at the same time."""
+    fleet = {}
+    for t, msg in decoded.get("/sortie/fleet", []):
+        lengths = {name: len(getattr(msg, name)) for name in FLEET_COLUMNS}
+        if any(n != len(msg.id) for n in lengths.values()):
+            failures.add(f"/sortie/fleet at {t} ns: columns of different lengths {len(msg.id)} ids, {lengths}")
+            continue
+        fleet[t] = msg
+    for t, cloud in decoded.get("/fleet", []):
+        state = fleet.get(t)
+        if state is None:
+            failures.add(f"/fleet at {t} ns: no /sortie/fleet state at that time")
+            continue
+        fields = {f.name: f for f in cloud.fields}
+        if not {"x", "y", "status"} <= fields.keys() or any(fields[n].type not in POINT_FORMATS for n in ("x", "y", "status")):
+            failures.add(f"/fleet at {t} ns: fields {sorted(fields)} lack x, y or status of a known type")
+            continue
+        stride, data = cloud.point_stride, cloud.data
+        if stride == 0 or len(data) != stride * len(state.id):
+            failures.add(f"/fleet at {t} ns: {len(data)} bytes for {len(state.id)} UAVs of stride {stride}")
+            continue
+
+        def column(name):
+            fmt = POINT_FORMATS[fields[name].type]
+            return [struct.unpack_from(fmt, data, i * stride + fields[name].offset)[0] for i in range(len(state.id))]
+
+        f32 = lambda v: struct.unpack("<f", struct.pack("<f", v))[0]
+        xs, ys, statuses = column("x"), column("y"), column("status")
+        for i, uav in enumerate(state.id):
+            if (xs[i], ys[i]) != (f32(state.x[i]), f32(state.y[i])) or statuses[i] != state.status[i]:
+                failures.add(f"/fleet at {t} ns: point {i} is not UAV {uav} of /sortie/fleet")
+                break
 
 
 def check_sortie_records(reader, failures):

@@ -10,8 +10,19 @@ use crate::sim::Source;
 /// `uavs` UAVs on a 100 m grid, all flying +x with the `direct` planner and a 100 m range
 /// disc, through `obstacles` seeded circles (20–40 m) in a world sized to the fleet. UAV–UAV
 /// collisions are on; the grid spacing keeps the fleet apart, so the cost measured is the
-/// engine's, not a pile-up's.
+/// engine's, not a pile-up's. Recorded in the default layout (`Auto`).
 pub fn benchmark_fleet(uavs: u32, obstacles: u32, seed: u64, max_ticks: u64) -> Source {
+    benchmark_fleet_recorded(uavs, obstacles, seed, max_ticks, RecordingLayout::Auto)
+}
+
+/// [`benchmark_fleet`] recorded in `layout`, to time one replay layout against the other.
+pub fn benchmark_fleet_recorded(
+    uavs: u32,
+    obstacles: u32,
+    seed: u64,
+    max_ticks: u64,
+    layout: RecordingLayout,
+) -> Source {
     let side = f64::from(uavs).sqrt().ceil().max(1.0) as u32;
     let spacing = 100.0;
     let width = f64::from(side) * spacing + 2000.0;
@@ -50,7 +61,7 @@ pub fn benchmark_fleet(uavs: u32, obstacles: u32, seed: u64, max_ticks: u64) -> 
         }),
         uavs: fleet,
         radio: Default::default(),
-        recording: RecordingSpec::default(),
+        recording: RecordingSpec { layout, ..RecordingSpec::default() },
     };
     let config = ron::ser::PrettyConfig::default()
         .extensions(ron::extensions::Extensions::IMPLICIT_SOME | ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES);

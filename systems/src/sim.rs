@@ -131,6 +131,7 @@ impl Simulation {
                 seed,
                 dt_ns,
                 optional_topics: optional_topics(s),
+                layout: s.recording.layout_for(s.uavs.len()),
             })?)
         } else {
             None
@@ -238,11 +239,19 @@ impl Simulation {
 
 /// The run's resources: clock, bounds, seed, recording options, logs and metrics.
 /// The optional channels of this scenario's replay: `/links` for a link model other than
-/// `Complete`, and whatever the UAVs' planners declare.
+/// `Complete`, whatever the UAVs' planners declare, and the fleet layout's two channels.
 fn optional_topics(s: &ScenarioOf) -> Vec<sortie_engine::replay::Topic> {
-    let links = crate::comms::records_links(s.radio.link).then_some(sortie_engine::replay::Topic::Links);
-    let mut topics: Vec<_> =
-        links.into_iter().chain(s.uavs.iter().flat_map(|u| u.planner.optional_topics().iter().copied())).collect();
+    use sortie_engine::replay::{ReplayLayout, Topic};
+    let links = crate::comms::records_links(s.radio.link).then_some(Topic::Links);
+    let fleet: &[Topic] = match s.recording.layout_for(s.uavs.len()) {
+        ReplayLayout::PerUav => &[],
+        ReplayLayout::Fleet => &[Topic::Fleet, Topic::FleetPoints],
+    };
+    let mut topics: Vec<_> = links
+        .into_iter()
+        .chain(fleet.iter().copied())
+        .chain(s.uavs.iter().flat_map(|u| u.planner.optional_topics().iter().copied()))
+        .collect();
     topics.sort_unstable();
     topics.dedup();
     topics
@@ -260,7 +269,7 @@ fn insert_resources(world: &mut World, s: &ScenarioOf, seed: u64, dt_ns: u64) {
     world.insert_resource(RecordingOptions(s.recording.clone()));
     world.insert_resource(Fault::default());
     world.insert_resource(EventLog::default());
-    world.insert_resource(ReplayBuffer::default());
+    world.insert_resource(ReplayBuffer::new(s.recording.layout_for(s.uavs.len())));
     world.insert_resource(PlannerMetrics::default());
     world.insert_resource(PlanningWallTime::default());
     world.insert_resource(RunState { end: s.end.clone(), finished: false });

@@ -85,15 +85,6 @@ impl UavState {
 pub fn uav_states_schema() -> &'static [u8] {
     static SCHEMA: OnceLock<Vec<u8>> = OnceLock::new();
     SCHEMA.get_or_init(|| {
-        let field = |name: &str, number: i32, kind: Type, type_name: Option<&str>, label: Label| FieldDescriptorProto {
-            name: Some(name.to_owned()),
-            number: Some(number),
-            label: Some(label as i32),
-            r#type: Some(kind as i32),
-            type_name: type_name.map(str::to_owned),
-            json_name: Some(name.to_owned()),
-            ..Default::default()
-        };
         let one = Label::Optional;
         let states = DescriptorProto {
             name: Some("UavStates".to_owned()),
@@ -116,26 +107,182 @@ pub fn uav_states_schema() -> &'static [u8] {
             ],
             ..Default::default()
         };
-        let value = |name: &str, number: i32| EnumValueDescriptorProto {
-            name: Some(name.to_owned()),
-            number: Some(number),
-            ..Default::default()
-        };
-        let status = EnumDescriptorProto {
-            name: Some("FlightStatus".to_owned()),
-            value: vec![value("FLYING", 0), value("ARRIVED", 1), value("CRASHED", 2)],
-            ..Default::default()
-        };
-        let file = FileDescriptorProto {
-            name: Some("sortie/UavStates.proto".to_owned()),
-            package: Some("sortie".to_owned()),
-            message_type: vec![states, state],
-            enum_type: vec![status],
-            syntax: Some("proto3".to_owned()),
-            ..Default::default()
-        };
-        FileDescriptorSet { file: vec![file] }.encode_to_vec()
+        sortie_file("sortie/UavStates.proto", vec![states, state])
     })
+}
+
+/// The fleet's state after `tick` ticks as columns (schema `sortie.FleetState`): the fleet
+/// layout's `/sortie/fleet`. Entry i of every column is the i-th UAV in id order. Packed
+/// columns are one length and the raw numbers each, so encoding is a copy and zstd meets
+/// each coordinate column as one run of doubles instead of fields interleaved with tags.
+#[derive(Clone, PartialEq, Message)]
+pub struct FleetState {
+    #[prost(uint64, tag = "1")]
+    pub tick: u64,
+    #[prost(uint32, repeated, tag = "2")]
+    pub id: Vec<u32>,
+    #[prost(double, repeated, tag = "3")]
+    pub x: Vec<f64>,
+    #[prost(double, repeated, tag = "4")]
+    pub y: Vec<f64>,
+    /// Radians, counter-clockwise from +x.
+    #[prost(double, repeated, tag = "5")]
+    pub heading: Vec<f64>,
+    #[prost(double, repeated, tag = "6")]
+    pub speed: Vec<f64>,
+    #[prost(double, repeated, tag = "7")]
+    pub turn_rate: Vec<f64>,
+    /// [`StatusCode`]s.
+    #[prost(enumeration = "StatusCode", repeated, tag = "8")]
+    pub status: Vec<i32>,
+}
+
+impl FleetState {
+    /// The columns of `rows` (in their order) after `tick` ticks.
+    pub fn from_rows(tick: u64, rows: &[UavState]) -> Self {
+        let column = |get: fn(&UavState) -> f64| rows.iter().map(get).collect();
+        Self {
+            tick,
+            id: rows.iter().map(|r| r.id).collect(),
+            x: column(|r| r.x),
+            y: column(|r| r.y),
+            heading: column(|r| r.heading),
+            speed: column(|r| r.speed),
+            turn_rate: column(|r| r.turn_rate),
+            status: rows.iter().map(|r| r.status).collect(),
+        }
+    }
+
+    /// The same state as rows, or `None` when the columns differ in length (a hostile file).
+    pub fn to_rows(&self) -> Option<UavStates> {
+        let n = self.id.len();
+        let columns = [self.x.len(), self.y.len(), self.heading.len(), self.speed.len(), self.turn_rate.len()];
+        if columns.iter().any(|&len| len != n) || self.status.len() != n {
+            return None;
+        }
+        let uavs = (0..n)
+            .map(|i| UavState {
+                id: self.id[i],
+                x: self.x[i],
+                y: self.y[i],
+                heading: self.heading[i],
+                speed: self.speed[i],
+                turn_rate: self.turn_rate[i],
+                status: self.status[i],
+            })
+            .collect();
+        Some(UavStates { tick: self.tick, uavs })
+    }
+}
+
+/// Appends `sortie.FleetState` of `rows` after `tick` ticks to `out`: byte for byte what
+/// prost writes for [`FleetState::from_rows`] (tested), straight from the rows, so a recorded
+/// tick neither fills columns first nor pays prost's per-value buffer checks.
+pub fn encode_fleet_state(tick: u64, rows: &[UavState], out: &mut Vec<u8>) {
+    use prost::encoding::{WireType, encode_key, encode_varint};
+    if tick != 0 {
+        encode_key(1, WireType::Varint, out);
+        encode_varint(tick, out);
+    }
+    if rows.is_empty() {
+        return;
+    }
+    put_varints(out, 2, rows, |r| u64::from(r.id));
+    put_doubles(out, 3, rows, |r| r.x);
+    put_doubles(out, 4, rows, |r| r.y);
+    put_doubles(out, 5, rows, |r| r.heading);
+    put_doubles(out, 6, rows, |r| r.speed);
+    put_doubles(out, 7, rows, |r| r.turn_rate);
+    // An enum is an int32 on the wire: a negative one is ten bytes, as prost writes it.
+    put_varints(out, 8, rows, |r| i64::from(r.status) as u64);
+}
+
+/// A packed column of varints: key, byte length, the values.
+fn put_varints(out: &mut Vec<u8>, tag: u32, rows: &[UavState], value: impl Fn(&UavState) -> u64) {
+    use prost::encoding::{WireType, encode_key, encode_varint, encoded_len_varint};
+    let len: usize = rows.iter().map(|r| encoded_len_varint(value(r))).sum();
+    encode_key(tag, WireType::LengthDelimited, out);
+    encode_varint(len as u64, out);
+    out.reserve(len);
+    for r in rows {
+        let mut v = value(r);
+        while v >= 0x80 {
+            out.push((v as u8) | 0x80);
+            v >>= 7;
+        }
+        out.push(v as u8);
+    }
+}
+
+/// A packed column of doubles: key, byte length, 8 little-endian bytes a value.
+fn put_doubles(out: &mut Vec<u8>, tag: u32, rows: &[UavState], value: impl Fn(&UavState) -> f64) {
+    use prost::encoding::{WireType, encode_key, encode_varint};
+    encode_key(tag, WireType::LengthDelimited, out);
+    encode_varint(8 * rows.len() as u64, out);
+    let start = out.len();
+    out.resize(start + 8 * rows.len(), 0);
+    for (bytes, r) in out[start..].chunks_exact_mut(8).zip(rows) {
+        bytes.copy_from_slice(&value(r).to_le_bytes());
+    }
+}
+
+/// The `FileDescriptorSet` of `sortie.FleetState` (proto3: its repeated numbers are packed,
+/// as prost writes them), built once.
+pub fn fleet_state_schema() -> &'static [u8] {
+    static SCHEMA: OnceLock<Vec<u8>> = OnceLock::new();
+    SCHEMA.get_or_init(|| {
+        let many = Label::Repeated;
+        let fleet = DescriptorProto {
+            name: Some("FleetState".to_owned()),
+            field: vec![
+                field("tick", 1, Type::Uint64, None, Label::Optional),
+                field("id", 2, Type::Uint32, None, many),
+                field("x", 3, Type::Double, None, many),
+                field("y", 4, Type::Double, None, many),
+                field("heading", 5, Type::Double, None, many),
+                field("speed", 6, Type::Double, None, many),
+                field("turn_rate", 7, Type::Double, None, many),
+                field("status", 8, Type::Enum, Some(".sortie.FlightStatus"), many),
+            ],
+            ..Default::default()
+        };
+        sortie_file("sortie/FleetState.proto", vec![fleet])
+    })
+}
+
+fn field(name: &str, number: i32, kind: Type, type_name: Option<&str>, label: Label) -> FieldDescriptorProto {
+    FieldDescriptorProto {
+        name: Some(name.to_owned()),
+        number: Some(number),
+        label: Some(label as i32),
+        r#type: Some(kind as i32),
+        type_name: type_name.map(str::to_owned),
+        json_name: Some(name.to_owned()),
+        ..Default::default()
+    }
+}
+
+/// A proto3 file of package `sortie` with `messages` and the `FlightStatus` enum, encoded.
+fn sortie_file(name: &str, messages: Vec<DescriptorProto>) -> Vec<u8> {
+    let value = |name: &str, number: i32| EnumValueDescriptorProto {
+        name: Some(name.to_owned()),
+        number: Some(number),
+        ..Default::default()
+    };
+    let status = EnumDescriptorProto {
+        name: Some("FlightStatus".to_owned()),
+        value: vec![value("FLYING", 0), value("ARRIVED", 1), value("CRASHED", 2)],
+        ..Default::default()
+    };
+    let file = FileDescriptorProto {
+        name: Some(name.to_owned()),
+        package: Some("sortie".to_owned()),
+        message_type: messages,
+        enum_type: vec![status],
+        syntax: Some("proto3".to_owned()),
+        ..Default::default()
+    };
+    FileDescriptorSet { file: vec![file] }.encode_to_vec()
 }
 
 #[cfg(test)]
@@ -159,6 +306,72 @@ mod tests {
         let back = UavStates::decode(st.encode_to_vec().as_slice()).unwrap();
         assert_eq!(back, st);
         assert_eq!(back.uavs[0].flight_status(), Some(FlightStatus::Crashed));
+    }
+
+    #[test]
+    fn fleet_columns_read_back_as_the_same_rows() {
+        let fleet = FleetState {
+            tick: 4,
+            id: vec![2, 5],
+            x: vec![1.0, -3.5],
+            y: vec![0.25, 8.0],
+            heading: vec![0.1, -2.0],
+            speed: vec![15.0, 0.0],
+            turn_rate: vec![0.0, 0.3],
+            status: vec![StatusCode::Flying as i32, StatusCode::Arrived as i32],
+        };
+        let back = FleetState::decode(fleet.encode_to_vec().as_slice()).unwrap();
+        let rows = back.to_rows().unwrap();
+        assert_eq!(rows.tick, 4);
+        assert_eq!(
+            rows.uavs[1],
+            UavState { id: 5, x: -3.5, y: 8.0, heading: -2.0, speed: 0.0, turn_rate: 0.3, status: 1 }
+        );
+        // Packed: each column is one key and one length, then 8 bytes a UAV.
+        assert_eq!(fleet.encode_to_vec().len(), 2 + (2 + 2) + 5 * (2 + 16) + (2 + 2));
+    }
+
+    #[test]
+    fn the_fleet_encoder_writes_prosts_bytes() {
+        let row = |i: u32| UavState {
+            id: i * 300,
+            x: f64::from(i) * 1.25 - 7.0,
+            y: -f64::from(i) / 3.0,
+            heading: libm::sin(f64::from(i)),
+            speed: if i.is_multiple_of(2) { 0.0 } else { 40.0 },
+            turn_rate: -0.0,
+            status: (i % 3) as i32,
+        };
+        for (tick, rows) in [
+            (0, vec![]),
+            (9, vec![]),
+            (0, vec![row(1)]),
+            (123_456_789, (0..70).map(row).collect::<Vec<_>>()),
+            (1, vec![UavState { status: -4, ..row(2) }]),
+        ] {
+            let mut mine = Vec::new();
+            encode_fleet_state(tick, &rows, &mut mine);
+            assert_eq!(mine, FleetState::from_rows(tick, &rows).encode_to_vec(), "tick {tick}, {} rows", rows.len());
+        }
+    }
+
+    #[test]
+    fn fleet_columns_of_different_lengths_are_refused() {
+        let fleet = FleetState { id: vec![1, 2], x: vec![0.0], ..Default::default() };
+        assert_eq!(fleet.to_rows(), None);
+    }
+
+    #[test]
+    fn the_fleet_schema_declares_every_column_repeated() {
+        let set = FileDescriptorSet::decode(fleet_state_schema()).unwrap();
+        let fleet = &set.file[0].message_type[0];
+        assert_eq!(fleet.name(), "FleetState");
+        let columns: Vec<(&str, i32)> = fleet.field.iter().skip(1).map(|f| (f.name(), f.number())).collect();
+        assert_eq!(
+            columns,
+            [("id", 2), ("x", 3), ("y", 4), ("heading", 5), ("speed", 6), ("turn_rate", 7), ("status", 8)]
+        );
+        assert!(fleet.field.iter().skip(1).all(|f| f.label() == Label::Repeated));
     }
 
     #[test]

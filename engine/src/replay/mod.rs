@@ -19,6 +19,8 @@ use std::sync::OnceLock;
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Attachment, Compression, WriteOptions, Writer};
 
+pub use crate::scenario::ReplayLayout;
+
 /// Version of sortie's replay layout (channels, schemas, metadata keys). Bump it whenever
 /// a change makes old replays differ from what this build writes.
 pub const REPLAY_FORMAT: u32 = 4;
@@ -37,6 +39,16 @@ pub const END_METADATA: &str = "sortie.end";
 
 /// Zstd level and chunk size: part of the replay format.
 const ZSTD_LEVEL: u32 = 3;
+/// The fleet layout's zstd level, -20 (zstd's fast strategy, skipping ahead 20× as fast
+/// through input that does not match): its chunks are columns of doubles. On the 1 000-UAV
+/// benchmark, compressing them at level 3 costs about as much as the rest of the tick's
+/// recording; at -20 it takes ~2/5 of level 3's time (zstd's own timing, the same messages)
+/// for chunks ~4× larger there (a grid flying in step compresses 25×) and ~15 % larger on
+/// irregular fleets, whose coordinates compress little at any level. Levels below -20 gained
+/// nothing measurable. `WriteOptions::compression_level` takes a `u32` that mcap 0.26 casts
+/// back with `as i32`, so -20 is passed as its two's-complement bits; the fleet golden replay
+/// pins the result (another level would change its bytes).
+const FLEET_ZSTD_LEVEL: u32 = (-20i32).cast_unsigned();
 const CHUNK_SIZE: u64 = 256 * 1024;
 
 /// sortie's channels, in registration order (which fixes their ids).
@@ -68,8 +80,14 @@ pub enum Topic {
     /// `Complete` (registered after every other channel, so other channels keep their ids).
     Links,
     /// What each UAV believes of the obstacles (estimated circles, coloured by its group),
-    /// when they change; only in replays with a planner that keeps beliefs (registered last).
+    /// when they change; only in replays with a planner that keeps beliefs.
     Beliefs,
+    /// The fleet's state as columns, every recorded tick: the fleet layout's `/sortie/state`
+    /// (only in fleet-layout replays; this and [`Topic::FleetPoints`] are registered last).
+    Fleet,
+    /// The fleet as one Foxglove point cloud (x, y, status), every recorded tick: the fleet
+    /// layout's view of the UAVs in Foxglove's 3D panel.
+    FleetPoints,
 }
 
 impl Topic {
@@ -104,6 +122,8 @@ impl Topic {
             Topic::Metrics => "/sortie/metrics",
             Topic::Links => "/links",
             Topic::Beliefs => "/beliefs",
+            Topic::Fleet => "/sortie/fleet",
+            Topic::FleetPoints => "/fleet",
         }
     }
 
@@ -142,6 +162,18 @@ impl Topic {
                 data: messages::uav_states_schema(),
                 message_encoding: "protobuf",
             },
+            Topic::Fleet => ChannelSchema {
+                name: "sortie.FleetState",
+                encoding: "protobuf",
+                data: messages::fleet_state_schema(),
+                message_encoding: "protobuf",
+            },
+            Topic::FleetPoints => ChannelSchema {
+                name: "foxglove.PointCloud",
+                encoding: "protobuf",
+                data: published_schema::<::foxglove::messages::PointCloud>(&POINT_CLOUD),
+                message_encoding: "protobuf",
+            },
             Topic::Events => json("sortie.Event", include_str!("schemas/sortie.Event.json")),
             Topic::Metrics => json("sortie.RunReport", include_str!("schemas/sortie.RunReport.json")),
         }
@@ -161,6 +193,7 @@ pub struct ChannelSchema {
 
 static SCENE_UPDATE: OnceLock<Vec<u8>> = OnceLock::new();
 static FRAME_TRANSFORMS: OnceLock<Vec<u8>> = OnceLock::new();
+static POINT_CLOUD: OnceLock<Vec<u8>> = OnceLock::new();
 
 /// Foxglove's published descriptor (`FileDescriptorSet`) of `M`, from the `foxglove` crate.
 fn published_schema<M: ::foxglove::Encode>(cell: &'static OnceLock<Vec<u8>>) -> &'static [u8] {
@@ -201,6 +234,9 @@ pub struct RunInfo {
     /// The optional channels the replay has ([`Topic::Links`], [`Topic::Beliefs`]),
     /// registered after [`Topic::ALL`] in `Topic` order.
     pub optional_topics: Vec<Topic>,
+    /// How the fleet is laid out (it fixes the zstd level; a fleet-layout run lists
+    /// [`Topic::Fleet`] and [`Topic::FleetPoints`] among its optional topics).
+    pub layout: ReplayLayout,
 }
 
 /// Errors from writing a replay.
@@ -231,7 +267,10 @@ impl ReplayWriter {
             .library(library_string())
             .profile("")
             .compression(Some(Compression::Zstd))
-            .compression_level(ZSTD_LEVEL)
+            .compression_level(match info.layout {
+                ReplayLayout::PerUav => ZSTD_LEVEL,
+                ReplayLayout::Fleet => FLEET_ZSTD_LEVEL,
+            })
             .compression_threads(0)
             .chunk_size(Some(CHUNK_SIZE));
         let mut writer = options.create(Cursor::new(Vec::new()))?;

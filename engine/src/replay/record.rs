@@ -13,7 +13,8 @@ use glam::DVec2;
 use super::foxglove::{self as fg, *};
 use ::foxglove::messages::{self as pb, FrameTransforms};
 
-use super::messages::{StatusCode, UavState, UavStates};
+use super::ReplayLayout;
+use super::messages::{StatusCode, UavState, UavStates, encode_fleet_state};
 use super::{OutMessage, Topic};
 use crate::components::Pose;
 use crate::components::*;
@@ -21,9 +22,10 @@ use crate::events::EventLog;
 use crate::geometry::ObstacleShape;
 
 /// Messages produced this tick, plus what the recorder remembers between ticks.
-#[derive(Resource, Debug, Default)]
+#[derive(Resource, Debug)]
 pub struct ReplayBuffer {
     pub messages: Vec<OutMessage>,
+    layout: ReplayLayout,
     /// Per UAV, in id order (the order of every fleet-wide message).
     fleet: Vec<UavRecord>,
     /// `/tf` and `/sortie/state`, kept between ticks with one entry per UAV in id order, so
@@ -33,6 +35,8 @@ pub struct ReplayBuffer {
     stage_revisions: BTreeMap<u32, u32>,
     belief_revisions: BTreeMap<u32, u32>,
     recorded_ticks: u64,
+    /// Fleet layout: the time of the last recorded state, while its view is unpublished.
+    view_pending: Option<u64>,
 }
 
 /// What the recorder remembers of one UAV.
@@ -47,12 +51,39 @@ struct UavRecord {
 }
 
 impl ReplayBuffer {
+    pub fn new(layout: ReplayLayout) -> Self {
+        Self {
+            messages: Vec::new(),
+            layout,
+            fleet: Vec::new(),
+            transforms: FrameTransforms::default(),
+            states: UavStates::default(),
+            stage_revisions: BTreeMap::new(),
+            belief_revisions: BTreeMap::new(),
+            recorded_ticks: 0,
+            view_pending: None,
+        }
+    }
+
+    pub fn layout(&self) -> ReplayLayout {
+        self.layout
+    }
+
     pub fn take(&mut self) -> Vec<OutMessage> {
         std::mem::take(&mut self.messages)
     }
 
-    /// Publishes every pending trail point (called once more when the run ends).
+    /// Fleet layout: publishes the view of the last recorded state.
+    fn publish_view(&mut self) {
+        if let Some(t) = self.view_pending.take() {
+            self.messages.push(fleet_view(&self.states.uavs, t));
+        }
+    }
+
+    /// Publishes every pending trail point (called once more when the run ends), and in the
+    /// fleet layout the view of the last recorded state, so the replay ends where the run did.
     pub fn flush_trails(&mut self, time_ns: u64) {
+        self.publish_view();
         let mut update = pb::SceneUpdate::default();
         for uav in &mut self.fleet {
             uav.trail_segment(time_ns, &mut update);
@@ -82,6 +113,10 @@ impl ReplayBuffer {
                 })
             })
             .collect();
+        self.states.uavs = fleet.iter().map(|(u, ..)| UavState { id: u.id, ..Default::default() }).collect();
+        if self.layout == ReplayLayout::Fleet {
+            return;
+        }
         self.transforms.transforms = fleet
             .iter()
             .map(|(u, ..)| pb::FrameTransform {
@@ -90,7 +125,6 @@ impl ReplayBuffer {
                 ..Default::default()
             })
             .collect();
-        self.states.uavs = fleet.iter().map(|(u, ..)| UavState { id: u.id, ..Default::default() }).collect();
     }
 }
 
@@ -205,7 +239,9 @@ pub fn record_world(
                 footprints.push(LinePrimitive::planar(LineType::Loop, &wedge(f.range_m, f.fov_rad), 0.2, 1.0, SENSOR));
             }
         }
-        update.entities.push(uav_entity(0, uav, FlightStatus::Flying, footprints));
+        if buffer.layout == ReplayLayout::PerUav {
+            update.entities.push(uav_entity(0, uav, FlightStatus::Flying, footprints));
+        }
         let mut g = SceneEntity::new(0, WORLD_FRAME, format!("goal/{}", uav.id));
         g.lines.push(LinePrimitive::planar(LineType::Loop, &circle(goal.position, goal.tolerance, 24), 0.1, 2.0, GOAL));
         g.arrows.push(ArrowPrimitive {
@@ -238,27 +274,40 @@ fn record_state(mut inp: RecordInputs, ticks_done: u64, t: u64) {
         inp.buffer.messages.push(OutMessage::json(Topic::Events, t, &e));
     }
     let mut fleet: Vec<_> = inp.uavs.iter().collect();
-    fleet.sort_by_key(|(u, ..)| u.id);
+    if !fleet.is_sorted_by_key(|(u, ..)| u.id) {
+        fleet.sort_by_key(|(u, ..)| u.id);
+    }
     let buffer = &mut *inp.buffer;
     buffer.align(&fleet);
     let on_rate = ticks_done.is_multiple_of(u64::from(inp.options.0.every_k_ticks));
-    record_poses(buffer, &fleet, on_rate, ticks_done, t);
+    if on_rate {
+        buffer.recorded_ticks += 1;
+    }
+    record_poses(buffer, &fleet, on_rate, inp.options.0.trail_every, ticks_done, t);
     record_plans(buffer, &fleet, t);
-    let mut staged: Vec<(&Uav, &StagePaths)> = inp.stages.iter().collect();
+    // Only what changed is gathered (the record functions check again): most ticks, nothing.
+    let mut staged: Vec<(&Uav, &StagePaths)> = inp
+        .stages
+        .iter()
+        .filter(|(u, st)| !st.stages.is_empty() && buffer.stage_revisions.get(&u.id) != Some(&st.revision))
+        .collect();
     staged.sort_by_key(|(u, _)| u.id);
     record_stages(buffer, &staged, t);
     let mut maps: Vec<(&Uav, &CostMapChanges)> = inp.maps.iter().filter(|(_, m)| !m.cells.is_empty()).collect();
     maps.sort_by_key(|(u, _)| u.id);
     record_cost_maps(buffer, &maps, ticks_done, t);
     if on_rate {
-        let mut believed: Vec<(&Uav, &BelievedObstacles)> = inp.beliefs.iter().collect();
+        let mut believed: Vec<(&Uav, &BelievedObstacles)> =
+            inp.beliefs.iter().filter(|(u, b)| buffer.belief_revisions.get(&u.id) != Some(&b.revision)).collect();
         believed.sort_by_key(|(u, _)| u.id);
         record_beliefs(buffer, &believed, t);
     }
     if !on_rate {
         return;
     }
-    record_trails(buffer, &fleet, inp.options.0.trail_every, t);
+    if buffer.layout == ReplayLayout::PerUav {
+        record_trails(buffer, &fleet, inp.options.0.trail_every, t);
+    }
     if inp.options.0.detections {
         record_detections(&inp.radars, &inp.fans, buffer, &fleet, t);
     }
@@ -268,8 +317,32 @@ fn record_state(mut inp: RecordInputs, ticks_done: u64, t: u64) {
 type FleetRow<'a> = (&'a Uav, &'a Pose, &'a Control, &'a FlightStatus, Option<&'a PlannedPath>);
 
 /// Transforms and states at the recording rate, and at once when a status changed (crash,
-/// arrival), with the body recoloured.
-fn record_poses(buffer: &mut ReplayBuffer, fleet: &[FleetRow], on_rate: bool, ticks_done: u64, t: u64) {
+/// arrival), with the body recoloured; in the fleet layout, its columns and point cloud.
+fn record_poses(
+    buffer: &mut ReplayBuffer,
+    fleet: &[FleetRow],
+    on_rate: bool,
+    view_every: u32,
+    ticks_done: u64,
+    t: u64,
+) {
+    if buffer.layout == ReplayLayout::Fleet {
+        let mut changed = false;
+        for (record, (_, _, _, status, _)) in buffer.fleet.iter_mut().zip(fleet) {
+            changed |= record.status != **status;
+            record.status = **status;
+        }
+        if on_rate || changed {
+            record_fleet(buffer, fleet, ticks_done, t);
+            // The view: the first recorded tick and every `view_every`-th after it (a crash or
+            // an arrival shows at the next one; `/sortie/fleet` and the events have it at once).
+            buffer.view_pending = Some(t);
+            if on_rate && (buffer.recorded_ticks - 1).is_multiple_of(u64::from(view_every)) {
+                buffer.publish_view();
+            }
+        }
+        return;
+    }
     let mut recolour = SceneUpdate::default();
     for (record, (uav, _, _, status, _)) in buffer.fleet.iter_mut().zip(fleet) {
         if record.status != **status {
@@ -287,19 +360,74 @@ fn record_poses(buffer: &mut ReplayBuffer, fleet: &[FleetRow], on_rate: bool, ti
         }
         buffer.messages.push(OutMessage::protobuf(Topic::Transforms, t, &buffer.transforms));
         buffer.states.tick = ticks_done;
-        for (st, (_, p, c, s, _)) in buffer.states.uavs.iter_mut().zip(fleet) {
-            st.x = p.position.x;
-            st.y = p.position.y;
-            st.heading = p.heading_rad;
-            st.speed = c.speed_mps;
-            st.turn_rate = c.turn_rate_radps;
-            st.status = StatusCode::from(**s) as i32;
-        }
+        fill_states(&mut buffer.states.uavs, fleet);
         buffer.messages.push(OutMessage::protobuf(Topic::State, t, &buffer.states));
     }
     if !recolour.entities.is_empty() {
         buffer.messages.push(OutMessage::json(Topic::Uavs, t, &recolour));
     }
+}
+
+/// Rewrites each UAV's row of `/sortie/state` in place (`states` is in `fleet`'s order).
+fn fill_states(states: &mut [UavState], fleet: &[FleetRow]) {
+    for (st, (_, p, c, s, _)) in states.iter_mut().zip(fleet) {
+        st.x = p.position.x;
+        st.y = p.position.y;
+        st.heading = p.heading_rad;
+        st.speed = c.speed_mps;
+        st.turn_rate = c.turn_rate_radps;
+        st.status = StatusCode::from(**s) as i32;
+    }
+}
+
+/// The fleet layout's data: `/sortie/fleet`, the rows of `/sortie/state` as columns.
+fn record_fleet(buffer: &mut ReplayBuffer, fleet: &[FleetRow], ticks_done: u64, t: u64) {
+    let rows = &mut buffer.states.uavs;
+    fill_states(rows, fleet);
+    let mut columns = Vec::with_capacity(16 + rows.len() * 48);
+    encode_fleet_state(ticks_done, rows, &mut columns);
+    buffer.messages.push(OutMessage { topic: Topic::Fleet, log_time_ns: t, data: columns });
+}
+
+/// The fleet layout's view at `t`: the `/fleet` point cloud of the rows last recorded (x, y as
+/// f32 — a picture; the columns keep the f64 — and status as u8 a point, for Foxglove's
+/// colour-by).
+fn fleet_view(rows: &[UavState], t: u64) -> OutMessage {
+    let mut data = vec![0; rows.len() * FLEET_POINT_STRIDE as usize];
+    for (point, r) in data.chunks_exact_mut(FLEET_POINT_STRIDE as usize).zip(rows) {
+        point[0..4].copy_from_slice(&(r.x as f32).to_le_bytes());
+        point[4..8].copy_from_slice(&(r.y as f32).to_le_bytes());
+        point[8] = r.status as u8;
+    }
+    let cloud = pb::PointCloud {
+        timestamp: Some(timestamp(t)),
+        frame_id: WORLD_FRAME.to_owned(),
+        pose: Some(pb::Pose {
+            position: Some(pb::Vector3 { x: 0.0, y: 0.0, z: 0.0 }),
+            orientation: Some(pb::Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 1.0 }),
+        }),
+        point_stride: FLEET_POINT_STRIDE,
+        fields: fleet_point_fields(),
+        data: data.into(),
+    };
+    OutMessage::protobuf(Topic::FleetPoints, t, &cloud)
+}
+
+/// Bytes per point of `/fleet`: x, y (f64), status (u8), id (u32), little-endian, unaligned.
+pub const FLEET_POINT_STRIDE: u32 = 9;
+
+fn fleet_point_fields() -> Vec<pb::PackedElementField> {
+    use pb::packed_element_field::NumericType;
+    let field = |name: &str, offset: u32, kind: NumericType| pb::PackedElementField {
+        name: name.to_owned(),
+        offset,
+        r#type: kind as i32,
+    };
+    vec![
+        field("x", 0, NumericType::Float32),
+        field("y", 4, NumericType::Float32),
+        field("status", 8, NumericType::Uint8),
+    ]
 }
 
 /// Sim time as a protobuf timestamp, whose seconds are a `u32`: beyond 2³² s (136 years,
@@ -399,7 +527,6 @@ fn record_beliefs(buffer: &mut ReplayBuffer, believed: &[(&Uav, &BelievedObstacl
 /// Trail points at the recording rate; a segment every `trail_every` recorded ticks, and at
 /// once when a UAV settles.
 fn record_trails(buffer: &mut ReplayBuffer, fleet: &[FleetRow], trail_every: u32, t: u64) {
-    buffer.recorded_ticks += 1;
     let publish = buffer.recorded_ticks.is_multiple_of(u64::from(trail_every));
     let mut trails = pb::SceneUpdate::default();
     for (record, (_, pose, _, status, _)) in buffer.fleet.iter_mut().zip(fleet) {

@@ -270,16 +270,58 @@ impl Default for PathLossSpec {
 pub struct RecordingSpec {
     /// Record state every k-th tick (1 = every tick).
     pub every_k_ticks: u32,
-    /// Publish a trail segment every this many recorded ticks.
+    /// Publish a trail segment every this many recorded ticks (fleet layout: the `/fleet`
+    /// point cloud, the fleet's picture in Foxglove; its data is on `/sortie/fleet` every
+    /// recorded tick).
     pub trail_every: u32,
     /// Record sensor detections (radar and ray-fan hit points).
     pub detections: bool,
+    /// How the fleet's poses are laid out in the replay (see [`RecordingLayout`]).
+    pub layout: RecordingLayout,
 }
 
 impl Default for RecordingSpec {
     fn default() -> Self {
-        Self { every_k_ticks: 1, trail_every: 10, detections: true }
+        Self { every_k_ticks: 1, trail_every: 10, detections: true, layout: RecordingLayout::Auto }
     }
+}
+
+impl RecordingSpec {
+    /// The layout a run of `uavs` UAVs records.
+    pub fn layout_for(&self, uavs: usize) -> ReplayLayout {
+        match self.layout {
+            RecordingLayout::PerUav => ReplayLayout::PerUav,
+            RecordingLayout::Fleet => ReplayLayout::Fleet,
+            RecordingLayout::Auto if uavs > PER_UAV_LAYOUT_MAX_UAVS => ReplayLayout::Fleet,
+            RecordingLayout::Auto => ReplayLayout::PerUav,
+        }
+    }
+}
+
+/// `Auto` records per-UAV frames up to this many UAVs and the fleet layout above.
+pub const PER_UAV_LAYOUT_MAX_UAVS: usize = 64;
+
+/// The replay layout a scenario asks for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum RecordingLayout {
+    /// `PerUav` up to [`PER_UAV_LAYOUT_MAX_UAVS`] UAVs, `Fleet` above.
+    #[default]
+    Auto,
+    /// Every recorded tick: a `/tf` frame per UAV (its body, label and sensor footprints
+    /// follow it in Foxglove), `/sortie/state` rows and `/trails` segments.
+    PerUav,
+    /// Every recorded tick, the fleet as columns on `/sortie/fleet` (the same numbers as
+    /// `/sortie/state`); every `trail_every` recorded ticks and at each crash or arrival, one
+    /// Foxglove point cloud of it on `/fleet` (Foxglove's decay time draws the trails). No
+    /// per-UAV frames, bodies or trail segments. A fifth of `PerUav`'s cost per UAV-tick.
+    Fleet,
+}
+
+/// The layout a run records, [`RecordingLayout`] resolved for its fleet size.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ReplayLayout {
+    PerUav,
+    Fleet,
 }
 
 mod defaults {
