@@ -61,3 +61,13 @@ fn verify_accepts_a_fresh_replay() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8_lossy(&o.stdout).contains("re-simulates byte for byte"));
 }
+
+#[test]
+fn a_fleet_layout_replay_is_the_same_on_any_thread_count_and_verifies() {
+    let one = tmp("fleet1.mcap");
+    let a = run_to("scenarios/fleet_grid.ron", &one, &["--threads", "1"]);
+    let b = run_to("scenarios/fleet_grid.ron", &tmp("fleet2.mcap"), &["--threads", "2"]);
+    assert_eq!(a, b, "fleet layout, 1 vs 2 threads");
+    let o = sortie().arg("verify").arg(&one).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}

@@ -191,6 +191,56 @@ fn plot_refuses_state_messages_that_do_not_decode_or_are_not_finite() {
     }
 }
 
+/// The fleet layout's `/sortie/fleet` lies the same ways, and one more: columns of different
+/// lengths (a valid protobuf message that no writer of this format produces).
+#[test]
+fn plot_refuses_fleet_columns_that_are_ragged_or_not_finite() {
+    use prost::Message as _;
+    use sortie_engine::replay::messages::FleetState;
+    use sortie_engine::replay::{OutMessage, ReplayLayout, ReplayWriter, RunInfo, Topic};
+    let text = std::fs::read_to_string(root().join("scenarios/demo.ron")).unwrap();
+    let column = |v: f64| vec![v];
+    let fleet = |x: Vec<f64>| FleetState {
+        tick: 1,
+        id: vec![0],
+        x,
+        y: column(0.0),
+        heading: column(0.0),
+        speed: column(0.0),
+        turn_rate: column(0.0),
+        status: vec![0],
+    };
+    let cases = [
+        ("ragged", fleet(vec![1.0, 2.0]).encode_to_vec(), "its columns differ in length"),
+        ("nan", fleet(column(f64::INFINITY)).encode_to_vec(), "non-finite position"),
+        ("garbage", vec![0xff; 40], "failed to decode"),
+    ];
+    let dir = tmp("fleet_state");
+    for (name, data, why) in cases {
+        let info = RunInfo {
+            scenario_name: "demo".into(),
+            scenario_text: text.clone(),
+            seed: 0,
+            dt_ns: 1,
+            optional_topics: vec![Topic::Fleet, Topic::FleetPoints],
+            layout: ReplayLayout::Fleet,
+        };
+        let mut w = ReplayWriter::new(&info).unwrap();
+        w.write(&OutMessage { topic: Topic::Fleet, log_time_ns: 0, data }).unwrap();
+        let path = dir.join(format!("{name}.mcap"));
+        std::fs::write(&path, w.finish("complete", 1).unwrap()).unwrap();
+        let svg = dir.join(format!("{name}.svg"));
+        let o = sortie(&[os("plot"), path.as_os_str(), os("--out"), svg.as_os_str()]);
+        assert_refused(&o, "message on /sortie/fleet at 0 ns is not what sortie writes", &format!("plot {name}"));
+        assert!(
+            String::from_utf8_lossy(&o.stderr).contains(why),
+            "plot {name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert!(!svg.exists(), "plot {name}: wrote a figure");
+    }
+}
+
 #[test]
 fn plot_refuses_a_tick_past_the_replay() {
     let golden = root().join("replays/crash_wall.mcap");

@@ -3,7 +3,8 @@
 //! code) with Foxglove's published schemas (`tools/foxglove-schemas/`): CRCs, lengths,
 //! indexes, summary, every JSON message valid against its channel's schema, every protobuf
 //! message decoding with the descriptors the file embeds (Foxglove's compared with the
-//! published package), and `/sortie/state` agreeing with `/tf`.
+//! published package), `/sortie/state` agreeing with `/tf`, and in fleet-layout replays the
+//! `/fleet` point clouds agreeing with `/sortie/fleet`.
 //!
 //! The checker's venv is created under `target/mcap-check-venv` on first use, from
 //! `tools/requirements.txt`, so `cargo test` needs no set-up beyond Python 3 with venv.
@@ -140,14 +141,69 @@ fn the_checker_rejects_a_state_schema_that_mislabels_its_fields() {
     }
     let mislabelled = set.encode_to_vec();
 
+    let rewritten = rewrite(
+        &bytes,
+        |schema| if schema.name == "sortie.UavStates" { mislabelled.clone() } else { schema.data.to_vec() },
+        |_, data| data.to_vec(),
+    );
+    let file = dir.join("mislabelled.mcap");
+    std::fs::write(&file, rewritten).unwrap();
+    let out =
+        Command::new(checker_python()).arg(tools().join("mcap_check.py")).arg("--quiet").arg(&file).output().unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    let said = String::from_utf8_lossy(&out.stdout);
+    assert!(!out.status.success(), "a mislabelled state schema passed the checker");
+    assert!(said.contains("is not where /tf puts"), "rejected for the wrong reason:\n{said}");
+}
+
+/// The fleet layout's cross-check bites: a `/fleet` point cloud whose first point is moved
+/// (still a valid message, CRCs recomputed) no longer shows the `/sortie/fleet` state.
+#[test]
+fn the_checker_rejects_a_fleet_view_that_is_not_the_fleet_state() {
+    use prost::Message as _;
+
+    let bytes = std::fs::read(root().join("replays/fleet_grid.mcap")).unwrap();
+    let moved = rewrite(
+        &bytes,
+        |schema| schema.data.to_vec(),
+        |topic, data| {
+            if topic != "/fleet" {
+                return data.to_vec();
+            }
+            let mut cloud = foxglove::messages::PointCloud::decode(data).unwrap();
+            let mut points = cloud.data.to_vec();
+            points[0] ^= 0x10; // x of the first point, a low mantissa bit
+            cloud.data = points.into();
+            cloud.encode_to_vec()
+        },
+    );
+    let dir =
+        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("sortie-indep-fleet-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("moved.mcap");
+    std::fs::write(&file, moved).unwrap();
+    let out =
+        Command::new(checker_python()).arg(tools().join("mcap_check.py")).arg("--quiet").arg(&file).output().unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    let said = String::from_utf8_lossy(&out.stdout);
+    assert!(!out.status.success(), "a moved fleet point passed the checker");
+    assert!(said.contains("point 0 is not UAV 0 of /sortie/fleet"), "rejected for the wrong reason:\n{said}");
+}
+
+/// `bytes` re-written message by message with the mcap crate (a valid file: its own CRCs),
+/// each schema's data replaced by `schema_data` and each message's by `data(topic, data)`.
+fn rewrite(
+    bytes: &[u8],
+    schema_data: impl Fn(&mcap::Schema) -> Vec<u8>,
+    data: impl Fn(&str, &[u8]) -> Vec<u8>,
+) -> Vec<u8> {
     let mut out = mcap::WriteOptions::new().create(std::io::Cursor::new(Vec::new())).unwrap();
     let mut channels = std::collections::BTreeMap::new();
-    for m in mcap::MessageStream::new(&bytes).unwrap() {
+    for m in mcap::MessageStream::new(bytes).unwrap() {
         let m = m.unwrap();
         let id = *channels.entry(m.channel.topic.clone()).or_insert_with(|| {
             let schema = m.channel.schema.as_ref().unwrap();
-            let data = if schema.name == "sortie.UavStates" { &mislabelled[..] } else { &schema.data[..] };
-            let schema_id = out.add_schema(&schema.name, &schema.encoding, data).unwrap();
+            let schema_id = out.add_schema(&schema.name, &schema.encoding, &schema_data(schema)).unwrap();
             out.add_channel(schema_id, &m.channel.topic, &m.channel.message_encoding, &m.channel.metadata).unwrap()
         });
         let header = mcap::records::MessageHeader {
@@ -156,15 +212,8 @@ fn the_checker_rejects_a_state_schema_that_mislabels_its_fields() {
             log_time: m.log_time,
             publish_time: m.publish_time,
         };
-        out.write_to_known_channel(&header, &m.data).unwrap();
+        out.write_to_known_channel(&header, &data(&m.channel.topic, &m.data)).unwrap();
     }
     out.finish().unwrap();
-    let file = dir.join("mislabelled.mcap");
-    std::fs::write(&file, out.into_inner().into_inner()).unwrap();
-    let out =
-        Command::new(checker_python()).arg(tools().join("mcap_check.py")).arg("--quiet").arg(&file).output().unwrap();
-    let _ = std::fs::remove_dir_all(&dir);
-    let said = String::from_utf8_lossy(&out.stdout);
-    assert!(!out.status.success(), "a mislabelled state schema passed the checker");
-    assert!(said.contains("is not where /tf puts"), "rejected for the wrong reason:\n{said}");
+    out.into_inner().into_inner()
 }

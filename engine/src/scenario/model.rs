@@ -347,3 +347,19 @@ mod defaults {
         1.0
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn auto_switches_layout_above_the_per_uav_limit_and_explicit_layouts_hold() {
+        let with = |layout| RecordingSpec { layout, ..RecordingSpec::default() };
+        let auto = RecordingSpec::default();
+        assert_eq!(auto.layout_for(1), ReplayLayout::PerUav);
+        assert_eq!(auto.layout_for(PER_UAV_LAYOUT_MAX_UAVS), ReplayLayout::PerUav);
+        assert_eq!(auto.layout_for(PER_UAV_LAYOUT_MAX_UAVS + 1), ReplayLayout::Fleet);
+        assert_eq!(with(RecordingLayout::PerUav).layout_for(10_000), ReplayLayout::PerUav);
+        assert_eq!(with(RecordingLayout::Fleet).layout_for(1), ReplayLayout::Fleet);
+    }
+}
