@@ -179,10 +179,9 @@ impl FleetState {
 /// prost writes for [`FleetState::from_rows`] (tested), straight from the rows, so a recorded
 /// tick neither fills columns first nor pays prost's per-value buffer checks.
 pub fn encode_fleet_state(tick: u64, rows: &[UavState], out: &mut Vec<u8>) {
-    use prost::encoding::{WireType, encode_key, encode_varint};
     if tick != 0 {
-        encode_key(1, WireType::Varint, out);
-        encode_varint(tick, out);
+        put_varint(out, 1 << 3); // field 1, varint
+        put_varint(out, tick);
     }
     if rows.is_empty() {
         return;
@@ -197,28 +196,85 @@ pub fn encode_fleet_state(tick: u64, rows: &[UavState], out: &mut Vec<u8>) {
     put_varints(out, 8, rows, |r| i64::from(r.status) as u64);
 }
 
+/// Appends `sortie.UavStates` to `out`: byte for byte what prost writes for `states` (tested),
+/// written here because prost's derived encoder calls its varint writer out of line for every
+/// field of every UAV, which made `/sortie/state` the per-UAV layout's costliest message to
+/// encode. proto3: a field equal to its default (0, 0.0 or -0.0) is left out.
+pub fn encode_uav_states(states: &UavStates, out: &mut Vec<u8>) {
+    if states.tick != 0 {
+        put_varint(out, 1 << 3);
+        put_varint(out, states.tick);
+    }
+    for u in &states.uavs {
+        let doubles = [u.x, u.y, u.heading, u.speed, u.turn_rate];
+        let id_len = if u.id == 0 { 0 } else { 1 + varint_len(u64::from(u.id)) };
+        let status = i64::from(u.status) as u64;
+        let status_len = if u.status == 0 { 0 } else { 1 + varint_len(status) };
+        let len = id_len + doubles.iter().filter(|v| **v != 0.0).count() * 9 + status_len;
+        put_packed_key(out, 2, len);
+        if u.id != 0 {
+            put_varint(out, 1 << 3);
+            put_varint(out, u64::from(u.id));
+        }
+        for (field, v) in (2u64..).zip(doubles) {
+            if v != 0.0 {
+                out.push(((field << 3) | 1) as u8); // fixed64
+                out.extend_from_slice(&v.to_le_bytes());
+            }
+        }
+        if u.status != 0 {
+            put_varint(out, 7 << 3);
+            put_varint(out, status);
+        }
+    }
+}
+
+/// Protobuf's base-128 varint.
+fn put_varint(out: &mut Vec<u8>, mut v: u64) {
+    while v >= 0x80 {
+        out.push((v as u8) | 0x80);
+        v >>= 7;
+    }
+    out.push(v as u8);
+}
+
+/// Bytes of `v` as a varint.
+fn varint_len(v: u64) -> usize {
+    (64 - (v | 1).leading_zeros() as usize).div_ceil(7)
+}
+
+/// The key of a length-delimited field.
+fn put_packed_key(out: &mut Vec<u8>, tag: u32, len: usize) {
+    put_varint(out, (u64::from(tag) << 3) | 2);
+    put_varint(out, len as u64);
+}
+
 /// A packed column of varints: key, byte length, the values.
 fn put_varints(out: &mut Vec<u8>, tag: u32, rows: &[UavState], value: impl Fn(&UavState) -> u64) {
-    use prost::encoding::{WireType, encode_key, encode_varint, encoded_len_varint};
-    let len: usize = rows.iter().map(|r| encoded_len_varint(value(r))).sum();
-    encode_key(tag, WireType::LengthDelimited, out);
-    encode_varint(len as u64, out);
-    out.reserve(len);
+    let len: usize = rows.iter().map(|r| varint_len(value(r))).sum();
+    put_packed_key(out, tag, len);
+    if len == rows.len() {
+        // Every value below 128 (statuses, small ids): one byte each.
+        out.extend(rows.iter().map(|r| value(r) as u8));
+        return;
+    }
+    let mut at = out.len();
+    out.resize(at + len, 0);
     for r in rows {
         let mut v = value(r);
         while v >= 0x80 {
-            out.push((v as u8) | 0x80);
+            out[at] = (v as u8) | 0x80;
             v >>= 7;
+            at += 1;
         }
-        out.push(v as u8);
+        out[at] = v as u8;
+        at += 1;
     }
 }
 
 /// A packed column of doubles: key, byte length, 8 little-endian bytes a value.
 fn put_doubles(out: &mut Vec<u8>, tag: u32, rows: &[UavState], value: impl Fn(&UavState) -> f64) {
-    use prost::encoding::{WireType, encode_key, encode_varint};
-    encode_key(tag, WireType::LengthDelimited, out);
-    encode_varint(8 * rows.len() as u64, out);
+    put_packed_key(out, tag, 8 * rows.len());
     let start = out.len();
     out.resize(start + 8 * rows.len(), 0);
     for (bytes, r) in out[start..].chunks_exact_mut(8).zip(rows) {
@@ -352,6 +408,29 @@ mod tests {
             let mut mine = Vec::new();
             encode_fleet_state(tick, &rows, &mut mine);
             assert_eq!(mine, FleetState::from_rows(tick, &rows).encode_to_vec(), "tick {tick}, {} rows", rows.len());
+        }
+    }
+
+    #[test]
+    fn the_state_encoder_writes_prosts_bytes() {
+        let row = |i: u32| UavState {
+            id: i * 150,
+            x: if i % 3 == 0 { 0.0 } else { f64::from(i) * 1.25 - 7.0 },
+            y: if i % 4 == 1 { -0.0 } else { -f64::from(i) / 3.0 },
+            heading: libm::sin(f64::from(i)),
+            speed: if i.is_multiple_of(2) { 0.0 } else { 40.0 },
+            turn_rate: if i == 5 { f64::NAN } else { 1e-300 * f64::from(i) },
+            status: (i % 3) as i32,
+        };
+        for states in [
+            UavStates { tick: 0, uavs: vec![] },
+            UavStates { tick: 3, uavs: vec![UavState::default()] },
+            UavStates { tick: 1 << 40, uavs: (0..70).map(row).collect() },
+            UavStates { tick: 2, uavs: vec![UavState { status: -1, id: u32::MAX, ..row(1) }] },
+        ] {
+            let mut mine = Vec::new();
+            encode_uav_states(&states, &mut mine);
+            assert_eq!(mine, states.encode_to_vec(), "tick {}", states.tick);
         }
     }
 

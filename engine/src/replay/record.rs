@@ -14,7 +14,7 @@ use super::foxglove::{self as fg, *};
 use ::foxglove::messages::{self as pb, FrameTransforms};
 
 use super::ReplayLayout;
-use super::messages::{StatusCode, UavState, UavStates, encode_fleet_state};
+use super::messages::{StatusCode, UavState, UavStates, encode_fleet_state, encode_uav_states};
 use super::{OutMessage, Topic};
 use crate::components::Pose;
 use crate::components::*;
@@ -361,7 +361,9 @@ fn record_poses(
         buffer.messages.push(OutMessage::protobuf(Topic::Transforms, t, &buffer.transforms));
         buffer.states.tick = ticks_done;
         fill_states(&mut buffer.states.uavs, fleet);
-        buffer.messages.push(OutMessage::protobuf(Topic::State, t, &buffer.states));
+        let mut data = Vec::with_capacity(8 + buffer.states.uavs.len() * 52);
+        encode_uav_states(&buffer.states, &mut data);
+        buffer.messages.push(OutMessage { topic: Topic::State, log_time_ns: t, data });
     }
     if !recolour.entities.is_empty() {
         buffer.messages.push(OutMessage::json(Topic::Uavs, t, &recolour));
