@@ -415,7 +415,7 @@ mod tests {
     fn the_state_encoder_writes_prosts_bytes() {
         let row = |i: u32| UavState {
             id: i * 150,
-            x: if i % 3 == 0 { 0.0 } else { f64::from(i) * 1.25 - 7.0 },
+            x: if i.is_multiple_of(3) { 0.0 } else { f64::from(i) * 1.25 - 7.0 },
             y: if i % 4 == 1 { -0.0 } else { -f64::from(i) / 3.0 },
             heading: libm::sin(f64::from(i)),
             speed: if i.is_multiple_of(2) { 0.0 } else { 40.0 },
