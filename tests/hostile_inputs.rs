@@ -160,35 +160,12 @@ fn verify_refuses_an_embedded_scenario_past_the_limits() {
 #[test]
 fn plot_refuses_state_messages_that_do_not_decode_or_are_not_finite() {
     use prost::Message as _;
+    use sortie_engine::replay::Topic;
     use sortie_engine::replay::messages::{UavState, UavStates};
-    use sortie_engine::replay::{OutMessage, ReplayWriter, RunInfo, Topic};
     let text = std::fs::read_to_string(root().join("scenarios/demo.ron")).unwrap();
     let nan = UavStates { tick: 1, uavs: vec![UavState { id: 0, x: f64::NAN, ..Default::default() }] }.encode_to_vec();
     let cases = [("garbage", vec![0xff; 40], "failed to decode"), ("nan", nan, "non-finite position")];
-    let dir = tmp("state");
-    for (name, data, why) in cases {
-        let info = RunInfo {
-            scenario_name: "demo".into(),
-            scenario_text: text.clone(),
-            seed: 0,
-            dt_ns: 1,
-            optional_topics: vec![],
-            layout: sortie_engine::replay::ReplayLayout::PerUav,
-        };
-        let mut w = ReplayWriter::new(&info).unwrap();
-        w.write(&OutMessage { topic: Topic::State, log_time_ns: 0, data }).unwrap();
-        let path = dir.join(format!("{name}.mcap"));
-        std::fs::write(&path, w.finish("complete", 1).unwrap()).unwrap();
-        let svg = dir.join(format!("{name}.svg"));
-        let o = sortie(&[os("plot"), path.as_os_str(), os("--out"), svg.as_os_str()]);
-        assert_refused(&o, "message on /sortie/state at 0 ns is not what sortie writes", &format!("plot {name}"));
-        assert!(
-            String::from_utf8_lossy(&o.stderr).contains(why),
-            "plot {name}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-        assert!(!svg.exists(), "plot {name}: wrote a figure");
-    }
+    plot_refuses_each(&text, Topic::State, &cases, "state");
 }
 
 /// The fleet layout's `/sortie/fleet` lies the same ways, and one more: columns of different
@@ -196,8 +173,8 @@ fn plot_refuses_state_messages_that_do_not_decode_or_are_not_finite() {
 #[test]
 fn plot_refuses_fleet_columns_that_are_ragged_or_not_finite() {
     use prost::Message as _;
+    use sortie_engine::replay::Topic;
     use sortie_engine::replay::messages::FleetState;
-    use sortie_engine::replay::{OutMessage, ReplayLayout, ReplayWriter, RunInfo, Topic};
     let text = std::fs::read_to_string(root().join("scenarios/demo.ron")).unwrap();
     let column = |v: f64| vec![v];
     let fleet = |x: Vec<f64>| FleetState {
@@ -215,23 +192,35 @@ fn plot_refuses_fleet_columns_that_are_ragged_or_not_finite() {
         ("nan", fleet(column(f64::INFINITY)).encode_to_vec(), "non-finite position"),
         ("garbage", vec![0xff; 40], "failed to decode"),
     ];
-    let dir = tmp("fleet_state");
+    plot_refuses_each(&text, Topic::Fleet, &cases, "fleet_state");
+}
+
+/// Each case, `(name, message data, why)`, as the one message on `topic` of a replay of this
+/// format embedding `scenario`: `plot` refuses it, naming the channel and why, and draws nothing.
+fn plot_refuses_each(scenario: &str, topic: sortie_engine::replay::Topic, cases: &[(&str, Vec<u8>, &str)], dir: &str) {
+    use sortie_engine::replay::{OutMessage, ReplayLayout, ReplayWriter, RunInfo, Topic};
+    let (optional_topics, layout) = match topic {
+        Topic::Fleet => (vec![Topic::Fleet, Topic::FleetPoints], ReplayLayout::Fleet),
+        _ => (vec![], ReplayLayout::PerUav),
+    };
+    let dir = tmp(dir);
     for (name, data, why) in cases {
         let info = RunInfo {
             scenario_name: "demo".into(),
-            scenario_text: text.clone(),
+            scenario_text: scenario.to_owned(),
             seed: 0,
             dt_ns: 1,
-            optional_topics: vec![Topic::Fleet, Topic::FleetPoints],
-            layout: ReplayLayout::Fleet,
+            optional_topics: optional_topics.clone(),
+            layout,
         };
         let mut w = ReplayWriter::new(&info).unwrap();
-        w.write(&OutMessage { topic: Topic::Fleet, log_time_ns: 0, data }).unwrap();
+        w.write(&OutMessage { topic, log_time_ns: 0, data: data.clone() }).unwrap();
         let path = dir.join(format!("{name}.mcap"));
         std::fs::write(&path, w.finish("complete", 1).unwrap()).unwrap();
         let svg = dir.join(format!("{name}.svg"));
         let o = sortie(&[os("plot"), path.as_os_str(), os("--out"), svg.as_os_str()]);
-        assert_refused(&o, "message on /sortie/fleet at 0 ns is not what sortie writes", &format!("plot {name}"));
+        let said = format!("message on {} at 0 ns is not what sortie writes", topic.name());
+        assert_refused(&o, &said, &format!("plot {name}"));
         assert!(
             String::from_utf8_lossy(&o.stderr).contains(why),
             "plot {name}: {}",

@@ -146,13 +146,8 @@ fn the_checker_rejects_a_state_schema_that_mislabels_its_fields() {
         |schema| if schema.name == "sortie.UavStates" { mislabelled.clone() } else { schema.data.to_vec() },
         |_, data| data.to_vec(),
     );
-    let file = dir.join("mislabelled.mcap");
-    std::fs::write(&file, rewritten).unwrap();
-    let out =
-        Command::new(checker_python()).arg(tools().join("mcap_check.py")).arg("--quiet").arg(&file).output().unwrap();
+    let said = refused_by_the_checker(&dir.join("mislabelled.mcap"), &rewritten, "a mislabelled state schema");
     let _ = std::fs::remove_dir_all(&dir);
-    let said = String::from_utf8_lossy(&out.stdout);
-    assert!(!out.status.success(), "a mislabelled state schema passed the checker");
     assert!(said.contains("is not where /tf puts"), "rejected for the wrong reason:\n{said}");
 }
 
@@ -180,14 +175,18 @@ fn the_checker_rejects_a_fleet_view_that_is_not_the_fleet_state() {
     let dir =
         std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("sortie-indep-fleet-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let file = dir.join("moved.mcap");
-    std::fs::write(&file, moved).unwrap();
-    let out =
-        Command::new(checker_python()).arg(tools().join("mcap_check.py")).arg("--quiet").arg(&file).output().unwrap();
+    let said = refused_by_the_checker(&dir.join("moved.mcap"), &moved, "a moved fleet point");
     let _ = std::fs::remove_dir_all(&dir);
-    let said = String::from_utf8_lossy(&out.stdout);
-    assert!(!out.status.success(), "a moved fleet point passed the checker");
     assert!(said.contains("point 0 is not UAV 0 of /sortie/fleet"), "rejected for the wrong reason:\n{said}");
+}
+
+/// Writes `bytes` to `file` and runs the checker on it, which must fail; returns what it said.
+fn refused_by_the_checker(file: &Path, bytes: &[u8], what: &str) -> String {
+    std::fs::write(file, bytes).unwrap();
+    let out =
+        Command::new(checker_python()).arg(tools().join("mcap_check.py")).arg("--quiet").arg(file).output().unwrap();
+    assert!(!out.status.success(), "{what} passed the checker");
+    String::from_utf8_lossy(&out.stdout).into_owned()
 }
 
 /// `bytes` re-written message by message with the mcap crate (a valid file: its own CRCs),
