@@ -65,10 +65,6 @@ impl ReplayBuffer {
         }
     }
 
-    pub fn layout(&self) -> ReplayLayout {
-        self.layout
-    }
-
     pub fn take(&mut self) -> Vec<OutMessage> {
         std::mem::take(&mut self.messages)
     }
