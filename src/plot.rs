@@ -328,7 +328,9 @@ pub fn plot_replay(replay: &Replay, at_ticks: Option<&[u64]>) -> Result<String, 
     draw_flights(&mut svg, &v, s, &rec, &color);
     svg.end_group();
     draw_axes(&mut svg, &v, (plot_w, plot_h), &s.world.length_unit);
-    draw_legend(&mut svg, (margin, width), v.top + plot_h + axis, s, &rec, &ticks, &color);
+    let last_row = draw_legend(&mut svg, (margin, width), v.top + plot_h + axis, s, &rec, &ticks, &color);
+    // A legend of many UAVs takes more rows than the frame planned: the picture grows to hold it.
+    svg.fit_height(last_row + margin + 16.0);
     Ok(svg.finish())
 }
 
@@ -448,8 +450,9 @@ fn draw_flights(svg: &mut Svg, v: &View, s: &ScenarioOf, rec: &Recorded, color: 
     }
 }
 
-/// Below the plot, one row: each UAV's colour, then only the marks this figure draws (trail,
-/// plan, each recorded stage by name, cost map, sensor footprints, crash).
+/// Below the plot, in as many rows as it takes: each UAV's colour, then only the marks this
+/// figure draws (trail, plan, each recorded stage by name, cost map, sensor footprints,
+/// crash). Returns the baseline of the last row.
 fn draw_legend(
     svg: &mut Svg,
     (left, width): (f64, f64),
@@ -458,7 +461,7 @@ fn draw_legend(
     rec: &Recorded,
     ticks: &[u64],
     color: &dyn Fn(u32) -> &'static str,
-) {
+) -> f64 {
     let (mut x, mut y) = (left, top + 24.0);
     let mut entry = |svg: &mut Svg, style: Option<Style>, text: &str| {
         let w = 34.0 + 6.2 * text.chars().count() as f64;
@@ -493,6 +496,7 @@ fn draw_legend(
     if !rec.crashes.is_empty() {
         entry(svg, None, "✕ crash");
     }
+    y
 }
 
 /// A tick label with as many decimals as the axis span needs (scientific below 0.01).

@@ -61,9 +61,12 @@ fn esc(t: &str) -> String {
 
 impl Svg {
     pub fn new(width: f64, height: f64) -> Self {
-        let mut body = String::new();
-        let _ = writeln!(body, r#"<rect x="0" y="0" width="{width:.0}" height="{height:.0}" fill="white"/>"#);
-        Self { width, height, body }
+        Self { width, height, body: String::new() }
+    }
+
+    /// Makes the picture at least `bottom` tall (a legend that needed more rows than planned).
+    pub fn fit_height(&mut self, bottom: f64) {
+        self.height = self.height.max(bottom);
     }
 
     pub fn polyline(&mut self, pts: &[(f64, f64)], style: Style) {
@@ -145,9 +148,10 @@ impl Svg {
         self.body.push_str("</g>\n");
     }
 
+    /// The document, on a white background of the final size.
     pub fn finish(self) -> String {
         format!(
-            "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w:.0}\" height=\"{h:.0}\" viewBox=\"0 0 {w:.0} {h:.0}\">\n{}</svg>\n",
+            "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w:.0}\" height=\"{h:.0}\" viewBox=\"0 0 {w:.0} {h:.0}\">\n<rect x=\"0\" y=\"0\" width=\"{w:.0}\" height=\"{h:.0}\" fill=\"white\"/>\n{}</svg>\n",
             self.body,
             w = self.width,
             h = self.height

@@ -84,3 +84,27 @@ fn an_animated_replay_is_one_self_contained_html_page() {
     assert_eq!(data["uavs"].as_array().unwrap().len(), 3);
     assert!(data["uavs"].as_array().unwrap().iter().all(|u| u["pts"].as_array().unwrap().len() == ticks));
 }
+
+/// A world plot of a large fleet (72 UAVs: a legend of many rows) holds every label: the
+/// picture grows to the legend instead of cutting its last rows off.
+#[test]
+fn a_large_fleets_legend_fits_inside_the_picture() {
+    let dir = root().join("target/figures");
+    std::fs::create_dir_all(&dir).unwrap();
+    let svg = dir.join("fleet_grid.svg");
+    sortie(&["plot", &root().join("replays/fleet_grid.mcap").to_string_lossy(), "--out", &svg.to_string_lossy()]);
+    let text = std::fs::read_to_string(&svg).unwrap();
+    let number = |s: &str, key: &str| -> f64 {
+        let at = s.find(key).expect("attribute") + key.len();
+        s[at..].split('"').next().unwrap().parse().unwrap()
+    };
+    let height = number(&text, "height=\"");
+    let labels: Vec<&str> = text.split("<text ").skip(1).collect();
+    assert!(labels.iter().any(|t| t.contains(">UAV 71<")), "the last UAV has a legend entry");
+    assert!(labels.iter().any(|t| t.contains("crash<")), "the crash mark has a legend entry");
+    for t in labels {
+        let y = number(t, "y=\"");
+        assert!(y < height, "a label at y = {y} lies below the picture's {height}");
+    }
+    assert!(render(&svg, &dir.join("fleet_grid.png")) > 0.005);
+}
