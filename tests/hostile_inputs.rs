@@ -199,10 +199,7 @@ fn plot_refuses_fleet_columns_that_are_ragged_or_not_finite() {
 /// format embedding `scenario`: `plot` refuses it, naming the channel and why, and draws nothing.
 fn plot_refuses_each(scenario: &str, topic: sortie_engine::replay::Topic, cases: &[(&str, Vec<u8>, &str)], dir: &str) {
     use sortie_engine::replay::{OutMessage, ReplayLayout, ReplayWriter, RunInfo, Topic};
-    let (optional_topics, layout) = match topic {
-        Topic::Fleet => (vec![Topic::Fleet, Topic::FleetPoints], ReplayLayout::Fleet),
-        _ => (vec![], ReplayLayout::PerUav),
-    };
+    let layout = if topic == Topic::Fleet { ReplayLayout::Fleet } else { ReplayLayout::PerUav };
     let dir = tmp(dir);
     for (name, data, why) in cases {
         let info = RunInfo {
@@ -210,7 +207,7 @@ fn plot_refuses_each(scenario: &str, topic: sortie_engine::replay::Topic, cases:
             scenario_text: scenario.to_owned(),
             seed: 0,
             dt_ns: 1,
-            optional_topics: optional_topics.clone(),
+            optional_topics: vec![],
             layout,
         };
         let mut w = ReplayWriter::new(&info).unwrap();

@@ -365,6 +365,9 @@ impl NearestSeparations {
         });
         // A body in a ring past GATHER_RINGS is at least edge + GATHER_RINGS cells away.
         for (bi, i) in &grid.sorted {
+            if overflow {
+                return false;
+            }
             let centre_reach = reach[*i as usize] + bi.radius + grid.max_radius;
             let home = grid.cell_xy(bi.position);
             let edge = grid.edge_distance(bi.position, home);

@@ -131,7 +131,7 @@ impl Simulation {
                 seed,
                 dt_ns,
                 optional_topics: optional_topics(s),
-                layout: s.recording.layout_for(s.uavs.len()),
+                layout: world.resource::<ReplayBuffer>().layout(),
             })?)
         } else {
             None
@@ -239,19 +239,11 @@ impl Simulation {
 
 /// The run's resources: clock, bounds, seed, recording options, logs and metrics.
 /// The optional channels of this scenario's replay: `/links` for a link model other than
-/// `Complete`, whatever the UAVs' planners declare, and the fleet layout's two channels.
+/// `Complete`, and whatever the UAVs' planners declare (the writer adds the fleet layout's).
 fn optional_topics(s: &ScenarioOf) -> Vec<sortie_engine::replay::Topic> {
-    use sortie_engine::replay::{ReplayLayout, Topic};
-    let links = crate::comms::records_links(s.radio.link).then_some(Topic::Links);
-    let fleet: &[Topic] = match s.recording.layout_for(s.uavs.len()) {
-        ReplayLayout::PerUav => &[],
-        ReplayLayout::Fleet => &[Topic::Fleet, Topic::FleetPoints],
-    };
-    let mut topics: Vec<_> = links
-        .into_iter()
-        .chain(fleet.iter().copied())
-        .chain(s.uavs.iter().flat_map(|u| u.planner.optional_topics().iter().copied()))
-        .collect();
+    let links = crate::comms::records_links(s.radio.link).then_some(sortie_engine::replay::Topic::Links);
+    let mut topics: Vec<_> =
+        links.into_iter().chain(s.uavs.iter().flat_map(|u| u.planner.optional_topics().iter().copied())).collect();
     topics.sort_unstable();
     topics.dedup();
     topics

@@ -11,6 +11,7 @@
 use std::sync::OnceLock;
 
 use prost::Message;
+use prost::encoding::encoded_len_varint;
 use prost_types::field_descriptor_proto::{Label, Type};
 use prost_types::{
     DescriptorProto, EnumDescriptorProto, EnumValueDescriptorProto, FieldDescriptorProto, FileDescriptorProto,
@@ -207,9 +208,9 @@ pub fn encode_uav_states(states: &UavStates, out: &mut Vec<u8>) {
     }
     for u in &states.uavs {
         let doubles = [u.x, u.y, u.heading, u.speed, u.turn_rate];
-        let id_len = if u.id == 0 { 0 } else { 1 + varint_len(u64::from(u.id)) };
+        let id_len = if u.id == 0 { 0 } else { 1 + encoded_len_varint(u64::from(u.id)) };
         let status = i64::from(u.status) as u64;
-        let status_len = if u.status == 0 { 0 } else { 1 + varint_len(status) };
+        let status_len = if u.status == 0 { 0 } else { 1 + encoded_len_varint(status) };
         let len = id_len + doubles.iter().filter(|v| **v != 0.0).count() * 9 + status_len;
         put_packed_key(out, 2, len);
         if u.id != 0 {
@@ -229,18 +230,14 @@ pub fn encode_uav_states(states: &UavStates, out: &mut Vec<u8>) {
     }
 }
 
-/// Protobuf's base-128 varint.
+/// Protobuf's base-128 varint (prost's `encode_varint`, generic over its buffer trait, ran
+/// out of line at ~40 instructions a call in the profile of these per-UAV loops).
 fn put_varint(out: &mut Vec<u8>, mut v: u64) {
     while v >= 0x80 {
         out.push((v as u8) | 0x80);
         v >>= 7;
     }
     out.push(v as u8);
-}
-
-/// Bytes of `v` as a varint.
-fn varint_len(v: u64) -> usize {
-    (64 - (v | 1).leading_zeros() as usize).div_ceil(7)
 }
 
 /// The key of a length-delimited field.
@@ -251,7 +248,7 @@ fn put_packed_key(out: &mut Vec<u8>, tag: u32, len: usize) {
 
 /// A packed column of varints: key, byte length, the values.
 fn put_varints(out: &mut Vec<u8>, tag: u32, rows: &[UavState], value: impl Fn(&UavState) -> u64) {
-    let len: usize = rows.iter().map(|r| varint_len(value(r))).sum();
+    let len: usize = rows.iter().map(|r| encoded_len_varint(value(r))).sum();
     put_packed_key(out, tag, len);
     if len == rows.len() {
         // Every value below 128 (statuses, small ids): one byte each.

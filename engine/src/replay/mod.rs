@@ -85,8 +85,8 @@ pub enum Topic {
     /// The fleet's state as columns, every recorded tick: the fleet layout's `/sortie/state`
     /// (only in fleet-layout replays; this and [`Topic::FleetPoints`] are registered last).
     Fleet,
-    /// The fleet as one Foxglove point cloud (x, y, status), every recorded tick: the fleet
-    /// layout's view of the UAVs in Foxglove's 3D panel.
+    /// The fleet as one Foxglove point cloud (x, y, status), every `trail_every` recorded
+    /// ticks and at the end: the fleet layout's view of the UAVs in Foxglove's 3D panel.
     FleetPoints,
 }
 
@@ -234,8 +234,8 @@ pub struct RunInfo {
     /// The optional channels the replay has ([`Topic::Links`], [`Topic::Beliefs`]),
     /// registered after [`Topic::ALL`] in `Topic` order.
     pub optional_topics: Vec<Topic>,
-    /// How the fleet is laid out (it fixes the zstd level; a fleet-layout run lists
-    /// [`Topic::Fleet`] and [`Topic::FleetPoints`] among its optional topics).
+    /// How the fleet is laid out: it fixes the zstd level, and the fleet layout registers
+    /// [`Topic::Fleet`] and [`Topic::FleetPoints`] after the other optional channels.
     pub layout: ReplayLayout,
 }
 
@@ -275,8 +275,12 @@ impl ReplayWriter {
             .chunk_size(Some(CHUNK_SIZE));
         let mut writer = options.create(Cursor::new(Vec::new()))?;
         let mut channels = BTreeMap::new();
+        let fleet: &[Topic] = match info.layout {
+            ReplayLayout::PerUav => &[],
+            ReplayLayout::Fleet => &[Topic::Fleet, Topic::FleetPoints],
+        };
         let mut optional: Vec<Topic> =
-            info.optional_topics.iter().copied().filter(|t| !Topic::ALL.contains(t)).collect();
+            info.optional_topics.iter().chain(fleet).copied().filter(|t| !Topic::ALL.contains(t)).collect();
         optional.sort_unstable();
         optional.dedup();
         for topic in Topic::ALL.into_iter().chain(optional) {

@@ -65,6 +65,11 @@ impl ReplayBuffer {
         }
     }
 
+    /// The layout this run records (fixed when the buffer is made).
+    pub fn layout(&self) -> ReplayLayout {
+        self.layout
+    }
+
     pub fn take(&mut self) -> Vec<OutMessage> {
         std::mem::take(&mut self.messages)
     }
