@@ -20,10 +20,22 @@ fn main() {
     let record = recording.is_some();
     let mut sim = Simulation::new(&src, &RunOptions { seed: None, threads: 1, record }).expect("builds");
     sim.bake().expect("bakes");
-    let t = std::time::Instant::now();
+    let (t, cpu) = (std::time::Instant::now(), cpu_time_s());
     for _ in 0..ticks {
         sim.step().expect("steps");
     }
-    let s = t.elapsed().as_secs_f64();
-    println!("{uavs} UAVs × {ticks} ticks in {s:.3} s: {:.0} UAV-ticks/s", f64::from(uavs) * ticks as f64 / s);
+    let (s, cpu) = (t.elapsed().as_secs_f64(), cpu_time_s().zip(cpu).map(|(after, before)| after - before));
+    let cpu = cpu.map_or_else(String::new, |c| format!(", {c:.3} s on CPU (every thread)"));
+    println!("{uavs} UAVs × {ticks} ticks in {s:.3} s{cpu}: {:.0} UAV-ticks/s", f64::from(uavs) * ticks as f64 / s);
+}
+
+/// Time this process's threads have run, from Linux's `/proc/self/task/*/schedstat` (the
+/// replay writer has its own thread); `None` where that is not readable.
+fn cpu_time_s() -> Option<f64> {
+    let mut ns = 0u64;
+    for task in std::fs::read_dir("/proc/self/task").ok()? {
+        let stat = std::fs::read_to_string(task.ok()?.path().join("schedstat")).ok()?;
+        ns += stat.split_whitespace().next()?.parse::<u64>().ok()?;
+    }
+    Some(ns as f64 * 1e-9)
 }

@@ -10,6 +10,7 @@ use sortie_engine::components::*;
 use sortie_engine::events::EventLog;
 use sortie_engine::metrics::PlanningWallTime;
 use sortie_engine::metrics::{FlightMetrics, PlannerMetrics, RunReport, UavReport};
+use sortie_engine::replay::pipe::ReplayPipe;
 use sortie_engine::replay::record::{ReplayBuffer, record_initial_state, record_tick, record_world};
 use sortie_engine::replay::{OutMessage, ReplayError, ReplayWriter, RunInfo, Topic};
 use sortie_engine::scenario::{PlacementError, PlannerChoice, ScenarioSource, SensorSpec, UavSpec, resolve_obstacles};
@@ -88,7 +89,8 @@ pub struct Simulation {
     world: World,
     bake: Schedule,
     tick: Schedule,
-    writer: Option<ReplayWriter>,
+    /// The replay's writer, on its own thread (see [`ReplayPipe`]).
+    writer: Option<ReplayPipe>,
     scenario_name: String,
     seed: u64,
     max_ticks: u64,
@@ -125,14 +127,14 @@ impl Simulation {
         }
 
         let writer = if opts.record {
-            Some(ReplayWriter::new(&RunInfo {
+            Some(ReplayPipe::spawn(ReplayWriter::new(&RunInfo {
                 scenario_name: s.name.clone(),
                 scenario_text: src.text.clone(),
                 seed,
                 dt_ns,
                 optional_topics: optional_topics(s),
                 layout: world.resource::<ReplayBuffer>().layout(),
-            })?)
+            })?)?)
         } else {
             None
         };
@@ -170,10 +172,7 @@ impl Simulation {
         self.world.resource_mut::<ReplayBuffer>().flush_trails(end_ns);
         self.drain()?;
         let replay = match self.writer.take() {
-            Some(mut w) => {
-                w.write(&OutMessage::json(Topic::Metrics, end_ns, &report))?;
-                Some(w.finish(&outcome, ticks)?)
-            }
+            Some(w) => Some(w.finish(&[OutMessage::json(Topic::Metrics, end_ns, &report)], &outcome, ticks)?),
             None => None,
         };
         let curves = self.world.resource::<PlannerMetrics>().sorted_curves();
@@ -204,12 +203,10 @@ impl Simulation {
 
     fn drain(&mut self) -> Result<(), ReplayError> {
         let messages = self.world.resource_mut::<ReplayBuffer>().take();
-        if let Some(w) = self.writer.as_mut() {
-            for m in &messages {
-                w.write(m)?;
-            }
+        match self.writer.as_mut() {
+            Some(w) => w.send(messages),
+            None => Ok(()),
         }
-        Ok(())
     }
 
     fn report(&mut self, ticks: u64, end_ns: u64, outcome: &str) -> RunReport {

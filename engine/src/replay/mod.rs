@@ -9,6 +9,7 @@
 pub mod foxglove;
 pub mod integrity;
 pub mod messages;
+pub mod pipe;
 pub mod read;
 pub mod record;
 
@@ -248,6 +249,8 @@ pub enum ReplayError {
     NotSortie(String),
     #[error("corrupt replay: {0}")]
     Corrupt(String),
+    #[error("replay writer: {0}")]
+    Writer(String),
     #[error(
         "replay format {found}, this sortie reads format {expected}: re-record it with this build from its scenario"
     )]

@@ -1,0 +1,182 @@
+//! The replay writer on its own thread: the simulation hands its messages over and goes on
+//! simulating while they are framed, compressed and checksummed.
+//!
+//! The bytes are the [`ReplayWriter`]'s, unchanged: one thread writes every message, in the
+//! order the ticks produced them (a channel keeps order), so the file does not depend on when
+//! the writer thread runs. Messages are handed over [`HANDOVER_BYTES`] at a time (a hand-over
+//! per tick cost more in waking the writer than the writer saved), and at most
+//! [`BATCHES_IN_FLIGHT`] hand-overs wait for the writer, so one that falls behind stops the
+//! simulation instead of filling memory: what the recording holds beside the file is at most
+//! `BATCHES_IN_FLIGHT + 2` hand-overs of `max(HANDOVER_BYTES, one tick's messages)`. A writer
+//! that fails stops, and the simulation gets its error at the next hand-over or at the end.
+
+use std::sync::mpsc::{self, Receiver, SyncSender};
+use std::thread::JoinHandle;
+
+use super::{OutMessage, ReplayError, ReplayWriter};
+
+/// Message bytes gathered before they are handed to the writer thread: four chunks' worth
+/// (the writer's chunks are 256 KiB before compression).
+pub const HANDOVER_BYTES: usize = 1 << 20;
+/// Hand-overs waiting for the writer thread at most (then the simulation waits).
+pub const BATCHES_IN_FLIGHT: usize = 4;
+
+/// A [`ReplayWriter`] running on its own thread.
+pub struct ReplayPipe {
+    batches: Option<SyncSender<Vec<OutMessage>>>,
+    /// Messages not yet handed over, and their bytes.
+    pending: Vec<OutMessage>,
+    pending_bytes: usize,
+    worker: Option<JoinHandle<Result<ReplayWriter, ReplayError>>>,
+}
+
+impl ReplayPipe {
+    /// Moves `writer` onto a new thread.
+    pub fn spawn(writer: ReplayWriter) -> Result<Self, ReplayError> {
+        let (batches, inbox) = mpsc::sync_channel(BATCHES_IN_FLIGHT);
+        let worker = std::thread::Builder::new()
+            .name("sortie-replay".to_owned())
+            .spawn(move || write_batches(writer, inbox))
+            .map_err(|e| ReplayError::Writer(format!("could not start the writer thread: {e}")))?;
+        Ok(Self { batches: Some(batches), pending: Vec::new(), pending_bytes: 0, worker: Some(worker) })
+    }
+
+    /// Queues `messages` after every earlier one; hands the queue to the writer thread once it
+    /// holds [`HANDOVER_BYTES`], waiting while [`BATCHES_IN_FLIGHT`] hand-overs are queued. If
+    /// the writer has stopped on an error, returns that error.
+    pub fn send(&mut self, messages: Vec<OutMessage>) -> Result<(), ReplayError> {
+        self.pending_bytes += messages.iter().map(|m| m.data.len()).sum::<usize>();
+        self.pending.extend(messages);
+        if self.pending_bytes < HANDOVER_BYTES {
+            return Ok(());
+        }
+        self.hand_over()
+    }
+
+    /// Waits for every message to be written, writes `last` and the end record, and returns
+    /// the file's bytes (see [`ReplayWriter::finish`]).
+    pub fn finish(mut self, last: &[OutMessage], outcome: &str, ticks: u64) -> Result<Vec<u8>, ReplayError> {
+        self.hand_over()?;
+        let mut writer = self.stop()?;
+        for m in last {
+            writer.write(m)?;
+        }
+        writer.finish(outcome, ticks)
+    }
+
+    fn hand_over(&mut self) -> Result<(), ReplayError> {
+        self.pending_bytes = 0;
+        let batch = std::mem::take(&mut self.pending);
+        let Some(batches) = &self.batches else {
+            return Err(ReplayError::Writer("the writer thread has already stopped".to_owned()));
+        };
+        if batches.send(batch).is_err() {
+            // The writer thread drops its inbox only when it stops: it has an error to give.
+            return Err(self.stop().err().unwrap_or_else(stopped_early));
+        }
+        Ok(())
+    }
+
+    /// Closes the channel and waits for the writer thread to write what it holds.
+    fn stop(&mut self) -> Result<ReplayWriter, ReplayError> {
+        self.batches = None;
+        let worker = self.worker.take().ok_or_else(stopped_early)?;
+        worker.join().map_err(|_| ReplayError::Writer("the writer thread panicked".to_owned()))?
+    }
+}
+
+impl Drop for ReplayPipe {
+    /// A run abandoned before [`ReplayPipe::finish`] (an error in a tick) still joins its
+    /// writer thread, so no thread outlives its run; the unfinished replay is dropped.
+    fn drop(&mut self) {
+        if self.worker.is_some() {
+            let _unfinished = self.stop();
+        }
+    }
+}
+
+fn write_batches(mut writer: ReplayWriter, inbox: Receiver<Vec<OutMessage>>) -> Result<ReplayWriter, ReplayError> {
+    for batch in inbox {
+        for m in &batch {
+            writer.write(m)?;
+        }
+    }
+    Ok(writer)
+}
+
+fn stopped_early() -> ReplayError {
+    ReplayError::Writer("the writer thread stopped without an error".to_owned())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::replay::{ReplayLayout, RunInfo, Topic};
+
+    fn info() -> RunInfo {
+        RunInfo {
+            scenario_name: "pipe".to_owned(),
+            scenario_text: "()".to_owned(),
+            seed: 7,
+            dt_ns: 100_000_000,
+            optional_topics: Vec::new(),
+            layout: ReplayLayout::PerUav,
+        }
+    }
+
+    fn batches() -> Vec<Vec<OutMessage>> {
+        (0..40u64)
+            .map(|tick| {
+                (0..3u8)
+                    .map(|k| OutMessage {
+                        topic: Topic::Events,
+                        log_time_ns: tick * 100_000_000,
+                        data: format!(
+                            "{{\"tick\":{tick},\"k\":{k},\"pad\":\"{}\"}}",
+                            "x".repeat(usize::from(k) * 20_000)
+                        )
+                        .into_bytes(),
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn writes_the_same_bytes_as_the_writer_on_the_calling_thread() {
+        let mut inline = ReplayWriter::new(&info()).unwrap();
+        for m in batches().iter().flatten() {
+            inline.write(m).unwrap();
+        }
+        let last = [OutMessage { topic: Topic::Metrics, log_time_ns: 4_000_000_000, data: b"{}".to_vec() }];
+        inline.write(&last[0]).unwrap();
+        let expected = inline.finish("complete", 40).unwrap();
+
+        let mut pipe = ReplayPipe::spawn(ReplayWriter::new(&info()).unwrap()).unwrap();
+        for batch in batches() {
+            pipe.send(batch).unwrap();
+        }
+        pipe.send(Vec::new()).unwrap();
+        assert_eq!(pipe.finish(&last, "complete", 40).unwrap(), expected);
+    }
+
+    #[test]
+    fn a_failed_write_reaches_the_sender() {
+        let mut pipe = ReplayPipe::spawn(ReplayWriter::new(&info()).unwrap()).unwrap();
+        // /fleet is not registered in a per-UAV replay: the writer thread stops on it.
+        let stray = OutMessage { topic: Topic::FleetPoints, log_time_ns: 0, data: Vec::new() };
+        let mut error = None;
+        for _ in 0..(BATCHES_IN_FLIGHT + 3) {
+            let big = OutMessage { data: vec![b' '; HANDOVER_BYTES], ..stray.clone() };
+            if let Err(e) = pipe.send(vec![big]) {
+                error = Some(e);
+                break;
+            }
+        }
+        let error = match error {
+            Some(e) => e,
+            None => pipe.finish(&[], "complete", 0).unwrap_err(),
+        };
+        assert!(error.to_string().contains("/fleet"), "{error}");
+    }
+}
