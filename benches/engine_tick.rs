@@ -40,14 +40,19 @@ fn engine_tick(c: &mut Criterion) {
             group.bench_function(label, |b| {
                 b.iter_batched(
                     || {
-                        let mut sim = Simulation::new(&src, &RunOptions { seed: None, threads: 1, record }).unwrap();
+                        let mut sim =
+                            Simulation::new(&src, &RunOptions { seed: None, threads: 1, record, replay_thread: true })
+                                .unwrap();
                         sim.bake().unwrap();
+                        sim.flush_replay().unwrap();
                         sim
                     },
                     |mut sim| {
                         for _ in 0..TICKS {
                             black_box(sim.step().unwrap());
                         }
+                        // The replay writer's share, on its own thread, is timed too.
+                        sim.flush_replay().unwrap();
                         sim
                     },
                     BatchSize::PerIteration,

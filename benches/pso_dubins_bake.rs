@@ -27,7 +27,10 @@ fn bake(c: &mut Criterion) {
         }
         group.bench_function(format!("{method:?}"), |b| {
             b.iter_batched(
-                || Simulation::new(&src, &RunOptions { seed: None, threads: 1, record: false }).unwrap(),
+                || {
+                    Simulation::new(&src, &RunOptions { seed: None, threads: 1, record: false, replay_thread: false })
+                        .unwrap()
+                },
                 |mut sim| sim.bake().unwrap(),
                 criterion::BatchSize::PerIteration,
             );

@@ -40,15 +40,19 @@ fn seconds_per_tick(uavs: u32, layout: Option<RecordingLayout>) -> (f64, u64) {
     let src = benchmark_fleet_recorded(uavs, 100, 1, WARM_UP_TICKS + ticks + 1, layout);
     let mut best = f64::INFINITY;
     for _ in 0..REPEATS {
-        let mut sim = Simulation::new(&src, &RunOptions { seed: None, threads: 1, record }).expect("builds");
+        let mut sim =
+            Simulation::new(&src, &RunOptions { seed: None, threads: 1, record, replay_thread: true }).expect("builds");
         sim.bake().expect("bakes");
         for _ in 0..WARM_UP_TICKS {
             sim.step().expect("steps");
         }
+        sim.flush_replay().expect("records");
         let t = Instant::now();
         for _ in 0..ticks {
             sim.step().expect("steps");
         }
+        // Until the replay writer (its own thread) has written the timed ticks.
+        sim.flush_replay().expect("records");
         best = best.min(t.elapsed().as_secs_f64() / ticks as f64);
     }
     (best, ticks)

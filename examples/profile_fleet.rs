@@ -1,6 +1,7 @@
 //! Runs the benchmark fleet for a while, for profilers: `cargo run --release --example
 //! profile_fleet -- 1000 200` (UAVs, ticks). `RECORD=1` records the replay (in memory) in the
-//! default layout, `RECORD=per_uav` or `RECORD=fleet` in that one.
+//! default layout, `RECORD=per_uav` or `RECORD=fleet` in that one; its writer has a thread of
+//! its own unless `REPLAY_THREAD=0`.
 
 use sortie_engine::scenario::RecordingLayout;
 use sortie_systems::scenes::benchmark_fleet_recorded;
@@ -18,12 +19,16 @@ fn main() {
     };
     let src = benchmark_fleet_recorded(uavs, 100, 1, ticks + 1, layout);
     let record = recording.is_some();
-    let mut sim = Simulation::new(&src, &RunOptions { seed: None, threads: 1, record }).expect("builds");
+    // `REPLAY_THREAD=0` writes the replay on the simulation's thread, as a batch does.
+    let replay_thread = std::env::var("REPLAY_THREAD").map_or(true, |v| v != "0");
+    let mut sim = Simulation::new(&src, &RunOptions { seed: None, threads: 1, record, replay_thread }).expect("builds");
     sim.bake().expect("bakes");
+    sim.flush_replay().expect("records");
     let (t, cpu) = (std::time::Instant::now(), cpu_time_s());
     for _ in 0..ticks {
         sim.step().expect("steps");
     }
+    sim.flush_replay().expect("records");
     let (s, cpu) = (t.elapsed().as_secs_f64(), cpu_time_s().zip(cpu).map(|(after, before)| after - before));
     let cpu = cpu.map_or_else(String::new, |c| format!(", {c:.3} s on CPU (every thread)"));
     println!("{uavs} UAVs × {ticks} ticks in {s:.3} s{cpu}: {:.0} UAV-ticks/s", f64::from(uavs) * ticks as f64 / s);

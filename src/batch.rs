@@ -159,7 +159,8 @@ pub(crate) fn execute(job: &WorkerJob, src: &Source) -> ResultLine {
     let mut line = job.failed(String::new());
     line.error = None;
     let record = job.record_dir.as_deref();
-    let opts = RunOptions { seed: Some(job.seed), threads: 1, record: record.is_some() };
+    // The jobs fill the cores: a writer thread per run would only add the messages' crossing.
+    let opts = RunOptions { seed: Some(job.seed), threads: 1, record: record.is_some(), replay_thread: false };
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| simulate(src, &opts, &mut |_, _| {})));
     match outcome {
         Err(panic) => {

@@ -341,7 +341,12 @@ fn load(limits: Limits, path: &Path) -> Result<Source> {
 fn run(limits: Limits, args: RunArgs) -> Result<(), Failure> {
     let src = load(limits, &args.scenario)?;
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(format!("{}.mcap", src.scenario.name)));
-    let opts = RunOptions { seed: args.seed, threads: usize::from(args.threads), record: !args.no_replay };
+    let opts = RunOptions {
+        seed: args.seed,
+        threads: usize::from(args.threads),
+        record: !args.no_replay,
+        replay_thread: true,
+    };
     let max_ticks = src.scenario.end.max_ticks;
     let mut bar = output::LazyProgress::new(max_ticks, !args.quiet && std::io::stderr().is_terminal());
     let result = simulate(&src, &opts, &mut |done, _| bar.update(done)).context("simulation failed")?;
@@ -436,8 +441,9 @@ fn verify(limits: Limits, path: &Path, threads: usize) -> Result<(), Failure> {
     // The embedded scenario is untrusted too: validated with the same limits before it runs.
     let src = Source::from_text_with(origin, text, limits).map_err(anyhow::Error::from)?;
     let started = Instant::now();
-    let result = simulate(&src, &RunOptions { seed: Some(seed), threads, record: true }, &mut |_, _| {})
-        .context("re-simulation failed")?;
+    let result =
+        simulate(&src, &RunOptions { seed: Some(seed), threads, record: true, replay_thread: true }, &mut |_, _| {})
+            .context("re-simulation failed")?;
     let fresh = result.replay.expect("recording was requested");
     if fresh == bytes {
         println!(

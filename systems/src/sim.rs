@@ -10,7 +10,7 @@ use sortie_engine::components::*;
 use sortie_engine::events::EventLog;
 use sortie_engine::metrics::PlanningWallTime;
 use sortie_engine::metrics::{FlightMetrics, PlannerMetrics, RunReport, UavReport};
-use sortie_engine::replay::pipe::ReplayPipe;
+use sortie_engine::replay::pipe::ReplaySink;
 use sortie_engine::replay::record::{ReplayBuffer, record_initial_state, record_tick, record_world};
 use sortie_engine::replay::{OutMessage, ReplayError, ReplayWriter, RunInfo, Topic};
 use sortie_engine::scenario::{PlacementError, PlannerChoice, ScenarioSource, SensorSpec, UavSpec, resolve_obstacles};
@@ -40,11 +40,15 @@ pub struct RunOptions {
     pub threads: usize,
     /// Build the replay.
     pub record: bool,
+    /// Write the replay on a thread of its own, beside the simulation (the same bytes): a
+    /// single run uses an idle core for the compression. A batch whose jobs fill the cores
+    /// writes on each run's thread instead, which costs less CPU in all.
+    pub replay_thread: bool,
 }
 
 impl Default for RunOptions {
     fn default() -> Self {
-        Self { seed: None, threads: 1, record: true }
+        Self { seed: None, threads: 1, record: true, replay_thread: true }
     }
 }
 
@@ -89,8 +93,8 @@ pub struct Simulation {
     world: World,
     bake: Schedule,
     tick: Schedule,
-    /// The replay's writer, on its own thread (see [`ReplayPipe`]).
-    writer: Option<ReplayPipe>,
+    /// The replay's writer, on this thread or its own (see [`ReplaySink`]).
+    writer: Option<ReplaySink>,
     scenario_name: String,
     seed: u64,
     max_ticks: u64,
@@ -127,14 +131,17 @@ impl Simulation {
         }
 
         let writer = if opts.record {
-            Some(ReplayPipe::spawn(ReplayWriter::new(&RunInfo {
-                scenario_name: s.name.clone(),
-                scenario_text: src.text.clone(),
-                seed,
-                dt_ns,
-                optional_topics: optional_topics(s),
-                layout: world.resource::<ReplayBuffer>().layout(),
-            })?)?)
+            Some(ReplaySink::new(
+                ReplayWriter::new(&RunInfo {
+                    scenario_name: s.name.clone(),
+                    scenario_text: src.text.clone(),
+                    seed,
+                    dt_ns,
+                    optional_topics: optional_topics(s),
+                    layout: world.resource::<ReplayBuffer>().layout(),
+                })?,
+                opts.replay_thread,
+            )?)
         } else {
             None
         };
@@ -199,6 +206,16 @@ impl Simulation {
         self.ticks += 1;
         self.drain()?;
         Ok(self.world.resource::<RunState>().finished)
+    }
+
+    /// Returns once everything recorded so far is in the replay writer, which works on its
+    /// own thread: a benchmark calls it before it stops its clock, so the time includes the
+    /// recording's compression. A run does not need it.
+    pub fn flush_replay(&mut self) -> Result<(), SimError> {
+        if let Some(w) = self.writer.as_mut() {
+            w.flush()?;
+        }
+        Ok(())
     }
 
     fn drain(&mut self) -> Result<(), ReplayError> {

@@ -23,7 +23,7 @@ pub const BATCHES_IN_FLIGHT: usize = 4;
 
 /// A [`ReplayWriter`] running on its own thread.
 pub struct ReplayPipe {
-    batches: Option<SyncSender<Vec<OutMessage>>>,
+    batches: Option<SyncSender<ToWriter>>,
     /// Messages not yet handed over, and their bytes.
     pending: Vec<OutMessage>,
     pending_bytes: usize,
@@ -53,6 +53,18 @@ impl ReplayPipe {
         self.hand_over()
     }
 
+    /// Returns once every message sent so far is in the writer (benchmarks time a tick's whole
+    /// recording with it; a run never needs it).
+    pub fn flush(&mut self) -> Result<(), ReplayError> {
+        self.hand_over()?;
+        let (done, written) = mpsc::sync_channel(1);
+        let sent = self.batches.as_ref().is_some_and(|batches| batches.send(ToWriter::Flush(done)).is_ok());
+        if !sent || written.recv().is_err() {
+            return Err(self.stop().err().unwrap_or_else(stopped_early));
+        }
+        Ok(())
+    }
+
     /// Waits for every message to be written, writes `last` and the end record, and returns
     /// the file's bytes (see [`ReplayWriter::finish`]).
     pub fn finish(mut self, last: &[OutMessage], outcome: &str, ticks: u64) -> Result<Vec<u8>, ReplayError> {
@@ -70,7 +82,7 @@ impl ReplayPipe {
         let Some(batches) = &self.batches else {
             return Err(ReplayError::Writer("the writer thread has already stopped".to_owned()));
         };
-        if batches.send(batch).is_err() {
+        if batches.send(ToWriter::Messages(batch)).is_err() {
             // The writer thread drops its inbox only when it stops: it has an error to give.
             return Err(self.stop().err().unwrap_or_else(stopped_early));
         }
@@ -95,10 +107,64 @@ impl Drop for ReplayPipe {
     }
 }
 
-fn write_batches(mut writer: ReplayWriter, inbox: Receiver<Vec<OutMessage>>) -> Result<ReplayWriter, ReplayError> {
-    for batch in inbox {
-        for m in &batch {
-            writer.write(m)?;
+/// Where a run's replay is written: on the run's own thread, or on a writer thread of its own
+/// (a [`ReplayPipe`]). The same bytes either way; the thread is worth it when a core would
+/// otherwise idle, and costs a little more CPU in all (the messages cross between cores).
+pub enum ReplaySink {
+    Here(Box<ReplayWriter>),
+    Thread(ReplayPipe),
+}
+
+impl ReplaySink {
+    pub fn new(writer: ReplayWriter, own_thread: bool) -> Result<Self, ReplayError> {
+        Ok(if own_thread { Self::Thread(ReplayPipe::spawn(writer)?) } else { Self::Here(Box::new(writer)) })
+    }
+
+    /// Writes `messages` after every earlier one (or hands them to the writer thread).
+    pub fn send(&mut self, messages: Vec<OutMessage>) -> Result<(), ReplayError> {
+        match self {
+            Self::Here(writer) => messages.iter().try_for_each(|m| writer.write(m)),
+            Self::Thread(pipe) => pipe.send(messages),
+        }
+    }
+
+    /// Returns once every message sent so far is in the writer (see [`ReplayPipe::flush`]).
+    pub fn flush(&mut self) -> Result<(), ReplayError> {
+        match self {
+            Self::Here(_) => Ok(()),
+            Self::Thread(pipe) => pipe.flush(),
+        }
+    }
+
+    /// Writes `last` and the end record and returns the file's bytes.
+    pub fn finish(self, last: &[OutMessage], outcome: &str, ticks: u64) -> Result<Vec<u8>, ReplayError> {
+        match self {
+            Self::Here(mut writer) => {
+                last.iter().try_for_each(|m| writer.write(m))?;
+                writer.finish(outcome, ticks)
+            }
+            Self::Thread(pipe) => pipe.finish(last, outcome, ticks),
+        }
+    }
+}
+
+/// What the writer thread is sent.
+enum ToWriter {
+    Messages(Vec<OutMessage>),
+    /// Answer on this once everything before it is written.
+    Flush(SyncSender<()>),
+}
+
+fn write_batches(mut writer: ReplayWriter, inbox: Receiver<ToWriter>) -> Result<ReplayWriter, ReplayError> {
+    for item in inbox {
+        match item {
+            ToWriter::Messages(batch) => {
+                for m in &batch {
+                    writer.write(m)?;
+                }
+            }
+            // The sender waits on the answer; if it has gone, there is no one to tell.
+            ToWriter::Flush(done) => _ = done.send(()),
         }
     }
     Ok(writer)
@@ -143,7 +209,7 @@ mod tests {
     }
 
     #[test]
-    fn writes_the_same_bytes_as_the_writer_on_the_calling_thread() {
+    fn writes_the_same_bytes_on_either_thread_as_the_writer_itself() {
         let mut inline = ReplayWriter::new(&info()).unwrap();
         for m in batches().iter().flatten() {
             inline.write(m).unwrap();
@@ -152,12 +218,17 @@ mod tests {
         inline.write(&last[0]).unwrap();
         let expected = inline.finish("complete", 40).unwrap();
 
-        let mut pipe = ReplayPipe::spawn(ReplayWriter::new(&info()).unwrap()).unwrap();
-        for batch in batches() {
-            pipe.send(batch).unwrap();
+        for own_thread in [false, true] {
+            let mut sink = ReplaySink::new(ReplayWriter::new(&info()).unwrap(), own_thread).unwrap();
+            for (tick, batch) in batches().into_iter().enumerate() {
+                sink.send(batch).unwrap();
+                if tick % 7 == 0 {
+                    sink.flush().unwrap();
+                }
+            }
+            sink.send(Vec::new()).unwrap();
+            assert!(sink.finish(&last, "complete", 40).unwrap() == expected, "own thread: {own_thread}");
         }
-        pipe.send(Vec::new()).unwrap();
-        assert_eq!(pipe.finish(&last, "complete", 40).unwrap(), expected);
     }
 
     #[test]
@@ -175,7 +246,7 @@ mod tests {
         }
         let error = match error {
             Some(e) => e,
-            None => pipe.finish(&[], "complete", 0).unwrap_err(),
+            None => pipe.flush().unwrap_err(),
         };
         assert!(error.to_string().contains("/fleet"), "{error}");
     }
