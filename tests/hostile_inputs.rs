@@ -211,7 +211,7 @@ fn plot_refuses_each(scenario: &str, topic: sortie_engine::replay::Topic, cases:
             layout,
         };
         let mut w = ReplayWriter::new(&info).unwrap();
-        w.write(&OutMessage { topic, log_time_ns: 0, data: data.clone() }).unwrap();
+        w.write(&OutMessage::bytes(topic, 0, data.clone())).unwrap();
         let path = dir.join(format!("{name}.mcap"));
         std::fs::write(&path, w.finish("complete", 1).unwrap()).unwrap();
         let svg = dir.join(format!("{name}.svg"));

@@ -208,7 +208,41 @@ fn published_schema<M: ::foxglove::Encode>(cell: &'static OnceLock<Vec<u8>>) -> 
 pub struct OutMessage {
     pub topic: Topic,
     pub log_time_ns: u64,
-    pub data: Vec<u8>,
+    pub data: Payload,
+}
+
+/// A message's bytes, or the rows the writer encodes into them: `/sortie/state` and
+/// `/sortie/fleet` are written for every UAV at every recorded tick, and encoding them was
+/// most of what recording cost the simulation's thread, so the writer (on its own thread,
+/// see [`pipe`]) does it. The bytes are the same wherever they are encoded.
+#[derive(Debug, Clone)]
+pub enum Payload {
+    Bytes(Vec<u8>),
+    /// `sortie.UavStates`, written by [`messages::encode_uav_states`].
+    UavStates(messages::UavStates),
+    /// `sortie.FleetState` of the rows, written by [`messages::encode_fleet_state`].
+    FleetState(messages::UavStates),
+}
+
+impl Payload {
+    /// About how many bytes it encodes to (exact for bytes; a UAV row is at most ~52).
+    pub fn size_hint(&self) -> usize {
+        match self {
+            Payload::Bytes(bytes) => bytes.len(),
+            Payload::UavStates(states) | Payload::FleetState(states) => 16 + states.uavs.len() * 52,
+        }
+    }
+
+    /// Its bytes, encoded into `scratch` when it holds rows.
+    pub fn encoded<'a>(&'a self, scratch: &'a mut Vec<u8>) -> &'a [u8] {
+        scratch.clear();
+        match self {
+            Payload::Bytes(bytes) => return bytes,
+            Payload::UavStates(states) => messages::encode_uav_states(states, scratch),
+            Payload::FleetState(states) => messages::encode_fleet_state(states.tick, &states.uavs, scratch),
+        }
+        scratch
+    }
 }
 
 impl OutMessage {
@@ -216,12 +250,17 @@ impl OutMessage {
     /// non-string keys, no non-finite floats once the integrate phase has checked them).
     pub fn json(topic: Topic, log_time_ns: u64, value: &impl serde::Serialize) -> Self {
         let data = serde_json::to_vec(value).expect("replay messages serialise to JSON");
-        Self { topic, log_time_ns, data }
+        Self { topic, log_time_ns, data: Payload::Bytes(data) }
     }
 
     /// Encodes `value` as protobuf (it cannot fail: the buffer is sized to the message).
     pub fn protobuf(topic: Topic, log_time_ns: u64, value: &impl prost::Message) -> Self {
-        Self { topic, log_time_ns, data: value.encode_to_vec() }
+        Self { topic, log_time_ns, data: Payload::Bytes(value.encode_to_vec()) }
+    }
+
+    /// A message of these bytes.
+    pub fn bytes(topic: Topic, log_time_ns: u64, data: Vec<u8>) -> Self {
+        Self { topic, log_time_ns, data: Payload::Bytes(data) }
     }
 }
 
@@ -260,6 +299,8 @@ pub enum ReplayError {
 /// Writes one replay into memory; the caller puts the bytes on disk atomically.
 pub struct ReplayWriter {
     writer: Writer<Cursor<Vec<u8>>>,
+    /// Where rows are encoded (see [`Payload`]), kept between messages.
+    scratch: Vec<u8>,
     channels: BTreeMap<Topic, u16>,
     sequences: BTreeMap<Topic, u32>,
 }
@@ -309,7 +350,7 @@ impl ReplayWriter {
             media_type: "text/x-ron".to_owned(),
             data: info.scenario_text.as_bytes().into(),
         })?;
-        Ok(Self { writer, channels, sequences: BTreeMap::new() })
+        Ok(Self { writer, scratch: Vec::new(), channels, sequences: BTreeMap::new() })
     }
 
     pub fn write(&mut self, m: &OutMessage) -> Result<(), ReplayError> {
@@ -322,7 +363,7 @@ impl ReplayWriter {
             )));
         };
         let header = MessageHeader { channel_id, sequence: *seq, log_time: m.log_time_ns, publish_time: m.log_time_ns };
-        self.writer.write_to_known_channel(&header, &m.data)?;
+        self.writer.write_to_known_channel(&header, m.data.encoded(&mut self.scratch))?;
         Ok(())
     }
 

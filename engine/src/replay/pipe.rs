@@ -3,8 +3,9 @@
 //!
 //! The bytes are the [`ReplayWriter`]'s, unchanged: one thread writes every message, in the
 //! order the ticks produced them (a channel keeps order), so the file does not depend on when
-//! the writer thread runs. Messages are handed over [`HANDOVER_BYTES`] at a time (a hand-over
-//! per tick cost more in waking the writer than the writer saved), and at most
+//! the writer thread runs. Messages are handed over [`HANDOVER_BYTES`] or [`HANDOVER_SENDS`]
+//! ticks at a time, whichever comes first (a hand-over a tick cost a 1 000-UAV fleet more in
+//! waking the writer than the writer saved), and at most
 //! [`BATCHES_IN_FLIGHT`] hand-overs wait for the writer, so one that falls behind stops the
 //! simulation instead of filling memory: what the recording holds beside the file is at most
 //! `BATCHES_IN_FLIGHT + 2` hand-overs of `max(HANDOVER_BYTES, one tick's messages)`. A writer
@@ -18,6 +19,9 @@ use super::{OutMessage, ReplayError, ReplayWriter};
 /// Message bytes gathered before they are handed to the writer thread: four chunks' worth
 /// (the writer's chunks are 256 KiB before compression).
 pub const HANDOVER_BYTES: usize = 1 << 20;
+/// Sends (a run sends once a tick) gathered at most before a hand-over, so a small fleet's
+/// writer works beside the run too instead of all at its end.
+pub const HANDOVER_SENDS: usize = 32;
 /// Hand-overs waiting for the writer thread at most (then the simulation waits).
 pub const BATCHES_IN_FLIGHT: usize = 4;
 
@@ -27,6 +31,7 @@ pub struct ReplayPipe {
     /// Messages not yet handed over, and their bytes.
     pending: Vec<OutMessage>,
     pending_bytes: usize,
+    pending_sends: usize,
     worker: Option<JoinHandle<Result<ReplayWriter, ReplayError>>>,
 }
 
@@ -38,16 +43,23 @@ impl ReplayPipe {
             .name("sortie-replay".to_owned())
             .spawn(move || write_batches(writer, inbox))
             .map_err(|e| ReplayError::Writer(format!("could not start the writer thread: {e}")))?;
-        Ok(Self { batches: Some(batches), pending: Vec::new(), pending_bytes: 0, worker: Some(worker) })
+        Ok(Self {
+            batches: Some(batches),
+            pending: Vec::new(),
+            pending_bytes: 0,
+            pending_sends: 0,
+            worker: Some(worker),
+        })
     }
 
     /// Queues `messages` after every earlier one; hands the queue to the writer thread once it
-    /// holds [`HANDOVER_BYTES`], waiting while [`BATCHES_IN_FLIGHT`] hand-overs are queued. If
+    /// holds [`HANDOVER_BYTES`] or [`HANDOVER_SENDS`] sends, waiting while [`BATCHES_IN_FLIGHT`] hand-overs are queued. If
     /// the writer has stopped on an error, returns that error.
     pub fn send(&mut self, messages: Vec<OutMessage>) -> Result<(), ReplayError> {
-        self.pending_bytes += messages.iter().map(|m| m.data.len()).sum::<usize>();
+        self.pending_bytes += messages.iter().map(|m| m.data.size_hint()).sum::<usize>();
         self.pending.extend(messages);
-        if self.pending_bytes < HANDOVER_BYTES {
+        self.pending_sends += 1;
+        if self.pending_bytes < HANDOVER_BYTES && self.pending_sends < HANDOVER_SENDS {
             return Ok(());
         }
         self.hand_over()
@@ -77,7 +89,7 @@ impl ReplayPipe {
     }
 
     fn hand_over(&mut self) -> Result<(), ReplayError> {
-        self.pending_bytes = 0;
+        (self.pending_bytes, self.pending_sends) = (0, 0);
         let batch = std::mem::take(&mut self.pending);
         let Some(batches) = &self.batches else {
             return Err(ReplayError::Writer("the writer thread has already stopped".to_owned()));
@@ -194,14 +206,10 @@ mod tests {
         (0..40u64)
             .map(|tick| {
                 (0..3u8)
-                    .map(|k| OutMessage {
-                        topic: Topic::Events,
-                        log_time_ns: tick * 100_000_000,
-                        data: format!(
-                            "{{\"tick\":{tick},\"k\":{k},\"pad\":\"{}\"}}",
-                            "x".repeat(usize::from(k) * 20_000)
-                        )
-                        .into_bytes(),
+                    .map(|k| {
+                        let pad = "x".repeat(usize::from(k) * 20_000);
+                        let json = format!("{{\"tick\":{tick},\"k\":{k},\"pad\":\"{pad}\"}}");
+                        OutMessage::bytes(Topic::Events, tick * 100_000_000, json.into_bytes())
                     })
                     .collect()
             })
@@ -214,7 +222,7 @@ mod tests {
         for m in batches().iter().flatten() {
             inline.write(m).unwrap();
         }
-        let last = [OutMessage { topic: Topic::Metrics, log_time_ns: 4_000_000_000, data: b"{}".to_vec() }];
+        let last = [OutMessage::bytes(Topic::Metrics, 4_000_000_000, b"{}".to_vec())];
         inline.write(&last[0]).unwrap();
         let expected = inline.finish("complete", 40).unwrap();
 
@@ -235,10 +243,9 @@ mod tests {
     fn a_failed_write_reaches_the_sender() {
         let mut pipe = ReplayPipe::spawn(ReplayWriter::new(&info()).unwrap()).unwrap();
         // /fleet is not registered in a per-UAV replay: the writer thread stops on it.
-        let stray = OutMessage { topic: Topic::FleetPoints, log_time_ns: 0, data: Vec::new() };
         let mut error = None;
         for _ in 0..(BATCHES_IN_FLIGHT + 3) {
-            let big = OutMessage { data: vec![b' '; HANDOVER_BYTES], ..stray.clone() };
+            let big = OutMessage::bytes(Topic::FleetPoints, 0, vec![b' '; HANDOVER_BYTES]);
             if let Err(e) = pipe.send(vec![big]) {
                 error = Some(e);
                 break;

@@ -14,8 +14,8 @@ use super::foxglove::{self as fg, *};
 use ::foxglove::messages::{self as pb, FrameTransforms};
 
 use super::ReplayLayout;
-use super::messages::{StatusCode, UavState, UavStates, encode_fleet_state, encode_uav_states};
-use super::{OutMessage, Topic};
+use super::messages::{StatusCode, UavState, UavStates};
+use super::{OutMessage, Payload, Topic};
 use crate::components::Pose;
 use crate::components::*;
 use crate::events::EventLog;
@@ -362,8 +362,8 @@ fn record_poses(
         buffer.messages.push(OutMessage::protobuf(Topic::Transforms, t, &buffer.transforms));
         buffer.states.tick = ticks_done;
         fill_states(&mut buffer.states.uavs, fleet);
-        let mut data = Vec::with_capacity(8 + buffer.states.uavs.len() * 52);
-        encode_uav_states(&buffer.states, &mut data);
+        // Encoded by the writer (`Payload`), on its own thread.
+        let data = Payload::UavStates(buffer.states.clone());
         buffer.messages.push(OutMessage { topic: Topic::State, log_time_ns: t, data });
     }
     if !recolour.entities.is_empty() {
@@ -383,13 +383,13 @@ fn fill_states(states: &mut [UavState], fleet: &[FleetRow]) {
     }
 }
 
-/// The fleet layout's data: `/sortie/fleet`, the rows of `/sortie/state` as columns.
+/// The fleet layout's data: `/sortie/fleet`, the rows of `/sortie/state` as columns (which
+/// the writer encodes: `Payload`).
 fn record_fleet(buffer: &mut ReplayBuffer, fleet: &[FleetRow], ticks_done: u64, t: u64) {
-    let rows = &mut buffer.states.uavs;
-    fill_states(rows, fleet);
-    let mut columns = Vec::with_capacity(16 + rows.len() * 48);
-    encode_fleet_state(ticks_done, rows, &mut columns);
-    buffer.messages.push(OutMessage { topic: Topic::Fleet, log_time_ns: t, data: columns });
+    buffer.states.tick = ticks_done;
+    fill_states(&mut buffer.states.uavs, fleet);
+    let data = Payload::FleetState(buffer.states.clone());
+    buffer.messages.push(OutMessage { topic: Topic::Fleet, log_time_ns: t, data });
 }
 
 /// The fleet layout's view at `t`: the `/fleet` point cloud of the rows last recorded (x, y as
