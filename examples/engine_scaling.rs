@@ -1,13 +1,18 @@
 //! The engine's cost growth: ns per UAV-tick of the whole tick (sense → … → record) for 10 to
 //! 100 000 UAVs of the benchmark fleet (`scenes::benchmark_fleet`: a range disc each, 100
-//! circles, the `direct` planner, one core), recording off, on in the default layout (`Auto`:
+//! circles, the `direct` planner, the simulation on one core and the replay writer on its own
+//! thread), recording off, on in the default layout (`Auto`:
 //! per-UAV frames up to 64 UAVs, the fleet layout above) and on in the per-UAV layout at every
 //! size, written as a table, a CSV and a figure (ns per UAV-tick against N, log axes).
 //!
 //! `cargo run --release --example engine_scaling -- [OUT_DIR]` (default `docs/`): writes
 //! `engine_scaling.csv` and `engine_scaling.svg`. Each figure is the best of 3 timings of
-//! enough ticks for ~2 M UAV-ticks (at least 10, and before any UAV can arrive) after 10 ticks of
-//! warm-up; the scene is built, baked and warmed up outside the timing. Wall-clock: the numbers are this machine's.
+//! enough ticks for ~2 M UAV-ticks (0.4 M recording; at least 10, and before any UAV can
+//! arrive) after 10 ticks of warm-up; the scene is built, baked and warmed up outside the
+//! timing, which ends when the replay writer (its own thread) has written the timed ticks.
+//! The three timings of a figure are taken in three sweeps over every size and mode, so a
+//! burst of load on the machine spoils one sample of each instead of all of one. Wall-clock:
+//! the numbers are this machine's.
 
 use std::fmt::Write as _;
 use std::time::Instant;
@@ -31,31 +36,27 @@ const WARM_UP_TICKS: u64 = 10;
 const MODES: [(&str, Option<RecordingLayout>); 3] =
     [("off", None), ("auto", Some(RecordingLayout::Auto)), ("per_uav", Some(RecordingLayout::PerUav))];
 
-/// Best-of-`REPEATS` seconds per tick for `uavs` UAVs.
+/// One timing: seconds per tick for `uavs` UAVs, and the ticks timed.
 fn seconds_per_tick(uavs: u32, layout: Option<RecordingLayout>) -> (f64, u64) {
     let record = layout.is_some();
     let budget = if record { 400_000.0 } else { 2_000_000.0 };
     let ticks = ((budget / f64::from(uavs)) as u64).clamp(10, MAX_TICKS);
     let layout = layout.unwrap_or(RecordingLayout::Auto);
     let src = benchmark_fleet_recorded(uavs, 100, 1, WARM_UP_TICKS + ticks + 1, layout);
-    let mut best = f64::INFINITY;
-    for _ in 0..REPEATS {
-        let mut sim =
-            Simulation::new(&src, &RunOptions { seed: None, threads: 1, record, replay_thread: true }).expect("builds");
-        sim.bake().expect("bakes");
-        for _ in 0..WARM_UP_TICKS {
-            sim.step().expect("steps");
-        }
-        sim.flush_replay().expect("records");
-        let t = Instant::now();
-        for _ in 0..ticks {
-            sim.step().expect("steps");
-        }
-        // Until the replay writer (its own thread) has written the timed ticks.
-        sim.flush_replay().expect("records");
-        best = best.min(t.elapsed().as_secs_f64() / ticks as f64);
+    let mut sim =
+        Simulation::new(&src, &RunOptions { seed: None, threads: 1, record, replay_thread: true }).expect("builds");
+    sim.bake().expect("bakes");
+    for _ in 0..WARM_UP_TICKS {
+        sim.step().expect("steps");
     }
-    (best, ticks)
+    sim.flush_replay().expect("records");
+    let t = Instant::now();
+    for _ in 0..ticks {
+        sim.step().expect("steps");
+    }
+    // Until the replay writer (its own thread) has written the timed ticks.
+    sim.flush_replay().expect("records");
+    (t.elapsed().as_secs_f64() / ticks as f64, ticks)
 }
 
 fn main() {
@@ -67,12 +68,20 @@ fn main() {
         "| UAVs | off: ns / UAV-tick | M UAV-ticks/s | default layout: ns / UAV-tick | overhead | per-UAV layout: ns / UAV-tick | overhead |"
     );
     println!("|---:|---:|---:|---:|---:|---:|---:|");
-    for uavs in FLEETS {
-        let mut ns = [0.0; 3];
-        for (k, (name, layout)) in MODES.into_iter().enumerate() {
-            let (s, ticks) = seconds_per_tick(uavs, layout);
-            ns[k] = s * 1e9 / f64::from(uavs);
-            let _ = writeln!(csv, "{uavs},{name},{ticks},{:.1},{:.0}", ns[k], 1e9 / ns[k]);
+    // Best of REPEATS sweeps: ns per UAV-tick and ticks timed, per fleet and mode.
+    let mut best = [[(f64::INFINITY, 0u64); 3]; FLEETS.len()];
+    for _ in 0..REPEATS {
+        for (cells, uavs) in best.iter_mut().zip(FLEETS) {
+            for (cell, (_, layout)) in cells.iter_mut().zip(MODES) {
+                let (s, ticks) = seconds_per_tick(uavs, layout);
+                *cell = (cell.0.min(s * 1e9 / f64::from(uavs)), ticks);
+            }
+        }
+    }
+    for (cells, uavs) in best.iter().zip(FLEETS) {
+        let ns = cells.map(|(ns, _)| ns);
+        for ((name, _), (ns, ticks)) in MODES.iter().zip(cells) {
+            let _ = writeln!(csv, "{uavs},{name},{ticks},{ns:.1},{:.0}", 1e9 / ns);
         }
         let overhead = |on: f64| (on / ns[0] - 1.0) * 100.0;
         println!(
@@ -103,7 +112,13 @@ fn figure(rows: &[(u32, [f64; 3])]) -> String {
     let (y0, y1) = (y_lo, y_hi.max(y_lo + 1.0));
     let px = |x: f64| left + (log(x) - x0) / (x1 - x0) * (w - left - right);
     let py = |y: f64| top + (y1 - log(y)) / (y1 - y0) * (h - top - bottom);
-    svg.text((w / 2.0, 24.0), 15.0, "middle", "#222", "sortie engine: cost per UAV-tick against fleet size (one core)");
+    svg.text(
+        (w / 2.0, 24.0),
+        15.0,
+        "middle",
+        "#222",
+        "sortie engine: cost per UAV-tick against fleet size (one core; the replay writer on a second)",
+    );
     let axis = Style::stroke("#444", 1.0);
     svg.line((left, h - bottom), (w - right, h - bottom), axis);
     svg.line((left, top), (left, h - bottom), axis);
