@@ -338,9 +338,157 @@ fn sortie_file(name: &str, messages: Vec<DescriptorProto>) -> Vec<u8> {
     FileDescriptorSet { file: vec![file] }.encode_to_vec()
 }
 
+/// One UAV's frame on `/tf`: `world` → `uav/<id>`, at (x, y), turned by `heading`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UavFrame {
+    pub id: u32,
+    pub x: f64,
+    pub y: f64,
+    pub heading: f64,
+}
+
+/// The fleet's `/tf` at one time: seconds and nanoseconds of its timestamp, and the frames in
+/// id order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UavFrames {
+    pub sec: u32,
+    pub nsec: u32,
+    pub frames: Vec<UavFrame>,
+}
+
+/// Appends `foxglove.FrameTransforms` of `frames` to `out`: for each UAV a transform stamped
+/// `sec`.`nsec` from `parent` to `uav/<id>`, translated to (x, y, 0) and rotated about z by the
+/// heading (quaternion (0, 0, sin h/2, cos h/2), `libm::sincos`). Byte for byte what prost
+/// writes for the same `FrameTransforms` (tested): written here because prost's derived
+/// encoder, with a frame-id string per UAV, was ~3/4 of what a per-UAV tick's recording cost.
+pub fn encode_uav_frames(frames: &UavFrames, parent: &str, out: &mut Vec<u8>) {
+    let mut stamp = Vec::with_capacity(12);
+    put_uint_field(&mut stamp, 1, u64::from(frames.sec));
+    put_uint_field(&mut stamp, 2, u64::from(frames.nsec));
+    let mut child = String::with_capacity(16);
+    for f in &frames.frames {
+        child.clear();
+        child.push_str("uav/");
+        push_decimal(&mut child, f.id);
+        let (sin, cos) = libm::sincos(f.heading * 0.5);
+        let translation = [f.x, f.y, 0.0];
+        let rotation = [0.0, 0.0, sin, cos];
+        let len = 2
+            + stamp.len()
+            + string_field_len(parent)
+            + string_field_len(&child)
+            + 2
+            + doubles_len(&translation)
+            + 2
+            + doubles_len(&rotation);
+        put_packed_key(out, 1, len);
+        put_packed_key(out, 1, stamp.len());
+        out.extend_from_slice(&stamp);
+        put_string_field(out, 2, parent);
+        put_string_field(out, 3, &child);
+        put_packed_key(out, 4, doubles_len(&translation));
+        put_double_fields(out, &translation);
+        put_packed_key(out, 5, doubles_len(&rotation));
+        put_double_fields(out, &rotation);
+    }
+}
+
+/// A proto3 varint field, left out when 0.
+fn put_uint_field(out: &mut Vec<u8>, tag: u32, v: u64) {
+    if v != 0 {
+        put_varint(out, u64::from(tag) << 3);
+        put_varint(out, v);
+    }
+}
+
+/// A proto3 string field's bytes (none when empty; the keys and lengths here are one byte:
+/// frame ids are short).
+fn string_field_len(s: &str) -> usize {
+    if s.is_empty() { 0 } else { 1 + encoded_len_varint(s.len() as u64) + s.len() }
+}
+
+fn put_string_field(out: &mut Vec<u8>, tag: u32, s: &str) {
+    if !s.is_empty() {
+        put_packed_key(out, tag, s.len());
+        out.extend_from_slice(s.as_bytes());
+    }
+}
+
+/// Doubles as fields 1, 2, … of a message, each left out when it equals 0.0 (or -0.0).
+fn doubles_len(values: &[f64]) -> usize {
+    values.iter().filter(|v| **v != 0.0).count() * 9
+}
+
+fn put_double_fields(out: &mut Vec<u8>, values: &[f64]) {
+    for (field, v) in (1u64..).zip(values) {
+        if *v != 0.0 {
+            out.push(((field << 3) | 1) as u8); // fixed64
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+}
+
+/// Appends `n` in decimal.
+fn push_decimal(s: &mut String, n: u32) {
+    let mut digits = [0u8; 10];
+    let mut at = digits.len();
+    let mut n = n;
+    loop {
+        at -= 1;
+        digits[at] = b'0' + (n % 10) as u8;
+        n /= 10;
+        if n == 0 {
+            break;
+        }
+    }
+    s.extend(digits[at..].iter().map(|&d| char::from(d)));
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `/tf` as the recorder built it with prost before `encode_uav_frames`.
+    fn frames_by_prost(frames: &UavFrames) -> Vec<u8> {
+        use ::foxglove::messages as pb;
+        let transforms = frames
+            .frames
+            .iter()
+            .map(|f| {
+                let (sin, cos) = libm::sincos(f.heading * 0.5);
+                pb::FrameTransform {
+                    timestamp: Some(pb::Timestamp::new(frames.sec, frames.nsec)),
+                    parent_frame_id: "world".to_owned(),
+                    child_frame_id: format!("uav/{}", f.id),
+                    translation: Some(pb::Vector3 { x: f.x, y: f.y, z: 0.0 }),
+                    rotation: Some(pb::Quaternion { x: 0.0, y: 0.0, z: sin, w: cos }),
+                }
+            })
+            .collect();
+        pb::FrameTransforms { transforms }.encode_to_vec()
+    }
+
+    #[test]
+    fn uav_frames_are_the_bytes_prost_writes() {
+        let frame = |id, x, y, heading| UavFrame { id, x, y, heading };
+        let fleets = [
+            vec![],
+            vec![frame(0, 0.0, 0.0, 0.0)],
+            vec![frame(1, -0.0, 12.5, -0.0), frame(7, 3.25, -0.0, std::f64::consts::PI)],
+            vec![frame(42, 1e300, -1e-300, 2.0 * std::f64::consts::PI), frame(u32::MAX, f64::NAN, 4.0, -1.0)],
+            (0..300u32)
+                .map(|i| frame(i * 37, f64::from(i) * 0.1 - 3.0, f64::from(i), f64::from(i) * 0.01 - 1.5))
+                .collect(),
+        ];
+        for frames in fleets {
+            for (sec, nsec) in [(0, 0), (0, 100_000_000), (3, 0), (59, 999_999_999), (u32::MAX, 1)] {
+                let fleet = UavFrames { sec, nsec, frames: frames.clone() };
+                let mut mine = Vec::new();
+                encode_uav_frames(&fleet, "world", &mut mine);
+                assert!(mine == frames_by_prost(&fleet), "{} frames at {sec}.{nsec}", frames.len());
+            }
+        }
+    }
 
     #[test]
     fn a_state_round_trips_through_protobuf() {

@@ -211,7 +211,7 @@ pub struct OutMessage {
     pub data: Payload,
 }
 
-/// A message's bytes, or the rows the writer encodes into them: `/sortie/state` and
+/// A message's bytes, or the rows the writer encodes into them: `/tf`, `/sortie/state` and
 /// `/sortie/fleet` are written for every UAV at every recorded tick, and encoding them was
 /// most of what recording cost the simulation's thread, so the writer (on its own thread,
 /// see [`pipe`]) does it. The bytes are the same wherever they are encoded.
@@ -222,14 +222,18 @@ pub enum Payload {
     UavStates(messages::UavStates),
     /// `sortie.FleetState` of the rows, written by [`messages::encode_fleet_state`].
     FleetState(messages::UavStates),
+    /// `foxglove.FrameTransforms` from `world`, written by [`messages::encode_uav_frames`].
+    Transforms(messages::UavFrames),
 }
 
 impl Payload {
-    /// About how many bytes it encodes to (exact for bytes; a UAV row is at most ~52).
+    /// About how many bytes it encodes to (exact for bytes; a UAV's row is at most ~52, its
+    /// transform ~96).
     pub fn size_hint(&self) -> usize {
         match self {
             Payload::Bytes(bytes) => bytes.len(),
             Payload::UavStates(states) | Payload::FleetState(states) => 16 + states.uavs.len() * 52,
+            Payload::Transforms(frames) => frames.frames.len() * 96,
         }
     }
 
@@ -240,6 +244,7 @@ impl Payload {
             Payload::Bytes(bytes) => return bytes,
             Payload::UavStates(states) => messages::encode_uav_states(states, scratch),
             Payload::FleetState(states) => messages::encode_fleet_state(states.tick, &states.uavs, scratch),
+            Payload::Transforms(frames) => messages::encode_uav_frames(frames, record::WORLD_FRAME, scratch),
         }
         scratch
     }

@@ -11,10 +11,10 @@ use bevy_ecs::system::SystemParam;
 use glam::DVec2;
 
 use super::foxglove::{self as fg, *};
-use ::foxglove::messages::{self as pb, FrameTransforms};
+use ::foxglove::messages as pb;
 
 use super::ReplayLayout;
-use super::messages::{StatusCode, UavState, UavStates};
+use super::messages::{StatusCode, UavFrame, UavFrames, UavState, UavStates};
 use super::{OutMessage, Payload, Topic};
 use crate::components::Pose;
 use crate::components::*;
@@ -28,9 +28,8 @@ pub struct ReplayBuffer {
     layout: ReplayLayout,
     /// Per UAV, in id order (the order of every fleet-wide message).
     fleet: Vec<UavRecord>,
-    /// `/tf` and `/sortie/state`, kept between ticks with one entry per UAV in id order, so
-    /// a recorded tick rewrites numbers in place instead of building strings and vectors.
-    transforms: FrameTransforms,
+    /// The rows of `/sortie/state` (and `/sortie/fleet`), kept between ticks with one entry
+    /// per UAV in id order, so a recorded tick rewrites numbers in place.
     states: UavStates,
     stage_revisions: BTreeMap<u32, u32>,
     belief_revisions: BTreeMap<u32, u32>,
@@ -56,7 +55,6 @@ impl ReplayBuffer {
             messages: Vec::new(),
             layout,
             fleet: Vec::new(),
-            transforms: FrameTransforms::default(),
             states: UavStates::default(),
             stage_revisions: BTreeMap::new(),
             belief_revisions: BTreeMap::new(),
@@ -115,17 +113,6 @@ impl ReplayBuffer {
             })
             .collect();
         self.states.uavs = fleet.iter().map(|(u, ..)| UavState { id: u.id, ..Default::default() }).collect();
-        if self.layout == ReplayLayout::Fleet {
-            return;
-        }
-        self.transforms.transforms = fleet
-            .iter()
-            .map(|(u, ..)| pb::FrameTransform {
-                parent_frame_id: WORLD_FRAME.to_owned(),
-                child_frame_id: uav_frame(u.id),
-                ..Default::default()
-            })
-            .collect();
     }
 }
 
@@ -353,13 +340,13 @@ fn record_poses(
     }
     if on_rate || !recolour.entities.is_empty() {
         let stamp = timestamp(t);
-        for (tf, (_, pose, ..)) in buffer.transforms.transforms.iter_mut().zip(fleet) {
-            let (sin, cos) = libm::sincos(pose.heading_rad * 0.5);
-            tf.timestamp = Some(stamp);
-            tf.translation = Some(pb::Vector3 { x: pose.position.x, y: pose.position.y, z: 0.0 });
-            tf.rotation = Some(pb::Quaternion { x: 0.0, y: 0.0, z: sin, w: cos });
-        }
-        buffer.messages.push(OutMessage::protobuf(Topic::Transforms, t, &buffer.transforms));
+        let frames = fleet
+            .iter()
+            .map(|(u, p, ..)| UavFrame { id: u.id, x: p.position.x, y: p.position.y, heading: p.heading_rad })
+            .collect();
+        // Encoded by the writer (`Payload`), on its own thread.
+        let data = Payload::Transforms(UavFrames { sec: stamp.sec(), nsec: stamp.nsec(), frames });
+        buffer.messages.push(OutMessage { topic: Topic::Transforms, log_time_ns: t, data });
         buffer.states.tick = ticks_done;
         fill_states(&mut buffer.states.uavs, fleet);
         // Encoded by the writer (`Payload`), on its own thread.
