@@ -128,8 +128,17 @@ pub enum ReplaySink {
 }
 
 impl ReplaySink {
+    /// A writer on its own thread if `own_thread` and this process may run on more than one
+    /// core (`available_parallelism`: the affinity mask or a cgroup's CPU limit, as under
+    /// Slurm), else on the caller's: on one core the thread only adds switching (measured:
+    /// +34 % against +28 % at 1 000 UAVs pinned to one core).
     pub fn new(writer: ReplayWriter, own_thread: bool) -> Result<Self, ReplayError> {
-        Ok(if own_thread { Self::Thread(ReplayPipe::spawn(writer)?) } else { Self::Here(Box::new(writer)) })
+        let cores = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
+        Ok(if own_thread && cores > 1 {
+            Self::Thread(ReplayPipe::spawn(writer)?)
+        } else {
+            Self::Here(Box::new(writer))
+        })
     }
 
     /// Writes `messages` after every earlier one (or hands them to the writer thread).
