@@ -5,11 +5,12 @@
 //! order the ticks produced them (a channel keeps order), so the file does not depend on when
 //! the writer thread runs. Messages are handed over [`HANDOVER_BYTES`] or [`HANDOVER_SENDS`]
 //! ticks at a time, whichever comes first (a hand-over a tick cost a 1 000-UAV fleet more in
-//! waking the writer than the writer saved), and at most
-//! [`BATCHES_IN_FLIGHT`] hand-overs wait for the writer, so one that falls behind stops the
-//! simulation instead of filling memory: what the recording holds beside the file is at most
-//! `BATCHES_IN_FLIGHT + 2` hand-overs of `max(HANDOVER_BYTES, one tick's messages)`. A writer
-//! that fails stops, and the simulation gets its error at the next hand-over or at the end.
+//! waking the writer than the writer saved), and at most [`BATCHES_IN_FLIGHT`] hand-overs
+//! wait for the writer, so one that falls behind stops the simulation instead of filling
+//! memory: what the recording holds beside the file is at most `BATCHES_IN_FLIGHT + 2`
+//! hand-overs of `max(HANDOVER_BYTES, one tick's messages)`. A writer that fails stops, and
+//! the simulation gets its error at the next hand-over or at the end. [`ReplaySink`] chooses
+//! between this and writing on the caller's thread.
 
 use std::sync::mpsc::{self, Receiver, SyncSender};
 use std::thread::JoinHandle;
@@ -53,8 +54,8 @@ impl ReplayPipe {
     }
 
     /// Queues `messages` after every earlier one; hands the queue to the writer thread once it
-    /// holds [`HANDOVER_BYTES`] or [`HANDOVER_SENDS`] sends, waiting while [`BATCHES_IN_FLIGHT`] hand-overs are queued. If
-    /// the writer has stopped on an error, returns that error.
+    /// holds [`HANDOVER_BYTES`] or [`HANDOVER_SENDS`] sends, waiting while [`BATCHES_IN_FLIGHT`]
+    /// hand-overs are queued. If the writer has stopped on an error, returns that error.
     pub fn send(&mut self, messages: Vec<OutMessage>) -> Result<(), ReplayError> {
         self.pending_bytes += messages.iter().map(|m| m.data.size_hint()).sum::<usize>();
         self.pending.extend(messages);
