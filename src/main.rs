@@ -243,7 +243,8 @@ struct RunArgs {
     /// Also write the final metrics as JSON.
     #[arg(long, value_name = "FILE.json")]
     metrics: Option<PathBuf>,
-    /// Threads for bevy's executor: 1 runs single-threaded. Results never depend on it.
+    /// Threads for bevy's executor: 1 runs single-threaded. Results never depend on it. (The
+    /// replay is written on a thread of its own when the process may use more than one core.)
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=256))]
     threads: u16,
     /// Do not write a replay.
