@@ -368,8 +368,7 @@ pub fn encode_uav_frames(frames: &UavFrames, parent: &str, out: &mut Vec<u8>) {
     let mut child = String::with_capacity(16);
     for f in &frames.frames {
         child.clear();
-        child.push_str("uav/");
-        push_decimal(&mut child, f.id);
+        push_uav_frame(&mut child, f.id);
         let (sin, cos) = libm::sincos(f.heading * 0.5);
         let translation = [f.x, f.y, 0.0];
         let rotation = [0.0, 0.0, sin, cos];
@@ -428,20 +427,11 @@ fn put_double_fields(out: &mut Vec<u8>, values: &[f64]) {
     }
 }
 
-/// Appends `n` in decimal.
-fn push_decimal(s: &mut String, n: u32) {
-    let mut digits = [0u8; 10];
-    let mut at = digits.len();
-    let mut n = n;
-    loop {
-        at -= 1;
-        digits[at] = b'0' + (n % 10) as u8;
-        n /= 10;
-        if n == 0 {
-            break;
-        }
-    }
-    s.extend(digits[at..].iter().map(|&d| char::from(d)));
+/// Appends the frame of UAV `id` (`uav/<id>`) to `out`: the one naming of a UAV's frame.
+pub fn push_uav_frame(out: &mut String, id: u32) {
+    use std::fmt::Write as _;
+    // Writing into a `String` cannot fail.
+    let _ = write!(out, "uav/{id}");
 }
 
 #[cfg(test)]

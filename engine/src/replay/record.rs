@@ -159,7 +159,9 @@ const GOAL: Color = Color::rgba(0.2, 0.85, 0.3, 0.8);
 
 /// The frame of a UAV in `/tf` and in its frame-locked entities.
 pub fn uav_frame(id: u32) -> String {
-    format!("uav/{id}")
+    let mut frame = String::new();
+    super::messages::push_uav_frame(&mut frame, id);
+    frame
 }
 
 /// Everything the per-tick recorder reads.
@@ -344,12 +346,11 @@ fn record_poses(
             .iter()
             .map(|(u, p, ..)| UavFrame { id: u.id, x: p.position.x, y: p.position.y, heading: p.heading_rad })
             .collect();
-        // Encoded by the writer (`Payload`), on its own thread.
+        // Encoded by the writer (`Payload`).
         let data = Payload::Transforms(UavFrames { sec: stamp.sec(), nsec: stamp.nsec(), frames });
         buffer.messages.push(OutMessage { topic: Topic::Transforms, log_time_ns: t, data });
         buffer.states.tick = ticks_done;
         fill_states(&mut buffer.states.uavs, fleet);
-        // Encoded by the writer (`Payload`), on its own thread.
         let data = Payload::UavStates(buffer.states.clone());
         buffer.messages.push(OutMessage { topic: Topic::State, log_time_ns: t, data });
     }
