@@ -8,7 +8,7 @@
 //! describes as a `FileDescriptorSet` embedded in the replay, so any protobuf reader decodes
 //! it (Foxglove Studio, `mcap-protobuf-support`) without sortie's code.
 
-use std::sync::OnceLock;
+use std::sync::{Arc, Mutex, OnceLock, PoisonError};
 
 use prost::Message;
 use prost::encoding::encoded_len_varint;
@@ -176,25 +176,180 @@ impl FleetState {
     }
 }
 
-/// Appends `sortie.FleetState` of `rows` after `tick` ticks to `out`: byte for byte what
-/// prost writes for [`FleetState::from_rows`] (tested), straight from the rows, so a recorded
-/// tick neither fills columns first nor pays prost's per-value buffer checks.
-pub fn encode_fleet_state(tick: u64, rows: &[UavState], out: &mut Vec<u8>) {
-    if tick != 0 {
-        put_varint(out, 1 << 3); // field 1, varint
-        put_varint(out, tick);
+/// The fleet's ids in id order, and their packed `id` column as it is written (field 2, the
+/// varints): made once per fleet, shared by every recorded tick.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FleetIds {
+    ids: Vec<u32>,
+    column: Vec<u8>,
+}
+
+impl FleetIds {
+    pub fn new(ids: Vec<u32>) -> Self {
+        let mut column = Vec::new();
+        if !ids.is_empty() {
+            put_varints(&mut column, 2, &ids, |id| u64::from(*id));
+        }
+        Self { ids, column }
     }
-    if rows.is_empty() {
+
+    pub fn ids(&self) -> &[u32] {
+        &self.ids
+    }
+
+    pub fn len(&self) -> usize {
+        self.ids.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.ids.is_empty()
+    }
+}
+
+/// The numbers of [`FleetColumns`], in the order of `sortie.FleetState`'s fields 3 to 7.
+pub const FLEET_VALUE_COLUMNS: usize = 5;
+
+/// One recorded tick of `sortie.FleetState` as the recorder fills it, in one pass over the
+/// fleet: its columns are the message's, so the writer copies them instead of gathering them
+/// from rows. Every column has one entry per id. Dropped (on the writer's thread, once
+/// written), it gives its memory back to the [`FleetColumnPool`] it came from.
+#[derive(Debug)]
+pub struct FleetColumns {
+    tick: u64,
+    ids: Arc<FleetIds>,
+    /// x, y, heading, speed, turn rate: `ids.len()` values each, one column after another.
+    values: Vec<f64>,
+    /// [`StatusCode`]s.
+    status: Vec<i32>,
+    pool: FleetColumnPool,
+}
+
+impl FleetColumns {
+    /// The state after `tick` ticks, `row(i)` giving the numbers and status of the i-th UAV of
+    /// `ids`, in memory from `pool`.
+    pub fn from_fn(
+        tick: u64,
+        ids: Arc<FleetIds>,
+        pool: &FleetColumnPool,
+        mut row: impl FnMut(usize) -> ([f64; FLEET_VALUE_COLUMNS], i32),
+    ) -> Self {
+        let n = ids.len();
+        // A spare from the same fleet is already this long: nothing to clear or fill.
+        let (mut values, mut status) = pool.take();
+        values.resize(FLEET_VALUE_COLUMNS * n, 0.0);
+        status.resize(n, 0);
+        for (i, code) in status.iter_mut().enumerate() {
+            let (numbers, s) = row(i);
+            for (k, v) in numbers.into_iter().enumerate() {
+                values[k * n + i] = v;
+            }
+            *code = s;
+        }
+        Self { tick, ids, values, status, pool: pool.clone() }
+    }
+
+    pub fn tick(&self) -> u64 {
+        self.tick
+    }
+
+    pub fn ids(&self) -> &[u32] {
+        self.ids.ids()
+    }
+
+    /// Column `k` of [`FLEET_VALUE_COLUMNS`] (0 x, 1 y, 2 heading, 3 speed, 4 turn rate).
+    pub fn values(&self, k: usize) -> &[f64] {
+        let n = self.ids.len();
+        &self.values[k * n..(k + 1) * n]
+    }
+
+    pub fn status(&self) -> &[i32] {
+        &self.status
+    }
+
+    /// The same columns as prost's message.
+    pub fn to_message(&self) -> FleetState {
+        FleetState {
+            tick: self.tick,
+            id: self.ids().to_vec(),
+            x: self.values(0).to_vec(),
+            y: self.values(1).to_vec(),
+            heading: self.values(2).to_vec(),
+            speed: self.values(3).to_vec(),
+            turn_rate: self.values(4).to_vec(),
+            status: self.status.clone(),
+        }
+    }
+}
+
+impl Drop for FleetColumns {
+    fn drop(&mut self) {
+        self.pool.give(std::mem::take(&mut self.values), std::mem::take(&mut self.status));
+    }
+}
+
+/// Spare memory for [`FleetColumns`], shared by the recorder (which takes) and the columns it
+/// made (which give back when dropped), so a run allocates its columns about as many times as
+/// it has ticks in flight to the writer, not once a recorded tick. It keeps at most
+/// [`FleetColumnPool::SPARES`] sets or [`FleetColumnPool::SPARE_BYTES`] of them, whichever is
+/// more; only memory is reused, never numbers (every column is rewritten).
+#[derive(Debug, Clone, Default)]
+pub struct FleetColumnPool(Arc<Mutex<Spares>>);
+
+#[derive(Debug, Default)]
+struct Spares {
+    sets: Vec<(Vec<f64>, Vec<i32>)>,
+    bytes: usize,
+}
+
+impl FleetColumnPool {
+    pub const SPARES: usize = 8;
+    pub const SPARE_BYTES: usize = 8 << 20;
+
+    /// A spare's columns (their old numbers, to be overwritten), or empty ones.
+    fn take(&self) -> (Vec<f64>, Vec<i32>) {
+        let mut spares = self.0.lock().unwrap_or_else(PoisonError::into_inner);
+        let Some((values, status)) = spares.sets.pop() else { return Default::default() };
+        spares.bytes -= set_bytes(&values, &status);
+        (values, status)
+    }
+
+    fn give(&self, values: Vec<f64>, status: Vec<i32>) {
+        let bytes = set_bytes(&values, &status);
+        let mut spares = self.0.lock().unwrap_or_else(PoisonError::into_inner);
+        if spares.sets.len() < Self::SPARES || spares.bytes + bytes <= Self::SPARE_BYTES {
+            spares.bytes += bytes;
+            spares.sets.push((values, status));
+        }
+    }
+
+    /// Spare sets held now.
+    pub fn spares(&self) -> usize {
+        self.0.lock().unwrap_or_else(PoisonError::into_inner).sets.len()
+    }
+}
+
+fn set_bytes(values: &Vec<f64>, status: &Vec<i32>) -> usize {
+    values.capacity() * 8 + status.capacity() * 4
+}
+
+/// Appends `sortie.FleetState` of `columns` to `out`: byte for byte what prost writes for
+/// [`FleetColumns::to_message`] (tested), the id column as [`FleetIds`] keeps it and each
+/// number column one copy, so a recorded tick pays neither prost's per-value buffer checks
+/// nor a gathering of rows into columns.
+pub fn encode_fleet_columns(columns: &FleetColumns, out: &mut Vec<u8>) {
+    if columns.tick != 0 {
+        put_varint(out, 1 << 3); // field 1, varint
+        put_varint(out, columns.tick);
+    }
+    if columns.ids.is_empty() {
         return;
     }
-    put_varints(out, 2, rows, |r| u64::from(r.id));
-    put_doubles(out, 3, rows, |r| r.x);
-    put_doubles(out, 4, rows, |r| r.y);
-    put_doubles(out, 5, rows, |r| r.heading);
-    put_doubles(out, 6, rows, |r| r.speed);
-    put_doubles(out, 7, rows, |r| r.turn_rate);
+    out.extend_from_slice(&columns.ids.column);
+    for (k, tag) in (0..FLEET_VALUE_COLUMNS).zip(3..) {
+        put_doubles(out, tag, columns.values(k));
+    }
     // An enum is an int32 on the wire: a negative one is ten bytes, as prost writes it.
-    put_varints(out, 8, rows, |r| i64::from(r.status) as u64);
+    put_varints(out, 8, &columns.status, |s| i64::from(*s) as u64);
 }
 
 /// Appends `sortie.UavStates` to `out`: byte for byte what prost writes for `states` (tested),
@@ -247,35 +402,27 @@ fn put_packed_key(out: &mut Vec<u8>, tag: u32, len: usize) {
 }
 
 /// A packed column of varints: key, byte length, the values.
-fn put_varints(out: &mut Vec<u8>, tag: u32, rows: &[UavState], value: impl Fn(&UavState) -> u64) {
-    let len: usize = rows.iter().map(|r| encoded_len_varint(value(r))).sum();
+fn put_varints<T>(out: &mut Vec<u8>, tag: u32, column: &[T], value: impl Fn(&T) -> u64) {
+    let len: usize = column.iter().map(|c| encoded_len_varint(value(c))).sum();
     put_packed_key(out, tag, len);
-    if len == rows.len() {
+    if len == column.len() {
         // Every value below 128 (statuses, small ids): one byte each.
-        out.extend(rows.iter().map(|r| value(r) as u8));
+        out.extend(column.iter().map(|c| value(c) as u8));
         return;
     }
-    let mut at = out.len();
-    out.resize(at + len, 0);
-    for r in rows {
-        let mut v = value(r);
-        while v >= 0x80 {
-            out[at] = (v as u8) | 0x80;
-            v >>= 7;
-            at += 1;
-        }
-        out[at] = v as u8;
-        at += 1;
+    for c in column {
+        put_varint(out, value(c));
     }
 }
 
-/// A packed column of doubles: key, byte length, 8 little-endian bytes a value.
-fn put_doubles(out: &mut Vec<u8>, tag: u32, rows: &[UavState], value: impl Fn(&UavState) -> f64) {
-    put_packed_key(out, tag, 8 * rows.len());
-    let start = out.len();
-    out.resize(start + 8 * rows.len(), 0);
-    for (bytes, r) in out[start..].chunks_exact_mut(8).zip(rows) {
-        bytes.copy_from_slice(&value(r).to_le_bytes());
+/// A packed column of doubles: key, byte length, 8 little-endian bytes a value (on a
+/// little-endian machine, the column's memory as it is).
+fn put_doubles(out: &mut Vec<u8>, tag: u32, column: &[f64]) {
+    put_packed_key(out, tag, 8 * column.len());
+    if cfg!(target_endian = "little") {
+        out.extend_from_slice(bytemuck::cast_slice(column));
+    } else {
+        out.extend(column.iter().flat_map(|v| v.to_le_bytes()));
     }
 }
 
@@ -530,19 +677,33 @@ mod tests {
             y: -f64::from(i) / 3.0,
             heading: libm::sin(f64::from(i)),
             speed: if i.is_multiple_of(2) { 0.0 } else { 40.0 },
-            turn_rate: -0.0,
+            turn_rate: if i == 3 { f64::NAN } else { -0.0 },
             status: (i % 3) as i32,
         };
+        let pool = FleetColumnPool::default();
         for (tick, rows) in [
             (0, vec![]),
             (9, vec![]),
             (0, vec![row(1)]),
             (123_456_789, (0..70).map(row).collect::<Vec<_>>()),
             (1, vec![UavState { status: -4, ..row(2) }]),
+            (u64::MAX, vec![UavState { id: u32::MAX, x: 1e300, y: -1e-300, ..row(5) }, row(0)]),
+            (2, (0..3).map(row).collect()),
         ] {
+            let ids = Arc::new(FleetIds::new(rows.iter().map(|r| r.id).collect()));
+            let columns = FleetColumns::from_fn(tick, ids, &pool, |i| {
+                let r = &rows[i];
+                ([r.x, r.y, r.heading, r.speed, r.turn_rate], r.status)
+            });
             let mut mine = Vec::new();
-            encode_fleet_state(tick, &rows, &mut mine);
-            assert_eq!(mine, FleetState::from_rows(tick, &rows).encode_to_vec(), "tick {tick}, {} rows", rows.len());
+            encode_fleet_columns(&columns, &mut mine);
+            let by_prost = FleetState::from_rows(tick, &rows).encode_to_vec();
+            assert!(mine == by_prost, "tick {tick}, {} rows", rows.len());
+            assert!(columns.to_message().to_rows().unwrap().uavs.iter().zip(&rows).all(|(a, b)| {
+                a.id == b.id && a.x.to_bits() == b.x.to_bits() && a.turn_rate.to_bits() == b.turn_rate.to_bits()
+            }));
+            drop(columns);
+            assert_eq!(pool.spares(), 1, "the columns' memory is back for the next tick");
         }
     }
 

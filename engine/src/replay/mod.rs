@@ -15,7 +15,7 @@ pub mod record;
 
 use std::collections::BTreeMap;
 use std::io::Cursor;
-use std::sync::OnceLock;
+use std::sync::{Arc, OnceLock};
 
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Attachment, Compression, WriteOptions, Writer};
@@ -220,19 +220,21 @@ pub enum Payload {
     Bytes(Vec<u8>),
     /// `sortie.UavStates`, written by [`messages::encode_uav_states`].
     UavStates(messages::UavStates),
-    /// `sortie.FleetState` of the rows, written by [`messages::encode_fleet_state`].
-    FleetState(messages::UavStates),
+    /// `sortie.FleetState`, written by [`messages::encode_fleet_columns`]; shared with the
+    /// recorder, which keeps the last tick's for the fleet's view (`Arc`: no copy).
+    FleetState(Arc<messages::FleetColumns>),
     /// `foxglove.FrameTransforms` from `world`, written by [`messages::encode_uav_frames`].
     Transforms(messages::UavFrames),
 }
 
 impl Payload {
     /// About how many bytes it encodes to (exact for bytes; a UAV's row is at most ~52, its
-    /// transform ~96).
+    /// columns' share ~46, its transform ~96).
     pub fn size_hint(&self) -> usize {
         match self {
             Payload::Bytes(bytes) => bytes.len(),
-            Payload::UavStates(states) | Payload::FleetState(states) => 16 + states.uavs.len() * 52,
+            Payload::UavStates(states) => 16 + states.uavs.len() * 52,
+            Payload::FleetState(columns) => 32 + columns.ids().len() * 46,
             Payload::Transforms(frames) => frames.frames.len() * 96,
         }
     }
@@ -243,7 +245,7 @@ impl Payload {
         match self {
             Payload::Bytes(bytes) => return bytes,
             Payload::UavStates(states) => messages::encode_uav_states(states, scratch),
-            Payload::FleetState(states) => messages::encode_fleet_state(states.tick, &states.uavs, scratch),
+            Payload::FleetState(columns) => messages::encode_fleet_columns(columns, scratch),
             Payload::Transforms(frames) => messages::encode_uav_frames(frames, record::WORLD_FRAME, scratch),
         }
         scratch

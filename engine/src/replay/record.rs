@@ -5,6 +5,7 @@
 //! UAV id (and sensor index) before it becomes bytes, and no `Entity` is ever written.
 
 use std::collections::BTreeMap;
+use std::sync::Arc;
 
 use bevy_ecs::prelude::*;
 use bevy_ecs::system::SystemParam;
@@ -14,7 +15,7 @@ use super::foxglove::{self as fg, *};
 use ::foxglove::messages as pb;
 
 use super::ReplayLayout;
-use super::messages::{StatusCode, UavFrame, UavFrames, UavState, UavStates};
+use super::messages::{FleetColumnPool, FleetColumns, FleetIds, StatusCode, UavFrame, UavFrames, UavState, UavStates};
 use super::{OutMessage, Payload, Topic};
 use crate::components::Pose;
 use crate::components::*;
@@ -28,9 +29,14 @@ pub struct ReplayBuffer {
     layout: ReplayLayout,
     /// Per UAV, in id order (the order of every fleet-wide message).
     fleet: Vec<UavRecord>,
-    /// The rows of `/sortie/state` (and `/sortie/fleet`), kept between ticks with one entry
-    /// per UAV in id order, so a recorded tick rewrites numbers in place.
+    /// Per-UAV layout: the rows of `/sortie/state`, kept between ticks with one entry per UAV
+    /// in id order, so a recorded tick rewrites numbers in place.
     states: UavStates,
+    /// Fleet layout: the fleet's ids, and the columns of the last recorded tick (the view
+    /// draws them; the next tick reuses their memory once the writer is done with them).
+    fleet_ids: Arc<FleetIds>,
+    last_columns: Option<Arc<FleetColumns>>,
+    column_pool: FleetColumnPool,
     stage_revisions: BTreeMap<u32, u32>,
     belief_revisions: BTreeMap<u32, u32>,
     recorded_ticks: u64,
@@ -56,6 +62,9 @@ impl ReplayBuffer {
             layout,
             fleet: Vec::new(),
             states: UavStates::default(),
+            fleet_ids: Arc::default(),
+            last_columns: None,
+            column_pool: FleetColumnPool::default(),
             stage_revisions: BTreeMap::new(),
             belief_revisions: BTreeMap::new(),
             recorded_ticks: 0,
@@ -74,8 +83,8 @@ impl ReplayBuffer {
 
     /// Fleet layout: publishes the view of the last recorded state.
     fn publish_view(&mut self) {
-        if let Some(t) = self.view_pending.take() {
-            self.messages.push(fleet_view(&self.states.uavs, t));
+        if let (Some(t), Some(columns)) = (self.view_pending.take(), &self.last_columns) {
+            self.messages.push(fleet_view(columns, t));
         }
     }
 
@@ -113,6 +122,8 @@ impl ReplayBuffer {
             })
             .collect();
         self.states.uavs = fleet.iter().map(|(u, ..)| UavState { id: u.id, ..Default::default() }).collect();
+        self.fleet_ids = Arc::new(FleetIds::new(fleet.iter().map(|(u, ..)| u.id).collect()));
+        self.last_columns = None;
     }
 }
 
@@ -371,24 +382,31 @@ fn fill_states(states: &mut [UavState], fleet: &[FleetRow]) {
     }
 }
 
-/// The fleet layout's data: `/sortie/fleet`, the rows of `/sortie/state` as columns (which
-/// the writer encodes: `Payload`).
+/// The fleet layout's data: `/sortie/fleet`, the fleet's columns, filled in one pass over the
+/// fleet (the writer encodes them: `Payload`).
 fn record_fleet(buffer: &mut ReplayBuffer, fleet: &[FleetRow], ticks_done: u64, t: u64) {
-    buffer.states.tick = ticks_done;
-    fill_states(&mut buffer.states.uavs, fleet);
-    let data = Payload::FleetState(buffer.states.clone());
-    buffer.messages.push(OutMessage { topic: Topic::Fleet, log_time_ns: t, data });
+    buffer.last_columns = None;
+    let columns = FleetColumns::from_fn(ticks_done, Arc::clone(&buffer.fleet_ids), &buffer.column_pool, |i| {
+        let (_, p, c, s, _) = fleet[i];
+        ([p.position.x, p.position.y, p.heading_rad, c.speed_mps, c.turn_rate_radps], StatusCode::from(*s) as i32)
+    });
+    let columns = Arc::new(columns);
+    buffer.last_columns = Some(Arc::clone(&columns));
+    buffer.messages.push(OutMessage { topic: Topic::Fleet, log_time_ns: t, data: Payload::FleetState(columns) });
 }
 
-/// The fleet layout's view at `t`: the `/fleet` point cloud of the rows last recorded (x, y as
-/// f32 — a picture; the columns keep the f64 — and status as u8 a point, for Foxglove's
+/// The fleet layout's view at `t`: the `/fleet` point cloud of the columns last recorded (x, y
+/// as f32 — a picture; the columns keep the f64 — and status as u8 a point, for Foxglove's
 /// colour-by).
-fn fleet_view(rows: &[UavState], t: u64) -> OutMessage {
-    let mut data = vec![0; rows.len() * FLEET_POINT_STRIDE as usize];
-    for (point, r) in data.chunks_exact_mut(FLEET_POINT_STRIDE as usize).zip(rows) {
-        point[0..4].copy_from_slice(&(r.x as f32).to_le_bytes());
-        point[4..8].copy_from_slice(&(r.y as f32).to_le_bytes());
-        point[8] = r.status as u8;
+fn fleet_view(columns: &FleetColumns, t: u64) -> OutMessage {
+    let (xs, ys) = (columns.values(0), columns.values(1));
+    let mut data = vec![0; xs.len() * FLEET_POINT_STRIDE as usize];
+    for (point, ((x, y), status)) in
+        data.chunks_exact_mut(FLEET_POINT_STRIDE as usize).zip(xs.iter().zip(ys).zip(columns.status()))
+    {
+        point[0..4].copy_from_slice(&(*x as f32).to_le_bytes());
+        point[4..8].copy_from_slice(&(*y as f32).to_le_bytes());
+        point[8] = *status as u8;
     }
     let cloud = pb::PointCloud {
         timestamp: Some(timestamp(t)),
@@ -404,7 +422,7 @@ fn fleet_view(rows: &[UavState], t: u64) -> OutMessage {
     OutMessage::protobuf(Topic::FleetPoints, t, &cloud)
 }
 
-/// Bytes per point of `/fleet`: x, y (f64), status (u8), id (u32), little-endian, unaligned.
+/// Bytes per point of `/fleet`: x, y (f32), status (u8), little-endian, unaligned.
 pub const FLEET_POINT_STRIDE: u32 = 9;
 
 fn fleet_point_fields() -> Vec<pb::PackedElementField> {
