@@ -30,8 +30,8 @@ fn main() {
     }
     sim.flush_replay().expect("records");
     let (s, cpu) = (t.elapsed().as_secs_f64(), cpu_time_s().zip(cpu).map(|(after, before)| after - before));
-    let cpu = cpu.map_or_else(String::new, |c| format!(", {c:.3} s on CPU (every thread)"));
-    println!("{uavs} UAVs × {ticks} ticks in {s:.3} s{cpu}: {:.0} UAV-ticks/s", f64::from(uavs) * ticks as f64 / s);
+    let cpu = cpu.map_or_else(String::new, |c| format!(", {c:.6} s on CPU (every thread)"));
+    println!("{uavs} UAVs × {ticks} ticks in {s:.6} s{cpu}: {:.0} UAV-ticks/s", f64::from(uavs) * ticks as f64 / s);
 }
 
 /// Time this process's threads have run, from Linux's `/proc/self/task/*/schedstat` (the

@@ -2,14 +2,15 @@
 //! simulating while they are framed, compressed and checksummed.
 //!
 //! The bytes are the [`ReplayWriter`]'s, unchanged: one thread writes every message, in the
-//! order the ticks produced them (a channel keeps order), so the file does not depend on when
-//! the writer thread runs. Messages are handed over [`HANDOVER_BYTES`] or [`HANDOVER_SENDS`]
-//! ticks at a time, whichever comes first (a hand-over a tick cost a 1 000-UAV fleet more in
-//! waking the writer than the writer saved), and at most [`BATCHES_IN_FLIGHT`] hand-overs
-//! wait for the writer, so one that falls behind stops the simulation instead of filling
-//! memory: what the recording holds beside the file is at most `BATCHES_IN_FLIGHT + 2`
-//! hand-overs of `max(HANDOVER_BYTES, one tick's messages)`. A writer that fails stops, and
-//! the simulation gets its error at the next hand-over or at the end. [`ReplaySink`] chooses
+//! order the ticks produced them (a channel keeps order), so the file does not depend on
+//! when the writer thread runs. Messages are handed over [`HANDOVER_BYTES`] or
+//! [`HANDOVER_SENDS`] ticks at a time, whichever comes first (a hand-over a tick cost a
+//! 1 000-UAV fleet more in waking the writer than the writer saved; a run's first hand-overs
+//! hold fewer ticks), and at most [`BATCHES_IN_FLIGHT`] hand-overs wait for the writer, so
+//! one that falls behind stops the simulation instead of filling memory: what the recording
+//! holds beside the file is at most `BATCHES_IN_FLIGHT + 2` hand-overs of
+//! `max(HANDOVER_BYTES, one tick's messages)`. A writer that fails stops, and the
+//! simulation gets its error at the next hand-over or at the end. [`ReplaySink`] chooses
 //! between this and writing on the caller's thread.
 
 use std::sync::mpsc::{self, Receiver, SyncSender};
@@ -21,7 +22,9 @@ use super::{OutMessage, ReplayError, ReplayWriter};
 /// (the writer's chunks are 256 KiB before compression).
 pub const HANDOVER_BYTES: usize = 1 << 20;
 /// Sends (a run sends once a tick) gathered at most before a hand-over, so a small fleet's
-/// writer works beside the run too instead of all at its end.
+/// writer works beside the run too instead of all at its end. The first hand-over comes after
+/// one send and each next one after twice as many, up to this: a short run (tens of ticks)
+/// keeps its writer busy from the start instead of leaving it most of the work at the end.
 pub const HANDOVER_SENDS: usize = 32;
 /// Hand-overs waiting for the writer thread at most (then the simulation waits).
 pub const BATCHES_IN_FLIGHT: usize = 4;
@@ -33,6 +36,8 @@ pub struct ReplayPipe {
     pending: Vec<OutMessage>,
     pending_bytes: usize,
     pending_sends: usize,
+    /// Sends gathered before the next hand-over: 1, 2, 4, … up to [`HANDOVER_SENDS`].
+    sends_per_handover: usize,
     worker: Option<JoinHandle<Result<ReplayWriter, ReplayError>>>,
 }
 
@@ -49,6 +54,7 @@ impl ReplayPipe {
             pending: Vec::new(),
             pending_bytes: 0,
             pending_sends: 0,
+            sends_per_handover: 1,
             worker: Some(worker),
         })
     }
@@ -60,9 +66,10 @@ impl ReplayPipe {
         self.pending_bytes += messages.iter().map(|m| m.data.size_hint()).sum::<usize>();
         self.pending.extend(messages);
         self.pending_sends += 1;
-        if self.pending_bytes < HANDOVER_BYTES && self.pending_sends < HANDOVER_SENDS {
+        if self.pending_bytes < HANDOVER_BYTES && self.pending_sends < self.sends_per_handover {
             return Ok(());
         }
+        self.sends_per_handover = (2 * self.sends_per_handover).min(HANDOVER_SENDS);
         self.hand_over()
     }
 
