@@ -225,25 +225,26 @@ pub struct FleetColumns {
 }
 
 impl FleetColumns {
-    /// The state after `tick` ticks, `row(i)` giving the numbers and status of the i-th UAV of
-    /// `ids`, in memory from `pool`.
-    pub fn from_fn(
+    /// The state after `tick` ticks: `rows` gives the numbers and status of each UAV of `ids`
+    /// in order (the first `ids.len()` of them), in memory from `pool`.
+    pub fn from_rows(
         tick: u64,
         ids: Arc<FleetIds>,
         pool: &FleetColumnPool,
-        mut row: impl FnMut(usize) -> ([f64; FLEET_VALUE_COLUMNS], i32),
+        rows: impl IntoIterator<Item = ([f64; FLEET_VALUE_COLUMNS], i32)>,
     ) -> Self {
         let n = ids.len();
         // A spare from the same fleet is already this long: nothing to clear or fill.
         let (mut values, mut status) = pool.take();
         values.resize(FLEET_VALUE_COLUMNS * n, 0.0);
         status.resize(n, 0);
-        for (i, code) in status.iter_mut().enumerate() {
-            let (numbers, s) = row(i);
-            for (k, v) in numbers.into_iter().enumerate() {
-                values[k * n + i] = v;
-            }
-            *code = s;
+        let (x, rest) = values.split_at_mut(n);
+        let (y, rest) = rest.split_at_mut(n);
+        let (heading, rest) = rest.split_at_mut(n);
+        let (speed, turn_rate) = rest.split_at_mut(n);
+        let columns = x.iter_mut().zip(y).zip(heading).zip(speed).zip(turn_rate).zip(&mut status);
+        for ((((((x, y), heading), speed), turn_rate), code), ([vx, vy, vh, vs, vt], s)) in columns.zip(rows) {
+            (*x, *y, *heading, *speed, *turn_rate, *code) = (vx, vy, vh, vs, vt, s);
         }
         Self { tick, ids, values, status, pool: pool.clone() }
     }
@@ -691,10 +692,12 @@ mod tests {
             (2, (0..3).map(row).collect()),
         ] {
             let ids = Arc::new(FleetIds::new(rows.iter().map(|r| r.id).collect()));
-            let columns = FleetColumns::from_fn(tick, ids, &pool, |i| {
-                let r = &rows[i];
-                ([r.x, r.y, r.heading, r.speed, r.turn_rate], r.status)
-            });
+            let columns = FleetColumns::from_rows(
+                tick,
+                ids,
+                &pool,
+                rows.iter().map(|r| ([r.x, r.y, r.heading, r.speed, r.turn_rate], r.status)),
+            );
             let mut mine = Vec::new();
             encode_fleet_columns(&columns, &mut mine);
             let by_prost = FleetState::from_rows(tick, &rows).encode_to_vec();

@@ -274,7 +274,9 @@ fn record_state(mut inp: RecordInputs, ticks_done: u64, t: u64) {
     for e in inp.events.drain_sorted() {
         inp.buffer.messages.push(OutMessage::json(Topic::Events, t, &e));
     }
-    let mut fleet: Vec<_> = inp.uavs.iter().collect();
+    // Gathered by `for_each`, which walks bevy's tables densely (`collect` pays `next` a UAV).
+    let mut fleet = Vec::with_capacity(inp.uavs.iter().len());
+    inp.uavs.iter().for_each(|row| fleet.push(row));
     if !fleet.is_sorted_by_key(|(u, ..)| u.id) {
         fleet.sort_by_key(|(u, ..)| u.id);
     }
@@ -386,10 +388,10 @@ fn fill_states(states: &mut [UavState], fleet: &[FleetRow]) {
 /// fleet (the writer encodes them: `Payload`).
 fn record_fleet(buffer: &mut ReplayBuffer, fleet: &[FleetRow], ticks_done: u64, t: u64) {
     buffer.last_columns = None;
-    let columns = FleetColumns::from_fn(ticks_done, Arc::clone(&buffer.fleet_ids), &buffer.column_pool, |i| {
-        let (_, p, c, s, _) = fleet[i];
-        ([p.position.x, p.position.y, p.heading_rad, c.speed_mps, c.turn_rate_radps], StatusCode::from(*s) as i32)
+    let rows = fleet.iter().map(|(_, p, c, s, _)| {
+        ([p.position.x, p.position.y, p.heading_rad, c.speed_mps, c.turn_rate_radps], StatusCode::from(**s) as i32)
     });
+    let columns = FleetColumns::from_rows(ticks_done, Arc::clone(&buffer.fleet_ids), &buffer.column_pool, rows);
     let columns = Arc::new(columns);
     buffer.last_columns = Some(Arc::clone(&columns));
     buffer.messages.push(OutMessage { topic: Topic::Fleet, log_time_ns: t, data: Payload::FleetState(columns) });
