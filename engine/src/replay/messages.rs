@@ -577,9 +577,10 @@ fn put_double_fields(out: &mut Vec<u8>, values: &[f64]) {
 
 /// Appends the frame of UAV `id` (`uav/<id>`) to `out`: the one naming of a UAV's frame.
 pub fn push_uav_frame(out: &mut String, id: u32) {
-    use std::fmt::Write as _;
-    // Writing into a `String` cannot fail.
-    let _ = write!(out, "uav/{id}");
+    // `itoa`, not `write!`: the writer names every UAV's frame at every recorded tick, and
+    // the formatting machinery cost ~140 instructions a name.
+    out.push_str("uav/");
+    out.push_str(itoa::Buffer::new().format(id));
 }
 
 #[cfg(test)]
