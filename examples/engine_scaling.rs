@@ -6,13 +6,15 @@
 //! size, written as a table, a CSV and a figure (ns per UAV-tick against N, log axes).
 //!
 //! `cargo run --release --example engine_scaling -- [OUT_DIR]` (default `docs/`): writes
-//! `engine_scaling.csv` and `engine_scaling.svg`. Each figure is the best of 3 timings of
+//! `engine_scaling.csv` and `engine_scaling.svg`. Each figure is the best of 5 timings of
 //! enough ticks for ~2 M UAV-ticks (0.4 M recording; at least 10, and before any UAV can
 //! arrive) after 10 ticks of warm-up; the scene is built, baked and warmed up outside the
 //! timing, which ends when the replay writer (its own thread) has written the timed ticks.
-//! The three timings of a figure are taken in three sweeps over every size and mode, so a
-//! burst of load on the machine spoils one sample of each instead of all of one. Wall-clock:
-//! the numbers are this machine's.
+//! The five timings of a figure are taken in five sweeps over every size and mode, so a
+//! burst of load on the machine spoils one sample of each instead of all of one. The
+//! overhead printed is the median over the sweeps of each sweep's own ratio of recording on
+//! to off (timed seconds apart, so a stretch of load slows both); the CSV and the figure
+//! hold the best times. Wall-clock: the numbers are this machine's.
 
 use std::fmt::Write as _;
 use std::time::Instant;
@@ -23,7 +25,7 @@ use sortie_systems::scenes::benchmark_fleet_recorded;
 use sortie_systems::{RunOptions, Simulation};
 
 const FLEETS: [u32; 5] = [10, 100, 1_000, 10_000, 100_000];
-const REPEATS: usize = 3;
+const REPEATS: usize = 5;
 /// The fleet's right-most UAVs are 1 950 m from their goals at 2 m a tick.
 const MAX_TICKS: u64 = 900;
 /// Ticks run before the timing: the first ticks do once-per-UAV work (each UAV's first
@@ -68,36 +70,49 @@ fn main() {
         "| UAVs | off: ns / UAV-tick | M UAV-ticks/s | default layout: ns / UAV-tick | overhead | per-UAV layout: ns / UAV-tick | overhead |"
     );
     println!("|---:|---:|---:|---:|---:|---:|---:|");
-    // Best of REPEATS sweeps: ns per UAV-tick and ticks timed, per fleet and mode.
+    // Best of REPEATS sweeps: ns per UAV-tick and ticks timed, per fleet and mode; and each
+    // sweep's own ratio of recording on to off (timed seconds apart, so a stretch of load on
+    // the machine slows both), whose median is the overhead printed.
     let mut best = [[(f64::INFINITY, 0u64); 3]; FLEETS.len()];
-    for _ in 0..REPEATS {
-        for (cells, uavs) in best.iter_mut().zip(FLEETS) {
-            for (cell, (_, layout)) in cells.iter_mut().zip(MODES) {
+    let mut ratios = [[[0.0; REPEATS]; 2]; FLEETS.len()];
+    for sweep in 0..REPEATS {
+        for ((cells, fleet_ratios), uavs) in best.iter_mut().zip(&mut ratios).zip(FLEETS) {
+            let mut sweep_ns = [0.0; 3];
+            for ((cell, ns), (_, layout)) in cells.iter_mut().zip(&mut sweep_ns).zip(MODES) {
                 let (s, ticks) = seconds_per_tick(uavs, layout);
-                *cell = (cell.0.min(s * 1e9 / f64::from(uavs)), ticks);
+                *ns = s * 1e9 / f64::from(uavs);
+                *cell = (cell.0.min(*ns), ticks);
+            }
+            for (mode_ratios, on) in fleet_ratios.iter_mut().zip(&sweep_ns[1..]) {
+                mode_ratios[sweep] = on / sweep_ns[0];
             }
         }
     }
-    for (cells, uavs) in best.iter().zip(FLEETS) {
+    for ((cells, fleet_ratios), uavs) in best.iter().zip(&ratios).zip(FLEETS) {
         let ns = cells.map(|(ns, _)| ns);
         for ((name, _), (ns, ticks)) in MODES.iter().zip(cells) {
             let _ = writeln!(csv, "{uavs},{name},{ticks},{ns:.1},{:.0}", 1e9 / ns);
         }
-        let overhead = |on: f64| (on / ns[0] - 1.0) * 100.0;
+        let overhead = |mode: usize| (median(fleet_ratios[mode]) - 1.0) * 100.0;
         println!(
             "| {uavs} | {:.0} | {:.2} | {:.0} | {:+.0} % | {:.0} | {:+.0} % |",
             ns[0],
             1e3 / ns[0],
             ns[1],
-            overhead(ns[1]),
+            overhead(0),
             ns[2],
-            overhead(ns[2])
+            overhead(1)
         );
         rows.push((uavs, ns));
     }
     std::fs::write(out.join("engine_scaling.csv"), csv).expect("write csv");
     std::fs::write(out.join("engine_scaling.svg"), figure(&rows)).expect("write svg");
     println!("\nwrote {0}/engine_scaling.csv and {0}/engine_scaling.svg", out.display());
+}
+
+fn median(mut values: [f64; REPEATS]) -> f64 {
+    values.sort_by(f64::total_cmp);
+    values[REPEATS / 2]
 }
 
 /// ns per UAV-tick against fleet size, both axes logarithmic, one line per recording mode.
