@@ -243,8 +243,15 @@ impl FleetColumns {
         let (heading, rest) = rest.split_at_mut(n);
         let (speed, turn_rate) = rest.split_at_mut(n);
         let columns = x.iter_mut().zip(y).zip(heading).zip(speed).zip(turn_rate).zip(&mut status);
+        let mut filled = 0;
         for ((((((x, y), heading), speed), turn_rate), code), ([vx, vy, vh, vs, vt], s)) in columns.zip(rows) {
             (*x, *y, *heading, *speed, *turn_rate, *code) = (vx, vy, vh, vs, vt, s);
+            filled += 1;
+        }
+        if filled < n {
+            // Fewer rows than ids (the recorder never does this): zeros, not a spare's old numbers.
+            values.chunks_exact_mut(n).for_each(|column| column[filled..].fill(0.0));
+            status[filled..].fill(0);
         }
         Self { tick, ids, values, status, pool: pool.clone() }
     }
@@ -709,6 +716,39 @@ mod tests {
             drop(columns);
             assert_eq!(pool.spares(), 1, "the columns' memory is back for the next tick");
         }
+    }
+
+    #[test]
+    fn a_reused_spare_never_shows_its_old_numbers() {
+        let pool = FleetColumnPool::default();
+        let ids = Arc::new(FleetIds::new(vec![1, 2, 3]));
+        drop(FleetColumns::from_rows(1, Arc::clone(&ids), &pool, [([7.0; FLEET_VALUE_COLUMNS], 2); 3]));
+        assert_eq!(pool.spares(), 1);
+        // One row for three ids: the other two are zeros, not tick 1's sevens.
+        let short = FleetColumns::from_rows(2, ids, &pool, [([1.0; FLEET_VALUE_COLUMNS], 1)]);
+        assert_eq!(pool.spares(), 0, "the spare was taken");
+        for k in 0..FLEET_VALUE_COLUMNS {
+            assert_eq!(short.values(k), [1.0, 0.0, 0.0]);
+        }
+        assert_eq!(short.status(), [1, 0, 0]);
+    }
+
+    #[test]
+    fn the_pool_keeps_at_most_eight_sets_or_eight_mebibytes() {
+        let pool = FleetColumnPool::default();
+        // Tiny sets: as many as fit in 8 MiB.
+        let tiny = Arc::new(FleetIds::new(vec![1]));
+        let many: Vec<_> =
+            (0..20).map(|t| FleetColumns::from_rows(t, Arc::clone(&tiny), &pool, [([0.5; 5], 0)])).collect();
+        drop(many);
+        assert_eq!(pool.spares(), 20);
+        // 1.3 MB sets: eight, though eight are past 8 MiB.
+        let big = Arc::new(FleetIds::new((0..30_000).collect()));
+        let rows = || (0..30_000).map(|i| ([f64::from(i); 5], 0));
+        let pool = FleetColumnPool::default();
+        let sets: Vec<_> = (0..10).map(|t| FleetColumns::from_rows(t, Arc::clone(&big), &pool, rows())).collect();
+        drop(sets);
+        assert_eq!(pool.spares(), FleetColumnPool::SPARES);
     }
 
     #[test]

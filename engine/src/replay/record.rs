@@ -387,6 +387,8 @@ fn fill_states(states: &mut [UavState], fleet: &[FleetRow]) {
 /// The fleet layout's data: `/sortie/fleet`, the fleet's columns, filled in one pass over the
 /// fleet (the writer encodes them: `Payload`).
 fn record_fleet(buffer: &mut ReplayBuffer, fleet: &[FleetRow], ticks_done: u64, t: u64) {
+    // Let go of the last tick's columns first: if the writer has too, they are the spare this
+    // tick fills (always, when the writer runs on this thread).
     buffer.last_columns = None;
     let rows = fleet.iter().map(|(_, p, c, s, _)| {
         ([p.position.x, p.position.y, p.heading_rad, c.speed_mps, c.turn_rate_radps], StatusCode::from(**s) as i32)
