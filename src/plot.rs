@@ -450,9 +450,14 @@ fn draw_flights(svg: &mut Svg, v: &View, s: &ScenarioOf, rec: &Recorded, color: 
     }
 }
 
-/// Below the plot, in as many rows as it takes: each UAV's colour, then only the marks this
-/// figure draws (trail, plan, each recorded stage by name, cost map, sensor footprints,
-/// crash). Returns the baseline of the last row.
+/// UAVs a legend names one by one; a larger fleet gets one entry (its colours repeat every
+/// `PALETTE.len()` UAVs, and a legend of thousands of rows would outgrow the picture).
+const LEGEND_UAVS: usize = 100;
+
+/// Below the plot, in as many rows as it takes: each UAV's colour (or, past [`LEGEND_UAVS`],
+/// one entry for the fleet), then only the marks this figure draws (trail, plan, each
+/// recorded stage by name, cost map, sensor footprints, crash). Returns the baseline of the
+/// last row.
 fn draw_legend(
     svg: &mut Svg,
     (left, width): (f64, f64),
@@ -474,8 +479,15 @@ fn draw_legend(
         svg.text((x + if style.is_some() { 26.0 } else { 0.0 }, y), 11.0, "start", "#333", text);
         x += w + 12.0;
     };
-    for u in &s.uavs {
-        entry(svg, Some(Style::stroke(color(u.id), 2.5)), &format!("UAV {}", u.id));
+    if s.uavs.len() <= LEGEND_UAVS {
+        for u in &s.uavs {
+            entry(svg, Some(Style::stroke(color(u.id), 2.5)), &format!("UAV {}", u.id));
+        }
+    } else {
+        let ids = s.uavs.iter().map(|u| u.id);
+        let (first, last) = (ids.clone().min().unwrap_or(0), ids.max().unwrap_or(0));
+        let fleet = format!("{} UAVs, ids {first}–{last} (colours repeat every {})", s.uavs.len(), PALETTE.len());
+        entry(svg, Some(Style::stroke(PALETTE[0], 2.5)), &fleet);
     }
     if !rec.trails.is_empty() {
         entry(svg, Some(Style::stroke("#333", 2.0)), "trail (flown)");

@@ -108,3 +108,29 @@ fn a_large_fleets_legend_fits_inside_the_picture() {
     }
     assert!(render(&svg, &dir.join("fleet_grid.png")) > 0.005);
 }
+
+/// Past 100 UAVs the legend gives the fleet one entry, not one a UAV: a 1 000-UAV plot's
+/// legend would otherwise be 1 000 entries, taller than the world drawn above it.
+#[test]
+fn a_fleet_of_hundreds_gets_one_legend_entry() {
+    let dir = root().join("target/figures");
+    std::fs::create_dir_all(&dir).unwrap();
+    let uavs: String = (0..150)
+        .map(|i| {
+            let y = 20 + 12 * i;
+            format!("(id: {i}, start: (x: 20, y: {y}), goal: (x: 480, y: {y}), initial_speed: 40, planner: Direct(cruise_speed: 40)),\n")
+        })
+        .collect();
+    let scenario = dir.join("fleet_of_150.ron");
+    let text = format!(
+        "(name: \"fleet_of_150\", dt: 0.1, end: (max_ticks: 20), world: (min: (0, 0), max: (500, 1840)), uavs: [\n{uavs}])\n"
+    );
+    std::fs::write(&scenario, text).unwrap();
+    let (replay, svg) = (dir.join("fleet_of_150.mcap"), dir.join("fleet_of_150.svg"));
+    sortie(&["run", "-q", &scenario.to_string_lossy(), "--out", &replay.to_string_lossy()]);
+    sortie(&["plot", &replay.to_string_lossy(), "--out", &svg.to_string_lossy()]);
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.contains(">150 UAVs, ids 0–149 (colours repeat every 7)<"), "one entry for the fleet");
+    assert!(!text.contains(">UAV 0<") && !text.contains(">UAV 149<"), "no entry a UAV");
+    assert!(render(&svg, &dir.join("fleet_of_150.png")) > 0.005);
+}
