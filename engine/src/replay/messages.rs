@@ -595,7 +595,7 @@ mod tests {
     use super::*;
 
     /// `/tf` as the recorder built it with prost before `encode_uav_frames`.
-    fn frames_by_prost(frames: &UavFrames) -> Vec<u8> {
+    fn frames_by_prost(frames: &UavFrames, parent: &str) -> Vec<u8> {
         use ::foxglove::messages as pb;
         let transforms = frames
             .frames
@@ -604,7 +604,7 @@ mod tests {
                 let (sin, cos) = libm::sincos(f.heading * 0.5);
                 pb::FrameTransform {
                     timestamp: Some(pb::Timestamp::new(frames.sec, frames.nsec)),
-                    parent_frame_id: "world".to_owned(),
+                    parent_frame_id: parent.to_owned(),
                     child_frame_id: format!("uav/{}", f.id),
                     translation: Some(pb::Vector3 { x: f.x, y: f.y, z: 0.0 }),
                     rotation: Some(pb::Quaternion { x: 0.0, y: 0.0, z: sin, w: cos }),
@@ -629,9 +629,13 @@ mod tests {
         for frames in fleets {
             for (sec, nsec) in [(0, 0), (0, 100_000_000), (3, 0), (59, 999_999_999), (u32::MAX, 1)] {
                 let fleet = UavFrames { sec, nsec, frames: frames.clone() };
-                let mut mine = Vec::new();
-                encode_uav_frames(&fleet, "world", &mut mine);
-                assert!(mine == frames_by_prost(&fleet), "{} frames at {sec}.{nsec}", frames.len());
+                // The world frame, none, and a parent long enough for two-byte lengths.
+                for parent in ["world", "", &"p".repeat(200)] {
+                    let mut mine = Vec::new();
+                    encode_uav_frames(&fleet, parent, &mut mine);
+                    let n = frames.len();
+                    assert!(mine == frames_by_prost(&fleet, parent), "{n} frames at {sec}.{nsec} from {parent:?}");
+                }
             }
         }
     }
