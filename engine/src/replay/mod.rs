@@ -211,10 +211,11 @@ pub struct OutMessage {
     pub data: Payload,
 }
 
-/// A message's bytes, or the rows the writer encodes into them: `/tf`, `/sortie/state` and
-/// `/sortie/fleet` are written for every UAV at every recorded tick, and encoding them was
-/// most of what recording cost the simulation's thread, so the writer (on its own thread,
-/// see [`pipe`]) does it. The bytes are the same wherever they are encoded.
+/// A message's bytes, or what the writer encodes into them: `/tf`, `/sortie/state` and
+/// `/sortie/fleet` are written for every UAV at every recorded tick, the trails and the
+/// detections whenever they are due, and encoding them was most of what recording cost the
+/// simulation's thread, so the writer (on its own thread, see [`pipe`]) does it. The bytes are
+/// the same wherever they are encoded.
 #[derive(Debug, Clone)]
 pub enum Payload {
     Bytes(Vec<u8>),
@@ -225,6 +226,9 @@ pub enum Payload {
     FleetState(Arc<messages::FleetColumns>),
     /// `foxglove.FrameTransforms` from `world`, written by [`messages::encode_uav_frames`].
     Transforms(messages::UavFrames),
+    /// A `foxglove.SceneUpdate` (the trails, the sensors' detections), encoded by prost on
+    /// the writer's thread: the same bytes as `encode_to_vec` on the run's.
+    Scene(::foxglove::messages::SceneUpdate),
 }
 
 impl Payload {
@@ -236,6 +240,7 @@ impl Payload {
             Payload::UavStates(states) => 16 + states.uavs.len() * 52,
             Payload::FleetState(columns) => 32 + columns.ids().len() * 46,
             Payload::Transforms(frames) => frames.frames.len() * 96,
+            Payload::Scene(update) => scene_size_hint(update),
         }
     }
 
@@ -247,9 +252,18 @@ impl Payload {
             Payload::UavStates(states) => messages::encode_uav_states(states, scratch),
             Payload::FleetState(columns) => messages::encode_fleet_columns(columns, scratch),
             Payload::Transforms(frames) => messages::encode_uav_frames(frames, record::WORLD_FRAME, scratch),
+            Payload::Scene(update) => prost::Message::encode_raw(update, scratch),
         }
         scratch
     }
+}
+
+/// About how many bytes a scene update of lines encodes to (an entity's stamp, frame and id,
+/// a line's pose, colour and type, 29 bytes a point at most), without walking it as prost's
+/// exact `encoded_len` would: the channels that carry these have only line primitives.
+fn scene_size_hint(update: &::foxglove::messages::SceneUpdate) -> usize {
+    let line = |l: &::foxglove::messages::LinePrimitive| 96 + l.points.len() * 29;
+    update.entities.iter().map(|e| 128 + e.id.len() + e.lines.iter().map(line).sum::<usize>()).sum()
 }
 
 impl OutMessage {

@@ -97,7 +97,7 @@ impl ReplayBuffer {
             uav.trail_segment(time_ns, &mut update);
         }
         if !update.entities.is_empty() {
-            self.messages.push(OutMessage::protobuf(Topic::Trails, time_ns, &update));
+            self.messages.push(OutMessage { topic: Topic::Trails, log_time_ns: time_ns, data: Payload::Scene(update) });
         }
     }
 
@@ -133,7 +133,7 @@ impl UavRecord {
         if points.len() < 2 {
             return;
         }
-        let id = format!("trail/{}/{}", self.id, self.trail_segments);
+        let id = entity_id("trail", self.id, self.trail_segments);
         self.trail_segments += 1;
         update.entities.push(line_entity(time_ns, id, pb::line_primitive::Type::LineStrip, points, 0.5, 2.0, TRAIL));
         let last = *points.last().expect("at least two points");
@@ -553,7 +553,7 @@ fn record_trails(buffer: &mut ReplayBuffer, fleet: &[FleetRow], trail_every: u32
         }
     }
     if !trails.entities.is_empty() {
-        buffer.messages.push(OutMessage::protobuf(Topic::Trails, t, &trails));
+        buffer.messages.push(OutMessage { topic: Topic::Trails, log_time_ns: t, data: Payload::Scene(trails) });
     }
 }
 
@@ -597,10 +597,23 @@ fn record_detections(
     beams.sort_by_key(|(u, i, _)| (*u, *i));
     let mut update = pb::SceneUpdate::default();
     for (uav, index, pts) in beams {
-        let id = format!("detections/{uav}/{index}");
+        let id = entity_id("detections", uav, index);
         update.entities.push(line_entity(t, id, pb::line_primitive::Type::LineList, &pts, 0.4, 1.0, BEAM));
     }
-    buffer.messages.push(OutMessage::protobuf(Topic::Detections, t, &update));
+    buffer.messages.push(OutMessage { topic: Topic::Detections, log_time_ns: t, data: Payload::Scene(update) });
+}
+
+/// `<kind>/<uav>/<k>`, the id of a UAV's k-th entity of a kind written as the run goes (trail
+/// segments, detections), with itoa: `format!` was a tenth of what recording a per-UAV run
+/// cost its thread.
+fn entity_id(kind: &str, uav: u32, k: u32) -> String {
+    let mut id = String::with_capacity(kind.len() + 22);
+    id.push_str(kind);
+    id.push('/');
+    id.push_str(itoa::Buffer::new().format(uav));
+    id.push('/');
+    id.push_str(itoa::Buffer::new().format(k));
+    id
 }
 
 /// A world-frame polyline entity in protobuf (the channels written every recorded tick), the
