@@ -603,9 +603,9 @@ fn record_detections(
     buffer.messages.push(OutMessage { topic: Topic::Detections, log_time_ns: t, data: Payload::Scene(update) });
 }
 
-/// `<kind>/<uav>/<k>`, the id of a UAV's k-th entity of a kind written as the run goes (trail
-/// segments, detections), with itoa: `format!` was a tenth of what recording a per-UAV run
-/// cost its thread.
+/// `<kind>/<uav>/<k>`: the id of a UAV's trail segment (k its number) or of a sensor's
+/// detections (k the sensor's index), with itoa: `format!` was a tenth of what recording a
+/// per-UAV run cost its thread.
 fn entity_id(kind: &str, uav: u32, k: u32) -> String {
     let mut id = String::with_capacity(kind.len() + 22);
     id.push_str(kind);
