@@ -194,6 +194,7 @@ pub(crate) fn execute(job: &WorkerJob, src: &Source) -> ResultLine {
                 line.status = RunStatus::Failed;
                 line.error = Some(format!("cannot write replay {}: {e}", path.display()));
             }
+            line.drop_flight_metrics();
         }
     }
     line

@@ -4,6 +4,7 @@
 //!   column each, empty where undefined).
 //! - `uavs.csv`: one row per run and UAV: the key, the UAV's id, planner and status, its flight
 //!   metrics, then every planner figure (`pm.<name>` columns).
+//! - `metrics.csv`: every metric's unit, meaning, direction, aggregation and flight flag.
 //! - an SQLite database (rusqlite, bundled SQLite) with the schema in [`SCHEMA`]: the
 //!   experiment, runs, run metrics, UAVs, planner figures and curves. It is built in memory and
 //!   written atomically, like every file sortie writes.
@@ -14,7 +15,7 @@ use std::collections::BTreeSet;
 use std::fmt::Write as _;
 
 use rusqlite::{Connection, params};
-use sortie_engine::metrics::RunReport;
+use sortie_engine::metrics::{PlannerMetric, RunReport, UavReport};
 
 use crate::results::ResultLine;
 
@@ -22,6 +23,13 @@ use crate::results::ResultLine;
 pub const SCHEMA: &str = "
 -- One row: the experiment the runs belong to.
 CREATE TABLE experiment (name TEXT NOT NULL, text TEXT NOT NULL);
+-- One row per metric: its unit (SI symbol, empty for counts and ratios), meaning, which way
+-- is better (lower | higher | neither), how a run aggregates its UAVs (min | max | mean | sum |
+-- count) and whether it is a flight metric (1: NULL for a run that faulted or failed).
+CREATE TABLE metrics (
+    name TEXT PRIMARY KEY, unit TEXT NOT NULL, meaning TEXT NOT NULL, better TEXT NOT NULL,
+    aggregate TEXT NOT NULL, flight INTEGER NOT NULL
+);
 -- One row per run.
 CREATE TABLE runs (
     run_id INTEGER PRIMARY KEY,      -- position in run-key order
@@ -78,6 +86,64 @@ fn status_name(line: &ResultLine) -> String {
     serde_json::to_value(line.status).ok().and_then(|v| v.as_str().map(str::to_owned)).unwrap_or_default()
 }
 
+/// A UAV's flight metrics as exported: undefined (empty, NULL) for a run that did not fly,
+/// and where the value is not finite (it never came near anything).
+struct FlightFields {
+    path_length: Option<f64>,
+    arrival_time_s: Option<f64>,
+    min_clearance: Option<f64>,
+    min_separation: Option<f64>,
+    crashes: Option<f64>,
+    global_smoothness: Option<f64>,
+    local_smoothness: Option<f64>,
+    yaw_rate_changes: Option<f64>,
+}
+
+impl FlightFields {
+    fn of(line: &ResultLine, u: &UavReport) -> Self {
+        let flew = line.flew();
+        let m = &u.metrics;
+        let f = |v: Option<f64>| v.filter(|x| flew && x.is_finite());
+        Self {
+            path_length: f(Some(m.path_length)),
+            arrival_time_s: f(m.arrival_time_s),
+            min_clearance: f(m.min_clearance),
+            min_separation: f(m.min_separation),
+            crashes: f(Some(f64::from(m.crashes))),
+            global_smoothness: f(Some(m.global_smoothness)),
+            local_smoothness: f(Some(m.local_smoothness)),
+            yaw_rate_changes: f(Some(m.yaw_rate_changes as f64)),
+        }
+    }
+}
+
+/// The planner figures of a run's report that exist for it: a run that did not fly has
+/// none of the figures declared `flight`.
+fn planner_figures<'a>(line: &ResultLine, r: &'a RunReport) -> impl Iterator<Item = &'a PlannerMetric> {
+    let flew = line.flew();
+    r.planner_metrics.iter().filter(move |p| flew || !crate::results::is_flight_metric(&format!("pm.{}", p.name)))
+}
+
+/// `metrics.csv`: every metric the results can hold, with its unit, meaning, which way is
+/// better, how a run aggregates its UAVs and whether it is a flight metric (undefined for a
+/// run that did not fly).
+pub fn metrics_csv() -> String {
+    let mut s = String::from("metric,unit,meaning,better,aggregate,flight\n");
+    for (name, d) in crate::results::all_decls() {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{}",
+            csv_field(&name),
+            csv_field(d.unit),
+            csv_field(d.meaning),
+            d.better.as_str(),
+            d.aggregate.as_str(),
+            u8::from(d.flight)
+        );
+    }
+    s
+}
+
 /// `runs.csv`.
 pub fn runs_csv(lines: &[ResultLine]) -> String {
     let metrics: BTreeSet<&String> = lines.iter().flat_map(|l| l.metrics.keys()).collect();
@@ -112,9 +178,8 @@ pub fn uavs_csv(lines: &[ResultLine]) -> String {
     for (l, r) in lines.iter().zip(&reports) {
         let Some(r) = r else { continue };
         for u in &r.uavs {
-            let m = &u.metrics;
+            let m = FlightFields::of(l, u);
             let status = serde_json::to_value(u.status).ok().and_then(|v| v.as_str().map(str::to_owned));
-            let finite = |v: f64| v.is_finite().then_some(v);
             let _ = write!(
                 s,
                 "{},{},{},{},{},{},{},{},{},{},{},{},{}",
@@ -123,17 +188,17 @@ pub fn uavs_csv(lines: &[ResultLine]) -> String {
                 u.planner,
                 status.unwrap_or_default(),
                 u8::from(u.arrived),
-                m.path_length,
+                csv_value(m.path_length),
                 csv_value(m.arrival_time_s),
-                csv_value(m.min_clearance.and_then(finite)),
-                csv_value(m.min_separation.and_then(finite)),
-                m.crashes,
-                m.global_smoothness,
-                m.local_smoothness,
-                m.yaw_rate_changes
+                csv_value(m.min_clearance),
+                csv_value(m.min_separation),
+                csv_value(m.crashes),
+                csv_value(m.global_smoothness),
+                csv_value(m.local_smoothness),
+                csv_value(m.yaw_rate_changes)
             );
             for f in &figures {
-                let v = r.planner_metrics.iter().find(|p| p.uav_id == u.id && p.name == *f).map(|p| p.value);
+                let v = planner_figures(l, r).find(|p| p.uav_id == u.id && p.name == *f).map(|p| p.value);
                 let _ = write!(s, ",{}", csv_value(v));
             }
             s.push('\n');
@@ -148,6 +213,12 @@ pub fn sqlite(lines: &[ResultLine], experiment_name: &str, experiment_text: &str
     db.execute_batch(SCHEMA)?;
     let tx = db.transaction()?;
     tx.execute("INSERT INTO experiment VALUES (?1, ?2)", params![experiment_name, experiment_text])?;
+    for (name, d) in crate::results::all_decls() {
+        tx.execute(
+            "INSERT INTO metrics VALUES (?1, ?2, ?3, ?4, ?5, ?6)",
+            params![name, d.unit, d.meaning, d.better.as_str(), d.aggregate.as_str(), d.flight],
+        )?;
+    }
     for (run_id, l) in lines.iter().enumerate() {
         let run_id = run_id as i64;
         tx.execute(
@@ -168,9 +239,8 @@ pub fn sqlite(lines: &[ResultLine], experiment_name: &str, experiment_text: &str
         }
         let Some(r) = report_of(l) else { continue };
         for u in &r.uavs {
-            let m = &u.metrics;
+            let m = FlightFields::of(l, u);
             let status = serde_json::to_value(u.status).ok().and_then(|v| v.as_str().map(str::to_owned));
-            let finite = |v: Option<f64>| v.filter(|x| x.is_finite());
             tx.execute(
                 "INSERT INTO uavs VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13)",
                 params![
@@ -181,16 +251,16 @@ pub fn sqlite(lines: &[ResultLine], experiment_name: &str, experiment_text: &str
                     u.arrived,
                     m.path_length,
                     m.arrival_time_s,
-                    finite(m.min_clearance),
-                    finite(m.min_separation),
+                    m.min_clearance,
+                    m.min_separation,
                     m.crashes,
                     m.global_smoothness,
                     m.local_smoothness,
-                    m.yaw_rate_changes as i64
+                    m.yaw_rate_changes
                 ],
             )?;
         }
-        for p in &r.planner_metrics {
+        for p in planner_figures(l, &r) {
             tx.execute(
                 "INSERT INTO planner_metrics VALUES (?1, ?2, ?3, ?4)",
                 params![run_id, p.uav_id, p.name, p.value],

@@ -156,8 +156,10 @@ enum Command {
     /// Write a batch's results as per-run and per-UAV CSV, an SQLite database and OMPL logs.
     #[command(long_about = "Write a batch's results as flat files for pandas, R or SQL.\n\n\
         OUT/runs.csv: one row per run (key, status, every run metric); OUT/uavs.csv: one row per \
-        run and UAV (flight metrics and every planner figure as pm.<name>); OUT/results.sqlite: \
-        tables experiment, runs, run_metrics, uavs, planner_metrics and curves (schema in \
+        run and UAV (flight metrics and every planner figure as pm.<name>); OUT/metrics.csv: \
+        every metric's unit, meaning, better direction, aggregation over UAVs and whether it is a \
+        flight metric (empty for runs that faulted or failed); OUT/results.sqlite: tables \
+        experiment, metrics, runs, run_metrics, uavs, planner_metrics and curves (schema in \
         src/export.rs); OUT/ompl/<scenario>.log: OMPL benchmark logs (each variant a planner, \
         each seed a run) for `ompl_benchmark_statistics`, whose database Planner Arena loads. \
         Several folders (shards) are merged; each run appears once.")]
@@ -568,6 +570,7 @@ fn export(dirs: &[PathBuf], out: Option<PathBuf>) -> Result<(), Failure> {
     let mut files: Vec<(String, Vec<u8>)> = vec![
         ("runs.csv".into(), sortie::export::runs_csv(&lines).into_bytes()),
         ("uavs.csv".into(), sortie::export::uavs_csv(&lines).into_bytes()),
+        ("metrics.csv".into(), sortie::export::metrics_csv().into_bytes()),
         ("results.sqlite".into(), db),
     ];
     files.extend(

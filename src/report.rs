@@ -20,7 +20,7 @@ use crate::tables::{LaidOut, PairedRow, lay_out, paired_rows, variant_key};
 /// Metrics a report shows when the experiment names none: everything but wall times, which
 /// differ from run to run by nature.
 pub fn default_metrics() -> Vec<String> {
-    RUN_METRICS.iter().filter(|m| !m.ends_with("_wall_s")).map(|m| m.to_string()).collect()
+    RUN_METRICS.iter().filter(|m| !m.name.ends_with("_wall_s")).map(|m| m.name.to_owned()).collect()
 }
 
 /// One row: a metric of a group.
@@ -63,7 +63,8 @@ fn planner_rows(order: &[&(String, String)], groups: &BTreeMap<(String, String),
     let mut out = Vec::new();
     for &key in order {
         let mut by: BTreeMap<String, BTreeMap<&str, Vec<f64>>> = BTreeMap::new();
-        for line in &groups[key] {
+        // A run that did not fly has no flight metrics, per UAV either.
+        for line in groups[key].iter().filter(|l| l.flew()) {
             let Some(uavs) = line.report.as_ref().and_then(|r| r.get("uavs")).and_then(|u| u.as_array()) else {
                 continue;
             };
@@ -335,9 +336,14 @@ pub fn markdown(r: &Report) -> String {
             );
             let _ = writeln!(
                 s,
-                "| metric | n | mean ± 95 % CI | std | median [IQR] | min | max | paper | sortie / paper |"
+                "Flight metrics (†) cover the runs that flew: a run that faulted or failed counts in \
+                 `success` and `failed` only; n is the runs each statistic covers.\n"
             );
-            let _ = writeln!(s, "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |");
+            let _ = writeln!(
+                s,
+                "| metric | unit | n | mean ± 95 % CI | std | median [IQR] | min | max | paper | sortie / paper |"
+            );
+            let _ = writeln!(s, "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |");
         }
         let st = row.stats.as_ref();
         let paper = match (&row.paper, &row.paper_source) {
@@ -347,8 +353,10 @@ pub fn markdown(r: &Report) -> String {
         };
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {}{} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             row.metric,
+            if crate::results::is_flight_metric(&row.metric) { " †" } else { "" },
+            crate::results::metric_label(&row.metric).1,
             st.map_or(0, |x| x.n),
             st.map_or_else(|| "—".to_owned(), mean_ci),
             opt(st.map(|x| x.std)),

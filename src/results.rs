@@ -8,7 +8,7 @@ use std::io::BufRead;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
-use sortie_engine::metrics::{PlannerCurve, RunReport, UavReport};
+use sortie_engine::metrics::{Aggregate, MetricDecl, PlannerCurve, RunReport, UavReport, find_decl};
 
 /// What identifies a run across resumes and shards.
 #[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -24,50 +24,60 @@ impl fmt::Display for RunKey {
     }
 }
 
-/// Run-level metrics every result line carries (aggregated over the run's UAVs).
-pub const RUN_METRICS: &[&str] = &[
-    "success",
-    "arrived_fraction",
-    "path_length",
-    "arrival_time_s",
-    "min_clearance",
-    "min_separation",
-    "crashes",
-    "global_smoothness",
-    "local_smoothness",
-    "yaw_rate_changes",
-    "sim_time_s",
-    "bake_wall_s",
-    "run_wall_s",
-    "plan_wall_s",
-    "replan_mean_wall_s",
-    "plan_wall_median_s",
-    "plan_wall_p95_s",
-    "plan_wall_max_s",
-    "straight_line_length",
+/// Run-level metrics every result line carries, each declared once (unit, meaning, which way
+/// is better, how the run aggregates its UAVs, whether it describes a flight).
+pub const RUN_METRICS: &[MetricDecl] = &[
+    MetricDecl::new("success", "", "1 when every UAV arrived and none crashed, else 0 (0 for a run that failed)")
+        .higher(),
+    MetricDecl::new("arrived_fraction", "", "share of the UAVs that arrived").higher(),
+    MetricDecl::new("path_length", "m", "distance flown, mean over the UAVs").lower().flight(),
+    MetricDecl::new("arrival_time_s", "s", "sim time of arrival, mean over the UAVs that arrived").lower().flight(),
+    MetricDecl::new("min_clearance", "m", "least distance from a body to an obstacle surface, over the UAVs")
+        .higher()
+        .min()
+        .flight(),
+    MetricDecl::new("min_separation", "m", "least distance between two bodies in flight").higher().min().flight(),
+    MetricDecl::new("crashes", "", "crashes of the fleet").lower().sum().flight(),
+    MetricDecl::new("global_smoothness", "rad/s", "paper 003 Definition 1 on the flown yaw rate, mean over the UAVs")
+        .lower()
+        .flight(),
+    MetricDecl::new("local_smoothness", "rad/s", "paper 003 Definition 2 on the flown yaw rate, largest of the UAVs")
+        .lower()
+        .max()
+        .flight(),
+    MetricDecl::new("yaw_rate_changes", "", "paper 003's PT on the flown yaw rate, mean over the UAVs")
+        .lower()
+        .flight(),
+    MetricDecl::new("sim_time_s", "s", "simulated time the run lasted"),
+    MetricDecl::new("bake_wall_s", "s", "wall time of the planners' bake before tick 0").lower(),
+    MetricDecl::new("run_wall_s", "s", "wall time of the ticks").lower(),
+    MetricDecl::new("plan_wall_s", "s", "wall time planners spent planning during the ticks").lower(),
+    MetricDecl::new("replan_mean_wall_s", "s", "wall time of one plan during the ticks, mean").lower(),
+    MetricDecl::new("plan_wall_median_s", "s", "wall time of one plan during the ticks, median").lower(),
+    MetricDecl::new("plan_wall_p95_s", "s", "wall time of one plan during the ticks, 95th percentile").lower(),
+    MetricDecl::new("plan_wall_max_s", "s", "wall time of the longest plan during the ticks").lower(),
+    MetricDecl::new("straight_line_length", "m", "start-to-goal distance, mean over the UAVs"),
 ];
 
-/// A metric's name for people and its unit ("" for counts and ratios).
+/// The declaration of a metric an experiment names: a run metric, or `pm.<figure>`.
+pub fn metric_decl(metric: &str) -> Option<&'static MetricDecl> {
+    match metric.strip_prefix("pm.") {
+        Some(figure) => sortie_systems::planners::all_metric_decls().into_iter().find(|d| d.name == figure),
+        None => find_decl(RUN_METRICS, metric),
+    }
+}
+
+/// Every metric the results can hold, by the name experiments use (run metrics, then
+/// `pm.<figure>` sorted).
+pub fn all_decls() -> Vec<(String, &'static MetricDecl)> {
+    let run = RUN_METRICS.iter().map(|d| (d.name.to_owned(), d));
+    run.chain(sortie_systems::planners::all_metric_decls().into_iter().map(|d| (format!("pm.{}", d.name), d))).collect()
+}
+
+/// A metric's name for people and its unit ("" for counts and ratios), from its declaration.
 pub fn metric_label(metric: &str) -> (String, &'static str) {
+    let unit = metric_decl(metric).map_or("", |d| d.unit);
     let base = metric.strip_prefix("pm.").unwrap_or(metric);
-    let unit = if base.ends_with("_wall_s") || base.ends_with("time_s") {
-        "s"
-    } else if base.ends_with("length")
-        || base.contains("clearance")
-        || base.contains("separation")
-        || base.ends_with("position_error")
-        || base == "path_cost"
-    {
-        "m"
-    } else if base.contains("curvature") {
-        "1/m"
-    } else if base.contains("heading") {
-        "rad"
-    } else if base.contains("smoothness") {
-        "rad/s"
-    } else {
-        ""
-    };
     let mut human = base.replace('_', " ");
     for suffix in [" wall s", " time s"] {
         if let Some(h) = human.strip_suffix(suffix) {
@@ -80,16 +90,25 @@ pub fn metric_label(metric: &str) -> (String, &'static str) {
     (human, unit)
 }
 
+/// Whether a run with this status flew: a run that faulted or failed has no flight metrics.
+pub fn flew(status: RunStatus) -> bool {
+    status == RunStatus::Ok
+}
+
+/// Whether `metric` describes a flight (undefined for a run that did not fly).
+pub fn is_flight_metric(metric: &str) -> bool {
+    metric_decl(metric).is_some_and(|d| d.flight)
+}
+
 /// Whether `name` is a metric a report can tabulate: a run metric, or `pm.<figure>` for a
 /// figure some registered planner reports.
 pub fn is_known_metric(name: &str) -> bool {
-    RUN_METRICS.contains(&name)
-        || name.strip_prefix("pm.").is_some_and(|s| sortie_systems::planners::metric_names().contains(&s))
+    metric_decl(name).is_some()
 }
 
 /// Every metric name an experiment may use.
 pub fn known_metrics() -> Vec<String> {
-    let mut names: Vec<String> = RUN_METRICS.iter().map(|m| (*m).to_owned()).collect();
+    let mut names: Vec<String> = RUN_METRICS.iter().map(|m| m.name.to_owned()).collect();
     names.extend(sortie_systems::planners::metric_names().iter().map(|m| format!("pm.{m}")));
     names
 }
@@ -152,7 +171,8 @@ pub struct ResultLine {
 }
 
 impl ResultLine {
-    /// A line for a run that produced nothing (yet): status `failed`, no metrics.
+    /// A line for a run that produced nothing (yet): status `failed`, `success` 0 and no
+    /// other metric.
     pub fn failed(experiment: &str, scenario: &str, scenario_name: &str, variant: &str, seed: u64) -> Self {
         Self {
             experiment: experiment.to_owned(),
@@ -163,7 +183,7 @@ impl ResultLine {
             sortie_version: env!("CARGO_PKG_VERSION").to_owned(),
             status: RunStatus::Failed,
             error: None,
-            metrics: BTreeMap::new(),
+            metrics: BTreeMap::from([("success".to_owned(), Some(0.0))]),
             report: None,
             curves: Vec::new(),
         }
@@ -171,6 +191,26 @@ impl ResultLine {
 
     pub fn key(&self) -> RunKey {
         RunKey { scenario: self.scenario.clone(), variant: self.variant.clone(), seed: self.seed }
+    }
+
+    /// Whether the run flew (its status is `ok`): only such a run has flight metrics.
+    pub fn flew(&self) -> bool {
+        flew(self.status)
+    }
+
+    /// Makes the line honest about a run that did not fly: its flight metrics (run-level and
+    /// planner figures declared `flight`) become undefined, and `success` is 0. Lines written
+    /// by earlier builds are read through this too.
+    pub fn drop_flight_metrics(&mut self) {
+        if self.flew() {
+            return;
+        }
+        for (name, value) in self.metrics.iter_mut() {
+            if is_flight_metric(name) {
+                *value = None;
+            }
+        }
+        self.metrics.insert("success".into(), Some(0.0));
     }
 }
 
@@ -235,7 +275,13 @@ pub fn run_metrics(r: &RunReport, timing: RunTiming) -> BTreeMap<String, Option<
         planner.entry(pm.name.as_str()).or_default().push(pm.value);
     }
     for (name, v) in planner {
-        m.insert(format!("pm.{name}"), Some(v.iter().sum::<f64>() / v.len() as f64));
+        // Each figure aggregates its UAVs as declared (a minimum stays a minimum); a name no
+        // planner declares cannot be set (the debug build's report refuses it).
+        let how = sortie_systems::planners::all_metric_decls()
+            .into_iter()
+            .find(|d| d.name == name)
+            .map_or(Aggregate::Mean, |d| d.aggregate);
+        m.insert(format!("pm.{name}"), how.of(v.iter().copied()));
     }
     m
 }
@@ -251,7 +297,10 @@ pub fn salvage(bytes: &[u8]) -> (Vec<ResultLine>, Vec<(usize, String)>) {
             continue;
         }
         match serde_json::from_slice::<ResultLine>(raw) {
-            Ok(line) if seen.insert(line.key()) => kept.push(line),
+            Ok(mut line) if seen.insert(line.key()) => {
+                line.drop_flight_metrics();
+                kept.push(line);
+            }
             Ok(line) => dropped.push((n + 1, format!("repeats run {}", line.key()))),
             Err(e) => dropped.push((n + 1, format!("not a result line: {e}"))),
         }
@@ -276,7 +325,7 @@ pub fn read_results(path: &Path) -> std::io::Result<Vec<ResultLine>> {
         if line.trim().is_empty() {
             continue;
         }
-        let parsed: ResultLine = serde_json::from_str(&line).map_err(|e| {
+        let mut parsed: ResultLine = serde_json::from_str(&line).map_err(|e| {
             std::io::Error::new(
                 std::io::ErrorKind::InvalidData,
                 format!(
@@ -286,6 +335,7 @@ pub fn read_results(path: &Path) -> std::io::Result<Vec<ResultLine>> {
                 ),
             )
         })?;
+        parsed.drop_flight_metrics();
         out.push(parsed);
     }
     Ok(out)

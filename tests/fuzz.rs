@@ -50,7 +50,7 @@ fn tight() -> Limits {
         placement_candidates: 200_000,
         grid_cells: 200_000,
         evaluations: 20_000,
-        rrt_samples: 6_000,
+        budget_overrides: &[("pso_dubins.rrt_samples", 6_000)],
         ..Limits::default()
     }
 }

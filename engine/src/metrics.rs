@@ -6,6 +6,132 @@ use std::collections::BTreeMap;
 use bevy_ecs::prelude::*;
 use serde::Serialize;
 
+/// Which way a metric is better, for reports and plots.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Better {
+    Lower,
+    Higher,
+    /// Neither: a setting echoed back, a count of work done, a size.
+    Neither,
+}
+
+/// How a run combines its UAVs' values of one metric into the run's value.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Aggregate {
+    /// The least over the UAVs (a minimum clearance stays a minimum).
+    Min,
+    /// The largest over the UAVs.
+    Max,
+    Mean,
+    Sum,
+    /// How many UAVs report a non-zero value (a flag per UAV).
+    Count,
+}
+
+impl Better {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Better::Lower => "lower",
+            Better::Higher => "higher",
+            Better::Neither => "neither",
+        }
+    }
+}
+
+impl Aggregate {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Aggregate::Min => "min",
+            Aggregate::Max => "max",
+            Aggregate::Mean => "mean",
+            Aggregate::Sum => "sum",
+            Aggregate::Count => "count",
+        }
+    }
+
+    /// The run's value of `values` (`None` when no UAV reported one).
+    pub fn of(self, values: impl IntoIterator<Item = f64>) -> Option<f64> {
+        let mut it = values.into_iter();
+        let first = it.next()?;
+        let (mut n, mut acc) = (1.0, if self == Aggregate::Count { f64::from(u8::from(first != 0.0)) } else { first });
+        for v in it {
+            n += 1.0;
+            acc = match self {
+                Aggregate::Min => acc.min(v),
+                Aggregate::Max => acc.max(v),
+                Aggregate::Mean | Aggregate::Sum => acc + v,
+                Aggregate::Count => acc + f64::from(u8::from(v != 0.0)),
+            };
+        }
+        Some(if self == Aggregate::Mean { acc / n } else { acc })
+    }
+}
+
+/// One metric, declared once: its name, unit, meaning, which way is better, how a run
+/// aggregates its UAVs, and whether it describes a flight (undefined for a run that did not
+/// fly: a fault, a failed plan, a run that never started). Reports, CSV, SQLite and OMPL logs
+/// take their units and labels from here.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MetricDecl {
+    pub name: &'static str,
+    /// SI symbol (`m`, `s`, `rad/s`, `km`); empty for counts and ratios.
+    pub unit: &'static str,
+    /// One line for people.
+    pub meaning: &'static str,
+    pub better: Better,
+    pub aggregate: Aggregate,
+    pub flight: bool,
+}
+
+impl MetricDecl {
+    /// A metric that is better neither way, averaged over the UAVs, defined for every run.
+    pub const fn new(name: &'static str, unit: &'static str, meaning: &'static str) -> Self {
+        Self { name, unit, meaning, better: Better::Neither, aggregate: Aggregate::Mean, flight: false }
+    }
+    pub const fn lower(mut self) -> Self {
+        self.better = Better::Lower;
+        self
+    }
+    pub const fn higher(mut self) -> Self {
+        self.better = Better::Higher;
+        self
+    }
+    pub const fn min(mut self) -> Self {
+        self.aggregate = Aggregate::Min;
+        self
+    }
+    pub const fn max(mut self) -> Self {
+        self.aggregate = Aggregate::Max;
+        self
+    }
+    pub const fn sum(mut self) -> Self {
+        self.aggregate = Aggregate::Sum;
+        self
+    }
+    pub const fn count(mut self) -> Self {
+        self.aggregate = Aggregate::Count;
+        self
+    }
+    /// Undefined for a run that did not fly.
+    pub const fn flight(mut self) -> Self {
+        self.flight = true;
+        self
+    }
+
+    /// "path length (m)", or the name alone for a unitless metric.
+    pub fn label(&self) -> String {
+        let human = self.name.replace('_', " ");
+        if self.unit.is_empty() { human } else { format!("{human} ({})", self.unit) }
+    }
+}
+
+/// The declaration named `name` in `decls`.
+pub fn find_decl<'a>(decls: &'a [MetricDecl], name: &str) -> Option<&'a MetricDecl> {
+    decls.iter().find(|d| d.name == name)
+}
+
 /// Running measurements of one UAV, updated in the measure phase.
 #[derive(Component, Debug, Clone, Serialize)]
 pub struct FlightMetrics {
@@ -239,8 +365,14 @@ pub struct PlannerMetrics {
 }
 
 impl PlannerMetrics {
+    /// Sets a UAV's figure. A value that is not finite is undefined for this UAV (a bound
+    /// that does not exist, a mean of nothing): the figure is absent, never NaN or `null`.
     pub fn set(&mut self, uav_id: u32, name: &str, value: f64) {
         let of_uav = self.figures.entry(uav_id).or_default();
+        if !value.is_finite() {
+            of_uav.remove(name);
+            return;
+        }
         match of_uav.get_mut(name) {
             Some(v) => *v = value,
             None => {
@@ -277,6 +409,28 @@ impl PlannerMetrics {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_run_aggregates_its_uavs_as_declared() {
+        let v = [4.47, 2.95, 6.0];
+        assert_eq!(Aggregate::Min.of(v), Some(2.95), "a minimum stays a minimum");
+        assert_eq!(Aggregate::Max.of(v), Some(6.0));
+        assert_eq!(Aggregate::Sum.of(v), Some(4.47 + 2.95 + 6.0));
+        assert!((Aggregate::Mean.of(v).unwrap() - (4.47 + 2.95 + 6.0) / 3.0).abs() < 1e-12);
+        assert_eq!(Aggregate::Count.of([1.0, 0.0, 1.0, 2.0]), Some(3.0), "UAVs with a non-zero value");
+        assert_eq!(Aggregate::Min.of([]), None, "no UAV reported it");
+    }
+
+    #[test]
+    fn a_figure_that_is_not_finite_is_absent() {
+        let mut m = PlannerMetrics::default();
+        m.set(1, "l_shortest", 3.0);
+        m.set(1, "l_shortest", f64::NAN);
+        m.set(1, "bound", f64::INFINITY);
+        m.set(1, "kept", 1.0);
+        let names: Vec<String> = m.sorted().into_iter().map(|f| f.name).collect();
+        assert_eq!(names, ["kept"]);
+    }
 
     #[test]
     fn planner_figures_update_in_place_and_come_out_sorted() {

@@ -239,7 +239,7 @@ impl Simulation {
             });
         }
         uavs.sort_by_key(|u| u.id);
-        RunReport {
+        let report = RunReport {
             scenario: self.scenario_name.clone(),
             seed: self.seed,
             ticks,
@@ -247,7 +247,16 @@ impl Simulation {
             outcome: outcome.to_owned(),
             uavs,
             planner_metrics: self.world.resource::<PlannerMetrics>().sorted(),
+        };
+        if cfg!(debug_assertions) {
+            let planner_of = |id: u32| report.uavs.iter().find(|u| u.id == id).map(|u| u.planner.as_str());
+            let undeclared = crate::planners::undeclared_metrics(&report, planner_of);
+            assert!(
+                undeclared.is_empty(),
+                "planners set figures they did not declare (uav, planner, name): {undeclared:?}"
+            );
         }
+        report
     }
 }
 

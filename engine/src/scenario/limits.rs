@@ -36,15 +36,27 @@ pub struct Limits {
     /// (default: 1 000 000; paper 000's Table 2 run is 5 050). The population's memory,
     /// which depends on the path found, is allocated fallibly at run time.
     pub evaluations: u64,
-    /// Samples of one RRT / RRT* search (default: 50 000; the nearest-node scan is linear).
-    pub rrt_samples: u64,
-    /// Decision variables of one QP, e.g. a centralized MPC problem's 2 × horizon × UAVs
-    /// (default: 20 000; an interior-point solve of that size takes seconds per tick).
-    pub qp_variables: u64,
-    /// Work of one planning event of paper 003's planner, in risk terms and corner visits
-    /// (`LeaderFollowerParams::event_work`, a worst case; default: 5 000 000 000, some
-    /// seconds; scenario (X) of paper 003 needs 2·10⁸).
-    pub event_work: u64,
+    /// Each planner budget's limit is its [`Budget::limit`] × this (1 by default,
+    /// [`LARGE_FACTOR`] with `--allow-large`).
+    pub budget_scale: u64,
+    /// Budgets given another limit (before `budget_scale`), by [`Budget::name`]: for tests
+    /// that need tighter bounds than a user's.
+    pub budget_overrides: &'static [(&'static str, u64)],
+}
+
+/// A named work estimate a planner (or service) declares and checks before the run: what one
+/// of its units costs, and how many a run may need. The registry is open: each planner
+/// declares its own (`Planner::BUDGETS`), so the engine names none of them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Budget {
+    /// `planner.what`, e.g. `pso_dubins.rrt_samples`; the key of `--allow-large` overrides.
+    pub name: &'static str,
+    /// What is counted, for the message ("RRT samples").
+    pub unit: &'static str,
+    /// The most a run may need by default.
+    pub limit: u64,
+    /// What a run at the limit costs on the reference machine, and why the limit is there.
+    pub doc: &'static str,
 }
 
 /// How much `--allow-large` raises every limit.
@@ -65,9 +77,8 @@ impl Default for Limits {
             placement_candidates: 10_000_000,
             grid_cells: 4_000_000,
             evaluations: 1_000_000,
-            rrt_samples: 50_000,
-            qp_variables: 20_000,
-            event_work: 5_000_000_000,
+            budget_scale: 1,
+            budget_overrides: &[],
         }
     }
 }
@@ -90,10 +101,15 @@ impl Limits {
             placement_candidates: x(d.placement_candidates),
             grid_cells: x(d.grid_cells),
             evaluations: x(d.evaluations),
-            rrt_samples: x(d.rrt_samples),
-            qp_variables: x(d.qp_variables),
-            event_work: x(d.event_work),
+            budget_scale: LARGE_FACTOR,
+            budget_overrides: &[],
         }
+    }
+
+    /// The limit of `budget` in force: its default (or override) × [`Limits::budget_scale`].
+    pub fn budget(&self, budget: &Budget) -> u64 {
+        let base = self.budget_overrides.iter().find(|(n, _)| *n == budget.name).map_or(budget.limit, |o| o.1);
+        base.saturating_mul(self.budget_scale)
     }
 
     /// The default limits, or the large ones.

@@ -6,7 +6,7 @@ pub mod model;
 pub mod resolve;
 pub mod validate;
 
-pub use limits::Limits;
+pub use limits::{Budget, Limits};
 pub use load::{ScenarioError, ScenarioSource, parse_ron, ron_options, utf8_text};
 pub use model::*;
 pub use resolve::{PlacementError, resolve_obstacles};

@@ -8,7 +8,7 @@ use glam::DVec2;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
-use super::limits::{LARGE_FACTOR, Limits, count};
+use super::limits::{Budget, LARGE_FACTOR, Limits, count};
 use super::model::{LinkSpec, ObstacleSpec, Scenario, SensorSpec, UavSpec};
 use super::resolve::resolve_obstacles;
 use crate::geometry::{ObstacleShape, is_convex};
@@ -68,6 +68,13 @@ impl Issues {
             ),
         );
         false
+    }
+
+    /// `needed` units of a planner's `budget` must fit its limit in force (see
+    /// [`Limits::budget`]); returns whether they do.
+    pub fn within_budget(&mut self, path: &str, budget: &Budget, needed: f64) -> bool {
+        let limit = self.limits.budget(budget);
+        self.within_limit(path, budget.unit, needed, limit)
     }
 
     pub fn push(&mut self, path: impl Into<String>, message: impl Into<String>) {

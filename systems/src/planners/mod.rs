@@ -10,6 +10,7 @@ mod registry;
 
 use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
+use sortie_engine::metrics::{MetricDecl, RunReport};
 use sortie_engine::scenario::{Issues, PlannerChoice, Scenario, UavSpec};
 use sortie_engine::schedule::configure_planner_sets;
 
@@ -69,13 +70,25 @@ macro_rules! planners {
             }
         }
 
+        /// The figures `planner` (a registered name) declares; empty for an unknown name.
+        pub fn metric_decls(planner: &str) -> &'static [MetricDecl] {
+            $( $(#[cfg($cfg)])? if planner == <$module::$planner as Planner>::NAME { return <$module::$planner as Planner>::METRICS; } )+
+            &[]
+        }
+
+        /// Every figure any registered planner declares, by name (planners that share a name
+        /// declare it alike: a test checks), sorted.
+        pub fn all_metric_decls() -> Vec<&'static MetricDecl> {
+            let mut decls: Vec<&'static MetricDecl> = Vec::new();
+            $( $(#[cfg($cfg)])? decls.extend(<$module::$planner as Planner>::METRICS.iter()); )+
+            decls.sort_by_key(|d| d.name);
+            decls.dedup_by_key(|d| d.name);
+            decls
+        }
+
         /// Every figure any registered planner reports, sorted (`pm.<name>` in experiments).
         pub fn metric_names() -> Vec<&'static str> {
-            let mut names: Vec<&'static str> = Vec::new();
-            $( $(#[cfg($cfg)])? names.extend_from_slice(<$module::$planner as Planner>::METRICS); )+
-            names.sort_unstable();
-            names.dedup();
-            names
+            all_metric_decls().into_iter().map(|d| d.name).collect()
         }
 
         /// Every registered planner's name, in registration order.
@@ -95,6 +108,29 @@ macro_rules! planners {
             configure_planner_sets(tick, bake, index);
         }
     };
+}
+
+/// Radio packets addressed to the UAV that the link model dropped (every planner that uses
+/// the radio reports it alike).
+pub const DROPPED_PACKETS: MetricDecl =
+    MetricDecl::new("dropped_packets", "", "radio packets to this UAV the link model dropped").sum();
+
+/// The planner figures of `report` that the UAV's planner did not declare: (UAV id, planner,
+/// name). `planner_of` names each UAV's planner.
+pub fn undeclared_metrics<'a>(
+    report: &RunReport,
+    planner_of: impl Fn(u32) -> Option<&'a str>,
+) -> Vec<(u32, &'a str, String)> {
+    report
+        .planner_metrics
+        .iter()
+        .filter_map(|m| {
+            let planner = planner_of(m.uav_id).unwrap_or("");
+            sortie_engine::metrics::find_decl(metric_decls(planner), &m.name)
+                .is_none()
+                .then(|| (m.uav_id, planner, m.name.clone()))
+        })
+        .collect()
 }
 
 planners! {
@@ -127,6 +163,58 @@ mod tests {
     use std::collections::BTreeSet;
 
     use super::*;
+
+    /// Two planners that report a figure of the same name declare it alike, so `pm.<name>`
+    /// has one unit and one aggregation in every report.
+    #[test]
+    fn shared_metric_names_are_declared_alike() {
+        for &planner in NAMES {
+            for d in metric_decls(planner) {
+                for &other in NAMES {
+                    if let Some(o) = sortie_engine::metrics::find_decl(metric_decls(other), d.name) {
+                        assert_eq!(
+                            (d.unit, d.aggregate, d.flight, d.better),
+                            (o.unit, o.aggregate, o.flight, o.better),
+                            "{planner} and {other} declare `{}` differently",
+                            d.name
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn every_planner_declares_each_metric_once_with_a_meaning() {
+        for &planner in NAMES {
+            let decls = metric_decls(planner);
+            let names: BTreeSet<&str> = decls.iter().map(|d| d.name).collect();
+            assert_eq!(names.len(), decls.len(), "{planner} declares a metric twice");
+            for d in decls {
+                assert!(!d.meaning.is_empty(), "{planner}.{} has no meaning", d.name);
+            }
+        }
+    }
+
+    #[test]
+    fn an_undeclared_planner_metric_is_found() {
+        use sortie_engine::metrics::PlannerMetric;
+        let report = |name: &str| RunReport {
+            scenario: String::new(),
+            seed: 0,
+            ticks: 0,
+            sim_time_s: 0.0,
+            outcome: "complete".into(),
+            uavs: Vec::new(),
+            planner_metrics: vec![PlannerMetric { uav_id: 3, name: name.into(), value: 1.0 }],
+        };
+        let planner_of = |_: u32| Some(test_circler::TestCircler::NAME);
+        assert!(undeclared_metrics(&report("planned_ticks"), planner_of).is_empty());
+        assert_eq!(
+            undeclared_metrics(&report("planed_ticks"), planner_of),
+            vec![(3, "test_circler", "planed_ticks".to_owned())]
+        );
+    }
 
     #[test]
     fn planner_names_are_unique() {

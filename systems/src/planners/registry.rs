@@ -12,7 +12,8 @@ use bevy_ecs::schedule::IntoScheduleConfigs;
 use bevy_ecs::system::ScheduleSystem;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
-use sortie_engine::scenario::{Issues, Scenario, UavSpec};
+use sortie_engine::metrics::MetricDecl;
+use sortie_engine::scenario::{Budget, Issues, Scenario, UavSpec};
 use sortie_engine::schedule::PlannerSet;
 
 use super::PlannerConfig;
@@ -22,9 +23,14 @@ use super::PlannerConfig;
 pub trait Planner: 'static {
     /// The registered name, used in reports, events and metrics (`pso_dubins`).
     const NAME: &'static str;
-    /// The figures it reports in `PlannerMetrics` (`pm.<name>` in experiments), so an
-    /// experiment naming one that does not exist is refused.
-    const METRICS: &'static [&'static str] = &[];
+    /// The figures it reports in `PlannerMetrics` (`pm.<name>` in experiments), each declared
+    /// once with its unit, meaning, direction and how a run aggregates its UAVs. An experiment
+    /// naming one that does not exist is refused, and a run whose planner sets a name it did
+    /// not declare fails its debug build's report (every golden test runs one).
+    const METRICS: &'static [MetricDecl] = &[];
+    /// Its named work estimates, checked before the run with `Issues::within_budget` (the
+    /// registry is open: the engine names no planner's budget); `--allow-large` scales them.
+    const BUDGETS: &'static [Budget] = &[];
     /// The optional replay channels it records on (e.g. `Topic::Beliefs`).
     const TOPICS: &'static [sortie_engine::replay::Topic] = &[];
     /// The parameters a scenario gives: `serde(default, deny_unknown_fields)`, `Default` =

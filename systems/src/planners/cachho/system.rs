@@ -8,7 +8,7 @@ use bevy_ecs::prelude::*;
 use glam::DVec2;
 use sortie_engine::components::*;
 use sortie_engine::events::{EventKind, EventLog};
-use sortie_engine::metrics::PlannerMetrics;
+use sortie_engine::metrics::{MetricDecl, PlannerMetrics};
 use sortie_engine::rng::RandomStream;
 use sortie_engine::scenario::{Issues, Scenario, UavSpec};
 
@@ -133,19 +133,19 @@ pub fn follow_waypoints(clock: Res<SimClock>, mut q: Query<(&mut CachhoPlanner, 
 }
 
 /// The figures `bake_cachho` reports (`pm.*`).
-const FIGURES: [&str; 12] = [
-    "objective",
-    "swarm_objective",
-    "completed",
-    "path_length_km",
-    "turn_violations",
-    "separation_violations",
-    "risk_violations",
-    "comm_violations",
-    "lower_bound_km",
-    "optimality_gap",
-    "straight_km",
-    "evaluations",
+const FIGURES: [MetricDecl; 12] = [
+    MetricDecl::new("objective", "", "this UAV's share of the objective, eq. (20)").lower(),
+    MetricDecl::new("swarm_objective", "", "the swarm's objective, eq. (20)").lower(),
+    MetricDecl::new("completed", "", "1 when the swarm's plan meets every constraint").higher().min(),
+    MetricDecl::new("path_length_km", "km", "length of the planned path").lower(),
+    MetricDecl::new("turn_violations", "", "waypoints turning more than the limit").lower().sum(),
+    MetricDecl::new("separation_violations", "", "pairs of samples closer than the separation").lower().sum(),
+    MetricDecl::new("risk_violations", "", "samples inside a no-fly or risk zone").lower().sum(),
+    MetricDecl::new("comm_violations", "", "samples out of radio range of the swarm").lower().sum(),
+    MetricDecl::new("lower_bound_km", "km", "shortest obstacle-avoiding path, a bound on the length (absent: none)"),
+    MetricDecl::new("optimality_gap", "", "planned length over the lower bound, minus 1").lower(),
+    MetricDecl::new("straight_km", "km", "start-to-goal distance"),
+    MetricDecl::new("evaluations", "", "objective evaluations of the search"),
 ];
 
 /// The `cachho` planner in the registry.
@@ -153,7 +153,7 @@ pub struct Cachho;
 
 impl Planner for Cachho {
     const NAME: &'static str = NAME;
-    const METRICS: &'static [&'static str] = &FIGURES;
+    const METRICS: &'static [MetricDecl] = &FIGURES;
     type Params = CachhoParams;
 
     fn validate(params: &CachhoParams, path: &str, issues: &mut Issues) {

@@ -16,7 +16,7 @@ use bevy_ecs::prelude::*;
 use glam::DVec2;
 use sortie_engine::components::*;
 use sortie_engine::events::{EventKind, EventLog};
-use sortie_engine::metrics::{PlannerMetrics, PlanningWallTime};
+use sortie_engine::metrics::{MetricDecl, PlannerMetrics, PlanningWallTime};
 use sortie_engine::scenario::limits::count;
 use sortie_engine::scenario::{Issues, Scenario, SensorSpec, UavSpec};
 
@@ -620,17 +620,24 @@ pub struct FieldDStar;
 
 impl Planner for FieldDStar {
     const NAME: &'static str = NAME;
-    const METRICS: &'static [&'static str] = &[
-        "replans",
-        "expanded_nodes",
-        "path_cost",
-        "true_path_cost",
-        "dropped_packets",
-        "elections",
-        "leader_losses",
-        "time_without_leader_s",
-        "formation_error_rms",
-        "formation_error_max",
+    const METRICS: &'static [MetricDecl] = &[
+        MetricDecl::new("replans", "", "plans after the first (the map changed on the path)"),
+        MetricDecl::new("expanded_nodes", "", "search nodes expanded over every plan").lower(),
+        MetricDecl::new("path_cost", "", "cost of the flown track on the map as known when flown (cost × cells)")
+            .lower()
+            .flight(),
+        MetricDecl::new("true_path_cost", "", "cost of the flown track on the true map (cost × cells)").lower().flight(),
+        crate::planners::DROPPED_PACKETS,
+        MetricDecl::new("elections", "", "leader elections the UAV took part in"),
+        MetricDecl::new("leader_losses", "", "times the UAV lost its leader").lower().sum(),
+        MetricDecl::new("time_without_leader_s", "s", "time flown without a leader after the first election")
+            .lower()
+            .flight(),
+        MetricDecl::new("formation_error_rms", "m", "RMS distance from the UAV's slot behind its leader").lower().flight(),
+        MetricDecl::new("formation_error_max", "m", "largest distance from the UAV's slot behind its leader")
+            .lower()
+            .max()
+            .flight(),
     ];
     type Params = FieldDStarParams;
 

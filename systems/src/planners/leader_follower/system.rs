@@ -13,9 +13,9 @@ use glam::DVec2;
 use sortie_engine::components::*;
 use sortie_engine::events::{EventKind, EventLog};
 use sortie_engine::geometry::ObstacleShape;
-use sortie_engine::metrics::{FlightMetrics, PlannerMetrics, PlanningWallTime};
+use sortie_engine::metrics::{MetricDecl, FlightMetrics, PlannerMetrics, PlanningWallTime};
 use sortie_engine::rng::RandomStream;
-use sortie_engine::scenario::{Issues, ObstacleSpec, Scenario, SensorSpec, UavSpec};
+use sortie_engine::scenario::{Budget, Issues, ObstacleSpec, Scenario, SensorSpec, UavSpec};
 
 use super::core::{Decision, Line, Setup, Situation, Smoothness};
 use super::params::{LeaderFollowerParams, MAX_TIME_STEPS, Method};
@@ -209,20 +209,20 @@ fn arc_points(pose: Pose, v: f64, d: &Decision) -> Vec<DVec2> {
 }
 
 /// The figures every `leader_follower` UAV reports.
-const FIGURES: [&str; 13] = [
-    "flight_distance_km",
-    "planning_times",
-    "global_smoothness",
-    "local_smoothness",
-    "peak_risk",
-    "threat_replans",
-    "known_threats",
-    "line_one_shot",
-    "line_leader_follower",
-    "line_turn_hard",
-    "line_longest_leg",
-    "line_greedy",
-    "no_admissible",
+const FIGURES: [MetricDecl; 13] = [
+    MetricDecl::new("flight_distance_km", "km", "Table II's flight distance: the distance flown").lower().flight(),
+    MetricDecl::new("planning_times", "", "Table II's planning times: planning events").lower(),
+    MetricDecl::new("global_smoothness", "rad/s", "Definition 1, GS over the planned turn rates").lower().flight(),
+    MetricDecl::new("local_smoothness", "rad/s", "Definition 2, LS: the largest planned turn-rate change").lower().max().flight(),
+    MetricDecl::new("peak_risk", "", "largest eq. (4) risk at the flown position (every threat at its true place)").lower().max().flight(),
+    MetricDecl::new("threat_replans", "", "planning events a newly detected threat forced"),
+    MetricDecl::new("known_threats", "", "threats detected by the end"),
+    MetricDecl::new("line_one_shot", "", "events decided by Table I's one-shot line"),
+    MetricDecl::new("line_leader_follower", "", "events decided by Table I's leader-follower line"),
+    MetricDecl::new("line_turn_hard", "", "events decided by Table I's turn-hard line"),
+    MetricDecl::new("line_longest_leg", "", "events decided by Table I's longest-leg line"),
+    MetricDecl::new("line_greedy", "", "events decided by Table I's greedy line"),
+    MetricDecl::new("no_admissible", "", "events with no admissible decision").lower(),
 ];
 
 fn report(id: u32, f: &Flight, metrics: &mut PlannerMetrics) {
@@ -262,12 +262,21 @@ pub fn measure_leader_follower_risk(
     }
 }
 
+/// Work of one planning event, in risk terms and corner visits (a worst case).
+pub const EVENT_WORK: Budget = Budget {
+    name: "leader_follower.event_work",
+    unit: "units of work per planning event (ω values, sample spacing, Ω, threats; LeaderFollowerParams::event_work)",
+    limit: 5_000_000_000,
+    doc: "work of one planning event (some seconds at the limit; paper 003's scenario (X) needs 2·10⁸)",
+};
+
 /// The `leader_follower` planner in the registry.
 pub struct LeaderFollower;
 
 impl Planner for LeaderFollower {
     const NAME: &'static str = NAME;
-    const METRICS: &'static [&'static str] = &FIGURES;
+    const METRICS: &'static [MetricDecl] = &FIGURES;
+    const BUDGETS: &'static [Budget] = &[EVENT_WORK];
     type Params = LeaderFollowerParams;
 
     fn validate(params: &LeaderFollowerParams, path: &str, issues: &mut Issues) {
@@ -326,9 +335,7 @@ impl Planner for LeaderFollower {
         let longest = range.max(libm::hypot(w, h));
         let threats = scenario.obstacles.len() as f64 + scenario.random_obstacles.as_ref().map_or(0.0, |r| f64::from(r.count));
         let work = params.event_work(range, longest, threats);
-        let limit = issues.limits().event_work;
-        let planner = format!("{path}.planner.LeaderFollower");
-        issues.within_limit(&planner, "units of work per planning event (ω values, sample spacing, Ω, threats; LeaderFollowerParams::event_work)", work, limit);
+        issues.within_budget(&format!("{path}.planner.LeaderFollower"), &EVENT_WORK, work);
     }
 
     fn attach(params: &LeaderFollowerParams, uav: &mut EntityWorldMut) {

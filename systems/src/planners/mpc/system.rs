@@ -30,10 +30,10 @@ use crate::neighbours::{Body, FleetGrid};
 use glam::DVec2;
 use sortie_engine::components::*;
 use sortie_engine::events::{EventKind, EventLog};
-use sortie_engine::metrics::{PlannerMetrics, PlanningWallTime};
+use sortie_engine::metrics::{MetricDecl, PlannerMetrics, PlanningWallTime};
 use sortie_engine::replay::Topic;
 use sortie_engine::rng::RandomStream;
-use sortie_engine::scenario::{Issues, Scenario, SensorSpec, UavSpec};
+use sortie_engine::scenario::{Budget, Issues, Scenario, SensorSpec, UavSpec};
 
 use super::grouping::form_groups;
 use super::messages::PredictedTrajectory;
@@ -580,30 +580,45 @@ pub fn measure_mpc(
     }
 }
 
+/// Decision variables of one QP, a centralized problem's 2 × horizon × UAVs.
+pub const QP_VARIABLES: Budget = Budget {
+    name: "mpc.qp_variables",
+    unit: "QP variables (2 × horizon × mpc UAVs)",
+    limit: 20_000,
+    doc: "decision variables of one QP (an interior-point solve of 20 000 takes seconds a tick)",
+};
+
 /// The `mpc` planner in the registry.
 pub struct Mpc;
 
 impl Planner for Mpc {
     const NAME: &'static str = NAME;
-    const METRICS: &'static [&'static str] = &[
-        "mpc_steps",
-        "status_converged",
-        "status_iteration_limit",
-        "status_infeasible",
-        "status_solver_failed",
-        "fallback_shifted",
-        "fallback_elastic",
-        "fallback_clearance",
-        "fallback_brake",
-        "sqp_iterations_mean",
-        "qp_iterations_mean",
-        "max_violation",
-        "dropped_packets",
-        "believed_obstacles",
-        "centre_separation_min",
-        "centre_clearance_min",
+    const METRICS: &'static [MetricDecl] = &[
+        MetricDecl::new("mpc_steps", "", "MPC problems this UAV's plans came from (one a tick)"),
+        MetricDecl::new("status_converged", "", "steps whose SQP converged").higher().sum(),
+        MetricDecl::new("status_iteration_limit", "", "steps stopped at the SQP iteration limit").lower().sum(),
+        MetricDecl::new("status_infeasible", "", "steps whose QP was infeasible").lower().sum(),
+        MetricDecl::new("status_solver_failed", "", "steps whose QP solver failed").lower().sum(),
+        MetricDecl::new("fallback_shifted", "", "steps flown on the previous plan, shifted").lower().sum(),
+        MetricDecl::new("fallback_elastic", "", "steps flown on the elastic (slack) problem").lower().sum(),
+        MetricDecl::new("fallback_clearance", "", "steps flown on the clearance fallback").lower().sum(),
+        MetricDecl::new("fallback_brake", "", "steps flown braking (no plan)").lower().sum(),
+        MetricDecl::new("sqp_iterations_mean", "", "SQP iterations per step"),
+        MetricDecl::new("qp_iterations_mean", "", "QP solver iterations per step"),
+        MetricDecl::new("max_violation", "m", "largest constraint violation of an accepted plan").lower().max(),
+        crate::planners::DROPPED_PACKETS,
+        MetricDecl::new("believed_obstacles", "", "obstacles the UAV believes in at the end"),
+        MetricDecl::new("centre_separation_min", "m", "least centre-to-centre distance to another UAV in flight")
+            .higher()
+            .min()
+            .flight(),
+        MetricDecl::new("centre_clearance_min", "m", "least distance from the UAV's centre to an obstacle's centre")
+            .higher()
+            .min()
+            .flight(),
     ];
     const TOPICS: &'static [Topic] = &[Topic::Beliefs];
+    const BUDGETS: &'static [Budget] = &[QP_VARIABLES];
     type Params = MpcParams;
 
     fn validate(params: &MpcParams, path: &str, issues: &mut Issues) {
@@ -641,7 +656,7 @@ impl Planner for Mpc {
         }
         let n = fleet.len() as f64;
         let variables = n * 2.0 * f64::from(params.horizon);
-        issues.within_limit(&format!("{path}.planner.Mpc.horizon"), "QP variables (2 × horizon × mpc UAVs)", variables, issues.limits().qp_variables);
+        issues.within_budget(&format!("{path}.planner.Mpc.horizon"), &QP_VARIABLES, variables);
         let l = &uav.limits;
         if l.speed_min > 0.0 && !(l.accel_max > 0.0 && l.turn_accel_max > 0.0) {
             issues.push(format!("{path}.limits"), "expected positive accel_max and turn_accel_max for mpc's input-change bounds");

@@ -2,7 +2,15 @@
 //! rest are sortie's choices, each marked and recorded in ARCHITECTURE.md.
 
 use serde::{Deserialize, Serialize};
-use sortie_engine::scenario::Issues;
+use sortie_engine::scenario::{Budget, Issues};
+
+/// Samples of one RRT / RRT* search.
+pub const RRT_SAMPLES: Budget = Budget {
+    name: "pso_dubins.rrt_samples",
+    unit: "RRT samples",
+    limit: 50_000,
+    doc: "samples of one RRT / RRT* search (the nearest-node scan is linear: about a second at the limit)",
+};
 
 /// Which path the UAV flies: the paper's method or one of the baselines it compares against.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -145,7 +153,7 @@ impl PsoDubinsParams {
             is.push(format!("{path}.rrt_max_samples"), "expected at least 1");
         }
         let limits = *is.limits();
-        is.within_limit(&format!("{path}.rrt_max_samples"), "RRT samples", f64::from(self.rrt_max_samples), limits.rrt_samples);
+        is.within_budget(&format!("{path}.rrt_max_samples"), &RRT_SAMPLES, f64::from(self.rrt_max_samples));
         let evaluations = self.particles as f64 * (self.iterations as f64 + 1.0);
         is.within_limit(&format!("{path}.iterations"), "PSO evaluations (particles × (iterations + 1))", evaluations, limits.evaluations);
         is.positive(&format!("{path}.rrt_goal_tolerance"), self.rrt_goal_tolerance);

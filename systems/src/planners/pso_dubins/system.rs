@@ -4,9 +4,9 @@ use bevy_ecs::prelude::*;
 use glam::DVec2;
 use sortie_engine::components::*;
 use sortie_engine::events::{EventKind, EventLog};
-use sortie_engine::metrics::PlannerMetrics;
+use sortie_engine::metrics::{MetricDecl, PlannerMetrics};
 use sortie_engine::rng::RandomStream;
-use sortie_engine::scenario::{Issues, Scenario, UavSpec};
+use sortie_engine::scenario::{Budget, Issues, Scenario, UavSpec};
 
 use super::params::{Flight, MAX_LOOKAHEAD};
 use super::PsoDubinsParams;
@@ -59,9 +59,16 @@ impl FlownFigures {
         }
     }
 
-    fn values(&self) -> [f64; 5] {
+    /// The flight's figures, by name.
+    fn values(&self) -> [(&'static str, f64); 5] {
         let mean = if self.samples > 0 { self.error_sum / self.samples as f64 } else { 0.0 };
-        [self.error_max, mean, self.max_turn_rate, self.max_turn_accel, self.max_curvature]
+        [
+            ("tracking_error_max", self.error_max),
+            ("tracking_error_mean", mean),
+            ("flown_max_turn_rate", self.max_turn_rate),
+            ("flown_max_turn_accel", self.max_turn_accel),
+            ("flown_max_curvature", self.max_curvature),
+        ]
     }
 }
 
@@ -149,7 +156,7 @@ fn bake_figures(
     (from, to): (Pose, Pose),
     r_min: f64,
     body_radius: f64,
-) -> [(&'static str, f64); BAKE_COUNT] {
+) -> [(&'static str, f64); 14] {
     let (kappa, jump) = b.track.shape_figures(1.0);
     let samples = b.track.sample(2.0);
     let clearance = samples.iter().map(|s| space.clearance(s.position) - body_radius).fold(f64::INFINITY, f64::min);
@@ -158,23 +165,22 @@ fn bake_figures(
         |q: Pose, want: Pose| (q.position.distance(want.position), wrap_angle(q.heading_rad - want.heading_rad).abs());
     let (start_d, start_h) = pose_error(first, from);
     let (end_d, end_h) = pose_error(last, to);
-    let values = [
-        b.rrt.len() as f64,
-        length(&b.rrt),
-        b.pruned.len() as f64,
-        length(&b.pruned),
-        b.track.length(),
-        clearance,
-        kappa,
-        1.0 / r_min,
-        jump,
-        b.evaluations as f64,
-        start_d,
-        start_h,
-        end_d,
-        end_h,
-    ];
-    std::array::from_fn(|i| (ALL_FIGURES[i], values[i]))
+    [
+        ("rrt_waypoints", b.rrt.len() as f64),
+        ("rrt_length", length(&b.rrt)),
+        ("pruned_waypoints", b.pruned.len() as f64),
+        ("pruned_length", length(&b.pruned)),
+        ("final_length", b.track.length()),
+        ("path_min_clearance", clearance),
+        ("max_curvature", kappa),
+        ("curvature_limit", 1.0 / r_min),
+        ("max_heading_jump", jump),
+        ("pso_evaluations", b.evaluations as f64),
+        ("start_position_error", start_d),
+        ("start_heading_error", start_h),
+        ("end_position_error", end_d),
+        ("end_heading_error", end_h),
+    ]
 }
 
 /// The tracker's look-ahead for the UAV's limits at `speed`.
@@ -182,31 +188,28 @@ fn lookahead(params: &PsoDubinsParams, limits: &Limits, speed: f64, dt: f64) -> 
     params.lookahead_at(speed, limits.turn_rate_max_at(speed), limits.0.turn_accel_max, dt)
 }
 
-/// How many of [`ALL_FIGURES`] the bake sets; the flight's follow.
-const BAKE_COUNT: usize = 14;
-
-/// The planner's figures: the bake's in the order `bake_figures` computes them, then the
-/// flight's in the order `FlownFigures::values` gives them.
-const ALL_FIGURES: [&str; BAKE_COUNT + 5] = [
-    "rrt_waypoints",
-    "rrt_length",
-    "pruned_waypoints",
-    "pruned_length",
-    "final_length",
-    "path_min_clearance",
-    "max_curvature",
-    "curvature_limit",
-    "max_heading_jump",
-    "pso_evaluations",
-    "start_position_error",
-    "start_heading_error",
-    "end_position_error",
-    "end_heading_error",
-    "tracking_error_max",
-    "tracking_error_mean",
-    "flown_max_turn_rate",
-    "flown_max_turn_accel",
-    "flown_max_curvature",
+/// The planner's figures: the bake's (`bake_figures`), then the flight's
+/// (`FlownFigures::values`).
+const ALL_FIGURES: [MetricDecl; 19] = [
+    MetricDecl::new("rrt_waypoints", "", "waypoints of the RRT path"),
+    MetricDecl::new("rrt_length", "m", "length of the RRT path").lower(),
+    MetricDecl::new("pruned_waypoints", "", "waypoints after pruning"),
+    MetricDecl::new("pruned_length", "m", "length of the pruned path").lower(),
+    MetricDecl::new("final_length", "m", "length of the final Dubins + PSO curve").lower(),
+    MetricDecl::new("path_min_clearance", "m", "least clearance of the curve from the body (2 m samples)").higher().min(),
+    MetricDecl::new("max_curvature", "1/m", "largest curvature of the curve (1 m samples)").lower().max(),
+    MetricDecl::new("curvature_limit", "1/m", "the curvature limit 1/r_min"),
+    MetricDecl::new("max_heading_jump", "rad", "largest heading change between 1 m samples").lower().max(),
+    MetricDecl::new("pso_evaluations", "", "PSO objective evaluations"),
+    MetricDecl::new("start_position_error", "m", "distance from the curve's start to the start pose").lower().max(),
+    MetricDecl::new("start_heading_error", "rad", "heading error at the curve's start").lower().max(),
+    MetricDecl::new("end_position_error", "m", "distance from the curve's end to the goal pose").lower().max(),
+    MetricDecl::new("end_heading_error", "rad", "heading error at the curve's end").lower().max(),
+    MetricDecl::new("tracking_error_max", "m", "largest distance flown from the curve").lower().max().flight(),
+    MetricDecl::new("tracking_error_mean", "m", "mean distance flown from the curve").lower().flight(),
+    MetricDecl::new("flown_max_turn_rate", "rad/s", "largest flown turn rate").lower().max().flight(),
+    MetricDecl::new("flown_max_turn_accel", "rad/s²", "largest flown change of turn rate").lower().max().flight(),
+    MetricDecl::new("flown_max_curvature", "1/m", "largest flown curvature").lower().max().flight(),
 ];
 
 /// Plan phase. Placed: advance v·dt along the baked curve and take the pose there, with the
@@ -270,7 +273,7 @@ pub fn measure_flown_track(
         };
         let turn_rate = wrap_angle(pose.heading_rad - prev.0.heading_rad) / dt;
         planner.flown.observe(turn_rate, control.speed_mps, dt, on_curve.then_some(error));
-        for (name, value) in ALL_FIGURES[BAKE_COUNT..].iter().zip(planner.flown.values()) {
+        for (name, value) in planner.flown.values() {
             metrics.set(uav.id, name, value);
         }
     }
@@ -281,7 +284,8 @@ pub struct PsoDubins;
 
 impl Planner for PsoDubins {
     const NAME: &'static str = "pso_dubins";
-    const METRICS: &'static [&'static str] = &ALL_FIGURES;
+    const METRICS: &'static [MetricDecl] = &ALL_FIGURES;
+    const BUDGETS: &'static [Budget] = &[super::params::RRT_SAMPLES];
     type Params = PsoDubinsParams;
 
     fn validate(params: &PsoDubinsParams, path: &str, issues: &mut Issues) {

@@ -6,7 +6,7 @@
 use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
 use sortie_engine::components::{ControlCommand, FlightStatus, Uav};
-use sortie_engine::metrics::PlannerMetrics;
+use sortie_engine::metrics::{MetricDecl, PlannerMetrics};
 use sortie_engine::scenario::Issues;
 
 use crate::planners::{Planner, PlannerSystems};
@@ -54,7 +54,7 @@ pub struct TestCircler;
 
 impl Planner for TestCircler {
     const NAME: &'static str = "test_circler";
-    const METRICS: &'static [&'static str] = &["planned_ticks"];
+    const METRICS: &'static [MetricDecl] = &[MetricDecl::new("planned_ticks", "", "ticks it commanded a turn")];
     type Params = TestCirclerParams;
 
     fn validate(params: &TestCirclerParams, path: &str, issues: &mut Issues) {

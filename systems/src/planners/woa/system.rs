@@ -10,7 +10,7 @@ use bevy_ecs::prelude::*;
 use glam::DVec2;
 use sortie_engine::components::*;
 use sortie_engine::events::{EventKind, EventLog};
-use sortie_engine::metrics::PlannerMetrics;
+use sortie_engine::metrics::{MetricDecl, PlannerMetrics};
 use sortie_engine::rng::RandomStream;
 use sortie_engine::scenario::{Issues, Scenario, UavSpec};
 
@@ -177,17 +177,17 @@ fn record_map(fs: &FleetSearch, maps: &mut Query<(&Uav, &mut CostMapChanges)>) {
 
 /// The figures every `woa` UAV reports: the fleet's Table 2 columns and invariant counters,
 /// then its own path length (cells).
-const FIGURES: [&str; 10] = [
-    "n_iteration",
-    "n_uavs_found",
-    "n_repeat",
-    "l_average",
-    "l_shortest",
-    "shared_cell_steps",
-    "obstacle_cell_steps",
-    "outside_steps",
-    "refused_obstacle_moves",
-    "path_cells",
+const FIGURES: [MetricDecl; 10] = [
+    MetricDecl::new("n_iteration", "", "Table 2's N_iteration: iterations until the first UAV found the target (τ if none did)").lower(),
+    MetricDecl::new("n_uavs_found", "", "Table 2's N_UAVs: UAVs that found the target").higher(),
+    MetricDecl::new("n_repeat", "", "Table 2's N_repeat: revisits of already searched cells").lower(),
+    MetricDecl::new("l_average", "", "Table 2's L_average: mean searched path, cells").lower(),
+    MetricDecl::new("l_shortest", "", "Table 2's L_shortest: shortest finder's path, cells (absent: none found)").lower(),
+    MetricDecl::new("shared_cell_steps", "", "steps two UAVs shared a cell").lower(),
+    MetricDecl::new("obstacle_cell_steps", "", "steps a UAV stood in an obstacle cell").lower(),
+    MetricDecl::new("outside_steps", "", "steps a UAV stood outside the area").lower(),
+    MetricDecl::new("refused_obstacle_moves", "", "moves into obstacle cells refused"),
+    MetricDecl::new("path_cells", "", "this UAV's searched path, cells").lower(),
 ];
 
 /// The figures of the search as it stands (cells; L in cells).
@@ -205,7 +205,7 @@ pub fn figures_of(search: &Search) -> Vec<(&'static str, f64)> {
         f64::from(inv.outside),
         f64::from(search.refused_obstacle_moves),
     ];
-    FIGURES.iter().copied().zip(values).collect()
+    FIGURES.iter().map(|d| d.name).zip(values).collect()
     // (`path_cells` is per UAV: set by `plan_woa`.)
 }
 
@@ -214,7 +214,7 @@ pub struct Woa;
 
 impl Planner for Woa {
     const NAME: &'static str = NAME;
-    const METRICS: &'static [&'static str] = &FIGURES;
+    const METRICS: &'static [MetricDecl] = &FIGURES;
     type Params = WoaParams;
 
     fn validate(params: &WoaParams, path: &str, issues: &mut Issues) {
