@@ -105,9 +105,9 @@ pub enum ObstacleSpec {
 pub struct RandomObstacles {
     /// How many circles.
     pub count: u32,
-    /// Radius range `(min, max)`, drawn uniformly.
+    /// Radius range `(min, max)`, m, drawn uniformly.
     pub radius: (f64, f64),
-    /// Free distance kept around every start and goal, and between circles.
+    /// Free distance kept around every start and goal, and between circles, m.
     #[serde(default = "defaults::clearance")]
     pub clearance: f64,
     /// Candidates tried per circle before the scenario is declared impossible.
@@ -125,8 +125,11 @@ pub struct RandomObstacles {
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct PoseSpec {
+    /// x, m.
     pub x: f64,
+    /// y, m.
     pub y: f64,
+    /// Heading, rad counter-clockwise from +x.
     #[serde(default)]
     pub heading: f64,
 }
@@ -141,13 +144,13 @@ pub struct UavSpec<P> {
     pub start: PoseSpec,
     /// Goal pose (the heading is used by planners that honour it, e.g. Dubins).
     pub goal: PoseSpec,
-    /// Arrival when the UAV's centre is within this distance of the goal position.
+    /// Arrival when the UAV's centre is within this distance of the goal position, m.
     #[serde(default = "defaults::goal_tolerance")]
     pub goal_tolerance: f64,
-    /// Body radius for collisions and clearance.
+    /// Body radius for collisions and clearance, m.
     #[serde(default = "defaults::body_radius")]
     pub radius: f64,
-    /// Speed at tick 0; defaults to `limits.speed_min`.
+    /// Speed at tick 0, m/s; defaults to `limits.speed_min`.
     #[serde(default)]
     pub initial_speed: Option<f64>,
     /// Kinematic limits, clamped every tick.

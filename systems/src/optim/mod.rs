@@ -31,13 +31,21 @@ pub use wpa::Wpa;
 /// command's `--optimisers` choose from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
 pub enum Method {
+    /// CACHHO, paper 001's chaotic adaptive cycle variant of HHO (the paper's method).
     Cachho,
+    /// Harris hawks optimisation as Heidari et al. give it.
     Hho,
+    /// Artificial bee colony.
     Abc,
+    /// Wolf pack algorithm.
     Wpa,
+    /// Particle swarm optimisation.
     Pso,
+    /// ACO_R: ant colony optimisation for continuous domains.
     Aco,
+    /// Whale optimisation algorithm.
     Woa,
+    /// Grey wolf optimiser.
     Gwo,
 }
 

@@ -15,10 +15,15 @@ use crate::optim::Method;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Weights {
+    /// ω₁ on f_L, the path length in `length_unit`s.
     pub length: f64,
+    /// ω₂ on f_T, the waypoints turning more than θ_max (each adds `penalty`).
     pub turn: f64,
+    /// ω₃ on f_S, the (instant, other UAV) pairs closer than d_min (each adds `penalty`).
     pub separation: f64,
+    /// ω₄ on f_R, the risk points inside an obstacle (each adds `penalty`).
     pub risk: f64,
+    /// ω₅ on f_C, the instants the swarm's link graph is not connected (each adds `penalty`).
     pub communication: f64,
 }
 
@@ -68,11 +73,13 @@ pub struct CachhoParams {
     pub separation_min: f64,
     /// The penalty per violation (10).
     pub penalty: f64,
+    /// ω₁ … ω₅ of F_obj (see [`Weights`]).
     pub weights: Weights,
     /// Metres per unit of f_L in F_obj (1000: km, as the paper's tables).
     pub length_unit: f64,
-    /// Population per UAV (50) and iterations (T_max = 500).
+    /// Population per UAV (50).
     pub population: u32,
+    /// T_max: the optimiser's iterations (500).
     pub iterations: u32,
     /// The communication model of f_C (§2.1; the paper's values).
     pub comm: PathLossSpec,

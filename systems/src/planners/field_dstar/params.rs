@@ -55,7 +55,9 @@ pub enum LeaderLoss {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FieldDStarParams {
+    /// The grid search: Field D* (the paper's) or a baseline (see [`Search`]).
     pub search: Search,
+    /// How the path is read off the Field D* values (see [`PathExtraction`]).
     pub extraction: PathExtraction,
     /// Edge of a grid cell, m. The grid covers the world bounds (§2.3.4, nodes at corners).
     pub cell_size: f64,

@@ -37,6 +37,7 @@ pub enum Greedy {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LeaderFollowerParams {
+    /// Which planner of Table II: `M1` (the paper's) or the `M2` baseline.
     pub method: Method,
     /// v, m/s (§IV: 0.05 km/s), constant.
     pub speed: f64,

@@ -93,7 +93,9 @@ pub struct Problem {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Extension {
+    /// Points checked on the continuation (0: none, the paper's formulation).
     pub samples: u32,
+    /// Steps of `dt` between those points.
     pub stride: u32,
 }
 
@@ -109,8 +111,9 @@ impl Default for Extension {
 pub struct SqpSettings {
     /// SQP iterations (QPs) per step at most.
     pub max_iterations: u32,
-    /// Initial trust-region half-widths on each v_k (m/s) and ω_k (rad/s).
+    /// Initial trust-region half-width on each v_k, m/s.
     pub trust_speed: f64,
+    /// Initial trust-region half-width on each ω_k, rad/s.
     pub trust_turn: f64,
     /// Converged when the model predicts less than this decrease of the merit function.
     pub tolerance: f64,

@@ -29,8 +29,11 @@ pub enum Strategy {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Grouping {
+    /// a: below a + b₀ the fleet is one group, m² (150²).
     pub a: f64,
+    /// b: above b − b₀ every UAV is its own group, m² (450²).
     pub b: f64,
+    /// b₀: the rule's margin on both thresholds, m².
     pub b0: f64,
     /// T: re-group every this many ticks (Table 8 tests 10, 20, 30, 40).
     pub regroup_interval: u32,
@@ -50,7 +53,9 @@ pub struct Sensing {
     pub group_gap: f64,
     /// Closer points add nothing and are dropped, m.
     pub point_spacing: f64,
+    /// Boundary points kept per obstacle at most; later ones are dropped.
     pub max_points_per_obstacle: u32,
+    /// Believed obstacles at most; points that would start another are dropped.
     pub max_obstacles: u32,
     /// A fit wider than this is not believed, m.
     pub max_radius: f64,
@@ -91,12 +96,13 @@ impl Sensing {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MpcParams {
+    /// How the fleet's problems are split (see [`Strategy`]).
     pub strategy: Strategy,
-    /// N_p (Table 6: 15).
+    /// N_p: the prediction horizon, steps of `dt` (Table 6: 15).
     pub horizon: u32,
-    /// Obstacle safety distance r_safe (Table 6: 5).
+    /// Obstacle safety distance r_safe, m (Table 6: 5).
     pub r_safe: f64,
-    /// Inter-UAV safety distance d_safe (Table 6: 100).
+    /// Inter-UAV safety distance d_safe, m (Table 6: 100).
     pub d_safe: f64,
     /// Distance of the transition pose along the line to the goal, m; `None` = R_sensor,
     /// the farthest the UAV can know is free (never less than the horizon's reach at v_max,
@@ -104,12 +110,16 @@ pub struct MpcParams {
     pub lookahead: Option<f64>,
     /// Extra clearance the transition pose keeps from a believed obstacle beyond r_safe, m.
     pub transition_margin: f64,
+    /// The weights of the cost J (see [`Weights`]).
     pub weights: Weights,
     /// Distance constraints on the continuation of each plan, its turn unwinding (ours;
     /// `samples: 0` is the paper's formulation): 4 points 0.5 s apart by default.
     pub extension: Extension,
+    /// How the SQP iterates (see [`SqpSettings`]).
     pub sqp: SqpSettings,
+    /// The hybrid strategy's group-count rule (see [`Grouping`]).
     pub grouping: Grouping,
+    /// How sensor readings become believed obstacles (see [`Sensing`]).
     pub sensing: Sensing,
 }
 

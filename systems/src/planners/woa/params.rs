@@ -23,6 +23,7 @@ pub enum SearchMethod {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct WoaParams {
+    /// The search method: the paper's ASWOA or a baseline (see [`SearchMethod`]).
     pub method: SearchMethod,
     /// λ₁ of eq. (7); λ₂ = 1 − λ₁ (§3.1: λ₁ + λ₂ = 1; Table 2 picks 0.6).
     pub lambda1: f64,
