@@ -139,13 +139,13 @@ fn json_of<T: serde::de::DeserializeOwned + serde::Serialize>(ron: &str) -> Valu
 /// A module of the engine or systems crate: its crate's `src` folder and its path there.
 #[derive(Debug, Clone, PartialEq, Eq)]
 struct Module {
-    krate: &'static str,
+    krate: String,
     path: Vec<String>,
 }
 
 impl Module {
-    fn root(krate: &'static str) -> Self {
-        Module { krate, path: Vec::new() }
+    fn root(krate: &str) -> Self {
+        Module { krate: krate.to_owned(), path: Vec::new() }
     }
 
     fn child(&self, name: &str) -> Self {
@@ -197,7 +197,7 @@ struct Sources {
 impl Sources {
     /// `a/b.rs` or `a/b/mod.rs` (`lib.rs` for the crate root), if it exists.
     fn file_of(&self, m: &Module) -> Option<PathBuf> {
-        let base = self.root.join(m.krate);
+        let base = self.root.join(&m.krate);
         if m.path.is_empty() {
             return Some(base.join("lib.rs"));
         }
@@ -216,29 +216,54 @@ impl Sources {
         file
     }
 
-    /// The module a `use` or type path's leading segments name, seen from `from`.
-    fn module_path(&self, from: &Module, segments: &[String]) -> Option<Module> {
+    /// The module a `use` or type path's leading segments name, seen from `from`: `crate`,
+    /// `self`, `super`, a workspace crate (`sortie_<folder>`), a child module, or a module
+    /// a `use` brings in (`pub use sortie_algorithms::{optim, risk};`).
+    fn module_path(&mut self, from: &Module, segments: &[String], depth: u32) -> Option<Module> {
+        if depth > 16 {
+            return None;
+        }
         let (first, rest) = segments.split_first()?;
         let mut m = match first.as_str() {
-            "crate" => Module::root(from.krate),
+            "crate" => Module::root(&from.krate),
             "self" => from.clone(),
             "super" => {
                 let mut m = from.clone();
                 m.path.pop()?;
                 m
             }
-            "sortie_engine" => Module::root("engine/src"),
-            "sortie_systems" => Module::root("systems/src"),
-            child => from.child(child),
+            name => match name.strip_prefix("sortie_").map(|folder| format!("{folder}/src")) {
+                Some(krate) if self.root.join(&krate).join("lib.rs").is_file() => Module::root(&krate),
+                _ => self.child_module(from, name, depth)?,
+            },
         };
         for s in rest {
             if s == "super" {
                 m.path.pop()?;
             } else {
-                m.path.push(s.clone());
+                m = self.child_module(&m, s, depth)?;
             }
         }
-        self.file_of(&m).map(|_| m)
+        Some(m)
+    }
+
+    /// Module `name` inside `m`: its own file, or what a `use` in `m` names.
+    fn child_module(&mut self, m: &Module, name: &str, depth: u32) -> Option<Module> {
+        let child = m.child(name);
+        if self.file_of(&child).is_some() {
+            return Some(child);
+        }
+        let file = self.parse(m);
+        let mut imports = Vec::new();
+        for item in &file.items {
+            if let Item::Use(u) = item {
+                use_candidates(&u.tree, &mut Vec::new(), name, &mut imports);
+            }
+        }
+        imports.into_iter().find_map(|(mut prefix, original)| {
+            prefix.push(original);
+            self.module_path(m, &prefix, depth + 1)
+        })
     }
 
     /// The struct, enum or type alias `name` means in module `m`: defined there, or
@@ -267,7 +292,7 @@ impl Sources {
             }
         }
         for (prefix, original) in imports {
-            if let Some(module) = self.module_path(m, &prefix)
+            if let Some(module) = self.module_path(m, &prefix, depth + 1)
                 && let Some(def) = self.resolve_within(&module, &original, depth + 1)
             {
                 return Some(def);
@@ -283,7 +308,7 @@ impl Sources {
         if prefix.is_empty() {
             return self.resolve(m, last);
         }
-        let module = self.module_path(m, prefix)?;
+        let module = self.module_path(m, prefix, 0)?;
         self.resolve(&module, last)
     }
 
