@@ -12,13 +12,10 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 use std::time::Instant;
 
-use sortie_systems::{RunOptions, simulate};
-
-use sortie_systems::Source;
-
 use crate::experiment::{RunList, RunSpec};
-use crate::results::{ResultLine, RunKey, RunStatus, RunTiming, read_results, run_metrics};
-use crate::worker::{ProcessLimits, WorkerJob, run_in_child};
+use crate::job::{WorkerJob, execute};
+use crate::results::{ResultLine, RunKey, RunStatus, read_results};
+use crate::worker::{ProcessLimits, run_in_child};
 
 /// Which part of the run list this process runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -151,53 +148,6 @@ fn job_of(experiment: &str, run: &RunSpec, record_dir: Option<&Path>, allow_larg
         record_dir: record_dir.map(|d| d.join(format!("{}.mcap", file_stem(run)))),
         allow_large,
     }
-}
-
-/// Executes one run of a validated scenario (never panics outward: a panic is a failed run).
-/// `job.record_dir` is the replay file to write, when recording.
-pub(crate) fn execute(job: &WorkerJob, src: &Source) -> ResultLine {
-    let mut line = job.failed(String::new());
-    line.error = None;
-    let record = job.record_dir.as_deref();
-    // The jobs fill the cores: a writer thread per run would only add the messages' crossing.
-    let opts = RunOptions { seed: Some(job.seed), threads: 1, record: record.is_some(), replay_thread: false };
-    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| simulate(src, &opts, &mut |_, _| {})));
-    match outcome {
-        Err(panic) => {
-            let msg =
-                panic.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| panic.downcast_ref::<String>().cloned());
-            line.error = Some(format!("panic: {}", msg.unwrap_or_else(|| "unknown".into())));
-        }
-        Ok(Err(e)) => line.error = Some(e.to_string()),
-        Ok(Ok(result)) => {
-            let timing = RunTiming {
-                bake_wall_s: result.bake_wall.as_secs_f64(),
-                run_wall_s: result.run_wall.as_secs_f64(),
-                plan_wall_s: result.plan_wall.as_secs_f64(),
-                plans: result.plans,
-                plan_quantiles_s: result.plan_wall_quantiles,
-            };
-            line.metrics = run_metrics(&result.report, timing);
-            // The floor every path length has: the mean start-to-goal distance of the fleet.
-            let uavs = &src.scenario.uavs;
-            let straight: f64 =
-                uavs.iter().map(|u| libm::hypot(u.goal.x - u.start.x, u.goal.y - u.start.y)).sum::<f64>()
-                    / uavs.len().max(1) as f64;
-            line.metrics.insert("straight_line_length".into(), Some(straight));
-            line.report = serde_json::to_value(&result.report).ok();
-            line.curves = result.curves.clone();
-            line.status = if result.fault.is_some() { RunStatus::Fault } else { RunStatus::Ok };
-            line.error = result.fault.map(|f| f.to_string());
-            if let (Some(path), Some(bytes)) = (record, result.replay)
-                && let Err(e) = crate::output::write_atomically(path, &bytes)
-            {
-                line.status = RunStatus::Failed;
-                line.error = Some(format!("cannot write replay {}: {e}", path.display()));
-            }
-            line.drop_flight_metrics();
-        }
-    }
-    line
 }
 
 /// One run, where the options say: in this process, or in a child under limits.

@@ -4,6 +4,7 @@
 pub mod batch;
 pub mod experiment;
 pub mod export;
+pub mod job;
 pub mod output;
 pub mod plot;
 pub mod report;

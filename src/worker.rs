@@ -10,25 +10,11 @@ use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use serde::{Deserialize, Serialize};
 use sortie_engine::scenario::Limits;
 use sortie_systems::Source;
 
+use crate::job::{WorkerJob, execute};
 use crate::results::{ResultLine, RunStatus};
-
-/// One run, as the child needs it.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct WorkerJob {
-    pub experiment: String,
-    pub scenario_path: String,
-    pub scenario_name: String,
-    pub variant: String,
-    pub seed: u64,
-    /// The overridden scenario (origin, RON text), or why the overrides made it invalid.
-    pub source: Result<(String, String), String>,
-    pub record_dir: Option<PathBuf>,
-    pub allow_large: bool,
-}
 
 /// The child's resources.
 #[derive(Debug, Clone)]
@@ -39,16 +25,6 @@ pub struct ProcessLimits {
     pub memory_bytes: Option<u64>,
     /// Wall time after which the child is killed.
     pub timeout: Option<Duration>,
-}
-
-impl WorkerJob {
-    /// The line recorded when the run could not produce one.
-    pub fn failed(&self, error: String) -> ResultLine {
-        let mut line =
-            ResultLine::failed(&self.experiment, &self.scenario_path, &self.scenario_name, &self.variant, self.seed);
-        line.error = Some(error);
-        line
-    }
 }
 
 /// Runs `job` in a child process under `limits`; whatever happens to the child, a line.
@@ -158,7 +134,7 @@ pub fn serve() -> Result<(), String> {
         Ok((origin, text)) => {
             match Source::from_text_with(origin.clone(), text.clone(), Limits::new(job.allow_large)) {
                 Err(e) => job.failed(format!("invalid scenario: {e}")),
-                Ok(src) => crate::batch::execute(&job, &src),
+                Ok(src) => execute(&job, &src),
             }
         }
     };

@@ -1,6 +1,7 @@
 //! The architecture invariants ARCHITECTURE.md states, checked against the source text (as
 //! rust-analyzer's tidy tests do), so the document cannot drift from the code unnoticed.
 
+use std::collections::{BTreeMap, BTreeSet, VecDeque};
 use std::path::{Path, PathBuf};
 
 fn root() -> PathBuf {
@@ -59,26 +60,39 @@ fn the_engine_reads_no_wall_clock_and_knows_no_planner_or_rapier() {
 }
 
 #[test]
-fn in_systems_only_wall_time_rs_reads_the_wall_clock() {
-    let found = violations("systems/src", &["Instant", "SystemTime"], |p| p.ends_with("systems/src/wall_time.rs"));
-    assert!(found.is_empty(), "read the wall clock through systems::wall_time:\n{found:#?}");
+fn only_wall_time_rs_reads_the_wall_clock() {
+    let mut found = violations("systems/src", &["Instant", "SystemTime"], |_| false);
+    found.extend(violations("algorithms/src", &["Instant", "SystemTime"], |p| {
+        p.ends_with("algorithms/src/wall_time.rs")
+    }));
+    assert!(found.is_empty(), "read the wall clock through sortie_algorithms::wall_time:\n{found:#?}");
 }
 
-/// Planner cores and the shared algorithm layers are plain Rust: no bevy.
+/// The shared algorithms cannot see an ECS: `sortie-algorithms` depends on no bevy crate and
+/// not on `sortie-engine` (which depends on bevy), so the compiler keeps bevy out of them.
+#[test]
+fn the_algorithms_crate_depends_on_no_bevy_and_no_engine() {
+    let out = std::process::Command::new(env!("CARGO"))
+        .args(["tree", "-p", "sortie-algorithms", "-e", "normal", "--prefix", "none"])
+        .current_dir(root())
+        .output()
+        .expect("cargo tree runs");
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "cargo tree failed:\n{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        text.lines().any(|l| l.starts_with("sortie-algorithms ")),
+        "cargo tree printed no sortie-algorithms:\n{text}"
+    );
+    let found: Vec<&str> = text.lines().filter(|l| l.starts_with("bevy") || l.starts_with("sortie-engine")).collect();
+    assert!(found.is_empty(), "sortie-algorithms must not depend on bevy or sortie-engine:\n{found:#?}");
+}
+
+/// Planner cores and the adapters of the shared algorithms to the engine's components are
+/// plain Rust: no bevy. (The algorithms themselves are in `sortie-algorithms`, which cannot
+/// depend on bevy: `the_algorithms_crate_depends_on_no_bevy_and_no_engine`.)
 #[test]
 fn planner_cores_and_shared_layers_import_no_bevy() {
-    let shared = [
-        "kinematics.rs",
-        "space.rs",
-        "wall_time.rs",
-        "optim/",
-        "grid/",
-        "formation/",
-        "perception.rs",
-        "clustering.rs",
-        "regions.rs",
-        "risk.rs",
-    ];
+    let shared = ["kinematics.rs", "space.rs", "formation.rs"];
     let mut found = Vec::new();
     for (path, text) in sources("systems/src") {
         let rel = path.trim_start_matches("systems/src/");
@@ -98,20 +112,7 @@ fn planner_cores_and_shared_layers_import_no_bevy() {
 fn no_import_from_a_lower_layer_to_a_higher_one() {
     let found = violations("systems/src", &["sortie::"], |_| false);
     assert!(found.is_empty(), "systems must not depend on the sortie package:\n{found:#?}");
-    let lower = [
-        "kinematics.rs",
-        "space.rs",
-        "optim/",
-        "grid/",
-        "formation/",
-        "perception.rs",
-        "clustering.rs",
-        "regions.rs",
-        "risk.rs",
-        "comms.rs",
-        "physics.rs",
-        "sensing.rs",
-    ];
+    let lower = ["kinematics.rs", "space.rs", "formation.rs", "comms.rs", "physics.rs", "sensing.rs"];
     let mut up = Vec::new();
     for (path, text) in sources("systems/src") {
         let rel = path.trim_start_matches("systems/src/");
@@ -125,11 +126,13 @@ fn no_import_from_a_lower_layer_to_a_higher_one() {
 }
 
 /// Only the sortie package writes files: `output.rs` (atomic replacement) and `batch.rs`
-/// (the append-only results.jsonl and its folders). The engine and systems only read.
+/// (the append-only results.jsonl and its folders). The algorithms, engine and systems only
+/// read.
 #[test]
 fn only_output_rs_and_batch_rs_write_files() {
     let writes = ["fs::write", "File::create", "OpenOptions", "create_dir", "fs::rename", "remove_file"];
     let mut found = violations("engine/src", &writes, |_| false);
+    found.extend(violations("algorithms/src", &writes, |_| false));
     found.extend(violations("systems/src", &writes, |_| false));
     found.extend(violations("src", &writes, |p| p.ends_with("src/output.rs") || p.ends_with("src/batch.rs")));
     assert!(found.is_empty(), "file writes outside src/output.rs and src/batch.rs:\n{found:#?}");
@@ -139,7 +142,7 @@ fn only_output_rs_and_batch_rs_write_files() {
 #[test]
 fn no_code_points_outside_the_repo() {
     let mut found = Vec::new();
-    for dir in ["engine", "systems", "src", "tests", "benches", "examples", "tools", ".ci", "scenarios"] {
+    for dir in ["algorithms", "engine", "systems", "src", "tests", "benches", "examples", "tools", ".ci", "scenarios"] {
         let mut stack = vec![root().join(dir)];
         while let Some(d) = stack.pop() {
             for entry in std::fs::read_dir(&d).unwrap() {
@@ -187,4 +190,119 @@ fn every_planner_folder_is_one_line_of_the_registry() {
     let mut found = violations("systems/src", &needles, |p| p.contains("systems/src/planners/"));
     found.extend(violations("src", &needles, |p| p.ends_with("src/main.rs")));
     assert!(found.is_empty(), "code outside the planners names a planner:\n{found:#?}");
+}
+
+/// The module a file under a crate's `src/` is: `planners/mpc/mod.rs` and `planners/mpc.rs`
+/// are `["planners", "mpc"]`, `lib.rs` and `main.rs` the crate root `[]`.
+fn module_of(rel: &str) -> Vec<String> {
+    let mut path: Vec<String> = rel.trim_end_matches(".rs").split('/').map(str::to_owned).collect();
+    if path.last().is_some_and(|last| ["mod", "lib", "main"].contains(&last.as_str())) {
+        path.pop();
+    }
+    path
+}
+
+/// The code lines of a file without its comments and its `#[cfg(test)] mod … { … }` blocks
+/// (a test may use what the module it tests is below).
+fn non_test_code(text: &str) -> Vec<&str> {
+    let mut out = Vec::new();
+    let mut lines = text.lines().peekable();
+    while let Some(line) = lines.next() {
+        let t = line.trim();
+        if t == "#[cfg(test)]" && lines.peek().is_some_and(|next| next.starts_with("mod ") && next.ends_with('{')) {
+            lines.by_ref().take_while(|l| *l != "}").for_each(drop);
+            continue;
+        }
+        if !t.starts_with("//") {
+            out.push(line);
+        }
+    }
+    out
+}
+
+/// The modules `line`, in module `here`, names by `crate::…` or `super::…` paths: for each
+/// path, the longest prefix that is a module of `modules`.
+fn named_modules(line: &str, here: &[String], modules: &BTreeSet<Vec<String>>) -> Vec<Vec<String>> {
+    let ident = |c: char| c.is_ascii_alphanumeric() || c == '_';
+    let mut out = Vec::new();
+    for (start, _) in line.match_indices("::") {
+        let before = &line[..start];
+        let head_start = before.rfind(|c: char| !ident(c)).map_or(0, |i| i + 1);
+        let head = &before[head_start..];
+        // Only the first `::` of a path: `crate::` or `super::` with no path before it.
+        if !(head == "crate" || head == "super") || before[..head_start].ends_with("::") {
+            continue;
+        }
+        let mut path: Vec<String> =
+            if head == "crate" { Vec::new() } else { here[..here.len().saturating_sub(1)].to_vec() };
+        let mut rest = &line[start + 2..];
+        loop {
+            let end = rest.find(|c: char| !ident(c)).unwrap_or(rest.len());
+            match &rest[..end] {
+                "" => break,
+                "super" => {
+                    path.pop();
+                }
+                segment => path.push(segment.to_owned()),
+            }
+            if !rest[end..].starts_with("::") {
+                break;
+            }
+            rest = &rest[end + 2..];
+        }
+        while !path.is_empty() && !modules.contains(&path) {
+            path.pop();
+        }
+        out.push(path);
+    }
+    out
+}
+
+/// No import loop between modules: inside each crate, no module reaches itself through the
+/// `crate::`/`super::` paths of the modules it names (a module naming its ancestors or its
+/// own submodules is not an edge; tests are left out). Two modules that need each other
+/// share a type that belongs in a third, or in one of them.
+#[test]
+fn no_import_loop_between_modules() {
+    let mut loops = Vec::new();
+    for dir in ["src", "engine/src", "systems/src", "algorithms/src"] {
+        let files: Vec<(Vec<String>, String)> = sources(dir)
+            .into_iter()
+            .map(|(path, text)| (module_of(path.trim_start_matches(dir).trim_start_matches('/')), text))
+            .collect();
+        let modules: BTreeSet<Vec<String>> = files.iter().map(|(m, _)| m.clone()).collect();
+        let mut edges: BTreeMap<Vec<String>, BTreeSet<Vec<String>>> = BTreeMap::new();
+        for (here, text) in &files {
+            let named = non_test_code(text).into_iter().flat_map(|l| named_modules(l, here, &modules));
+            let related = |a: &[String], b: &[String]| a.starts_with(b) || b.starts_with(a);
+            edges.entry(here.clone()).or_default().extend(named.filter(|m| !related(m, here)));
+        }
+        // A loop through `start`: the shortest way back to it, found breadth first.
+        for start in &modules {
+            let mut came_from: BTreeMap<&Vec<String>, &Vec<String>> = BTreeMap::new();
+            let mut queue = VecDeque::from([start]);
+            while let Some(at) = queue.pop_front() {
+                for next in edges.get(at).into_iter().flatten() {
+                    if next == start {
+                        let mut cycle = vec![start.join("::")];
+                        let mut back = at;
+                        while back != start {
+                            cycle.push(back.join("::"));
+                            back = came_from[back];
+                        }
+                        cycle.push(start.join("::"));
+                        cycle.reverse();
+                        loops.push(format!("{dir}: {}", cycle.join(" -> ")));
+                        queue.clear();
+                        break;
+                    }
+                    if !came_from.contains_key(next) {
+                        came_from.insert(next, at);
+                        queue.push_back(next);
+                    }
+                }
+            }
+        }
+    }
+    assert!(loops.is_empty(), "modules that import each other (each loop once per module on it):\n{loops:#?}");
 }

@@ -1,10 +1,12 @@
 //! Obstacle geometry: the one conversion from scenario shapes to parry shapes, used by
-//! validation, random placement, physics, sensing and metrics alike.
+//! validation, random placement, physics, sensing and metrics alike. The plain geometry
+//! (the [`Disc`], polygon area and convexity) is `sortie_algorithms::geometry`'s.
 
 use glam::DVec2;
 use parry2d_f64::math::Pose;
 use parry2d_f64::shape::SharedShape;
 use serde::Serialize;
+pub use sortie_algorithms::geometry::{Disc, Outline, is_convex, signed_area};
 
 use crate::scenario::model::ObstacleSpec;
 
@@ -80,12 +82,7 @@ impl ObstacleShape {
     /// The boundary as a closed polyline (for recording and plots); circles use `segments`.
     pub fn outline(&self, segments: usize) -> Vec<DVec2> {
         match self {
-            Self::Circle { center, radius } => (0..segments)
-                .map(|i| {
-                    let a = std::f64::consts::TAU * i as f64 / segments as f64;
-                    *center + DVec2::new(libm::cos(a), libm::sin(a)) * *radius
-                })
-                .collect(),
+            Self::Circle { center, radius } => Disc::new(*center, *radius).outline(segments),
             Self::Rect { center, half_extents, angle } => {
                 let (c, s) = (libm::cos(*angle), libm::sin(*angle));
                 let rot = |p: DVec2| DVec2::new(c * p.x - s * p.y, s * p.x + c * p.y);
@@ -96,6 +93,20 @@ impl ObstacleShape {
             }
             Self::Polygon { points } => points.clone(),
         }
+    }
+}
+
+/// What the algorithms' regions are built from (`Region::from_shape`).
+impl Outline for ObstacleShape {
+    fn as_disc(&self) -> Option<Disc> {
+        match self {
+            Self::Circle { center, radius } => Some(Disc::new(*center, *radius)),
+            _ => None,
+        }
+    }
+
+    fn outline(&self, segments: usize) -> Vec<DVec2> {
+        ObstacleShape::outline(self, segments)
     }
 }
 
@@ -114,30 +125,6 @@ pub fn signed_distance_to_shape(shape: &dyn parry2d_f64::shape::Shape, pose: &Po
     }
     let d = (proj.point - p).length();
     if proj.is_inside { -d } else { d }
-}
-
-/// Signed area of a closed polygon: positive when counter-clockwise.
-pub fn signed_area(points: &[DVec2]) -> f64 {
-    let n = points.len();
-    (0..n).map(|i| points[i].perp_dot(points[(i + 1) % n])).sum::<f64>() * 0.5
-}
-
-/// Whether the polygon is strictly convex (every turn has the same sign, none collinear).
-pub fn is_convex(points: &[DVec2]) -> bool {
-    let n = points.len();
-    if n < 3 {
-        return false;
-    }
-    let mut sign = 0.0_f64;
-    for i in 0..n {
-        let (a, b, c) = (points[i], points[(i + 1) % n], points[(i + 2) % n]);
-        let cross = (b - a).perp_dot(c - b);
-        if cross == 0.0 || (sign != 0.0 && cross.signum() != sign) {
-            return false;
-        }
-        sign = cross.signum();
-    }
-    true
 }
 
 fn centroid(points: &[DVec2]) -> DVec2 {

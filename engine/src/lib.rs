@@ -10,8 +10,11 @@ pub mod events;
 pub mod geometry;
 pub mod metrics;
 pub mod replay;
-pub mod rng;
 pub mod scenario;
 pub mod schedule;
+
+/// The random streams live in `sortie-algorithms` (the optimisers draw from them too); this
+/// is their old path.
+pub use sortie_algorithms::rng;
 
 pub use glam::DVec2;

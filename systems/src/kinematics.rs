@@ -1,83 +1,55 @@
-//! Planar kinematics shared by the dynamics and the planner cores, with no bevy: the
-//! unicycle step of paper 000 eq. (3), angle wrapping, bearings, and a waypoint tracker.
+//! Planar kinematics on the engine's components: `sortie_algorithms::kinematics` (the
+//! unicycle step of paper 000 eq. (3), angle wrapping, bearings, pure pursuit, constant-rate
+//! arcs) taking and returning [`Pose`], [`Control`] and [`ControlCommand`]. No bevy.
 
 use glam::DVec2;
+use sortie_algorithms::kinematics as pure;
 use sortie_engine::components::{Control, ControlCommand, Pose};
 
-/// Wraps an angle to (−π, π].
-pub fn wrap_angle(a: f64) -> f64 {
-    use std::f64::consts::{PI, TAU};
-    let r = (a + PI).rem_euclid(TAU) - PI;
-    if r == -PI { PI } else { r }
-}
+pub use sortie_algorithms::kinematics::wrap_angle;
 
 /// The turn from `pose`'s heading to the bearing of `target`, in (−π, π] (positive = left).
 pub fn heading_error_to(pose: Pose, target: DVec2) -> f64 {
-    let to = target - pose.position;
-    wrap_angle(libm::atan2(to.y, to.x) - pose.heading_rad)
+    pure::heading_error(pose.position, pose.heading_rad, target)
 }
 
 /// Paper 000 §2, eq. (3): X_{k+1} = X_k + Δt·[v cos(θ_k + ωΔt), v sin(θ_k + ωΔt), ω]ᵀ.
 /// The heading turns first, then the UAV moves along the new heading.
 pub fn unicycle_step(pose: Pose, control: Control, dt_s: f64) -> Pose {
-    let theta = pose.heading_rad + control.turn_rate_radps * dt_s;
-    let step = DVec2::new(libm::cos(theta), libm::sin(theta)) * (control.speed_mps * dt_s);
-    Pose { position: pose.position + step, heading_rad: wrap_angle(theta) }
+    let (position, heading_rad) =
+        pure::unicycle(pose.position, pose.heading_rad, control.speed_mps, control.turn_rate_radps, dt_s);
+    Pose { position, heading_rad }
 }
 
 /// Flies toward `target`: turn rate = gain × heading error; the speed falls linearly from
 /// `cruise` at no error to `slow` at `slow_error` and beyond, so a UAV that must turn hard
 /// turns tighter instead of overshooting (the control phase clamps both to the limits).
 pub fn track_waypoint(pose: Pose, target: DVec2, cruise: f64, slow: f64, gain: f64, slow_error: f64) -> ControlCommand {
-    let error = heading_error_to(pose, target);
-    let t = (error.abs() / slow_error).min(1.0);
-    ControlCommand { speed_mps: cruise + (slow - cruise) * t, turn_rate_radps: gain * error }
+    let (speed_mps, turn_rate_radps) =
+        pure::waypoint_command(pose.position, pose.heading_rad, target, cruise, slow, gain, slow_error);
+    ControlCommand { speed_mps, turn_rate_radps }
 }
 
 /// Pure pursuit (Coulter 1992): the turn rate that flies the circle through `target` tangent
 /// to the current heading, ω = 2·v·sin α / d, with α the heading error to the target and d its
 /// distance. The control phase clamps ω to the limits of eq. (3); a target on the UAV is 0.
 pub fn pure_pursuit_turn_rate(pose: Pose, target: DVec2, speed: f64) -> f64 {
-    let d = pose.position.distance(target);
-    if d < 1e-9 {
-        return 0.0;
-    }
-    2.0 * speed * libm::sin(heading_error_to(pose, target)) / d
+    pure::pure_pursuit_turn_rate(pose.position, pose.heading_rad, target, speed)
 }
 
 /// The pose after flying `t` seconds at speed `v` and constant yaw rate `omega` (positive =
-/// left) from `pose`: paper 003 eq. (6). The chord of a constant-rate arc has length
-/// (2v/ω)·sin(ωt/2) and lies along the *mean* heading θ + ωt/2; the paper prints the chord's
-/// direction as π/2 − θ_k − ωt in its north-clockwise frame, which does not bisect the arc,
-/// so the geometric form is used (`arc_end_matches_integrated_flight` checks it). ω = 0 is
-/// the straight line.
+/// left) from `pose`: paper 003 eq. (6), the chord along the mean heading (see
+/// [`sortie_algorithms::kinematics::arc_end`]).
 pub fn arc_end(pose: Pose, v: f64, omega: f64, t: f64) -> Pose {
-    let turn = omega * t;
-    let chord = if omega.abs() < 1e-12 { v * t } else { 2.0 * v / omega * libm::sin(0.5 * turn) };
-    let along = pose.heading_rad + 0.5 * turn;
-    Pose {
-        position: pose.position + DVec2::new(libm::cos(along), libm::sin(along)) * chord,
-        heading_rad: wrap_angle(pose.heading_rad + turn),
-    }
+    let (position, heading_rad) = pure::arc_end(pose.position, pose.heading_rad, v, omega, t);
+    Pose { position, heading_rad }
 }
 
 /// The constant-rate arc from `pose` through `target` at speed `v`: (ω, t) with the chord
 /// at the mean heading (ωt/2 = the heading error η₀, chord = d), `None` when the target lies
 /// straight behind. Straight ahead gives ω = 0, t = d/v.
 pub fn arc_through(pose: Pose, v: f64, target: DVec2) -> Option<(f64, f64)> {
-    let d = pose.position.distance(target);
-    let eta = heading_error_to(pose, target);
-    if d == 0.0 || v <= 0.0 {
-        return Some((0.0, 0.0));
-    }
-    if eta.abs() < 1e-12 {
-        return Some((0.0, d / v));
-    }
-    if eta.abs() >= std::f64::consts::PI - 1e-9 {
-        return None;
-    }
-    let omega = 2.0 * v * libm::sin(eta) / d;
-    Some((omega, 2.0 * eta / omega))
+    pure::arc_through(pose.position, pose.heading_rad, v, target)
 }
 
 #[cfg(test)]
@@ -88,82 +60,23 @@ mod tests {
         Pose { position: DVec2::new(x, y), heading_rad: h }
     }
 
-    /// Pure pursuit's circle passes through the target: flying ω = 2v·sin α / d for the
-    /// circle's arc length reaches it.
+    /// The components in, the same numbers out as the pure functions.
     #[test]
-    fn pure_pursuit_arc_reaches_its_target() {
-        let (start, target, v) = (pose(0.0, 0.0, 0.3), DVec2::new(40.0, 25.0), 10.0);
-        let omega = pure_pursuit_turn_rate(start, target, v);
-        let alpha = heading_error_to(start, target);
-        let radius = v / omega.abs();
-        let arc = 2.0 * alpha.abs() * radius;
-        let end = arc_end(start, v, omega, arc / v);
-        assert!(end.position.distance(target) < 1e-9, "{end:?}");
-        assert_eq!(pure_pursuit_turn_rate(start, start.position, v), 0.0);
-        // Straight ahead: no turn.
-        assert!(pure_pursuit_turn_rate(pose(0.0, 0.0, 0.0), DVec2::new(30.0, 0.0), v).abs() < 1e-15);
-    }
-
-    /// Paper 000 eq. (3) by hand: θ=0, v=10, ω=0.5, Δt=0.1 → θ' = 0.05,
-    /// x' = 10·0.1·cos 0.05, y' = 10·0.1·sin 0.05.
-    #[test]
-    fn unicycle_matches_paper_000_equation_3() {
-        let next = unicycle_step(pose(0.0, 0.0, 0.0), Control { speed_mps: 10.0, turn_rate_radps: 0.5 }, 0.1);
-        assert!((next.heading_rad - 0.05).abs() < 1e-15);
-        assert!((next.position.x - libm::cos(0.05)).abs() < 1e-15);
-        assert!((next.position.y - libm::sin(0.05)).abs() < 1e-15);
-    }
-
-    #[test]
-    fn heading_wraps_into_minus_pi_pi() {
-        use std::f64::consts::PI;
-        assert!((wrap_angle(3.0 * PI) - PI).abs() < 1e-12);
-        assert!((wrap_angle(-PI) - PI).abs() < 1e-12);
-        assert!((wrap_angle(0.5) - 0.5).abs() < 1e-15);
-        assert!((wrap_angle(-0.5 - 2.0 * PI) + 0.5).abs() < 1e-12);
-    }
-
-    #[test]
-    fn the_tracker_turns_toward_the_target_and_slows_for_large_errors() {
-        let pose = pose(0.0, 0.0, 0.0);
-        let ahead = track_waypoint(pose, DVec2::new(10.0, 0.0), 12.0, 4.0, 2.0, 1.0);
-        assert_eq!((ahead.speed_mps, ahead.turn_rate_radps), (12.0, 0.0));
-        let left = track_waypoint(pose, DVec2::new(10.0, 10.0), 12.0, 4.0, 2.0, 1.0);
-        assert!(left.turn_rate_radps > 0.0 && left.speed_mps < 12.0 && left.speed_mps > 4.0);
-        let behind = track_waypoint(pose, DVec2::new(-10.0, -0.1), 12.0, 4.0, 2.0, 1.0);
-        assert!(behind.turn_rate_radps < 0.0 && behind.speed_mps == 4.0);
-    }
-
-    /// Eq. (6) against many small unicycle steps: the chord form lands where the flight does.
-    #[test]
-    fn arc_end_matches_integrated_flight() {
-        let start = pose(3.0, -2.0, 0.7);
-        for &omega in &[0.0, 0.05, -0.03, 0.2] {
-            let t = 40.0;
-            let n = 400_000;
-            let mut p = start;
-            let (mut heading, dt) = (start.heading_rad, t / n as f64);
-            for _ in 0..n {
-                // Midpoint rule: exact for a constant rate up to O(dt²).
-                let mid = heading + 0.5 * omega * dt;
-                p.position += DVec2::new(libm::cos(mid), libm::sin(mid)) * (50.0 * dt);
-                heading += omega * dt;
-            }
-            let end = arc_end(start, 50.0, omega, t);
-            assert!(end.position.distance(p.position) < 1e-6, "ω {omega}: {:?} vs {:?}", end.position, p.position);
-            assert!((end.heading_rad - wrap_angle(heading)).abs() < 1e-9);
-        }
-    }
-
-    #[test]
-    fn the_arc_through_a_target_ends_on_it() {
-        let start = pose(0.0, 0.0, 0.3);
-        for target in [DVec2::new(1000.0, 200.0), DVec2::new(-50.0, 900.0), DVec2::new(800.0, -600.0)] {
-            let (omega, t) = arc_through(start, 50.0, target).expect("not straight behind");
-            assert!(t > 0.0);
-            assert!(arc_end(start, 50.0, omega, t).position.distance(target) < 1e-6);
-        }
-        assert_eq!(arc_through(pose(0.0, 0.0, 0.0), 50.0, DVec2::new(500.0, 0.0)), Some((0.0, 10.0)));
-        assert_eq!(arc_through(pose(0.0, 0.0, 0.0), 50.0, DVec2::new(-500.0, 0.0)), None);
+    fn the_pose_forms_are_the_pure_ones() {
+        let p = pose(3.0, -2.0, 0.7);
+        let target = DVec2::new(40.0, 25.0);
+        let step = unicycle_step(p, Control { speed_mps: 10.0, turn_rate_radps: 0.5 }, 0.1);
+        assert_eq!((step.position, step.heading_rad), pure::unicycle(p.position, p.heading_rad, 10.0, 0.5, 0.1));
+        let arc = arc_end(p, 50.0, 0.05, 40.0);
+        assert_eq!((arc.position, arc.heading_rad), pure::arc_end(p.position, p.heading_rad, 50.0, 0.05, 40.0));
+        let command = track_waypoint(p, target, 12.0, 4.0, 2.0, 1.0);
+        let expected = pure::waypoint_command(p.position, p.heading_rad, target, 12.0, 4.0, 2.0, 1.0);
+        assert_eq!((command.speed_mps, command.turn_rate_radps), expected);
+        assert_eq!(heading_error_to(p, target), pure::heading_error(p.position, p.heading_rad, target));
+        assert_eq!(
+            pure_pursuit_turn_rate(p, target, 10.0),
+            pure::pure_pursuit_turn_rate(p.position, 0.7, target, 10.0)
+        );
+        assert_eq!(arc_through(p, 50.0, target), pure::arc_through(p.position, p.heading_rad, 50.0, target));
     }
 }

@@ -315,6 +315,7 @@ pub fn cooperative_search(problem: &CooperativeProblem, method: Method, streams:
 mod tests {
     use super::*;
 
+    use sortie_algorithms::Disc;
     use sortie_engine::scenario::PathLossSpec;
 
     fn problem(starts: Vec<DVec2>, goals: Vec<DVec2>, keep_out: Vec<Region>) -> CooperativeProblem {
@@ -340,7 +341,7 @@ mod tests {
 
     #[test]
     fn each_violation_adds_the_penalty() {
-        let rock = Region::Disc { center: DVec2::new(50_000.0, 50_000.0), radius: 6_000.0 };
+        let rock = Region::Disc(Disc::new(DVec2::new(50_000.0, 50_000.0), 6_000.0));
         let p = problem(vec![DVec2::new(10_000.0, 50_000.0)], vec![DVec2::new(90_000.0, 50_000.0)], vec![rock]);
         let through = p.straight(0);
         let b = p.evaluate(&through, &p.others(0, &[p.instants(&through)]));
@@ -369,7 +370,7 @@ mod tests {
     /// through an obstacle.
     #[test]
     fn the_cooperative_search_is_deterministic_and_finds_a_way_round() {
-        let rock = Region::Disc { center: DVec2::new(50_000.0, 50_000.0), radius: 6_000.0 };
+        let rock = Region::Disc(Disc::new(DVec2::new(50_000.0, 50_000.0), 6_000.0));
         let mut p = problem(
             vec![DVec2::new(10_000.0, 48_000.0), DVec2::new(10_000.0, 56_000.0)],
             vec![DVec2::new(90_000.0, 50_000.0), DVec2::new(90_000.0, 54_000.0)],

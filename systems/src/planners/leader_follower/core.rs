@@ -8,9 +8,10 @@
 //! [`arc_end`].
 
 use glam::DVec2;
+use sortie_algorithms::Disc;
 use sortie_engine::components::Pose;
 
-use super::params::{Greedy, LeaderFollowerParams};
+use super::params::{COST_FIELD_SIDES, Greedy, LeaderFollowerParams, TURN_HARD_STEPS};
 use crate::kinematics::{arc_end, arc_through, heading_error_to};
 use crate::regions::CostToGo;
 use crate::risk::{RiskModel, Threat};
@@ -237,13 +238,13 @@ impl Setup {
     /// alone reaches ρ/2 (1 − Step = ρ/2 at d − R = k₁·(1 − ρ)/√(1 − (1 − ρ)²)), so a gap
     /// that two threats' risks close together is closed, plus the planning margin and the
     /// least turning radius v/Ω (a passage the UAV cannot turn round in is no way through);
-    /// [`super::params::COST_FIELD_SIDES`] corners each.
+    /// [`COST_FIELD_SIDES`] corners each.
     pub fn cost_field(&self, s: &Situation) -> CostToGo {
         let edge = 1.0 - self.rho;
         let beyond = (self.model.outer_softness * edge / libm::sqrt((1.0 - edge * edge).max(1e-12))).max(0.0);
         let grown = beyond + self.model.distance_margin + self.v / self.omega_max;
-        let discs: Vec<(DVec2, f64)> = s.threats.iter().map(|t| (t.center, t.purview + grown)).collect();
-        CostToGo::new(s.target, &discs, super::params::COST_FIELD_SIDES)
+        let discs: Vec<Disc> = s.threats.iter().map(|t| t.disc().grown(grown)).collect();
+        CostToGo::new(s.target, &discs, COST_FIELD_SIDES)
     }
 
     /// Whether P ≥ ρ somewhere on the segment `from` → `to` (sampled `spacing` apart).
@@ -365,9 +366,6 @@ impl Setup {
 /// the defaults), but a turn past 3π/2 only loops back over itself; a full circle returns
 /// to the same pose, and repeating it is a livelock.
 pub const MAX_TURN: f64 = 1.5 * std::f64::consts::PI;
-
-/// Line 3 tries at most this many turn lengths.
-pub const TURN_HARD_STEPS: usize = 1000;
 
 /// `steps` evenly spaced values over [−Ω, Ω], ascending (odd `steps` includes 0 exactly).
 pub fn yaw_rate_grid(omega_max: f64, steps: u32) -> Vec<f64> {

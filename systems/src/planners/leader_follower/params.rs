@@ -95,6 +95,8 @@ pub const MAX_TIME_STEPS: f64 = 100_000.0;
 
 /// Corners [`crate::regions::CostToGo`] puts round each threat (`Setup::cost_field`).
 pub const COST_FIELD_SIDES: usize = 16;
+/// Line 3 tries at most this many turn lengths (`Setup::turn_hard`).
+pub const TURN_HARD_STEPS: usize = 1000;
 
 impl LeaderFollowerParams {
     /// An upper bound on the work of one planning event, in risk terms (one threat's term of
@@ -113,7 +115,7 @@ impl LeaderFollowerParams {
             + std::f64::consts::TAU * self.speed / omega
             + self.speed * interval)
             / self.sample_spacing;
-        let candidates = f64::from(self.yaw_rate_steps) + super::core::TURN_HARD_STEPS as f64;
+        let candidates = f64::from(self.yaw_rate_steps) + TURN_HARD_STEPS as f64;
         let corners = COST_FIELD_SIDES as f64 * threats;
         let times = (sensor_range / self.speed / self.time_step).ceil().max(1.0);
         let m = threats.max(1.0);

@@ -17,7 +17,7 @@ pub mod qp;
 mod woa;
 mod wpa;
 
-use sortie_engine::rng::RandomStream;
+use crate::rng::RandomStream;
 
 pub use abc::Abc;
 pub use aco::AcoR;

@@ -19,7 +19,7 @@
 //! - Tent initialisation: one U(0, 1) draw z per dimension for the first hawk, the map
 //!   z ← μz (z < 0.5) or μ(1 − z) applied once per following hawk, Y = lb + z(ub − lb).
 
-use sortie_engine::rng::RandomStream;
+use crate::rng::RandomStream;
 
 use super::{
     BoxProblem, OptimStatus, Optimiser, Progress, Swarm, argmin, clamp_into, gaussian, improves, population_fits,

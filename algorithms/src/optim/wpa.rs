@@ -19,7 +19,7 @@
 //! the siege tightens as the run ends. One scouting round and one summoning step per
 //! iteration, so an iteration costs about 2.8 n evaluations (n = pack size).
 
-use sortie_engine::rng::RandomStream;
+use crate::rng::RandomStream;
 
 use super::{BoxProblem, OptimStatus, Optimiser, Progress, Swarm, first_population, improves, uniform_population};
 

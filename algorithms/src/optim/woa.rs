@@ -11,7 +11,7 @@
 //! the reference code draws the random whale per dimension). New positions are clamped into
 //! the box; X* is the best point found so far.
 
-use sortie_engine::rng::RandomStream;
+use crate::rng::RandomStream;
 
 use super::{BoxProblem, OptimStatus, Optimiser, Progress, Swarm, clamp_into, first_population, improves};
 

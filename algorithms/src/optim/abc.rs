@@ -13,7 +13,7 @@
 //! - scout phase: the source with the most failed trials, if above `limit` (20 in paper 001
 //!   Table 2), is abandoned for a uniform random one.
 
-use sortie_engine::rng::RandomStream;
+use crate::rng::RandomStream;
 
 use super::{BoxProblem, OptimStatus, Optimiser, Progress, Swarm, first_population, improves, uniform_population};
 

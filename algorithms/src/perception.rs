@@ -8,12 +8,10 @@
 
 use glam::DVec2;
 
-/// A circle: centre and radius.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Circle {
-    pub center: DVec2,
-    pub radius: f64,
-}
+use crate::geometry::Disc;
+
+/// A circle a UAV believes in: the algorithms' one [`Disc`] type under perception's name.
+pub type Circle = Disc;
 
 /// Paper 000 §4.2: the algebraic (Kåsa) least-squares circle through `points`:
 /// (x_c, y_c) = argmin Σ[(xᵢ − x_c)² + (yᵢ − y_c)² − r²]², which is linear in

@@ -6,7 +6,7 @@
 //! moves to (X_α + X_β + X_δ)/3 (eq. 3.7), clamped into the box. The leaders are kept in
 //! order: a new α demotes the old α to β and β to δ (the reference code overwrites α alone).
 
-use sortie_engine::rng::RandomStream;
+use crate::rng::RandomStream;
 
 use super::{BoxProblem, OptimStatus, Optimiser, Progress, Swarm, clamp_into, population_fits, uniform_population};
 

@@ -1,13 +1,12 @@
 //! Formation geometry (paper 004 §2.4): offsets in the leader's frame, leg headings and slots. Pure.
 
 use glam::DVec2;
-use sortie_engine::components::Pose;
 
-/// A follower's offset in the leader's frame, from the initial positions: the leader's
-/// initial heading is the formation's forward axis (§2.4.1, "a specific shape dictated by the
-/// initial position of the UAVs").
-pub fn offset_in_leader_frame(leader: Pose, follower: DVec2) -> DVec2 {
-    rotate(follower - leader.position, -leader.heading_rad)
+/// A follower's offset in the frame of the leader at `leader` heading `leader_heading`, from
+/// the initial positions: the leader's initial heading is the formation's forward axis
+/// (§2.4.1, "a specific shape dictated by the initial position of the UAVs").
+pub fn offset_in_leader_frame(leader: DVec2, leader_heading: f64, follower: DVec2) -> DVec2 {
+    rotate(follower - leader, -leader_heading)
 }
 
 /// The heading θ from waypoint u to waypoint v, by atan2: eq. (2.17)'s arccos of the x
@@ -36,9 +35,9 @@ mod tests {
     #[test]
     fn offsets_are_kept_through_a_turn() {
         // A V: leader at the tip heading +x, followers behind on both sides.
-        let leader = Pose { position: DVec2::new(10.0, 10.0), heading_rad: 0.0 };
-        let left = offset_in_leader_frame(leader, DVec2::new(0.0, 20.0));
-        let right = offset_in_leader_frame(leader, DVec2::new(0.0, 0.0));
+        let leader = DVec2::new(10.0, 10.0);
+        let left = offset_in_leader_frame(leader, 0.0, DVec2::new(0.0, 20.0));
+        let right = offset_in_leader_frame(leader, 0.0, DVec2::new(0.0, 0.0));
         assert_eq!((left, right), (DVec2::new(-10.0, 10.0), DVec2::new(-10.0, -10.0)));
         // Heading +y (a left turn): "behind" is now −y and "left" is −x.
         let u = DVec2::new(50.0, 50.0);
@@ -46,8 +45,8 @@ mod tests {
         assert!((s - DVec2::new(40.0, 40.0)).length() < 1e-12, "{s}");
         // The offset is in the leader's frame: with the leader starting at heading π/2 the
         // same world positions give rotated offsets.
-        let turned = Pose { heading_rad: FRAC_PI_2, ..leader };
-        assert!((offset_in_leader_frame(turned, DVec2::new(0.0, 20.0)) - DVec2::new(10.0, 10.0)).length() < 1e-12);
+        let turned = offset_in_leader_frame(leader, FRAC_PI_2, DVec2::new(0.0, 20.0));
+        assert!((turned - DVec2::new(10.0, 10.0)).length() < 1e-12);
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! Particle swarm optimisation (paper 000 §3.4, eqs. for v and x) on the [`Optimiser`]
 //! interface.
 
-use sortie_engine::rng::RandomStream;
+use crate::rng::RandomStream;
 
 use super::{BoxProblem, OptimStatus, Optimiser, Progress, Swarm, argmin, population_fits, uniform_population};
 

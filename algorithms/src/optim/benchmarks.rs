@@ -26,8 +26,8 @@
 
 use core::f64::consts::{E, PI};
 
+use crate::rng::RandomStream;
 use serde::{Deserialize, Serialize};
-use sortie_engine::rng::RandomStream;
 
 /// One of Table 1's functions.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]

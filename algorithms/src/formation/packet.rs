@@ -129,7 +129,7 @@ impl Packet {
 
 #[cfg(test)]
 mod tests {
-    use sortie_engine::rng::RandomStream;
+    use crate::rng::RandomStream;
 
     use super::*;
 

@@ -12,6 +12,8 @@
 
 use glam::DVec2;
 
+use crate::geometry::Disc;
+
 /// Step(a, a₀, k) = ½·(1 + (a − a₀)/√(k² + (a − a₀)²)): 0 well below a₀, ½ at a₀, 1 well
 /// above; k is the softness (the width of the ramp).
 pub fn soft_step(a: f64, a0: f64, k: f64) -> f64 {
@@ -25,6 +27,13 @@ pub struct Threat {
     pub center: DVec2,
     /// R_i, m: the radius inside which it is dangerous.
     pub purview: f64,
+}
+
+impl Threat {
+    /// The disc inside which it is dangerous: the purview about the centre.
+    pub fn disc(&self) -> Disc {
+        Disc::new(self.center, self.purview)
+    }
 }
 
 /// The constants of eq. (4), as a scenario gives them (`risk: (outer_softness: 1000, …)`).

@@ -1,6 +1,6 @@
-//! The one place in the engine and systems crates that reads the wall clock. Wall time is a
-//! resource figure (bake, run and planning durations for reports and benchmarks): it never
-//! reaches the simulation state or the replay, so it cannot change a byte of a run.
+//! The one place in the algorithms, engine and systems crates that reads the wall clock. Wall
+//! time is a resource figure (bake, run and planning durations for reports and benchmarks): it
+//! never reaches the simulation state or the replay, so it cannot change a byte of a run.
 
 use std::time::{Duration, Instant};
 

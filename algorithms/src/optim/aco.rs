@@ -11,7 +11,7 @@
 //! σ_d = ξ Σ_e |s_e,d − s_l,d| / (k − 1) (eq. 9), clamped into the box. The archive keeps the
 //! best k of itself and the new ants.
 
-use sortie_engine::rng::RandomStream;
+use crate::rng::RandomStream;
 
 use super::{BoxProblem, OptimStatus, Optimiser, Progress, Swarm, gaussian, population_fits, uniform_population};
 

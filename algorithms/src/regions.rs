@@ -5,15 +5,13 @@
 //! line-of-sight test use the first two; the third is the lower bound its report lacks.
 
 use glam::DVec2;
-use sortie_engine::geometry::ObstacleShape;
+
+use crate::geometry::{Disc, Outline, signed_area};
 
 /// A convex obstacle region.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Region {
-    Disc {
-        center: DVec2,
-        radius: f64,
-    },
+    Disc(Disc),
     /// Counter-clockwise vertices.
     Convex {
         vertices: Vec<DVec2>,
@@ -24,12 +22,12 @@ impl Region {
     /// The region of a world obstacle grown by `margin` (a disc's radius grows; a polygon's
     /// edges move out by `margin` along their normals, corners stay sharp: a superset of the
     /// rounded offset, so "outside the region" still keeps the margin).
-    pub fn from_shape(shape: &ObstacleShape, margin: f64) -> Self {
-        match shape {
-            ObstacleShape::Circle { center, radius } => Region::Disc { center: *center, radius: radius + margin },
-            other => {
-                let mut vertices = other.outline(4);
-                if sortie_engine::geometry::signed_area(&vertices) < 0.0 {
+    pub fn from_shape(shape: &(impl Outline + ?Sized), margin: f64) -> Self {
+        match shape.as_disc() {
+            Some(disc) => Region::Disc(disc.grown(margin)),
+            None => {
+                let mut vertices = shape.outline(4);
+                if signed_area(&vertices) < 0.0 {
                     vertices.reverse();
                 }
                 Region::Convex { vertices: grow(&vertices, margin) }
@@ -40,7 +38,7 @@ impl Region {
     /// Whether `p` lies strictly inside.
     pub fn contains(&self, p: DVec2) -> bool {
         match self {
-            Region::Disc { center, radius } => p.distance_squared(*center) < radius * radius,
+            Region::Disc(Disc { center, radius }) => p.distance_squared(*center) < radius * radius,
             Region::Convex { vertices } => edges(vertices).all(|(a, b)| (b - a).perp_dot(p - a) > 0.0),
         }
     }
@@ -49,7 +47,7 @@ impl Region {
     /// not count).
     pub fn segment_hits(&self, a: DVec2, b: DVec2) -> bool {
         match self {
-            Region::Disc { center, radius } => distance_to_segment(*center, a, b) < *radius,
+            Region::Disc(Disc { center, radius }) => distance_to_segment(*center, a, b) < *radius,
             Region::Convex { vertices } => {
                 // Cyrus–Beck against the open half-planes of the edges: the segment meets the
                 // interior iff the parameter interval left is non-empty.
@@ -79,7 +77,7 @@ impl Region {
     /// in it (inside the disc, so paths around it are never longer than around the disc).
     fn corners(&self, sides: usize) -> Vec<DVec2> {
         match self {
-            Region::Disc { center, radius } => (0..sides)
+            Region::Disc(Disc { center, radius }) => (0..sides)
                 .map(|i| {
                     let a = core::f64::consts::TAU * i as f64 / sides as f64;
                     *center + DVec2::new(libm::cos(a), libm::sin(a)) * *radius
@@ -92,7 +90,7 @@ impl Region {
     /// This region as the inscribed polygon the visibility graph avoids.
     fn inscribed(&self, sides: usize) -> Region {
         match self {
-            Region::Disc { .. } => Region::Convex { vertices: self.corners(sides) },
+            Region::Disc(_) => Region::Convex { vertices: self.corners(sides) },
             convex => convex.clone(),
         }
     }
@@ -198,21 +196,21 @@ pub fn shortest_path(
 #[derive(Debug, Clone)]
 pub struct CostToGo {
     goal: DVec2,
-    discs: Vec<(DVec2, f64)>,
+    discs: Vec<Disc>,
     corners: Vec<DVec2>,
     distance: Vec<f64>,
 }
 
 impl CostToGo {
-    /// `discs` as (centre, radius); `sides` corners per disc (≥ 3).
-    pub fn new(goal: DVec2, discs: &[(DVec2, f64)], sides: usize) -> Self {
+    /// `sides` corners per disc (≥ 3).
+    pub fn new(goal: DVec2, discs: &[Disc], sides: usize) -> Self {
         let sides = sides.max(3);
         let out = 1.0 / libm::cos(std::f64::consts::PI / sides as f64) * (1.0 + 1e-9);
-        let discs: Vec<(DVec2, f64)> = discs.to_vec();
-        let inside_any = |p: DVec2| discs.iter().any(|&(c, r)| p.distance(c) < r);
+        let discs: Vec<Disc> = discs.to_vec();
+        let inside_any = |p: DVec2| discs.iter().any(|&Disc { center: c, radius: r }| p.distance(c) < r);
         let corners: Vec<DVec2> = discs
             .iter()
-            .flat_map(|&(c, r)| {
+            .flat_map(|&Disc { center: c, radius: r }| {
                 (0..sides).map(move |k| {
                     let a = std::f64::consts::TAU * k as f64 / sides as f64;
                     c + DVec2::new(libm::cos(a), libm::sin(a)) * (r * out)
@@ -226,7 +224,7 @@ impl CostToGo {
     }
 
     fn clear(&self, a: DVec2, b: DVec2) -> bool {
-        self.discs.iter().all(|&(c, r)| distance_to_segment(c, a, b) >= r)
+        self.discs.iter().all(|&Disc { center: c, radius: r }| distance_to_segment(c, a, b) >= r)
     }
 
     /// O(n²) Dijkstra over the corners, seeded by those that see the goal.
@@ -254,7 +252,7 @@ impl CostToGo {
 
     /// The shortest distance from `p` to the goal around the discs.
     pub fn from(&self, p: DVec2) -> f64 {
-        if self.discs.iter().any(|&(c, r)| p.distance(c) < r) {
+        if self.discs.iter().any(|&Disc { center: c, radius: r }| p.distance(c) < r) {
             return f64::INFINITY;
         }
         if self.clear(p, self.goal) {
@@ -293,7 +291,7 @@ mod tests {
         assert!(!s.segment_hits(DVec2::new(-1.0, -1.0), DVec2::new(1.0, -1.0)));
         assert!(s.segment_hits(DVec2::new(-1.0, -1.0), DVec2::new(1.0, 1.0)), "a diagonal is");
         assert!(!s.segment_hits(DVec2::new(2.0, 2.0), DVec2::new(3.0, -5.0)));
-        let d = Region::Disc { center: DVec2::ZERO, radius: 1.0 };
+        let d = Region::Disc(Disc::new(DVec2::ZERO, 1.0));
         assert!(
             d.segment_hits(DVec2::new(-2.0, 0.9), DVec2::new(2.0, 0.9))
                 && !d.segment_hits(DVec2::new(-2.0, 1.1), DVec2::new(2.0, 1.1))
@@ -302,16 +300,27 @@ mod tests {
 
     #[test]
     fn a_grown_rectangle_keeps_its_margin() {
-        let rect = ObstacleShape::Rect { center: DVec2::ZERO, half_extents: DVec2::new(2.0, 1.0), angle: 0.0 };
-        let grown = Region::from_shape(&rect, 0.5);
+        // The engine's 4 × 2 rectangle obstacle, as its outline.
+        struct Rect;
+        impl Outline for Rect {
+            fn as_disc(&self) -> Option<Disc> {
+                None
+            }
+            fn outline(&self, _segments: usize) -> Vec<DVec2> {
+                [(-2.0, -1.0), (2.0, -1.0), (2.0, 1.0), (-2.0, 1.0)].map(|(x, y)| DVec2::new(x, y)).to_vec()
+            }
+        }
+        let grown = Region::from_shape(&Rect, 0.5);
         assert!(grown.contains(DVec2::new(2.4, 1.4)) && !grown.contains(DVec2::new(2.6, 0.0)));
+        let disc = Region::from_shape(&Disc::new(DVec2::ZERO, 1.0), 0.5);
+        assert_eq!(disc, Region::Disc(Disc::new(DVec2::ZERO, 1.5)));
     }
 
     /// Around one disc of radius 1 from (−2, 0) to (2, 0): two tangents and an arc,
     /// 2√3 + π/3 = 4.511; the bound on the inscribed 64-gon is at most that and within 0.2 %.
     #[test]
     fn the_visibility_bound_is_just_below_the_true_detour() {
-        let disc = Region::Disc { center: DVec2::ZERO, radius: 1.0 };
+        let disc = Region::Disc(Disc::new(DVec2::ZERO, 1.0));
         let bounds = (DVec2::splat(-10.0), DVec2::splat(10.0));
         let (len, path) = shortest_path(DVec2::new(-2.0, 0.0), DVec2::new(2.0, 0.0), &[disc], bounds).unwrap();
         let exact = 2.0 * libm::sqrt(3.0) + core::f64::consts::PI / 3.0;
@@ -329,7 +338,7 @@ mod tests {
     /// circumscribed 32-gon's detour is a little longer (an upper bound), straight when clear.
     #[test]
     fn cost_to_go_goes_round_a_disc_and_straight_when_clear() {
-        let field = CostToGo::new(DVec2::new(2.0, 0.0), &[(DVec2::ZERO, 1.0)], 32);
+        let field = CostToGo::new(DVec2::new(2.0, 0.0), &[Disc::new(DVec2::ZERO, 1.0)], 32);
         let exact = 2.0 * 3f64.sqrt() + std::f64::consts::PI / 3.0;
         let got = field.from(DVec2::new(-2.0, 0.0));
         assert!(got >= exact - 1e-9 && got < exact * 1.01, "{got} vs {exact}");
@@ -345,11 +354,11 @@ mod tests {
     fn cost_to_go_sees_a_dead_end() {
         let mut discs = Vec::new();
         for k in -3..=3 {
-            discs.push((DVec2::new(10.0, f64::from(k) * 1.5), 1.0)); // the bottom, facing the goal
+            discs.push(Disc::new(DVec2::new(10.0, f64::from(k) * 1.5), 1.0)); // the bottom, facing the goal
         }
         for k in 1..=4 {
-            discs.push((DVec2::new(10.0 - f64::from(k) * 1.5, 4.5), 1.0));
-            discs.push((DVec2::new(10.0 - f64::from(k) * 1.5, -4.5), 1.0));
+            discs.push(Disc::new(DVec2::new(10.0 - f64::from(k) * 1.5, 4.5), 1.0));
+            discs.push(Disc::new(DVec2::new(10.0 - f64::from(k) * 1.5, -4.5), 1.0));
         }
         let field = CostToGo::new(DVec2::new(20.0, 0.0), &discs, 16);
         let inside = field.from(DVec2::new(8.0, 0.0));

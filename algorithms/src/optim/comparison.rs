@@ -8,7 +8,7 @@ use std::fmt::Write as _;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use sortie_engine::rng::RandomStream;
+use crate::rng::RandomStream;
 
 use super::benchmarks::Benchmark;
 use super::{BoxProblem, Budget, Method};
