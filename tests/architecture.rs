@@ -97,7 +97,10 @@ fn planner_cores_and_shared_layers_import_no_bevy() {
     for (path, text) in sources("systems/src") {
         let rel = path.trim_start_matches("systems/src/");
         let in_planner = rel.starts_with("planners/") && rel.matches('/').count() >= 2;
-        let is_wrapper = rel.ends_with("/system.rs") || rel.ends_with("/mod.rs") && in_planner;
+        // A planner's ECS wrapper is its `system.rs`, plus `record.rs` for the recorders of its
+        // own channels.
+        let is_wrapper =
+            (rel.ends_with("/system.rs") || rel.ends_with("/record.rs") || rel.ends_with("/mod.rs")) && in_planner;
         let pure = shared.iter().any(|s| rel.starts_with(s)) || (in_planner && !is_wrapper);
         if pure {
             found.extend(code_lines_with(&text, "bevy").iter().map(|l| format!("{path}: {}", l.trim())));

@@ -125,7 +125,7 @@ fn corrupted_replays_are_refused_by_info_verify_and_plot() {
 #[test]
 fn another_replay_format_is_refused_by_verify_and_plot_with_the_reason() {
     let path = root().join("tests/hostile/old_format/crash_wall_format3.mcap");
-    let why = "replay format 3, this sortie reads format 4: re-record it";
+    let why = "replay format 3, this sortie reads format 5: re-record it";
     assert_refused(&sortie(&[os("verify"), path.as_os_str()]), why, "verify format 3");
     let svg = tmp("old-format").join("old.svg");
     assert_refused(&sortie(&[os("plot"), path.as_os_str(), os("--out"), svg.as_os_str()]), why, "plot format 3");
@@ -145,7 +145,7 @@ fn verify_refuses_an_embedded_scenario_past_the_limits() {
         scenario_text: text,
         seed: 0,
         dt_ns: 1,
-        optional_topics: vec![],
+        channels: vec![],
         layout: sortie_engine::replay::ReplayLayout::PerUav,
     };
     let bytes = ReplayWriter::new(&info).unwrap().finish("complete", 0).unwrap();
@@ -207,7 +207,7 @@ fn plot_refuses_each(scenario: &str, topic: sortie_engine::replay::Topic, cases:
             scenario_text: scenario.to_owned(),
             seed: 0,
             dt_ns: 1,
-            optional_topics: vec![],
+            channels: vec![],
             layout,
         };
         let mut w = ReplayWriter::new(&info).unwrap();

@@ -329,36 +329,3 @@ impl Default for SeparationBound {
 /// planner's command through unclamped, since the curve already respects the turning radius.
 #[derive(Component, Debug, Clone, Copy, Default)]
 pub struct PoseOverride(pub Option<Pose>);
-
-/// The cells whose cost a planner learned this tick (e.g. from its radar), for recording: the
-/// planner replaces `cells` every tick, the record phase publishes what is there. Cells are
-/// `cell`-sized squares with lower-left corner `origin + (x, y)·cell`.
-#[derive(Component, Debug, Clone, Default)]
-pub struct CostMapChanges {
-    pub origin: DVec2,
-    pub cell: f64,
-    /// The cost of an obstacle cell (the darkest shade).
-    pub max_cost: f64,
-    /// (x, y, new cost) this tick.
-    pub cells: Vec<(u32, u32, f64)>,
-}
-
-/// The obstacles a UAV believes in (e.g. circles fitted to what its sensor saw), and the
-/// group it plans with, for recording on `/beliefs`. `revision` increases on every change;
-/// only planners that declare `Topic::Beliefs` put this on a UAV.
-#[derive(Component, Debug, Clone, Default)]
-pub struct BelievedObstacles {
-    /// (centre, radius) of each believed circle.
-    pub circles: Vec<(DVec2, f64)>,
-    /// The UAV's planning group, if it plans in one (colours the circles).
-    pub group: Option<u32>,
-    pub revision: u32,
-}
-
-/// A planner's intermediate paths (e.g. RRT, pruned, smoothed), recorded on their own
-/// channel so they can be shown side by side. `revision` increases on every change.
-#[derive(Component, Debug, Clone, Default)]
-pub struct StagePaths {
-    pub stages: Vec<(String, Vec<DVec2>)>,
-    pub revision: u32,
-}

@@ -56,14 +56,28 @@ pub enum MeasureSet {
     Planners,
 }
 
-/// The two parts of the record phase, chained: the engine's state and events, then the
-/// services' channels (the radio's `/links`).
+/// The three parts of the record phase, chained: the engine's state and events, then the
+/// services' channels (the radio's `/links`, the planner channels several planners share),
+/// then each planner's own channels in its slot ([`PlannerSet::Record`]).
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum RecordSet {
     /// `record_tick` (or dropping events when not recording).
     State,
     /// Channels of services registered by the run loop.
     Services,
+    /// Planners' channels, in their registration slots.
+    Planners,
+}
+
+/// The bake's record phase, in the same three parts as a tick's ([`RecordSet`]).
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum BakeRecordSet {
+    /// The world and the state at t = 0.
+    State,
+    /// Services' channels at t = 0.
+    Services,
+    /// Planners' channels at t = 0 ([`PlannerSet::BakeRecord`]).
+    Planners,
 }
 
 /// One registered planner's systems: its index in the registry and the phase. The sets of a
@@ -78,6 +92,10 @@ pub enum PlannerSet {
     Plan(u8),
     /// Inside [`MeasureSet::Planners`].
     Measure(u8),
+    /// Inside [`RecordSet::Planners`].
+    Record(u8),
+    /// Inside [`BakeRecordSet::Planners`].
+    BakeRecord(u8),
 }
 
 /// Chains `count` planners' sets inside their phases (called once, by the registry).
@@ -85,12 +103,16 @@ pub fn configure_planner_sets(tick: &mut Schedule, bake: &mut Schedule, count: u
     for i in 1..count {
         tick.configure_sets(PlannerSet::Plan(i).after(PlannerSet::Plan(i - 1)));
         tick.configure_sets(PlannerSet::Measure(i).after(PlannerSet::Measure(i - 1)));
+        tick.configure_sets(PlannerSet::Record(i).after(PlannerSet::Record(i - 1)));
         bake.configure_sets(PlannerSet::Bake(i).after(PlannerSet::Bake(i - 1)));
+        bake.configure_sets(PlannerSet::BakeRecord(i).after(PlannerSet::BakeRecord(i - 1)));
     }
     for i in 0..count {
         tick.configure_sets(PlannerSet::Plan(i).in_set(TickSet::Plan));
         tick.configure_sets(PlannerSet::Measure(i).in_set(MeasureSet::Planners));
+        tick.configure_sets(PlannerSet::Record(i).in_set(RecordSet::Planners));
         bake.configure_sets(PlannerSet::Bake(i).in_set(BakeSet::Plan));
+        bake.configure_sets(PlannerSet::BakeRecord(i).in_set(BakeRecordSet::Planners));
     }
 }
 
@@ -126,7 +148,7 @@ pub fn new_tick_schedule() -> Schedule {
             .chain(),
     );
     s.configure_sets((MeasureSet::Flight, MeasureSet::Planners).chain().in_set(TickSet::Measure));
-    s.configure_sets((RecordSet::State, RecordSet::Services).chain().in_set(TickSet::Record));
+    s.configure_sets((RecordSet::State, RecordSet::Services, RecordSet::Planners).chain().in_set(TickSet::Record));
     s
 }
 
@@ -135,6 +157,9 @@ pub fn new_bake_schedule() -> Schedule {
     let mut s = Schedule::new(Bake);
     s.set_build_settings(strict_build_settings());
     s.configure_sets((BakeSet::Plan, BakeSet::Record).chain());
+    s.configure_sets(
+        (BakeRecordSet::State, BakeRecordSet::Services, BakeRecordSet::Planners).chain().in_set(BakeSet::Record),
+    );
     s
 }
 

@@ -11,10 +11,10 @@
 
 use bevy_ecs::prelude::*;
 use glam::DVec2;
-use sortie_engine::components::{Pose, SimClock, Uav};
+use sortie_engine::components::{Pose, Uav};
+use sortie_engine::replay::Channel;
 use sortie_engine::replay::foxglove::{Color, LinePrimitive, LineType, SceneEntity, SceneUpdate};
 use sortie_engine::replay::record::{ReplayBuffer, WORLD_FRAME};
-use sortie_engine::replay::{OutMessage, Topic};
 use sortie_engine::scenario::{LinkSpec, PathLossSpec};
 
 use crate::physics::PhysicsWorld;
@@ -188,6 +188,9 @@ pub fn register(world: &mut World, tick: &mut Schedule, spec: LinkSpec, record: 
     }
 }
 
+/// `/links`: the radio's live links, every recorded tick (a service's channel).
+pub const LINKS: Channel = Channel::scene("/links");
+
 /// Whether a replay of a scenario with this link model has a `/links` channel.
 pub fn records_links(spec: LinkSpec) -> bool {
     spec != LinkSpec::Complete
@@ -237,18 +240,12 @@ pub fn deliver_packets(
 
 /// Record phase: this tick's links as line segments on `/links` (one entity, replaced each
 /// recorded tick), coloured by quality.
-pub fn record_links(
-    clock: Res<SimClock>,
-    network: Res<Network>,
-    options: Res<sortie_engine::components::RecordingOptions>,
-    uavs: Query<(&Uav, &Pose), With<Radio>>,
-    mut buffer: ResMut<ReplayBuffer>,
-) {
-    let done = clock.tick + 1;
-    if !done.is_multiple_of(u64::from(options.0.every_k_ticks)) {
+pub fn record_links(network: Res<Network>, uavs: Query<(&Uav, &Pose), With<Radio>>, mut buffer: ResMut<ReplayBuffer>) {
+    let now = buffer.now();
+    if !now.on_rate {
         return;
     }
-    let t = done * clock.dt_ns;
+    let t = now.time_ns;
     let positions: std::collections::BTreeMap<u32, DVec2> = uavs.iter().map(|(u, p)| (u.id, p.position)).collect();
     let mut entity = SceneEntity::new(t, WORLD_FRAME, "links");
     for &(from, to, quality) in &network.live {
@@ -262,7 +259,7 @@ pub fn record_links(
         }
     }
     let update = SceneUpdate { entities: vec![entity], ..Default::default() };
-    buffer.messages.push(OutMessage::json(Topic::Links, t, &update));
+    buffer.push_json(LINKS, t, &update);
 }
 
 #[cfg(test)]

@@ -10,6 +10,7 @@ pub mod kinematics;
 pub mod measure;
 pub mod neighbours;
 pub mod physics;
+pub mod planner_channels;
 pub mod planners;
 pub mod scenes;
 pub mod sensing;

@@ -12,9 +12,9 @@ use sortie_engine::metrics::PlanningWallTime;
 use sortie_engine::metrics::{FlightMetrics, PlannerMetrics, RunReport, UavReport};
 use sortie_engine::replay::pipe::ReplaySink;
 use sortie_engine::replay::record::{ReplayBuffer, record_initial_state, record_tick, record_world};
-use sortie_engine::replay::{OutMessage, ReplayError, ReplayWriter, RunInfo, Topic};
+use sortie_engine::replay::{Channel, OutMessage, ReplayError, ReplayWriter, RunInfo, Topic};
 use sortie_engine::scenario::{PlacementError, PlannerChoice, ScenarioSource, SensorSpec, UavSpec, resolve_obstacles};
-use sortie_engine::schedule::{BakeSet, MeasureSet, RecordSet, TickSet, new_bake_schedule, new_tick_schedule};
+use sortie_engine::schedule::{BakeRecordSet, MeasureSet, RecordSet, TickSet, new_bake_schedule, new_tick_schedule};
 
 use crate::dynamics::{apply_limits, integrate_unicycle};
 use crate::kinematics::wrap_angle;
@@ -122,7 +122,10 @@ impl Simulation {
         add_engine_systems(&mut tick, &mut bake, opts.record);
         // Services several planners share are registered once, here; then every planner.
         crate::comms::register(&mut world, &mut tick, s.radio.link, opts.record);
-        register_all(&mut tick, &mut bake);
+        if opts.record {
+            crate::planner_channels::register(&mut world, &mut tick, &mut bake);
+        }
+        register_all(&mut world, &mut tick, &mut bake, opts.record);
         set_executors(&mut tick, &mut bake, opts.threads);
         for schedule in [&mut tick, &mut bake] {
             if let Err(e) = schedule.initialize(&mut world) {
@@ -137,7 +140,7 @@ impl Simulation {
                     scenario_text: src.text.clone(),
                     seed,
                     dt_ns,
-                    optional_topics: optional_topics(s),
+                    channels: declared_channels(s),
                     layout: world.resource::<ReplayBuffer>().layout(),
                 })?,
                 opts.replay_thread,
@@ -260,18 +263,15 @@ impl Simulation {
     }
 }
 
-/// The run's resources: clock, bounds, seed, recording options, logs and metrics.
-/// The optional channels of this scenario's replay: `/links` for a link model other than
-/// `Complete`, and whatever the UAVs' planners declare (the writer adds the fleet layout's).
-fn optional_topics(s: &ScenarioOf) -> Vec<sortie_engine::replay::Topic> {
-    let links = crate::comms::records_links(s.radio.link).then_some(sortie_engine::replay::Topic::Links);
-    let mut topics: Vec<_> =
-        links.into_iter().chain(s.uavs.iter().flat_map(|u| u.planner.optional_topics().iter().copied())).collect();
-    topics.sort_unstable();
-    topics.dedup();
-    topics
+/// The channels this scenario's replay declares beyond the engine's: `/links` for a link
+/// model other than `Complete`, and those of the UAVs' planners (the writer orders them and
+/// adds the fleet layout's).
+fn declared_channels(s: &ScenarioOf) -> Vec<Channel> {
+    let links = crate::comms::records_links(s.radio.link).then_some(crate::comms::LINKS);
+    links.into_iter().chain(s.uavs.iter().flat_map(|u| u.planner.channels().iter().copied())).collect()
 }
 
+/// The run's resources: clock, bounds, seed, recording options, logs and metrics.
 fn insert_resources(world: &mut World, s: &ScenarioOf, seed: u64, dt_ns: u64) {
     world.insert_resource(SimClock { tick: 0, dt_ns });
     world.insert_resource(WorldBounds {
@@ -308,7 +308,6 @@ fn spawn_uav(world: &mut World, u: &UavSpec<PlannerConfig>) {
         // The engine's own bookkeeping, nested: a bundle tuple holds at most 15.
         (ClearanceBound::default(), SeparationBound::default(), NearbyObstacles::default()),
         PlannedPath::default(),
-        StagePaths::default(),
         PlannerName(u.planner.name()),
     ));
     u.planner.attach(&mut e);
@@ -344,11 +343,11 @@ fn add_engine_systems(tick: &mut Schedule, bake: &mut Schedule, record: bool) {
     tick.add_systems((measure_flight, measure_separation, check_end_condition).chain().in_set(MeasureSet::Flight));
     if record {
         tick.add_systems(record_tick.in_set(RecordSet::State));
-        bake.add_systems((record_world, record_initial_state).chain().in_set(BakeSet::Record));
+        bake.add_systems((record_world, record_initial_state).chain().in_set(BakeRecordSet::State));
     } else {
         // Nothing is recorded, so nothing is serialised: events are only dropped.
         tick.add_systems(discard_events.in_set(RecordSet::State));
-        bake.add_systems(discard_events.in_set(BakeSet::Record));
+        bake.add_systems(discard_events.in_set(BakeRecordSet::State));
     }
 }
 

@@ -24,7 +24,7 @@ pub use crate::scenario::ReplayLayout;
 
 /// Version of sortie's replay layout (channels, schemas, metadata keys). Bump it whenever
 /// a change makes old replays differ from what this build writes.
-pub const REPLAY_FORMAT: u32 = 4;
+pub const REPLAY_FORMAT: u32 = 5;
 
 /// The header's `library` string.
 pub fn library_string() -> String {
@@ -52,7 +52,8 @@ const ZSTD_LEVEL: u32 = 3;
 const FLEET_ZSTD_LEVEL: u32 = (-20i32).cast_unsigned();
 const CHUNK_SIZE: u64 = 256 * 1024;
 
-/// sortie's channels, in registration order (which fixes their ids).
+/// sortie's channels: the engine's, in registration order (which fixes their ids), and the
+/// channels services and planners register ([`Topic::Extra`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Topic {
     /// Bounds and obstacles, once at t = 0.
@@ -65,10 +66,6 @@ pub enum Topic {
     Trails,
     /// Planned paths, whenever a planner replans.
     Plans,
-    /// A planner's intermediate stages (e.g. RRT, pruned, final), when they change.
-    Stages,
-    /// The cells a planner's cost map learned, as they change (one entity per UAV and tick).
-    CostMaps,
     /// Radar and ray-fan hit points, every recorded tick.
     Detections,
     /// Per-UAV state, every recorded tick.
@@ -77,12 +74,10 @@ pub enum Topic {
     Events,
     /// Final metrics, once at the end.
     Metrics,
-    /// Live radio links, every recorded tick; only in replays whose link model is not
-    /// `Complete` (registered after every other channel, so other channels keep their ids).
-    Links,
-    /// What each UAV believes of the obstacles (estimated circles, coloured by its group),
-    /// when they change; only in replays with a planner that keeps beliefs.
-    Beliefs,
+    /// A channel a service (the radio's `/links`) or a planner (`/beliefs`, `/maps`, …)
+    /// declares; registered after the engine's channels, in name order, only in replays of
+    /// runs that have that service or planner.
+    Extra(Channel),
     /// The fleet's state as columns, every recorded tick: the fleet layout's `/sortie/state`
     /// (only in fleet-layout replays; this and [`Topic::FleetPoints`] are registered last).
     Fleet,
@@ -91,17 +86,39 @@ pub enum Topic {
     FleetPoints,
 }
 
+/// A channel that a service or planner declares: its topic name and schema. The engine knows
+/// none of them; the run registers those of the services and planners it has.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Channel {
+    /// The topic, e.g. `/beliefs`.
+    pub name: &'static str,
+    pub schema: ChannelSchema,
+}
+
+impl Channel {
+    /// A channel of `foxglove.SceneUpdate` messages in JSON, as most planner channels are.
+    pub const fn scene(name: &'static str) -> Self {
+        Self { name, schema: SCENE_UPDATE_JSON }
+    }
+}
+
+/// `foxglove.SceneUpdate` in JSON, with Foxglove's published JSON Schema.
+pub const SCENE_UPDATE_JSON: ChannelSchema = ChannelSchema {
+    name: "foxglove.SceneUpdate",
+    encoding: "jsonschema",
+    data: include_str!("schemas/foxglove.SceneUpdate.json").as_bytes(),
+    message_encoding: "json",
+};
+
 impl Topic {
-    /// The channels of every replay, in registration order (the optional ones,
-    /// [`Topic::Links`] then [`Topic::Beliefs`], follow when the run records them).
-    pub const ALL: [Topic; 11] = [
+    /// The engine's channels of every replay, in registration order (the declared ones,
+    /// [`Topic::Extra`], follow when the run has them, then the fleet layout's).
+    pub const ALL: [Topic; 9] = [
         Topic::World,
         Topic::Uavs,
         Topic::Transforms,
         Topic::Trails,
         Topic::Plans,
-        Topic::Stages,
-        Topic::CostMaps,
         Topic::Detections,
         Topic::State,
         Topic::Events,
@@ -115,14 +132,11 @@ impl Topic {
             Topic::Transforms => "/tf",
             Topic::Trails => "/trails",
             Topic::Plans => "/plans",
-            Topic::Stages => "/plans/stages",
-            Topic::CostMaps => "/maps",
             Topic::Detections => "/detections",
             Topic::State => "/sortie/state",
             Topic::Events => "/sortie/events",
             Topic::Metrics => "/sortie/metrics",
-            Topic::Links => "/links",
-            Topic::Beliefs => "/beliefs",
+            Topic::Extra(channel) => channel.name,
             Topic::Fleet => "/sortie/fleet",
             Topic::FleetPoints => "/fleet",
         }
@@ -130,7 +144,6 @@ impl Topic {
 
     /// The channel's schema: name, schema encoding and schema data.
     pub fn schema(self) -> ChannelSchema {
-        const SCENE: &str = include_str!("schemas/foxglove.SceneUpdate.json");
         let json = |name: &'static str, text: &'static str| ChannelSchema {
             name,
             encoding: "jsonschema",
@@ -138,13 +151,8 @@ impl Topic {
             message_encoding: "json",
         };
         match self {
-            Topic::World
-            | Topic::Uavs
-            | Topic::Plans
-            | Topic::Stages
-            | Topic::CostMaps
-            | Topic::Links
-            | Topic::Beliefs => json("foxglove.SceneUpdate", SCENE),
+            Topic::World | Topic::Uavs | Topic::Plans => SCENE_UPDATE_JSON,
+            Topic::Extra(channel) => channel.schema,
             Topic::Trails | Topic::Detections => ChannelSchema {
                 name: "foxglove.SceneUpdate",
                 encoding: "protobuf",
@@ -182,7 +190,7 @@ impl Topic {
 }
 
 /// A channel's schema as the MCAP file declares it.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub struct ChannelSchema {
     pub name: &'static str,
     /// `jsonschema` or `protobuf` (a binary `FileDescriptorSet`).
@@ -292,11 +300,11 @@ pub struct RunInfo {
     pub scenario_text: String,
     pub seed: u64,
     pub dt_ns: u64,
-    /// The optional channels the replay has ([`Topic::Links`], [`Topic::Beliefs`]),
-    /// registered after [`Topic::ALL`] in `Topic` order.
-    pub optional_topics: Vec<Topic>,
+    /// The channels the run's services and planners declare, registered after
+    /// [`Topic::ALL`] in name order (a channel two planners share is registered once).
+    pub channels: Vec<Channel>,
     /// How the fleet is laid out: it fixes the zstd level, and the fleet layout registers
-    /// [`Topic::Fleet`] and [`Topic::FleetPoints`] after the other optional channels.
+    /// [`Topic::Fleet`] and [`Topic::FleetPoints`] after the declared channels.
     pub layout: ReplayLayout,
 }
 
@@ -344,11 +352,11 @@ impl ReplayWriter {
             ReplayLayout::PerUav => &[],
             ReplayLayout::Fleet => &[Topic::Fleet, Topic::FleetPoints],
         };
-        let mut optional: Vec<Topic> =
-            info.optional_topics.iter().chain(fleet).copied().filter(|t| !Topic::ALL.contains(t)).collect();
-        optional.sort_unstable();
-        optional.dedup();
-        for topic in Topic::ALL.into_iter().chain(optional) {
+        let mut declared = info.channels.clone();
+        declared.sort_unstable_by_key(|c| c.name);
+        declared.dedup_by_key(|c| c.name);
+        let extras = declared.into_iter().map(Topic::Extra);
+        for topic in Topic::ALL.into_iter().chain(extras).chain(fleet.iter().copied()) {
             let schema = topic.schema();
             let schema_id = writer.add_schema(schema.name, schema.encoding, schema.data)?;
             let id = writer.add_channel(schema_id, topic.name(), schema.message_encoding, &BTreeMap::new())?;

@@ -214,7 +214,7 @@ mod tests {
             scenario_text: "()".to_owned(),
             seed: 7,
             dt_ns: 100_000_000,
-            optional_topics: Vec::new(),
+            channels: Vec::new(),
             layout: ReplayLayout::PerUav,
         }
     }

@@ -37,11 +37,22 @@ pub struct ReplayBuffer {
     fleet_ids: Arc<FleetIds>,
     last_columns: Option<Arc<FleetColumns>>,
     column_pool: FleetColumnPool,
-    stage_revisions: BTreeMap<u32, u32>,
-    belief_revisions: BTreeMap<u32, u32>,
     recorded_ticks: u64,
+    /// When the record phase that is running records (see [`ReplayBuffer::now`]).
+    now: RecordTime,
     /// Fleet layout: the time of the last recorded state, while its view is unpublished.
     view_pending: Option<u64>,
+}
+
+/// When a record phase records.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RecordTime {
+    /// Ticks completed (0 in the bake).
+    pub ticks_done: u64,
+    /// The messages' log time, ns.
+    pub time_ns: u64,
+    /// Whether this tick is on the recording rate (`every_k_ticks`); the bake's is.
+    pub on_rate: bool,
 }
 
 /// What the recorder remembers of one UAV.
@@ -65,11 +76,22 @@ impl ReplayBuffer {
             fleet_ids: Arc::default(),
             last_columns: None,
             column_pool: FleetColumnPool::default(),
-            stage_revisions: BTreeMap::new(),
-            belief_revisions: BTreeMap::new(),
             recorded_ticks: 0,
+            now: RecordTime { ticks_done: 0, time_ns: 0, on_rate: true },
             view_pending: None,
         }
+    }
+
+    /// When the running record phase records: the bake's at t = 0, a tick's at its end. The
+    /// engine's recorder sets it before the services' and planners' recorders run, so every
+    /// channel of a tick carries the same time and follows the same recording rate.
+    pub fn now(&self) -> RecordTime {
+        self.now
+    }
+
+    /// Appends a message on a declared channel.
+    pub fn push_json(&mut self, channel: super::Channel, time_ns: u64, value: &impl serde::Serialize) {
+        self.messages.push(OutMessage::json(Topic::Extra(channel), time_ns, value));
     }
 
     /// The layout this run records (fixed when the buffer is made).
@@ -152,20 +174,6 @@ const TRAIL: Color = Color::rgba(0.2, 0.6, 1.0, 0.8);
 const PLAN: Color = Color::rgba(1.0, 0.75, 0.1, 0.9);
 const SENSOR: Color = Color::rgba(0.6, 1.0, 0.6, 0.35);
 const BEAM: Color = Color::rgba(1.0, 0.4, 0.8, 0.7);
-/// Planning groups (Okabe–Ito: blue, vermilion, bluish green, reddish purple, sky blue).
-const GROUPS: [Color; 5] = [
-    Color::rgba(0.0, 0.45, 0.7, 0.9),
-    Color::rgba(0.84, 0.37, 0.0, 0.9),
-    Color::rgba(0.0, 0.62, 0.45, 0.9),
-    Color::rgba(0.8, 0.47, 0.65, 0.9),
-    Color::rgba(0.34, 0.71, 0.91, 0.9),
-];
-const STAGES: [Color; 4] = [
-    Color::rgba(0.85, 0.3, 0.3, 0.8),
-    Color::rgba(0.3, 0.7, 0.3, 0.9),
-    Color::rgba(1.0, 0.75, 0.1, 1.0),
-    Color::rgba(0.6, 0.4, 0.9, 0.9),
-];
 const GOAL: Color = Color::rgba(0.2, 0.85, 0.3, 0.8);
 
 /// The frame of a UAV in `/tf` and in its frame-locked entities.
@@ -189,9 +197,6 @@ pub struct RecordInputs<'w, 's> {
     >,
     radars: Query<'w, 's, (&'static Sensor, &'static Radar, &'static RadarScan)>,
     fans: Query<'w, 's, (&'static Sensor, &'static RayFan, &'static RayFanScan)>,
-    stages: Query<'w, 's, (&'static Uav, &'static StagePaths)>,
-    maps: Query<'w, 's, (&'static Uav, &'static CostMapChanges)>,
-    beliefs: Query<'w, 's, (&'static Uav, &'static BelievedObstacles)>,
 }
 
 /// Bake phase: the static world (bounds, obstacles, goals, UAV bodies and sensor
@@ -286,25 +291,9 @@ fn record_state(mut inp: RecordInputs, ticks_done: u64, t: u64) {
     if on_rate {
         buffer.recorded_ticks += 1;
     }
+    buffer.now = RecordTime { ticks_done, time_ns: t, on_rate };
     record_poses(buffer, &fleet, on_rate, inp.options.0.trail_every, ticks_done, t);
     record_plans(buffer, &fleet, t);
-    // Only what changed is gathered (the record functions check again): most ticks, nothing.
-    let mut staged: Vec<(&Uav, &StagePaths)> = inp
-        .stages
-        .iter()
-        .filter(|(u, st)| !st.stages.is_empty() && buffer.stage_revisions.get(&u.id) != Some(&st.revision))
-        .collect();
-    staged.sort_by_key(|(u, _)| u.id);
-    record_stages(buffer, &staged, t);
-    let mut maps: Vec<(&Uav, &CostMapChanges)> = inp.maps.iter().filter(|(_, m)| !m.cells.is_empty()).collect();
-    maps.sort_by_key(|(u, _)| u.id);
-    record_cost_maps(buffer, &maps, ticks_done, t);
-    if on_rate {
-        let mut believed: Vec<(&Uav, &BelievedObstacles)> =
-            inp.beliefs.iter().filter(|(u, b)| buffer.belief_revisions.get(&u.id) != Some(&b.revision)).collect();
-        believed.sort_by_key(|(u, _)| u.id);
-        record_beliefs(buffer, &believed, t);
-    }
     if !on_rate {
         return;
     }
@@ -465,75 +454,6 @@ fn record_plans(buffer: &mut ReplayBuffer, fleet: &[FleetRow], t: u64) {
     }
     if !plans.entities.is_empty() {
         buffer.messages.push(OutMessage::json(Topic::Plans, t, &plans));
-    }
-}
-
-/// Planner stages, when they change: one entity per stage, `stage/<uav>/<name>`.
-fn record_stages(buffer: &mut ReplayBuffer, staged: &[(&Uav, &StagePaths)], t: u64) {
-    let mut update = SceneUpdate::default();
-    for (uav, st) in staged {
-        if st.stages.is_empty() || buffer.stage_revisions.get(&uav.id) == Some(&st.revision) {
-            continue;
-        }
-        buffer.stage_revisions.insert(uav.id, st.revision);
-        for (k, (name, points)) in st.stages.iter().enumerate() {
-            let mut e = SceneEntity::new(t, WORLD_FRAME, format!("stage/{}/{name}", uav.id));
-            let color = STAGES[k % STAGES.len()];
-            e.lines.push(LinePrimitive::planar(LineType::Strip, points, 0.2 + 0.05 * k as f64, 1.5, color));
-            e.metadata.push(KeyValuePair { key: "stage".to_owned(), value: name.clone() });
-            update.entities.push(e);
-        }
-    }
-    if !update.entities.is_empty() {
-        buffer.messages.push(OutMessage::json(Topic::Stages, t, &update));
-    }
-}
-
-/// Cost-map cells learned this tick: one entity per UAV and tick, kept for the rest of the
-/// replay, so the scene accumulates what the planner knows. Darker = costlier.
-fn record_cost_maps(buffer: &mut ReplayBuffer, maps: &[(&Uav, &CostMapChanges)], ticks_done: u64, t: u64) {
-    let mut update = SceneUpdate::default();
-    for (uav, m) in maps {
-        let mut e = SceneEntity::new(t, WORLD_FRAME, format!("costmap/{}/{ticks_done}", uav.id));
-        for &(x, y, cost) in &m.cells {
-            let centre = m.origin + (DVec2::new(f64::from(x), f64::from(y)) + DVec2::splat(0.5)) * m.cell;
-            let shade = (cost / m.max_cost).clamp(0.0, 1.0);
-            e.cubes.push(CubePrimitive {
-                pose: fg::Pose::planar(centre, 0.0, -0.2),
-                size: Vector3 { x: m.cell, y: m.cell, z: 0.1 },
-                color: Color::rgba(0.9 - 0.5 * shade, 0.5 - 0.3 * shade, 0.2, 0.25 + 0.45 * shade),
-            });
-        }
-        e.metadata.push(KeyValuePair { key: "uav".to_owned(), value: uav.id.to_string() });
-        update.entities.push(e);
-    }
-    if !update.entities.is_empty() {
-        buffer.messages.push(OutMessage::json(Topic::CostMaps, t, &update));
-    }
-}
-
-/// Believed obstacles at the recording rate, when they changed: one entity per UAV,
-/// `beliefs/<uav>`, replaced each time; circles in the colour of the UAV's group.
-fn record_beliefs(buffer: &mut ReplayBuffer, believed: &[(&Uav, &BelievedObstacles)], t: u64) {
-    let mut update = SceneUpdate::default();
-    for (uav, b) in believed {
-        if buffer.belief_revisions.get(&uav.id) == Some(&b.revision) {
-            continue;
-        }
-        buffer.belief_revisions.insert(uav.id, b.revision);
-        let mut e = SceneEntity::new(t, WORLD_FRAME, format!("beliefs/{}", uav.id));
-        let color = b.group.map_or(BEAM, |g| GROUPS[g as usize % GROUPS.len()]);
-        for &(c, r) in &b.circles {
-            e.lines.push(LinePrimitive::planar(LineType::Loop, &circle(c, r, 32), 0.15, 1.5, color));
-        }
-        e.metadata.push(KeyValuePair { key: "uav".to_owned(), value: uav.id.to_string() });
-        if let Some(g) = b.group {
-            e.metadata.push(KeyValuePair { key: "group".to_owned(), value: g.to_string() });
-        }
-        update.entities.push(e);
-    }
-    if !update.entities.is_empty() {
-        buffer.messages.push(OutMessage::json(Topic::Beliefs, t, &update));
     }
 }
 
@@ -722,7 +642,8 @@ fn obstacle_entity(o: &Obstacle) -> SceneEntity {
     e
 }
 
-fn circle(c: DVec2, r: f64, n: usize) -> Vec<DVec2> {
+/// `n` points on the circle of centre `c` and radius `r` (a closed loop's vertices).
+pub fn circle(c: DVec2, r: f64, n: usize) -> Vec<DVec2> {
     ObstacleShape::Circle { center: c, radius: r }.outline(n)
 }
 

@@ -49,7 +49,7 @@ pub struct Limits {
 /// declares its own (`Planner::BUDGETS`), so the engine names none of them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Budget {
-    /// `planner.what`, e.g. `pso_dubins.rrt_samples`; the key of `--allow-large` overrides.
+    /// `<planner>.<what>`, unique; the key of `Limits::budget_overrides`.
     pub name: &'static str,
     /// What is counted, for the message ("RRT samples").
     pub unit: &'static str,

@@ -130,10 +130,10 @@ pub trait PlannerChoice: Clone + std::fmt::Debug + Send + Sync + Serialize + Des
     /// Checks what the planner needs of its UAV and of the scenario (ids, sensors, the cost of
     /// its grids against `issues.limits()`); `path` is e.g. `uavs[0]`.
     fn validate_uav(&self, _scenario: &Scenario<Self>, _uav: &UavSpec<Self>, _path: &str, _issues: &mut Issues) {}
-    /// The optional replay channels the planner records on (e.g. `Topic::Beliefs`).
-    fn optional_topics(&self) -> &'static [crate::replay::Topic] {
-        &[]
-    }
+    /// Checks what holds across the UAVs of each planner (shared parameters, one search for
+    /// the fleet, the size of the fleet's problem): called once per scenario, so a fleet rule
+    /// costs O(UAVs) and says each thing once.
+    fn validate_fleets(_scenario: &Scenario<Self>, _issues: &mut Issues) {}
 }
 
 /// Validates a parsed scenario against the default [`Limits`]. An empty list means valid.
@@ -442,5 +442,6 @@ fn check_budgets<P: PlannerChoice>(s: &Scenario<P>, is: &mut Issues) -> bool {
     for (i, u) in s.uavs.iter().enumerate() {
         u.planner.validate_uav(s, u, &format!("uavs[{i}]"), is);
     }
+    P::validate_fleets(s, is);
     ok
 }

@@ -11,10 +11,11 @@ mod registry;
 use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
 use sortie_engine::metrics::{MetricDecl, RunReport};
-use sortie_engine::scenario::{Issues, PlannerChoice, Scenario, UavSpec};
+use sortie_engine::replay::Channel;
+use sortie_engine::scenario::{Budget, Issues, PlannerChoice, Scenario, UavSpec};
 use sortie_engine::schedule::configure_planner_sets;
 
-pub use registry::{Planner, PlannerSystems, check_cruise_speed};
+pub use registry::{FleetMember, Planner, PlannerBuilder, check_cruise_speed, require_same_params};
 
 /// Generates the planner modules, [`PlannerConfig`], its dispatch and [`register_all`] from
 /// one list of `Variant => module::Type` lines (doc comments become the variant's docs; an
@@ -54,10 +55,25 @@ macro_rules! planners {
                 }
             }
 
-            fn optional_topics(&self) -> &'static [sortie_engine::replay::Topic] {
-                match self {
-                    $( $(#[cfg($cfg)])? PlannerConfig::$variant(_) => <$module::$planner as Planner>::TOPICS, )+
-                }
+            fn validate_fleets(scenario: &Scenario<Self>, issues: &mut Issues) {
+                $(
+                    $(#[cfg($cfg)])?
+                    {
+                        let fleet: Vec<FleetMember<<$module::$planner as Planner>::Params>> = scenario
+                            .uavs
+                            .iter()
+                            .enumerate()
+                            .filter_map(|(index, uav)| match &uav.planner {
+                                PlannerConfig::$variant(params) => Some(FleetMember { index, uav, params }),
+                                #[allow(unreachable_patterns)]
+                                _ => None,
+                            })
+                            .collect();
+                        if !fleet.is_empty() {
+                            <$module::$planner as Planner>::validate_fleet(&fleet, scenario, issues);
+                        }
+                    }
+                )+
             }
         }
 
@@ -68,6 +84,20 @@ macro_rules! planners {
                     $( $(#[cfg($cfg)])? PlannerConfig::$variant(params) => <$module::$planner as Planner>::attach(params, uav), )+
                 }
             }
+
+            /// The replay channels this UAV's planner declares.
+            pub fn channels(&self) -> &'static [Channel] {
+                match self {
+                    $( $(#[cfg($cfg)])? PlannerConfig::$variant(_) => <$module::$planner as Planner>::CHANNELS, )+
+                }
+            }
+        }
+
+        /// Every registered planner's budgets, with its name.
+        pub fn all_budgets() -> Vec<(&'static str, &'static Budget)> {
+            let mut all = Vec::new();
+            $( $(#[cfg($cfg)])? all.extend(<$module::$planner as Planner>::BUDGETS.iter().map(|b| (<$module::$planner as Planner>::NAME, b))); )+
+            all
         }
 
         /// The figures `planner` (a registered name) declares; empty for an unknown name.
@@ -94,14 +124,15 @@ macro_rules! planners {
         /// Every registered planner's name, in registration order.
         pub const NAMES: &[&str] = &[ $( $(#[cfg($cfg)])? <$module::$planner as Planner>::NAME, )+ ];
 
-        /// Adds every planner's systems to the schedules, each in its own chained slot (a
-        /// planner's systems do nothing when no UAV carries its component).
-        pub fn register_all(tick: &mut Schedule, bake: &mut Schedule) {
+        /// Adds every planner's systems and resources, each system in its planner's chained
+        /// slot (a planner's systems do nothing when no UAV carries its component); its
+        /// recorders only when the run records.
+        pub fn register_all(world: &mut World, tick: &mut Schedule, bake: &mut Schedule, recording: bool) {
             let mut index: u8 = 0;
             $(
                 $(#[cfg($cfg)])?
                 {
-                    <$module::$planner as Planner>::build(&mut PlannerSystems::new(tick, bake, index));
+                    <$module::$planner as Planner>::build(&mut PlannerBuilder::new(world, tick, bake, index, recording));
                     index += 1;
                 }
             )+
@@ -214,6 +245,68 @@ mod tests {
             undeclared_metrics(&report("planed_ticks"), planner_of),
             vec![(3, "test_circler", "planed_ticks".to_owned())]
         );
+    }
+
+    /// A budget is named `<planner>.<what>` (the key of an override) and each name is unique.
+    #[test]
+    fn budgets_are_named_after_their_planner() {
+        let budgets = all_budgets();
+        let names: BTreeSet<&str> = budgets.iter().map(|(_, b)| b.name).collect();
+        assert_eq!(names.len(), budgets.len());
+        for (planner, b) in budgets {
+            assert!(b.name.starts_with(&format!("{planner}.")), "{} of {planner}", b.name);
+            assert!(b.limit > 0 && !b.doc.is_empty());
+        }
+    }
+
+    fn mpc_fleet(uavs: &[(u32, &str, &str)]) -> String {
+        let uavs: Vec<String> = uavs
+            .iter()
+            .map(|(id, limits, planner)| {
+                format!(
+                    "(id: {id}, start: (x: 10, y: {y}), goal: (x: 900, y: {y}), limits: ({limits}), \
+                     sensors: [RayFan(range: 200, fov: 6.28, rays: 90)], planner: {planner})",
+                    y = 10 + 50 * id
+                )
+            })
+            .collect();
+        format!("(name: \"f\", world: (min: (0, 0), max: (1000, 1000)), uavs: [{}])", uavs.join(", "))
+    }
+
+    /// A fleet rule is checked once for the fleet and says each thing once, naming both UAVs
+    /// (it was checked once per UAV, O(N²), and each issue came N times).
+    #[test]
+    fn a_fleet_rule_reports_each_differing_uav_once_naming_both() {
+        let mut uavs: Vec<(u32, &str, &str)> = (1..=6).map(|i| (i, "", "Mpc()")).collect();
+        uavs[2].2 = "Mpc(horizon: 12)";
+        uavs[4].2 = "Mpc(horizon: 12)";
+        let err = crate::Source::from_text("f.ron", mpc_fleet(&uavs)).expect_err("mixed params");
+        let report = err.report();
+        assert_eq!(report.matches("expected the same Mpc parameters").count(), 2, "{report}");
+        assert!(
+            report.contains(
+                "uavs[2].planner.Mpc: expected the same Mpc parameters as uavs[0] (id 1), found other `horizon`"
+            ),
+            "{report}"
+        );
+    }
+
+    /// In a centralized or hybrid MPC group the QP has one set of input bounds: a UAV with
+    /// other limits is refused (it was planned with the first member's: 26.1 s to arrive at
+    /// its minimum speed instead of 10.6 s); distributed, each UAV plans with its own.
+    #[test]
+    fn mpc_uavs_that_may_share_a_group_must_share_their_limits() {
+        let uavs =
+            [(1, "", "Mpc(strategy: Centralized)"), (2, "speed_min: 30, speed_max: 80", "Mpc(strategy: Centralized)")];
+        let err = crate::Source::from_text("f.ron", mpc_fleet(&uavs)).expect_err("mixed limits");
+        assert!(
+            err.report().contains("uavs[1].limits: expected the same limits as uavs[0] (id 1)"),
+            "{}",
+            err.report()
+        );
+        let uavs =
+            [(1, "", "Mpc(strategy: Distributed)"), (2, "speed_min: 30, speed_max: 80", "Mpc(strategy: Distributed)")];
+        crate::Source::from_text("f.ron", mpc_fleet(&uavs)).unwrap_or_else(|e| panic!("{}", e.report()));
     }
 
     #[test]

@@ -1,8 +1,14 @@
 //! What a planner is to the rest of sortie: one type implementing [`Planner`], modelled on
-//! bevy's `Plugin` (`build` adds the feature's systems in one place). The list in
-//! `planners/mod.rs` generates the scenario's `PlannerConfig` enum, its dispatch and the
-//! chained [`PlannerSet`]s from these implementations, so a planner is its folder plus one
-//! line in that list.
+//! bevy's `Plugin`. The list in `planners/mod.rs` generates the scenario's `PlannerConfig`
+//! enum, its dispatch and the chained [`PlannerSet`]s from these implementations, so a
+//! planner is its folder plus one line in that list.
+//!
+//! A planner brings everything it needs. What `sortie check`, reports and exports read
+//! without building a world is declared as associated items the compiler checks: its typed
+//! metrics (`METRICS`), its budgets (`BUDGETS`), its recorded channels (`CHANNELS`), its
+//! parameter, per-UAV and fleet-level checks (`validate`, `validate_uav`, `validate_fleet`).
+//! What a run assembles goes through the [`PlannerBuilder`] that `build` receives: its
+//! systems in the bake, plan, measure and record phases, and its fleet state as resources.
 //!
 //! Uniqueness: each planner type appears once in the list and its `NAME` is unique (a test
 //! checks both), so a planner's systems are added exactly once.
@@ -13,6 +19,7 @@ use bevy_ecs::system::ScheduleSystem;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 use sortie_engine::metrics::MetricDecl;
+use sortie_engine::replay::Channel;
 use sortie_engine::scenario::{Budget, Issues, Scenario, UavSpec};
 use sortie_engine::schedule::PlannerSet;
 
@@ -31,8 +38,11 @@ pub trait Planner: 'static {
     /// Its named work estimates, checked before the run with `Issues::within_budget` (the
     /// registry is open: the engine names no planner's budget); `--allow-large` scales them.
     const BUDGETS: &'static [Budget] = &[];
-    /// The optional replay channels it records on (e.g. `Topic::Beliefs`).
-    const TOPICS: &'static [sortie_engine::replay::Topic] = &[];
+    /// The replay channels it records on (e.g. `mpc`'s `/beliefs`), registered in replays of
+    /// runs that have one of its UAVs; its recorders are added with
+    /// [`PlannerBuilder::record`]. A replay message on a channel no planner of the run
+    /// declared is refused by the writer.
+    const CHANNELS: &'static [Channel] = &[];
     /// The parameters a scenario gives: `serde(default, deny_unknown_fields)`, `Default` =
     /// the paper's table.
     type Params: Clone + std::fmt::Debug + PartialEq + Default + Send + Sync + Serialize + DeserializeOwned + 'static;
@@ -51,25 +61,94 @@ pub trait Planner: 'static {
     ) {
     }
 
+    /// Checks what holds across this planner's UAVs (shared parameters, one search for the
+    /// fleet, the fleet problem's size against its budgets); called once with all of them, in
+    /// scenario order, so each issue is reported once. `fleet` is never empty.
+    fn validate_fleet(_fleet: &[FleetMember<Self::Params>], _scenario: &Scenario<PlannerConfig>, _issues: &mut Issues) {
+    }
+
     /// Puts the planner's components on a UAV entity (and any service component it uses,
     /// such as a `comms::Radio`).
     fn attach(params: &Self::Params, uav: &mut EntityWorldMut);
 
-    /// Adds the planner's systems; each lands in this planner's slot of its phase.
-    fn build(systems: &mut PlannerSystems);
+    /// Adds the planner's systems and resources; each system lands in this planner's slot of
+    /// its phase.
+    fn build(builder: &mut PlannerBuilder);
 }
 
-/// Where a planner adds its systems: the bake, plan and measure phases, always inside the
-/// planner's own [`PlannerSet`], so no planner orders itself against another module's system.
-pub struct PlannerSystems<'a> {
+/// One UAV of a planner's fleet, for [`Planner::validate_fleet`].
+#[derive(Debug)]
+pub struct FleetMember<'a, P> {
+    /// Its place in `scenario.uavs` (field paths are `uavs[index]`).
+    pub index: usize,
+    pub uav: &'a UavSpec<PlannerConfig>,
+    pub params: &'a P,
+}
+
+impl<P> FleetMember<'_, P> {
+    /// `uavs[i]`, the member's field path.
+    pub fn path(&self) -> String {
+        format!("uavs[{}]", self.index)
+    }
+}
+
+/// A fleet rule that every member has the first member's parameters (`variant` is the
+/// planner's scenario name, e.g. `Mpc`; `why` says what makes them one): one issue per UAV
+/// that differs, naming both UAVs and the fields that differ.
+pub fn require_same_params<P: PartialEq + Serialize>(
+    fleet: &[FleetMember<P>],
+    variant: &str,
+    why: &str,
+    issues: &mut Issues,
+) {
+    let Some(first) = fleet.first() else { return };
+    for m in &fleet[1..] {
+        if m.params != first.params {
+            let fields = differing_fields(first.params, m.params);
+            issues.push(
+                format!("{}.planner.{variant}", m.path()),
+                format!(
+                    "expected the same {variant} parameters as {} (id {}), found other {} ({why}): give every {variant} UAV the same {variant}(...)",
+                    first.path(),
+                    first.uav.id,
+                    fields
+                ),
+            );
+        }
+    }
+}
+
+/// "`horizon`, `weights`": the top-level fields in which two parameter sets differ.
+fn differing_fields<P: Serialize>(a: &P, b: &P) -> String {
+    let (Ok(serde_json::Value::Object(a)), Ok(serde_json::Value::Object(b))) =
+        (serde_json::to_value(a), serde_json::to_value(b))
+    else {
+        return "values".to_owned();
+    };
+    let names: Vec<String> = a.iter().filter(|(k, v)| b.get(*k) != Some(v)).map(|(k, _)| format!("`{k}`")).collect();
+    if names.is_empty() { "values".to_owned() } else { names.join(", ") }
+}
+
+/// Where a planner adds its systems and resources: the bake, plan, measure and record phases,
+/// always inside the planner's own [`PlannerSet`], so no planner orders itself against
+/// another module's system.
+pub struct PlannerBuilder<'a> {
+    world: &'a mut World,
     tick: &'a mut Schedule,
     bake: &'a mut Schedule,
     index: u8,
+    recording: bool,
 }
 
-impl<'a> PlannerSystems<'a> {
-    pub(super) fn new(tick: &'a mut Schedule, bake: &'a mut Schedule, index: u8) -> Self {
-        Self { tick, bake, index }
+impl<'a> PlannerBuilder<'a> {
+    pub(super) fn new(
+        world: &'a mut World,
+        tick: &'a mut Schedule,
+        bake: &'a mut Schedule,
+        index: u8,
+        recording: bool,
+    ) -> Self {
+        Self { world, tick, bake, index, recording }
     }
 
     /// Systems run once before tick 0 (offline planners' search).
@@ -87,6 +166,23 @@ impl<'a> PlannerSystems<'a> {
     /// Systems run every tick in the measure phase, after the engine's own measurements.
     pub fn measure<M>(&mut self, systems: impl IntoScheduleConfigs<ScheduleSystem, M>) -> &mut Self {
         self.tick.add_systems(systems.in_set(PlannerSet::Measure(self.index)));
+        self
+    }
+
+    /// Recorders of the planner's own channels ([`Planner::CHANNELS`]), run in the record
+    /// phase of the bake (t = 0) and of every tick, after the engine's and the services'
+    /// (`ReplayBuffer::now` says when); added only when the run records.
+    pub fn record<M>(&mut self, systems: impl IntoScheduleConfigs<ScheduleSystem, M> + Clone) -> &mut Self {
+        if self.recording {
+            self.bake.add_systems(systems.clone().in_set(PlannerSet::BakeRecord(self.index)));
+            self.tick.add_systems(systems.in_set(PlannerSet::Record(self.index)));
+        }
+        self
+    }
+
+    /// Fleet state as a resource other systems and tests can see (not a system `Local`).
+    pub fn init_resource<R: Resource + FromWorld>(&mut self) -> &mut Self {
+        self.world.init_resource::<R>();
         self
     }
 }

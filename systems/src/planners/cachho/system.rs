@@ -10,12 +10,14 @@ use sortie_engine::components::*;
 use sortie_engine::events::{EventKind, EventLog};
 use sortie_engine::metrics::{MetricDecl, PlannerMetrics};
 use sortie_engine::rng::RandomStream;
-use sortie_engine::scenario::{Issues, Scenario, UavSpec};
+use sortie_engine::scenario::{Budget, Issues, Scenario};
 
 use super::core::{CooperativeProblem, cooperative_search};
 use super::params::CachhoParams;
 use crate::comms::{PathLoss, Radio};
-use crate::planners::{Planner, PlannerConfig, PlannerSystems};
+use crate::planner_channels::{STAGES, StagePaths};
+use crate::planners::{FleetMember, Planner, PlannerBuilder, PlannerConfig, require_same_params};
+use sortie_engine::replay::Channel;
 use crate::regions::{Region, shortest_path};
 
 const NAME: &str = "cachho";
@@ -148,50 +150,51 @@ const FIGURES: [MetricDecl; 12] = [
     MetricDecl::new("evaluations", "", "objective evaluations of the search"),
 ];
 
+/// Objective evaluations of the whole search, each costing O(UAVs) more per UAV: UAVs² ×
+/// population × (iterations + 1).
+pub const SEARCH_WORK: Budget = Budget {
+    name: "cachho.search_work",
+    unit: "objective evaluations × UAVs (cachho UAVs² × population × (iterations + 1))",
+    limit: 100_000_000,
+    doc: "evaluations of the cooperative search, weighted by the fleet (the paper's 500 × 50 for 5 UAVs is 6.3·10⁵)",
+};
+
 /// The `cachho` planner in the registry.
 pub struct Cachho;
 
 impl Planner for Cachho {
     const NAME: &'static str = NAME;
     const METRICS: &'static [MetricDecl] = &FIGURES;
+    const CHANNELS: &'static [Channel] = &[STAGES];
+    const BUDGETS: &'static [Budget] = &[SEARCH_WORK];
     type Params = CachhoParams;
 
     fn validate(params: &CachhoParams, path: &str, issues: &mut Issues) {
         params.validate(path, issues);
     }
 
-    fn validate_uav(params: &CachhoParams, scenario: &Scenario<PlannerConfig>, _uav: &UavSpec<PlannerConfig>, path: &str, issues: &mut Issues) {
-        let fleet: Vec<&CachhoParams> =
-            scenario.uavs.iter().filter_map(|u| if let PlannerConfig::Cachho(p) = &u.planner { Some(p) } else { None }).collect();
-        if let Some(first) = fleet.first()
-            && *first != params
-        {
+    /// One cooperative search plans every `cachho` UAV: the same parameters, at most
+    /// [`MAX_UAVS`](super::core::MAX_UAVS) of them, and the search's work within its budget.
+    fn validate_fleet(fleet: &[FleetMember<CachhoParams>], _scenario: &Scenario<PlannerConfig>, issues: &mut Issues) {
+        require_same_params(fleet, "Cachho", "one cooperative search plans them all", issues);
+        let first = &fleet[0];
+        if fleet.len() > super::core::MAX_UAVS {
             issues.push(
-                format!("{path}.planner.Cachho"),
-                "expected the same Cachho parameters as the first cachho UAV (one cooperative search plans them all): give every cachho UAV the same Cachho(...)",
+                format!("{}.planner", fleet[super::core::MAX_UAVS].path()),
+                format!("expected at most {} cachho UAVs (one cooperative search), found {}", super::core::MAX_UAVS, fleet.len()),
             );
         }
-        if fleet.len() > super::core::MAX_UAVS {
-            issues.push(format!("{path}.planner"), format!("expected at most {} cachho UAVs (one cooperative search), found {}", super::core::MAX_UAVS, fleet.len()));
-        }
-        // Evaluations of the whole search, each costing O(UAVs) more per UAV: checked as
-        // UAVs² × population × (iterations + 1) against the optimiser-evaluation limit.
-        let n = fleet.len() as f64;
-        let work = n * n * f64::from(params.population) * (f64::from(params.iterations) + 1.0);
-        issues.within_limit(
-            &format!("{path}.planner.Cachho.iterations"),
-            "objective evaluations × UAVs (cachho UAVs² × population × (iterations + 1))",
-            work,
-            issues.limits().evaluations.saturating_mul(100),
-        );
+        let (n, p) = (fleet.len() as f64, first.params);
+        let work = n * n * f64::from(p.population) * (f64::from(p.iterations) + 1.0);
+        issues.within_budget(&format!("{}.planner.Cachho.iterations", first.path()), &SEARCH_WORK, work);
     }
 
     fn attach(params: &CachhoParams, uav: &mut EntityWorldMut) {
         let planner = CachhoPlanner { params: params.clone(), path: Vec::new(), segment_s: 1.0, elapsed_s: 0.0 };
-        uav.insert((planner, PoseOverride::default(), Radio::default()));
+        uav.insert((planner, PoseOverride::default(), Radio::default(), StagePaths::default()));
     }
 
-    fn build(systems: &mut PlannerSystems) {
-        systems.bake(bake_cachho).plan(follow_waypoints);
+    fn build(builder: &mut PlannerBuilder) {
+        builder.bake(bake_cachho).plan(follow_waypoints);
     }
 }

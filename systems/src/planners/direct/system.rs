@@ -4,7 +4,7 @@ use bevy_ecs::prelude::*;
 use sortie_engine::components::{ControlCommand, FlightStatus, Goal, PlannedPath, Pose, StartPose};
 use sortie_engine::scenario::{Issues, Scenario, UavSpec};
 
-use crate::planners::{Planner, PlannerConfig, PlannerSystems, check_cruise_speed};
+use crate::planners::{Planner, PlannerBuilder, PlannerConfig, check_cruise_speed};
 
 use super::{DirectParams, direct_command};
 
@@ -53,7 +53,7 @@ impl Planner for Direct {
         uav.insert(DirectPlanner(params.clone()));
     }
 
-    fn build(systems: &mut PlannerSystems) {
-        systems.bake(bake_direct).plan(plan_direct);
+    fn build(builder: &mut PlannerBuilder) {
+        builder.bake(bake_direct).plan(plan_direct);
     }
 }

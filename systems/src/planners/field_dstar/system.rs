@@ -31,7 +31,9 @@ use crate::formation::{
 use crate::grid::{GridFrame, PlanError};
 use crate::kinematics::track_waypoint;
 use crate::wall_time::Stopwatch;
-use crate::planners::{Planner, PlannerConfig, PlannerSystems, check_cruise_speed};
+use crate::planner_channels::{COST_MAPS, CostMapChanges};
+use crate::planners::{Planner, PlannerBuilder, PlannerConfig, check_cruise_speed};
+use sortie_engine::replay::Channel;
 use crate::sensing::radar_target_world;
 
 const NAME: &str = "field_dstar";
@@ -639,6 +641,7 @@ impl Planner for FieldDStar {
             .max()
             .flight(),
     ];
+    const CHANNELS: &'static [Channel] = &[COST_MAPS];
     type Params = FieldDStarParams;
 
     fn validate(params: &FieldDStarParams, path: &str, issues: &mut Issues) {
@@ -691,8 +694,8 @@ impl Planner for FieldDStar {
         uav.insert((FieldDStarPlanner::new(params.clone()), radio, map));
     }
 
-    fn build(systems: &mut PlannerSystems) {
-        systems.plan(plan_field_dstar).measure(measure_field_dstar);
+    fn build(builder: &mut PlannerBuilder) {
+        builder.plan(plan_field_dstar).measure(measure_field_dstar);
     }
 }
 

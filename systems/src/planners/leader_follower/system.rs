@@ -20,7 +20,7 @@ use sortie_engine::scenario::{Budget, Issues, ObstacleSpec, Scenario, SensorSpec
 use super::core::{Decision, Line, Setup, Situation, Smoothness};
 use super::params::{LeaderFollowerParams, MAX_TIME_STEPS, Method};
 use crate::kinematics::arc_end;
-use crate::planners::{Planner, PlannerConfig, PlannerSystems, check_cruise_speed};
+use crate::planners::{Planner, PlannerBuilder, PlannerConfig, check_cruise_speed};
 use crate::risk::Threat;
 use crate::wall_time::Stopwatch;
 
@@ -238,16 +238,21 @@ fn report(id: u32, f: &Flight, metrics: &mut PlannerMetrics) {
     }
 }
 
+/// Every obstacle's threat at its true place (detected or not), read once: what the measure
+/// phase scores the flown risk against. A resource, registered by the planner's `build`.
+#[derive(Resource, Debug, Default)]
+pub struct TrueThreats(pub Option<Vec<Threat>>);
+
 /// Measure phase: eq. (4) at the flown position over every threat at its true position
 /// (detected or not), the peak kept; the flown distance in Table II's km. Obstacles never
 /// move, so their threats are read once.
 pub fn measure_leader_follower_risk(
-    mut all_threats: Local<Option<Vec<Threat>>>,
+    mut all_threats: ResMut<TrueThreats>,
     obstacles: Query<&Obstacle>,
     mut metrics: ResMut<PlannerMetrics>,
     mut q: Query<(&Uav, &Pose, &FlightMetrics, &mut LeaderFollowerPlanner)>,
 ) {
-    let threats = all_threats.get_or_insert_with(|| {
+    let threats = all_threats.0.get_or_insert_with(|| {
         let mut by_id: Vec<(u32, Threat)> = obstacles.iter().filter_map(|o| Some((o.id, threat_of(&o.shape)?))).collect();
         by_id.sort_by_key(|t| t.0);
         by_id.into_iter().map(|t| t.1).collect()
@@ -342,7 +347,7 @@ impl Planner for LeaderFollower {
         uav.insert(LeaderFollowerPlanner { params: params.clone(), flight: None });
     }
 
-    fn build(systems: &mut PlannerSystems) {
-        systems.plan(plan_leader_follower).measure(measure_leader_follower_risk);
+    fn build(builder: &mut PlannerBuilder) {
+        builder.plan(plan_leader_follower).measure(measure_leader_follower_risk).init_resource::<TrueThreats>();
     }
 }

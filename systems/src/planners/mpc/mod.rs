@@ -9,6 +9,7 @@
 //! - `crosscheck.rs`: fixed problems exported for the IPOPT cross-check and the benchmark.
 //! - shared layers it uses: `crate::perception` (§4.2 boundary grouping and circle fit),
 //!   `crate::clustering` (covariance, K-means), `crate::optim::qp` (Clarabel), `crate::comms`.
+//! - `record.rs`: its `/beliefs` channel (what each UAV believes of the obstacles).
 //! - `system.rs`: the ECS wrapper (plan phase every tick; figures in the measure phase).
 
 pub mod crosscheck;
@@ -16,6 +17,7 @@ pub mod grouping;
 pub mod messages;
 pub mod nmpc;
 pub mod params;
+pub mod record;
 mod system;
 pub mod transition;
 

@@ -31,7 +31,7 @@ use glam::DVec2;
 use sortie_engine::components::*;
 use sortie_engine::events::{EventKind, EventLog};
 use sortie_engine::metrics::{MetricDecl, PlannerMetrics, PlanningWallTime};
-use sortie_engine::replay::Topic;
+use sortie_engine::replay::Channel;
 use sortie_engine::rng::RandomStream;
 use sortie_engine::scenario::{Budget, Issues, Scenario, SensorSpec, UavSpec};
 
@@ -43,7 +43,8 @@ use super::transition::{terminal_heading, transition_pose};
 use crate::comms::Radio;
 use crate::kinematics::heading_error_to;
 use crate::perception::{Circle, ObstacleBeliefs};
-use crate::planners::{Planner, PlannerConfig, PlannerSystems};
+use super::record::{BELIEFS, BelievedObstacles, PublishedBeliefs, record_beliefs};
+use crate::planners::{FleetMember, Planner, PlannerBuilder, PlannerConfig, require_same_params};
 use crate::sensing::radar_target_world;
 use crate::wall_time::Stopwatch;
 
@@ -93,8 +94,9 @@ impl MpcPlanner {
     }
 }
 
-/// The groups of the last tick (by UAV id), for `Hybrid`'s re-grouping interval.
-#[derive(Default)]
+/// The groups of the last tick (by UAV id), for `Hybrid`'s re-grouping interval: fleet
+/// state as a resource (registered by the planner's `build`).
+#[derive(Resource, Debug, Default)]
 pub struct FleetGroups {
     groups: Vec<Vec<u32>>,
 }
@@ -136,7 +138,7 @@ pub fn plan_mpc(
     recording: Res<RecordingOptions>,
     mut log: ResMut<EventLog>,
     mut wall: ResMut<PlanningWallTime>,
-    mut last_groups: Local<FleetGroups>,
+    mut last_groups: ResMut<FleetGroups>,
     fans: Query<(&Sensor, &RayFan, &RayFanScan)>,
     radars: Query<(&Sensor, &Radar, &RadarScan)>,
     discs: Query<(&Sensor, &RangeDisc, &RangeReading)>,
@@ -617,7 +619,7 @@ impl Planner for Mpc {
             .min()
             .flight(),
     ];
-    const TOPICS: &'static [Topic] = &[Topic::Beliefs];
+    const CHANNELS: &'static [Channel] = &[BELIEFS];
     const BUDGETS: &'static [Budget] = &[QP_VARIABLES];
     type Params = MpcParams;
 
@@ -625,41 +627,48 @@ impl Planner for Mpc {
         params.validate(path, issues);
     }
 
-    /// Every `mpc` UAV plans with the same parameters (one strategy, one horizon: a group's
-    /// problem is one QP), senses obstacles with at least one sensor, and the largest
-    /// problem (every `mpc` UAV in one group) fits the QP-size limit.
+    /// An `mpc` UAV senses obstacles with at least one sensor and has the input-change
+    /// bounds the QP needs.
     fn validate_uav(
-        params: &MpcParams,
-        scenario: &Scenario<PlannerConfig>,
+        _params: &MpcParams,
+        _scenario: &Scenario<PlannerConfig>,
         uav: &UavSpec<PlannerConfig>,
         path: &str,
         issues: &mut Issues,
     ) {
-        let fleet: Vec<&MpcParams> = scenario
-            .uavs
-            .iter()
-            .filter_map(|u| if let PlannerConfig::Mpc(p) = &u.planner { Some(p) } else { None })
-            .collect();
-        if let Some(first) = fleet.first()
-            && *first != params
-        {
-            issues.push(
-                format!("{path}.planner.Mpc"),
-                "expected the same Mpc parameters as the first mpc UAV (the strategy and horizon make one problem per group): give every mpc UAV the same Mpc(...)",
-            );
-        }
         if uav.sensors.iter().all(|s| !matches!(s, SensorSpec::RayFan { .. } | SensorSpec::Radar { .. } | SensorSpec::RangeDisc { .. })) {
             issues.push(
                 format!("{path}.sensors"),
                 "expected a sensor for mpc to see obstacles with (paper 000 §4.1: RayFan(range: 200, fov: 6.2832, rays: 90))",
             );
         }
-        let n = fleet.len() as f64;
-        let variables = n * 2.0 * f64::from(params.horizon);
-        issues.within_budget(&format!("{path}.planner.Mpc.horizon"), &QP_VARIABLES, variables);
         let l = &uav.limits;
         if l.speed_min > 0.0 && !(l.accel_max > 0.0 && l.turn_accel_max > 0.0) {
             issues.push(format!("{path}.limits"), "expected positive accel_max and turn_accel_max for mpc's input-change bounds");
+        }
+    }
+
+    /// Every `mpc` UAV plans with the same parameters (one strategy, one horizon: a group's
+    /// problem is one QP); the largest problem (every `mpc` UAV in one group) fits the QP
+    /// budget; and UAVs that may share a group (centralized or hybrid) have the same limits,
+    /// since a group's QP has one set of input bounds (§4.3).
+    fn validate_fleet(fleet: &[FleetMember<MpcParams>], _scenario: &Scenario<PlannerConfig>, issues: &mut Issues) {
+        require_same_params(fleet, "Mpc", "the strategy and horizon make one problem per group", issues);
+        let first = &fleet[0];
+        let variables = fleet.len() as f64 * 2.0 * f64::from(first.params.horizon);
+        issues.within_budget(&format!("{}.planner.Mpc.horizon", first.path()), &QP_VARIABLES, variables);
+        if first.params.strategy != Strategy::Distributed {
+            for m in fleet.iter().filter(|m| m.uav.limits != first.uav.limits) {
+                issues.push(
+                    format!("{}.limits", m.path()),
+                    format!(
+                        "expected the same limits as {} (id {}): a {:?} group plans its UAVs in one QP with one set of input bounds, so a UAV with other limits would fly the first's (use strategy: Distributed, or give them the same limits)",
+                        first.path(),
+                        first.uav.id,
+                        first.params.strategy
+                    ),
+                );
+            }
         }
     }
 
@@ -667,7 +676,7 @@ impl Planner for Mpc {
         uav.insert((MpcPlanner::new(params.clone()), Radio::default(), BelievedObstacles::default()));
     }
 
-    fn build(systems: &mut PlannerSystems) {
-        systems.plan(plan_mpc).measure(measure_mpc);
+    fn build(builder: &mut PlannerBuilder) {
+        builder.plan(plan_mpc).measure(measure_mpc).record(record_beliefs).init_resource::<PublishedBeliefs>().init_resource::<FleetGroups>();
     }
 }

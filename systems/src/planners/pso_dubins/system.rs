@@ -14,7 +14,9 @@ use super::core::{Baked, PENALTY, bake};
 use super::rrt::length;
 use super::track::Track;
 use crate::physics::PhysicsWorld;
-use crate::planners::{Planner, PlannerConfig, PlannerSystems, check_cruise_speed};
+use crate::planner_channels::{STAGES, StagePaths};
+use crate::planners::{Planner, PlannerBuilder, PlannerConfig, check_cruise_speed};
+use sortie_engine::replay::Channel;
 use crate::kinematics::{pure_pursuit_turn_rate, wrap_angle};
 use crate::space::{Clearance, InflatedObstacles};
 
@@ -286,6 +288,7 @@ impl Planner for PsoDubins {
     const NAME: &'static str = "pso_dubins";
     const METRICS: &'static [MetricDecl] = &ALL_FIGURES;
     const BUDGETS: &'static [Budget] = &[super::params::RRT_SAMPLES];
+    const CHANNELS: &'static [Channel] = &[STAGES];
     type Params = PsoDubinsParams;
 
     fn validate(params: &PsoDubinsParams, path: &str, issues: &mut Issues) {
@@ -309,10 +312,10 @@ impl Planner for PsoDubins {
             travelled: 0.0,
             flown: FlownFigures::default(),
         };
-        uav.insert((planner, PoseOverride::default()));
+        uav.insert((planner, PoseOverride::default(), StagePaths::default()));
     }
 
-    fn build(systems: &mut PlannerSystems) {
-        systems.bake(bake_pso_dubins).plan(follow_baked_track).measure(measure_flown_track);
+    fn build(builder: &mut PlannerBuilder) {
+        builder.bake(bake_pso_dubins).plan(follow_baked_track).measure(measure_flown_track);
     }
 }

@@ -9,7 +9,7 @@ use sortie_engine::components::{ControlCommand, FlightStatus, Uav};
 use sortie_engine::metrics::{MetricDecl, PlannerMetrics};
 use sortie_engine::scenario::Issues;
 
-use crate::planners::{Planner, PlannerSystems};
+use crate::planners::{Planner, PlannerBuilder};
 
 /// Parameters of `test_circler`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -65,8 +65,8 @@ impl Planner for TestCircler {
         uav.insert(Circler { params: params.clone(), planned_ticks: 0 });
     }
 
-    fn build(systems: &mut PlannerSystems) {
-        systems.plan(plan_circle).measure(measure_circle);
+    fn build(builder: &mut PlannerBuilder) {
+        builder.plan(plan_circle).measure(measure_circle);
     }
 }
 

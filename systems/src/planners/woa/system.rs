@@ -12,13 +12,15 @@ use sortie_engine::components::*;
 use sortie_engine::events::{EventKind, EventLog};
 use sortie_engine::metrics::{MetricDecl, PlannerMetrics};
 use sortie_engine::rng::RandomStream;
-use sortie_engine::scenario::{Issues, Scenario, UavSpec};
+use sortie_engine::scenario::{Issues, Scenario};
 
 use super::core::{Area, Cell, Search};
 use super::params::WoaParams;
 use crate::comms::{Network, Radio};
 use crate::grid::GridFrame;
-use crate::planners::{Planner, PlannerConfig, PlannerSystems};
+use crate::planner_channels::{COST_MAPS, CostMapChanges};
+use crate::planners::{FleetMember, Planner, PlannerBuilder, PlannerConfig, require_same_params};
+use sortie_engine::replay::Channel;
 
 const NAME: &str = "woa";
 
@@ -27,6 +29,11 @@ const NAME: &str = "woa";
 pub struct WoaPlanner {
     pub params: WoaParams,
 }
+
+/// The fleet's one search, a resource (registered by the planner's `build`) that other
+/// systems and tests can see; `None` until the first plan phase builds it.
+#[derive(Resource, Default)]
+pub struct WoaSearch(pub Option<FleetSearch>);
 
 /// The fleet's search and where it lies in the world.
 pub struct FleetSearch {
@@ -75,7 +82,7 @@ fn build_search(
 /// Plan phase: one search iteration, then every UAV's pose pinned to its cell's centre.
 #[allow(clippy::too_many_arguments)]
 pub fn plan_woa(
-    mut state: Local<Option<FleetSearch>>,
+    mut state: ResMut<WoaSearch>,
     seed: Res<RunSeed>,
     clock: Res<SimClock>,
     bounds: Res<WorldBounds>,
@@ -86,7 +93,7 @@ pub fn plan_woa(
     mut q: Query<(&Uav, &StartPose, &Goal, &WoaPlanner, &FlightStatus, &mut ControlCommand, &mut PoseOverride, &mut PlannedPath)>,
     mut maps: Query<(&Uav, &mut CostMapChanges)>,
 ) {
-    if state.is_none() {
+    if state.0.is_none() {
         let mut fleet: Vec<(u32, DVec2, DVec2, WoaParams)> =
             q.iter().map(|(u, s, g, p, ..)| (u.id, s.0.position, g.position, p.params.clone())).collect();
         let body_radius = q.iter().map(|(u, ..)| u.radius).fold(0.0, f64::max);
@@ -98,9 +105,9 @@ pub fn plan_woa(
         shapes.sort_by_key(|o| o.id);
         let params = fleet[0].3.clone();
         let plain: Vec<(u32, DVec2, DVec2)> = fleet.iter().map(|f| (f.0, f.1, f.2)).collect();
-        *state = Some(build_search(&params, &bounds, &shapes, &plain, body_radius, seed.0));
+        state.0 = Some(build_search(&params, &bounds, &shapes, &plain, body_radius, seed.0));
     }
-    let Some(fs) = state.as_mut() else { return };
+    let Some(fs) = state.0.as_mut() else { return };
     let n = fs.ids.len();
     // Who can share maps: the radio's links of this tick (every UAV with itself).
     let groups: Vec<Vec<usize>> = (0..n)
@@ -215,33 +222,38 @@ pub struct Woa;
 impl Planner for Woa {
     const NAME: &'static str = NAME;
     const METRICS: &'static [MetricDecl] = &FIGURES;
+    const CHANNELS: &'static [Channel] = &[COST_MAPS];
     type Params = WoaParams;
 
     fn validate(params: &WoaParams, path: &str, issues: &mut Issues) {
         params.validate(path, issues);
     }
 
-    fn validate_uav(params: &WoaParams, scenario: &Scenario<PlannerConfig>, uav: &UavSpec<PlannerConfig>, path: &str, issues: &mut Issues) {
-        let fleet: Vec<&UavSpec<PlannerConfig>> = scenario.uavs.iter().filter(|u| matches!(u.planner, PlannerConfig::Woa(_))).collect();
-        if let Some(first) = fleet.first() {
-            if let PlannerConfig::Woa(p) = &first.planner
-                && p != params
-            {
-                issues.push(format!("{path}.planner.Woa"), "expected the same Woa parameters as the first woa UAV (one search for the fleet)");
-            }
-            if (first.goal.x, first.goal.y) != (uav.goal.x, uav.goal.y) {
-                issues.push(format!("{path}.goal"), "expected the same goal as the first woa UAV: the goal is the one target they search for");
-            }
+    /// One search for the fleet: every `woa` UAV has the same parameters and the same goal
+    /// (the one target they search for), and the fleet's maps fit the planner-grid limit.
+    fn validate_fleet(fleet: &[FleetMember<WoaParams>], scenario: &Scenario<PlannerConfig>, issues: &mut Issues) {
+        require_same_params(fleet, "Woa", "one search for the fleet", issues);
+        let first = &fleet[0];
+        for m in fleet.iter().filter(|m| (m.uav.goal.x, m.uav.goal.y) != (first.uav.goal.x, first.uav.goal.y)) {
+            issues.push(
+                format!("{}.goal", m.path()),
+                format!(
+                    "expected the same goal as {} (id {}): the goal is the one target the woa UAVs search for",
+                    first.path(),
+                    first.uav.id
+                ),
+            );
         }
-        let cell = 2.0 * params.coverage_radius();
+        let cell = 2.0 * first.params.coverage_radius();
         let w = (scenario.world.max.0 - scenario.world.min.0) / cell;
         let h = (scenario.world.max.1 - scenario.world.min.1) / cell;
         let cells = (w.ceil() * h.ceil()).max(0.0);
-        if issues.within_limit(&format!("{path}.planner.Woa.altitude"), "search cells (world area / (2R)²)", cells, MAX_CELLS) {
+        let path = format!("{}.planner.Woa", first.path());
+        if issues.within_limit(&format!("{path}.altitude"), "search cells (world area / (2R)²)", cells, MAX_CELLS) {
             // Every woa UAV keeps its own map of the area: the maps' cells summed over the
             // fleet, against the planner-grid limit field_dstar's grids share.
             let limit = issues.limits().grid_cells;
-            issues.within_limit(&format!("{path}.planner.Woa"), "map cells (search cells × woa UAVs)", cells * fleet.len() as f64, limit);
+            issues.within_limit(&path, "map cells (search cells × woa UAVs)", cells * fleet.len() as f64, limit);
         }
     }
 
@@ -249,7 +261,7 @@ impl Planner for Woa {
         uav.insert((WoaPlanner { params: params.clone() }, PoseOverride::default(), Radio::default(), CostMapChanges::default()));
     }
 
-    fn build(systems: &mut PlannerSystems) {
-        systems.plan(plan_woa);
+    fn build(builder: &mut PlannerBuilder) {
+        builder.plan(plan_woa).init_resource::<WoaSearch>();
     }
 }
