@@ -309,3 +309,74 @@ fn no_import_loop_between_modules() {
     }
     assert!(loops.is_empty(), "modules that import each other (each loop once per module on it):\n{loops:#?}");
 }
+
+/// The files adding planner `name` may touch: its folder, the registry list, its scenarios,
+/// goldens and doc, and the generated scenario reference.
+fn belongs_to_planner(name: &str, path: &str) -> bool {
+    let stem = path.rsplit('/').next().unwrap_or(path);
+    path.starts_with(&format!("systems/src/planners/{name}/"))
+        || path == "systems/src/planners/mod.rs"
+        || (path.starts_with("scenarios/") && stem.starts_with(name) && stem.ends_with(".ron"))
+        || (path.starts_with("replays/") && stem.starts_with(name))
+        || path == "replays/manifest.json"
+        || path == format!("docs/planners/{name}.md")
+        || path == "scenarios/REFERENCE.md"
+}
+
+/// Proof that a planner is its folder plus one registry line: `potential_field` (Khatib 1986)
+/// was added as a user would add one. Nothing else in the code names it, and where the
+/// checkout has its history, the commit that added its folder touched only its folder, one
+/// line of the registry list, its scenario, golden, doc and the generated reference.
+#[test]
+fn adding_the_potential_field_planner_touched_nothing_else() {
+    let name = "potential_field";
+    if !root().join("systems/src/planners").join(name).is_dir() {
+        return; // not added yet
+    }
+    let mut found = Vec::new();
+    for dir in ["engine/src", "algorithms/src", "systems/src", "src", "tests", "benches", "examples"] {
+        if !root().join(dir).is_dir() {
+            continue;
+        }
+        for needle in [name, "PotentialField"] {
+            found.extend(violations(dir, &[needle], |p| {
+                let rel = p.trim_start_matches(&format!("{}/", root().display()));
+                belongs_to_planner(name, rel) || rel == "tests/architecture.rs"
+            }));
+        }
+    }
+    assert!(found.is_empty(), "code outside the planner's folder names it:\n{found:#?}");
+
+    let git = |args: &[&str]| {
+        std::process::Command::new("git").arg("-C").arg(root()).args(args).output().ok().filter(|o| o.status.success())
+    };
+    let shallow =
+        git(&["rev-parse", "--is-shallow-repository"]).map(|o| String::from_utf8_lossy(&o.stdout).trim() == "true");
+    if shallow != Some(false) {
+        eprintln!("not a git checkout with its whole history: the commit that added {name} was not checked");
+        return;
+    }
+    let folder = format!("systems/src/planners/{name}/mod.rs");
+    let Some(added) = git(&["log", "--diff-filter=A", "--format=%H", "--", &folder]) else {
+        eprintln!("not a git checkout with history: the commit that added {name} was not checked");
+        return;
+    };
+    let added = String::from_utf8_lossy(&added.stdout);
+    let Some(commit) = added.lines().last() else {
+        eprintln!("{folder} is not committed yet: the commit that adds it is checked once it is");
+        return;
+    };
+    let files = git(&["show", "--name-only", "--format=", commit]).expect("git show");
+    let touched: Vec<String> = String::from_utf8_lossy(&files.stdout).lines().map(str::to_owned).collect();
+    let others: Vec<&String> = touched.iter().filter(|p| !p.is_empty() && !belongs_to_planner(name, p)).collect();
+    assert!(others.is_empty(), "commit {commit} adding {name} touched other files: {others:?}");
+    let registry =
+        git(&["show", "--format=", "--unified=0", commit, "--", "systems/src/planners/mod.rs"]).expect("git show");
+    let diff = String::from_utf8_lossy(&registry.stdout);
+    let changed: Vec<&str> = diff
+        .lines()
+        .filter(|l| (l.starts_with('+') || l.starts_with('-')) && !l.starts_with("+++") && !l.starts_with("---"))
+        .collect();
+    let code: Vec<&&str> = changed.iter().filter(|l| !l[1..].trim_start().starts_with("///")).collect();
+    assert_eq!(code.len(), 1, "the registry changed by one line of code (plus its doc comment): {changed:?}");
+}
