@@ -184,6 +184,8 @@ planners! {
     /// Paper 003: smooth online planning for one UAV, a waypoint per planning event from a
     /// two-level leader-follower model and Table I's rule set (or the fixed-interval M2).
     LeaderFollower => leader_follower::LeaderFollower,
+    /// Khatib (1986): artificial potential field on sensed obstacles, the reactive baseline.
+    PotentialField => potential_field::PotentialField,
     /// A test-only planner that shows what adding a planner takes: its folder and this line.
     #[cfg(test)]
     TestCircler => test_circler::TestCircler,
