@@ -34,6 +34,13 @@ fn make_venv() -> PathBuf {
 }
 
 fn check(file: &Path) {
+    if let Err(said) = checker_verdict(file) {
+        panic!("{said}");
+    }
+}
+
+/// The checker's verdict on `file`: `Err` with what it said when it rejects it.
+fn checker_verdict(file: &Path) -> Result<(), String> {
     let out = Command::new(checker_python())
         .arg(tools().join("mcap_check.py"))
         .args(["--quiet", "--foxglove-schemas"])
@@ -41,13 +48,15 @@ fn check(file: &Path) {
         .arg(file)
         .output()
         .expect("checker runs");
-    assert!(
-        out.status.success(),
+    if out.status.success() {
+        return Ok(());
+    }
+    Err(format!(
         "mcap_check.py rejected {}:\n{}{}",
         file.display(),
         String::from_utf8_lossy(&out.stdout),
         String::from_utf8_lossy(&out.stderr)
-    );
+    ))
 }
 
 /// Writes `text` as `dir/name.ron`, runs it through the binary, returns the replay's path.
@@ -91,6 +100,122 @@ fn golden_and_fresh_replays_pass_the_independent_checker() {
     let links = sortie_engine::replay::read::Replay::parse(&std::fs::read(&out).unwrap()).unwrap();
     assert!(links.messages.iter().any(|m| m.topic == "/links"), "a Disc link model records /links");
     check(&out);
+}
+
+/// The shipped scenarios: `scenarios/*.ron` and `scenarios/paper*/*.ron`, the rule of
+/// `golden_scenarios()` in `tests/golden_replays.rs` (experiments and bench workloads are not
+/// scenarios a user runs as they are).
+fn shipped_scenarios() -> Vec<PathBuf> {
+    let ron_files = |dir: &Path| -> Vec<PathBuf> {
+        std::fs::read_dir(dir)
+            .expect("scenario folder exists")
+            .map(|e| e.expect("dir entry").path())
+            .filter(|p| p.is_file() && p.extension().is_some_and(|e| e == "ron"))
+            .collect()
+    };
+    let scenarios = root().join("scenarios");
+    let mut v = ron_files(&scenarios);
+    for entry in std::fs::read_dir(&scenarios).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() && path.file_name().is_some_and(|n| n.to_string_lossy().starts_with("paper")) {
+            v.extend(ron_files(&path));
+        }
+    }
+    v.sort();
+    v
+}
+
+/// Two seeds other than `own`: 3 and 11, with 5 standing in for whichever of them is `own`.
+fn other_seeds(own: u64) -> [u64; 2] {
+    let mut seeds = [3, 11, 5].into_iter().filter(|&s| s != own);
+    [seeds.next().unwrap(), seeds.next().unwrap()]
+}
+
+/// Runs `scenario --seed seed` through the binary into `out`. A run that ends in a fault is an
+/// outcome, not an error: `sortie run` writes its replay (marked incomplete) and exits 1 with
+/// "run stopped: …", so that replay is returned too (with `faulted`); any other exit, or an
+/// exit 1 without a replay, is an error.
+fn run_at_seed(scenario: &Path, seed: u64, out: &Path) -> Result<bool, String> {
+    let what = format!("sortie run {} --seed {seed}", scenario.display());
+    let run = Command::new(env!("CARGO_BIN_EXE_sortie"))
+        .arg("run")
+        .arg(scenario)
+        .arg("--seed")
+        .arg(seed.to_string())
+        .arg("--out")
+        .arg(out)
+        .arg("-q")
+        .output()
+        .map_err(|e| format!("{what}: cannot start: {e}"))?;
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    let faulted = match run.status.code() {
+        Some(0) => false,
+        Some(1) if stderr.contains("run stopped:") => true,
+        _ => return Err(format!("{what}: exited with {}:\n{stderr}", run.status)),
+    };
+    if !out.is_file() {
+        return Err(format!("{what}: exited with {} but wrote no replay:\n{stderr}", run.status));
+    }
+    Ok(faulted)
+}
+
+/// Every shipped scenario at two seeds other than its own (3 and 11; 5 for a scenario whose
+/// own seed is one of them) must record a replay the independent checker accepts. The goldens
+/// only cover each scenario's own seed, and a seed changes layouts and outcomes:
+/// `scenarios/paper002/aswoa_six.ron --seed 3` once recorded `l_shortest: null` in
+/// `/sortie/metrics` (no shortest path found), which the metrics schema rejects; that case is
+/// in this set (and asserted to be). A run ending in a fault still writes its replay, which
+/// must pass too; a run that writes none fails. The runs share two threads (the test machine
+/// has two cores) to keep the debug build's wall time modest.
+#[test]
+fn every_shipped_scenario_at_other_seeds_passes_the_independent_checker() {
+    let scenarios = shipped_scenarios();
+    assert!(!scenarios.is_empty(), "scenarios/ holds no scenario");
+    let mut jobs = Vec::new();
+    for s in &scenarios {
+        let own = sortie_systems::Source::from_file(s).unwrap_or_else(|e| panic!("{}", e.report())).scenario.seed;
+        jobs.extend(other_seeds(own).map(|seed| (s.clone(), seed)));
+    }
+    let aswoa_six = root().join("scenarios/paper002/aswoa_six.ron");
+    assert!(jobs.contains(&(aswoa_six, 3)), "aswoa_six at seed 3 (the l_shortest: null regression) is not run");
+
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("sortie-indep-seeds-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let failures = std::sync::Mutex::new(Vec::new());
+    let faulted = std::sync::Mutex::new(Vec::new());
+    std::thread::scope(|scope| {
+        for _ in 0..2 {
+            scope.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    let Some((scenario, seed)) = jobs.get(i) else { break };
+                    let rel = scenario.strip_prefix(root()).unwrap_or(scenario).display().to_string();
+                    let out = dir.join(format!("{}_seed{seed}.mcap", rel.trim_end_matches(".ron").replace('/', "_")));
+                    let verdict = run_at_seed(scenario, *seed, &out).and_then(|f| {
+                        if f {
+                            faulted.lock().unwrap().push(format!("{rel} --seed {seed}"));
+                        }
+                        checker_verdict(&out)
+                    });
+                    if let Err(e) = verdict {
+                        failures.lock().unwrap().push(e);
+                    }
+                }
+            });
+        }
+    });
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut faulted = faulted.into_inner().unwrap();
+    faulted.sort();
+    println!(
+        "{} replays ({} scenarios x 2 seeds) checked; runs ending in a fault: {}",
+        jobs.len(),
+        scenarios.len(),
+        if faulted.is_empty() { "none".to_owned() } else { faulted.join(", ") }
+    );
+    let failures = failures.into_inner().unwrap();
+    assert!(failures.is_empty(), "{} of {} runs failed:\n{}", failures.len(), jobs.len(), failures.join("\n"));
 }
 
 /// A checker that accepted anything would make the test above worthless: a replay with a
