@@ -18,7 +18,7 @@ use sortie_engine::replay::record::{ReplayBuffer, WORLD_FRAME};
 use sortie_engine::scenario::{LinkSpec, PathLossSpec};
 
 use crate::physics::PhysicsWorld;
-use sortie_engine::schedule::{RecordSet, TickSet};
+use sortie_engine::schedule::TickSet;
 
 /// A UAV's radio.
 #[derive(Component, Debug, Clone, Default)]
@@ -177,15 +177,12 @@ impl Network {
     }
 }
 
-/// Registers the radio service: the network resource, delivery in the communicate phase
-/// and, for a model other than `Complete`, the `/links` recording. Called once by the run
-/// loop, whichever planners use radios.
-pub fn register(world: &mut World, tick: &mut Schedule, spec: LinkSpec, record: bool) {
+/// Registers the radio service: the network resource and delivery in the communicate phase.
+/// Called once by the run loop, whichever planners use radios; the run loop also adds
+/// [`record_links`] with the other services' recorders when [`records_links`].
+pub fn register(world: &mut World, tick: &mut Schedule, spec: LinkSpec) {
     world.insert_resource(Network::new(spec));
     tick.add_systems(deliver_packets.in_set(TickSet::Communicate));
-    if record && records_links(spec) {
-        tick.add_systems(record_links.in_set(RecordSet::Services));
-    }
 }
 
 /// `/links`: the radio's live links, every recorded tick (a service's channel).

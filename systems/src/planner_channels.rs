@@ -4,6 +4,9 @@
 //! once for every run (it records nothing where no UAV carries the component), and the
 //! channel is registered only in replays of runs with such a planner. A channel only one
 //! planner records on lives in that planner's folder (`mpc`'s `/beliefs`).
+//!
+//! Their recorders are added, once, by the run loop with the other services' (the radio's
+//! `/links`), in one chain, in the bake's and every tick's `Services` record set.
 
 use std::collections::BTreeMap;
 
@@ -13,7 +16,6 @@ use sortie_engine::components::Uav;
 use sortie_engine::replay::Channel;
 use sortie_engine::replay::foxglove::*;
 use sortie_engine::replay::record::{ReplayBuffer, WORLD_FRAME};
-use sortie_engine::schedule::{BakeRecordSet, RecordSet};
 
 /// `/plans/stages`: a planner's intermediate paths (e.g. RRT, pruned, final), when they change.
 pub const STAGES: Channel = Channel::scene("/plans/stages");
@@ -55,15 +57,11 @@ const STAGE_COLORS: [Color; 4] = [
 #[derive(Resource, Debug, Default)]
 pub struct PublishedStages(BTreeMap<u32, u32>);
 
-/// Adds the recorders of the shared planner channels to both record phases (called once by
-/// the run loop, when recording).
-pub fn register(world: &mut World, tick: &mut Schedule, bake: &mut Schedule) {
+/// The resources of the shared planner channels' recorders (the run loop adds the
+/// recorders themselves, [`record_stages`] and [`record_cost_maps`], with the other
+/// services').
+pub fn init(world: &mut World) {
     world.init_resource::<PublishedStages>();
-    // After the radio's `/links` (same set, same buffer): one fixed order.
-    tick.add_systems(
-        (record_stages, record_cost_maps).chain().after(crate::comms::record_links).in_set(RecordSet::Services),
-    );
-    bake.add_systems((record_stages, record_cost_maps).chain().in_set(BakeRecordSet::Services));
 }
 
 /// Record phase: the stages of every UAV whose stages changed, one entity per stage,

@@ -13,7 +13,9 @@ use sortie_engine::metrics::{FlightMetrics, PlannerMetrics, RunReport, UavReport
 use sortie_engine::replay::pipe::ReplaySink;
 use sortie_engine::replay::record::{ReplayBuffer, record_initial_state, record_tick, record_world};
 use sortie_engine::replay::{Channel, OutMessage, ReplayError, ReplayWriter, RunInfo, Topic};
-use sortie_engine::scenario::{PlacementError, PlannerChoice, ScenarioSource, SensorSpec, UavSpec, resolve_obstacles};
+use sortie_engine::scenario::{
+    LinkSpec, PlacementError, PlannerChoice, ScenarioSource, SensorSpec, UavSpec, resolve_obstacles,
+};
 use sortie_engine::schedule::{BakeRecordSet, MeasureSet, RecordSet, TickSet, new_bake_schedule, new_tick_schedule};
 
 use crate::dynamics::{apply_limits, integrate_unicycle};
@@ -121,9 +123,9 @@ impl Simulation {
         let (mut tick, mut bake) = (new_tick_schedule(), new_bake_schedule());
         add_engine_systems(&mut tick, &mut bake, opts.record);
         // Services several planners share are registered once, here; then every planner.
-        crate::comms::register(&mut world, &mut tick, s.radio.link, opts.record);
+        crate::comms::register(&mut world, &mut tick, s.radio.link);
         if opts.record {
-            crate::planner_channels::register(&mut world, &mut tick, &mut bake);
+            add_service_recorders(&mut world, &mut tick, &mut bake, s.radio.link);
         }
         register_all(&mut world, &mut tick, &mut bake, opts.record);
         set_executors(&mut tick, &mut bake, opts.threads);
@@ -349,6 +351,21 @@ fn add_engine_systems(tick: &mut Schedule, bake: &mut Schedule, record: bool) {
         tick.add_systems(discard_events.in_set(RecordSet::State));
         bake.add_systems(discard_events.in_set(BakeRecordSet::State));
     }
+}
+
+/// The services' recorders, chained in one fixed order: the radio's `/links` (only for a link
+/// model other than `Complete`), then the planner channels several planners share.
+fn add_service_recorders(world: &mut World, tick: &mut Schedule, bake: &mut Schedule, link: LinkSpec) {
+    use crate::planner_channels::{init, record_cost_maps, record_stages};
+    init(world);
+    if crate::comms::records_links(link) {
+        tick.add_systems(
+            (crate::comms::record_links, record_stages, record_cost_maps).chain().in_set(RecordSet::Services),
+        );
+    } else {
+        tick.add_systems((record_stages, record_cost_maps).chain().in_set(RecordSet::Services));
+    }
+    bake.add_systems((record_stages, record_cost_maps).chain().in_set(BakeRecordSet::Services));
 }
 
 /// 1 thread: bevy's single-threaded executor; more: the multi-threaded one on a process-wide
