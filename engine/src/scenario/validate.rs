@@ -1,5 +1,11 @@
 //! The validation pass run after parsing: everything serde cannot say (finite numbers, ranges,
 //! geometry, uniqueness), reported as a list of `field.path: what was expected`.
+//!
+//! Each settings type checks its own fields with `validate(&self, path, issues)`, `path` being
+//! where it sits in the file (`uavs[2].limits`); the types above it compose the paths, as the
+//! planners' parameter types do. [`Scenario::validate`] composes them all and keeps what needs
+//! the whole scenario: unique ids, poses inside the bounds, what the run would cost, and the
+//! geometry once every number is sane.
 
 use std::collections::BTreeSet;
 use std::fmt;
@@ -9,7 +15,10 @@ use serde::Serialize;
 use serde::de::DeserializeOwned;
 
 use super::limits::{Budget, LARGE_FACTOR, Limits, count};
-use super::model::{LinkSpec, ObstacleSpec, Scenario, SensorSpec, UavSpec};
+use super::model::{
+    EndCondition, LimitsSpec, LinkSpec, ObstacleSpec, PathLossSpec, PoseSpec, RadioSpec, RandomObstacles,
+    RecordingSpec, Scenario, SensorSpec, UavSpec, WorldSpec,
+};
 use super::resolve::resolve_obstacles;
 use crate::geometry::{ObstacleShape, is_convex};
 
@@ -145,180 +154,361 @@ pub fn validate<P: PlannerChoice>(s: &Scenario<P>) -> Vec<FieldIssue> {
 /// run would cost, before any of it is spent. An empty list means valid.
 pub fn validate_with<P: PlannerChoice>(s: &Scenario<P>, limits: Limits) -> Vec<FieldIssue> {
     let mut is = Issues::with_limits(limits);
-    if s.name.trim().is_empty() {
-        is.push("name", "expected a non-empty name");
-    }
-    is.positive("dt", s.dt);
-    if s.dt.is_finite() && s.dt > 0.0 {
-        let ns = s.dt * 1e9;
-        if (ns - libm::round(ns)).abs() > 1e-3 || !(1.0..=1e12).contains(&ns) {
-            is.push(
-                "dt",
-                format!("expected a whole number of nanoseconds between 1 ns and 1000 s, found {}", number(s.dt)),
-            );
-        }
-    }
-    if s.end.max_ticks == 0 {
-        is.push("end.max_ticks", "expected at least 1 tick");
-    }
-    let (wmin, wmax) = (s.world.min, s.world.max);
-    let bounds_ok =
-        [("world.min.0", wmin.0), ("world.min.1", wmin.1), ("world.max.0", wmax.0), ("world.max.1", wmax.1)]
-            .iter()
-            .all(|(p, v)| is.finite(p, *v));
-    if bounds_ok && (wmin.0 >= wmax.0 || wmin.1 >= wmax.1) {
-        is.push("world", format!("expected min < max on both axes, found min {wmin:?}, max {wmax:?}"));
-    }
-    let inside = |x: f64, y: f64| x >= wmin.0 && x <= wmax.0 && y >= wmin.1 && y <= wmax.1;
+    s.validate(&mut is);
+    is.into_vec()
+}
 
-    let mut shapes_ok = true;
-    for (i, o) in s.obstacles.iter().enumerate() {
-        shapes_ok &= validate_obstacle(&format!("obstacles[{i}]"), o, &mut is);
-    }
-    if let Some(r) = &s.random_obstacles {
-        is.positive("random_obstacles.radius.0", r.radius.0);
-        is.positive("random_obstacles.radius.1", r.radius.1);
-        if r.radius.0 > r.radius.1 {
-            is.push("random_obstacles.radius", format!("expected min ≤ max, found {:?}", r.radius));
+impl<P: PlannerChoice> Scenario<P> {
+    /// Checks the whole scenario against `is.limits()`: every field (each settings type's own
+    /// `validate` at its path), then what needs the whole scenario (unique ids, poses inside the
+    /// bounds, the cost of the run, the planners' scenario and fleet checks), then, once all of
+    /// that holds, the geometry (random placement, poses clear of obstacles).
+    pub fn validate(&self, is: &mut Issues) {
+        if self.name.trim().is_empty() {
+            is.push("name", "expected a non-empty name");
         }
-        is.non_negative("random_obstacles.clearance", r.clearance);
-        if r.attempts_per_obstacle == 0 {
-            is.push("random_obstacles.attempts_per_obstacle", "expected at least 1");
+        self.validate_dt("dt", is);
+        self.end.validate("end", is);
+        self.world.validate("world", is);
+        for (i, o) in self.obstacles.iter().enumerate() {
+            o.validate(&format!("obstacles[{i}]"), is);
         }
-        if r.on_line > r.count {
-            is.push("random_obstacles.on_line", format!("expected at most `count` ({}), found {}", r.count, r.on_line));
+        if let Some(r) = &self.random_obstacles {
+            r.validate("random_obstacles", is);
+            if r.on_line > 0 && self.uavs.is_empty() {
+                is.push("random_obstacles.on_line", "expected a UAV whose start–goal line the circles block");
+            }
         }
-        if r.on_line > 0 && s.uavs.is_empty() {
-            is.push("random_obstacles.on_line", "expected a UAV whose start–goal line the circles block");
-        }
-    }
-    if s.recording.every_k_ticks == 0 {
-        is.push("recording.every_k_ticks", "expected at least 1");
-    }
-    if s.recording.trail_every == 0 {
-        is.push("recording.trail_every", "expected at least 1");
-    }
+        self.recording.validate("recording", is);
+        self.radio.validate("radio", is);
 
-    match s.radio.link {
-        LinkSpec::Complete => {}
-        LinkSpec::Disc { range } => is.positive("radio.link.Disc.range", range),
-        LinkSpec::PathLoss(p) => {
-            let at = |f: &str| format!("radio.link.PathLoss.{f}");
-            is.positive(&at("speed_of_light"), p.speed_of_light);
-            is.positive(&at("carrier_hz"), p.carrier_hz);
-            is.positive(&at("exponent"), p.exponent);
-            is.positive(&at("snr_threshold"), p.snr_threshold);
-            is.finite(&at("transmit_dbm"), p.transmit_dbm);
-            is.finite(&at("noise_dbm"), p.noise_dbm);
-            if !(p.nlos_factor > 0.0 && p.nlos_factor <= 1.0) {
-                is.push(at("nlos_factor"), format!("expected 0 < k ≤ 1 (a power attenuation), got {}", p.nlos_factor));
+        if self.uavs.is_empty() {
+            is.push("uavs", "expected at least one UAV");
+        }
+        let mut ids = BTreeSet::new();
+        for (i, u) in self.uavs.iter().enumerate() {
+            let p = format!("uavs[{i}]");
+            if !ids.insert(u.id) {
+                is.push(format!("{p}.id"), format!("expected a unique id, {} is used twice", u.id));
+            }
+            u.validate(&p, is);
+            self.check_inside_bounds(u, &p, is);
+        }
+
+        self.check_budgets(is);
+        for (i, u) in self.uavs.iter().enumerate() {
+            u.planner.validate_uav(self, u, &format!("uavs[{i}]"), is);
+        }
+        P::validate_fleets(self, is);
+
+        // Geometry that needs every number to be sane and the placement bounded first: every
+        // check above pushes an issue whenever it fails (an obstacle's shape, a limit), so an
+        // empty list says all of them held.
+        if is.is_empty() {
+            match resolve_obstacles(self, self.seed) {
+                Err(e) => is.push("random_obstacles", e.to_string()),
+                Ok(obstacles) => self.check_clear_of_obstacles(&obstacles, is),
             }
         }
     }
 
-    if s.uavs.is_empty() {
-        is.push("uavs", "expected at least one UAV");
-    }
-    let mut ids = BTreeSet::new();
-    for (i, u) in s.uavs.iter().enumerate() {
-        let p = format!("uavs[{i}]");
-        if !ids.insert(u.id) {
-            is.push(format!("{p}.id"), format!("expected a unique id, {} is used twice", u.id));
-        }
-        validate_uav(&p, u, &mut is);
-        for (name, pose) in [("start", u.start), ("goal", u.goal)] {
-            if pose.x.is_finite() && pose.y.is_finite() && bounds_ok && !inside(pose.x, pose.y) {
+    /// `dt` must be a positive whole number of nanoseconds, 1 ns to 1000 s.
+    fn validate_dt(&self, path: &str, is: &mut Issues) {
+        let dt = self.dt;
+        is.positive(path, dt);
+        if dt.is_finite() && dt > 0.0 {
+            let ns = dt * 1e9;
+            if (ns - libm::round(ns)).abs() > 1e-3 || !(1.0..=1e12).contains(&ns) {
                 is.push(
-                    format!("{p}.{name}"),
+                    path,
+                    format!("expected a whole number of nanoseconds between 1 ns and 1000 s, found {}", number(dt)),
+                );
+            }
+        }
+    }
+
+    /// The UAV at `path` starts and ends inside the world (when the bounds and the poses are
+    /// numbers at all; their own checks report them otherwise).
+    fn check_inside_bounds(&self, u: &UavSpec<P>, path: &str, is: &mut Issues) {
+        for (name, pose) in [("start", u.start), ("goal", u.goal)] {
+            if pose.x.is_finite()
+                && pose.y.is_finite()
+                && self.world.bounds_finite()
+                && !self.world.contains(pose.x, pose.y)
+            {
+                is.push(
+                    format!("{path}.{name}"),
                     format!("expected a point inside the world bounds, found ({}, {})", pose.x, pose.y),
                 );
             }
         }
     }
 
-    let within_budget = check_budgets(s, &mut is);
-
-    // Geometry that needs every number to be sane and the placement bounded first.
-    if is.is_empty() && shapes_ok && within_budget {
-        match resolve_obstacles(s, s.seed) {
-            Err(e) => is.push("random_obstacles", e.to_string()),
-            Ok(obstacles) => check_clear_of_obstacles(s, &obstacles, &mut is),
+    /// What the run would cost (ticks, UAV-ticks, recording, rays, obstacles, placement)
+    /// against the limits.
+    fn check_budgets(&self, is: &mut Issues) {
+        let l = *is.limits();
+        let ticks = self.end.max_ticks as f64;
+        let uavs = self.uavs.len() as f64;
+        let mut ok = is.within_limit("end.max_ticks", "ticks", ticks, l.max_ticks);
+        ok &= is.within_limit("uavs", "UAVs", uavs, l.uavs);
+        let mut rays_per_tick = 0.0;
+        for (i, u) in self.uavs.iter().enumerate() {
+            ok &= is.within_limit(&format!("uavs[{i}].sensors"), "sensors", u.sensors.len() as f64, l.sensors_per_uav);
+            for sensor in &u.sensors {
+                rays_per_tick += sensor.rays();
+            }
+        }
+        // What follows from ticks, UAVs and sensors, once each of those is within its own
+        // limit (one cause, one message).
+        if ok {
+            is.within_limit("end.max_ticks", "UAV-ticks (max_ticks × UAVs)", ticks * uavs, l.uav_ticks);
+            let recorded = libm::ceil(ticks / f64::from(self.recording.every_k_ticks.max(1))) * uavs;
+            is.within_limit(
+                "recording.every_k_ticks",
+                "recorded UAV-ticks (max_ticks / every_k_ticks × UAVs)",
+                recorded,
+                l.recorded_uav_ticks,
+            );
+            is.within_limit(
+                "uavs",
+                "rays cast (max_ticks × beams and rays of every sensor)",
+                ticks * rays_per_tick,
+                l.rays,
+            );
+        }
+        let random = self.random_obstacles.as_ref();
+        let obstacles = self.obstacles.len() as f64 + random.map_or(0.0, |r| f64::from(r.count));
+        is.within_limit("obstacles", "obstacles (hand-placed and random)", obstacles, l.obstacles);
+        for (i, o) in self.obstacles.iter().enumerate() {
+            if let ObstacleSpec::Polygon { points } = o {
+                is.within_limit(&format!("obstacles[{i}].points"), "vertices", points.len() as f64, l.polygon_vertices);
+            }
+        }
+        if let Some(r) = random {
+            let candidates = f64::from(r.count) * f64::from(r.attempts_per_obstacle);
+            is.within_limit(
+                "random_obstacles.attempts_per_obstacle",
+                "placement candidates (count × attempts_per_obstacle)",
+                candidates,
+                l.placement_candidates,
+            );
         }
     }
-    is.into_vec()
-}
 
-fn check_clear_of_obstacles<P>(s: &Scenario<P>, obstacles: &[ObstacleShape], is: &mut Issues) {
-    for (i, u) in s.uavs.iter().enumerate() {
-        for (name, pose) in [("start", u.start), ("goal", u.goal)] {
-            let at = DVec2::new(pose.x, pose.y);
-            for (k, o) in obstacles.iter().enumerate() {
-                let d = o.signed_distance(at);
-                if d < u.radius {
-                    let which = if k < s.obstacles.len() {
-                        format!("obstacles[{k}]")
-                    } else {
-                        format!("random obstacle #{}", k - s.obstacles.len())
-                    };
-                    let how = if d < 0.0 { "inside" } else { "touching" };
-                    is.push(format!("uavs[{i}].{name}"), format!("expected a pose clear of obstacles, found it {how} {which} (clearance {d:.3}, body radius {})", u.radius));
+    /// Every UAV's start and goal leave its body radius free of every obstacle, hand-placed
+    /// (`obstacles`, in file order) and random (after them, in draw order).
+    fn check_clear_of_obstacles(&self, obstacles: &[ObstacleShape], is: &mut Issues) {
+        for (i, u) in self.uavs.iter().enumerate() {
+            for (name, pose) in [("start", u.start), ("goal", u.goal)] {
+                let at = DVec2::new(pose.x, pose.y);
+                for (k, o) in obstacles.iter().enumerate() {
+                    let d = o.signed_distance(at);
+                    if d < u.radius {
+                        let which = if k < self.obstacles.len() {
+                            format!("obstacles[{k}]")
+                        } else {
+                            format!("random obstacle #{}", k - self.obstacles.len())
+                        };
+                        let how = if d < 0.0 { "inside" } else { "touching" };
+                        is.push(format!("uavs[{i}].{name}"), format!("expected a pose clear of obstacles, found it {how} {which} (clearance {d:.3}, body radius {})", u.radius));
+                    }
                 }
             }
         }
     }
 }
 
-fn validate_obstacle(p: &str, o: &ObstacleSpec, is: &mut Issues) -> bool {
-    let before = is.list.len();
-    match o {
-        ObstacleSpec::Circle { center, radius } => {
-            is.finite(&format!("{p}.center.0"), center.0);
-            is.finite(&format!("{p}.center.1"), center.1);
-            is.positive(&format!("{p}.radius"), *radius);
+impl EndCondition {
+    /// `max_ticks` is at least 1 (its upper bound is a cost limit, checked by the scenario).
+    pub fn validate(&self, path: &str, is: &mut Issues) {
+        if self.max_ticks == 0 {
+            is.push(format!("{path}.max_ticks"), "expected at least 1 tick");
         }
-        ObstacleSpec::Rect { min, max } => {
-            for (n, v) in [("min.0", min.0), ("min.1", min.1), ("max.0", max.0), ("max.1", max.1)] {
-                is.finite(&format!("{p}.{n}"), v);
-            }
-            if min.0 >= max.0 || min.1 >= max.1 {
-                is.push(p, format!("expected min < max on both axes, found min {min:?}, max {max:?}"));
-            }
+    }
+}
+
+impl WorldSpec {
+    /// The bounds are numbers and `min < max` on both axes. Only the first bound that is not a
+    /// number is reported.
+    pub fn validate(&self, path: &str, is: &mut Issues) {
+        let (min, max) = (self.min, self.max);
+        let finite = [("min.0", min.0), ("min.1", min.1), ("max.0", max.0), ("max.1", max.1)]
+            .iter()
+            .all(|(f, v)| is.finite(&format!("{path}.{f}"), *v));
+        if finite && (min.0 >= max.0 || min.1 >= max.1) {
+            is.push(path, format!("expected min < max on both axes, found min {min:?}, max {max:?}"));
         }
-        ObstacleSpec::RotatedRect { center, half_extents, angle } => {
-            is.finite(&format!("{p}.center.0"), center.0);
-            is.finite(&format!("{p}.center.1"), center.1);
-            is.positive(&format!("{p}.half_extents.0"), half_extents.0);
-            is.positive(&format!("{p}.half_extents.1"), half_extents.1);
-            is.finite(&format!("{p}.angle"), *angle);
-        }
-        ObstacleSpec::Polygon { points } => {
-            let mut finite = true;
-            for (k, v) in points.iter().enumerate() {
-                finite &= is.finite(&format!("{p}.points[{k}].0"), v.0);
-                finite &= is.finite(&format!("{p}.points[{k}].1"), v.1);
+    }
+
+    /// Whether all four bounds are finite numbers.
+    fn bounds_finite(&self) -> bool {
+        [self.min.0, self.min.1, self.max.0, self.max.1].iter().all(|v| v.is_finite())
+    }
+
+    /// Whether `(x, y)` is inside the bounds, edges included.
+    fn contains(&self, x: f64, y: f64) -> bool {
+        let (min, max) = (self.min, self.max);
+        x >= min.0 && x <= max.0 && y >= min.1 && y <= max.1
+    }
+}
+
+impl ObstacleSpec {
+    /// Finite coordinates, positive sizes, `min < max`, a strictly convex polygon of at least
+    /// 3 vertices (its vertex count against the limit is checked by the scenario).
+    pub fn validate(&self, path: &str, is: &mut Issues) {
+        let p = path;
+        match self {
+            ObstacleSpec::Circle { center, radius } => {
+                is.finite(&format!("{p}.center.0"), center.0);
+                is.finite(&format!("{p}.center.1"), center.1);
+                is.positive(&format!("{p}.radius"), *radius);
             }
-            let pts: Vec<DVec2> = points.iter().map(|v| DVec2::new(v.0, v.1)).collect();
-            if points.len() < 3 {
-                is.push(format!("{p}.points"), format!("expected at least 3 vertices, found {}", points.len()));
-            } else if finite && !is_convex(&pts) {
-                is.push(
-                    format!("{p}.points"),
-                    "expected a strictly convex polygon (split concave obstacles into convex parts)",
-                );
+            ObstacleSpec::Rect { min, max } => {
+                for (n, v) in [("min.0", min.0), ("min.1", min.1), ("max.0", max.0), ("max.1", max.1)] {
+                    is.finite(&format!("{p}.{n}"), v);
+                }
+                if min.0 >= max.0 || min.1 >= max.1 {
+                    is.push(p, format!("expected min < max on both axes, found min {min:?}, max {max:?}"));
+                }
+            }
+            ObstacleSpec::RotatedRect { center, half_extents, angle } => {
+                is.finite(&format!("{p}.center.0"), center.0);
+                is.finite(&format!("{p}.center.1"), center.1);
+                is.positive(&format!("{p}.half_extents.0"), half_extents.0);
+                is.positive(&format!("{p}.half_extents.1"), half_extents.1);
+                is.finite(&format!("{p}.angle"), *angle);
+            }
+            ObstacleSpec::Polygon { points } => {
+                let mut finite = true;
+                for (k, v) in points.iter().enumerate() {
+                    finite &= is.finite(&format!("{p}.points[{k}].0"), v.0);
+                    finite &= is.finite(&format!("{p}.points[{k}].1"), v.1);
+                }
+                let pts: Vec<DVec2> = points.iter().map(|v| DVec2::new(v.0, v.1)).collect();
+                if points.len() < 3 {
+                    is.push(format!("{p}.points"), format!("expected at least 3 vertices, found {}", points.len()));
+                } else if finite && !is_convex(&pts) {
+                    is.push(
+                        format!("{p}.points"),
+                        "expected a strictly convex polygon (split concave obstacles into convex parts)",
+                    );
+                }
             }
         }
     }
-    is.list.len() == before
 }
 
-fn validate_uav<P: PlannerChoice>(p: &str, u: &UavSpec<P>, is: &mut Issues) {
-    for (name, pose) in [("start", u.start), ("goal", u.goal)] {
-        is.finite(&format!("{p}.{name}.x"), pose.x);
-        is.finite(&format!("{p}.{name}.y"), pose.y);
-        let h = pose.heading;
-        if is.finite(&format!("{p}.{name}.heading"), h) && h.abs() > std::f64::consts::TAU {
+impl RandomObstacles {
+    /// Positive radii with `min ≤ max`, a clearance ≥ 0, at least one attempt, `on_line` at
+    /// most `count` (that a UAV exists for `on_line`, and the cost, are checked by the scenario).
+    pub fn validate(&self, path: &str, is: &mut Issues) {
+        is.positive(&format!("{path}.radius.0"), self.radius.0);
+        is.positive(&format!("{path}.radius.1"), self.radius.1);
+        if self.radius.0 > self.radius.1 {
+            is.push(format!("{path}.radius"), format!("expected min ≤ max, found {:?}", self.radius));
+        }
+        is.non_negative(&format!("{path}.clearance"), self.clearance);
+        if self.attempts_per_obstacle == 0 {
+            is.push(format!("{path}.attempts_per_obstacle"), "expected at least 1");
+        }
+        if self.on_line > self.count {
             is.push(
-                format!("{p}.{name}.heading"),
+                format!("{path}.on_line"),
+                format!("expected at most `count` ({}), found {}", self.count, self.on_line),
+            );
+        }
+    }
+}
+
+impl RecordingSpec {
+    /// Both periods are at least 1.
+    pub fn validate(&self, path: &str, is: &mut Issues) {
+        if self.every_k_ticks == 0 {
+            is.push(format!("{path}.every_k_ticks"), "expected at least 1");
+        }
+        if self.trail_every == 0 {
+            is.push(format!("{path}.trail_every"), "expected at least 1");
+        }
+    }
+}
+
+impl RadioSpec {
+    /// The link model at `{path}.link`.
+    pub fn validate(&self, path: &str, is: &mut Issues) {
+        self.link.validate(&format!("{path}.link"), is);
+    }
+}
+
+impl LinkSpec {
+    /// The chosen model's parameters, under the variant's name (`radio.link.Disc.range`).
+    pub fn validate(&self, path: &str, is: &mut Issues) {
+        match self {
+            LinkSpec::Complete => {}
+            LinkSpec::Disc { range } => is.positive(&format!("{path}.Disc.range"), *range),
+            LinkSpec::PathLoss(p) => p.validate(&format!("{path}.PathLoss"), is),
+        }
+    }
+}
+
+impl PathLossSpec {
+    /// Positive physical constants, finite powers, `0 < nlos_factor ≤ 1`.
+    pub fn validate(&self, path: &str, is: &mut Issues) {
+        let at = |f: &str| format!("{path}.{f}");
+        is.positive(&at("speed_of_light"), self.speed_of_light);
+        is.positive(&at("carrier_hz"), self.carrier_hz);
+        is.positive(&at("exponent"), self.exponent);
+        is.positive(&at("snr_threshold"), self.snr_threshold);
+        is.finite(&at("transmit_dbm"), self.transmit_dbm);
+        is.finite(&at("noise_dbm"), self.noise_dbm);
+        if !(self.nlos_factor > 0.0 && self.nlos_factor <= 1.0) {
+            is.push(at("nlos_factor"), format!("expected 0 < k ≤ 1 (a power attenuation), got {}", self.nlos_factor));
+        }
+    }
+}
+
+impl<P: PlannerChoice> UavSpec<P> {
+    /// The UAV's own fields: its poses, sizes, limits, initial speed, sensors and planner
+    /// parameters (its id's uniqueness, its poses against the world and the obstacles, and its
+    /// cost are checked by the scenario).
+    pub fn validate(&self, path: &str, is: &mut Issues) {
+        let p = path;
+        self.start.validate(&format!("{p}.start"), is);
+        self.goal.validate(&format!("{p}.goal"), is);
+        is.positive(&format!("{p}.goal_tolerance"), self.goal_tolerance);
+        is.positive(&format!("{p}.radius"), self.radius);
+        let l = &self.limits;
+        l.validate(&format!("{p}.limits"), is);
+        if let Some(v0) = self.initial_speed
+            && is.finite(&format!("{p}.initial_speed"), v0)
+            && !(l.speed_min..=l.speed_max).contains(&v0)
+        {
+            is.push(
+                format!("{p}.initial_speed"),
+                format!(
+                    "expected a speed within [speed_min, speed_max] = [{}, {}], found {}",
+                    number(l.speed_min),
+                    number(l.speed_max),
+                    number(v0)
+                ),
+            );
+        }
+        for (k, s) in self.sensors.iter().enumerate() {
+            s.validate(&format!("{p}.sensors[{k}]"), is);
+        }
+        self.planner.validate(&format!("{p}.planner"), is);
+    }
+}
+
+impl PoseSpec {
+    /// Finite coordinates, a heading in radians within [−2π, 2π].
+    pub fn validate(&self, path: &str, is: &mut Issues) {
+        is.finite(&format!("{path}.x"), self.x);
+        is.finite(&format!("{path}.y"), self.y);
+        let h = self.heading;
+        if is.finite(&format!("{path}.heading"), h) && h.abs() > std::f64::consts::TAU {
+            is.push(
+                format!("{path}.heading"),
                 format!(
                     "expected radians in [−2π, 2π], found {} (degrees? {}° is {:.4} rad)",
                     number(h),
@@ -328,48 +518,46 @@ fn validate_uav<P: PlannerChoice>(p: &str, u: &UavSpec<P>, is: &mut Issues) {
             );
         }
     }
-    is.positive(&format!("{p}.goal_tolerance"), u.goal_tolerance);
-    is.positive(&format!("{p}.radius"), u.radius);
-    let l = &u.limits;
-    let lp = format!("{p}.limits");
-    is.non_negative(&format!("{lp}.speed_min"), l.speed_min);
-    is.positive(&format!("{lp}.speed_max"), l.speed_max);
-    is.positive(&format!("{lp}.turn_rate_max"), l.turn_rate_max);
-    is.positive(&format!("{lp}.accel_max"), l.accel_max);
-    is.positive(&format!("{lp}.turn_accel_max"), l.turn_accel_max);
-    if l.speed_min.is_finite() && l.speed_max.is_finite() && l.speed_min > l.speed_max {
-        is.push(
-            lp.clone(),
-            format!("expected speed_min ≤ speed_max, found {} > {}", number(l.speed_min), number(l.speed_max)),
-        );
+}
+
+impl LimitsSpec {
+    /// Speeds ≥ 0 with `speed_min ≤ speed_max`, positive rates, a bank angle in (0, π/2).
+    pub fn validate(&self, path: &str, is: &mut Issues) {
+        let lp = path;
+        is.non_negative(&format!("{lp}.speed_min"), self.speed_min);
+        is.positive(&format!("{lp}.speed_max"), self.speed_max);
+        is.positive(&format!("{lp}.turn_rate_max"), self.turn_rate_max);
+        is.positive(&format!("{lp}.accel_max"), self.accel_max);
+        is.positive(&format!("{lp}.turn_accel_max"), self.turn_accel_max);
+        if self.speed_min.is_finite() && self.speed_max.is_finite() && self.speed_min > self.speed_max {
+            is.push(
+                lp,
+                format!(
+                    "expected speed_min ≤ speed_max, found {} > {}",
+                    number(self.speed_min),
+                    number(self.speed_max)
+                ),
+            );
+        }
+        if let Some(b) = self.bank_max
+            && is.finite(&format!("{lp}.bank_max"), b)
+            && !(b > 0.0 && b < std::f64::consts::FRAC_PI_2)
+        {
+            is.push(format!("{lp}.bank_max"), format!("expected a bank angle in (0, π/2) rad, found {}", number(b)));
+        }
     }
-    if let Some(b) = l.bank_max
-        && is.finite(&format!("{lp}.bank_max"), b)
-        && !(b > 0.0 && b < std::f64::consts::FRAC_PI_2)
-    {
-        is.push(format!("{lp}.bank_max"), format!("expected a bank angle in (0, π/2) rad, found {}", number(b)));
-    }
-    if let Some(v0) = u.initial_speed
-        && is.finite(&format!("{p}.initial_speed"), v0)
-        && !(l.speed_min..=l.speed_max).contains(&v0)
-    {
-        is.push(
-            format!("{p}.initial_speed"),
-            format!(
-                "expected a speed within [speed_min, speed_max] = [{}, {}], found {}",
-                number(l.speed_min),
-                number(l.speed_max),
-                number(v0)
-            ),
-        );
-    }
-    for (k, s) in u.sensors.iter().enumerate() {
-        let sp = format!("{p}.sensors[{k}]");
-        match s {
+}
+
+impl SensorSpec {
+    /// A positive range; for radar and ray fan a field of view in (0, 2π] and 1 to 4096 beams
+    /// or rays (the sensor count and the rays cast are cost limits, checked by the scenario).
+    pub fn validate(&self, path: &str, is: &mut Issues) {
+        let sp = path;
+        match self {
             SensorSpec::RangeDisc { range } => is.positive(&format!("{sp}.range"), *range),
             SensorSpec::Radar { range, fov, beams: n } | SensorSpec::RayFan { range, fov, rays: n } => {
                 is.positive(&format!("{sp}.range"), *range);
-                let field = if matches!(s, SensorSpec::Radar { .. }) { "beams" } else { "rays" };
+                let field = if matches!(self, SensorSpec::Radar { .. }) { "beams" } else { "rays" };
                 if is.finite(&format!("{sp}.fov"), *fov) && !(*fov > 0.0 && *fov <= std::f64::consts::TAU) {
                     is.push(
                         format!("{sp}.fov"),
@@ -382,66 +570,12 @@ fn validate_uav<P: PlannerChoice>(p: &str, u: &UavSpec<P>, is: &mut Issues) {
             }
         }
     }
-    u.planner.validate(&format!("{p}.planner"), is);
-}
 
-/// What the run would cost (ticks, UAV-ticks, recording, rays, obstacles, placement) against
-/// the limits; returns whether everything is within.
-fn check_budgets<P: PlannerChoice>(s: &Scenario<P>, is: &mut Issues) -> bool {
-    let l = *is.limits();
-    let ticks = s.end.max_ticks as f64;
-    let uavs = s.uavs.len() as f64;
-    let mut ok = is.within_limit("end.max_ticks", "ticks", ticks, l.max_ticks);
-    ok &= is.within_limit("uavs", "UAVs", uavs, l.uavs);
-    let mut rays_per_tick = 0.0;
-    for (i, u) in s.uavs.iter().enumerate() {
-        ok &= is.within_limit(&format!("uavs[{i}].sensors"), "sensors", u.sensors.len() as f64, l.sensors_per_uav);
-        for sensor in &u.sensors {
-            rays_per_tick += match sensor {
-                SensorSpec::RangeDisc { .. } => 0.0,
-                SensorSpec::Radar { beams: n, .. } | SensorSpec::RayFan { rays: n, .. } => f64::from(*n),
-            };
+    /// Rays this sensor casts each tick (0 for a range disc).
+    fn rays(&self) -> f64 {
+        match self {
+            SensorSpec::RangeDisc { .. } => 0.0,
+            SensorSpec::Radar { beams: n, .. } | SensorSpec::RayFan { rays: n, .. } => f64::from(*n),
         }
     }
-    // What follows from ticks, UAVs and sensors, once each of those is within its own limit
-    // (one cause, one message).
-    if ok {
-        ok &= is.within_limit("end.max_ticks", "UAV-ticks (max_ticks × UAVs)", ticks * uavs, l.uav_ticks);
-        let recorded = libm::ceil(ticks / f64::from(s.recording.every_k_ticks.max(1))) * uavs;
-        ok &= is.within_limit(
-            "recording.every_k_ticks",
-            "recorded UAV-ticks (max_ticks / every_k_ticks × UAVs)",
-            recorded,
-            l.recorded_uav_ticks,
-        );
-        ok &= is.within_limit(
-            "uavs",
-            "rays cast (max_ticks × beams and rays of every sensor)",
-            ticks * rays_per_tick,
-            l.rays,
-        );
-    }
-    let random = s.random_obstacles.as_ref();
-    let obstacles = s.obstacles.len() as f64 + random.map_or(0.0, |r| f64::from(r.count));
-    ok &= is.within_limit("obstacles", "obstacles (hand-placed and random)", obstacles, l.obstacles);
-    for (i, o) in s.obstacles.iter().enumerate() {
-        if let ObstacleSpec::Polygon { points } = o {
-            ok &=
-                is.within_limit(&format!("obstacles[{i}].points"), "vertices", points.len() as f64, l.polygon_vertices);
-        }
-    }
-    if let Some(r) = random {
-        let candidates = f64::from(r.count) * f64::from(r.attempts_per_obstacle);
-        ok &= is.within_limit(
-            "random_obstacles.attempts_per_obstacle",
-            "placement candidates (count × attempts_per_obstacle)",
-            candidates,
-            l.placement_candidates,
-        );
-    }
-    for (i, u) in s.uavs.iter().enumerate() {
-        u.planner.validate_uav(s, u, &format!("uavs[{i}]"), is);
-    }
-    P::validate_fleets(s, is);
-    ok
 }
