@@ -7,7 +7,7 @@
 //! sweeping its disc from the last pose to the new one (continuous, so a fast UAV cannot
 //! tunnel through a thin wall), and UAV–UAV contacts through the fleet grid
 //! (`neighbours::FleetGrid`, O(N) a tick) — no per-tick broad phase, BVH refit or narrow
-//! phase over a thousand kinematic bodies (ARCHITECTURE.md, "Engine speed").
+//! phase over a thousand kinematic bodies (docs/decisions.md, "Engine speed").
 
 use std::collections::BTreeMap;
 

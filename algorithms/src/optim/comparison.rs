@@ -139,7 +139,7 @@ impl Comparison {
         let mut s = String::new();
         let _ = writeln!(
             s,
-            "# Paper 001 Table 3: final best value, mean ± std over {runs} runs\n\nD = {dimensions}, population {population}, {iterations} iterations, seed {seed} (the paper: D = 30, population 50, 5 000 iterations, 50 runs). Each cell: sortie's mean ± std; beneath, the paper's. Every minimum is 0. NHPSO is the paper's only: its definition could not be recovered (see ARCHITECTURE.md), so its column is the paper's alone.\n"
+            "# Paper 001 Table 3: final best value, mean ± std over {runs} runs\n\nD = {dimensions}, population {population}, {iterations} iterations, seed {seed} (the paper: D = 30, population 50, 5 000 iterations, 50 runs). Each cell: sortie's mean ± std; beneath, the paper's. Every minimum is 0. NHPSO is the paper's only: its definition could not be recovered (see docs/optimisers.md), so its column is the paper's alone.\n"
         );
         let _ = write!(s, "| function |");
         for m in &self.methods {

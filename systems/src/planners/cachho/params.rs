@@ -1,5 +1,5 @@
 //! Parameters of the `cachho` planner. Defaults are paper 001's (§1.3, §3.1, Table 2) where
-//! it gives a value; the rest are ours, documented here and in ARCHITECTURE.md.
+//! it gives a value; the rest are ours, documented here and in docs/planners/cachho.md.
 
 use serde::{Deserialize, Serialize};
 use sortie_engine::scenario::{Issues, PathLossSpec};

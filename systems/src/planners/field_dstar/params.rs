@@ -1,6 +1,6 @@
 //! Parameters of `field_dstar` (paper 004). The paper gives no numeric table for the planner
 //! or the formation; the defaults are a careful reimplementation's choices, each recorded in
-//! ARCHITECTURE.md ("field_dstar").
+//! docs/planners/field_dstar.md.
 
 use serde::{Deserialize, Serialize};
 use sortie_engine::scenario::Issues;

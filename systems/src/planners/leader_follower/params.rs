@@ -2,7 +2,7 @@
 //! (v = 0.05 km/s, Ω = π/60 rad/s, ρ = 0.1; R = 40 km is the UAV's `RangeDisc` sensor), the
 //! risk constants it leaves open (see [`crate::risk::RiskModel`]), the discretisation of
 //! Step 2, and the M2 baseline's settings inferred from Table II. Everything here is in
-//! ARCHITECTURE.md's paper-003 section.
+//! docs/planners/leader_follower.md.
 
 use serde::{Deserialize, Serialize};
 use sortie_engine::scenario::Issues;

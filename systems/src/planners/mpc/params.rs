@@ -1,6 +1,6 @@
 //! Parameters of the `mpc` planner. Defaults are paper 000 Table 6 where the paper gives a
 //! value (Δt = 0.1 s is the scenario's `dt`; v, ω, a_v, a_ω are the UAV's `limits`); every
-//! other default is ours, chosen as documented here and in ARCHITECTURE.md.
+//! other default is ours, chosen as documented here and in docs/planners/mpc.md.
 
 use serde::{Deserialize, Serialize};
 use sortie_engine::scenario::Issues;

@@ -1,7 +1,7 @@
 //! Dubins curves (paper 000 §3.3) through the `dubins_paths` crate, built with its `libm`
 //! feature so every transcendental goes through libm.
 //!
-//! Library pitfall (ARCHITECTURE.md): `dubins_paths` 3.3 tests a word's feasibility exactly, so a word whose straight
+//! Library pitfall (docs/library_pitfalls.md): `dubins_paths` 3.3 tests a word's feasibility exactly, so a word whose straight
 //! part is exactly zero can be rejected by a 1e-16 rounding error and a much longer word wins
 //! ((0,0,0) → (100,100,π/2), ρ = 100: RSL 785.40 instead of LSL 157.08). [`word`] retries a
 //! rejected word at ρ·(1 − 1e-12), which turns such a rounding-level negative p² positive
@@ -77,7 +77,7 @@ mod tests {
         Pose { position: DVec2::new(x, y), heading_rad: h }
     }
 
-    /// The library pitfall's case (ARCHITECTURE.md): the quarter circle is LSL with p = 0, length πρ/2 = 157.08.
+    /// The library pitfall's case (docs/library_pitfalls.md): the quarter circle is LSL with p = 0, length πρ/2 = 157.08.
     #[test]
     fn quarter_circle_is_not_lost_to_rounding() {
         let (a, b) = (q(0.0, 0.0, 0.0), q(100.0, 100.0, FRAC_PI_2));

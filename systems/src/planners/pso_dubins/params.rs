@@ -1,5 +1,5 @@
 //! Parameters of `pso_dubins`. Defaults are paper 000 Table 2 where it gives a value; the
-//! rest are sortie's choices, each marked and recorded in ARCHITECTURE.md.
+//! rest are sortie's choices, each marked and recorded in docs/planners/pso_dubins.md.
 
 use serde::{Deserialize, Serialize};
 use sortie_engine::scenario::{Budget, Issues};
@@ -101,7 +101,7 @@ pub struct PsoDubinsParams {
     pub flight: Flight,
     /// Pure pursuit's look-ahead distance along the path, m. Default (`None`): the distance
     /// flown while the turn rate ramps from 0 to ω_max, v·ω_max/a_ω (40 m at Table 6's limits
-    /// and 20 m/s), at least two ticks of flight; ARCHITECTURE.md has the sweep behind it.
+    /// and 20 m/s), at least two ticks of flight; docs/planners/pso_dubins.md has the sweep behind it.
     pub lookahead: Option<f64>,
 }
 

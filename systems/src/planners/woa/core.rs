@@ -3,7 +3,7 @@
 //! and fitness. Pure: no bevy. One call of [`Search::step`] is one iteration t of Algorithm 1:
 //! every UAV still searching, in id order, updates its position once.
 //!
-//! Readings (each in ARCHITECTURE.md):
+//! Readings (each in docs/planners/woa.md):
 //! - Cells are 2R wide (R = h tan θ, "R is half of the cell"), so Definition 3 (eq. 6: the
 //!   target within R) means "in the target cell". A UAV that finds the target leaves the
 //!   search (it has arrived), so the next can find it too (Table 2 counts up to 6 finders).

@@ -1,6 +1,6 @@
 //! Parameters of the `woa` planner: paper 002 Table 1 and §3.1 where it gives a value (τ = 300,
 //! θ = π/9, h_max = 150 m, λ₁ = 0.6 with λ₁ + λ₂ = 1); the rest are ours, documented here and
-//! in ARCHITECTURE.md.
+//! in docs/planners/woa.md.
 
 use serde::{Deserialize, Serialize};
 use sortie_engine::scenario::Issues;
