@@ -6,7 +6,7 @@
 use std::collections::BTreeMap;
 
 use bevy_ecs::prelude::*;
-use glam::DVec2;
+use sortie_algorithms::geometry::Disc;
 use sortie_engine::components::Uav;
 use sortie_engine::replay::Channel;
 use sortie_engine::replay::foxglove::*;
@@ -19,8 +19,8 @@ pub const BELIEFS: Channel = Channel::scene("/beliefs");
 /// increases on every change.
 #[derive(Component, Debug, Clone, Default)]
 pub struct BelievedObstacles {
-    /// (centre, radius) of each believed circle.
-    pub circles: Vec<(DVec2, f64)>,
+    /// Each believed circle.
+    pub circles: Vec<Disc>,
     /// The UAV's planning group, if it plans in one (colours the circles).
     pub group: Option<u32>,
     pub revision: u32,
@@ -63,8 +63,8 @@ pub fn record_beliefs(
         published.0.insert(uav.id, b.revision);
         let mut e = SceneEntity::new(now.time_ns, WORLD_FRAME, format!("beliefs/{}", uav.id));
         let color = b.group.map_or(UNGROUPED, |g| GROUPS[g as usize % GROUPS.len()]);
-        for &(c, r) in &b.circles {
-            e.lines.push(LinePrimitive::planar(LineType::Loop, &circle(c, r, 32), 0.15, 1.5, color));
+        for d in &b.circles {
+            e.lines.push(LinePrimitive::planar(LineType::Loop, &circle(d.center, d.radius, 32), 0.15, 1.5, color));
         }
         e.metadata.push(KeyValuePair { key: "uav".to_owned(), value: uav.id.to_string() });
         if let Some(g) = b.group {

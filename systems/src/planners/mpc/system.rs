@@ -43,6 +43,7 @@ use super::transition::{terminal_heading, transition_pose};
 use crate::comms::Radio;
 use crate::kinematics::heading_error_to;
 use crate::perception::{Circle, ObstacleBeliefs};
+use sortie_algorithms::geometry::Disc;
 use super::record::{BELIEFS, BelievedObstacles, PublishedBeliefs, record_beliefs};
 use crate::planners::{FleetMember, Planner, PlannerBuilder, PlannerConfig, require_same_params};
 use crate::sensing::radar_target_world;
@@ -211,7 +212,7 @@ pub fn plan_mpc(
             let mpc = &mut *f.6;
             mpc.plan = Some(plan);
             let group_id = (params.strategy != Strategy::Distributed).then_some(g as u32);
-            let circles: Vec<(DVec2, f64)> = mpc.beliefs.circles().map(|c| (c.center, c.radius)).collect();
+            let circles: Vec<Disc> = mpc.beliefs.circles().collect();
             if f.10.circles != circles || f.10.group != group_id {
                 f.10.circles = circles;
                 f.10.group = group_id;
