@@ -104,8 +104,7 @@ pub struct BatchSummary {
 /// Rewrites `results.jsonl` with every good line, each run once (its first line), dropping
 /// lines that do not parse and repeats; returns what was dropped.
 fn repair_results(path: &Path) -> std::io::Result<Vec<(usize, String)>> {
-    let Ok(bytes) = std::fs::read(path) else { return Ok(Vec::new()) };
-    let (kept, dropped) = crate::results::salvage(&bytes);
+    let (kept, dropped) = crate::results::salvage(path)?;
     if !dropped.is_empty() {
         let mut text = String::new();
         for line in &kept {
@@ -117,13 +116,43 @@ fn repair_results(path: &Path) -> std::io::Result<Vec<(usize, String)>> {
     Ok(dropped)
 }
 
-/// Cuts a torn final line (no newline) off `path`.
+/// Cuts a torn final line (no newline) off `path`, saying how much it cut. The file is read
+/// through the one opener (a regular file, at most `MAX_RESULTS_BYTES`), in blocks.
 fn truncate_torn_tail(path: &Path) -> std::io::Result<()> {
-    let Ok(bytes) = std::fs::read(path) else { return Ok(()) };
-    let complete = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
-    if complete < bytes.len() {
+    use std::io::Read;
+    let mut reader = match sortie_engine::input::open_bounded(path, crate::results::MAX_RESULTS_BYTES, "a results file")
+    {
+        Ok(r) => r,
+        Err(e) if e.is_not_found() => return Ok(()),
+        Err(e) => return Err(e.into()),
+    };
+    let (mut len, mut complete) = (0u64, 0u64);
+    let mut block = vec![0u8; 1 << 16];
+    loop {
+        let n =
+            reader.read(&mut block).map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", path.display())))?;
+        if n == 0 {
+            break;
+        }
+        if let Some(i) = block[..n].iter().rposition(|&b| b == b'\n') {
+            complete = len + i as u64 + 1;
+        }
+        len += n as u64;
+    }
+    if len > crate::results::MAX_RESULTS_BYTES {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!(
+                "{}: more than the {}-byte limit for a results file",
+                path.display(),
+                crate::results::MAX_RESULTS_BYTES
+            ),
+        ));
+    }
+    if complete < len {
+        eprintln!("note: {}: cut a torn last line ({} bytes, no newline)", path.display(), len - complete);
         let f = std::fs::OpenOptions::new().write(true).open(path)?;
-        f.set_len(complete as u64)?;
+        f.set_len(complete)?;
         f.sync_all()?;
     }
     Ok(())
@@ -181,7 +210,12 @@ fn lock_out_dir(out: &Path) -> std::io::Result<std::fs::File> {
 /// A folder holds the results of one experiment: resuming it with another is refused.
 fn check_same_experiment(out: &Path, runs: &RunList) -> std::io::Result<()> {
     let path = out.join("experiment.ron");
-    let Ok(old) = std::fs::read_to_string(&path) else { return Ok(()) };
+    let old =
+        match sortie_engine::input::read_bounded(&path, crate::experiment::experiment_bytes_max(), "an experiment") {
+            Ok(bytes) => String::from_utf8_lossy(&bytes).into_owned(),
+            Err(e) if e.is_not_found() => return Ok(()),
+            Err(e) => return Err(e.into()),
+        };
     if old == runs.text {
         return Ok(());
     }

@@ -214,9 +214,18 @@ pub struct RunList {
 /// anything is expanded.
 pub const MAX_RUNS: f64 = 1_000_000.0;
 
-/// Whether a RON file is an experiment (it parses as one) rather than a scenario.
-pub fn is_experiment_file(path: &Path) -> bool {
-    let Ok(bytes) = std::fs::read(path) else { return false };
+/// The most bytes of an `experiment.ron` that sortie reads back from an output folder (`batch
+/// --resume`, `report`): the largest experiment `--allow-large` accepts
+/// (`Limits::scenario_bytes` × `LARGE_FACTOR`).
+pub fn experiment_bytes_max() -> u64 {
+    Limits::new(true).scenario_bytes
+}
+
+/// Whether a RON file is an experiment (it parses as one) rather than a scenario. It is read
+/// through the one opener (a regular file, at most `limit` bytes); a file it cannot read is not
+/// an experiment here, and reading it as a scenario gives the error.
+pub fn is_experiment_file(path: &Path, limit: u64) -> bool {
+    let Ok(bytes) = sortie_engine::input::read_bounded(path, limit, "an experiment") else { return false };
     let Ok(text) = String::from_utf8(bytes) else { return false };
     parse_ron::<Experiment>("", &text).is_ok()
 }
@@ -229,8 +238,10 @@ impl RunList {
     /// Loads an experiment whose scenarios are validated against `limits`.
     pub fn load_with(path: &Path, limits: Limits) -> Result<Self, ExperimentError> {
         let origin = path.display().to_string();
-        let read_error = |source| ScenarioError::Read { path: path.to_owned(), source };
-        let text = utf8_text(&origin, std::fs::read(path).map_err(read_error)?)?;
+        // An experiment is RON text like a scenario: the same size limit.
+        let bytes = sortie_engine::input::read_bounded(path, limits.scenario_bytes, "an experiment")
+            .map_err(ScenarioError::from)?;
+        let text = utf8_text(&origin, bytes)?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         Self::from_text_with(&origin, &text, &dir, Some(path), limits)
     }

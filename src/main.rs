@@ -10,6 +10,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
+use sortie_engine::replay::integrity::MAX_REPLAY_BYTES;
 use sortie_engine::replay::read::{Replay, first_divergence, sha256_hex};
 use sortie_engine::scenario::{Limits, ScenarioError};
 use sortie_systems::{RunOptions, Source, simulate};
@@ -390,7 +391,7 @@ fn run(limits: Limits, args: RunArgs) -> Result<(), Failure> {
 fn check(limits: Limits, paths: &[PathBuf]) -> Result<(), Failure> {
     let mut bad = 0;
     for p in paths {
-        if sortie::experiment::is_experiment_file(p) {
+        if sortie::experiment::is_experiment_file(p, limits.scenario_bytes) {
             match sortie::experiment::RunList::load_with(p, limits) {
                 Ok(list) => {
                     let failing = list.runs.iter().filter(|r| r.source.is_err()).count();
@@ -428,7 +429,7 @@ fn check(limits: Limits, paths: &[PathBuf]) -> Result<(), Failure> {
 }
 
 fn read_replay(path: &Path) -> Result<(Vec<u8>, Replay)> {
-    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let bytes = sortie_engine::input::read_bounded(path, MAX_REPLAY_BYTES as u64, "a replay")?;
     let replay =
         Replay::parse(&bytes).with_context(|| format!("{} is not a readable sortie replay", path.display()))?;
     Ok((bytes, replay))

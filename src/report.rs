@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use crate::experiment::{Experiment, Reference};
-use crate::results::{RUN_METRICS, ResultLine, RunKey, RunStatus, read_results};
+use crate::results::{RUN_METRICS, ResultLine, RunKey, RunStatus, read_results_file};
 pub use crate::stats::Summary;
 use crate::tables::{LaidOut, PairedRow, lay_out, paired_rows, variant_key};
 
@@ -150,7 +150,11 @@ fn merge(dirs: &[PathBuf]) -> Result<Merged, ReportError> {
         if !results.exists() {
             return Err(ReportError::NoResults(dir.clone()));
         }
-        for line in read_results(&results)? {
+        let file = read_results_file(&results)?;
+        if let Some((n, bytes)) = file.torn {
+            eprintln!("note: {}:{n}: skipped a torn last line ({bytes} bytes, no newline)", results.display());
+        }
+        for line in file.lines {
             match merged.lines.entry(line.key()) {
                 std::collections::btree_map::Entry::Vacant(v) => {
                     v.insert(line);
@@ -276,7 +280,12 @@ pub fn build(dirs: &[PathBuf]) -> Result<Report, ReportError> {
 }
 
 fn load_experiment(path: &Path) -> Result<Option<(Experiment, String)>, ReportError> {
-    let Ok(text) = std::fs::read_to_string(path) else { return Ok(None) };
+    let text =
+        match sortie_engine::input::read_bounded(path, crate::experiment::experiment_bytes_max(), "an experiment") {
+            Ok(bytes) => String::from_utf8_lossy(&bytes).into_owned(),
+            Err(e) if e.is_not_found() => return Ok(None),
+            Err(e) => return Err(std::io::Error::from(e).into()),
+        };
     sortie_engine::scenario::parse_ron::<Experiment>(&path.display().to_string(), &text)
         .map(|e| Some((e, text)))
         .map_err(|e| ReportError::Experiment { path: path.to_owned(), message: e.report() })

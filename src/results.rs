@@ -286,57 +286,189 @@ pub fn run_metrics(r: &RunReport, timing: RunTiming) -> BTreeMap<String, Option<
     m
 }
 
+/// The most bytes sortie reads from one results file: 10⁶ runs (the experiment limit,
+/// `experiment::MAX_RUNS`) of 16 KiB each. Read line by line, so memory follows the lines kept.
+pub const MAX_RESULTS_BYTES: u64 = 16 << 30;
+
+/// The longest line of a results file (a run's line is a few KiB; its per-UAV metrics grow it).
+pub const MAX_RESULT_LINE_BYTES: u64 = 16 << 20;
+
+/// One line of a results file as read: its 1-based number and bytes (without the newline),
+/// whether it ended with a newline, whether it was longer than [`MAX_RESULT_LINE_BYTES`] (then
+/// `bytes` holds only its start) and its full length.
+struct RawLine {
+    number: usize,
+    bytes: Vec<u8>,
+    complete: bool,
+    too_long: bool,
+    len: u64,
+}
+
+/// A results file read line by line through the one opener (`sortie_engine::input`): a
+/// regular file, at most [`MAX_RESULTS_BYTES`], no line held past [`MAX_RESULT_LINE_BYTES`].
+struct ResultsReader<'a> {
+    path: &'a Path,
+    reader: std::io::BufReader<std::io::Take<std::fs::File>>,
+    number: usize,
+    total: u64,
+}
+
+impl<'a> ResultsReader<'a> {
+    /// `None`: there is no such file.
+    fn open(path: &'a Path) -> std::io::Result<Option<Self>> {
+        match sortie_engine::input::open_bounded(path, MAX_RESULTS_BYTES, "a results file") {
+            Ok(f) => Ok(Some(Self { path, reader: std::io::BufReader::new(f), number: 0, total: 0 })),
+            Err(e) if e.is_not_found() => Ok(None),
+            Err(e) => Err(e.into()),
+        }
+    }
+
+    fn error(&self, line: usize, message: impl fmt::Display) -> std::io::Error {
+        located(self.path, line, message)
+    }
+
+    fn next_line(&mut self) -> std::io::Result<Option<RawLine>> {
+        use std::io::Read;
+        let number = self.number + 1;
+        let mut bytes = Vec::new();
+        let n = (&mut self.reader)
+            .take(MAX_RESULT_LINE_BYTES + 1)
+            .read_until(b'\n', &mut bytes)
+            .map_err(|e| self.error(number, e))? as u64;
+        if n == 0 {
+            return Ok(None);
+        }
+        let mut len = n;
+        let mut complete = bytes.last() == Some(&b'\n');
+        let too_long = !complete && n > MAX_RESULT_LINE_BYTES;
+        if complete {
+            bytes.pop();
+            len -= 1;
+        } else if too_long {
+            // Skip the rest of the line without holding it.
+            loop {
+                let path = self.path;
+                let buf = self.reader.fill_buf().map_err(|e| located(path, number, e))?;
+                if buf.is_empty() {
+                    break;
+                }
+                let (used, found) = match buf.iter().position(|&b| b == b'\n') {
+                    Some(i) => (i + 1, true),
+                    None => (buf.len(), false),
+                };
+                self.reader.consume(used);
+                self.total += used as u64;
+                len += used as u64 - u64::from(found);
+                if found {
+                    complete = true;
+                    break;
+                }
+                if self.total > MAX_RESULTS_BYTES {
+                    break;
+                }
+            }
+        }
+        self.total += n;
+        if self.total > MAX_RESULTS_BYTES {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!("{}: more than the {MAX_RESULTS_BYTES}-byte limit for a results file", self.path.display()),
+            ));
+        }
+        self.number = number;
+        Ok(Some(RawLine { number, bytes, complete, too_long, len }))
+    }
+}
+
+/// An error at `path:line`.
+fn located(path: &Path, line: usize, message: impl fmt::Display) -> std::io::Error {
+    std::io::Error::new(std::io::ErrorKind::InvalidData, format!("{}:{line}: {message}", path.display()))
+}
+
+/// What is wrong with a line's bytes before JSON sees them: too long, not UTF-8 (where), NUL bytes.
+fn junk(line: &RawLine) -> Option<String> {
+    if line.too_long {
+        return Some(format!("a line of {} bytes, more than the {MAX_RESULT_LINE_BYTES}-byte limit", line.len));
+    }
+    if let Err(e) = std::str::from_utf8(&line.bytes) {
+        // A torn line may end inside a character: only a bad byte before the end is junk.
+        if line.complete || e.error_len().is_some() {
+            let at = e.valid_up_to();
+            return Some(format!("not UTF-8 text: invalid byte 0x{:02x} at byte {}", line.bytes[at], at + 1));
+        }
+    }
+    let nuls = line.bytes.iter().filter(|&&b| b == 0).count();
+    (nuls > 0).then(|| format!("{nuls} NUL byte(s) in a line of {} bytes", line.len))
+}
+
 /// Every line of a results file that parses, each run's first line only, and the lines
-/// dropped: (1-based line number, why). A torn last line is dropped too.
-pub fn salvage(bytes: &[u8]) -> (Vec<ResultLine>, Vec<(usize, String)>) {
+/// dropped: (1-based line number, why). A torn last line is dropped too. A missing file has
+/// no lines; a file that is not a regular file, or past [`MAX_RESULTS_BYTES`], is an error.
+pub fn salvage(path: &Path) -> std::io::Result<(Vec<ResultLine>, Vec<(usize, String)>)> {
     let (mut kept, mut dropped) = (Vec::new(), Vec::new());
+    let Some(mut reader) = ResultsReader::open(path)? else { return Ok((kept, dropped)) };
     let mut seen = std::collections::BTreeSet::new();
-    let complete = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
-    for (n, raw) in bytes[..complete].split(|&b| b == b'\n').enumerate() {
-        if raw.iter().all(u8::is_ascii_whitespace) {
+    while let Some(raw) = reader.next_line()? {
+        if let Some(why) = junk(&raw) {
+            dropped.push((raw.number, why));
             continue;
         }
-        match serde_json::from_slice::<ResultLine>(raw) {
+        if !raw.complete {
+            dropped.push((raw.number, format!("torn last line ({} bytes, no newline)", raw.len)));
+            continue;
+        }
+        if raw.bytes.iter().all(u8::is_ascii_whitespace) {
+            continue;
+        }
+        match serde_json::from_slice::<ResultLine>(&raw.bytes) {
             Ok(mut line) if seen.insert(line.key()) => {
                 line.drop_flight_metrics();
                 kept.push(line);
             }
-            Ok(line) => dropped.push((n + 1, format!("repeats run {}", line.key()))),
-            Err(e) => dropped.push((n + 1, format!("not a result line: {e}"))),
+            Ok(line) => dropped.push((raw.number, format!("repeats run {}", line.key()))),
+            Err(e) => dropped.push((raw.number, format!("not a result line: {e}"))),
         }
     }
-    if complete < bytes.len() {
-        dropped.push((bytes[..complete].split(|&b| b == b'\n').count(), "torn last line (no newline)".to_owned()));
-    }
-    (kept, dropped)
+    Ok((kept, dropped))
+}
+
+/// A results file's complete lines, and the torn last line skipped (its number and length),
+/// if there was one.
+#[derive(Debug, Default)]
+pub struct ResultsFile {
+    pub lines: Vec<ResultLine>,
+    pub torn: Option<(usize, u64)>,
 }
 
 /// Reads the complete lines of a results file (a torn last line is ignored).
 pub fn read_results(path: &Path) -> std::io::Result<Vec<ResultLine>> {
-    let bytes = match std::fs::read(path) {
-        Ok(b) => b,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
-        Err(e) => return Err(e),
-    };
-    let complete = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
-    let mut out = Vec::new();
-    for (n, line) in bytes[..complete].lines().enumerate() {
-        let line = line?;
-        if line.trim().is_empty() {
+    Ok(read_results_file(path)?.lines)
+}
+
+/// Reads a results file: every complete line must be a result line (an error names
+/// `file:line`); a torn last line (a batch killed mid-write: text, no newline) is skipped and
+/// returned in [`ResultsFile::torn`]; a last line of junk (NUL bytes, not UTF-8, past
+/// [`MAX_RESULT_LINE_BYTES`]) is an error. A missing file has no lines.
+pub fn read_results_file(path: &Path) -> std::io::Result<ResultsFile> {
+    let mut out = ResultsFile::default();
+    let Some(mut reader) = ResultsReader::open(path)? else { return Ok(out) };
+    const REPAIR: &str = "(`sortie batch EXPERIMENT --out DIR --repair` keeps every good line)";
+    while let Some(raw) = reader.next_line()? {
+        if let Some(why) = junk(&raw) {
+            let place = if raw.complete { "" } else { " (the last line, no newline)" };
+            return Err(reader.error(raw.number, format!("{why}{place} {REPAIR}")));
+        }
+        if !raw.complete {
+            out.torn = Some((raw.number, raw.len));
+            break;
+        }
+        if raw.bytes.iter().all(u8::is_ascii_whitespace) {
             continue;
         }
-        let mut parsed: ResultLine = serde_json::from_str(&line).map_err(|e| {
-            std::io::Error::new(
-                std::io::ErrorKind::InvalidData,
-                format!(
-                    "{}:{}: not a result line: {e} (`sortie batch EXPERIMENT --out DIR --repair` keeps every good line)",
-                    path.display(),
-                    n + 1
-                ),
-            )
-        })?;
+        let mut parsed: ResultLine = serde_json::from_slice(&raw.bytes)
+            .map_err(|e| reader.error(raw.number, format!("not a result line: {e} {REPAIR}")))?;
         parsed.drop_flight_metrics();
-        out.push(parsed);
+        out.lines.push(parsed);
     }
     Ok(out)
 }

@@ -8,6 +8,7 @@
 pub mod components;
 pub mod events;
 pub mod geometry;
+pub mod input;
 pub mod metrics;
 pub mod replay;
 pub mod scenario;

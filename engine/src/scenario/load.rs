@@ -39,6 +39,22 @@ pub enum ScenarioError {
     Encoding { origin: String, line: usize, col: usize, offset: usize, byte: u8 },
     #[error("{origin}: the scenario is {bytes} bytes, more than the limit of {limit} (--allow-large raises it)")]
     TooLarge { origin: String, bytes: u64, limit: u64 },
+    /// Not a regular file, or more than the limit once read (the reported length lied).
+    #[error("{0}")]
+    Input(crate::input::InputError),
+}
+
+impl From<crate::input::InputError> for ScenarioError {
+    fn from(e: crate::input::InputError) -> Self {
+        use crate::input::InputError;
+        match e {
+            InputError::Io { path, source, .. } => ScenarioError::Read { path, source },
+            InputError::TooLarge { path, bytes: Some(bytes), limit, .. } => {
+                ScenarioError::TooLarge { origin: path.display().to_string(), bytes, limit }
+            }
+            other => ScenarioError::Input(other),
+        }
+    }
 }
 
 impl ScenarioError {
@@ -65,7 +81,10 @@ impl fmt::Display for Report<'_> {
                 }
                 Ok(())
             }
-            ScenarioError::Read { .. } | ScenarioError::Encoding { .. } | ScenarioError::TooLarge { .. } => {
+            ScenarioError::Read { .. }
+            | ScenarioError::Encoding { .. }
+            | ScenarioError::TooLarge { .. }
+            | ScenarioError::Input(_) => {
                 write!(f, "{}", self.0)
             }
         }
@@ -144,16 +163,12 @@ impl<P: PlannerChoice> ScenarioSource<P> {
         Self::from_file_with(path, Limits::default())
     }
 
-    /// Reads, parses and validates a scenario file against `limits`; the size is checked
-    /// before the file is read.
+    /// Reads, parses and validates a scenario file against `limits`. Only a regular file is
+    /// read, and never more than `limits.scenario_bytes` ([`crate::input::read_bounded`]).
     pub fn from_file_with(path: &Path, limits: Limits) -> Result<Self, ScenarioError> {
         let origin = path.display().to_string();
-        let read_error = |source| ScenarioError::Read { path: path.to_owned(), source };
-        let bytes = std::fs::metadata(path).map_err(read_error)?.len();
-        if bytes > limits.scenario_bytes {
-            return Err(ScenarioError::TooLarge { origin, bytes, limit: limits.scenario_bytes });
-        }
-        let text = utf8_text(&origin, std::fs::read(path).map_err(read_error)?)?;
+        let bytes = crate::input::read_bounded(path, limits.scenario_bytes, "a scenario")?;
+        let text = utf8_text(&origin, bytes)?;
         Self::from_text_with(origin, text, limits)
     }
 }
