@@ -95,11 +95,24 @@ impl Seeds {
         }
     }
 
-    /// The seeds; call only once `count` is known to be bounded.
+    /// The seeds; call only once `count` is known to be bounded. A range never wraps past
+    /// `u64::MAX` (it stops there; `RunList` refuses such a range before expanding it).
     pub fn expand(&self) -> Vec<u64> {
         match self {
             Seeds::List(v) => v.clone(),
-            Seeds::Range { start, count } => (0..*count).map(|i| start + i).collect(),
+            Seeds::Range { start, count } => (0..*count).map_while(|i| start.checked_add(i)).collect(),
+        }
+    }
+
+    /// Why a `Range` would wrap past `u64::MAX`, if it would: its last seed is `start + count - 1`.
+    fn overflow(&self) -> Option<String> {
+        match self {
+            Seeds::Range { start, count } if *count > 0 && start.checked_add(count - 1).is_none() => Some(format!(
+                "Range(start: {start}, count: {count}) goes past the largest seed, u64::MAX = {} \
+                 (start + count - 1 overflows; its seeds would wrap around to 0): lower `start` or `count`",
+                u64::MAX
+            )),
+            _ => None,
         }
     }
 }
@@ -185,6 +198,11 @@ pub enum ExperimentError {
     Invalid { origin: String, field: String, message: String },
     #[error("{origin}: scenario `{pattern}` matches no file (resolved against {dir})")]
     NoScenario { origin: String, pattern: String, dir: String },
+    #[error(
+        "{origin}: {first} and {second} are {what}: list each scenario once (its runs counted twice \
+         would be pseudo-replication: n doubled, every confidence interval too narrow)"
+    )]
+    DuplicateScenario { origin: String, first: String, second: String, what: String },
     #[error("{origin}: variants[{axis}].path `{path}` matches nothing in {scenario}{why}")]
     PathMatchesNothing { origin: String, axis: usize, path: String, scenario: String, why: String },
     #[error("{origin}: variants[{axis}].path `{path}`: {message}")]
@@ -209,6 +227,10 @@ pub struct RunList {
     pub text: String,
     pub runs: Vec<RunSpec>,
 }
+
+/// The most scenario files one experiment may name, after expanding its globs; a glob that
+/// matches more is refused before any file is read.
+pub const MAX_SCENARIO_FILES: usize = 1000;
 
 /// The most runs one experiment may expand to (scenarios × variants × seeds); checked before
 /// anything is expanded.
@@ -301,6 +323,9 @@ impl RunList {
                 ),
             ));
         }
+        if let Some(message) = experiment.seeds.overflow() {
+            return Err(invalid("seeds.count", message));
+        }
         let seeds = experiment.seeds.expand();
         if seeds.is_empty() {
             return Err(invalid("seeds", "expected at least one seed".into()));
@@ -318,9 +343,13 @@ impl RunList {
         }
         // (name relative to the experiment's folder, the file): the relative name keys runs, so
         // shards started from different working directories agree on them.
+        // Each with the entry that named it: `scenarios[2]`, or `scenarios[0] (`*.ron` matching
+        // `a.ron`)` for a glob's file.
         let mut files: Vec<(String, PathBuf)> = Vec::new();
-        for pattern in &experiment.scenarios {
-            let mut found = glob(dir, pattern);
+        let mut entries: Vec<String> = Vec::new();
+        for (i, pattern) in experiment.scenarios.iter().enumerate() {
+            let field = format!("scenarios[{i}]");
+            let mut found = glob(dir, pattern, MAX_SCENARIO_FILES + 1).map_err(|message| invalid(&field, message))?;
             found.retain(|(_, p)| itself.is_none() || p.canonicalize().ok() != itself);
             if found.is_empty() {
                 return Err(ExperimentError::NoScenario {
@@ -329,9 +358,42 @@ impl RunList {
                     dir: if dir.as_os_str().is_empty() { ".".into() } else { dir.display().to_string() },
                 });
             }
+            if files.len() + found.len() > MAX_SCENARIO_FILES {
+                return Err(invalid(
+                    &field,
+                    format!(
+                        "`{pattern}` brings the scenario files past the limit of {MAX_SCENARIO_FILES} per experiment \
+                         ({} files so far and {}{} more)",
+                        files.len(),
+                        found.len().min(MAX_SCENARIO_FILES),
+                        if found.len() > MAX_SCENARIO_FILES { " or" } else { "" }
+                    ),
+                ));
+            }
+            for (name, _) in &found {
+                entries.push(if name == pattern {
+                    format!("{field} (`{pattern}`)")
+                } else {
+                    format!("{field} (`{pattern}` matching `{name}`)")
+                });
+            }
             files.extend(found);
         }
-        files.dedup();
+        // One scenario, one group: the same file under two names (`a.ron`, `./a.ron`, a link)
+        // would count its runs twice.
+        let mut canonical: std::collections::BTreeMap<PathBuf, usize> = std::collections::BTreeMap::new();
+        for (k, (_, file)) in files.iter().enumerate() {
+            let key = file.canonicalize().unwrap_or_else(|_| file.clone());
+            if let Some(&first) = canonical.get(&key) {
+                return Err(ExperimentError::DuplicateScenario {
+                    origin: origin.to_owned(),
+                    first: entries[first].clone(),
+                    second: entries[k].clone(),
+                    what: format!("the same file, {}", key.display()),
+                });
+            }
+            canonical.insert(key, k);
+        }
         if files.len() as f64 * runs_per_scenario > MAX_RUNS {
             return Err(invalid(
                 "scenarios",
@@ -344,12 +406,32 @@ impl RunList {
             ));
         }
 
+        let mut bases = Vec::with_capacity(files.len());
+        let mut texts: std::collections::BTreeMap<String, usize> = std::collections::BTreeMap::new();
+        for (k, (_, file)) in files.iter().enumerate() {
+            let base = Source::from_file_with(file, limits)?;
+            // Two copies of one scenario are one scenario, too.
+            if let Some(&first) = texts.get(&base.text) {
+                return Err(ExperimentError::DuplicateScenario {
+                    origin: origin.to_owned(),
+                    first: entries[first].clone(),
+                    second: entries[k].clone(),
+                    what: format!(
+                        "two files with the same content ({} and {})",
+                        files[first].1.display(),
+                        file.display()
+                    ),
+                });
+            }
+            texts.insert(base.text.clone(), k);
+            bases.push(base);
+        }
+
         let grid = variant_grid(&experiment.variants);
         let mut runs = Vec::new();
-        for (display, file) in &files {
-            let base = Source::from_file_with(file, limits)?;
+        for ((display, _), base) in files.iter().zip(&bases) {
             for (label, choices) in &grid {
-                let source = apply_overrides(&base, &experiment.variants, choices).map_err(|e| match e {
+                let source = apply_overrides(base, &experiment.variants, choices).map_err(|e| match e {
                     OverrideError::NoMatch { axis, why } => ExperimentError::PathMatchesNothing {
                         origin: origin.to_owned(),
                         axis,
@@ -623,46 +705,70 @@ fn kind(v: &serde_json::Value) -> &'static str {
 }
 
 /// Files in `dir` matching `pattern` (`*` and `?` in the last component), sorted, each as
-/// (its name relative to `dir`, its path).
-fn glob(dir: &Path, pattern: &str) -> Vec<(String, PathBuf)> {
+/// (its name relative to `dir`, its path); at most `limit` of them (the first `limit` found).
+/// The matcher is `globset`'s, whose regex runs in time linear in the name, so a pattern such
+/// as `*a*a*a*a*b` costs no more than `*b`.
+fn glob(dir: &Path, pattern: &str, limit: usize) -> Result<Vec<(String, PathBuf)>, String> {
     let full = dir.join(pattern);
     let name = full.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     if !name.contains(['*', '?']) {
-        return if full.is_file() { vec![(pattern.to_owned(), full)] } else { Vec::new() };
+        return Ok(if full.is_file() { vec![(pattern.to_owned(), full)] } else { Vec::new() });
     }
+    let matcher = wildcard_matcher(&name)?;
     let prefix = &pattern[..pattern.len() - name.len()];
     let parent =
         full.parent().map(Path::to_path_buf).filter(|p| !p.as_os_str().is_empty()).unwrap_or(PathBuf::from("."));
-    let entries: Vec<PathBuf> =
-        std::fs::read_dir(&parent).map(|rd| rd.filter_map(|e| e.ok().map(|e| e.path())).collect()).unwrap_or_default();
-    let mut out: Vec<(String, PathBuf)> = entries
-        .into_iter()
-        .filter(|p| p.is_file())
-        .filter_map(|p| {
-            let n = p.file_name()?.to_string_lossy().into_owned();
-            wildcard(&name, &n).then(|| (format!("{prefix}{n}"), p))
-        })
-        .collect();
-    out.sort();
-    out
-}
-
-fn wildcard(pattern: &str, name: &str) -> bool {
-    fn go(p: &[char], n: &[char]) -> bool {
-        match (p.first(), n.first()) {
-            (None, None) => true,
-            (Some('*'), _) => go(&p[1..], n) || (!n.is_empty() && go(p, &n[1..])),
-            (Some('?'), Some(_)) => go(&p[1..], &n[1..]),
-            (Some(a), Some(b)) if a == b => go(&p[1..], &n[1..]),
-            _ => false,
+    let Ok(read) = std::fs::read_dir(&parent) else { return Ok(Vec::new()) };
+    let mut out: Vec<(String, PathBuf)> = Vec::new();
+    for entry in read.filter_map(Result::ok) {
+        let n = entry.file_name();
+        if !matcher.is_match(Path::new(&n)) {
+            continue;
+        }
+        let p = entry.path();
+        if p.is_file() {
+            out.push((format!("{prefix}{}", n.to_string_lossy()), p));
+            if out.len() >= limit {
+                break;
+            }
         }
     }
-    go(&pattern.chars().collect::<Vec<_>>(), &name.chars().collect::<Vec<_>>())
+    out.sort();
+    Ok(out)
+}
+
+/// A matcher for one file name where `*` is any run of characters and `?` any one character;
+/// every other character, `[`, `{` and `\` included, stands for itself.
+fn wildcard_matcher(name: &str) -> Result<globset::GlobMatcher, String> {
+    let mut glob = String::with_capacity(name.len());
+    for c in name.chars() {
+        match c {
+            // `**` means what `*` does here; one star keeps globset's recursive rules out.
+            '*' if glob.ends_with('*') => {}
+            '*' | '?' => glob.push(c),
+            '[' | ']' | '{' | '}' | '\\' => {
+                glob.push('[');
+                glob.push(c);
+                glob.push(']');
+            }
+            _ => glob.push(c),
+        }
+    }
+    globset::GlobBuilder::new(&glob)
+        .literal_separator(true)
+        .backslash_escape(false)
+        .build()
+        .map(|g| g.compile_matcher())
+        .map_err(|e| format!("`{name}` is not a usable file-name pattern: {e}"))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn wildcard(pattern: &str, name: &str) -> bool {
+        wildcard_matcher(pattern).unwrap().is_match(name)
+    }
 
     #[test]
     fn paths_parse() {
@@ -686,6 +792,10 @@ mod tests {
         assert!(wildcard("*.ron", "demo.ron"));
         assert!(wildcard("t?ble*.ron", "table3.ron"));
         assert!(!wildcard("*.ron", "demo.mcap"));
+        assert!(wildcard("a[1]{x,y}!.ron", "a[1]{x,y}!.ron"));
+        assert!(!wildcard("a[1].ron", "a1.ron"));
+        assert!(wildcard("**.ron", "x.ron"));
+        assert!(!wildcard("?.ron", "ab.ron"));
     }
 
     #[test]

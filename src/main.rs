@@ -49,11 +49,16 @@ enum Command {
         A scenario is parsed and validated (every field, the geometry, and what the run would \
         cost against the limits). An experiment is expanded into its run list (every scenario, \
         variant and seed, with every override applied and validated); `check` prints the run \
-        count, as `sortie batch` would run it.")]
+        count, as `sortie batch` would run it. An experiment with runs that its overrides make \
+        invalid is refused (exit 2) unless --allow-invalid-runs is given.")]
     Check {
         /// Scenario or experiment files (RON).
         #[arg(required = true)]
         files: Vec<PathBuf>,
+        /// Accept an experiment some of whose runs its overrides make invalid (`sortie batch`
+        /// records each such run as a failed line).
+        #[arg(long)]
+        allow_invalid_runs: bool,
     },
     /// Re-simulate a replay from its embedded scenario and seed; exit 0 when the bytes match.
     Verify {
@@ -291,7 +296,7 @@ fn main() -> ExitCode {
             },
         ),
         Some(Command::Run(args)) => run(limits, args),
-        Some(Command::Check { files }) => check(limits, &files),
+        Some(Command::Check { files, allow_invalid_runs }) => check(limits, &files, allow_invalid_runs),
         Some(Command::Verify { replay, threads }) => verify(limits, &replay, threads),
         Some(Command::Info { replay }) => info(&replay),
         Some(Command::Batch(args)) => batch(limits, args),
@@ -388,13 +393,28 @@ fn run(limits: Limits, args: RunArgs) -> Result<(), Failure> {
     }
 }
 
-fn check(limits: Limits, paths: &[PathBuf]) -> Result<(), Failure> {
+fn check(limits: Limits, paths: &[PathBuf], allow_invalid_runs: bool) -> Result<(), Failure> {
     let mut bad = 0;
     for p in paths {
         if sortie::experiment::is_experiment_file(p, limits.scenario_bytes) {
             match sortie::experiment::RunList::load_with(p, limits) {
                 Ok(list) => {
                     let failing = list.runs.iter().filter(|r| r.source.is_err()).count();
+                    if failing > 0 && !allow_invalid_runs {
+                        bad += 1;
+                        let first = list.runs.iter().find_map(|r| r.source.as_ref().err().map(|e| (r, e)));
+                        let (r, why) = first.expect("a failing run");
+                        eprintln!(
+                            "{}: {failing} of {} runs are invalid after overrides (the first: {} {} seed {}: {why}); \
+                             pass --allow-invalid-runs to accept them (`sortie batch` records them as failed)",
+                            p.display(),
+                            list.runs.len(),
+                            r.scenario_path,
+                            r.variant,
+                            r.seed
+                        );
+                        continue;
+                    }
                     let note = if failing > 0 {
                         format!(", {failing} of them invalid after overrides")
                     } else {

@@ -1,0 +1,206 @@
+//! Experiments written as a hostile (or careless) user would, through the binary: one scenario
+//! under several names (pseudo-replication), a seed range that wraps past `u64::MAX`, runs that
+//! the overrides make invalid, a glob that backtracking would take minutes on, a glob matching
+//! more files than the limit. Each case is built at run time in a temp folder.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("sortie-hostile-exp-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// Runs sortie, killing it (and failing) if it is still running after `limit`.
+fn sortie_within(args: &[&str], limit: Duration) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_sortie"))
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("sortie starts");
+    let start = Instant::now();
+    loop {
+        if child.try_wait().expect("try_wait").is_some() {
+            return child.wait_with_output().expect("sortie output");
+        }
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("sortie {args:?} still running after {limit:?}: killed");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn sortie(args: &[&str]) -> Output {
+    sortie_within(args, Duration::from_secs(60))
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn refused(o: &Output, want: &str, what: &str) {
+    assert_eq!(o.status.code(), Some(2), "{what}: exit 2 expected\n{}", stderr(o));
+    assert!(stderr(o).contains(want), "{what}: expected {want:?} in\n{}", stderr(o));
+}
+
+fn copy_scenario(name: &str, to: &Path) {
+    std::fs::copy(root().join("scenarios").join(name), to).unwrap();
+}
+
+/// `random_field.ron`, `./random_field.ron` and `../scenarios/random_field.ron` are one file:
+/// three groups of it would triple n and shrink the confidence interval on the same data.
+#[test]
+fn one_scenario_under_several_names_is_refused() {
+    let work = tmp("dup");
+    let dir = work.join("scenarios");
+    std::fs::create_dir_all(&dir).unwrap();
+    copy_scenario("random_field.ron", &dir.join("random_field.ron"));
+    let exp = dir.join("exp.ron");
+    std::fs::write(
+        &exp,
+        r#"(name: "dup", scenarios: ["random_field.ron", "../scenarios/random_field.ron"], seeds: Range(start: 0, count: 5))"#,
+    )
+    .unwrap();
+    let want = "scenarios[0] (`random_field.ron`) and scenarios[1] (`../scenarios/random_field.ron`) are the same file";
+    refused(&sortie(&["check", s(&exp)]), want, "check, two names");
+    refused(&sortie(&["batch", s(&exp), "--out", s(&work.join("out"))]), want, "batch, two names");
+    assert!(!work.join("out").join("results.jsonl").exists(), "nothing ran");
+
+    std::fs::write(
+        &exp,
+        r#"(name: "dup", scenarios: ["random_field.ron", "demo.ron", "./random_field.ron"], seeds: List([1]))"#,
+    )
+    .unwrap();
+    copy_scenario("demo.ron", &dir.join("demo.ron"));
+    refused(
+        &sortie(&["check", s(&exp)]),
+        "scenarios[0] (`random_field.ron`) and scenarios[2] (`./random_field.ron`) are the same file",
+        "check, ./",
+    );
+
+    // A glob that picks up a link to a file already listed.
+    std::os::unix::fs::symlink(dir.join("demo.ron"), dir.join("link.ron")).unwrap();
+    std::fs::write(&exp, r#"(name: "dup", scenarios: ["demo.ron", "l*.ron"], seeds: List([1]))"#).unwrap();
+    refused(
+        &sortie(&["check", s(&exp)]),
+        "scenarios[0] (`demo.ron`) and scenarios[1] (`l*.ron` matching `link.ron`) are the same file",
+        "check, a link",
+    );
+    std::fs::remove_file(dir.join("link.ron")).unwrap();
+
+    // A copy is the same scenario too.
+    copy_scenario("demo.ron", &dir.join("copy.ron"));
+    std::fs::write(&exp, r#"(name: "dup", scenarios: ["demo.ron", "copy.ron"], seeds: List([1]))"#).unwrap();
+    refused(
+        &sortie(&["check", s(&exp)]),
+        "scenarios[0] (`demo.ron`) and scenarios[1] (`copy.ron`) are two files with the same content",
+        "check, a copy",
+    );
+
+    // Distinct scenarios still pass.
+    std::fs::remove_file(dir.join("copy.ron")).unwrap();
+    std::fs::write(&exp, r#"(name: "ok", scenarios: ["demo.ron", "random_field.ron"], seeds: List([1]))"#).unwrap();
+    let o = sortie(&["check", s(&exp)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("2 runs"), "{}", stdout(&o));
+}
+
+/// `Range(start: u64::MAX, count: 2)` would be seeds [u64::MAX, 0].
+#[test]
+fn a_seed_range_past_u64_max_is_refused() {
+    let work = tmp("range");
+    copy_scenario("demo.ron", &work.join("demo.ron"));
+    let exp = work.join("exp.ron");
+    std::fs::write(
+        &exp,
+        format!(r#"(name: "wrap", scenarios: ["demo.ron"], seeds: Range(start: {}, count: 2))"#, u64::MAX),
+    )
+    .unwrap();
+    let o = sortie(&["check", s(&exp)]);
+    refused(&o, "seeds.count: Range(start: 18446744073709551615, count: 2) goes past the largest seed", "check");
+    assert!(stderr(&o).contains("wrap around to 0"), "{}", stderr(&o));
+    refused(&sortie(&["batch", s(&exp), "--out", s(&work.join("out"))]), "seeds.count", "batch");
+
+    // The last seed itself is fine.
+    std::fs::write(
+        &exp,
+        format!(r#"(name: "last", scenarios: ["demo.ron"], seeds: Range(start: {}, count: 1))"#, u64::MAX),
+    )
+    .unwrap();
+    let o = sortie(&["check", s(&exp)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+/// `check` on an experiment whose overrides make runs invalid exits 2 unless asked to allow them.
+#[test]
+fn check_refuses_invalid_runs_unless_allowed() {
+    let work = tmp("invalid");
+    copy_scenario("demo.ron", &work.join("demo.ron"));
+    let exp = work.join("exp.ron");
+    std::fs::write(
+        &exp,
+        r#"(name: "badv", scenarios: ["demo.ron"], seeds: List([1, 2]), variants: [(path: "uavs[0].radius", values: [1.0, -2.0])])"#,
+    )
+    .unwrap();
+    let o = sortie(&["check", s(&exp)]);
+    refused(&o, "2 of 4 runs are invalid after overrides", "check");
+    assert!(stderr(&o).contains("uavs[0].radius: expected a number > 0"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--allow-invalid-runs"), "{}", stderr(&o));
+
+    let o = sortie(&["check", s(&exp), "--allow-invalid-runs"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("4 runs, 2 of them invalid after overrides"), "{}", stdout(&o));
+
+    let o = sortie(&["check", "--help"]);
+    assert!(stdout(&o).contains("--allow-invalid-runs"), "{}", stdout(&o));
+}
+
+/// A backtracking matcher takes 27 s on `*a*a*a*a*b` against one 200-character name, and far
+/// longer with more stars; a linear matcher answers at once.
+#[test]
+fn a_pathological_glob_finishes_quickly() {
+    let work = tmp("glob");
+    std::fs::write(work.join(format!("{}.ron", "a".repeat(196))), "").unwrap();
+    let exp = work.join("exp.ron");
+    let pattern = format!("{}b", "*a".repeat(12));
+    std::fs::write(&exp, format!(r#"(name: "g", scenarios: ["{pattern}"], seeds: List([1]))"#)).unwrap();
+    let o = sortie_within(&["check", s(&exp)], Duration::from_secs(10));
+    refused(&o, &format!("scenario `{pattern}` matches no file"), "check");
+
+    // Globs still match as before.
+    copy_scenario("demo.ron", &work.join("demo.ron"));
+    std::fs::write(&exp, r#"(name: "g", scenarios: ["d?m*.ron"], seeds: List([1]))"#).unwrap();
+    let o = sortie_within(&["check", s(&exp)], Duration::from_secs(10));
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+/// A glob matching more scenario files than the limit is refused before any is read.
+#[test]
+fn a_glob_matching_too_many_files_is_refused() {
+    let work = tmp("many");
+    for i in 0..=sortie::experiment::MAX_SCENARIO_FILES {
+        std::fs::write(work.join(format!("s{i:05}.ron")), "not read").unwrap();
+    }
+    let exp = work.join("exp.ron");
+    std::fs::write(&exp, r#"(name: "many", scenarios: ["s*.ron"], seeds: List([1]))"#).unwrap();
+    let o = sortie_within(&["check", s(&exp)], Duration::from_secs(10));
+    refused(&o, &format!("scenarios[0]: `s*.ron` brings the scenario files past the limit of {}", 1000), "check");
+}
