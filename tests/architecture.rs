@@ -130,14 +130,22 @@ fn no_import_from_a_lower_layer_to_a_higher_one() {
 
 /// Only the sortie package writes files: `output.rs` (atomic replacement) and `batch.rs`
 /// (the append-only results.jsonl and its folders). The algorithms, engine and systems only
-/// read.
+/// read. (A module's unit tests, after its `#[cfg(test)]`, may make the files they read.)
 #[test]
 fn only_output_rs_and_batch_rs_write_files() {
     let writes = ["fs::write", "File::create", "OpenOptions", "create_dir", "fs::rename", "remove_file"];
-    let mut found = violations("engine/src", &writes, |_| false);
-    found.extend(violations("algorithms/src", &writes, |_| false));
-    found.extend(violations("systems/src", &writes, |_| false));
-    found.extend(violations("src", &writes, |p| p.ends_with("src/output.rs") || p.ends_with("src/batch.rs")));
+    let mut found = Vec::new();
+    for dir in ["engine/src", "algorithms/src", "systems/src", "src"] {
+        for (path, text) in sources(dir) {
+            if dir == "src" && (path.ends_with("src/output.rs") || path.ends_with("src/batch.rs")) {
+                continue;
+            }
+            let code = text.split("#[cfg(test)]").next().unwrap_or("");
+            for needle in writes {
+                found.extend(code_lines_with(code, needle).iter().map(|l| format!("{path}: {}", l.trim())));
+            }
+        }
+    }
     assert!(found.is_empty(), "file writes outside src/output.rs and src/batch.rs:\n{found:#?}");
 }
 
