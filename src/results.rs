@@ -274,13 +274,11 @@ pub fn run_metrics(r: &RunReport, timing: RunTiming) -> BTreeMap<String, Option<
     for pm in &r.planner_metrics {
         planner.entry(pm.name.as_str()).or_default().push(pm.value);
     }
+    // Each figure aggregates its UAVs as declared (a minimum stays a minimum); a name no
+    // planner declares cannot be set (the debug build's report refuses it).
+    let decls = sortie_systems::planners::all_metric_decls();
     for (name, v) in planner {
-        // Each figure aggregates its UAVs as declared (a minimum stays a minimum); a name no
-        // planner declares cannot be set (the debug build's report refuses it).
-        let how = sortie_systems::planners::all_metric_decls()
-            .into_iter()
-            .find(|d| d.name == name)
-            .map_or(Aggregate::Mean, |d| d.aggregate);
+        let how = decls.iter().find(|d| d.name == name).map_or(Aggregate::Mean, |d| d.aggregate);
         m.insert(format!("pm.{name}"), how.of(v.iter().copied()));
     }
     m
