@@ -302,6 +302,10 @@ impl RunList {
                 let message = format!("expected a label without `,` or `=`, found `{}`", a.labels[k]);
                 return Err(invalid(&format!("variants[{i}].labels[{k}]"), message));
             }
+            if let Some((k, v)) = a.values.iter().enumerate().find_map(|(k, v)| non_finite(v).map(|x| (k, x))) {
+                let message = format!("expected a finite number, found {v} (no scenario field takes a number that is not finite)");
+                return Err(invalid(&format!("variants[{i}].values[{k}]"), message));
+            }
             let labels = a.value_labels();
             let mut seen = std::collections::BTreeSet::new();
             if let Some(k) = (0..labels.len()).find(|&k| !seen.insert(&labels[k])) {
@@ -577,6 +581,18 @@ pub fn value_label(v: &ron::Value) -> String {
     match v {
         ron::Value::String(s) => s.clone(),
         other => ron::to_string(other).unwrap_or_else(|_| "?".into()),
+    }
+}
+
+/// The first number in `value` (at any depth) that is not finite: an override of `inf`
+/// would otherwise reach the scenario as JSON's `null` ("invalid type: null").
+fn non_finite(value: &ron::Value) -> Option<f64> {
+    match value {
+        ron::Value::Number(n) => Some(n.into_f64()).filter(|x| !x.is_finite()),
+        ron::Value::Option(Some(inner)) => non_finite(inner),
+        ron::Value::Seq(items) => items.iter().find_map(non_finite),
+        ron::Value::Map(map) => map.iter().find_map(|(k, v)| non_finite(k).or_else(|| non_finite(v))),
+        _ => None,
     }
 }
 

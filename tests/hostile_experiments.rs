@@ -204,3 +204,29 @@ fn a_glob_matching_too_many_files_is_refused() {
     let o = sortie_within(&["check", s(&exp)], Duration::from_secs(10));
     refused(&o, &format!("scenarios[0]: `s*.ron` brings the scenario files past the limit of {}", 1000), "check");
 }
+
+/// An override value of `inf` (or `-inf`, `NaN`, nested in a struct value) is refused at
+/// its place in the experiment, as not a finite number, before anything runs; before, it
+/// reached the scenario as JSON's `null` and every run failed with "invalid type: null".
+#[test]
+fn a_non_finite_override_value_is_refused_where_it_is_written() {
+    let work = tmp("inf");
+    copy_scenario("demo.ron", &work.join("demo.ron"));
+    let exp = work.join("exp.ron");
+    for (values, want) in [
+        ("[10.0, inf]", "variants[0].values[1]: expected a finite number, found inf"),
+        ("[-inf]", "variants[0].values[0]: expected a finite number, found -inf"),
+        ("[20.0, 30.0, NaN]", "variants[0].values[2]: expected a finite number, found NaN"),
+    ] {
+        let text = format!(
+            r#"(name: "inf", scenarios: ["demo.ron"], seeds: List([1]), variants: [(path: "uavs[*].planner.Direct.cruise_speed", values: {values})])"#
+        );
+        std::fs::write(&exp, text).unwrap();
+        refused(&sortie(&["check", s(&exp)]), want, values);
+        refused(&sortie(&["batch", s(&exp), "--out", s(&work.join("out"))]), want, values);
+        assert!(!work.join("out").join("results.jsonl").exists(), "nothing ran");
+    }
+    let nested = r#"(name: "inf", scenarios: ["demo.ron"], seeds: List([1]), variants: [(path: "uavs[*].limits", values: [(speed_min: 0.0, speed_max: inf, turn_rate_max: 1.0, accel_max: 1.0, turn_accel_max: 1.0)])])"#;
+    std::fs::write(&exp, nested).unwrap();
+    refused(&sortie(&["check", s(&exp)]), "variants[0].values[0]: expected a finite number, found inf", "nested");
+}

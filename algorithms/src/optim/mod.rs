@@ -67,6 +67,26 @@ impl Method {
         }
     }
 
+    /// The most objective evaluations a run of `population` members over `iterations`
+    /// iterations can spend, with the method's default coefficients: the initial population,
+    /// then per iteration what the update evaluates at most (checked against each swarm's own
+    /// counter in the tests below). An f64, so absurd sizes cannot overflow the estimate.
+    pub fn max_evaluations(self, population: u32, iterations: u32) -> f64 {
+        let n = f64::from(population);
+        let per_iteration = match self {
+            // A soft or hard besiege with progressive rapid dives evaluates Y, then Z if Y
+            // did not improve; the other moves evaluate once.
+            Method::Cachho | Method::Hho => 2.0 * n,
+            // Every employed bee, n onlookers, and at most one scout.
+            Method::Abc => 2.0 * n + 1.0,
+            // Scouts (h tries each) or summoned wolves (one try each), the siege of all but
+            // the lead, and at most n − 1 renewed wolves.
+            Method::Wpa => (n - 1.0).max(0.0) * (f64::from(Wpa::default().directions.max(1)) + 2.0),
+            Method::Pso | Method::Aco | Method::Woa | Method::Gwo => n,
+        };
+        n + f64::from(iterations) * per_iteration
+    }
+
     pub fn label(self) -> &'static str {
         ["cachho", "hho", "abc", "wpa", "pso", "aco", "woa", "gwo"][self as usize]
     }
@@ -293,6 +313,30 @@ mod suite {
             budget,
             &mut rng,
         )
+    }
+
+    /// The work budgets (cachho's search, pso_dubins' evaluations) trust
+    /// [`Method::max_evaluations`]: it must bound what each swarm's own counter measures, on
+    /// every function (their acceptance rules differ) and at small and large populations.
+    #[test]
+    fn max_evaluations_bounds_every_optimisers_measured_count() {
+        for method in Method::ALL {
+            for function in Benchmark::ALL {
+                for (population, iterations) in [(2, 1), (3, 9), (12, 15), (40, 6)] {
+                    let budget = Budget { population, iterations };
+                    let o = run(method, function, 4, budget, 17);
+                    let bound = method.max_evaluations(population as u32, iterations as u32);
+                    assert!(
+                        o.evaluations as f64 <= bound,
+                        "{} on {} (n {population}, T {iterations}): {} evaluations, bound {bound}",
+                        method.label(),
+                        function.label(),
+                        o.evaluations
+                    );
+                    assert!(o.evaluations as f64 >= (population * (iterations + 1)) as f64 * 0.5, "the counter counts");
+                }
+            }
+        }
     }
 
     #[test]

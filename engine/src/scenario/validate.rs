@@ -51,6 +51,11 @@ pub fn number(v: f64) -> String {
     if v.is_finite() && a != 0.0 && !(1e-6..1e15).contains(&a) { format!("{v:e}") } else { format!("{v}") }
 }
 
+/// A point as a message shows it: `(x, y)`, each a [`number`].
+pub fn point(p: (f64, f64)) -> String {
+    format!("({}, {})", number(p.0), number(p.1))
+}
+
 impl Issues {
     /// An empty list checked against `limits`.
     pub fn with_limits(limits: Limits) -> Self {
@@ -209,6 +214,69 @@ impl<P: PlannerChoice> Scenario<P> {
                 Err(e) => is.push("random_obstacles", e.to_string()),
                 Ok(obstacles) => self.check_clear_of_obstacles(&obstacles, is),
             }
+            self.check_obstacles_reach_the_world(is);
+            self.check_starts_apart(is);
+        }
+    }
+
+    /// Every hand-placed obstacle reaches into the world: one entirely outside could never
+    /// be met (a typo in its coordinates, most likely). Judged by its bounding box, so a
+    /// turned rectangle just off a corner passes.
+    fn check_obstacles_reach_the_world(&self, is: &mut Issues) {
+        let (lo, hi) = (self.world.min, self.world.max);
+        for (i, spec) in self.obstacles.iter().enumerate() {
+            let (pose, shape) = ObstacleShape::from_spec(spec).to_parry();
+            let aabb = shape.compute_aabb(&pose);
+            let (min, max) = (aabb.mins, aabb.maxs);
+            if max.x < lo.0 || max.y < lo.1 || min.x > hi.0 || min.y > hi.1 {
+                is.push(
+                    format!("obstacles[{i}]"),
+                    format!(
+                        "expected an obstacle that reaches into the world {}–{}, found it entirely outside (its bounding box is {}–{})",
+                        point(lo),
+                        point(hi),
+                        point((min.x, min.y)),
+                        point((max.x, max.y))
+                    ),
+                );
+            }
+        }
+    }
+
+    /// No two UAVs' bodies overlap at their starts when touching is a crash
+    /// (`world.uav_collisions`): both would crash on the first tick. The starts are sorted
+    /// along x so the check is O(n log n + overlapping pairs) for a fleet spread out.
+    fn check_starts_apart(&self, is: &mut Issues) {
+        if !self.world.uav_collisions {
+            return;
+        }
+        let widest = self.uavs.iter().map(|u| u.radius).fold(0.0, f64::max);
+        let mut order: Vec<usize> = (0..self.uavs.len()).collect();
+        order.sort_by(|&a, &b| self.uavs[a].start.x.total_cmp(&self.uavs[b].start.x).then(a.cmp(&b)));
+        let mut found = Vec::new();
+        for (k, &a) in order.iter().enumerate() {
+            let ua = &self.uavs[a];
+            for &b in order[k + 1..].iter().take_while(|&&b| self.uavs[b].start.x - ua.start.x < ua.radius + widest) {
+                let ub = &self.uavs[b];
+                let d = libm::hypot(ub.start.x - ua.start.x, ub.start.y - ua.start.y);
+                if d < ua.radius + ub.radius {
+                    found.push((a.min(b), a.max(b), d));
+                }
+            }
+        }
+        found.sort_by_key(|&(a, b, _)| (b, a));
+        for (a, b, d) in found {
+            let (ua, ub) = (&self.uavs[a], &self.uavs[b]);
+            is.push(
+                format!("uavs[{b}].start"),
+                format!(
+                    "expected a start clear of uavs[{a}] (id {}), found the bodies overlapping at tick 0 (centres {} m apart, radii {} + {} m): both would crash on the first tick (move a start, or set world.uav_collisions: false)",
+                    ua.id,
+                    number(d),
+                    number(ua.radius),
+                    number(ub.radius)
+                ),
+            );
         }
     }
 
@@ -238,7 +306,12 @@ impl<P: PlannerChoice> Scenario<P> {
             {
                 is.push(
                     format!("{path}.{name}"),
-                    format!("expected a point inside the world bounds, found ({}, {})", pose.x, pose.y),
+                    format!(
+                        "expected a point inside the world bounds {}–{}, found {}",
+                        point(self.world.min),
+                        point(self.world.max),
+                        point((pose.x, pose.y))
+                    ),
                 );
             }
         }
@@ -311,7 +384,7 @@ impl<P: PlannerChoice> Scenario<P> {
                             format!("random obstacle #{}", k - self.obstacles.len())
                         };
                         let how = if d < 0.0 { "inside" } else { "touching" };
-                        is.push(format!("uavs[{i}].{name}"), format!("expected a pose clear of obstacles, found it {how} {which} (clearance {d:.3}, body radius {})", u.radius));
+                        is.push(format!("uavs[{i}].{name}"), format!("expected a pose clear of obstacles, found it {how} {which} (clearance {d:.3}, body radius {})", number(u.radius)));
                     }
                 }
             }
@@ -337,7 +410,7 @@ impl WorldSpec {
             .iter()
             .all(|(f, v)| is.finite(&format!("{path}.{f}"), *v));
         if finite && (min.0 >= max.0 || min.1 >= max.1) {
-            is.push(path, format!("expected min < max on both axes, found min {min:?}, max {max:?}"));
+            is.push(path, format!("expected min < max on both axes, found min {}, max {}", point(min), point(max)));
         }
     }
 
@@ -365,11 +438,11 @@ impl ObstacleSpec {
                 is.positive(&format!("{p}.radius"), *radius);
             }
             ObstacleSpec::Rect { min, max } => {
-                for (n, v) in [("min.0", min.0), ("min.1", min.1), ("max.0", max.0), ("max.1", max.1)] {
-                    is.finite(&format!("{p}.{n}"), v);
-                }
-                if min.0 >= max.0 || min.1 >= max.1 {
-                    is.push(p, format!("expected min < max on both axes, found min {min:?}, max {max:?}"));
+                let finite = [("min.0", min.0), ("min.1", min.1), ("max.0", max.0), ("max.1", max.1)]
+                    .iter()
+                    .fold(true, |all, (n, v)| is.finite(&format!("{p}.{n}"), *v) && all);
+                if finite && (min.0 >= max.0 || min.1 >= max.1) {
+                    is.push(p, format!("expected min < max on both axes, found min {}, max {}", point(*min), point(*max)));
                 }
             }
             ObstacleSpec::RotatedRect { center, half_extents, angle } => {
@@ -462,7 +535,7 @@ impl PathLossSpec {
         is.finite(&at("transmit_dbm"), self.transmit_dbm);
         is.finite(&at("noise_dbm"), self.noise_dbm);
         if !(self.nlos_factor > 0.0 && self.nlos_factor <= 1.0) {
-            is.push(at("nlos_factor"), format!("expected 0 < k ≤ 1 (a power attenuation), got {}", self.nlos_factor));
+            is.push(at("nlos_factor"), format!("expected 0 < k ≤ 1 (a power attenuation), found {}", number(self.nlos_factor)));
         }
     }
 }

@@ -195,7 +195,10 @@ pub fn check_cruise_speed(path: &str, cruise_speed: f64, uav: &UavSpec<PlannerCo
         issues.push(
             path,
             format!(
-                "expected a speed within the UAV's limits [speed_min, speed_max] = [{lo}, {hi}] m/s, found {cruise_speed} (change the speed or `limits`)"
+                "expected a speed within the UAV's limits [speed_min, speed_max] = [{}, {}] m/s, found {} (change the speed or `limits`)",
+                sortie_engine::scenario::number(lo),
+                sortie_engine::scenario::number(hi),
+                sortie_engine::scenario::number(cruise_speed)
             ),
         );
     }

@@ -386,4 +386,27 @@ mod tests {
         assert!(a.objective() < 100.0, "{}", a.objective());
         assert_eq!(a.curve.len(), 60);
     }
+
+    /// `check`'s work budget ([`CachhoParams::search_work`]) counts each UAV's evaluations
+    /// as its optimiser's most: the search's own counter never exceeds it, for any method.
+    #[test]
+    fn the_search_spends_no_more_evaluations_than_its_work_estimate_counts() {
+        let rock = Region::Disc(Disc::new(DVec2::new(50_000.0, 50_000.0), 6_000.0));
+        let mut p = problem(
+            vec![DVec2::new(10_000.0, 48_000.0), DVec2::new(10_000.0, 56_000.0), DVec2::new(12_000.0, 52_000.0)],
+            vec![DVec2::new(90_000.0, 50_000.0), DVec2::new(90_000.0, 54_000.0), DVec2::new(88_000.0, 52_000.0)],
+            vec![rock],
+        );
+        p.params.iterations = 7;
+        p.params.population = 6;
+        for method in Method::ALL {
+            let mut streams: Vec<_> = (0..3).map(|i| RandomStream::new(11, &format!("test/{i}"))).collect();
+            let outcome = cooperative_search(&p, method, &mut streams).unwrap();
+            let counted = 3.0 * method.max_evaluations(p.params.population, p.params.iterations);
+            assert!(outcome.evaluations as f64 <= counted, "{}: {} evaluations, the estimate counts {counted}", method.label(), outcome.evaluations);
+            let params = CachhoParams { optimizer: method, ..p.params.clone() };
+            let per_evaluation = params.search_work(3.0, 1.0) / counted;
+            assert!(per_evaluation >= 3.0 * (20.0 * 2.0 + 5.0 * 3.0 * 4.0), "an evaluation's tests are all counted: {per_evaluation}");
+        }
+    }
 }

@@ -113,8 +113,34 @@ impl Default for CachhoParams {
 /// Largest counts the objective's cost is checked against (it grows with their product).
 pub const MAX_WAYPOINTS: u32 = 100;
 pub const MAX_POINTS_PER_SEGMENT: u32 = 1000;
+/// The penalty per violation and each weight ω at most: F_obj is O(1–100) at the defaults
+/// (km plus 10 per violation); with at most ~10⁸ violations in one evaluation, 10⁶ × 10⁶ ×
+/// 10⁸ stays far from overflow (a penalty of 10³⁰⁸ made F_obj infinite and the figure
+/// absent), and beyond 10⁶ the length no longer orders feasible paths against the penalty.
+pub const MAX_WEIGHT: f64 = 1e6;
 
 impl CachhoParams {
+    /// The cooperative search's work, in units of about one risk-point test (one point
+    /// against one region, ~3 ns on the reference machine; a link test, path loss plus its
+    /// line of sight, counts 2), for `uavs` UAVs among `obstacles` obstacles. Per objective
+    /// evaluation ([`CooperativeProblem::evaluate`](super::core::CooperativeProblem)): each
+    /// of the N − 1 segments tests N_r risk points against every keep-out region and N_s
+    /// instants against the other UAVs' links (each crossing every blocker); per UAV and
+    /// iteration, the others' links are rebuilt (instants × UAVs² links). Evaluations are
+    /// the optimiser's most ([`Method::max_evaluations`](crate::optim::Method)) per UAV.
+    /// Measured (2 cores, idle): the paper's configuration is 5.0·10⁸ units, baked in 1.7 s;
+    /// 10 waypoints × 1000 division points × 20 iterations, 3.1·10⁹ in 9.8 s.
+    pub fn search_work(&self, uavs: f64, obstacles: f64) -> f64 {
+        let segments = f64::from(self.waypoints.max(2) - 1);
+        let (risk, division) = (f64::from(self.risk_points), f64::from(self.division_points));
+        let (regions, link) = (obstacles + 1.0, 2.0 * (obstacles + 1.0));
+        let per_evaluation = segments * (risk * regions + division * uavs * link);
+        let instants = segments * (division - 1.0).max(1.0) + 1.0;
+        let links_rebuilt = instants * uavs * uavs * link;
+        let evaluations = self.optimizer.max_evaluations(self.population, self.iterations);
+        uavs * (evaluations * per_evaluation + (f64::from(self.iterations) + 1.0) * links_rebuilt)
+    }
+
     pub fn validate(&self, path: &str, is: &mut Issues) {
         let at = |f: &str| format!("{path}.{f}");
         if !(3..=MAX_WAYPOINTS).contains(&self.waypoints) {
@@ -140,7 +166,26 @@ impl CachhoParams {
             ("weights.communication", self.weights.communication),
         ] {
             if !(v.is_finite() && v >= 0.0) {
-                is.push(at(name), format!("expected a finite value ≥ 0, found {v}"));
+                is.push(at(name), format!("expected a finite value ≥ 0, found {}", sortie_engine::scenario::number(v)));
+            }
+        }
+        for (name, v) in [
+            ("penalty", self.penalty),
+            ("weights.length", self.weights.length),
+            ("weights.turn", self.weights.turn),
+            ("weights.separation", self.weights.separation),
+            ("weights.risk", self.weights.risk),
+            ("weights.communication", self.weights.communication),
+        ] {
+            if v.is_finite() && v > MAX_WEIGHT {
+                is.push(
+                    at(name),
+                    format!(
+                        "expected at most {} (F_obj is O(1–100) at the defaults; a larger factor overflows it or drowns the path length), found {}",
+                        sortie_engine::scenario::number(MAX_WEIGHT),
+                        sortie_engine::scenario::number(v)
+                    ),
+                );
             }
         }
         if self.population < 2 {

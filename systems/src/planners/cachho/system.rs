@@ -10,7 +10,7 @@ use sortie_engine::components::*;
 use sortie_engine::events::{EventKind, EventLog};
 use sortie_engine::metrics::{MetricDecl, PlannerMetrics};
 use sortie_engine::rng::RandomStream;
-use sortie_engine::scenario::{Budget, Issues, Scenario};
+use sortie_engine::scenario::{Budget, Issues, Scenario, number};
 
 use super::core::{CooperativeProblem, cooperative_search};
 use super::params::CachhoParams;
@@ -150,13 +150,13 @@ const FIGURES: [MetricDecl; 12] = [
     MetricDecl::new("evaluations", "", "objective evaluations of the search"),
 ];
 
-/// Objective evaluations of the whole search, each costing O(UAVs) more per UAV: UAVs² ×
-/// population × (iterations + 1).
+/// The cooperative search's real work ([`CachhoParams::search_work`]): the sizes that
+/// multiply (UAVs, population, iterations, waypoints, division and risk points, obstacles).
 pub const SEARCH_WORK: Budget = Budget {
     name: "cachho.search_work",
-    unit: "objective evaluations × UAVs (cachho UAVs² × population × (iterations + 1))",
-    limit: 100_000_000,
-    doc: "evaluations of the cooperative search, weighted by the fleet (the paper's 500 × 50 for 5 UAVs is 6.3·10⁵)",
+    unit: "search work units (~3 ns: UAVs × evaluations × waypoints × (risk points × obstacles + division points × UAVs × 2 obstacles); CachhoParams::search_work)",
+    limit: 20_000_000_000,
+    doc: "work of the cooperative search, about a minute at the limit (the paper's 5 UAVs × 50 × 500 is 5·10⁸ units, 1.7 s)",
 };
 
 /// The `cachho` planner in the registry.
@@ -175,18 +175,31 @@ impl Planner for Cachho {
 
     /// One cooperative search plans every `cachho` UAV: the same parameters, at most
     /// [`MAX_UAVS`](super::core::MAX_UAVS) of them, and the search's work within its budget.
-    fn validate_fleet(fleet: &[FleetMember<CachhoParams>], _scenario: &Scenario<PlannerConfig>, issues: &mut Issues) {
+    fn validate_fleet(fleet: &[FleetMember<CachhoParams>], scenario: &Scenario<PlannerConfig>, issues: &mut Issues) {
         require_same_params(fleet, "Cachho", "one cooperative search plans them all", issues);
         let first = &fleet[0];
+        let (w, h) = (scenario.world.max.0 - scenario.world.min.0, scenario.world.max.1 - scenario.world.min.1);
+        let diagonal = libm::hypot(w, h);
+        for (name, v, why) in [
+            ("separation_min", first.params.separation_min, "no two UAVs in it can be farther apart"),
+            ("obstacle_margin", first.params.obstacle_margin, "every point of the world would be inside it"),
+        ] {
+            if v.is_finite() && diagonal.is_finite() && v >= diagonal {
+                issues.push(
+                    format!("{}.planner.Cachho.{name}", first.path()),
+                    format!("expected less than the world's diagonal {} m ({why}), found {} m", number(diagonal), number(v)),
+                );
+            }
+        }
         if fleet.len() > super::core::MAX_UAVS {
             issues.push(
                 format!("{}.planner", fleet[super::core::MAX_UAVS].path()),
                 format!("expected at most {} cachho UAVs (one cooperative search), found {}", super::core::MAX_UAVS, fleet.len()),
             );
         }
-        let (n, p) = (fleet.len() as f64, first.params);
-        let work = n * n * f64::from(p.population) * (f64::from(p.iterations) + 1.0);
-        issues.within_budget(&format!("{}.planner.Cachho.iterations", first.path()), &SEARCH_WORK, work);
+        let obstacles = scenario.obstacles.len() as f64 + scenario.random_obstacles.as_ref().map_or(0.0, |r| f64::from(r.count));
+        let work = first.params.search_work(fleet.len() as f64, obstacles);
+        issues.within_budget(&format!("{}.planner.Cachho", first.path()), &SEARCH_WORK, work);
     }
 
     fn attach(params: &CachhoParams, uav: &mut EntityWorldMut) {

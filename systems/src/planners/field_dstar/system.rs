@@ -477,7 +477,11 @@ fn check_tracker_fits_limits(params: &FieldDStarParams, uav: &UavSpec<PlannerCon
         issues.push(
             format!("{path}.limits.turn_accel_max"),
             format!(
-                "expected at least heading_gain × turn_rate_max = {gain} × {omega} = {needed} rad/s² for field_dstar's heading tracker, found {alpha}: the UAV would weave behind its own corrections; raise turn_accel_max (paper 004's UAV: limits: (speed_min: 2, speed_max: 12, turn_rate_max: 1.2, accel_max: 4, turn_accel_max: 3))"
+                "expected at least heading_gain × turn_rate_max = {} × {} = {} rad/s² for field_dstar's heading tracker, found {}: the UAV would weave behind its own corrections; raise turn_accel_max (paper 004's UAV: limits: (speed_min: 2, speed_max: 12, turn_rate_max: 1.2, accel_max: 4, turn_accel_max: 3))",
+                sortie_engine::scenario::number(gain),
+                sortie_engine::scenario::number(omega),
+                sortie_engine::scenario::number(needed),
+                sortie_engine::scenario::number(alpha)
             ),
         );
     }

@@ -305,8 +305,9 @@ impl Planner for LeaderFollower {
             issues.push(
                 at(field),
                 format!(
-                    "expected at most the UAV's limits.turn_rate_max = {} rad/s, found {omega} (the engine would clamp the arcs the planner flies)",
-                    uav.limits.turn_rate_max
+                    "expected at most the UAV's limits.turn_rate_max = {} rad/s, found {} (the engine would clamp the arcs the planner flies)",
+                    sortie_engine::scenario::number(uav.limits.turn_rate_max),
+                    sortie_engine::scenario::number(omega)
                 ),
             );
         }
@@ -331,7 +332,7 @@ impl Planner for LeaderFollower {
         if times > MAX_TIME_STEPS {
             issues.push(
                 at("time_step"),
-                format!("expected at most {MAX_TIME_STEPS} t values (R/v / time_step), found {times}: raise time_step"),
+                format!("expected at most {MAX_TIME_STEPS} t values (R/v / time_step), found {}: raise time_step", sortie_engine::scenario::limits::count(times)),
             );
             return;
         }

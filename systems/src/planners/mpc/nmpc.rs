@@ -859,6 +859,33 @@ mod tests {
         assert!(matches!(s.status, SqpStatus::Converged | SqpStatus::IterationLimit));
     }
 
+    /// `check`'s solver budget (`system::step_work`) counts `sqp.max_iterations` QPs a
+    /// solve, each at most `QP_MAX_ITERATIONS` iterations: the solver's own counters never
+    /// exceed either, on an easy, a crowded and an impossible problem, at every cap.
+    #[test]
+    fn a_solve_spends_no_more_iterations_than_the_work_estimate_counts() {
+        let free = problem(vec![agent(1, pose(0.0, 0.0, 0.0), pose(120.0, 40.0, 0.3), vec![])]);
+        let a = agent(1, pose(0.0, 0.0, 0.0), pose(300.0, 0.0, 0.0), vec![Circle { center: DVec2::new(150.0, 0.0), radius: 30.0 }]);
+        let mut b = agent(2, pose(260.0, 5.0, std::f64::consts::PI), pose(-40.0, 5.0, std::f64::consts::PI), vec![]);
+        b.previous.speed_mps = 60.0;
+        let crowded = problem(vec![a, b]);
+        let mut impossible = problem(vec![agent(1, pose(0.0, 0.0, 0.0), pose(120.0, 0.0, 0.0), vec![])]);
+        impossible.others = vec![vec![DVec2::new(10.0, 0.0); 16]];
+        for p in [&free, &crowded, &impossible] {
+            for cap in [1, 2, 4, 9] {
+                let s = solve(p, &SqpSettings { max_iterations: cap, ..SqpSettings::default() });
+                assert!(s.iterations <= cap, "{} SQP iterations, cap {cap}", s.iterations);
+                assert!(
+                    s.qp_iterations <= s.iterations * crate::optim::qp::QP_MAX_ITERATIONS,
+                    "{} QP iterations over {} QPs",
+                    s.qp_iterations,
+                    s.iterations
+                );
+                assert!(s.qp_iterations >= s.iterations, "every QP counts an iteration: {s:?}");
+            }
+        }
+    }
+
     /// Two UAVs head-on, solved together: they keep d_safe at every step.
     #[test]
     fn a_centralized_pair_keeps_d_safe() {

@@ -3,7 +3,7 @@
 //! other default is ours, chosen as documented here and in docs/planners/mpc.md.
 
 use serde::{Deserialize, Serialize};
-use sortie_engine::scenario::Issues;
+use sortie_engine::scenario::{Issues, number};
 
 use super::nmpc::{Extension, SqpSettings, Weights};
 use crate::perception::BoundaryConfig;
@@ -146,6 +146,13 @@ impl Default for MpcParams {
 pub const MAX_HORIZON: u32 = 200;
 /// SQP iterations per step at most.
 pub const MAX_SQP_ITERATIONS: u32 = 100;
+/// A cost weight at most. J's terms are O(1) at the defaults (distances in metres over
+/// the horizon's reach, speeds over v_max); a weight of 10⁶ already makes J outweigh the L1
+/// penalty ρ per metre of violation, so constraints no longer hold, and 10³⁰⁸ overflows J.
+pub const MAX_WEIGHT: f64 = 1e6;
+/// ρ × the obstacle factor at most: the merit function's largest term per metre of
+/// violation must stay far from overflow when squared distances of a whole world enter it.
+pub const MAX_PENALTY: f64 = 1e12;
 
 impl MpcParams {
     pub fn validate(&self, path: &str, is: &mut Issues) {
@@ -162,6 +169,12 @@ impl MpcParams {
         let w = &self.weights;
         for (name, v) in [("terminal", w.terminal), ("heading", w.heading), ("speed", w.speed), ("turn", w.turn), ("smooth", w.smooth)] {
             is.non_negative(&f(&format!("weights.{name}")), v);
+            if v.is_finite() && v > MAX_WEIGHT {
+                is.push(
+                    f(&format!("weights.{name}")),
+                    format!("expected at most {} (J's terms are O(1): a larger weight swamps the penalty ρ that keeps the constraints), found {}", number(MAX_WEIGHT), number(v)),
+                );
+            }
         }
         if self.extension.samples > 100 || (self.extension.samples > 0 && self.extension.stride == 0) || self.extension.stride > 1000 {
             is.push(
@@ -179,8 +192,21 @@ impl MpcParams {
         is.positive(&f("sqp.feasibility_tolerance"), s.feasibility_tolerance);
         is.positive(&f("sqp.penalty"), s.penalty);
         is.positive(&f("sqp.obstacle_penalty_factor"), s.obstacle_penalty_factor);
+        let merit = s.penalty * s.obstacle_penalty_factor;
+        if merit.is_finite() && merit > MAX_PENALTY || s.penalty.is_finite() && s.penalty > MAX_PENALTY {
+            is.push(
+                f("sqp.penalty"),
+                format!(
+                    "expected ρ and ρ × obstacle_penalty_factor at most {} (the merit function must stay far from overflow), found ρ = {} and ×{}",
+                    number(MAX_PENALTY),
+                    number(s.penalty),
+                    number(s.obstacle_penalty_factor)
+                ),
+            );
+        }
         let g = &self.grouping;
         is.non_negative(&f("grouping.a"), g.a);
+        is.finite(&f("grouping.b"), g.b);
         is.non_negative(&f("grouping.b0"), g.b0);
         if g.a.is_finite() && g.b.is_finite() && g.b0.is_finite() && g.b - g.b0 <= g.a + g.b0 {
             is.push(

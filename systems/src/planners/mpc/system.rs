@@ -33,7 +33,7 @@ use sortie_engine::events::{EventKind, EventLog};
 use sortie_engine::metrics::{MetricDecl, PlannerMetrics, PlanningWallTime};
 use sortie_engine::replay::Channel;
 use sortie_engine::rng::RandomStream;
-use sortie_engine::scenario::{Budget, Issues, Scenario, SensorSpec, UavSpec};
+use sortie_engine::scenario::{Budget, Issues, Scenario, SensorSpec, UavSpec, number};
 
 use super::grouping::form_groups;
 use super::messages::PredictedTrajectory;
@@ -591,6 +591,56 @@ pub const QP_VARIABLES: Budget = Budget {
     doc: "decision variables of one QP (an interior-point solve of 20 000 takes seconds a tick)",
 };
 
+/// The run's real work: [`step_work`] a tick × `end.max_ticks`.
+pub const SOLVER_WORK: Budget = Budget {
+    name: "mpc.solver_work",
+    unit: "solver work units (~150 ns: max_ticks × SQP iterations × ((2 × horizon × UAVs)² + UAVs × (2 × horizon)²))",
+    limit: 2_000_000_000,
+    doc: "work of the run's SQP solves when every iteration is spent, some 5 minutes at the limit (paper 000's crossing, 4 UAVs × 1200 ticks, is 8.6·10⁷)",
+};
+
+/// One tick's work bound, in units of about 150 ns on the reference machine: each SQP
+/// iteration of the largest group's QP (every `mpc` UAV in one group, 2 N_p variables each;
+/// the KKT factorisation and the constraint Jacobians grow with the variables squared: H 15
+/// → 60 took 16× as long, measured), plus each UAV's clearance-only fallback solve, with
+/// every one of the `sqp.max_iterations` spent (each QP's own iterations are capped at
+/// `QP_MAX_ITERATIONS`). Measured, Centralized with 4 UAVs: 9.1 ms a tick at N_p = 15
+/// (57 600 units of iterations spent: 158 ns each) and 142 ms at N_p = 60 (154 ns).
+pub fn step_work(params: &MpcParams, uavs: f64) -> f64 {
+    let per_uav = 2.0 * f64::from(params.horizon);
+    let group = per_uav * uavs;
+    f64::from(params.sqp.max_iterations) * (group * group + uavs * per_uav * per_uav)
+}
+
+/// r_safe and d_safe against the physical scales: a UAV must see an obstacle before it is
+/// within r_safe of it (r_safe below its longest sensor range `sensor_range`), and two UAVs
+/// can be d_safe apart only if d_safe is below the world's diagonal (beyond it, every step's
+/// separation constraints fail: measured, 162 of 170 steps with d_safe = 10⁹).
+fn check_safety_distances(params: &MpcParams, scenario: &Scenario<PlannerConfig>, sensor_range: f64, path: &str, issues: &mut Issues) {
+    if params.r_safe.is_finite() && sensor_range.is_finite() && params.r_safe >= sensor_range {
+        issues.push(
+            format!("{path}.r_safe"),
+            format!(
+                "expected less than the UAV's longest sensor range {} m (it must see an obstacle before it is within r_safe of it), found {} m",
+                number(sensor_range),
+                number(params.r_safe)
+            ),
+        );
+    }
+    let (w, h) = (scenario.world.max.0 - scenario.world.min.0, scenario.world.max.1 - scenario.world.min.1);
+    let diagonal = libm::hypot(w, h);
+    if params.d_safe.is_finite() && diagonal.is_finite() && params.d_safe >= diagonal {
+        issues.push(
+            format!("{path}.d_safe"),
+            format!(
+                "expected less than the world's diagonal {} m (no two UAVs in it can be farther apart), found {} m",
+                number(diagonal),
+                number(params.d_safe)
+            ),
+        );
+    }
+}
+
 /// The `mpc` planner in the registry.
 pub struct Mpc;
 
@@ -621,7 +671,7 @@ impl Planner for Mpc {
             .flight(),
     ];
     const CHANNELS: &'static [Channel] = &[BELIEFS];
-    const BUDGETS: &'static [Budget] = &[QP_VARIABLES];
+    const BUDGETS: &'static [Budget] = &[QP_VARIABLES, SOLVER_WORK];
     type Params = MpcParams;
 
     fn validate(params: &MpcParams, path: &str, issues: &mut Issues) {
@@ -631,18 +681,23 @@ impl Planner for Mpc {
     /// An `mpc` UAV senses obstacles with at least one sensor and has the input-change
     /// bounds the QP needs.
     fn validate_uav(
-        _params: &MpcParams,
-        _scenario: &Scenario<PlannerConfig>,
+        params: &MpcParams,
+        scenario: &Scenario<PlannerConfig>,
         uav: &UavSpec<PlannerConfig>,
         path: &str,
         issues: &mut Issues,
     ) {
-        if uav.sensors.iter().all(|s| !matches!(s, SensorSpec::RayFan { .. } | SensorSpec::Radar { .. } | SensorSpec::RangeDisc { .. })) {
+        let sensed = uav.sensors.iter().map(|s| match s {
+            SensorSpec::RayFan { range, .. } | SensorSpec::Radar { range, .. } | SensorSpec::RangeDisc { range } => *range,
+        });
+        let Some(range) = sensed.reduce(f64::max) else {
             issues.push(
                 format!("{path}.sensors"),
                 "expected a sensor for mpc to see obstacles with (paper 000 §4.1: RayFan(range: 200, fov: 6.2832, rays: 90))",
             );
-        }
+            return;
+        };
+        check_safety_distances(params, scenario, range, &format!("{path}.planner.Mpc"), issues);
         let l = &uav.limits;
         if l.speed_min > 0.0 && !(l.accel_max > 0.0 && l.turn_accel_max > 0.0) {
             issues.push(format!("{path}.limits"), "expected positive accel_max and turn_accel_max for mpc's input-change bounds");
@@ -653,11 +708,14 @@ impl Planner for Mpc {
     /// problem is one QP); the largest problem (every `mpc` UAV in one group) fits the QP
     /// budget; and UAVs that may share a group (centralized or hybrid) have the same limits,
     /// since a group's QP has one set of input bounds (§4.3).
-    fn validate_fleet(fleet: &[FleetMember<MpcParams>], _scenario: &Scenario<PlannerConfig>, issues: &mut Issues) {
+    fn validate_fleet(fleet: &[FleetMember<MpcParams>], scenario: &Scenario<PlannerConfig>, issues: &mut Issues) {
         require_same_params(fleet, "Mpc", "the strategy and horizon make one problem per group", issues);
         let first = &fleet[0];
         let variables = fleet.len() as f64 * 2.0 * f64::from(first.params.horizon);
-        issues.within_budget(&format!("{}.planner.Mpc.horizon", first.path()), &QP_VARIABLES, variables);
+        if issues.within_budget(&format!("{}.planner.Mpc.horizon", first.path()), &QP_VARIABLES, variables) {
+            let work = scenario.end.max_ticks as f64 * step_work(&first.params, fleet.len() as f64);
+            issues.within_budget(&format!("{}.planner.Mpc", first.path()), &SOLVER_WORK, work);
+        }
         if first.params.strategy != Strategy::Distributed {
             for m in fleet.iter().filter(|m| m.uav.limits != first.uav.limits) {
                 issues.push(

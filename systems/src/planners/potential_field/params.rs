@@ -68,7 +68,8 @@ impl PotentialFieldParams {
                 at("min_clearance"),
                 format!(
                     "expected less than influence_distance ({}), found {}: no obstacle would ever repel",
-                    self.influence_distance, self.min_clearance
+                    sortie_engine::scenario::number(self.influence_distance),
+                    sortie_engine::scenario::number(self.min_clearance)
                 ),
             );
         }

@@ -63,7 +63,7 @@ impl WoaParams {
     pub fn validate(&self, path: &str, is: &mut Issues) {
         let at = |f: &str| format!("{path}.{f}");
         if !(self.lambda1 >= 0.0 && self.lambda1 <= 1.0) {
-            is.push(at("lambda1"), format!("expected λ₁ in [0, 1] (λ₂ = 1 − λ₁), found {}", self.lambda1));
+            is.push(at("lambda1"), format!("expected λ₁ in [0, 1] (λ₂ = 1 − λ₁), found {}", sortie_engine::scenario::number(self.lambda1)));
         }
         if !(1..=MAX_HORIZON).contains(&self.horizon) {
             is.push(at("horizon"), format!("expected 1 to {MAX_HORIZON} steps"));

@@ -249,6 +249,22 @@ impl Planner for Woa {
         let h = (scenario.world.max.1 - scenario.world.min.1) / cell;
         let cells = (w.ceil() * h.ceil()).max(0.0);
         let path = format!("{}.planner.Woa", first.path());
+        let needed = 2.0 * fleet.len() as f64;
+        if cell.is_finite() && (w < 1.0 || h < 1.0 || cells < needed) {
+            issues.push(
+                format!("{path}.altitude"),
+                format!(
+                    "expected a coverage cell 2R = 2·h·tan θ = {} m that fits the world ({} × {} m) at least {} times ({} per woa UAV), found {} cell(s): lower the altitude (Table 1: 150 m) or the detector's half angle",
+                    sortie_engine::scenario::number(cell),
+                    sortie_engine::scenario::number(scenario.world.max.0 - scenario.world.min.0),
+                    sortie_engine::scenario::number(scenario.world.max.1 - scenario.world.min.1),
+                    needed,
+                    2,
+                    sortie_engine::scenario::limits::count(cells)
+                ),
+            );
+            return;
+        }
         if issues.within_limit(&format!("{path}.altitude"), "search cells (world area / (2R)²)", cells, MAX_CELLS) {
             // Every woa UAV keeps its own map of the area: the maps' cells summed over the
             // fleet, against the planner-grid limit field_dstar's grids share.
