@@ -6,7 +6,7 @@
 //! leave at most a final line without its newline; readers ignore such a line and `--resume`
 //! cuts it off before appending, so a resumed batch ends with exactly the uninterrupted set.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
@@ -14,7 +14,7 @@ use std::time::Instant;
 
 use crate::experiment::{RunList, RunSpec};
 use crate::job::{WorkerJob, execute};
-use crate::results::{ResultLine, RunKey, RunStatus, read_results};
+use crate::results::{FailureCounts, FailureKind, ResultLine, RunKey, RunStatus, read_results};
 use crate::worker::{ProcessLimits, run_in_child};
 
 /// Which part of the run list this process runs.
@@ -56,6 +56,9 @@ pub struct BatchOptions {
     pub record: bool,
     /// Rewrite `results.jsonl` with its good lines first (implies resuming).
     pub repair: bool,
+    /// Run again every run whose line records a failure, of either kind (implies resuming).
+    /// Resuming alone runs again only environment failures.
+    pub retry_failed: bool,
     /// Scenario limits are ×100 (`--allow-large`).
     pub allow_large: bool,
     pub isolation: Isolation,
@@ -71,6 +74,7 @@ impl BatchOptions {
             resume: false,
             record: false,
             repair: false,
+            retry_failed: false,
             allow_large: false,
             isolation: Isolation::InProcess,
         }
@@ -99,6 +103,12 @@ pub struct BatchSummary {
     pub duplicates: usize,
     /// What `--repair` dropped: (line number, why).
     pub repaired: Vec<(usize, String)>,
+    /// Runs recorded as failed that ran again (environment failures on resume; every failure
+    /// with `--retry-failed`); their old lines were removed first.
+    pub retried: usize,
+    /// The slice's runs whose line in `results.jsonl` records a failure after the batch, by
+    /// kind (the batch exits 1 when there are any).
+    pub failures: FailureCounts,
 }
 
 /// Rewrites `results.jsonl` with every good line, each run once (its first line), dropping
@@ -176,6 +186,7 @@ fn job_of(experiment: &str, run: &RunSpec, record_dir: Option<&Path>, allow_larg
         source: run.source.as_ref().map(|s| (s.origin.clone(), s.text.clone())).map_err(Clone::clone),
         record_dir: record_dir.map(|d| d.join(format!("{}.mcap", file_stem(run)))),
         allow_large,
+        timeout_s: None,
     }
 }
 
@@ -243,7 +254,8 @@ pub fn run_batch(
     std::fs::create_dir_all(&opts.out)?;
     let _lock = lock_out_dir(&opts.out)?;
     let results = opts.out.join("results.jsonl");
-    if results.exists() && !opts.resume && !opts.repair {
+    let resume = opts.resume || opts.repair || opts.retry_failed;
+    if results.exists() && !resume {
         return Err(std::io::Error::new(
             std::io::ErrorKind::AlreadyExists,
             format!("{} exists: pass --resume to continue it, or choose another --out", results.display()),
@@ -256,16 +268,46 @@ pub fn run_batch(
     if opts.repair {
         summary.repaired = repair_results(&results)?;
     }
-    let lines = read_results(&results)?;
-    let done: BTreeSet<RunKey> = lines.iter().map(ResultLine::key).collect();
-    summary.duplicates = lines.len() - done.len();
+    let mut lines = read_results(&results)?;
+    // Each run's first line counts (as in reports).
+    let mut first: BTreeMap<RunKey, Option<FailureKind>> = BTreeMap::new();
+    for line in &lines {
+        first.entry(line.key()).or_insert_with(|| line.failure_kind());
+    }
     let record_dir = opts.record.then(|| opts.out.join("replays"));
     if let Some(d) = &record_dir {
         std::fs::create_dir_all(d)?;
     }
 
     let mine: Vec<&RunSpec> = runs.runs.iter().filter(|r| opts.shard.is_none_or(|s| s.owns(r))).collect();
-    let todo: Vec<&RunSpec> = mine.iter().copied().filter(|r| !done.contains(&r.key())).collect();
+    // A run is done when its line records a result or a failure of the run itself; an
+    // environment failure says nothing about the run, so it runs again (and with
+    // --retry-failed, every failure does).
+    let retry: BTreeSet<RunKey> = mine
+        .iter()
+        .map(|r| r.key())
+        .filter(|k| match first.get(k) {
+            Some(Some(FailureKind::Environment)) => true,
+            Some(Some(FailureKind::Run)) => opts.retry_failed,
+            _ => false,
+        })
+        .collect();
+    if !retry.is_empty() {
+        // Their old lines go first (atomically), so each run keeps one line: a batch killed
+        // before it ran them again finds them missing, and runs them on the next resume.
+        lines.retain(|l| !retry.contains(&l.key()));
+        let mut text = String::new();
+        for line in &lines {
+            text.push_str(&serde_json::to_string(line).expect("result lines serialise"));
+            text.push('\n');
+        }
+        crate::output::write_atomically(&results, text.as_bytes())?;
+        first.retain(|k, _| !retry.contains(k));
+        summary.retried = retry.len();
+    }
+    summary.duplicates = lines.len() - first.len();
+    drop(lines);
+    let todo: Vec<&RunSpec> = mine.iter().copied().filter(|r| !first.contains_key(&r.key())).collect();
     summary.total = mine.len();
     summary.skipped = mine.len() - todo.len();
 
@@ -295,6 +337,7 @@ pub fn run_batch(
             if line.status != RunStatus::Ok {
                 summary.failed += 1;
             }
+            first.entry(line.key()).or_insert_with(|| line.failure_kind());
             if write_error.is_none() {
                 let mut text = serde_json::to_string(&line).expect("result lines serialise");
                 text.push('\n');
@@ -307,6 +350,11 @@ pub fn run_batch(
     });
     if let Some(e) = write_error {
         return Err(e);
+    }
+    for run in &mine {
+        if let Some(Some(kind)) = first.get(&run.key()) {
+            summary.failures.add(*kind);
+        }
     }
     summary.wall_s = started.elapsed().as_secs_f64();
     Ok(summary)

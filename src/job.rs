@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use serde::{Deserialize, Serialize};
 use sortie_systems::{RunOptions, Source, simulate};
 
-use crate::results::{ResultLine, RunStatus, RunTiming, run_metrics};
+use crate::results::{FailureKind, ResultLine, RunStatus, RunTiming, run_metrics};
 
 /// One run, as the child needs it.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -21,14 +21,24 @@ pub struct WorkerJob {
     pub source: Result<(String, String), String>,
     pub record_dir: Option<PathBuf>,
     pub allow_large: bool,
+    /// `--run-timeout`, s: the worker stops itself past it (and a margin) even when its
+    /// parent is gone. Never reaches the simulation.
+    #[serde(default)]
+    pub timeout_s: Option<u64>,
 }
 
 impl WorkerJob {
-    /// The line recorded when the run could not produce one.
+    /// The line recorded when the run could not produce one, through its own fault.
     pub fn failed(&self, error: String) -> ResultLine {
+        self.failed_as(FailureKind::Run, error)
+    }
+
+    /// The line recorded when the run could not produce one, saying whose failure it was.
+    pub fn failed_as(&self, kind: FailureKind, error: String) -> ResultLine {
         let mut line =
             ResultLine::failed(&self.experiment, &self.scenario_path, &self.scenario_name, &self.variant, self.seed);
         line.error = Some(error);
+        line.failure = Some(kind);
         line
     }
 }
@@ -67,11 +77,13 @@ pub fn execute(job: &WorkerJob, src: &Source) -> ResultLine {
             line.report = serde_json::to_value(&result.report).ok();
             line.curves = result.curves.clone();
             line.status = if result.fault.is_some() { RunStatus::Fault } else { RunStatus::Ok };
+            line.failure = result.fault.is_some().then_some(FailureKind::Run);
             line.error = result.fault.map(|f| f.to_string());
             if let (Some(path), Some(bytes)) = (record, result.replay)
                 && let Err(e) = crate::output::write_atomically(path, &bytes)
             {
                 line.status = RunStatus::Failed;
+                line.failure = Some(FailureKind::Environment);
                 line.error = Some(format!("cannot write replay {}: {e}", path.display()));
             }
             line.drop_flight_metrics();

@@ -217,9 +217,14 @@ struct BatchArgs {
     /// Run only slice K of N (0-based), e.g. --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT.
     #[arg(long, value_name = "K/N")]
     shard: Option<sortie::batch::Shard>,
-    /// Continue a batch in OUT: skip runs already in results.jsonl.
+    /// Continue a batch in OUT: skip runs already in results.jsonl, except those that ended in
+    /// an environment failure (could not start or be limited, killed from outside, timed out),
+    /// which run again.
     #[arg(long)]
     resume: bool,
+    /// Like --resume, and also run again every run recorded as failed (run failures too).
+    #[arg(long)]
+    retry_failed: bool,
     /// Also write every run's replay under OUT/replays/.
     #[arg(long)]
     record: bool,
@@ -230,6 +235,7 @@ struct BatchArgs {
     #[arg(long, default_value_t = 3600, value_name = "SECONDS", value_parser = clap::value_parser!(u64).range(1..))]
     run_timeout: u64,
     /// Address-space limit of each run's process, MiB; a run past it is recorded as failed.
+    /// Lowered to what this process is allowed (`ulimit -v`) when that is less.
     #[arg(long, default_value_t = 8192, value_name = "MIB", value_parser = clap::value_parser!(u64).range(64..))]
     run_memory_mib: u64,
     /// Run in this process instead of one child process per run (a run that aborts then takes
@@ -505,9 +511,17 @@ fn batch(limits: Limits, args: BatchArgs) -> Result<(), Failure> {
         sortie::batch::Isolation::InProcess
     } else {
         let exe = std::env::current_exe().context("cannot find the sortie binary to run workers")?;
+        let (memory_bytes, lowered) = sortie::worker::cap_to_allowed(args.run_memory_mib << 20);
+        if let Some(allowed) = lowered {
+            eprintln!(
+                "note: run memory limit lowered to {} MiB: the shell allows no more (--run-memory-mib {})",
+                allowed >> 20,
+                args.run_memory_mib
+            );
+        }
         sortie::batch::Isolation::Process(sortie::worker::ProcessLimits {
             exe,
-            memory_bytes: Some(args.run_memory_mib << 20),
+            memory_bytes: Some(memory_bytes),
             timeout: Some(std::time::Duration::from_secs(args.run_timeout)),
         })
     };
@@ -518,6 +532,7 @@ fn batch(limits: Limits, args: BatchArgs) -> Result<(), Failure> {
         resume: args.resume,
         record: args.record,
         repair: args.repair,
+        retry_failed: args.retry_failed,
         allow_large: limits != Limits::default(),
         isolation,
     };
@@ -534,6 +549,14 @@ fn batch(limits: Limits, args: BatchArgs) -> Result<(), Failure> {
             summary.duplicates
         );
     }
+    if summary.retried > 0 {
+        eprintln!(
+            "note: running {} run(s) again that results.jsonl recorded as failed{}",
+            summary.retried,
+            if args.retry_failed { "" } else { " by the environment" }
+        );
+    }
+    let results = out.join("results.jsonl");
     println!(
         "{}: {} runs in this slice, {} already done, {} run now in {:.1} s ({} jobs), {} failed; results in {}",
         plan.experiment.name,
@@ -543,14 +566,23 @@ fn batch(limits: Limits, args: BatchArgs) -> Result<(), Failure> {
         summary.wall_s,
         jobs,
         summary.failed,
-        out.join("results.jsonl").display()
+        results.display()
     );
-    if summary.failed > 0 {
+    let failures = summary.failures;
+    if failures.total() > 0 {
+        let hint = if failures.environment > 0 {
+            "--resume runs the environment failures again, --retry-failed every failure"
+        } else {
+            "--retry-failed runs them again"
+        };
         return Err(Failure {
             code: 1,
             message: format!(
-                "{} run(s) failed; their messages are in results.jsonl (`sortie report` lists them)",
-                summary.failed
+                "{} of {} runs failed ({}); see {} (`sortie report` lists them; {hint})",
+                failures.total(),
+                summary.total,
+                failures.describe(),
+                results.display()
             ),
         });
     }

@@ -160,6 +160,13 @@ pub struct ResultLine {
     pub status: RunStatus,
     #[serde(default)]
     pub error: Option<String>,
+    /// Whose failure a run that did not end `ok` was: `run` (the simulation failed, faulted,
+    /// panicked or passed its memory limit: re-running gives the same) or `environment` (its
+    /// process could not start or be limited, was killed from outside, or ran out of time:
+    /// `--resume` runs it again). Absent on `ok` lines; lines of earlier builds lack it, and
+    /// [`ResultLine::failure_kind`] reads their message instead.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub failure: Option<FailureKind>,
     /// Run-level metrics by name (sorted); `null` where undefined (no UAV arrived, …).
     pub metrics: BTreeMap<String, Option<f64>>,
     /// The full report (per UAV), for anything the table does not show.
@@ -183,6 +190,7 @@ impl ResultLine {
             sortie_version: env!("CARGO_PKG_VERSION").to_owned(),
             status: RunStatus::Failed,
             error: None,
+            failure: Some(FailureKind::Run),
             metrics: BTreeMap::from([("success".to_owned(), Some(0.0))]),
             report: None,
             curves: Vec::new(),
@@ -198,6 +206,29 @@ impl ResultLine {
         flew(self.status)
     }
 
+    /// Whose failure this line records: `None` for an `ok` line. A line without the
+    /// `failure` field (written before it existed) is classified by its message: the
+    /// messages earlier builds wrote for a process that could not start (a memory limit above
+    /// what the shell allows failed with "Operation not permitted"), a timeout, a lost process
+    /// or a kill from outside are environment failures; anything else is the run's.
+    pub fn failure_kind(&self) -> Option<FailureKind> {
+        if self.status == RunStatus::Ok {
+            return None;
+        }
+        if let Some(kind) = self.failure {
+            return Some(kind);
+        }
+        let error = self.error.as_deref().unwrap_or("");
+        let environment = [
+            "cannot start the run's process",
+            "timed out after",
+            "lost the run's process",
+            "the run's process died: killed (signal 9)",
+            "cannot write replay",
+        ];
+        Some(if environment.iter().any(|m| error.starts_with(m)) { FailureKind::Environment } else { FailureKind::Run })
+    }
+
     /// Makes the line honest about a run that did not fly: its flight metrics (run-level and
     /// planner figures declared `flight`) become undefined, and `success` is 0. Lines written
     /// by earlier builds are read through this too.
@@ -211,6 +242,52 @@ impl ResultLine {
             }
         }
         self.metrics.insert("success".into(), Some(0.0));
+    }
+}
+
+/// Whose failure a run's failure was (`results.jsonl` spells it `run` or `environment`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FailureKind {
+    /// The simulation itself: an invalid scenario, a fault, a panic, its memory limit.
+    Run,
+    /// Where it ran: the process could not start or be limited, a signal from outside, the
+    /// time limit (`--run-timeout`), a replay that could not be written.
+    Environment,
+}
+
+impl fmt::Display for FailureKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            FailureKind::Run => "run",
+            FailureKind::Environment => "environment",
+        })
+    }
+}
+
+/// How many runs (each run's first line counts) did not end `ok`, by kind.
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+pub struct FailureCounts {
+    pub run: usize,
+    pub environment: usize,
+}
+
+impl FailureCounts {
+    pub fn total(&self) -> usize {
+        self.run + self.environment
+    }
+
+    pub fn add(&mut self, kind: FailureKind) {
+        match kind {
+            FailureKind::Run => self.run += 1,
+            FailureKind::Environment => self.environment += 1,
+        }
+    }
+
+    /// "2 run failures, 1 environment failure".
+    pub fn describe(&self) -> String {
+        let plural = |n: usize, what: &str| format!("{n} {what} failure{}", if n == 1 { "" } else { "s" });
+        format!("{}, {}", plural(self.run, "run"), plural(self.environment, "environment"))
     }
 }
 

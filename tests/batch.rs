@@ -191,6 +191,7 @@ fn failing_runs_are_recorded_and_the_batch_goes_on() {
     let failed: Vec<_> = lines.iter().filter(|l| l["status"] == "failed").collect();
     assert_eq!(failed.len(), 4);
     assert!(failed.iter().all(|l| l["error"].as_str().unwrap().contains("uavs[0].radius: expected a number > 0")));
+    assert!(failed.iter().all(|l| l["failure"] == "run"), "an invalid override is the run's failure");
     assert!(report(&[&out]).contains("## Failures"));
 }
 
@@ -284,6 +285,7 @@ fn a_run_past_the_limits_is_a_failed_line_and_the_batch_finishes() {
     let failed: Vec<_> = lines.iter().filter(|l| l["status"] == "failed").collect();
     assert_eq!(failed.len(), 1);
     assert!(failed[0]["error"].as_str().unwrap().contains("PSO evaluations"), "{}", failed[0]["error"]);
+    assert_eq!(failed[0]["failure"], "run");
 }
 
 /// Each run is its own process: one that overruns `--run-timeout` is killed and recorded
@@ -314,6 +316,7 @@ fn a_run_killed_for_its_time_is_recorded_and_the_batch_goes_on() {
         let v: serde_json::Value = serde_json::from_str(l).unwrap();
         assert_eq!(v["status"], "failed");
         assert!(v["error"].as_str().unwrap().contains("timed out after"), "{}", v["error"]);
+        assert_eq!(v["failure"], "environment", "a timeout says nothing about the run");
     }
 }
 
