@@ -262,7 +262,15 @@ pub fn build(dirs: &[PathBuf]) -> Result<Report, ReportError> {
     let failures = lines
         .values()
         .filter(|l| l.status != RunStatus::Ok)
-        .map(|l| (l.key().to_string(), l.error.clone().unwrap_or_else(|| format!("{:?}", l.status))))
+        .map(|l| {
+            let error = l.error.clone().unwrap_or_else(|| format!("{:?}", l.status));
+            // Say which failures `--resume` would run again.
+            let error = match l.failure_kind() {
+                Some(crate::results::FailureKind::Environment) => format!("(environment failure) {error}"),
+                _ => error,
+            };
+            (l.key().to_string(), error)
+        })
         .collect::<Vec<_>>();
     Ok(Report {
         experiment: name,

@@ -178,6 +178,9 @@ fn a_batch_with_failed_runs_exits_1_and_counts_them_by_kind() {
     assert_eq!(kinds.iter().filter(|k| **k == ("failed", "run")).count(), 2, "{kinds:?}");
     assert_eq!(kinds.iter().filter(|k| **k == ("failed", "environment")).count(), 1, "{kinds:?}");
     assert_eq!(kinds.iter().filter(|k| **k == ("ok", "-")).count(), 1, "{kinds:?}");
+    let report = sortie(&["report", s(&out)]);
+    let report = String::from_utf8_lossy(&report.stdout);
+    assert_eq!(report.matches("(environment failure) timed out after").count(), 1, "{report}");
 
     let o = sortie(&["batch", s(&exp), "--out", s(&out), "--resume", "--run-timeout", "1"]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
