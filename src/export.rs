@@ -6,10 +6,11 @@
 //!   metrics, then every planner figure (`pm.<name>` columns).
 //! - `metrics.csv`: every metric's unit, meaning, direction, aggregation and flight flag.
 //! - an SQLite database (rusqlite, bundled SQLite) with the schema in [`SCHEMA`]: the
-//!   experiment, runs, run metrics, UAVs, planner figures and curves. It is built in memory and
-//!   written atomically, like every file sortie writes.
+//!   experiment, runs, run metrics, UAVs, planner figures and curves. It is built in memory.
 //!
-//! Everything is in run-key order, so the files are a function of the result set.
+//! Everything is in run-key order, so the files are a function of the result set. They are
+//! one set: `sortie export` writes them into a fresh folder and swaps it in whole
+//! ([`crate::output::OutputSet`]), so the export folder never holds files of two exports.
 
 use std::collections::BTreeSet;
 use std::fmt::Write as _;

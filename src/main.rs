@@ -155,13 +155,16 @@ enum Command {
         /// Output format.
         #[arg(long, value_enum, default_value_t = Format::Md)]
         format: Format,
-        /// Also write SVG figures (one per metric) into this folder [default: <first dir>/plots].
+        /// Also write SVG figures (one per metric) as this folder, replaced as a whole [default: <first dir>/plots].
         #[arg(long, num_args = 0..=1, value_name = "DIR")]
         plots: Option<Option<PathBuf>>,
     },
     /// Write a batch's results as per-run and per-UAV CSV, an SQLite database and OMPL logs.
     #[command(long_about = "Write a batch's results as flat files for pandas, R or SQL.\n\n\
-        OUT/runs.csv: one row per run (key, status, every run metric); OUT/uavs.csv: one row per \
+        OUT (default: <first folder>/export) is one set, replaced as a whole: the files are written \
+        into a fresh folder beside it that is swapped in at the end, so OUT never holds parts of \
+        two exports; a folder holding anything else is refused. OUT/runs.csv: one row per run \
+        (key, status, every run metric); OUT/uavs.csv: one row per \
         run and UAV (flight metrics and every planner figure as pm.<name>); OUT/metrics.csv: \
         every metric's unit, meaning, better direction, aggregation over UAVs and whether it is a \
         flight metric (empty for runs that faulted or failed); OUT/results.sqlite: tables \
@@ -173,7 +176,7 @@ enum Command {
         /// Folders written by `sortie batch --out`.
         #[arg(required = true)]
         dirs: Vec<PathBuf>,
-        /// Output folder [default: the first folder].
+        /// Output folder, replaced as a whole [default: <first folder>/export].
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
     },
@@ -603,37 +606,56 @@ fn report(dirs: &[PathBuf], format: Format, plots: Option<Option<PathBuf>>) -> R
         Format::Json => println!("{}", serde_json::to_string_pretty(&r).context("report to JSON")?),
     }
     if let Some(dir) = plots {
+        // The figures are one set: the folder is replaced as a whole (output::OutputSet).
         let dir = dir.unwrap_or_else(|| dirs[0].join("plots"));
-        for (name, svg) in sortie::plot::plot_report(&r) {
-            let path = dir.join(name);
-            output::write_atomically(&path, svg.as_bytes())
-                .with_context(|| format!("cannot write {}", path.display()))?;
-            eprintln!("wrote {}", path.display());
+        let cannot = || format!("cannot write the figures to {}", dir.display());
+        let mut set = output::OutputSet::begin(&dir, "plots").with_context(cannot)?;
+        let figures = sortie::plot::plot_report(&r);
+        for (name, svg) in &figures {
+            set.write(name, svg.as_bytes()).with_context(|| format!("cannot write {}", dir.join(name).display()))?;
         }
+        set.commit().with_context(cannot)?;
+        eprintln!("wrote {} figure(s) to {}", figures.len(), dir.display());
     }
     Ok(())
 }
 
 fn export(dirs: &[PathBuf], out: Option<PathBuf>) -> Result<(), Failure> {
-    let out = out.unwrap_or_else(|| dirs[0].clone());
+    if out.is_none() && dirs[0].join("runs.csv").is_file() {
+        eprintln!(
+            "note: {} holds runs.csv and the rest of an export by an earlier sortie, which wrote them beside \
+             results.jsonl; exports now go to {} (remove the old files)",
+            dirs[0].display(),
+            dirs[0].join("export").display()
+        );
+    }
+    let out = out.unwrap_or_else(|| dirs[0].join("export"));
     let (lines, experiment) =
         sortie::report::merged_lines(dirs).map_err(|e| Failure { code: 2, message: e.to_string() })?;
     let (name, text) = experiment.unwrap_or_default();
+    // The files are one set, written as they are made into a fresh folder that replaces `out`
+    // as a whole (output::OutputSet): a reader never sees runs.csv of one export beside
+    // uavs.csv of another, and nothing of an earlier export (an OMPL log) is left over.
+    let cannot = || format!("cannot write the export to {}", out.display());
+    let mut set = output::OutputSet::begin(&out, "export").with_context(cannot)?;
+    let mut put = |file: &str, bytes: &[u8]| {
+        set.write(file, bytes).with_context(|| format!("cannot write {}", out.join(file).display()))
+    };
+    put("runs.csv", sortie::export::runs_csv(&lines).as_bytes())?;
+    put("uavs.csv", sortie::export::uavs_csv(&lines).as_bytes())?;
+    put("metrics.csv", sortie::export::metrics_csv().as_bytes())?;
     let db = sortie::export::sqlite(&lines, &name, &text).context("building the SQLite database")?;
-    let mut files: Vec<(String, Vec<u8>)> = vec![
-        ("runs.csv".into(), sortie::export::runs_csv(&lines).into_bytes()),
-        ("uavs.csv".into(), sortie::export::uavs_csv(&lines).into_bytes()),
-        ("metrics.csv".into(), sortie::export::metrics_csv().into_bytes()),
-        ("results.sqlite".into(), db),
-    ];
-    files.extend(
-        sortie::export::ompl_logs(&lines, &name).into_iter().map(|(f, t)| (format!("ompl/{f}"), t.into_bytes())),
-    );
-    for (file, bytes) in files {
-        let path = out.join(file);
-        output::write_atomically(&path, &bytes).with_context(|| format!("cannot write {}", path.display()))?;
-        println!("wrote {}", path.display());
+    put("results.sqlite", &db)?;
+    let logs = sortie::export::ompl_logs(&lines, &name);
+    for (file, log) in &logs {
+        put(&format!("ompl/{file}"), log.as_bytes())?;
     }
+    set.commit().with_context(cannot)?;
+    println!(
+        "wrote {}: runs.csv, uavs.csv, metrics.csv, results.sqlite and {} OMPL log(s) in ompl/",
+        out.display(),
+        logs.len()
+    );
     Ok(())
 }
 

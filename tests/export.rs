@@ -40,8 +40,12 @@ fn csv_and_sqlite_exports_agree_with_the_results_file() {
     );
     let o = sortie(&["export".as_ref(), out.as_os_str()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let check =
-        Command::new(venv_python()).arg(root().join("tools/check_export.py")).arg(&out).arg(&out).output().unwrap();
+    let check = Command::new(venv_python())
+        .arg(root().join("tools/check_export.py"))
+        .arg(&out)
+        .arg(out.join("export"))
+        .output()
+        .unwrap();
     let said = String::from_utf8_lossy(&check.stdout);
     assert!(check.status.success(), "{said}{}", String::from_utf8_lossy(&check.stderr));
     assert!(said.contains("8 runs, 8 UAV rows"), "4 good runs (demo: 3 UAVs, table3: 1) and 4 failed: {said}");
@@ -79,7 +83,8 @@ fn ompl_benchmark_statistics_reads_the_export_into_a_planner_arena_database() {
     assert!(sortie(&["batch".as_ref(), exp.as_os_str(), "--out".as_ref(), out.as_os_str()]).status.success());
     assert!(sortie(&["export".as_ref(), out.as_os_str()]).status.success());
     let db = work.join("arena.db");
-    let o = Command::new("python3").arg(&script).arg("-d").arg(&db).arg(out.join("ompl/demo.log")).output().unwrap();
+    let o =
+        Command::new("python3").arg(&script).arg("-d").arg(&db).arg(out.join("export/ompl/demo.log")).output().unwrap();
     assert!(o.status.success(), "{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
     let query = |sql: &str| {
         let o = Command::new("python3")
@@ -101,4 +106,149 @@ fn ompl_benchmark_statistics_reads_the_export_into_a_planner_arena_database() {
         / 6.0;
     let arena: f64 = query("SELECT avg(path_length) FROM runs").parse().unwrap();
     assert!((arena - mean).abs() < 1e-6 * mean, "path_length through OMPL: {arena} vs {mean}");
+}
+
+/// A batch folder under `CARGO_TARGET_TMPDIR` with one real run of `demo.ron` (seed 1); its
+/// line is the template [`grow`] copies.
+fn one_run(tag: &str) -> (PathBuf, PathBuf) {
+    let work = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("sortie-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&work);
+    std::fs::create_dir_all(&work).unwrap();
+    std::fs::copy(root().join("scenarios/demo.ron"), work.join("demo.ron")).unwrap();
+    std::fs::write(work.join("exp.ron"), r#"(name: "sets", scenarios: ["demo.ron"], seeds: List([1]))"#).unwrap();
+    let out = work.join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_sortie"))
+        .args(["batch".as_ref(), work.join("exp.ron").as_os_str(), "--out".as_ref(), out.as_os_str()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    (work, out)
+}
+
+/// Rewrites `out/results.jsonl` as `runs` copies of its first line, seeds 1, 2, …, spread
+/// over the scenario names given (each its own OMPL log).
+fn grow(out: &std::path::Path, runs: u64, scenarios: &[&str]) {
+    let path = out.join("results.jsonl");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let template: serde_json::Value = serde_json::from_str(text.lines().next().unwrap()).unwrap();
+    let mut s = String::new();
+    for seed in 1..=runs {
+        let mut line = template.clone();
+        let name = scenarios[(seed as usize) % scenarios.len()];
+        line["seed"] = seed.into();
+        line["scenario"] = format!("{name}.ron").into();
+        line["scenario_name"] = name.into();
+        s.push_str(&serde_json::to_string(&line).unwrap());
+        s.push('\n');
+    }
+    std::fs::write(&path, s).unwrap();
+}
+
+/// Every file under `dir`, by relative path, with its bytes.
+fn snapshot(dir: &std::path::Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    let mut files = std::collections::BTreeMap::new();
+    let mut stack = vec![dir.to_owned()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                let rel = p.strip_prefix(dir).unwrap().to_string_lossy().into_owned();
+                files.insert(rel, std::fs::read(&p).unwrap());
+            }
+        }
+    }
+    files
+}
+
+fn export(out: &std::path::Path, extra: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_sortie")).arg("export").arg(out).args(extra).output().unwrap()
+}
+
+/// Issue 31, outputs as a set: `kill -9` of an export after it wrote runs.csv (into its
+/// temporary folder) leaves the earlier export whole, byte for byte; the next export removes
+/// the killed one's folder and replaces the set, OMPL logs of scenarios gone included.
+#[test]
+fn a_killed_export_leaves_the_earlier_set_whole_and_the_next_removes_its_leftovers() {
+    let (_work, out) = one_run("export-kill");
+    grow(&out, 40, &["demo", "demo_b"]);
+    let o = export(&out, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let set = out.join("export");
+    let old = snapshot(&set);
+    let names: Vec<&str> = old.keys().map(String::as_str).collect();
+    assert_eq!(
+        names,
+        [".sortie-set", "metrics.csv", "ompl/demo.log", "ompl/demo_b.log", "results.sqlite", "runs.csv", "uavs.csv"]
+    );
+
+    // Large enough that building the SQLite database takes a while after runs.csv is written.
+    grow(&out, 20_000, &["demo"]);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_sortie"))
+        .arg("export")
+        .arg(&out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let tmp = out.join(format!(".sortie-tmp-export-{}", child.id()));
+    let started = std::time::Instant::now();
+    while !tmp.join("runs.csv").exists() {
+        assert!(child.try_wait().unwrap().is_none(), "the export ended before it could be killed: grow the results");
+        assert!(started.elapsed().as_secs() < 120, "no temporary folder after 120 s");
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    assert!(tmp.exists(), "the killed export's folder is left (to be removed by the next run)");
+    assert!(old == snapshot(&set), "after the kill the destination holds the earlier set, whole");
+
+    let o = export(&out, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("removed"), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!tmp.exists(), "the stale temporary folder is removed");
+    let new = snapshot(&set);
+    let names: Vec<&str> = new.keys().map(String::as_str).collect();
+    assert_eq!(names, [".sortie-set", "metrics.csv", "ompl/demo.log", "results.sqlite", "runs.csv", "uavs.csv"]);
+    let lines = |f: &str| new[f].iter().filter(|&&b| b == b'\n').count();
+    assert_eq!(lines("runs.csv"), 20_001, "every run of the new results");
+    assert_eq!(lines("uavs.csv"), 3 * 20_000 + 1, "demo has 3 UAVs");
+    let leftovers: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with(".sortie-") || n.ends_with(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}
+
+/// A new export replaces the old set entirely: no OMPL log of a scenario the results no
+/// longer hold survives; a folder holding anything sortie did not write is refused, and the
+/// file kept; so is a batch folder given as `--out`.
+#[test]
+fn an_export_replaces_the_earlier_set_entirely_and_never_a_users_folder() {
+    let (_work, out) = one_run("export-set");
+    grow(&out, 6, &["a", "b", "c"]);
+    assert!(export(&out, &[]).status.success());
+    let set = out.join("export");
+    assert!(set.join("ompl/c.log").exists());
+    grow(&out, 4, &["a"]);
+    assert!(export(&out, &[]).status.success());
+    let logs: Vec<String> = std::fs::read_dir(set.join("ompl"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(logs, ["a.log"], "the logs of b and c went with the old set");
+
+    std::fs::write(set.join("notes.txt"), "mine").unwrap();
+    let o = export(&out, &[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("notes.txt"), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(std::fs::read_to_string(set.join("notes.txt")).unwrap(), "mine");
+    assert!(set.join("runs.csv").exists(), "the refused export changed nothing");
+
+    let o = export(&out, &["--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "the batch folder itself is no export set");
+    assert!(String::from_utf8_lossy(&o.stderr).contains("results.jsonl"), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.join("results.jsonl").exists());
 }

@@ -134,3 +134,79 @@ fn a_fleet_of_hundreds_gets_one_legend_entry() {
     assert!(!text.contains(">UAV 0<") && !text.contains(">UAV 149<"), "no entry a UAV");
     assert!(render(&svg, &dir.join("fleet_of_150.png")) > 0.005);
 }
+
+/// Every file under `dir`, by relative path, with its bytes.
+fn snapshot(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let p = e.unwrap().path();
+            (p.file_name().unwrap().to_string_lossy().into_owned(), std::fs::read(&p).unwrap())
+        })
+        .collect()
+}
+
+/// Issue 31, outputs as a set: `report --plots` replaces the figures folder as a whole. A
+/// report killed while it draws leaves the earlier figures whole; the next one removes what
+/// the killed one left, and no figure of a metric the experiment no longer reports survives.
+#[test]
+fn report_plots_replace_the_earlier_figures_as_a_set() {
+    let work =
+        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("sortie-plot-set-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&work);
+    std::fs::create_dir_all(&work).unwrap();
+    std::fs::copy(root().join("scenarios/demo.ron"), work.join("demo.ron")).unwrap();
+    let experiment = |metrics: &str| {
+        format!(r#"(name: "plot_set", scenarios: ["demo.ron"], seeds: List([1]), metrics: [{metrics}])"#)
+    };
+    std::fs::write(work.join("exp.ron"), experiment(r#""path_length", "arrival_time_s", "crashes", "min_clearance""#))
+        .unwrap();
+    let (exp, out, plots) = (work.join("exp.ron"), work.join("out"), work.join("plots"));
+    sortie(&["batch", exp.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let results = out.join("results.jsonl");
+    let template: serde_json::Value =
+        serde_json::from_str(std::fs::read_to_string(&results).unwrap().lines().next().unwrap()).unwrap();
+    let grow = |runs: u64| {
+        let mut s = String::new();
+        for seed in 1..=runs {
+            let mut line = template.clone();
+            line["seed"] = seed.into();
+            s.push_str(&serde_json::to_string(&line).unwrap());
+            s.push('\n');
+        }
+        std::fs::write(&results, s).unwrap();
+    };
+    grow(20);
+    sortie(&["report", out.to_str().unwrap(), "--plots", plots.to_str().unwrap()]);
+    let old = snapshot(&plots);
+    let names: Vec<&str> = old.keys().map(String::as_str).collect();
+    assert_eq!(names, [".sortie-set", "arrival_time_s.svg", "crashes.svg", "min_clearance.svg", "path_length.svg"]);
+
+    std::fs::write(out.join("experiment.ron"), experiment(r#""success""#)).unwrap();
+    grow(20_000);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_sortie"))
+        .args(["report", out.to_str().unwrap(), "--plots", plots.to_str().unwrap()])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let tmp = work.join(format!(".sortie-tmp-plots-{}", child.id()));
+    let started = std::time::Instant::now();
+    while !tmp.exists() {
+        assert!(child.try_wait().unwrap().is_none(), "the report ended before it could be killed: grow the results");
+        assert!(started.elapsed().as_secs() < 120, "no temporary folder after 120 s");
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    assert!(old == snapshot(&plots), "after the kill the folder holds the earlier figures, whole");
+
+    let o = Command::new(env!("CARGO_BIN_EXE_sortie"))
+        .args(["report", out.to_str().unwrap(), "--plots", plots.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!tmp.exists(), "the killed report's folder is removed");
+    let names: Vec<String> = snapshot(&plots).into_keys().collect();
+    assert_eq!(names, [".sortie-set", "success.svg"], "none of the earlier figures is left");
+}
