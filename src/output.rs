@@ -583,6 +583,8 @@ mod tests {
         assert!(e.to_string().contains("mine.txt"), "{e}");
         std::fs::remove_file(dest.join("ompl/mine.txt")).unwrap();
         let set = OutputSet::begin(&dest, "export").unwrap();
+        let e = OutputSet::begin(&dest, "export").err().unwrap();
+        assert_eq!(e.kind(), std::io::ErrorKind::WouldBlock, "a second writer of the same set: {e}");
         drop(set);
         assert_eq!(names(&dir), [".export.lock", "export"], "a set dropped unfinished leaves no folder");
         std::fs::remove_dir_all(&dir).unwrap();
