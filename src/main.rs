@@ -155,13 +155,16 @@ enum Command {
         /// Output format.
         #[arg(long, value_enum, default_value_t = Format::Md)]
         format: Format,
-        /// Also write SVG figures (one per metric) into this folder [default: <first dir>/plots].
+        /// Also write SVG figures (one per metric) as this folder, replaced as a whole [default: <first dir>/plots].
         #[arg(long, num_args = 0..=1, value_name = "DIR")]
         plots: Option<Option<PathBuf>>,
     },
     /// Write a batch's results as per-run and per-UAV CSV, an SQLite database and OMPL logs.
     #[command(long_about = "Write a batch's results as flat files for pandas, R or SQL.\n\n\
-        OUT/runs.csv: one row per run (key, status, every run metric); OUT/uavs.csv: one row per \
+        OUT (default: <first folder>/export) is one set, replaced as a whole: the files are written \
+        into a fresh folder beside it that is swapped in at the end, so OUT never holds parts of \
+        two exports; a folder holding anything else is refused. OUT/runs.csv: one row per run \
+        (key, status, every run metric); OUT/uavs.csv: one row per \
         run and UAV (flight metrics and every planner figure as pm.<name>); OUT/metrics.csv: \
         every metric's unit, meaning, better direction, aggregation over UAVs and whether it is a \
         flight metric (empty for runs that faulted or failed); OUT/results.sqlite: tables \
@@ -173,7 +176,7 @@ enum Command {
         /// Folders written by `sortie batch --out`.
         #[arg(required = true)]
         dirs: Vec<PathBuf>,
-        /// Output folder [default: the first folder].
+        /// Output folder, replaced as a whole [default: <first folder>/export].
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
     },
@@ -217,9 +220,14 @@ struct BatchArgs {
     /// Run only slice K of N (0-based), e.g. --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT.
     #[arg(long, value_name = "K/N")]
     shard: Option<sortie::batch::Shard>,
-    /// Continue a batch in OUT: skip runs already in results.jsonl.
+    /// Continue a batch in OUT: skip runs already in results.jsonl, except those that ended in
+    /// an environment failure (could not start or be limited, killed from outside, timed out),
+    /// which run again.
     #[arg(long)]
     resume: bool,
+    /// Like --resume, and also run again every run recorded as failed (run failures too).
+    #[arg(long)]
+    retry_failed: bool,
     /// Also write every run's replay under OUT/replays/.
     #[arg(long)]
     record: bool,
@@ -230,6 +238,7 @@ struct BatchArgs {
     #[arg(long, default_value_t = 3600, value_name = "SECONDS", value_parser = clap::value_parser!(u64).range(1..))]
     run_timeout: u64,
     /// Address-space limit of each run's process, MiB; a run past it is recorded as failed.
+    /// Lowered to what this process is allowed (`ulimit -v`) when that is less.
     #[arg(long, default_value_t = 8192, value_name = "MIB", value_parser = clap::value_parser!(u64).range(64..))]
     run_memory_mib: u64,
     /// Run in this process instead of one child process per run (a run that aborts then takes
@@ -505,9 +514,17 @@ fn batch(limits: Limits, args: BatchArgs) -> Result<(), Failure> {
         sortie::batch::Isolation::InProcess
     } else {
         let exe = std::env::current_exe().context("cannot find the sortie binary to run workers")?;
+        let (memory_bytes, lowered) = sortie::worker::cap_to_allowed(args.run_memory_mib << 20);
+        if let Some(allowed) = lowered {
+            eprintln!(
+                "note: run memory limit lowered to {} MiB: the shell allows no more (--run-memory-mib {})",
+                allowed >> 20,
+                args.run_memory_mib
+            );
+        }
         sortie::batch::Isolation::Process(sortie::worker::ProcessLimits {
             exe,
-            memory_bytes: Some(args.run_memory_mib << 20),
+            memory_bytes: Some(memory_bytes),
             timeout: Some(std::time::Duration::from_secs(args.run_timeout)),
         })
     };
@@ -518,6 +535,7 @@ fn batch(limits: Limits, args: BatchArgs) -> Result<(), Failure> {
         resume: args.resume,
         record: args.record,
         repair: args.repair,
+        retry_failed: args.retry_failed,
         allow_large: limits != Limits::default(),
         isolation,
     };
@@ -534,6 +552,14 @@ fn batch(limits: Limits, args: BatchArgs) -> Result<(), Failure> {
             summary.duplicates
         );
     }
+    if summary.retried > 0 {
+        eprintln!(
+            "note: running {} run(s) again that results.jsonl recorded as failed{}",
+            summary.retried,
+            if args.retry_failed { "" } else { " by the environment" }
+        );
+    }
+    let results = out.join("results.jsonl");
     println!(
         "{}: {} runs in this slice, {} already done, {} run now in {:.1} s ({} jobs), {} failed; results in {}",
         plan.experiment.name,
@@ -543,14 +569,23 @@ fn batch(limits: Limits, args: BatchArgs) -> Result<(), Failure> {
         summary.wall_s,
         jobs,
         summary.failed,
-        out.join("results.jsonl").display()
+        results.display()
     );
-    if summary.failed > 0 {
+    let failures = summary.failures;
+    if failures.total() > 0 {
+        let hint = if failures.environment > 0 {
+            "--resume runs the environment failures again, --retry-failed every failure"
+        } else {
+            "--retry-failed runs them again"
+        };
         return Err(Failure {
             code: 1,
             message: format!(
-                "{} run(s) failed; their messages are in results.jsonl (`sortie report` lists them)",
-                summary.failed
+                "{} of {} runs failed ({}); see {} (`sortie report` lists them; {hint})",
+                failures.total(),
+                summary.total,
+                failures.describe(),
+                results.display()
             ),
         });
     }
@@ -571,37 +606,56 @@ fn report(dirs: &[PathBuf], format: Format, plots: Option<Option<PathBuf>>) -> R
         Format::Json => println!("{}", serde_json::to_string_pretty(&r).context("report to JSON")?),
     }
     if let Some(dir) = plots {
+        // The figures are one set: the folder is replaced as a whole (output::OutputSet).
         let dir = dir.unwrap_or_else(|| dirs[0].join("plots"));
-        for (name, svg) in sortie::plot::plot_report(&r) {
-            let path = dir.join(name);
-            output::write_atomically(&path, svg.as_bytes())
-                .with_context(|| format!("cannot write {}", path.display()))?;
-            eprintln!("wrote {}", path.display());
+        let cannot = || format!("cannot write the figures to {}", dir.display());
+        let mut set = output::OutputSet::begin(&dir, "plots").with_context(cannot)?;
+        let figures = sortie::plot::plot_report(&r);
+        for (name, svg) in &figures {
+            set.write(name, svg.as_bytes()).with_context(|| format!("cannot write {}", dir.join(name).display()))?;
         }
+        set.commit().with_context(cannot)?;
+        eprintln!("wrote {} figure(s) to {}", figures.len(), dir.display());
     }
     Ok(())
 }
 
 fn export(dirs: &[PathBuf], out: Option<PathBuf>) -> Result<(), Failure> {
-    let out = out.unwrap_or_else(|| dirs[0].clone());
+    if out.is_none() && dirs[0].join("runs.csv").is_file() {
+        eprintln!(
+            "note: {} holds runs.csv and the rest of an export by an earlier sortie, which wrote them beside \
+             results.jsonl; exports now go to {} (remove the old files)",
+            dirs[0].display(),
+            dirs[0].join("export").display()
+        );
+    }
+    let out = out.unwrap_or_else(|| dirs[0].join("export"));
     let (lines, experiment) =
         sortie::report::merged_lines(dirs).map_err(|e| Failure { code: 2, message: e.to_string() })?;
     let (name, text) = experiment.unwrap_or_default();
+    // The files are one set, written as they are made into a fresh folder that replaces `out`
+    // as a whole (output::OutputSet): a reader never sees runs.csv of one export beside
+    // uavs.csv of another, and nothing of an earlier export (an OMPL log) is left over.
+    let cannot = || format!("cannot write the export to {}", out.display());
+    let mut set = output::OutputSet::begin(&out, "export").with_context(cannot)?;
+    let mut put = |file: &str, bytes: &[u8]| {
+        set.write(file, bytes).with_context(|| format!("cannot write {}", out.join(file).display()))
+    };
+    put("runs.csv", sortie::export::runs_csv(&lines).as_bytes())?;
+    put("uavs.csv", sortie::export::uavs_csv(&lines).as_bytes())?;
+    put("metrics.csv", sortie::export::metrics_csv().as_bytes())?;
     let db = sortie::export::sqlite(&lines, &name, &text).context("building the SQLite database")?;
-    let mut files: Vec<(String, Vec<u8>)> = vec![
-        ("runs.csv".into(), sortie::export::runs_csv(&lines).into_bytes()),
-        ("uavs.csv".into(), sortie::export::uavs_csv(&lines).into_bytes()),
-        ("metrics.csv".into(), sortie::export::metrics_csv().into_bytes()),
-        ("results.sqlite".into(), db),
-    ];
-    files.extend(
-        sortie::export::ompl_logs(&lines, &name).into_iter().map(|(f, t)| (format!("ompl/{f}"), t.into_bytes())),
-    );
-    for (file, bytes) in files {
-        let path = out.join(file);
-        output::write_atomically(&path, &bytes).with_context(|| format!("cannot write {}", path.display()))?;
-        println!("wrote {}", path.display());
+    put("results.sqlite", &db)?;
+    let logs = sortie::export::ompl_logs(&lines, &name);
+    for (file, log) in &logs {
+        put(&format!("ompl/{file}"), log.as_bytes())?;
     }
+    set.commit().with_context(cannot)?;
+    println!(
+        "wrote {}: runs.csv, uavs.csv, metrics.csv, results.sqlite and {} OMPL log(s) in ompl/",
+        out.display(),
+        logs.len()
+    );
     Ok(())
 }
 
