@@ -41,10 +41,20 @@ fn table5_dubins_paths_meet_every_constraint_on_every_seed() {
     assert_eq!(lines.len(), 450, "3 obstacle counts × 5 methods × 30 seeds");
     let dubins: Vec<&ResultLine> = lines.iter().filter(|l| l.variant.ends_with("method=DubinsPso")).collect();
     assert_eq!(dubins.len(), 90);
+    // A plan the planner's own checks (bounds, clearance, curvature) pass is flown without
+    // a crash; one that crashes was reported `infeasible` with `plan_feasible` 0 (the
+    // B-spline and polyline baselines turn tighter than r_min and can overshoot the world).
+    for l in &lines {
+        if l.status == RunStatus::Ok && metric(l, "success") == 0.0 {
+            assert_eq!(metric(l, "pm.plan_feasible"), 0.0, "{}: crashed on a plan reported feasible", l.key());
+        }
+    }
+    assert!(lines.iter().any(|l| l.status == RunStatus::Ok && metric(l, "pm.plan_feasible") == 0.0), "the baselines' flaws are seen");
     for l in dubins {
         let k = l.key();
         assert_eq!(l.status, RunStatus::Ok, "{k}: {:?}", l.error);
         assert_eq!(metric(l, "success"), 1.0, "{k}: arrived without a crash");
+        assert_eq!(metric(l, "pm.plan_feasible"), 1.0, "{k}: the plan passes its own checks");
         assert!(
             metric(l, "pm.path_min_clearance") >= 5.0 - 1e-9,
             "{k}: clearance {}",

@@ -197,6 +197,12 @@ impl Simulation {
         Ok(RunResult { report, replay, fault, curves, bake_wall, run_wall, plan_wall, plans, plan_wall_quantiles })
     }
 
+    /// The world as it stands, for tests and tools that inspect a run between ticks (the
+    /// planned paths, the event log) without changing it.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
     /// Runs the bake schedule (once, before the first tick).
     pub fn bake(&mut self) -> Result<(), SimError> {
         self.bake.run(&mut self.world);

@@ -17,8 +17,9 @@ pub struct InflatedObstacles<'a> {
 }
 
 impl InflatedObstacles<'_> {
-    fn inside(&self, p: DVec2) -> bool {
-        p.x >= self.lo.x && p.y >= self.lo.y && p.x <= self.hi.x && p.y <= self.hi.y
+    /// Whether `p` is at least `extra` inside the bounds.
+    fn inside(&self, p: DVec2, extra: f64) -> bool {
+        p.x >= self.lo.x + extra && p.y >= self.lo.y + extra && p.x <= self.hi.x - extra && p.y <= self.hi.y - extra
     }
 }
 
@@ -36,6 +37,8 @@ impl Clearance for InflatedObstacles<'_> {
         self.obstacles.nearest(p, f64::MAX).map_or(f64::INFINITY, |(_, d, _)| d)
     }
     fn segment_clear(&self, a: DVec2, b: DVec2, extra: f64) -> bool {
-        self.inside(a) && self.inside(b) && self.obstacles.segment_clear(a, b, self.margin + extra)
+        // `extra` (an arc chord's sagitta) widens the check on both sides: the arc may bulge
+        // past its chord's ends toward the bounds as toward an obstacle.
+        self.inside(a, extra) && self.inside(b, extra) && self.obstacles.segment_clear(a, b, self.margin + extra)
     }
 }

@@ -118,18 +118,17 @@ pub fn bake_pso_dubins(
             }
             Ok(baked) => {
                 let figures = bake_figures(&baked, &space, (from, to), r_min, uav.radius);
+                let flaws = plan_flaws(&baked, &space, figures, r_min);
                 for (name, value) in figures {
                     metrics.set(uav.id, name, value);
                 }
-                log.push(
-                    0,
-                    uav.id,
-                    EventKind::PlanStatus {
-                        planner: "pso_dubins".into(),
-                        status: "found".into(),
-                        detail: format!("{:?}: length {:.1} m", params.method, baked.track.length()),
-                    },
-                );
+                metrics.set(uav.id, "plan_feasible", f64::from(u8::from(flaws.is_empty())));
+                let (status, detail) = if flaws.is_empty() {
+                    ("found", format!("{:?}: length {:.1} m", params.method, baked.track.length()))
+                } else {
+                    ("infeasible", format!("{:?}: length {:.1} m, flown although it {}", params.method, baked.track.length(), flaws.join("; ")))
+                };
+                log.push(0, uav.id, EventKind::PlanStatus { planner: "pso_dubins".into(), status: status.into(), detail });
                 if !baked.convergence.is_empty() {
                     // Iterations whose best particle is still infeasible have no length.
                     let curve = baked.convergence.iter().map(|v| (*v < PENALTY).then_some(*v)).collect();
@@ -185,6 +184,29 @@ fn bake_figures(
     ]
 }
 
+/// What makes a baked path one the UAV cannot fly as planned, by the planner's own checks:
+/// a 2 m sample outside the world's bounds shrunk by the body radius (leaving them is a
+/// crash), a sample inside an obstacle's body clearance, or curvature above 1/r_min (the
+/// tracker cuts or overshoots such turns: the paper's B-spline and polyline baselines, whose
+/// flights can end out of bounds). Empty: feasible. The baselines are flown as the paper
+/// flies them; the `infeasible` status and `plan_feasible` say so.
+fn plan_flaws(b: &Baked, space: &InflatedObstacles, figures: [(&'static str, f64); 14], r_min: f64) -> Vec<String> {
+    let figure = |name: &str| figures.iter().find(|f| f.0 == name).map_or(f64::NAN, |f| f.1);
+    let mut flaws = Vec::new();
+    if let Some(out) = b.track.sample(2.0).iter().map(|s| s.position).find(|p| p.x < space.lo.x || p.y < space.lo.y || p.x > space.hi.x || p.y > space.hi.y) {
+        flaws.push(format!("leaves the world's bounds (less the body radius) at ({:.1}, {:.1})", out.x, out.y));
+    }
+    let clearance = figure("path_min_clearance");
+    if clearance < 0.0 {
+        flaws.push(format!("comes within the body radius of an obstacle (clearance {clearance:.2} m)"));
+    }
+    let kappa = figure("max_curvature");
+    if kappa > (1.0 / r_min) * (1.0 + 1e-6) {
+        flaws.push(format!("turns at curvature {kappa:.4} /m, above the UAV's 1/r_min = {:.4} /m", 1.0 / r_min));
+    }
+    flaws
+}
+
 /// The tracker's look-ahead for the UAV's limits at `speed`.
 fn lookahead(params: &PsoDubinsParams, limits: &Limits, speed: f64, dt: f64) -> f64 {
     params.lookahead_at(speed, limits.turn_rate_max_at(speed), limits.0.turn_accel_max, dt)
@@ -192,7 +214,8 @@ fn lookahead(params: &PsoDubinsParams, limits: &Limits, speed: f64, dt: f64) -> 
 
 /// The planner's figures: the bake's (`bake_figures`), then the flight's
 /// (`FlownFigures::values`).
-const ALL_FIGURES: [MetricDecl; 19] = [
+const ALL_FIGURES: [MetricDecl; 20] = [
+    MetricDecl::new("plan_feasible", "", "1 when the baked path passes the planner's own checks: inside the world, clear of obstacles, curvature within 1/r_min").higher().min(),
     MetricDecl::new("rrt_waypoints", "", "waypoints of the RRT path"),
     MetricDecl::new("rrt_length", "m", "length of the RRT path").lower(),
     MetricDecl::new("pruned_waypoints", "", "waypoints after pruning"),
