@@ -235,3 +235,90 @@ fn plot_refuses_a_tick_past_the_replay() {
     assert_refused(&o, "--at 9999: the replay's last recorded tick is", "plot --at 9999");
     assert!(!svg.exists());
 }
+
+/// The class "a message prints a 300-digit number": every float field of one scenario per
+/// planner (its defaults written out, so parameters a file omits are covered too), set in
+/// turn to 1e300, -1e300 and 1e-300, is refused or accepted with messages whose numbers are
+/// in exponent form: no run of 16 or more digits anywhere.
+#[test]
+fn absurd_numbers_in_any_field_print_in_exponent_form() {
+    use sortie_systems::sim::Source;
+    let config = ron::ser::PrettyConfig::default()
+        .extensions(ron::extensions::Extensions::IMPLICIT_SOME | ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES);
+    let picks = [
+        "demo.ron",
+        "potential_field.ron",
+        "paper000/table3.ron",
+        "paper000/mpc_cross.ron",
+        "paper001/cachho.ron",
+        "paper002/aswoa.ron",
+        "paper003/s01.ron",
+        "paper004/course.ron",
+        "paper004/v_formation.ron",
+    ];
+    let mut checked = 0;
+    for pick in picks {
+        let path = root().join("scenarios").join(pick);
+        if !path.exists() {
+            panic!("{pick} is not shipped any more: pick another scenario of its planner");
+        }
+        let source = Source::from_file(&path).unwrap();
+        let text = ron::ser::to_string_pretty(&source.scenario, config.clone()).unwrap();
+        // Float literals as the serialiser writes them: digits, a point, digits.
+        let bytes = text.as_bytes();
+        let mut spans = Vec::new();
+        let mut i = 0;
+        while i < bytes.len() {
+            let starts = (bytes[i].is_ascii_digit() || bytes[i] == b'-') && (i == 0 || !bytes[i - 1].is_ascii_alphanumeric());
+            if starts {
+                let mut j = i + 1;
+                while j < bytes.len() && (bytes[j].is_ascii_digit() || bytes[j] == b'.' || bytes[j] == b'e' || bytes[j] == b'-') {
+                    j += 1;
+                }
+                if text[i..j].contains('.') {
+                    spans.push((i, j));
+                }
+                i = j;
+            } else {
+                i += 1;
+            }
+        }
+        assert!(spans.len() > 10, "{pick}: float fields found: {}", spans.len());
+        if let Err(e) = Source::from_text(pick, text.clone()) {
+            panic!("{pick} written out with its defaults does not read back: {e}");
+        }
+        for &(a, b) in &spans {
+            for value in ["1e300", "-1e300", "1e-300"] {
+                let changed = format!("{}{value}{}", &text[..a], &text[b..]);
+                checked += 1;
+                let message = match Source::from_text(pick, changed) {
+                    Ok(_) => continue,
+                    Err(sortie_engine::scenario::ScenarioError::Invalid { issues, .. }) => {
+                        issues.iter().map(ToString::to_string).collect::<Vec<_>>().join("\n")
+                    }
+                    Err(e) => e.to_string(),
+                };
+                // A run of 16+ digits is a number written out in full, unless it is the
+                // mantissa of an exponent form (after a point, not a streak of zeros).
+                let mut longest = 0;
+                let mut rest = message.as_str();
+                while let Some(k) = rest.find(|c: char| c.is_ascii_digit()) {
+                    let after_point = rest[..k].ends_with('.');
+                    let run = rest[k..].find(|c: char| !c.is_ascii_digit()).map_or(rest.len() - k, |n| n);
+                    let digits = &rest[k..k + run];
+                    if !after_point || digits.starts_with("000000") {
+                        longest = longest.max(run);
+                    }
+                    rest = &rest[k + run..];
+                }
+                assert!(
+                    longest < 16,
+                    "{pick}: `{}` set to {value} gives a {longest}-digit number:\n{message}",
+                    text[..a].lines().last().unwrap_or("").trim()
+                );
+                assert!(!message.contains("null"), "{pick}: {value}: {message}");
+            }
+        }
+    }
+    assert!(checked > 500, "{checked} cases");
+}

@@ -384,7 +384,7 @@ impl<P: PlannerChoice> Scenario<P> {
                             format!("random obstacle #{}", k - self.obstacles.len())
                         };
                         let how = if d < 0.0 { "inside" } else { "touching" };
-                        is.push(format!("uavs[{i}].{name}"), format!("expected a pose clear of obstacles, found it {how} {which} (clearance {d:.3}, body radius {})", number(u.radius)));
+                        is.push(format!("uavs[{i}].{name}"), format!("expected a pose clear of obstacles, found it {how} {which} (clearance {}, body radius {})", if d.abs() < 1e12 { format!("{d:.3}") } else { number(d) }, number(u.radius)));
                     }
                 }
             }
@@ -583,10 +583,10 @@ impl PoseSpec {
             is.push(
                 format!("{path}.heading"),
                 format!(
-                    "expected radians in [−2π, 2π], found {} (degrees? {}° is {:.4} rad)",
+                    "expected radians in [−2π, 2π], found {} (degrees? {}° is {} rad)",
                     number(h),
                     number(h),
-                    h.to_radians()
+                    if h.abs() < 1e12 { format!("{:.4}", h.to_radians()) } else { number(h.to_radians()) }
                 ),
             );
         }

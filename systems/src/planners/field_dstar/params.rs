@@ -123,7 +123,7 @@ impl FieldDStarParams {
                 format!("{path}.obstacle_cost"),
                 format!(
                     "expected at least 2 (its buffer c/2 must cost at least a free cell's 1), found {}",
-                    self.obstacle_cost
+                    sortie_engine::scenario::number(self.obstacle_cost)
                 ),
             );
         }

@@ -211,7 +211,7 @@ impl MpcParams {
         if g.a.is_finite() && g.b.is_finite() && g.b0.is_finite() && g.b - g.b0 <= g.a + g.b0 {
             is.push(
                 f("grouping.b"),
-                format!("expected b − b0 > a + b0 (the rule interpolates between them), found a = {}, b = {}, b0 = {}", g.a, g.b, g.b0),
+                format!("expected b − b0 > a + b0 (the rule interpolates between them), found a = {}, b = {}, b0 = {}", number(g.a), number(g.b), number(g.b0)),
             );
         }
         if g.regroup_interval == 0 {
