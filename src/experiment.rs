@@ -303,7 +303,9 @@ impl RunList {
                 return Err(invalid(&format!("variants[{i}].labels[{k}]"), message));
             }
             if let Some((k, v)) = a.values.iter().enumerate().find_map(|(k, v)| non_finite(v).map(|x| (k, x))) {
-                let message = format!("expected a finite number, found {v} (no scenario field takes a number that is not finite)");
+                let message = format!(
+                    "expected a finite number, found {v} (no scenario field takes a number that is not finite)"
+                );
                 return Err(invalid(&format!("variants[{i}].values[{k}]"), message));
             }
             let labels = a.value_labels();

@@ -1,7 +1,7 @@
 //! `sortie export`: a batch's results as flat files a data tool reads with no normalisation.
 //!
-//! - `runs.csv`: one row per run: its key, status and error, then every run metric (one
-//!   column each, empty where undefined).
+//! - `runs.csv`: one row per run: its key, status, error and whose failure it was (`run` or
+//!   `environment`), then every run metric (one column each, empty where undefined).
 //! - `uavs.csv`: one row per run and UAV: the key, the UAV's id, planner and status, its flight
 //!   metrics, then every planner figure (`pm.<name>` columns).
 //! - `metrics.csv`: every metric's unit, meaning, direction, aggregation and flight flag.
@@ -40,6 +40,7 @@ CREATE TABLE runs (
     seed INTEGER NOT NULL,
     status TEXT NOT NULL,            -- ok | fault | failed
     error TEXT,
+    failure TEXT,                    -- run | environment (whose failure it was); NULL when ok
     sortie_version TEXT NOT NULL
 );
 -- Run-level metrics (see `sortie report`); NULL where undefined.
@@ -148,13 +149,15 @@ pub fn metrics_csv() -> String {
 /// `runs.csv`.
 pub fn runs_csv(lines: &[ResultLine]) -> String {
     let metrics: BTreeSet<&String> = lines.iter().flat_map(|l| l.metrics.keys()).collect();
-    let mut s = String::from("scenario,scenario_name,variant,seed,status,error");
+    let mut s = String::from("scenario,scenario_name,variant,seed,status,error,failure");
     for m in &metrics {
         let _ = write!(s, ",{}", csv_field(m));
     }
     s.push('\n');
     for l in lines {
-        let _ = write!(s, "{},{},{}", key_fields(l), status_name(l), csv_field(l.error.as_deref().unwrap_or("")));
+        let failure = l.failure_kind().map(|k| k.to_string()).unwrap_or_default();
+        let _ =
+            write!(s, "{},{},{},{failure}", key_fields(l), status_name(l), csv_field(l.error.as_deref().unwrap_or("")));
         for m in &metrics {
             let _ = write!(s, ",{}", csv_value(l.metrics.get(*m).copied().flatten()));
         }
@@ -223,7 +226,7 @@ pub fn sqlite(lines: &[ResultLine], experiment_name: &str, experiment_text: &str
     for (run_id, l) in lines.iter().enumerate() {
         let run_id = run_id as i64;
         tx.execute(
-            "INSERT INTO runs VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
+            "INSERT INTO runs VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)",
             params![
                 run_id,
                 l.scenario,
@@ -232,6 +235,7 @@ pub fn sqlite(lines: &[ResultLine], experiment_name: &str, experiment_text: &str
                 l.seed as i64,
                 status_name(l),
                 l.error,
+                l.failure_kind().map(|k| k.to_string()),
                 l.sortie_version
             ],
         )?;

@@ -236,8 +236,8 @@ fn plot_refuses_a_tick_past_the_replay() {
     assert!(!svg.exists());
 }
 
-/// The class "a message prints a 300-digit number": every float field of one scenario per
-/// planner (its defaults written out, so parameters a file omits are covered too), set in
+/// The class "a message prints a 300-digit number": every float field of every shipped
+/// scenario (its defaults written out, so parameters a file omits are covered too), set in
 /// turn to 1e300, -1e300 and 1e-300, is refused or accepted with messages whose numbers are
 /// in exponent form: no run of 16 or more digits anywhere.
 #[test]
@@ -245,23 +245,27 @@ fn absurd_numbers_in_any_field_print_in_exponent_form() {
     use sortie_systems::sim::Source;
     let config = ron::ser::PrettyConfig::default()
         .extensions(ron::extensions::Extensions::IMPLICIT_SOME | ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES);
-    let picks = [
-        "demo.ron",
-        "potential_field.ron",
-        "paper000/table3.ron",
-        "paper000/mpc_cross.ron",
-        "paper001/cachho.ron",
-        "paper002/aswoa.ron",
-        "paper003/s01.ron",
-        "paper004/course.ron",
-        "paper004/v_formation.ron",
-    ];
-    let mut checked = 0;
-    for pick in picks {
-        let path = root().join("scenarios").join(pick);
-        if !path.exists() {
-            panic!("{pick} is not shipped any more: pick another scenario of its planner");
+    // Every shipped scenario (not experiments): each planner's, without naming any.
+    let mut picks = Vec::new();
+    let mut dirs = vec![root().join("scenarios")];
+    while let Some(dir) = dirs.pop() {
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                if !path.ends_with("experiments") {
+                    dirs.push(path);
+                }
+            } else if path.extension().is_some_and(|e| e == "ron") {
+                picks.push(path.strip_prefix(root().join("scenarios")).unwrap().display().to_string());
+            }
         }
+    }
+    picks.sort();
+    assert!(picks.len() >= 10, "{picks:?}");
+    let mut checked = 0;
+    for pick in &picks {
+        let pick = pick.as_str();
+        let path = root().join("scenarios").join(pick);
         let source = Source::from_file(&path).unwrap();
         let text = ron::ser::to_string_pretty(&source.scenario, config.clone()).unwrap();
         // Float literals as the serialiser writes them: digits, a point, digits.
@@ -269,10 +273,13 @@ fn absurd_numbers_in_any_field_print_in_exponent_form() {
         let mut spans = Vec::new();
         let mut i = 0;
         while i < bytes.len() {
-            let starts = (bytes[i].is_ascii_digit() || bytes[i] == b'-') && (i == 0 || !bytes[i - 1].is_ascii_alphanumeric());
+            let starts =
+                (bytes[i].is_ascii_digit() || bytes[i] == b'-') && (i == 0 || !bytes[i - 1].is_ascii_alphanumeric());
             if starts {
                 let mut j = i + 1;
-                while j < bytes.len() && (bytes[j].is_ascii_digit() || bytes[j] == b'.' || bytes[j] == b'e' || bytes[j] == b'-') {
+                while j < bytes.len()
+                    && (bytes[j].is_ascii_digit() || bytes[j] == b'.' || bytes[j] == b'e' || bytes[j] == b'-')
+                {
                     j += 1;
                 }
                 if text[i..j].contains('.') {

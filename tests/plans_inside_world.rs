@@ -43,7 +43,9 @@ fn outside(sim: &mut Simulation) -> Vec<String> {
         let lo = bounds.min + glam::DVec2::splat(radius);
         let hi = bounds.max - glam::DVec2::splat(radius);
         let slack = 1e-6;
-        if let Some(p) = points.iter().find(|p| p.x < lo.x - slack || p.y < lo.y - slack || p.x > hi.x + slack || p.y > hi.y + slack) {
+        if let Some(p) =
+            points.iter().find(|p| p.x < lo.x - slack || p.y < lo.y - slack || p.x > hi.x + slack || p.y > hi.y + slack)
+        {
             found.push(format!("uav {id}: plan point ({:.2}, {:.2}) outside {lo:?}–{hi:?}", p.x, p.y));
         }
     }

@@ -49,7 +49,10 @@ fn table5_dubins_paths_meet_every_constraint_on_every_seed() {
             assert_eq!(metric(l, "pm.plan_feasible"), 0.0, "{}: crashed on a plan reported feasible", l.key());
         }
     }
-    assert!(lines.iter().any(|l| l.status == RunStatus::Ok && metric(l, "pm.plan_feasible") == 0.0), "the baselines' flaws are seen");
+    assert!(
+        lines.iter().any(|l| l.status == RunStatus::Ok && metric(l, "pm.plan_feasible") == 0.0),
+        "the baselines' flaws are seen"
+    );
     for l in dubins {
         let k = l.key();
         assert_eq!(l.status, RunStatus::Ok, "{k}: {:?}", l.error);

@@ -38,6 +38,12 @@ def main():
             continue
         if row["status"] != line["status"]:
             failures.append(f"status differs for {key(line)}")
+        # Whose failure it was: the line's own field (older lines: none, and a failed
+        # invalid-override run is the run's).
+        want = line.get("failure") or ("" if line["status"] == "ok" else "run")
+        got = row["failure"] if isinstance(row["failure"], str) else ""
+        if got != want:
+            failures.append(f"runs.csv failure {got!r} != {want!r} for {key(line)}")
         for metric, value in line["metrics"].items():
             got = row[metric]
             if not close(value, None if pd.isna(got) else float(got)):
@@ -60,6 +66,10 @@ def main():
     (n_runs,) = db.execute("SELECT count(*) FROM runs").fetchone()
     if n_runs != len(by_key):
         failures.append(f"the database has {n_runs} runs for {len(by_key)}")
+    (n_failed,) = db.execute("SELECT count(*) FROM runs WHERE failure = 'run'").fetchone()
+    want_failed = sum(1 for l in lines if l["status"] != "ok")
+    if n_failed != want_failed:
+        failures.append(f"the database has {n_failed} run failures for {want_failed}")
     for scenario, variant, seed, metric, value in db.execute(
         "SELECT r.scenario, r.variant, r.seed, m.metric, m.value FROM runs r JOIN run_metrics m USING (run_id)"
     ):

@@ -442,7 +442,10 @@ impl ObstacleSpec {
                     .iter()
                     .fold(true, |all, (n, v)| is.finite(&format!("{p}.{n}"), *v) && all);
                 if finite && (min.0 >= max.0 || min.1 >= max.1) {
-                    is.push(p, format!("expected min < max on both axes, found min {}, max {}", point(*min), point(*max)));
+                    is.push(
+                        p,
+                        format!("expected min < max on both axes, found min {}, max {}", point(*min), point(*max)),
+                    );
                 }
             }
             ObstacleSpec::RotatedRect { center, half_extents, angle } => {
@@ -535,7 +538,10 @@ impl PathLossSpec {
         is.finite(&at("transmit_dbm"), self.transmit_dbm);
         is.finite(&at("noise_dbm"), self.noise_dbm);
         if !(self.nlos_factor > 0.0 && self.nlos_factor <= 1.0) {
-            is.push(at("nlos_factor"), format!("expected 0 < k ≤ 1 (a power attenuation), found {}", number(self.nlos_factor)));
+            is.push(
+                at("nlos_factor"),
+                format!("expected 0 < k ≤ 1 (a power attenuation), found {}", number(self.nlos_factor)),
+            );
         }
     }
 }

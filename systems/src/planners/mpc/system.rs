@@ -713,7 +713,7 @@ impl Planner for Mpc {
         let first = &fleet[0];
         let variables = fleet.len() as f64 * 2.0 * f64::from(first.params.horizon);
         if issues.within_budget(&format!("{}.planner.Mpc.horizon", first.path()), &QP_VARIABLES, variables) {
-            let work = scenario.end.max_ticks as f64 * step_work(&first.params, fleet.len() as f64);
+            let work = scenario.end.max_ticks as f64 * step_work(first.params, fleet.len() as f64);
             issues.within_budget(&format!("{}.planner.Mpc", first.path()), &SOLVER_WORK, work);
         }
         if first.params.strategy != Strategy::Distributed {
