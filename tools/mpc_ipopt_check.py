@@ -15,11 +15,15 @@ systems/src/planners/mpc/crosscheck.rs), builds the same nonlinear program for e
              at the rate limit), and |p - c_m| >= r_m + r_safe at the stopping point,
 
 solves it with IPOPT from the same starting guess, and compares the optimum cost and the
-largest constraint violation with sortie's. Exit status 1 if the costs differ by more than
+largest constraint violation with sortie's. IPOPT gets the formulation its users write for
+NMPC (multiple shooting, SX, `nlpsol` built once; see `build`) and only its solve calls are
+timed (the call's wall time; `eval ms` is the part CasADi spent evaluating the functions and
+derivatives, the rest is IPOPT's own work); its iteration count and return status are
+printed beside the times. Exit status 1 if the costs differ by more than
 --tolerance (relative, default 1 %) or either solution violates a constraint by more than
 --feasibility (m); 2 for unusable input.
 
-Usage: mpc_ipopt_check.py PROBLEMS.json [--repeats N] [--tolerance 0.01]
+Usage: mpc_ipopt_check.py PROBLEMS.json [--repeats N] [--tolerance 0.01] [--ipopt KEY=VALUE ...]
 """
 
 import argparse
@@ -30,52 +34,91 @@ import sys
 import time
 
 
-def build(p, ca):
-    """The problem as a CasADi Opti instance, with its cost and constraint expressions."""
-    opti = ca.Opti()
+def build(p, ca, ipopt_options=None):
+    """The problem as CasADi + IPOPT users write an NMPC: multiple shooting (every state a
+    variable, the unicycle as equality constraints, so the KKT system stays sparse and
+    banded), SX expressions, the solver built once with `nlpsol`. Returns the solver, the
+    starting point (sortie's projected guess and its rollout), the bounds, and how to read the
+    controls back out of a solution."""
     n, dt, b, w = p["steps"], p["dt"], p["bounds"], p["weights"]
     reach = max(b["v_max"] * dt * n, 1e-9)
-    ext = p["extension"]
-    controls, samples, cost, guesses = [], [], 0, []
+    xs, x0, lbx, ubx = [], [], [], []
+    g, lbg, ubg = [], [], []
+    cost, samples, control_slices = 0, [], []
+    inf = float("inf")
+
+    def constrain(expr, lo, hi):
+        g.append(expr)
+        lbg.append(lo)
+        ubg.append(hi)
+
     for a in p["agents"]:
-        u = opti.variable(n, 2)
-        controls.append(u)
-        x, y, th = a["start"]
+        u = ca.SX.sym(f"u{len(xs)}", n, 2)
+        s = ca.SX.sym(f"s{len(xs)}", n, 3)  # (x, y, theta) after steps 1..n
+        start = len(x0)
+        xs += [ca.reshape(u.T, -1, 1), ca.reshape(s.T, -1, 1)]
         prev_v = min(max(a["previous"][0], b["v_min"]), b["v_max"])
         prev_w = min(max(a["previous"][1], -b["w_max"]), b["w_max"])
-        pts, running = [], 0
+        guess = projected(a["guess"], (prev_v, prev_w), b)
+        x, y, th = a["start"]
+        rolled = []
+        for gv, gw in guess:
+            th += gw * dt
+            x += dt * gv * math.cos(th)
+            y += dt * gv * math.sin(th)
+            rolled.append([x, y, th])
+        for gv, gw in guess:
+            x0 += [gv, gw]
+            lbx += [b["v_min"], -b["w_max"]]
+            ubx += [b["v_max"], b["w_max"]]
+        control_slices.append((start, start + 2 * n))
+        for q in rolled:
+            x0 += q
+            lbx += [-inf] * 3
+            ubx += [inf] * 3
+        px, py, pth = a["start"]
+        running = 0
+        pts = []
         for k in range(n):
             v, om = u[k, 0], u[k, 1]
-            th = th + om * dt
-            x = x + dt * v * ca.cos(th)
-            y = y + dt * v * ca.sin(th)
-            pts.append((x, y, k + 1))
+            nth = pth + om * dt
+            constrain(s[k, 2] - nth, 0, 0)
+            constrain(s[k, 0] - (px + dt * v * ca.cos(s[k, 2])), 0, 0)
+            constrain(s[k, 1] - (py + dt * v * ca.sin(s[k, 2])), 0, 0)
+            px, py, pth = s[k, 0], s[k, 1], s[k, 2]
+            pts.append((px, py, k + 1))
             pv, pw = (prev_v, prev_w) if k == 0 else (u[k - 1, 0], u[k - 1, 1])
             running += w["speed"] * ((v - b["v_max"]) / b["v_max"]) ** 2 + w["turn"] * (om / b["w_max"]) ** 2
             running += w["smooth"] * (((v - pv) / b["dv_max"]) ** 2 + ((om - pw) / b["dw_max"]) ** 2)
-            opti.subject_to(opti.bounded(b["v_min"], v, b["v_max"]))
-            opti.subject_to(opti.bounded(-b["w_max"], om, b["w_max"]))
-            opti.subject_to(opti.bounded(-b["dv_max"], v - pv, b["dv_max"]))
-            opti.subject_to(opti.bounded(-b["dw_max"], om - pw, b["dw_max"]))
-        pts += continuation(ca, x, y, th, u[n - 1, 0], u[n - 1, 1], p)
+            constrain(v - pv, -b["dv_max"], b["dv_max"])
+            constrain(om - pw, -b["dw_max"], b["dw_max"])
+        pts += continuation(ca, px, py, pth, u[n - 1, 0], u[n - 1, 1], p)
         tx, ty, tth = a["target"]
-        # wrap(theta_0 - theta_t) + dt sum(w): the wrapped heading error sortie uses.
+        # wrap(theta_0 - theta_t) + (theta_N - theta_0): the wrapped heading error sortie uses.
         e0 = math.remainder(a["start"][2] - tth, 2 * math.pi)
-        heading = e0 + dt * ca.sum1(u[:, 1])
-        cost += w["terminal"] * ((x - tx) ** 2 + (y - ty) ** 2) / reach**2 + w["heading"] * heading**2 + running / n
+        heading = e0 + (pth - a["start"][2])
+        cost += w["terminal"] * ((px - tx) ** 2 + (py - ty) ** 2) / reach**2 + w["heading"] * heading**2 + running / n
         for c in a["obstacles"]:
-            for px, py, _ in pts:
-                opti.subject_to((px - c[0]) ** 2 + (py - c[1]) ** 2 >= (c[2] + p["r_safe"]) ** 2)
+            for qx, qy, _ in pts:
+                constrain((qx - c[0]) ** 2 + (qy - c[1]) ** 2, (c[2] + p["r_safe"]) ** 2, inf)
         samples.append([q for q in pts if q[2] is not None])
-        guesses.append((a["guess"], (prev_v, prev_w)))
     for i in range(len(samples)):
         for j in range(i + 1, len(samples)):
             for (xi, yi, _), (xj, yj, _) in zip(samples[i], samples[j]):
-                opti.subject_to((xi - xj) ** 2 + (yi - yj) ** 2 >= p["d_safe"] ** 2)
-    opti.minimize(cost)
-    for u, (g, prev) in zip(controls, guesses):
-        opti.set_initial(u, ca.DM(projected(g, prev, b)))
-    return opti, controls, cost
+                constrain((xi - xj) ** 2 + (yi - yj) ** 2, p["d_safe"] ** 2, inf)
+    nlp = {"x": ca.vertcat(*xs), "f": cost, "g": ca.vertcat(*g)}
+    # The adaptive barrier update is the usual choice for NMPC (the monotone default needs
+    # 2x the iterations here and declares the 4-UAV problem infeasible from sortie's guess).
+    ipopt = {"print_level": 0, "sb": "yes", "max_iter": 500, "mu_strategy": "adaptive"}
+    opts = {"print_time": False, "ipopt": {**ipopt, **(ipopt_options or {})}}
+    solver = ca.nlpsol("ipopt_nmpc", "ipopt", nlp, opts)
+    bounds = {"x0": x0, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
+
+    def controls_of(xopt):
+        flat = [float(v) for v in xopt.full().ravel()]
+        return [[flat[k : k + 2] for k in range(lo, hi, 2)] for lo, hi in control_slices]
+
+    return solver, bounds, controls_of
 
 
 def continuation(m, x, y, th, v, w, p):
@@ -156,7 +199,15 @@ def main():
     ap.add_argument("--repeats", type=int, default=20, help="IPOPT solves per problem to time (default 20)")
     ap.add_argument("--tolerance", type=float, default=0.01, help="relative cost agreement (default 0.01)")
     ap.add_argument("--feasibility", type=float, default=1e-3, help="largest allowed violation, m (default 1e-3)")
+    ap.add_argument("--ipopt", action="append", default=[], metavar="KEY=VALUE", help="an IPOPT option (repeatable)")
     args = ap.parse_args()
+    options = {}
+    for kv in args.ipopt:
+        key, _, value = kv.partition("=")
+        try:
+            options[key] = float(value) if "." in value or "e" in value else int(value)
+        except ValueError:
+            options[key] = value
     try:
         import casadi as ca
     except ImportError:
@@ -170,23 +221,21 @@ def main():
         return 2
     failures = []
     print(f"{'problem':<10} {'sortie J':>12} {'IPOPT J':>12} {'rel diff':>9} {'viol s/i (m)':>16} "
-          f"{'sortie ms':>10} {'IPOPT ms':>9} {'IPOPT p95':>9} {'ratio':>7}")
+          f"{'sortie ms':>10} {'IPOPT ms':>9} {'IPOPT p95':>9} {'ratio':>7} {'eval ms':>7} {'IPOPT iter':>10}  status")
     for p in problems:
-        times, controls = [], None
-        opti, us, j = build(p, ca)
-        opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "sb": "yes", "max_iter": 500})
+        times, own, controls, stats = [], [], None, {}
+        solver, bounds, controls_of = build(p, ca, options)  # built once; only the solves are timed
         for _ in range(max(args.repeats, 1)):
-            # The same starting guess every time (build() set it); wall time of IPOPT's solve.
+            # The same starting point every time: sortie's guess (the shifted previous plan,
+            # as in flight) and its rollout; wall time of the solve call alone.
             start = time.perf_counter()
-            try:
-                sol = opti.solve()
-            except RuntimeError as e:
-                failures.append(f"{p['name']}: IPOPT failed: {e}")
-                break
+            sol = solver(**bounds)
             times.append((time.perf_counter() - start) * 1e3)
-            controls = [sol.value(u).reshape(-1, 2).tolist() for u in us]
-        if controls is None:
-            continue
+            stats = solver.stats()
+            own.append(sum(v for k, v in stats.items() if k.startswith("t_wall_nlp_")) * 1e3)
+            controls = controls_of(sol["x"])
+        if not stats.get("success", False):
+            failures.append(f"{p['name']}: IPOPT ended {stats.get('return_status')} after {stats.get('iter_count')} iterations")
         ipopt_cost, ipopt_viol = evaluate(p, controls)
         ours = p["sortie"]
         rel = abs(ours["cost"] - ipopt_cost) / max(abs(ipopt_cost), 1e-12)
@@ -194,7 +243,7 @@ def main():
         p95 = sorted(times)[min(len(times) - 1, round(0.95 * (len(times) - 1)))]
         ratio = median / max(ours["solve_ms_median"], 1e-9)
         print(f"{p['name']:<10} {ours['cost']:>12.6f} {ipopt_cost:>12.6f} {rel:>9.2e} "
-              f"{ours['violation']:>7.1e}/{ipopt_viol:<8.1e} {ours['solve_ms_median']:>10.3f} {median:>9.3f} {p95:>9.3f} {ratio:>6.2f}x")
+              f"{ours['violation']:>7.1e}/{ipopt_viol:<8.1e} {ours['solve_ms_median']:>10.3f} {median:>9.3f} {p95:>9.3f} {ratio:>6.2f}x {statistics.median(own):>7.2f} {stats.get('iter_count', 0):>10}  {stats.get('return_status')}")
         if rel > args.tolerance:
             failures.append(f"{p['name']}: costs differ by {rel:.2%} (sortie {ours['cost']}, IPOPT {ipopt_cost})")
         for who, v in [("sortie", ours["violation"]), ("IPOPT", ipopt_viol)]:
