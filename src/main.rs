@@ -668,6 +668,17 @@ fn plot(path: &Path, out: &Path, at: Option<&[u64]>, animate: bool) -> Result<()
     Ok(())
 }
 
+/// Writes `files` as one output set of `kind` replacing the folder `out`.
+fn write_set(out: &Path, kind: &'static str, files: &[(&str, &[u8])]) -> Result<(), Failure> {
+    let cannot = || format!("cannot write {}", out.display());
+    let mut set = output::OutputSet::begin(out, kind).with_context(cannot)?;
+    for (name, bytes) in files {
+        set.write(name, bytes).with_context(|| format!("cannot write {}", out.join(name).display()))?;
+    }
+    set.commit().with_context(cannot)?;
+    Ok(())
+}
+
 fn grid_maps(seeds: u64, size: u64, patches: u64, replans: u64, out: &Path) -> Result<(), Failure> {
     use sortie_systems::planners::field_dstar::grid_maps::compare;
     use sortie_systems::planners::field_dstar::random_maps::MapSpec;
@@ -681,10 +692,9 @@ fn grid_maps(seeds: u64, size: u64, patches: u64, replans: u64, out: &Path) -> R
         return Err(Failure { code: 1, message: "no map had a route; try fewer --patches".into() });
     }
     let md = cmp.markdown();
-    output::write_atomically(&out.join("report.md"), md.as_bytes())
-        .with_context(|| format!("cannot write {}", out.join("report.md").display()))?;
-    output::write_atomically(&out.join("results.csv"), cmp.csv().as_bytes())
-        .with_context(|| format!("cannot write {}", out.join("results.csv").display()))?;
+    // report.md and results.csv are one set: written into a fresh folder that replaces
+    // `out` as a whole (output::OutputSet), never one file of this run beside one of another.
+    write_set(out, "grid-maps", &[("report.md", md.as_bytes()), ("results.csv", cmp.csv().as_bytes())])?;
     println!("{md}\nwrote {} and {}", out.join("report.md").display(), out.join("results.csv").display());
     Ok(())
 }
@@ -733,10 +743,9 @@ fn benchmark_functions(
         p.finish();
     }
     let md = cmp.markdown();
-    output::write_atomically(&out.join("report.md"), md.as_bytes())
-        .with_context(|| format!("cannot write {}", out.join("report.md").display()))?;
-    output::write_atomically(&out.join("results.csv"), cmp.csv().as_bytes())
-        .with_context(|| format!("cannot write {}", out.join("results.csv").display()))?;
+    // report.md and results.csv are one set: written into a fresh folder that replaces
+    // `out` as a whole (output::OutputSet), never one file of this run beside one of another.
+    write_set(out, "benchmark-functions", &[("report.md", md.as_bytes()), ("results.csv", cmp.csv().as_bytes())])?;
     println!("{md}\nwrote {} and {}", out.join("report.md").display(), out.join("results.csv").display());
     Ok(())
 }

@@ -252,3 +252,63 @@ fn an_export_replaces_the_earlier_set_entirely_and_never_a_users_folder() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("results.jsonl"), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(out.join("results.jsonl").exists());
 }
+
+/// `grid-maps` and `benchmark-functions` write report.md and results.csv as one set too: a
+/// second run replaces the first whole, and a folder holding a user's file is refused.
+#[test]
+fn the_paper_tables_commands_write_their_files_as_one_set() {
+    let work =
+        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("sortie-tables-set-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&work);
+    let sortie = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_sortie")).args(args).output().unwrap();
+    let cases: [(&str, Vec<&str>); 2] = [
+        ("grid", vec!["grid-maps", "--seeds", "1", "--size", "16", "--patches", "3", "--replans", "1"]),
+        (
+            "bench",
+            vec![
+                "benchmark-functions",
+                "--iterations",
+                "2",
+                "--runs",
+                "1",
+                "--population",
+                "4",
+                "--dimensions",
+                "2",
+                "--functions",
+                "f1",
+                "--optimisers",
+                "pso",
+                "--jobs",
+                "1",
+            ],
+        ),
+    ];
+    for (name, args) in cases {
+        let out = work.join(name);
+        let out_s = out.to_str().unwrap();
+        for _ in 0..2 {
+            let o = sortie(&[args.as_slice(), &["--out", out_s]].concat());
+            assert!(o.status.success(), "{name}: {}", String::from_utf8_lossy(&o.stderr));
+        }
+        let mut files: Vec<String> =
+            std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        files.sort();
+        assert_eq!(files, [".sortie-set", "report.md", "results.csv"], "{name}");
+        let leftovers: Vec<_> = std::fs::read_dir(&work)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.starts_with(".sortie-tmp") || n.starts_with(".sortie-old"))
+            .collect();
+        assert!(leftovers.is_empty(), "{leftovers:?}");
+        std::fs::write(out.join("notes.txt"), "mine").unwrap();
+        let o = sortie(&[args.as_slice(), &["--out", out_s]].concat());
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{name}: a user's file is not replaced: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "mine");
+    }
+}
