@@ -41,6 +41,30 @@ pub struct Setup {
     pub fallback_model: RiskModel,
     /// What M2's greedy step minimises.
     pub greedy: Greedy,
+    /// The work done so far, in [`LeaderFollowerParams::event_work`]'s units (risk terms,
+    /// cost-to-go corner visits): the measured counter `check`'s estimate is tested against.
+    pub work: WorkCounter,
+}
+
+/// A count of work units that `&self` methods add to (atomic, so a `Setup` stays `Sync`
+/// inside a component; it is never part of the simulation's state).
+#[derive(Debug, Default)]
+pub struct WorkCounter(std::sync::atomic::AtomicU64);
+
+impl Clone for WorkCounter {
+    fn clone(&self) -> Self {
+        Self(std::sync::atomic::AtomicU64::new(self.get()))
+    }
+}
+
+impl WorkCounter {
+    pub fn get(&self) -> u64 {
+        self.0.load(std::sync::atomic::Ordering::Relaxed)
+    }
+
+    fn add(&self, units: u64) {
+        self.0.fetch_add(units, std::sync::atomic::Ordering::Relaxed);
+    }
 }
 
 /// The UAV at a planning event: its pose, the target and the threats it knows.
@@ -133,6 +157,7 @@ impl Setup {
             model: p.planning_model(2.0 * flown_error),
             fallback_model: p.planning_model(flown_error),
             greedy: p.m2_greedy,
+            work: WorkCounter::default(),
         }
     }
 
@@ -152,7 +177,7 @@ impl Setup {
         let n = ((self.v * (t1 - t0) / self.spacing).ceil() as usize).max(1);
         (1..=n).all(|j| {
             let t = t0 + (t1 - t0) * j as f64 / n as f64;
-            self.model.risk(threats, arc_end(pose, self.v, omega, t).position) < self.rho
+            self.risk(&self.model, threats, arc_end(pose, self.v, omega, t).position) < self.rho
         })
     }
 
@@ -202,7 +227,7 @@ impl Setup {
                 omega,
                 t,
                 eta: heading_error_to(end, s.target).abs(),
-                distance: field.from(end.position),
+                distance: self.to_go(field, s.threats.len(), end.position),
                 blocked: false,
             });
         }
@@ -244,13 +269,31 @@ impl Setup {
         let beyond = (self.model.outer_softness * edge / libm::sqrt((1.0 - edge * edge).max(1e-12))).max(0.0);
         let grown = beyond + self.model.distance_margin + self.v / self.omega_max;
         let discs: Vec<Disc> = s.threats.iter().map(|t| t.disc().grown(grown)).collect();
+        let (corners, m) = ((COST_FIELD_SIDES * discs.len()) as u64, discs.len().max(1) as u64);
+        self.count((corners + 1) * (corners + 1) * m);
         CostToGo::new(s.target, &discs, COST_FIELD_SIDES)
+    }
+
+    /// `field`'s distance from `p`, counting its corner visits.
+    fn to_go(&self, field: &CostToGo, threats: usize, p: DVec2) -> f64 {
+        self.count((COST_FIELD_SIDES * threats) as u64 + 1);
+        field.from(p)
+    }
+
+    /// Eq. (4) under `model` at `p`, counting one term per threat.
+    fn risk(&self, model: &RiskModel, threats: &[Threat], p: DVec2) -> f64 {
+        self.count(threats.len().max(1) as u64);
+        model.risk(threats, p)
+    }
+
+    fn count(&self, units: u64) {
+        self.work.add(units);
     }
 
     /// Whether P ≥ ρ somewhere on the segment `from` → `to` (sampled `spacing` apart).
     pub fn line_blocked(&self, threats: &[Threat], from: DVec2, to: DVec2) -> bool {
         let n = ((from.distance(to) / self.spacing).ceil() as usize).max(1);
-        (1..=n).any(|j| self.model.risk(threats, from.lerp(to, j as f64 / n as f64)) >= self.rho)
+        (1..=n).any(|j| self.risk(&self.model, threats, from.lerp(to, j as f64 / n as f64)) >= self.rho)
     }
 
     /// M1 at one planning event: Table I's line for (b₁, b₂, b₃), then Steps 3–8.
@@ -320,7 +363,7 @@ impl Setup {
             .filter(|&&w| self.arc_clear(s.threats, s.pose, w, 0.0, interval))
             .map(|&w| {
                 let end = arc_end(s.pose, self.v, w, interval);
-                let to_go = field.as_ref().map_or_else(|| end.position.distance(s.target), |f| f.from(end.position));
+                let to_go = field.as_ref().map_or_else(|| end.position.distance(s.target), |f| self.to_go(f, s.threats.len(), end.position));
                 (w, to_go, heading_error_to(end, s.target).abs(), end)
             })
             .filter(|k| self.can_loiter(s.threats, k.3))
@@ -345,7 +388,7 @@ impl Setup {
     fn worst_risk(&self, s: &Situation, omega: f64, t: f64) -> f64 {
         let n = ((self.v * t / self.spacing).ceil() as usize).max(1);
         (1..=n)
-            .map(|j| self.fallback_model.risk(s.threats, arc_end(s.pose, self.v, omega, t * j as f64 / n as f64).position))
+            .map(|j| self.risk(&self.fallback_model, s.threats, arc_end(s.pose, self.v, omega, t * j as f64 / n as f64).position))
             .fold(0.0, f64::max)
     }
 
@@ -410,6 +453,46 @@ mod tests {
 
     fn pose(x: f64, y: f64, h: f64) -> Pose {
         Pose { position: DVec2::new(x, y), heading_rad: h }
+    }
+
+    /// `check`'s estimate of a planning event's work (`LeaderFollowerParams::event_work`)
+    /// bounds what the planner's own counter measures, for M1 and M2 and each of Table I's
+    /// lines: a reachable target, one far off, one behind, a blocked line, a crowd of
+    /// threats, a dead end and a UAV inside a threat (the fallback).
+    #[test]
+    fn a_planning_event_does_no_more_work_than_check_estimates() {
+        let threat = |x: f64, y: f64, r: f64| Threat { center: DVec2::new(x, y), purview: r };
+        let crowd: Vec<Threat> = (0..12).map(|k| threat(20_000.0 + 9_000.0 * (k % 4) as f64, -15_000.0 + 10_000.0 * (k / 4) as f64, 4_000.0)).collect();
+        let wall = [threat(25_000.0, -12_000.0, 9_000.0), threat(25_000.0, 0.0, 9_000.0), threat(25_000.0, 12_000.0, 9_000.0)];
+        let cases: Vec<(Pose, DVec2, Vec<Threat>)> = vec![
+            (pose(0.0, 0.0, 0.0), DVec2::new(30_000.0, 5_000.0), vec![]),
+            (pose(0.0, 0.0, 0.0), DVec2::new(200_000.0, 0.0), vec![]),
+            (pose(0.0, 0.0, 0.0), DVec2::new(-20_000.0, 3_000.0), vec![]),
+            (pose(0.0, 0.0, 0.0), DVec2::new(200_000.0, 0.0), vec![threat(30_000.0, 0.0, 10_000.0)]),
+            (pose(0.0, 0.0, 0.3), DVec2::new(90_000.0, 0.0), crowd),
+            (pose(0.0, 0.0, 0.0), DVec2::new(60_000.0, 0.0), wall.to_vec()),
+            (pose(30_000.0, 0.0, 0.0), DVec2::new(90_000.0, 0.0), vec![threat(30_000.0, 0.0, 10_000.0)]),
+        ];
+        for method in [super::super::params::Method::M1, super::super::params::Method::M2] {
+            let p = LeaderFollowerParams { method, threat_position_error: 0.0, ..Default::default() };
+            let range = 40_000.0;
+            for (k, (at, target, threats)) in cases.iter().enumerate() {
+                let s = match method {
+                    super::super::params::Method::M1 => Setup::m1(&p, range, 0.0),
+                    super::super::params::Method::M2 => Setup::m2(&p, range, 0.0),
+                };
+                let sit = Situation { pose: *at, target: *target, threats };
+                let _ = match method {
+                    super::super::params::Method::M1 => s.decide_m1(&sit),
+                    super::super::params::Method::M2 => s.decide_m2(&sit),
+                };
+                let longest = range.max(at.position.distance(*target) + range);
+                let estimate = p.event_work(range, longest, threats.len() as f64);
+                let measured = s.work.get() as f64;
+                assert!(measured > 0.0, "case {k}: the counter counts");
+                assert!(measured <= estimate, "{method:?} case {k}: measured {measured} work units, check estimates {estimate}");
+            }
+        }
     }
 
     #[test]

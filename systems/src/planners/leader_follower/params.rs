@@ -102,9 +102,11 @@ impl LeaderFollowerParams {
     /// An upper bound on the work of one planning event, in risk terms (one threat's term of
     /// eq. 4 at one point) and corner visits of the way round the threats: the candidates
     /// (ω values and line 3's turn lengths) × the points along the longest arc, line to the
-    /// target and loiter circle × the threats; the cost-to-go's Dijkstra (n² corner pairs ×
-    /// threats) and its queries (every (ω, t) × corners × threats). `longest_line` is the
-    /// world's diagonal or R, whichever is longer.
+    /// target and loiter circle × the threats; the loiter checks of every (ω, t) a follower
+    /// finds feasible (each a circle's points × threats); the cost-to-go's Dijkstra (n²
+    /// corner pairs × threats) and its queries (every (ω, t) × corners × threats).
+    /// `longest_line` is the world's diagonal or R, whichever is longer. Checked against the
+    /// planner's own counter (`Setup::work`) in the core's tests.
     pub fn event_work(&self, sensor_range: f64, longest_line: f64, threats: f64) -> f64 {
         let omega = match self.method {
             Method::M1 => self.max_yaw_rate,
@@ -119,7 +121,9 @@ impl LeaderFollowerParams {
         let corners = COST_FIELD_SIDES as f64 * threats;
         let times = (sensor_range / self.speed / self.time_step).ceil().max(1.0);
         let m = threats.max(1.0);
-        candidates * points * m + corners * corners * m + f64::from(self.yaw_rate_steps) * times * corners * m
+        let loiter = 2.0 * std::f64::consts::TAU * self.speed / omega / self.sample_spacing + 2.0;
+        let pairs = f64::from(self.yaw_rate_steps) * times;
+        candidates * points * m + pairs * loiter * m + (corners + 1.0) * (corners + 1.0) * m + pairs * (corners + 1.0) * m
     }
 
 
