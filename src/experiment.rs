@@ -249,7 +249,20 @@ pub fn experiment_bytes_max() -> u64 {
 pub fn is_experiment_file(path: &Path, limit: u64) -> bool {
     let Ok(bytes) = sortie_engine::input::read_bounded(path, limit, "an experiment") else { return false };
     let Ok(text) = String::from_utf8(bytes) else { return false };
-    parse_ron::<Experiment>("", &text).is_ok()
+    looks_like_experiment(&text)
+}
+
+/// Whether RON text is meant as an experiment: its top level has a `scenarios` field, which
+/// no scenario has. Judged by the field, not by whether it parses, so a broken experiment
+/// gets the experiment's error (a misspelt field, a bad seed range), never a scenario's.
+fn looks_like_experiment(text: &str) -> bool {
+    if let Ok(ron::Value::Map(map)) = sortie_engine::scenario::ron_options().from_str::<ron::Value>(text) {
+        return map.iter().any(|(k, _)| matches!(k, ron::Value::String(name) if name == "scenarios"));
+    }
+    // Text that does not parse at all: a `scenarios:` field outside comments.
+    text.lines()
+        .map(|l| l.split("//").next().unwrap_or(""))
+        .any(|l| l.split("scenarios").skip(1).any(|rest| rest.trim_start().starts_with(':')))
 }
 
 impl RunList {
@@ -730,7 +743,9 @@ fn glob(dir: &Path, pattern: &str, limit: usize) -> Result<Vec<(String, PathBuf)
     let full = dir.join(pattern);
     let name = full.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     if !name.contains(['*', '?']) {
-        return Ok(if full.is_file() { vec![(pattern.to_owned(), full)] } else { Vec::new() });
+        // A name given in full that exists is the user's choice even when it is no regular
+        // file: the opener then says what it is (a FIFO, a directory), not "matches no file".
+        return Ok(if full.exists() { vec![(pattern.to_owned(), full)] } else { Vec::new() });
     }
     let matcher = wildcard_matcher(&name)?;
     let prefix = &pattern[..pattern.len() - name.len()];

@@ -133,9 +133,9 @@ enum Command {
         /// Seed of every run's stream.
         #[arg(long, default_value_t = 0)]
         seed: u64,
-        /// Parallel runs [default: number of cores].
-        #[arg(long)]
-        jobs: Option<usize>,
+        /// Parallel runs, at least 1 [default: number of cores].
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..=4096))]
+        jobs: Option<u64>,
         /// Output folder for report.md and results.csv.
         #[arg(long, default_value = "out/benchmark_functions")]
         out: PathBuf,
@@ -156,7 +156,8 @@ enum Command {
         #[arg(long, value_enum, default_value_t = Format::Md)]
         format: Format,
         /// Also write SVG figures (one per metric) as this folder, replaced as a whole [default: <first dir>/plots].
-        #[arg(long, num_args = 0..=1, value_name = "DIR")]
+        /// A folder is given with `=`: `--plots=DIR` (a bare `--plots DIR` would read DIR as a results folder).
+        #[arg(long, num_args = 0..=1, require_equals = true, value_name = "DIR")]
         plots: Option<Option<PathBuf>>,
     },
     /// Write a batch's results as per-run and per-UAV CSV, an SQLite database and OMPL logs.
@@ -214,9 +215,9 @@ struct BatchArgs {
     /// Output folder: results.jsonl, experiment.ron, replays/ [default: out/<experiment file stem>].
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Parallel runs [default: number of cores].
-    #[arg(long)]
-    jobs: Option<usize>,
+    /// Parallel runs, at least 1 [default: number of cores].
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=4096))]
+    jobs: Option<u64>,
     /// Run only slice K of N (0-based), e.g. --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT.
     #[arg(long, value_name = "K/N")]
     shard: Option<sortie::batch::Shard>,
@@ -337,7 +338,7 @@ fn main() -> ExitCode {
                 runs: runs as usize,
                 seed,
             };
-            benchmark_functions(spec, &functions, &optimisers, jobs, &out)
+            benchmark_functions(spec, &functions, &optimisers, jobs.map(|j| j as usize), &out)
         }
     };
     match result {
@@ -359,6 +360,14 @@ fn load(limits: Limits, path: &Path) -> Result<Source> {
 fn run(limits: Limits, args: RunArgs) -> Result<(), Failure> {
     let src = load(limits, &args.scenario)?;
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(format!("{}.mcap", src.scenario.name)));
+    let mut outputs = Vec::new();
+    if !args.no_replay {
+        outputs.push(("replay", out.as_path(), output::Replaces::Replay));
+    }
+    if let Some(path) = &args.metrics {
+        outputs.push(("metrics", path.as_path(), output::Replaces::AnyFile));
+    }
+    output::check_outputs(&outputs, &[args.scenario.as_path()]).map_err(|message| Failure { code: 2, message })?;
     let opts = RunOptions {
         seed: args.seed,
         threads: usize::from(args.threads),
@@ -509,7 +518,7 @@ fn batch(limits: Limits, args: BatchArgs) -> Result<(), Failure> {
     let out = args.out.clone().unwrap_or_else(|| {
         PathBuf::from("out").join(args.experiment.file_stem().unwrap_or_else(|| std::ffi::OsStr::new("batch")))
     });
-    let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let jobs = args.jobs.map_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()), |j| j as usize);
     let isolation = if args.in_process {
         sortie::batch::Isolation::InProcess
     } else {
@@ -660,6 +669,8 @@ fn export(dirs: &[PathBuf], out: Option<PathBuf>) -> Result<(), Failure> {
 }
 
 fn plot(path: &Path, out: &Path, at: Option<&[u64]>, animate: bool) -> Result<(), Failure> {
+    output::check_outputs(&[("figure", out, output::Replaces::Figure)], &[path])
+        .map_err(|message| Failure { code: 2, message })?;
     let (_, replay) = read_replay(path)?;
     let drawn = if animate { sortie::plot::animate_replay(&replay) } else { sortie::plot::plot_replay(&replay, at) };
     let svg = drawn.with_context(|| format!("cannot plot {}", path.display()))?;

@@ -611,3 +611,70 @@ mod tests {
         }
     }
 }
+
+/// What an existing file at a single-file output path must look like to be replaced: the
+/// kind of file the command writes there.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Replaces {
+    /// An MCAP replay (its magic bytes).
+    Replay,
+    /// A figure sortie drew (SVG or its HTML page).
+    Figure,
+    /// Any regular file (a metrics JSON the user named).
+    AnyFile,
+}
+
+/// Checks the single-file outputs of one command before any work: none names the same file
+/// as one of `inputs` or as another output (links and `..` followed: same device and inode,
+/// or the same canonical path), none is a directory or another file that is not regular, and
+/// an existing file is of the kind the command writes there. So `run demo.ron --out
+/// demo.ron` or `plot r.mcap --out r.mcap` is refused, exit 2, with nothing written.
+pub fn check_outputs(outputs: &[(&str, &Path, Replaces)], inputs: &[&Path]) -> Result<(), String> {
+    use std::os::unix::fs::MetadataExt;
+    let identity = |p: &Path| std::fs::metadata(p).ok().map(|m| (m.dev(), m.ino()));
+    let canonical = |p: &Path| {
+        let parent = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        std::fs::canonicalize(parent).ok().map(|d| d.join(p.file_name().unwrap_or_default()))
+    };
+    for (k, &(what, out, kind)) in outputs.iter().enumerate() {
+        if let Some(id) = identity(out) {
+            if let Some(input) = inputs.iter().find(|i| identity(i) == Some(id)) {
+                return Err(format!(
+                    "{what} {} is the input {}: refusing to overwrite it (choose another path)",
+                    out.display(),
+                    input.display()
+                ));
+            }
+            let meta = std::fs::metadata(out).map_err(|e| format!("{what} {}: {e}", out.display()))?;
+            if !meta.is_file() {
+                return Err(format!(
+                    "{what} {} exists and is not a regular file (a directory or a special file)",
+                    out.display()
+                ));
+            }
+            let mut head = [0u8; 16];
+            let n = std::fs::File::open(out).and_then(|mut f| std::io::Read::read(&mut f, &mut head)).unwrap_or(0);
+            let head = &head[..n];
+            let fits = match kind {
+                Replaces::AnyFile => true,
+                Replaces::Replay => n == 0 || head.starts_with(b"\x89MCAP"),
+                Replaces::Figure => {
+                    n == 0 || head.starts_with(b"<svg") || head.starts_with(b"<?xml") || head.starts_with(b"<!DOCTYPE")
+                }
+            };
+            if !fits {
+                let expected = if kind == Replaces::Replay { "a replay" } else { "a figure" };
+                return Err(format!(
+                    "{what} {} exists and is not {expected}: refusing to overwrite it (choose another path or remove it)",
+                    out.display()
+                ));
+            }
+        }
+        for &(other, path, _) in &outputs[k + 1..] {
+            if canonical(out).is_some() && canonical(out) == canonical(path) {
+                return Err(format!("{what} and {other} are the same file {}: give each its own path", out.display()));
+            }
+        }
+    }
+    Ok(())
+}

@@ -46,7 +46,7 @@ fn every_figure_kind_renders_to_png() {
     .unwrap();
     let (exp, out, plots) = (work.join("exp.ron"), work.join("out"), work.join("plots"));
     sortie(&["batch", exp.to_str().unwrap(), "--out", out.to_str().unwrap(), "--record"]);
-    sortie(&["report", out.to_str().unwrap(), "--plots", plots.to_str().unwrap()]);
+    sortie(&["report", out.to_str().unwrap(), format!("--plots={}", plots.display()).as_str()]);
     let replay = out.join("replays/paper000_table3__method_DubinsPso__seed1.mcap");
     let world = plots.join("world.svg");
     sortie(&["plot", replay.to_str().unwrap(), "--out", world.to_str().unwrap()]);
@@ -177,7 +177,7 @@ fn report_plots_replace_the_earlier_figures_as_a_set() {
         std::fs::write(&results, s).unwrap();
     };
     grow(20);
-    sortie(&["report", out.to_str().unwrap(), "--plots", plots.to_str().unwrap()]);
+    sortie(&["report", out.to_str().unwrap(), format!("--plots={}", plots.display()).as_str()]);
     let old = snapshot(&plots);
     let names: Vec<&str> = old.keys().map(String::as_str).collect();
     assert_eq!(names, [".sortie-set", "arrival_time_s.svg", "crashes.svg", "min_clearance.svg", "path_length.svg"]);
@@ -185,7 +185,7 @@ fn report_plots_replace_the_earlier_figures_as_a_set() {
     std::fs::write(out.join("experiment.ron"), experiment(r#""success""#)).unwrap();
     grow(20_000);
     let mut child = Command::new(env!("CARGO_BIN_EXE_sortie"))
-        .args(["report", out.to_str().unwrap(), "--plots", plots.to_str().unwrap()])
+        .args(["report", out.to_str().unwrap(), format!("--plots={}", plots.display()).as_str()])
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
         .spawn()
@@ -202,7 +202,7 @@ fn report_plots_replace_the_earlier_figures_as_a_set() {
     assert!(old == snapshot(&plots), "after the kill the folder holds the earlier figures, whole");
 
     let o = Command::new(env!("CARGO_BIN_EXE_sortie"))
-        .args(["report", out.to_str().unwrap(), "--plots", plots.to_str().unwrap()])
+        .args(["report", out.to_str().unwrap(), format!("--plots={}", plots.display()).as_str()])
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

@@ -230,3 +230,28 @@ fn a_non_finite_override_value_is_refused_where_it_is_written() {
     std::fs::write(&exp, nested).unwrap();
     refused(&sortie(&["check", s(&exp)]), "variants[0].values[0]: expected a finite number, found inf", "nested");
 }
+
+/// `--jobs 0` is refused (it used to run everything on "0 jobs"), and `report --plots DIR`
+/// cannot swallow a results folder: the figures' folder is given as `--plots=DIR`.
+#[test]
+fn zero_jobs_and_an_ambiguous_plots_folder_are_refused() {
+    let work = tmp("jobs0");
+    copy_scenario("demo.ron", &work.join("demo.ron"));
+    let exp = work.join("exp.ron");
+    std::fs::write(&exp, r#"(name: "j", scenarios: ["demo.ron"], seeds: List([1]))"#).unwrap();
+    let o = sortie(&["batch", s(&exp), "--out", s(&work.join("out")), "--jobs", "0"]);
+    refused(&o, "--jobs", "jobs 0");
+    assert!(!work.join("out").exists(), "nothing ran");
+    let o = sortie(&["batch", s(&exp), "--out", s(&work.join("out")), "--jobs", "1"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let o = sortie(&["report", "--plots", s(&work.join("out"))]);
+    assert_eq!(o.status.code(), Some(0), "the folder after a bare --plots is the results folder: {}", stderr(&o));
+    assert!(work.join("out").join("plots").is_dir(), "figures in the default <dir>/plots");
+    let figures = work.join("figs");
+    let o = sortie(&["report", s(&work.join("out")), &format!("--plots={}", figures.display())]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        figures.join("success.svg").is_file() || std::fs::read_dir(&figures).unwrap().count() > 1,
+        "figures written"
+    );
+}

@@ -10,6 +10,10 @@ use std::time::{Duration, Instant};
 
 const TIMEOUT: Duration = Duration::from_secs(10);
 
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
 /// A fresh folder for one test.
 fn work(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("sortie-hostile-files-{}-{name}", std::process::id()));
@@ -173,4 +177,74 @@ fn junk_in_results_is_located_and_never_dropped_silently() {
     assert!(err.contains(&format!("dropped results.jsonl line {bad_line}: 1000 NUL byte(s)")), "{err}");
     assert_eq!(std::fs::read(dir.join("good/results.jsonl")).unwrap(), good);
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// An output path that is an input (under its own name, another spelling or a hard link),
+/// or two outputs that are one file, or a directory: refused before any work, exit 2, the
+/// input byte for byte as it was. Before, `run demo.ron --out demo.ron` replaced the
+/// scenario with its replay and exited 0.
+#[test]
+fn outputs_never_overwrite_an_input_or_each_other() {
+    let dir = work("aliasing");
+    let scenario = std::fs::read(root().join("scenarios/demo.ron")).unwrap();
+    std::fs::write(dir.join("demo.ron"), &scenario).unwrap();
+    std::fs::hard_link(dir.join("demo.ron"), dir.join("same.ron")).unwrap();
+    std::fs::create_dir(dir.join("sub")).unwrap();
+    for (args, want) in [
+        (vec!["run", "demo.ron", "--out", "demo.ron"], "replay demo.ron is the input demo.ron"),
+        (vec!["run", "demo.ron", "--out", "sub/../demo.ron"], "is the input demo.ron"),
+        (vec!["run", "demo.ron", "--out", "same.ron"], "replay same.ron is the input demo.ron"),
+        (vec!["run", "demo.ron", "--out", "r.mcap", "--metrics", "./r.mcap"], "replay and metrics are the same file"),
+        (
+            vec!["run", "demo.ron", "--out", "r.mcap", "--metrics", "sub"],
+            "metrics sub exists and is not a regular file",
+        ),
+        (vec!["run", "demo.ron", "--out", "sub"], "replay sub exists and is not a regular file"),
+    ] {
+        refused(&dir, &args, &[want]);
+        assert_eq!(std::fs::read(dir.join("demo.ron")).unwrap(), scenario, "{args:?}: the scenario is untouched");
+        assert!(!dir.join("r.mcap").exists(), "{args:?}: nothing written");
+    }
+    let (code, err) = sortie(&dir, &["run", "demo.ron", "--out", "r.mcap"]);
+    assert_eq!(code, Some(0), "{err}");
+    let replay = std::fs::read(dir.join("r.mcap")).unwrap();
+    refused(&dir, &["plot", "r.mcap", "--out", "r.mcap"], &["figure r.mcap is the input r.mcap"]);
+    refused(&dir, &["plot", "r.mcap", "--out", "demo.ron"], &["figure demo.ron exists and is not a figure"]);
+    refused(
+        &dir,
+        &["run", "demo.ron", "--out", "demo2.ron", "--metrics", "demo.ron"],
+        &["metrics demo.ron is the input demo.ron"],
+    );
+    assert_eq!(std::fs::read(dir.join("r.mcap")).unwrap(), replay, "the replay is untouched");
+    assert_eq!(std::fs::read(dir.join("demo.ron")).unwrap(), scenario);
+    // Replacing its own kind is what a re-run does.
+    let (code, err) = sortie(&dir, &["run", "demo.ron", "--out", "r.mcap"]);
+    assert_eq!(code, Some(0), "a replay replaces a replay: {err}");
+}
+
+/// A scenario an experiment names that is a FIFO is refused as one (not as "matches no
+/// file"), and so is a broken experiment by its own error, not a scenario's.
+#[test]
+fn an_experiment_is_judged_as_an_experiment() {
+    let dir = work("experiment-kind");
+    mkfifo(&dir.join("x.ron"));
+    std::fs::write(dir.join("e.ron"), r#"(name: "e", scenarios: ["x.ron"], seeds: List([1]))"#).unwrap();
+    refused(&dir, &["check", "e.ron"], &["x.ron", "is a FIFO"]);
+    refused(&dir, &["batch", "e.ron", "--out", "out"], &["x.ron", "is a FIFO"]);
+    std::fs::copy(root().join("scenarios/demo.ron"), dir.join("demo.ron")).unwrap();
+    for (text, want) in [
+        (r#"(name: "e", scenarios: ["demo.ron"], seeds: List([1]), metricz: [])"#, "metricz"),
+        (r#"(name: "e", scenarios: ["demo.ron"], seeds: Rnge(start: 0, count: 2))"#, "Rnge"),
+        (
+            r#"(name: "e", scenarios: ["demo.ron"], seeds: Range(start: 18446744073709551616, count: 2))"#,
+            "out of bounds",
+        ),
+        (r#"(name: "e", scenarios: ["demo.ron"], seeds: List([1])"#, "e.ron:1:"),
+    ] {
+        std::fs::write(dir.join("e.ron"), text).unwrap();
+        let (code, err) = sortie(&dir, &["check", "e.ron"]);
+        assert_eq!(code, Some(2), "{text}: {err}");
+        assert!(err.contains(want), "{text}: expected {want:?} in\n{err}");
+        assert!(!err.contains("in `Scenario`"), "{text}: judged as a scenario:\n{err}");
+    }
 }

@@ -641,6 +641,31 @@ fn check_safety_distances(params: &MpcParams, scenario: &Scenario<PlannerConfig>
     }
 }
 
+/// The world must hold every `mpc` UAV d_safe from every other: on a grid of pitch d_safe a
+/// W × H rectangle has (⌊W/d⌋ + 1)(⌊H/d⌋ + 1) places, a generous bound on how many points
+/// it holds pairwise d apart. Fewer places than UAVs and the separation constraints cannot
+/// all hold at any step (measured: d_safe 1400 m in a 1000 m square world, 79 of 80 steps
+/// infeasible, 3 of 4 UAVs crashed).
+fn check_room_for_d_safe(d_safe: f64, uavs: usize, scenario: &Scenario<PlannerConfig>, path: &str, issues: &mut Issues) {
+    let (w, h) = (scenario.world.max.0 - scenario.world.min.0, scenario.world.max.1 - scenario.world.min.1);
+    if !(d_safe.is_finite() && d_safe > 0.0 && w.is_finite() && h.is_finite()) || uavs < 2 {
+        return;
+    }
+    let places = (libm::floor(w / d_safe) + 1.0) * (libm::floor(h / d_safe) + 1.0);
+    if places < uavs as f64 {
+        issues.push(
+            path,
+            format!(
+                "expected a d_safe the world has room for: {} × {} m holds at most {} place(s) {} m apart, fewer than the {uavs} mpc UAVs, so separation could never hold",
+                number(w),
+                number(h),
+                sortie_engine::scenario::limits::count(places),
+                number(d_safe)
+            ),
+        );
+    }
+}
+
 /// The `mpc` planner in the registry.
 pub struct Mpc;
 
@@ -711,6 +736,7 @@ impl Planner for Mpc {
     fn validate_fleet(fleet: &[FleetMember<MpcParams>], scenario: &Scenario<PlannerConfig>, issues: &mut Issues) {
         require_same_params(fleet, "Mpc", "the strategy and horizon make one problem per group", issues);
         let first = &fleet[0];
+        check_room_for_d_safe(first.params.d_safe, fleet.len(), scenario, &format!("{}.planner.Mpc.d_safe", first.path()), issues);
         let variables = fleet.len() as f64 * 2.0 * f64::from(first.params.horizon);
         if issues.within_budget(&format!("{}.planner.Mpc.horizon", first.path()), &QP_VARIABLES, variables) {
             let work = scenario.end.max_ticks as f64 * step_work(first.params, fleet.len() as f64);
