@@ -453,7 +453,10 @@ fn check(limits: Limits, paths: &[PathBuf], allow_invalid_runs: bool) -> Result<
             continue;
         }
         match Source::from_file_with(p, limits) {
-            Ok(src) => println!("ok   {} ({}, {} UAVs)", p.display(), src.scenario.name, src.scenario.uavs.len()),
+            Ok(src) => {
+                let n = src.scenario.uavs.len();
+                println!("ok   {} ({}, {n} UAV{})", p.display(), src.scenario.name, if n == 1 { "" } else { "s" });
+            }
             Err(e) => {
                 bad += 1;
                 eprintln!("{}", e.report().trim_end());
@@ -605,7 +608,7 @@ fn report(dirs: &[PathBuf], format: Format, plots: Option<Option<PathBuf>>) -> R
     let r = sortie::report::build(dirs).map_err(|e| Failure { code: 2, message: e.to_string() })?;
     if r.duplicate_lines > 0 {
         eprintln!(
-            "warning: {} result line(s) repeat an earlier run and are left out (`sortie batch … --repair` removes them)",
+            "warning: {} result line(s) repeat an earlier run and are left out (within one folder, `sortie batch … --repair` removes them; across folders, their batches ran the same runs: list each run's folder once)",
             r.duplicate_lines
         );
     }

@@ -128,6 +128,10 @@ pub struct Report {
 pub enum ReportError {
     #[error("{0}: no results.jsonl (is this a `sortie batch --out` folder?)")]
     NoResults(PathBuf),
+    #[error("{0}: no such folder")]
+    NoFolder(PathBuf),
+    #[error("{0} and {1} are the same folder: list it once (its runs would count twice)")]
+    SameFolder(PathBuf, PathBuf),
     #[error(transparent)]
     Io(#[from] std::io::Error),
     #[error("{path}: {message}")]
@@ -145,7 +149,16 @@ struct Merged {
 
 fn merge(dirs: &[PathBuf]) -> Result<Merged, ReportError> {
     let mut merged = Merged { lines: BTreeMap::new(), duplicate_lines: 0, experiment: None };
+    let mut seen: Vec<(PathBuf, &PathBuf)> = Vec::new();
     for dir in dirs {
+        if !dir.exists() {
+            return Err(ReportError::NoFolder(dir.clone()));
+        }
+        let canonical = std::fs::canonicalize(dir)?;
+        if let Some((_, first)) = seen.iter().find(|(c, _)| *c == canonical) {
+            return Err(ReportError::SameFolder((*first).clone(), dir.clone()));
+        }
+        seen.push((canonical, dir));
         let results = dir.join("results.jsonl");
         if !results.exists() {
             return Err(ReportError::NoResults(dir.clone()));
@@ -299,8 +312,12 @@ fn load_experiment(path: &Path) -> Result<Option<(Experiment, String)>, ReportEr
         .map_err(|e| ReportError::Experiment { path: path.to_owned(), message: e.report() })
 }
 
+/// A table value: 3 decimals, exponent form beyond 10⁶ or below 0.01. Magnitudes below 10⁻⁹
+/// are rounding residue of sums (the spread of constant data comes out as 5.6·10⁻¹⁷, a
+/// clearance of exactly 0 as 7.1·10⁻¹⁵), no metric's resolution: they print as 0.
 fn num(v: f64) -> String {
-    if v == 0.0 || (v.abs() >= 0.01 && v.abs() < 1e6) { format!("{v:.3}") } else { format!("{v:.3e}") }
+    let v = if v.abs() < 1e-9 { 0.0 } else { v };
+    if v == 0.0 || (v.abs() >= 0.01 && v.abs() < 1e6) { format!("{:.3}", v + 0.0) } else { format!("{v:.3e}") }
 }
 
 fn opt(v: Option<f64>) -> String {

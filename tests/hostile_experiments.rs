@@ -247,6 +247,11 @@ fn zero_jobs_and_an_ambiguous_plots_folder_are_refused() {
     let o = sortie(&["report", "--plots", s(&work.join("out"))]);
     assert_eq!(o.status.code(), Some(0), "the folder after a bare --plots is the results folder: {}", stderr(&o));
     assert!(work.join("out").join("plots").is_dir(), "figures in the default <dir>/plots");
+    // One folder under two spellings would count its runs twice.
+    let again = format!("{}/", work.join("out").display());
+    refused(&sortie(&["report", s(&work.join("out")), &again]), "are the same folder", "report, one folder twice");
+    refused(&sortie(&["export", s(&work.join("out")), &again]), "are the same folder", "export, one folder twice");
+    refused(&sortie(&["report", s(&work.join("nowhere"))]), "no such folder", "report, no folder");
     let figures = work.join("figs");
     let o = sortie(&["report", s(&work.join("out")), &format!("--plots={}", figures.display())]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));

@@ -10,4 +10,4 @@ pub use limits::{Budget, Limits};
 pub use load::{ScenarioError, ScenarioSource, parse_ron, ron_options, utf8_text};
 pub use model::*;
 pub use resolve::{PlacementError, resolve_obstacles};
-pub use validate::{FieldIssue, Issues, PlannerChoice, number, point, validate, validate_with};
+pub use validate::{FieldIssue, Issues, PlannerChoice, number, point, rounded, validate, validate_with};

@@ -51,6 +51,24 @@ pub fn number(v: f64) -> String {
     if v.is_finite() && a != 0.0 && !(1e-6..1e15).contains(&a) { format!("{v:e}") } else { format!("{v}") }
 }
 
+/// A number the check computed (a world's diagonal, a cell's width) as a message shows it:
+/// 6 significant digits (1414.21, not 1414.213562373095), exponent form past 10¹⁵.
+pub fn rounded(v: f64) -> String {
+    if !v.is_finite() || v == 0.0 {
+        return format!("{v}");
+    }
+    if !(1e-6..1e15).contains(&v.abs()) {
+        let text = format!("{v:.5e}");
+        let (mantissa, exponent) = text.split_once('e').unwrap_or((&text, "0"));
+        let mantissa =
+            if mantissa.contains('.') { mantissa.trim_end_matches('0').trim_end_matches('.') } else { mantissa };
+        return format!("{mantissa}e{exponent}");
+    }
+    let decimals = (5 - libm::floor(libm::log10(v.abs())) as i32).max(0) as usize;
+    let text = format!("{v:.decimals$}");
+    if text.contains('.') { text.trim_end_matches('0').trim_end_matches('.').to_owned() } else { text }
+}
+
 /// A point as a message shows it: `(x, y)`, each a [`number`].
 pub fn point(p: (f64, f64)) -> String {
     format!("({}, {})", number(p.0), number(p.1))
@@ -656,5 +674,23 @@ impl SensorSpec {
             SensorSpec::RangeDisc { .. } => 0.0,
             SensorSpec::Radar { beams: n, .. } | SensorSpec::RayFan { rays: n, .. } => f64::from(*n),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{number, rounded};
+
+    #[test]
+    fn computed_numbers_print_with_six_significant_digits_and_written_ones_as_written() {
+        assert_eq!(rounded(1414.213562373095), "1414.21");
+        assert_eq!(rounded(72794.04685324046), "72794");
+        assert_eq!(rounded(0.0300000001), "0.03");
+        assert_eq!(rounded(7.279404685324047e299), "7.2794e299");
+        assert_eq!(rounded(-2.5e-9), "-2.5e-9");
+        assert_eq!(rounded(100.0), "100");
+        assert_eq!(number(1e300), "1e300");
+        assert_eq!(number(45.0), "45");
+        assert_eq!(number(0.6), "0.6");
     }
 }

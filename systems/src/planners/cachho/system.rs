@@ -154,7 +154,7 @@ const FIGURES: [MetricDecl; 12] = [
 /// multiply (UAVs, population, iterations, waypoints, division and risk points, obstacles).
 pub const SEARCH_WORK: Budget = Budget {
     name: "cachho.search_work",
-    unit: "search work units (~3 ns: UAVs × evaluations × waypoints × (risk points × obstacles + division points × UAVs × 2 obstacles); CachhoParams::search_work)",
+    unit: "search work units (~3 ns each: UAVs × optimiser evaluations × waypoints × (risk_points × obstacles + division_points × UAVs × 2 obstacles); lower population, iterations, waypoints, division_points or risk_points)",
     limit: 20_000_000_000,
     doc: "work of the cooperative search, about a minute at the limit (the paper's 5 UAVs × 50 × 500 is 5·10⁸ units, 1.7 s)",
 };
@@ -187,7 +187,7 @@ impl Planner for Cachho {
             if v.is_finite() && diagonal.is_finite() && v >= diagonal {
                 issues.push(
                     format!("{}.planner.Cachho.{name}", first.path()),
-                    format!("expected less than the world's diagonal {} m ({why}), found {} m", number(diagonal), number(v)),
+                    format!("expected less than the world's diagonal {} m ({why}), found {} m", sortie_engine::scenario::rounded(diagonal), number(v)),
                 );
             }
         }

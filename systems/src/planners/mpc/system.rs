@@ -594,7 +594,7 @@ pub const QP_VARIABLES: Budget = Budget {
 /// The run's real work: [`step_work`] a tick × `end.max_ticks`.
 pub const SOLVER_WORK: Budget = Budget {
     name: "mpc.solver_work",
-    unit: "solver work units (~150 ns: max_ticks × SQP iterations × ((2 × horizon × UAVs)² + UAVs × (2 × horizon)²))",
+    unit: "solver work units (~150 ns each: end.max_ticks × sqp.max_iterations × ((2 × horizon × UAVs)² + UAVs × (2 × horizon)²); lower horizon, sqp.max_iterations or end.max_ticks)",
     limit: 2_000_000_000,
     doc: "work of the run's SQP solves when every iteration is spent, some 5 minutes at the limit (paper 000's crossing, 4 UAVs × 1200 ticks, is 8.6·10⁷)",
 };
@@ -634,7 +634,7 @@ fn check_safety_distances(params: &MpcParams, scenario: &Scenario<PlannerConfig>
             format!("{path}.d_safe"),
             format!(
                 "expected less than the world's diagonal {} m (no two UAVs in it can be farther apart), found {} m",
-                number(diagonal),
+                sortie_engine::scenario::rounded(diagonal),
                 number(params.d_safe)
             ),
         );

@@ -255,7 +255,7 @@ impl Planner for Woa {
                 format!("{path}.altitude"),
                 format!(
                     "expected a coverage cell 2R = 2·h·tan θ = {} m that fits the world ({} × {} m) at least {} times ({} per woa UAV), found {} cell(s): lower the altitude (Table 1: 150 m) or the detector's half angle",
-                    sortie_engine::scenario::number(cell),
+                    sortie_engine::scenario::rounded(cell),
                     sortie_engine::scenario::number(scenario.world.max.0 - scenario.world.min.0),
                     sortie_engine::scenario::number(scenario.world.max.1 - scenario.world.min.1),
                     needed,
