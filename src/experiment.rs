@@ -429,20 +429,28 @@ impl RunList {
         let mut texts: std::collections::BTreeMap<String, usize> = std::collections::BTreeMap::new();
         for (k, (_, file)) in files.iter().enumerate() {
             let base = Source::from_file_with(file, limits)?;
-            // Two copies of one scenario are one scenario, too.
-            if let Some(&first) = texts.get(&base.text) {
+            // Two copies of one scenario are one scenario, too: compared as parsed (defaults
+            // filled in), without their name and description, so a copy with another comment,
+            // layout or title is still the copy it is.
+            let mut content = serde_json::to_value(&base.scenario).unwrap_or_default();
+            if let Some(fields) = content.as_object_mut() {
+                fields.remove("name");
+                fields.remove("description");
+            }
+            let content = content.to_string();
+            if let Some(&first) = texts.get(&content) {
                 return Err(ExperimentError::DuplicateScenario {
                     origin: origin.to_owned(),
                     first: entries[first].clone(),
                     second: entries[k].clone(),
                     what: format!(
-                        "two files with the same content ({} and {})",
+                        "two files with the same scenario, name and comments aside ({} and {})",
                         files[first].1.display(),
                         file.display()
                     ),
                 });
             }
-            texts.insert(base.text.clone(), k);
+            texts.insert(content, k);
             bases.push(base);
         }
 

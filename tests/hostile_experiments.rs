@@ -111,8 +111,18 @@ fn one_scenario_under_several_names_is_refused() {
     std::fs::write(&exp, r#"(name: "dup", scenarios: ["demo.ron", "copy.ron"], seeds: List([1]))"#).unwrap();
     refused(
         &sortie(&["check", s(&exp)]),
-        "scenarios[0] (`demo.ron`) and scenarios[1] (`copy.ron`) are two files with the same content",
+        "scenarios[0] (`demo.ron`) and scenarios[1] (`copy.ron`) are two files with the same scenario",
         "check, a copy",
+    );
+    // Another comment, layout and name make no other scenario.
+    let text = std::fs::read_to_string(dir.join("demo.ron")).unwrap();
+    let edited = format!("// my copy\n{}", text.replacen("name: \"demo\"", "name:   \"demo-copy\"", 1));
+    assert_ne!(edited, text);
+    std::fs::write(dir.join("copy.ron"), edited).unwrap();
+    refused(
+        &sortie(&["check", s(&exp)]),
+        "are two files with the same scenario, name and comments aside",
+        "check, an edited copy",
     );
 
     // Distinct scenarios still pass.
