@@ -232,10 +232,18 @@ fn check_same_experiment(out: &Path, runs: &RunList) -> std::io::Result<()> {
     }
     let old_name = sortie_engine::scenario::parse_ron::<crate::experiment::Experiment>("", &old)
         .map_or_else(|_| "an unreadable experiment".to_owned(), |e| format!("experiment `{}`", e.name));
+    // Where the texts part, so a changed seed count under the same name says what changed.
+    let differs = old
+        .lines()
+        .zip(runs.text.lines())
+        .enumerate()
+        .find(|(_, (a, b))| a != b)
+        .map(|(k, (a, b))| format!("; line {} differs: `{}` there, `{}` here", k + 1, a.trim(), b.trim()))
+        .unwrap_or_else(|| "; one text is longer".to_owned());
     Err(std::io::Error::new(
         std::io::ErrorKind::AlreadyExists,
         format!(
-            "{} holds {old_name} ({}), not experiment `{}` ({}) as given: their results would mix; choose another --out",
+            "{} holds {old_name} ({}), not experiment `{}` ({}) as given{differs}: their results would mix; choose another --out",
             out.display(),
             path.display(),
             runs.experiment.name,

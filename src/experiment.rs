@@ -607,6 +607,21 @@ pub fn value_label(v: &ron::Value) -> String {
     }
 }
 
+/// serde's type names in words a scenario author uses ("expected f64" → "expected a number").
+fn plain_type_words(message: &str) -> String {
+    [
+        ("expected f64", "expected a number"),
+        ("expected f32", "expected a number"),
+        ("expected u64", "expected a whole number ≥ 0"),
+        ("expected u32", "expected a whole number ≥ 0"),
+        ("expected u8", "expected a whole number from 0 to 255"),
+        ("expected i64", "expected a whole number"),
+        ("expected a boolean", "expected true or false"),
+    ]
+    .iter()
+    .fold(message.to_owned(), |m, (from, to)| m.replace(from, to))
+}
+
 /// The first number in `value` (at any depth) that is not finite: an override of `inf`
 /// would otherwise reach the scenario as JSON's `null` ("invalid type: null").
 fn non_finite(value: &ron::Value) -> Option<f64> {
@@ -644,7 +659,9 @@ fn apply_overrides(base: &Source, axes: &[Axis], choice: &[usize]) -> Result<Res
     }
     let scenario: sortie_systems::sim::ScenarioOf = match serde_json::from_value(doc) {
         Ok(s) => s,
-        Err(e) => return Ok(Err(format!("override gives an ill-typed scenario: {e}"))),
+        Err(e) => {
+            return Ok(Err(format!("override gives an ill-typed scenario: {}", plain_type_words(&e.to_string()))));
+        }
     };
     let config = ron::ser::PrettyConfig::default()
         .extensions(ron::extensions::Extensions::IMPLICIT_SOME | ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES);

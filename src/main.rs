@@ -521,6 +521,15 @@ fn batch(limits: Limits, args: BatchArgs) -> Result<(), Failure> {
     let out = args.out.clone().unwrap_or_else(|| {
         PathBuf::from("out").join(args.experiment.file_stem().unwrap_or_else(|| std::ffi::OsStr::new("batch")))
     });
+    if out.exists() && !out.is_dir() {
+        return Err(Failure {
+            code: 2,
+            message: format!(
+                "--out {} exists and is not a folder: a batch writes a folder (choose another path)",
+                out.display()
+            ),
+        });
+    }
     let jobs = args.jobs.map_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()), |j| j as usize);
     let isolation = if args.in_process {
         sortie::batch::Isolation::InProcess

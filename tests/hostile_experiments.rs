@@ -270,3 +270,22 @@ fn zero_jobs_and_an_ambiguous_plots_folder_are_refused() {
         "figures written"
     );
 }
+
+/// An override of the wrong type fails its runs with the field's type in an author's words,
+/// not serde's (`expected f64`).
+#[test]
+fn an_ill_typed_override_says_what_the_field_takes() {
+    let work = tmp("ill-typed");
+    copy_scenario("demo.ron", &work.join("demo.ron"));
+    let exp = work.join("exp.ron");
+    std::fs::write(
+        &exp,
+        r#"(name: "t", scenarios: ["demo.ron"], seeds: List([1]), variants: [(path: "uavs[*].planner.Direct.cruise_speed", values: ["fast"])])"#,
+    )
+    .unwrap();
+    let o = sortie(&["check", s(&exp)]);
+    assert_eq!(o.status.code(), Some(2));
+    let all = format!("{}{}", stdout(&o), stderr(&o));
+    assert!(all.contains("invalid type: string \"fast\", expected a number"), "{all}");
+    assert!(!all.contains("expected f64"), "{all}");
+}

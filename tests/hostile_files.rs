@@ -248,3 +248,39 @@ fn an_experiment_is_judged_as_an_experiment() {
         assert!(!err.contains("in `Scenario`"), "{text}: judged as a scenario:\n{err}");
     }
 }
+
+/// `batch --out` naming an existing file is refused as not a folder (it said only "File
+/// exists (os error 17)"), and the file is kept.
+#[test]
+fn a_batch_out_that_is_a_file_is_refused() {
+    let dir = work("batch-out-file");
+    std::fs::copy(root().join("scenarios/demo.ron"), dir.join("demo.ron")).unwrap();
+    std::fs::write(dir.join("e.ron"), r#"(name: "e", scenarios: ["demo.ron"], seeds: List([1]))"#).unwrap();
+    std::fs::write(dir.join("taken"), "mine").unwrap();
+    refused(&dir, &["batch", "e.ron", "--out", "taken"], &["--out taken exists and is not a folder"]);
+    assert_eq!(std::fs::read_to_string(dir.join("taken")).unwrap(), "mine");
+}
+
+/// Resuming a folder with a changed experiment under the same name says what changed.
+#[test]
+fn resuming_with_another_experiment_says_what_differs() {
+    let dir = work("resume-differs");
+    std::fs::copy(root().join("scenarios/demo.ron"), dir.join("demo.ron")).unwrap();
+    std::fs::write(
+        dir.join("e.ron"),
+        "(\n    name: \"e\",\n    scenarios: [\"demo.ron\"],\n    seeds: List([1]),\n)\n",
+    )
+    .unwrap();
+    let (code, err) = sortie(&dir, &["batch", "e.ron", "--out", "out", "--jobs", "1"]);
+    assert_eq!(code, Some(0), "{err}");
+    std::fs::write(
+        dir.join("e.ron"),
+        "(\n    name: \"e\",\n    scenarios: [\"demo.ron\"],\n    seeds: List([1, 2]),\n)\n",
+    )
+    .unwrap();
+    refused(
+        &dir,
+        &["batch", "e.ron", "--out", "out", "--resume"],
+        &["line 4 differs: `seeds: List([1]),` there, `seeds: List([1, 2]),` here"],
+    );
+}
