@@ -469,9 +469,12 @@ fn a_table_can_run_down_the_scenarios_with_other_axes_pinned() {
             tables: [(title: "Across", metric: "arrival_time_s", rows: "scenario", columns: "speed", only: ["r=2.0"])])"#,
     );
     let demo = std::fs::read_to_string(work.join("demo.ron")).unwrap();
-    std::fs::write(work.join("demo2.ron"), demo.replacen("name: \"demo\"", "name: \"demo2\"", 1)).unwrap();
+    // Another scenario (a smaller circle), not a renamed copy: a copy is refused as one.
+    let other = demo.replacen("name: \"demo\"", "name: \"demo2\"", 1).replacen("radius: 45", "radius: 40", 1);
+    std::fs::write(work.join("demo2.ron"), other).unwrap();
     let out = work.join("out");
-    assert!(sortie(&["batch", s(&exp), "--out", s(&out)]).status.success());
+    let o = sortie(&["batch", s(&exp), "--out", s(&out)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let md = report(&[&out]);
     assert!(md.contains("## Across — arrival_time_s (all scenarios)"), "{md}");
     assert!(md.contains("| scenario \\ speed | 20.0 | 25.0 |"), "{md}");
