@@ -162,6 +162,72 @@ impl QuadraticProgram {
     }
 }
 
+/// Which solver a [`QuadraticProgram`] goes to.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum QpBackend {
+    /// Clarabel's sparse interior point (the reference).
+    #[default]
+    Clarabel,
+    /// The dense Goldfarb–Idnani dual active-set method (`quadprog`), for the small dense
+    /// QPs of a condensed MPC (30 inputs a UAV). Candidate of issue 32, measured beside
+    /// Clarabel; not the default.
+    DenseActiveSet,
+}
+
+impl QpBackend {
+    pub fn solve(self, qp: &QuadraticProgram) -> QpOutcome {
+        match self {
+            QpBackend::Clarabel => qp.solve(),
+            QpBackend::DenseActiveSet => qp.solve_dense(),
+        }
+    }
+}
+
+/// The regularisation the dense solver adds to P's diagonal, relative to its largest entry:
+/// Goldfarb–Idnani needs P positive definite, and the SQP's slack variables enter the
+/// objective linearly (P = 0 on them).
+pub const DENSE_REGULARISATION: f64 = 1e-9;
+
+impl QuadraticProgram {
+    /// Solves with the dense Goldfarb–Idnani dual active-set method (`quadprog` 0.0.3:
+    /// pure Rust, single-threaded, arithmetic and `sqrt` only, so the same problem gives the
+    /// same bits). P gets [`DENSE_REGULARISATION`] × its largest diagonal entry (at least 1)
+    /// on the diagonal; the objective reported is the unregularised one at the solution.
+    /// `iterations` counts the constraints added to the active set.
+    pub fn solve_dense(&self) -> QpOutcome {
+        let n = self.n;
+        let failed = |status| QpOutcome { status, x: vec![0.0; n], objective: f64::NAN, iterations: 0 };
+        let mut p = vec![0.0; n * n];
+        for &(i, j, v) in &self.p {
+            p[i * n + j] += v;
+            if i != j {
+                p[j * n + i] += v;
+            }
+        }
+        let largest = (0..n).map(|i| p[i * n + i].abs()).fold(1.0, f64::max);
+        for i in 0..n {
+            p[i * n + i] += DENSE_REGULARISATION * largest;
+        }
+        let all: Vec<&(Vec<(usize, f64)>, f64)> = self.equalities.iter().chain(&self.rows).collect();
+        let mut a = vec![0.0; all.len() * n];
+        for (r, (row, _)) in all.iter().enumerate() {
+            for &(c, v) in row {
+                a[r * n + c] += v;
+            }
+        }
+        let b: Vec<f64> = all.iter().map(|r| r.1).collect();
+        match quadprog::solve_qp(&mut p, &self.q, &a, &b, self.equalities.len(), false) {
+            Ok(sol) if sol.sol.iter().all(|v| v.is_finite()) => {
+                let objective = self.objective_at(&sol.sol);
+                QpOutcome { status: QpStatus::Solved, objective, iterations: sol.iter as u32, x: sol.sol }
+            }
+            Ok(_) => failed(QpStatus::Failed),
+            Err("optimization is infeasible") => failed(QpStatus::Infeasible),
+            Err(_) => failed(QpStatus::Failed),
+        }
+    }
+}
+
 /// The upper triangle of P in compressed-column form, duplicates summed.
 fn upper_csc(n: usize, triplets: &[(usize, usize, f64)]) -> CscMatrix<f64> {
     // Column j holds rows i ≤ j.
@@ -255,6 +321,35 @@ mod tests {
         qp.less_equal(vec![(0, 1.0)], -1.0);
         qp.less_equal(vec![(0, -1.0)], -1.0);
         assert_eq!(qp.solve().status, QpStatus::Infeasible);
+    }
+
+    #[test]
+    fn the_dense_backend_agrees_with_clarabel() {
+        // min (x−1)² + (y−2)² s.t. x + y ≤ 2, x − y = −0.5, plus a slack-like variable with
+        // only a linear cost and a bound (P = 0 on it: the case the regularisation is for).
+        let mut qp = QuadraticProgram::new(3);
+        qp.add_square(1.0, -1.0, &[(0, 1.0)]);
+        qp.add_square(1.0, -2.0, &[(1, 1.0)]);
+        qp.add_linear(2, 5.0);
+        qp.less_equal(vec![(0, 1.0), (1, 1.0)], 2.0);
+        qp.equal(vec![(0, 1.0), (1, -1.0)], -0.5);
+        qp.less_equal(vec![(2, -1.0)], 0.0);
+        let (sparse, dense) = (qp.solve(), qp.solve_dense());
+        assert!(sparse.status.solved() && dense.status.solved(), "{sparse:?} {dense:?}");
+        for (a, b) in sparse.x.iter().zip(&dense.x) {
+            assert!((a - b).abs() < 1e-5, "{:?} vs {:?}", sparse.x, dense.x);
+        }
+        assert!((sparse.objective - dense.objective).abs() < 1e-5);
+        let mut contradictory = QuadraticProgram::new(1);
+        contradictory.add_square(1.0, 0.0, &[(0, 1.0)]);
+        contradictory.less_equal(vec![(0, 1.0)], -1.0);
+        contradictory.less_equal(vec![(0, -1.0)], -1.0);
+        assert_eq!(contradictory.solve_dense().status, QpStatus::Infeasible);
+        let again = qp.solve_dense();
+        assert_eq!(
+            again.x.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            dense.x.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+        );
     }
 
     #[test]

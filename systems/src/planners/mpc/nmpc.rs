@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use sortie_engine::components::{Control, Pose};
 
 use crate::kinematics::wrap_angle;
-use crate::optim::qp::{QpStatus, QuadraticProgram};
+use crate::optim::qp::{QpBackend, QpStatus, QuadraticProgram};
 use crate::perception::Circle;
 
 /// Input bounds per step: v ∈ [v_min, v_max], |ω| ≤ ω_max, and the acceleration limits as
@@ -668,6 +668,12 @@ fn build_qp(p: &Problem, controls: &[Vec<Control>], rolls: &[Rollout], trust: (f
 
 /// Solves one step: SQP from the (projected) guesses, at most `settings.max_iterations` QPs.
 pub fn solve(p: &Problem, settings: &SqpSettings) -> Solution {
+    solve_with(p, settings, QpBackend::Clarabel)
+}
+
+/// [`solve`] with each QP sent to `backend` (issue 32 measures the dense active-set method
+/// beside Clarabel on the same SQP).
+pub fn solve_with(p: &Problem, settings: &SqpSettings, backend: QpBackend) -> Solution {
     let b = p.bounds;
     let mut controls: Vec<Vec<Control>> = p.agents.iter().map(|a| project(&a.guess, a.previous, p.steps, &b)).collect();
     let mut rolls: Vec<Rollout> = p.agents.iter().zip(&controls).map(|(a, u)| roll_out(a.start, u, p.dt, p.extension, p.bounds.dw_max, stop_model(p))).collect();
@@ -681,7 +687,7 @@ pub fn solve(p: &Problem, settings: &SqpSettings) -> Solution {
     while iterations < settings.max_iterations {
         iterations += 1;
         let (qp, base) = build_qp(p, &controls, &rolls, trust, rho);
-        let out = qp.solve();
+        let out = backend.solve(&qp);
         qp_iterations += out.iterations;
         if !out.status.solved() {
             if iterations == 1 && out.status != QpStatus::IterationLimit {
