@@ -7,6 +7,8 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+mod common;
+
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
@@ -246,21 +248,10 @@ fn absurd_numbers_in_any_field_print_in_exponent_form() {
     let config = ron::ser::PrettyConfig::default()
         .extensions(ron::extensions::Extensions::IMPLICIT_SOME | ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES);
     // Every shipped scenario (not experiments): each planner's, without naming any.
-    let mut picks = Vec::new();
-    let mut dirs = vec![root().join("scenarios")];
-    while let Some(dir) = dirs.pop() {
-        for entry in std::fs::read_dir(&dir).unwrap() {
-            let path = entry.unwrap().path();
-            if path.is_dir() {
-                if !path.ends_with("experiments") {
-                    dirs.push(path);
-                }
-            } else if path.extension().is_some_and(|e| e == "ron") {
-                picks.push(path.strip_prefix(root().join("scenarios")).unwrap().display().to_string());
-            }
-        }
-    }
-    picks.sort();
+    let picks: Vec<String> = common::shipped_scenarios(&root(), &["experiments"])
+        .iter()
+        .map(|p| p.strip_prefix(root().join("scenarios")).unwrap().display().to_string())
+        .collect();
     assert!(picks.len() >= 10, "{picks:?}");
     let mut checked = 0;
     for pick in &picks {

@@ -4,7 +4,9 @@
 //! and after each of the first ticks (every replan in them), at seeds the scenarios were not
 //! tuned on.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
+
+mod common;
 
 use sortie_engine::components::{PlannedPath, Uav, WorldBounds};
 use sortie_systems::sim::{RunOptions, Simulation, Source};
@@ -12,20 +14,6 @@ use sortie_systems::sim::{RunOptions, Simulation, Source};
 /// Ticks stepped after the bake: enough for the replanners' first replans.
 const TICKS: u64 = 25;
 const SEEDS: [u64; 2] = [101, 202];
-
-fn scenarios(dir: &Path, out: &mut Vec<PathBuf>) {
-    for entry in std::fs::read_dir(dir).unwrap() {
-        let path = entry.unwrap().path();
-        let name = path.file_name().unwrap().to_string_lossy().into_owned();
-        if path.is_dir() {
-            if name != "experiments" && name != "bench" {
-                scenarios(&path, out);
-            }
-        } else if name.ends_with(".ron") {
-            out.push(path);
-        }
-    }
-}
 
 /// Every point of every UAV's current plan that lies outside the bounds less its radius.
 fn outside(sim: &mut Simulation) -> Vec<String> {
@@ -55,9 +43,7 @@ fn outside(sim: &mut Simulation) -> Vec<String> {
 #[test]
 fn no_planner_plans_outside_the_world() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios");
-    let mut files = Vec::new();
-    scenarios(&root, &mut files);
-    files.sort();
+    let files = common::shipped_scenarios(root.parent().unwrap(), &["experiments", "bench"]);
     assert!(files.len() >= 10, "shipped scenarios: {files:?}");
     let mut failures = Vec::new();
     for file in &files {

@@ -1,4 +1,6 @@
-//! Helpers shared by the integration tests that run Python checkers.
+//! Helpers shared by integration tests: the Python checkers' venv, the shipped scenarios.
+// Each test binary that includes this module uses only some of its helpers.
+#![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -23,4 +25,25 @@ pub fn venv_python(root: &Path, name: &str, requirements: &Path) -> PathBuf {
         std::fs::write(&stamp, &wanted).unwrap();
     }
     python
+}
+
+/// Every shipped scenario file under `scenarios/` (recursively), sorted, skipping the folders
+/// named in `skip` (`experiments` holds experiments, not scenarios).
+pub fn shipped_scenarios(root: &Path, skip: &[&str]) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut dirs = vec![root.join("scenarios")];
+    while let Some(dir) = dirs.pop() {
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                if !skip.iter().any(|s| path.ends_with(s)) {
+                    dirs.push(path);
+                }
+            } else if path.extension().is_some_and(|e| e == "ron") {
+                out.push(path);
+            }
+        }
+    }
+    out.sort();
+    out
 }

@@ -432,6 +432,17 @@ impl WorldSpec {
         }
     }
 
+    /// Width and height, m.
+    pub fn size(&self) -> (f64, f64) {
+        (self.max.0 - self.min.0, self.max.1 - self.min.1)
+    }
+
+    /// The diagonal, m: no two points of the world are farther apart.
+    pub fn diagonal(&self) -> f64 {
+        let (w, h) = self.size();
+        libm::hypot(w, h)
+    }
+
     /// Whether all four bounds are finite numbers.
     fn bounds_finite(&self) -> bool {
         [self.min.0, self.min.1, self.max.0, self.max.1].iter().all(|v| v.is_finite())

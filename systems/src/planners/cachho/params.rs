@@ -155,29 +155,20 @@ impl CachhoParams {
             is.push(at("turn_max_deg"), "expected an angle in (0, 180] degrees");
         }
         is.positive(&at("length_unit"), self.length_unit);
-        for (name, v) in [
-            ("separation_min", self.separation_min),
-            ("penalty", self.penalty),
-            ("obstacle_margin", self.obstacle_margin),
-            ("weights.length", self.weights.length),
-            ("weights.turn", self.weights.turn),
-            ("weights.separation", self.weights.separation),
-            ("weights.risk", self.weights.risk),
-            ("weights.communication", self.weights.communication),
+        // Each factor is finite and ≥ 0; the penalty and the weights are also capped.
+        for (name, v, capped) in [
+            ("separation_min", self.separation_min, false),
+            ("penalty", self.penalty, true),
+            ("obstacle_margin", self.obstacle_margin, false),
+            ("weights.length", self.weights.length, true),
+            ("weights.turn", self.weights.turn, true),
+            ("weights.separation", self.weights.separation, true),
+            ("weights.risk", self.weights.risk, true),
+            ("weights.communication", self.weights.communication, true),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 is.push(at(name), format!("expected a finite value ≥ 0, found {}", sortie_engine::scenario::number(v)));
-            }
-        }
-        for (name, v) in [
-            ("penalty", self.penalty),
-            ("weights.length", self.weights.length),
-            ("weights.turn", self.weights.turn),
-            ("weights.separation", self.weights.separation),
-            ("weights.risk", self.weights.risk),
-            ("weights.communication", self.weights.communication),
-        ] {
-            if v.is_finite() && v > MAX_WEIGHT {
+            } else if capped && v > MAX_WEIGHT {
                 is.push(
                     at(name),
                     format!(

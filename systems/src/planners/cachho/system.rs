@@ -178,8 +178,7 @@ impl Planner for Cachho {
     fn validate_fleet(fleet: &[FleetMember<CachhoParams>], scenario: &Scenario<PlannerConfig>, issues: &mut Issues) {
         require_same_params(fleet, "Cachho", "one cooperative search plans them all", issues);
         let first = &fleet[0];
-        let (w, h) = (scenario.world.max.0 - scenario.world.min.0, scenario.world.max.1 - scenario.world.min.1);
-        let diagonal = libm::hypot(w, h);
+        let diagonal = scenario.world.diagonal();
         for (name, v, why) in [
             ("separation_min", first.params.separation_min, "no two UAVs in it can be farther apart"),
             ("obstacle_margin", first.params.obstacle_margin, "every point of the world would be inside it"),

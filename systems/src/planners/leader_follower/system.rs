@@ -337,8 +337,7 @@ impl Planner for LeaderFollower {
             return;
         }
         // The longest line sampled at an event (b₂ to the target) is the world's diagonal.
-        let (w, h) = (scenario.world.max.0 - scenario.world.min.0, scenario.world.max.1 - scenario.world.min.1);
-        let longest = range.max(libm::hypot(w, h));
+        let longest = range.max(scenario.world.diagonal());
         let threats = scenario.obstacles.len() as f64 + scenario.random_obstacles.as_ref().map_or(0.0, |r| f64::from(r.count));
         let work = params.event_work(range, longest, threats);
         issues.within_budget(&format!("{path}.planner.LeaderFollower"), &EVENT_WORK, work);

@@ -627,8 +627,7 @@ fn check_safety_distances(params: &MpcParams, scenario: &Scenario<PlannerConfig>
             ),
         );
     }
-    let (w, h) = (scenario.world.max.0 - scenario.world.min.0, scenario.world.max.1 - scenario.world.min.1);
-    let diagonal = libm::hypot(w, h);
+    let diagonal = scenario.world.diagonal();
     if params.d_safe.is_finite() && diagonal.is_finite() && params.d_safe >= diagonal {
         issues.push(
             format!("{path}.d_safe"),
@@ -647,7 +646,7 @@ fn check_safety_distances(params: &MpcParams, scenario: &Scenario<PlannerConfig>
 /// all hold at any step (measured: d_safe 1400 m in a 1000 m square world, 79 of 80 steps
 /// infeasible, 3 of 4 UAVs crashed).
 fn check_room_for_d_safe(d_safe: f64, uavs: usize, scenario: &Scenario<PlannerConfig>, path: &str, issues: &mut Issues) {
-    let (w, h) = (scenario.world.max.0 - scenario.world.min.0, scenario.world.max.1 - scenario.world.min.1);
+    let (w, h) = scenario.world.size();
     if !(d_safe.is_finite() && d_safe > 0.0 && w.is_finite() && h.is_finite()) || uavs < 2 {
         return;
     }

@@ -245,8 +245,8 @@ impl Planner for Woa {
             );
         }
         let cell = 2.0 * first.params.coverage_radius();
-        let w = (scenario.world.max.0 - scenario.world.min.0) / cell;
-        let h = (scenario.world.max.1 - scenario.world.min.1) / cell;
+        let (width, height) = scenario.world.size();
+        let (w, h) = (width / cell, height / cell);
         let cells = (w.ceil() * h.ceil()).max(0.0);
         let path = format!("{}.planner.Woa", first.path());
         let needed = 2.0 * fleet.len() as f64;
@@ -256,8 +256,8 @@ impl Planner for Woa {
                 format!(
                     "expected a coverage cell 2R = 2·h·tan θ = {} m that fits the world ({} × {} m) at least {} times ({} per woa UAV), found {} cell(s): lower the altitude (Table 1: 150 m) or the detector's half angle",
                     sortie_engine::scenario::rounded(cell),
-                    sortie_engine::scenario::number(scenario.world.max.0 - scenario.world.min.0),
-                    sortie_engine::scenario::number(scenario.world.max.1 - scenario.world.min.1),
+                    sortie_engine::scenario::number(width),
+                    sortie_engine::scenario::number(height),
                     needed,
                     2,
                     sortie_engine::scenario::limits::count(cells)
