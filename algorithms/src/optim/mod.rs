@@ -4,10 +4,12 @@
 //! 002's WOA next). Pure: no bevy. Every optimiser draws only from the caller's seeded
 //! [`RandomStream`], in a fixed order, so a run is a function of (objective, box, budget,
 //! stream). The outcome is data ([`OptimStatus`], like Clarabel's `SolverStatus`), with the
-//! best value after every iteration for convergence plots.
+//! best value after every iteration for convergence plots. [`active_set`] is the dense QP
+//! method of the condensed MPC.
 
 mod abc;
 mod aco;
+pub mod active_set;
 pub mod benchmarks;
 pub mod comparison;
 mod gwo;

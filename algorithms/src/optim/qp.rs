@@ -168,9 +168,9 @@ pub enum QpBackend {
     /// Clarabel's sparse interior point (the reference).
     #[default]
     Clarabel,
-    /// The dense Goldfarb–Idnani dual active-set method (`quadprog`), for the small dense
-    /// QPs of a condensed MPC (30 inputs a UAV). Candidate of issue 32, measured beside
-    /// Clarabel; not the default.
+    /// The dense Goldfarb–Idnani dual active-set method ([`super::active_set`]), for the
+    /// small dense QPs of a condensed MPC (30 inputs a UAV): the MPC's default for groups
+    /// of up to 4 UAVs.
     DenseActiveSet,
 }
 
@@ -189,14 +189,15 @@ impl QpBackend {
 pub const DENSE_REGULARISATION: f64 = 1e-9;
 
 impl QuadraticProgram {
-    /// Solves with the dense Goldfarb–Idnani dual active-set method (`quadprog` 0.0.3:
-    /// pure Rust, single-threaded, arithmetic and `sqrt` only, so the same problem gives the
+    /// Solves with the dense Goldfarb–Idnani dual active-set method
+    /// ([`super::active_set`]: arithmetic and `sqrt` only, so the same problem gives the
     /// same bits). P gets [`DENSE_REGULARISATION`] × its largest diagonal entry (at least 1)
     /// on the diagonal; the objective reported is the unregularised one at the solution.
-    /// `iterations` counts the constraints added to the active set.
+    /// `iterations` counts the active-set steps (each adds or drops a row), at most
+    /// [`dense_max_steps`].
     pub fn solve_dense(&self) -> QpOutcome {
+        use super::active_set::{ActiveSetStatus, Row, solve};
         let n = self.n;
-        let failed = |status| QpOutcome { status, x: vec![0.0; n], objective: f64::NAN, iterations: 0 };
         let mut p = vec![0.0; n * n];
         for &(i, j, v) in &self.p {
             p[i * n + j] += v;
@@ -206,26 +207,39 @@ impl QuadraticProgram {
         }
         let largest = (0..n).map(|i| p[i * n + i].abs()).fold(1.0, f64::max);
         for i in 0..n {
-            p[i * n + i] += DENSE_REGULARISATION * largest;
+            // A variable with a linear cost only (the SQP's slacks) gets the curvature that puts
+            // the unconstrained minimum at −1/DENSE_SLACK_CURVATURE = −10⁶ (not −10¹²: from there
+            // a bound would bring it back to zero only to within 10⁻⁴).
+            let flat = if p[i * n + i] == 0.0 { DENSE_SLACK_CURVATURE * self.q[i].abs() } else { 0.0 };
+            p[i * n + i] += (DENSE_REGULARISATION * largest).max(flat);
         }
-        let all: Vec<&(Vec<(usize, f64)>, f64)> = self.equalities.iter().chain(&self.rows).collect();
-        let mut a = vec![0.0; all.len() * n];
-        for (r, (row, _)) in all.iter().enumerate() {
-            for &(c, v) in row {
-                a[r * n + c] += v;
-            }
-        }
-        let b: Vec<f64> = all.iter().map(|r| r.1).collect();
-        match quadprog::solve_qp(&mut p, &self.q, &a, &b, self.equalities.len(), false) {
-            Ok(sol) if sol.sol.iter().all(|v| v.is_finite()) => {
-                let objective = self.objective_at(&sol.sol);
-                QpOutcome { status: QpStatus::Solved, objective, iterations: sol.iter as u32, x: sol.sol }
-            }
-            Ok(_) => failed(QpStatus::Failed),
-            Err("optimization is infeasible") => failed(QpStatus::Infeasible),
-            Err(_) => failed(QpStatus::Failed),
-        }
+        // aᵀx ≤ b is −aᵀx ≥ −b.
+        let inequalities: Vec<Row> =
+            self.rows.iter().map(|(normal, b)| Row { normal, sign: -1.0, bound: -b }).collect();
+        let equalities: Vec<Row> =
+            self.equalities.iter().map(|(normal, b)| Row { normal, sign: 1.0, bound: *b }).collect();
+        let out = solve(n, &p, &self.q, &equalities, &inequalities, dense_max_steps(n));
+        let status = match out.status {
+            ActiveSetStatus::Solved if out.x.iter().all(|v| v.is_finite()) => QpStatus::Solved,
+            ActiveSetStatus::Solved | ActiveSetStatus::NotPositiveDefinite => QpStatus::Failed,
+            ActiveSetStatus::Infeasible => QpStatus::Infeasible,
+            ActiveSetStatus::IterationLimit => QpStatus::IterationLimit,
+        };
+        let objective = if status.solved() { self.objective_at(&out.x) } else { f64::NAN };
+        QpOutcome { status, objective, iterations: out.steps, x: out.x }
     }
+}
+
+/// The curvature given to a variable that has only a linear cost q, as a multiple of |q|: its
+/// quadratic term then changes the optimum by 10⁻⁶ of the variable's value (a slack of 10 m
+/// costs 10⁻⁵ of its linear penalty more).
+pub const DENSE_SLACK_CURVATURE: f64 = 1e-6;
+
+/// Active-set steps allowed per dense QP of n variables: 10n + 50. The MPC's QPs take about
+/// n (measured: 30 steps at n ≈ 35, 110 at n ≈ 130), and the work estimate of `check`
+/// (`mpc.solver_work`) counts this many.
+pub fn dense_max_steps(n: usize) -> u32 {
+    u32::try_from(10 * n + 50).unwrap_or(u32::MAX)
 }
 
 /// The upper triangle of P in compressed-column form, duplicates summed.

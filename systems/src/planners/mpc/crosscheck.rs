@@ -183,17 +183,20 @@ mod tests {
         }
     }
 
-    /// The dense active-set backend (issue 32's first candidate) reaches the same optimum
-    /// as Clarabel on both fixed problems: converged, feasible, equal cost within 1 %.
+    /// The two QP methods reach the same optimum on both fixed problems: converged,
+    /// feasible, equal cost within 1 %.
     #[test]
-    fn the_dense_qp_backend_reaches_clarabels_optimum() {
+    fn the_active_set_and_interior_point_methods_reach_the_same_optimum() {
+        use crate::planners::mpc::nmpc::QpMethod;
         for (name, p) in [("single", single_uav_problem()), ("four", four_uav_problem())] {
-            let reference = solve(&p, &converged_settings());
-            let dense = crate::planners::mpc::nmpc::solve_with(&p, &converged_settings(), crate::optim::qp::QpBackend::DenseActiveSet);
-            assert_eq!(dense.status, SqpStatus::Converged, "{name}: {dense:?}");
-            assert!(dense.violation < 1e-3, "{name}: violation {}", dense.violation);
-            let (a, b) = (cost_and_violation(&p, &reference.controls).0, cost_and_violation(&p, &dense.controls).0);
-            assert!((a - b).abs() <= 0.01 * a.abs(), "{name}: Clarabel J {a}, dense J {b}");
+            let run = |method| solve(&p, &SqpSettings { method, ..converged_settings() });
+            let (active, interior) = (run(QpMethod::ActiveSet), run(QpMethod::InteriorPoint));
+            for s in [&active, &interior] {
+                assert_eq!(s.status, SqpStatus::Converged, "{name}: {s:?}");
+                assert!(s.violation < 1e-3, "{name}: violation {}", s.violation);
+            }
+            let (a, b) = (cost_and_violation(&p, &active.controls).0, cost_and_violation(&p, &interior.controls).0);
+            assert!((a - b).abs() <= 0.01 * a.abs(), "{name}: active-set J {a}, interior-point J {b}");
         }
     }
 }

@@ -125,6 +125,39 @@ pub struct SqpSettings {
     /// The penalty per metre inside r_obs + r_safe or outside the world, as a multiple of ρ:
     /// when not everything can hold, a UAV gives up separation before clearance.
     pub obstacle_penalty_factor: f64,
+    /// How each QP is solved (see [`QpMethod`]; default `Auto`).
+    pub method: QpMethod,
+}
+
+/// The QP method of each SQP iteration. Both solve the same QP (the tests hold them to the
+/// same optima); they differ in how they use its structure.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum QpMethod {
+    /// `ActiveSet` when the group's condensed QP has at most 120 ([`AUTO_ACTIVE_SET_INPUTS`])
+    /// inputs (2 N_p × UAVs: 4 UAVs at N_p = 15), else `InteriorPoint`: a dense step
+    /// costs O(n²) and a QP takes about n steps, so past a few UAVs the sparse method wins.
+    #[default]
+    Auto,
+    /// Condensed (states eliminated, 2 N_p inputs a UAV) and solved by the dense dual
+    /// active-set method of Goldfarb & Idnani (`optim::active_set`).
+    ActiveSet,
+    /// Multiple shooting (inputs and states, dynamics as equality rows) solved by Clarabel's
+    /// sparse interior point: the reference.
+    InteriorPoint,
+}
+
+/// `Auto`'s limit on a group's inputs for the active-set method.
+pub const AUTO_ACTIVE_SET_INPUTS: usize = 120;
+
+impl QpMethod {
+    /// The method a group of `agents` UAVs with an N-step horizon gets.
+    pub fn resolve(self, steps: usize, agents: usize) -> QpMethod {
+        match self {
+            QpMethod::Auto if 2 * steps * agents <= AUTO_ACTIVE_SET_INPUTS => QpMethod::ActiveSet,
+            QpMethod::Auto => QpMethod::InteriorPoint,
+            other => other,
+        }
+    }
 }
 
 impl Default for SqpSettings {
@@ -137,6 +170,7 @@ impl Default for SqpSettings {
             feasibility_tolerance: 0.5,
             penalty: 100.0,
             obstacle_penalty_factor: 100.0,
+            method: QpMethod::Auto,
         }
     }
 }
@@ -414,7 +448,7 @@ fn position_at(trajectory: &[DVec2], n: usize) -> Option<DVec2> {
 /// Index of agent a's input c (0: v, 1: ω) at step k among the QP's variables. Each agent
 /// has 5N: its N inputs, then its N states (x, y, θ) at steps 1..=N.
 fn var(p: &Problem, a: usize, k: usize, c: usize) -> usize {
-    5 * p.steps * a + 2 * k + c
+    Layout::Sparse.input(p.steps, a, k, c)
 }
 
 /// Index of agent a's state component d (0: x, 1: y, 2: θ) at step k ∈ 1..=N.
@@ -547,14 +581,40 @@ fn distance_rows(p: &Problem, rolls: &[Rollout], trust: (f64, f64)) -> Vec<Dista
     rows
 }
 
-/// The QP of one SQP iteration at `controls`, in the step δ (then one slack per distance
-/// row). Returns the QP and the model's merit at δ = 0 (ρ × the linearised violations).
-fn build_qp(p: &Problem, controls: &[Vec<Control>], rolls: &[Rollout], trust: (f64, f64), rho: (f64, f64)) -> (QuadraticProgram, f64) {
-    let (b, w) = (&p.bounds, &p.weights);
+/// How the QP of an SQP iteration lays out its variables.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Layout {
+    /// Multiple shooting: each agent's N inputs then its N states (x, y, θ) at steps 1..=N,
+    /// tied by the linearised dynamics as equality rows. Sparse: Clarabel's KKT system
+    /// factorises in O(N).
+    Sparse,
+    /// Condensed: the states are eliminated through the rollout's Jacobians, leaving each
+    /// agent's 2N inputs (30 at N_p = 15) in a small dense QP for an active-set method.
+    Condensed,
+}
+
+impl Layout {
+    /// Variables per agent before the slacks.
+    fn per_agent(self, steps: usize) -> usize {
+        match self {
+            Layout::Sparse => 5 * steps,
+            Layout::Condensed => 2 * steps,
+        }
+    }
+
+    /// Index of agent a's input c (0: v, 1: ω) at step k.
+    fn input(self, steps: usize, a: usize, k: usize, c: usize) -> usize {
+        self.per_agent(steps) * a + 2 * k + c
+    }
+}
+
+/// The QP of one SQP iteration at `controls`, in the step δ (then one slack per constraint
+/// source). Returns the QP and the model's merit at δ = 0 (ρ × the linearised violations).
+/// Both layouts describe the same QP: the condensed one substitutes the linearised
+/// dynamics the sparse one keeps as rows.
+fn build_qp(p: &Problem, controls: &[Vec<Control>], rolls: &[Rollout], trust: (f64, f64), rho: (f64, f64), layout: Layout) -> (QuadraticProgram, f64) {
     let rows = distance_rows(p, rolls, trust);
-    // Multiple shooting: inputs and states are variables, tied by the linearised dynamics
-    // (equality rows), so every row is sparse and the KKT system factorises in O(N).
-    let n_inputs = 5 * p.steps * p.agents.len();
+    let n_inputs = layout.per_agent(p.steps) * p.agents.len();
     // One slack per source, numbered in source order.
     let sources: std::collections::BTreeMap<Source, usize> = {
         let mut keys: Vec<Source> = rows.iter().map(|r| r.source).collect();
@@ -563,96 +623,31 @@ fn build_qp(p: &Problem, controls: &[Vec<Control>], rolls: &[Rollout], trust: (f
         keys.into_iter().enumerate().map(|(i, k)| (k, n_inputs + i)).collect()
     };
     let mut qp = QuadraticProgram::new(n_inputs + sources.len());
-    let reach = reach(p);
-    let per_step = 1.0 / p.steps.max(1) as f64;
     for (a, ((agent, u), r)) in p.agents.iter().zip(controls).zip(rolls).enumerate() {
-        // Terminal position: w₁/L² ‖p̄_N + δp_N − p_t‖², one square per axis.
-        let res = r.poses[p.steps].position - agent.target.position;
-        let scale = w.terminal / (reach * reach);
-        qp.add_square(scale, res.x, &[(state_var(p, a, p.steps, 0), 1.0)]);
-        qp.add_square(scale, res.y, &[(state_var(p, a, p.steps, 1), 1.0)]);
-        // Terminal heading: wrap(θ̄_N − θ_t) + δθ_N.
-        let e = wrap_angle(r.theta_end - agent.target.heading_rad);
-        qp.add_square(w.heading, e, &[(state_var(p, a, p.steps, 2), 1.0)]);
-        // Eq. (3) linearised about the rollout (whose defects are zero): for k = 0..N−1,
-        // δθ_{k+1} = δθ_k + Δt δω_k and δp_{k+1} = δp_k + Δt dir(θ̄_{k+1}) δv_k
-        // + Δt v̄_k perp(θ̄_{k+1}) δθ_{k+1}, with δx_0 = 0.
-        for (k, (uk, &th)) in u.iter().zip(&r.thetas[1..]).enumerate() {
-            let (c, sn) = (libm::cos(th), libm::sin(th));
-            let v = uk.speed_mps;
-            let (tx, ty, tt) = (state_var(p, a, k + 1, 0), state_var(p, a, k + 1, 1), state_var(p, a, k + 1, 2));
-            let mut theta_row = vec![(tt, 1.0), (var(p, a, k, 1), -p.dt)];
-            let mut x_row = vec![(tx, 1.0), (var(p, a, k, 0), -p.dt * c), (tt, p.dt * v * sn)];
-            let mut y_row = vec![(ty, 1.0), (var(p, a, k, 0), -p.dt * sn), (tt, -p.dt * v * c)];
-            if k > 0 {
-                theta_row.push((state_var(p, a, k, 2), -1.0));
-                x_row.push((state_var(p, a, k, 0), -1.0));
-                y_row.push((state_var(p, a, k, 1), -1.0));
-            }
-            qp.equal(theta_row, 0.0);
-            qp.equal(x_row, 0.0);
-            qp.equal(y_row, 0.0);
+        match layout {
+            Layout::Sparse => add_sparse_terminal_and_dynamics(&mut qp, p, a, agent, u, r),
+            Layout::Condensed => add_condensed_terminal(&mut qp, p, a, agent, r),
         }
-        // Running terms: exact quadratics in δ.
-        let prev = effective_previous(agent.previous, b);
-        for k in 0..p.steps {
-            let (iv, iw) = (var(p, a, k, 0), var(p, a, k, 1));
-            qp.add_square(w.speed * per_step / (b.v_max * b.v_max), u[k].speed_mps - b.v_max, &[(iv, 1.0)]);
-            qp.add_square(w.turn * per_step / (b.w_max * b.w_max), u[k].turn_rate_radps, &[(iw, 1.0)]);
-            let (pv, pw) = if k == 0 { (prev.speed_mps, prev.turn_rate_radps) } else { (u[k - 1].speed_mps, u[k - 1].turn_rate_radps) };
-            let sv = w.smooth * per_step / (b.dv_max * b.dv_max);
-            let sw = w.smooth * per_step / (b.dw_max * b.dw_max);
-            if k == 0 {
-                qp.add_square(sv, u[k].speed_mps - pv, &[(iv, 1.0)]);
-                qp.add_square(sw, u[k].turn_rate_radps - pw, &[(iw, 1.0)]);
-            } else {
-                let (jv, jw) = (var(p, a, k - 1, 0), var(p, a, k - 1, 1));
-                qp.add_square(sv, u[k].speed_mps - pv, &[(iv, 1.0), (jv, -1.0)]);
-                qp.add_square(sw, u[k].turn_rate_radps - pw, &[(iw, 1.0), (jw, -1.0)]);
-            }
-            // Bounds ∩ trust region on δ, then the change limits.
-            let lo_v = (b.v_min - u[k].speed_mps).max(-trust.0);
-            let hi_v = (b.v_max - u[k].speed_mps).min(trust.0);
-            let lo_w = (-b.w_max - u[k].turn_rate_radps).max(-trust.1);
-            let hi_w = (b.w_max - u[k].turn_rate_radps).min(trust.1);
-            qp.less_equal(vec![(iv, 1.0)], hi_v.max(0.0));
-            qp.less_equal(vec![(iv, -1.0)], (-lo_v).max(0.0));
-            qp.less_equal(vec![(iw, 1.0)], hi_w.max(0.0));
-            qp.less_equal(vec![(iw, -1.0)], (-lo_w).max(0.0));
-            let (dv, dw) = (u[k].speed_mps - pv, u[k].turn_rate_radps - pw);
-            let (cv, cw): (Vec<(usize, f64)>, Vec<(usize, f64)>) = if k == 0 {
-                (vec![(iv, 1.0)], vec![(iw, 1.0)])
-            } else {
-                (vec![(iv, 1.0), (var(p, a, k - 1, 0), -1.0)], vec![(iw, 1.0), (var(p, a, k - 1, 1), -1.0)])
-            };
-            let neg = |t: &[(usize, f64)]| t.iter().map(|&(i, v)| (i, -v)).collect::<Vec<_>>();
-            qp.less_equal(cv.clone(), (b.dv_max - dv).max(0.0));
-            qp.less_equal(neg(&cv), (b.dv_max + dv).max(0.0));
-            qp.less_equal(cw.clone(), (b.dw_max - dw).max(0.0));
-            qp.less_equal(neg(&cw), (b.dw_max + dw).max(0.0));
-        }
+        add_input_terms(&mut qp, p, a, agent, u, trust, layout);
     }
-    // Distance rows: g + Σ nᵀ J δ + s ≥ 0 with the source's slack s ≥ 0, cost ρ s.
+    // Distance rows: g + Σ nᵀ δpoint + s ≥ 0 with the source's slack s ≥ 0, cost ρ s.
     let mut worst: std::collections::BTreeMap<Source, f64> = std::collections::BTreeMap::new();
     for row in &rows {
-        let slack = sources[&row.source];
-        let mut coeffs: Vec<(usize, f64)> = vec![(slack, -1.0)];
+        let mut coeffs: Vec<(usize, f64)> = vec![(sources[&row.source], -1.0)];
         for &(a, normal, sample) in &row.terms {
-            let (k, c_v, c_theta, c_w) = rolls[a].forms[sample];
-            coeffs.push((state_var(p, a, k, 0), -normal.x));
-            coeffs.push((state_var(p, a, k, 1), -normal.y));
-            let (dv, dth, dw) = (-normal.dot(c_v), -normal.dot(c_theta), -normal.dot(c_w));
-            if dv != 0.0 {
-                coeffs.push((var(p, a, p.steps - 1, 0), dv));
-            }
-            if dw != 0.0 {
-                coeffs.push((var(p, a, p.steps - 1, 1), dw));
-            }
-            if dth != 0.0 {
-                coeffs.push((state_var(p, a, p.steps, 2), dth));
+            match layout {
+                Layout::Sparse => sparse_point_terms(&mut coeffs, p, a, normal, rolls[a].forms[sample]),
+                Layout::Condensed => {
+                    for (c, j) in rolls[a].jac[sample].iter().enumerate() {
+                        let v = -normal.dot(*j);
+                        if v != 0.0 {
+                            coeffs.push((layout.input(p.steps, a, c / 2, c % 2), v));
+                        }
+                    }
+                }
             }
         }
-        qp.less_equal(coeffs, row.g);
+        qp.less_equal(coeffs, row.g - ROW_MARGIN_M);
         let w = worst.entry(row.source).or_insert(0.0);
         *w = w.max(-row.g);
     }
@@ -666,14 +661,138 @@ fn build_qp(p: &Problem, controls: &[Vec<Control>], rolls: &[Rollout], trust: (f
     (qp, base_violation)
 }
 
-/// Solves one step: SQP from the (projected) guesses, at most `settings.max_iterations` QPs.
-pub fn solve(p: &Problem, settings: &SqpSettings) -> Solution {
-    solve_with(p, settings, QpBackend::Clarabel)
+/// How far inside each linearised distance row the QP's solution must lie, m. An active-set
+/// method puts an active row's point exactly on the line, where the curvature the
+/// linearisation leaves out (the extension's arcs) can put the true point a fraction of a
+/// micrometre outside: × the obstacle penalty that is a merit increase larger than the
+/// predicted decrease near the optimum, and the SQP rejected its own converging steps.
+const ROW_MARGIN_M: f64 = 1e-6;
+
+/// −nᵀ δpoint in the sparse layout's variables, for a sample whose differential is
+/// δp_k + c_v δv_{N−1} + c_θ δθ_N + c_ω δω_{N−1}.
+fn sparse_point_terms(coeffs: &mut Vec<(usize, f64)>, p: &Problem, a: usize, normal: DVec2, form: (usize, DVec2, DVec2, DVec2)) {
+    let (k, c_v, c_theta, c_w) = form;
+    coeffs.push((state_var(p, a, k, 0), -normal.x));
+    coeffs.push((state_var(p, a, k, 1), -normal.y));
+    let (dv, dth, dw) = (-normal.dot(c_v), -normal.dot(c_theta), -normal.dot(c_w));
+    if dv != 0.0 {
+        coeffs.push((var(p, a, p.steps - 1, 0), dv));
+    }
+    if dw != 0.0 {
+        coeffs.push((var(p, a, p.steps - 1, 1), dw));
+    }
+    if dth != 0.0 {
+        coeffs.push((state_var(p, a, p.steps, 2), dth));
+    }
 }
 
-/// [`solve`] with each QP sent to `backend` (issue 32 measures the dense active-set method
-/// beside Clarabel on the same SQP).
-pub fn solve_with(p: &Problem, settings: &SqpSettings, backend: QpBackend) -> Solution {
+/// The terminal terms on the state variables, and eq. (3) linearised about the rollout
+/// (whose defects are zero) as equality rows: for k = 0..N−1, δθ_{k+1} = δθ_k + Δt δω_k and
+/// δp_{k+1} = δp_k + Δt dir(θ̄_{k+1}) δv_k + Δt v̄_k perp(θ̄_{k+1}) δθ_{k+1}, with δx_0 = 0.
+fn add_sparse_terminal_and_dynamics(qp: &mut QuadraticProgram, p: &Problem, a: usize, agent: &Agent, u: &[Control], r: &Rollout) {
+    let w = &p.weights;
+    let reach = reach(p);
+    // Terminal position: w₁/L² ‖p̄_N + δp_N − p_t‖², one square per axis.
+    let res = r.poses[p.steps].position - agent.target.position;
+    let scale = w.terminal / (reach * reach);
+    qp.add_square(scale, res.x, &[(state_var(p, a, p.steps, 0), 1.0)]);
+    qp.add_square(scale, res.y, &[(state_var(p, a, p.steps, 1), 1.0)]);
+    // Terminal heading: wrap(θ̄_N − θ_t) + δθ_N.
+    let e = wrap_angle(r.theta_end - agent.target.heading_rad);
+    qp.add_square(w.heading, e, &[(state_var(p, a, p.steps, 2), 1.0)]);
+    for (k, (uk, &th)) in u.iter().zip(&r.thetas[1..]).enumerate() {
+        let (c, sn) = (libm::cos(th), libm::sin(th));
+        let v = uk.speed_mps;
+        let (tx, ty, tt) = (state_var(p, a, k + 1, 0), state_var(p, a, k + 1, 1), state_var(p, a, k + 1, 2));
+        let mut theta_row = vec![(tt, 1.0), (var(p, a, k, 1), -p.dt)];
+        let mut x_row = vec![(tx, 1.0), (var(p, a, k, 0), -p.dt * c), (tt, p.dt * v * sn)];
+        let mut y_row = vec![(ty, 1.0), (var(p, a, k, 0), -p.dt * sn), (tt, -p.dt * v * c)];
+        if k > 0 {
+            theta_row.push((state_var(p, a, k, 2), -1.0));
+            x_row.push((state_var(p, a, k, 0), -1.0));
+            y_row.push((state_var(p, a, k, 1), -1.0));
+        }
+        qp.equal(theta_row, 0.0);
+        qp.equal(x_row, 0.0);
+        qp.equal(y_row, 0.0);
+    }
+}
+
+/// The terminal terms in the condensed layout: δp_N = Σ_k ∂p_N/∂u_k δu_k (the rollout's
+/// Jacobian) and δθ_N = Δt Σ_k δω_k.
+fn add_condensed_terminal(qp: &mut QuadraticProgram, p: &Problem, a: usize, agent: &Agent, r: &Rollout) {
+    let w = &p.weights;
+    let reach = reach(p);
+    let layout = Layout::Condensed;
+    let res = r.poses[p.steps].position - agent.target.position;
+    let scale = w.terminal / (reach * reach);
+    let end = &r.jac[p.steps - 1];
+    let along = |axis: fn(DVec2) -> f64| -> Vec<(usize, f64)> {
+        end.iter().enumerate().map(|(c, j)| (layout.input(p.steps, a, c / 2, c % 2), axis(*j))).filter(|t| t.1 != 0.0).collect()
+    };
+    qp.add_square(scale, res.x, &along(|j| j.x));
+    qp.add_square(scale, res.y, &along(|j| j.y));
+    let e = wrap_angle(r.theta_end - agent.target.heading_rad);
+    let turns: Vec<(usize, f64)> = (0..p.steps).map(|k| (layout.input(p.steps, a, k, 1), p.dt)).collect();
+    qp.add_square(w.heading, e, &turns);
+}
+
+/// The running terms (exact quadratics in δ), the input bounds ∩ the trust region, and the
+/// change limits, in either layout's input variables.
+fn add_input_terms(qp: &mut QuadraticProgram, p: &Problem, a: usize, agent: &Agent, u: &[Control], trust: (f64, f64), layout: Layout) {
+    let (b, w) = (&p.bounds, &p.weights);
+    let per_step = 1.0 / p.steps.max(1) as f64;
+    let var = |k: usize, c: usize| layout.input(p.steps, a, k, c);
+    let prev = effective_previous(agent.previous, b);
+    for k in 0..p.steps {
+        let (iv, iw) = (var(k, 0), var(k, 1));
+        qp.add_square(w.speed * per_step / (b.v_max * b.v_max), u[k].speed_mps - b.v_max, &[(iv, 1.0)]);
+        qp.add_square(w.turn * per_step / (b.w_max * b.w_max), u[k].turn_rate_radps, &[(iw, 1.0)]);
+        let (pv, pw) = if k == 0 { (prev.speed_mps, prev.turn_rate_radps) } else { (u[k - 1].speed_mps, u[k - 1].turn_rate_radps) };
+        let sv = w.smooth * per_step / (b.dv_max * b.dv_max);
+        let sw = w.smooth * per_step / (b.dw_max * b.dw_max);
+        if k == 0 {
+            qp.add_square(sv, u[k].speed_mps - pv, &[(iv, 1.0)]);
+            qp.add_square(sw, u[k].turn_rate_radps - pw, &[(iw, 1.0)]);
+        } else {
+            let (jv, jw) = (var(k - 1, 0), var(k - 1, 1));
+            qp.add_square(sv, u[k].speed_mps - pv, &[(iv, 1.0), (jv, -1.0)]);
+            qp.add_square(sw, u[k].turn_rate_radps - pw, &[(iw, 1.0), (jw, -1.0)]);
+        }
+        // Bounds ∩ trust region on δ, then the change limits.
+        let lo_v = (b.v_min - u[k].speed_mps).max(-trust.0);
+        let hi_v = (b.v_max - u[k].speed_mps).min(trust.0);
+        let lo_w = (-b.w_max - u[k].turn_rate_radps).max(-trust.1);
+        let hi_w = (b.w_max - u[k].turn_rate_radps).min(trust.1);
+        qp.less_equal(vec![(iv, 1.0)], hi_v.max(0.0));
+        qp.less_equal(vec![(iv, -1.0)], (-lo_v).max(0.0));
+        qp.less_equal(vec![(iw, 1.0)], hi_w.max(0.0));
+        qp.less_equal(vec![(iw, -1.0)], (-lo_w).max(0.0));
+        let (dv, dw) = (u[k].speed_mps - pv, u[k].turn_rate_radps - pw);
+        let (cv, cw): (Vec<(usize, f64)>, Vec<(usize, f64)>) = if k == 0 {
+            (vec![(iv, 1.0)], vec![(iw, 1.0)])
+        } else {
+            (vec![(iv, 1.0), (var(k - 1, 0), -1.0)], vec![(iw, 1.0), (var(k - 1, 1), -1.0)])
+        };
+        let neg = |t: &[(usize, f64)]| t.iter().map(|&(i, v)| (i, -v)).collect::<Vec<_>>();
+        qp.less_equal(cv.clone(), (b.dv_max - dv).max(0.0));
+        qp.less_equal(neg(&cv), (b.dv_max + dv).max(0.0));
+        qp.less_equal(cw.clone(), (b.dw_max - dw).max(0.0));
+        qp.less_equal(neg(&cw), (b.dw_max + dw).max(0.0));
+    }
+}
+
+/// Solves one step: SQP from the (projected) guesses, at most `settings.max_iterations` QPs,
+/// each by `settings.method`.
+pub fn solve(p: &Problem, settings: &SqpSettings) -> Solution {
+    let (layout, backend) = match settings.method.resolve(p.steps, p.agents.len()) {
+        QpMethod::InteriorPoint => (Layout::Sparse, QpBackend::Clarabel),
+        _ => (Layout::Condensed, QpBackend::DenseActiveSet),
+    };
+    sqp(p, settings, layout, backend)
+}
+
+fn sqp(p: &Problem, settings: &SqpSettings, layout: Layout, backend: QpBackend) -> Solution {
     let b = p.bounds;
     let mut controls: Vec<Vec<Control>> = p.agents.iter().map(|a| project(&a.guess, a.previous, p.steps, &b)).collect();
     let mut rolls: Vec<Rollout> = p.agents.iter().zip(&controls).map(|(a, u)| roll_out(a.start, u, p.dt, p.extension, p.bounds.dw_max, stop_model(p))).collect();
@@ -686,7 +805,7 @@ pub fn solve_with(p: &Problem, settings: &SqpSettings, backend: QpBackend) -> So
     let mut status = SqpStatus::IterationLimit;
     while iterations < settings.max_iterations {
         iterations += 1;
-        let (qp, base) = build_qp(p, &controls, &rolls, trust, rho);
+        let (qp, base) = build_qp(p, &controls, &rolls, trust, rho, layout);
         let out = backend.solve(&qp);
         qp_iterations += out.iterations;
         if !out.status.solved() {
@@ -705,8 +824,8 @@ pub fn solve_with(p: &Problem, settings: &SqpSettings, backend: QpBackend) -> So
             .enumerate()
             .map(|(a, u)| {
                 let step = |k: usize| Control {
-                    speed_mps: u[k].speed_mps + out.x[var(p, a, k, 0)],
-                    turn_rate_radps: u[k].turn_rate_radps + out.x[var(p, a, k, 1)],
+                    speed_mps: u[k].speed_mps + out.x[layout.input(p.steps, a, k, 0)],
+                    turn_rate_radps: u[k].turn_rate_radps + out.x[layout.input(p.steps, a, k, 1)],
                 };
                 // Re-project: the QP meets the bounds only to its tolerance.
                 project(&(0..p.steps).map(step).collect::<Vec<_>>(), p.agents[a].previous, p.steps, &b)
@@ -866,8 +985,10 @@ mod tests {
     }
 
     /// `check`'s solver budget (`system::step_work`) counts `sqp.max_iterations` QPs a
-    /// solve, each at most `QP_MAX_ITERATIONS` iterations: the solver's own counters never
-    /// exceed either, on an easy, a crowded and an impossible problem, at every cap.
+    /// solve, each at most `QP_MAX_ITERATIONS` interior-point iterations or
+    /// `dense_max_steps(n)` active-set steps (n: the inputs and the slacks, here at most 64):
+    /// the solver's own counters never exceed either, on an easy, a crowded and an
+    /// impossible problem, at every cap, with either method.
     #[test]
     fn a_solve_spends_no_more_iterations_than_the_work_estimate_counts() {
         let free = problem(vec![agent(1, pose(0.0, 0.0, 0.0), pose(120.0, 40.0, 0.3), vec![])]);
@@ -877,12 +998,16 @@ mod tests {
         let crowded = problem(vec![a, b]);
         let mut impossible = problem(vec![agent(1, pose(0.0, 0.0, 0.0), pose(120.0, 0.0, 0.0), vec![])]);
         impossible.others = vec![vec![DVec2::new(10.0, 0.0); 16]];
-        for p in [&free, &crowded, &impossible] {
+        for (p, method) in [&free, &crowded, &impossible].into_iter().flat_map(|p| [(p, QpMethod::ActiveSet), (p, QpMethod::InteriorPoint)]) {
+            let per_qp = match method {
+                QpMethod::InteriorPoint => crate::optim::qp::QP_MAX_ITERATIONS,
+                _ => crate::optim::qp::dense_max_steps(2 * p.steps * p.agents.len() + 64),
+            };
             for cap in [1, 2, 4, 9] {
-                let s = solve(p, &SqpSettings { max_iterations: cap, ..SqpSettings::default() });
+                let s = solve(p, &SqpSettings { max_iterations: cap, method, ..SqpSettings::default() });
                 assert!(s.iterations <= cap, "{} SQP iterations, cap {cap}", s.iterations);
                 assert!(
-                    s.qp_iterations <= s.iterations * crate::optim::qp::QP_MAX_ITERATIONS,
+                    s.qp_iterations <= s.iterations * per_qp,
                     "{} QP iterations over {} QPs",
                     s.qp_iterations,
                     s.iterations

@@ -37,7 +37,7 @@ use sortie_engine::scenario::{Budget, Issues, Scenario, SensorSpec, UavSpec, num
 
 use super::grouping::form_groups;
 use super::messages::PredictedTrajectory;
-use super::nmpc::{Agent, InputBounds, Problem, Solution, SqpStatus, clearance_only, cost_and_violation, predict, solve};
+use super::nmpc::{Agent, InputBounds, Problem, QpMethod, Solution, SqpStatus, clearance_only, cost_and_violation, predict, solve};
 use super::params::{MpcParams, Strategy};
 use super::transition::{terminal_heading, transition_pose};
 use crate::comms::Radio;
@@ -594,23 +594,38 @@ pub const QP_VARIABLES: Budget = Budget {
 /// The run's real work: [`step_work`] a tick × `end.max_ticks`.
 pub const SOLVER_WORK: Budget = Budget {
     name: "mpc.solver_work",
-    unit: "solver work units (~150 ns each: end.max_ticks × sqp.max_iterations × ((2 × horizon × UAVs)² + UAVs × (2 × horizon)²); lower horizon, sqp.max_iterations or end.max_ticks)",
+    unit: "solver work units (~150 ns each: end.max_ticks × sqp.max_iterations × (QP(2 × horizon × UAVs) + UAVs × QP(2 × horizon)), QP(n) = n² for the interior point and (10n + 50) n² / 68 for the active set; lower horizon, sqp.max_iterations or end.max_ticks)",
     limit: 2_000_000_000,
-    doc: "work of the run's SQP solves when every iteration is spent, some 5 minutes at the limit (paper 000's crossing, 4 UAVs × 1200 ticks, is 8.6·10⁷)",
+    doc: "work of the run's SQP solves when every iteration is spent, some 5 minutes at the limit (paper 000's crossing, 4 UAVs × 1200 ticks Centralized, is 1.4·10⁹ by the active-set bound, 8.6·10⁷ by the interior point's)",
 };
 
 /// One tick's work bound, in units of about 150 ns on the reference machine: each SQP
-/// iteration of the largest group's QP (every `mpc` UAV in one group, 2 N_p variables each;
-/// the KKT factorisation and the constraint Jacobians grow with the variables squared: H 15
-/// → 60 took 16× as long, measured), plus each UAV's clearance-only fallback solve, with
-/// every one of the `sqp.max_iterations` spent (each QP's own iterations are capped at
-/// `QP_MAX_ITERATIONS`). Measured, Centralized with 4 UAVs: 9.1 ms a tick at N_p = 15
-/// (57 600 units of iterations spent: 158 ns each) and 142 ms at N_p = 60 (154 ns).
+/// iteration of the largest group's QP (every `mpc` UAV in one group, n = 2 N_p variables
+/// each), plus each UAV's clearance-only fallback solve, with every one of the
+/// `sqp.max_iterations` spent. A QP costs, by the method `sqp.method` gives that group:
+/// - interior point: n² units (the KKT factorisation and the constraint Jacobians grow with
+///   the variables squared: H 15 → 60 took 16× as long; measured, Centralized with 4 UAVs:
+///   9.1 ms a tick at N_p = 15, 158 ns a unit, and 142 ms at N_p = 60, 154 ns), each QP's
+///   own iterations capped at `QP_MAX_ITERATIONS`;
+/// - active set: its step cap (`dense_max_steps(n)` = 10n + 50) × n² / [`ACTIVE_SET_N2_PER_UNIT`]
+///   (a step updates n × n factors; measured 2.2 ns per n² at n ≈ 35). In flight a QP takes
+///   about n steps (p99 ≤ 4.2n, largest 6.6n over the Table 7 scenarios), so the bound is
+///   some ten times the typical cost. (n here leaves out the QP's slacks, one per
+///   constraint source within reach, a few beside 30 inputs a UAV.)
 pub fn step_work(params: &MpcParams, uavs: f64) -> f64 {
-    let per_uav = 2.0 * f64::from(params.horizon);
-    let group = per_uav * uavs;
-    f64::from(params.sqp.max_iterations) * (group * group + uavs * per_uav * per_uav)
+    let horizon = params.horizon as usize;
+    let qp = |agents: f64| {
+        let n = 2.0 * f64::from(params.horizon) * agents;
+        match params.sqp.method.resolve(horizon, agents as usize) {
+            QpMethod::ActiveSet => f64::from(crate::optim::qp::dense_max_steps(n as usize)) * n * n / ACTIVE_SET_N2_PER_UNIT,
+            _ => n * n,
+        }
+    };
+    f64::from(params.sqp.max_iterations) * (qp(uavs) + uavs * qp(1.0))
 }
+
+/// How many n² multiply-adds of an active-set step make one work unit (~150 ns at 2.2 ns).
+pub const ACTIVE_SET_N2_PER_UNIT: f64 = 68.0;
 
 /// r_safe and d_safe against the physical scales: a UAV must see an obstacle before it is
 /// within r_safe of it (r_safe below its longest sensor range `sensor_range`), and two UAVs
