@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Cross-check sortie's NMPC solver (SQP + Clarabel) against CasADi + IPOPT.
+"""Cross-check sortie's NMPC solver (SQP, each QP by its active set or Clarabel) against CasADi + IPOPT.
 
 Reads the problems sortie exported (JSON: a list, see
 systems/src/planners/mpc/crosscheck.rs), builds the same nonlinear program for each:
@@ -12,7 +12,10 @@ systems/src/planners/mpc/crosscheck.rs), builds the same nonlinear program for e
              |v_k - v_{k-1}| <= dv, |w_k - w_{k-1}| <= dw,
              |p - c_m| >= r_m + r_safe and |p_i - p_j| >= d_safe at every step and at the
              terminal extension points (flying on at v_{N-1}, the turn rate unwound to zero
-             at the rate limit), and |p - c_m| >= r_m + r_safe at the stopping point,
+             at the rate limit), and |p - c_m| >= r_m + r_safe at the stopping point;
+             for problems logged in flight also |p_i - q_j(k)| >= d_safe from the predicted
+             positions q_j of the UAVs outside the group, and the world's rectangle on the
+             horizon and the stopping point,
 
 solves it with IPOPT from the same starting guess, and compares the optimum cost and the
 largest constraint violation with sortie's. IPOPT gets the formulation its users write for
@@ -21,7 +24,9 @@ timed (the call's wall time; `eval ms` is the part CasADi spent evaluating the f
 derivatives, the rest is IPOPT's own work); its iteration count and return status are
 printed beside the times. Exit status 1 if the costs differ by more than
 --tolerance (relative, default 1 %) or either solution violates a constraint by more than
---feasibility (m); 2 for unusable input.
+--feasibility (m); 2 for unusable input. A problem marked `must_converge: false` (logged in
+flight, maybe infeasible) on which either side ends without a feasible optimum is reported
+and not compared.
 
 Usage: mpc_ipopt_check.py PROBLEMS.json [--repeats N] [--tolerance 0.01] [--ipopt KEY=VALUE ...]
 """
@@ -59,7 +64,7 @@ def build(p, ca, ipopt_options=None):
         xs += [ca.reshape(u.T, -1, 1), ca.reshape(s.T, -1, 1)]
         prev_v = min(max(a["previous"][0], b["v_min"]), b["v_max"])
         prev_w = min(max(a["previous"][1], -b["w_max"]), b["w_max"])
-        guess = projected(a["guess"], (prev_v, prev_w), b)
+        guess = projected(a["guess"], (prev_v, prev_w), b, n)
         x, y, th = a["start"]
         rolled = []
         for gv, gw in guess:
@@ -101,6 +106,18 @@ def build(p, ca, ipopt_options=None):
         for c in a["obstacles"]:
             for qx, qy, _ in pts:
                 constrain((qx - c[0]) ** 2 + (qy - c[1]) ** 2, (c[2] + p["r_safe"]) ** 2, inf)
+        if p.get("arena"):
+            # The world's edge binds the horizon and the stopping point (not the extension).
+            x_lo, y_lo, x_hi, y_hi = p["arena"]
+            for qx, qy, step in pts:
+                if step is None or step <= n:
+                    constrain(qx, x_lo, x_hi)
+                    constrain(qy, y_lo, y_hi)
+        for track in p.get("others", []):
+            for qx, qy, step in pts:
+                if step is not None:
+                    ox, oy = position_at(track, step)
+                    constrain((qx - ox) ** 2 + (qy - oy) ** 2, p["d_safe"] ** 2, inf)
         samples.append([q for q in pts if q[2] is not None])
     for i in range(len(samples)):
         for j in range(i + 1, len(samples)):
@@ -147,10 +164,24 @@ def continuation(m, x, y, th, v, w, p):
     return out
 
 
-def projected(guess, previous, b):
-    """sortie's projection of the guess onto the input constraints (a forward clamp)."""
+def position_at(track, step):
+    """A predicted trajectory at `step`; beyond its end, extrapolated from its last two points
+    (as sortie's `position_at`)."""
+    if step < len(track):
+        return track[step]
+    last = track[-1]
+    before = track[-2] if len(track) >= 2 else last
+    k = step + 1 - len(track)
+    return (last[0] + (last[0] - before[0]) * k, last[1] + (last[1] - before[1]) * k)
+
+
+def projected(guess, previous, b, steps):
+    """sortie's projection of the guess onto the input constraints (a forward clamp), padded
+    to the horizon with its last control (or the previous one) as sortie pads it."""
     out, (pv, pw) = [], previous
-    for v, om in guess:
+    if len(guess) < steps:
+        guess = list(guess) + [list(guess[-1]) if guess else [pv, pw]] * (steps - len(guess))
+    for v, om in guess[:steps]:
         v = min(max(v, pv - b["dv_max"], b["v_min"]), pv + b["dv_max"], b["v_max"])
         om = min(max(om, pw - b["dw_max"], -b["w_max"]), pw + b["dw_max"], b["w_max"])
         pv, pw = v, om
@@ -185,6 +216,16 @@ def evaluate(p, controls):
         for c in a["obstacles"]:
             for px, py in pts:
                 worst = max(worst, c[2] + p["r_safe"] - math.hypot(px - c[0], py - c[1]))
+        if p.get("arena"):
+            x_lo, y_lo, x_hi, y_hi = p["arena"]
+            for (px, py), step in zip(pts, steps_of):
+                if step is None or step <= n:
+                    worst = max(worst, x_lo - px, px - x_hi, y_lo - py, py - y_hi)
+        for track in p.get("others", []):
+            for (px, py), step in zip(pts, steps_of):
+                if step is not None:
+                    ox, oy = position_at(track, step)
+                    worst = max(worst, p["d_safe"] - math.hypot(px - ox, py - oy))
         tracks.append([q for q, s_ in zip(pts, steps_of) if s_ is not None])
     for i in range(len(tracks)):
         for j in range(i + 1, len(tracks)):
@@ -219,7 +260,7 @@ def main():
     except (OSError, ValueError) as e:
         print(f"cannot read {args.problems}: {e}", file=sys.stderr)
         return 2
-    failures = []
+    failures, compared, skipped, ratios = [], 0, 0, []
     print(f"{'problem':<10} {'sortie J':>12} {'IPOPT J':>12} {'rel diff':>9} {'viol s/i (m)':>16} "
           f"{'sortie ms':>10} {'IPOPT ms':>9} {'IPOPT p95':>9} {'ratio':>7} {'eval ms':>7} {'IPOPT iter':>10}  status")
     for p in problems:
@@ -234,14 +275,24 @@ def main():
             stats = solver.stats()
             own.append(sum(v for k, v in stats.items() if k.startswith("t_wall_nlp_")) * 1e3)
             controls = controls_of(sol["x"])
-        if not stats.get("success", False):
-            failures.append(f"{p['name']}: IPOPT ended {stats.get('return_status')} after {stats.get('iter_count')} iterations")
         ipopt_cost, ipopt_viol = evaluate(p, controls)
         ours = p["sortie"]
+        both = stats.get("success", False) and ours["status"] == "Converged"
+        if not both and not p.get("must_converge", True):
+            # A problem logged in flight may have no feasible point: reported, not compared.
+            print(f"{p['name']:<10} not compared: sortie {ours['status']} (violation {ours['violation']:.3g} m, "
+                  f"{ours['solve_ms_median']:.3f} ms), IPOPT {stats.get('return_status')} after "
+                  f"{stats.get('iter_count')} iterations ({statistics.median(times):.3f} ms)")
+            skipped += 1
+            continue
+        compared += 1
+        if not stats.get("success", False):
+            failures.append(f"{p['name']}: IPOPT ended {stats.get('return_status')} after {stats.get('iter_count')} iterations")
         rel = abs(ours["cost"] - ipopt_cost) / max(abs(ipopt_cost), 1e-12)
         median = statistics.median(times)
         p95 = sorted(times)[min(len(times) - 1, round(0.95 * (len(times) - 1)))]
         ratio = median / max(ours["solve_ms_median"], 1e-9)
+        ratios.append(ratio)
         print(f"{p['name']:<10} {ours['cost']:>12.6f} {ipopt_cost:>12.6f} {rel:>9.2e} "
               f"{ours['violation']:>7.1e}/{ipopt_viol:<8.1e} {ours['solve_ms_median']:>10.3f} {median:>9.3f} {p95:>9.3f} {ratio:>6.2f}x {statistics.median(own):>7.2f} {stats.get('iter_count', 0):>10}  {stats.get('return_status')}")
         if rel > args.tolerance:
@@ -249,6 +300,9 @@ def main():
         for who, v in [("sortie", ours["violation"]), ("IPOPT", ipopt_viol)]:
             if v > args.feasibility:
                 failures.append(f"{p['name']}: {who}'s solution violates a constraint by {v:.3g} m")
+    if ratios:
+        print(f"compared {compared} (ratio median {statistics.median(ratios):.1f}x, least {min(ratios):.1f}x), "
+              f"{skipped} not compared (no feasible optimum on one side)")
     for f in failures:
         print("FAIL", f)
     return 1 if failures else 0

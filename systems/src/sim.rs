@@ -203,6 +203,18 @@ impl Simulation {
         &self.world
     }
 
+    /// Inserts a resource before the run, for tools that observe it: a logger the systems
+    /// fill only when it is present (`planners::mpc::MpcProblemLog`). A resource that the
+    /// systems read as state would change the run; those are the scenario's to set.
+    pub fn insert_observer<R: Resource>(&mut self, resource: R) {
+        self.world.insert_resource(resource);
+    }
+
+    /// Takes an observer resource back out after the run.
+    pub fn take_observer<R: Resource>(&mut self) -> Option<R> {
+        self.world.remove_resource::<R>()
+    }
+
     /// Runs the bake schedule (once, before the first tick).
     pub fn bake(&mut self) -> Result<(), SimError> {
         self.bake.run(&mut self.world);

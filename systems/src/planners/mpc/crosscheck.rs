@@ -61,6 +61,43 @@ pub fn four_uav_problem() -> Problem {
     problem(agents)
 }
 
+/// The scaling experiment's fleet (issue 32): `n` UAVs evenly on a ring (radius 280 m, or
+/// larger so that neighbours start 150 m apart), each flying at 40 m/s toward the centre and
+/// on to the far side, among the ten circles of [`four_uav_problem`]. Returns the
+/// centralized problem (all `n` in one group) and the hybrid split into groups of `group`
+/// consecutive UAVs (the sectors K-means finds on a ring), each group keeping d_safe from
+/// the others' predictions (their straight lines at the current speed, as the radio would
+/// carry them).
+pub fn ring_problems(n: usize, group: usize) -> (Problem, Vec<Problem>) {
+    let c = DVec2::new(1000.0, 1000.0);
+    let radius = (n as f64 * 150.0 / std::f64::consts::TAU).max(280.0);
+    let steps = 15;
+    let agents: Vec<Agent> = (0..n)
+        .map(|i| {
+            let a = std::f64::consts::TAU * i as f64 / n as f64 + std::f64::consts::FRAC_PI_4;
+            let dir = DVec2::new(libm::cos(a), libm::sin(a));
+            let start = c - dir * radius;
+            let target = c + dir * 150.0;
+            let heading = libm::atan2(dir.y, dir.x);
+            agent(i as u32 + 1, pose(start.x, start.y, heading), 40.0, pose(target.x, target.y, heading), ten_circles(c.x, c.y, radius + 100.0), steps)
+        })
+        .collect();
+    let straight = |a: &Agent| -> Vec<DVec2> {
+        let dir = DVec2::new(libm::cos(a.start.heading_rad), libm::sin(a.start.heading_rad));
+        (0..=steps).map(|k| a.start.position + dir * (a.previous.speed_mps * 0.1 * k as f64)).collect()
+    };
+    let groups = agents
+        .chunks(group.max(1))
+        .enumerate()
+        .map(|(g, members)| {
+            let mut p = problem(members.to_vec());
+            p.others = agents.iter().enumerate().filter(|(i, _)| i / group.max(1) != g).map(|(_, a)| straight(a)).collect();
+            p
+        })
+        .collect();
+    (problem(agents), groups)
+}
+
 fn problem(agents: Vec<Agent>) -> Problem {
     Problem {
         dt: 0.1,
@@ -76,9 +113,11 @@ fn problem(agents: Vec<Agent>) -> Problem {
     }
 }
 
-/// The SQP settings of the cross-check: run to convergence.
+/// The SQP settings of the cross-check: run to convergence, each QP by the active set (the
+/// fast method; the interior point reaches the same optima:
+/// `the_active_set_and_interior_point_methods_reach_the_same_optimum`).
 pub fn converged_settings() -> SqpSettings {
-    SqpSettings { max_iterations: 60, tolerance: 1e-6, ..SqpSettings::default() }
+    SqpSettings { max_iterations: 60, tolerance: 1e-6, method: super::nmpc::QpMethod::ActiveSet, ..SqpSettings::default() }
 }
 
 /// A problem and sortie's solution of it, as the script reads them.
@@ -95,6 +134,13 @@ pub struct ExportedProblem {
     /// Per agent: start [x, y, θ], previous [v, ω], target [x, y, θ], obstacles [[x, y, r]],
     /// the projected guess [[v, ω]].
     pub agents: Vec<ExportedAgent>,
+    /// The predicted positions (k = 0..) of the UAVs outside the group, to keep d_safe from.
+    pub others: Vec<Vec<[f64; 2]>>,
+    /// The world rectangle [x_min, y_min, x_max, y_max] the horizon must stay inside.
+    pub arena: Option<[f64; 4]>,
+    /// Whether both solvers must reach a feasible optimum (the fixed problems); a problem
+    /// logged in flight may be infeasible, and is then reported but not compared.
+    pub must_converge: bool,
     pub sortie: SortieSolution,
 }
 
@@ -120,8 +166,18 @@ pub struct SortieSolution {
     pub repeats: usize,
 }
 
-/// Solves `problem` `repeats` times (timing each) and exports it with the solution.
+/// Solves `problem` `repeats` times (timing each) and exports it with the solution; both
+/// solvers must converge on it.
 pub fn export(name: &str, problem: &Problem, repeats: usize) -> ExportedProblem {
+    export_with(name, problem, repeats, true)
+}
+
+/// [`export`] for a problem logged in flight, which may be infeasible.
+pub fn export_flight(name: &str, problem: &Problem, repeats: usize) -> ExportedProblem {
+    export_with(name, problem, repeats, false)
+}
+
+fn export_with(name: &str, problem: &Problem, repeats: usize, must_converge: bool) -> ExportedProblem {
     let settings = converged_settings();
     let mut times: Vec<f64> = Vec::with_capacity(repeats.max(1));
     let mut solution = solve(problem, &settings);
@@ -154,6 +210,9 @@ pub fn export(name: &str, problem: &Problem, repeats: usize) -> ExportedProblem 
         d_safe: problem.d_safe,
         extension: problem.extension,
         agents,
+        others: problem.others.iter().map(|t| t.iter().map(|q| [q.x, q.y]).collect()).collect(),
+        arena: problem.arena.map(|(lo, hi)| [lo.x, lo.y, hi.x, hi.y]),
+        must_converge,
         sortie: SortieSolution {
             status: format!("{:?}", solution.status),
             cost,

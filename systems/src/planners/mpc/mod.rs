@@ -22,4 +22,4 @@ mod system;
 pub mod transition;
 
 pub use params::{Grouping, MpcParams, Sensing, Strategy};
-pub use system::{Mpc, MpcPlanner, input_bounds};
+pub use system::{LoggedProblem, Mpc, MpcPlanner, MpcProblemLog, input_bounds};

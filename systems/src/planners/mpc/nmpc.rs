@@ -125,24 +125,28 @@ pub struct SqpSettings {
     /// The penalty per metre inside r_obs + r_safe or outside the world, as a multiple of ρ:
     /// when not everything can hold, a UAV gives up separation before clearance.
     pub obstacle_penalty_factor: f64,
-    /// How each QP is solved (see [`QpMethod`]; default `Auto`).
+    /// How each QP is solved (see [`QpMethod`]; default `InteriorPoint`).
     pub method: QpMethod,
 }
 
 /// The QP method of each SQP iteration. Both solve the same QP (the tests hold them to the
-/// same optima); they differ in how they use its structure.
+/// same optima on feasible problems); they differ in how they use its structure, and on an
+/// infeasible step (the elastic QP, whose optimum is nearly flat along the violated rows)
+/// in which of the near-optimal points they return: a vertex (active set) or a central one
+/// (interior point). In flight that difference matters (see `docs/planners/mpc.md`), so the
+/// default stays the interior point.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub enum QpMethod {
     /// `ActiveSet` when the group's condensed QP has at most 120 ([`AUTO_ACTIVE_SET_INPUTS`])
     /// inputs (2 N_p × UAVs: 4 UAVs at N_p = 15), else `InteriorPoint`: a dense step
     /// costs O(n²) and a QP takes about n steps, so past a few UAVs the sparse method wins.
-    #[default]
     Auto,
     /// Condensed (states eliminated, 2 N_p inputs a UAV) and solved by the dense dual
     /// active-set method of Goldfarb & Idnani (`optim::active_set`).
     ActiveSet,
     /// Multiple shooting (inputs and states, dynamics as equality rows) solved by Clarabel's
-    /// sparse interior point: the reference.
+    /// sparse interior point: the reference, and the default.
+    #[default]
     InteriorPoint,
 }
 
@@ -170,7 +174,7 @@ impl Default for SqpSettings {
             feasibility_tolerance: 0.5,
             penalty: 100.0,
             obstacle_penalty_factor: 100.0,
-            method: QpMethod::Auto,
+            method: QpMethod::InteriorPoint,
         }
     }
 }
@@ -647,7 +651,8 @@ fn build_qp(p: &Problem, controls: &[Vec<Control>], rolls: &[Rollout], trust: (f
                 }
             }
         }
-        qp.less_equal(coeffs, row.g - ROW_MARGIN_M);
+        let margin = if layout == Layout::Condensed { ROW_MARGIN_M } else { 0.0 };
+        qp.less_equal(coeffs, row.g - margin);
         let w = worst.entry(row.source).or_insert(0.0);
         *w = w.max(-row.g);
     }
@@ -661,8 +666,9 @@ fn build_qp(p: &Problem, controls: &[Vec<Control>], rolls: &[Rollout], trust: (f
     (qp, base_violation)
 }
 
-/// How far inside each linearised distance row the QP's solution must lie, m. An active-set
-/// method puts an active row's point exactly on the line, where the curvature the
+/// How far inside each linearised distance row the condensed QP's solution must lie, m (the
+/// interior point's solutions lie inside by themselves). An active-set method puts an
+/// active row's point exactly on the line, where the curvature the
 /// linearisation leaves out (the extension's arcs) can put the true point a fraction of a
 /// micrometre outside: × the obstacle penalty that is a merit increase larger than the
 /// predicted decrease near the optimum, and the SQP rejected its own converging steps.

@@ -44,7 +44,7 @@ use crate::comms::Radio;
 use crate::kinematics::heading_error_to;
 use crate::perception::{Circle, ObstacleBeliefs};
 use sortie_algorithms::geometry::Disc;
-use super::record::{BELIEFS, BelievedObstacles, PublishedBeliefs, record_beliefs};
+use super::record::{BELIEFS, BelievedObstacles, FleetGroups, GROUPS, PublishedBeliefs, record_beliefs};
 use crate::planners::{FleetMember, Planner, PlannerBuilder, PlannerConfig, require_same_params};
 use crate::sensing::radar_target_world;
 use crate::wall_time::Stopwatch;
@@ -95,11 +95,20 @@ impl MpcPlanner {
     }
 }
 
-/// The groups of the last tick (by UAV id), for `Hybrid`'s re-grouping interval: fleet
-/// state as a resource (registered by the planner's `build`).
+/// The problems the MPC solved in flight, with the tick and how the solve ended: filled only
+/// when a tool inserts it (`Simulation::insert_observer`; `examples/mpc_flight_problems.rs`
+/// logs them for the IPOPT cross-check). Never read by the planner, so a run with it is the
+/// same run.
 #[derive(Resource, Debug, Default)]
-pub struct FleetGroups {
-    groups: Vec<Vec<u32>>,
+pub struct MpcProblemLog {
+    pub problems: Vec<LoggedProblem>,
+}
+
+#[derive(Debug, Clone)]
+pub struct LoggedProblem {
+    pub tick: u64,
+    pub problem: Problem,
+    pub status: SqpStatus,
 }
 
 /// One flying UAV's view for this tick.
@@ -140,6 +149,7 @@ pub fn plan_mpc(
     mut log: ResMut<EventLog>,
     mut wall: ResMut<PlanningWallTime>,
     mut last_groups: ResMut<FleetGroups>,
+    mut problem_log: Option<ResMut<MpcProblemLog>>,
     fans: Query<(&Sensor, &RayFan, &RayFanScan)>,
     radars: Query<(&Sensor, &Radar, &RadarScan)>,
     discs: Query<(&Sensor, &RangeDisc, &RangeReading)>,
@@ -199,6 +209,9 @@ pub fn plan_mpc(
         let watch = Stopwatch::start();
         let solution = solve(&problem, &params.sqp);
         wall.add(watch.elapsed());
+        if let Some(log) = problem_log.as_mut() {
+            log.problems.push(LoggedProblem { tick: clock.tick, problem: problem.clone(), status: solution.status });
+        }
         for (a, m) in group_members.iter().enumerate() {
             let f = &mut fleet[m.index];
             let (plan, command) = choose_plan(&problem, &solution, a, &mut f.6, m, &params, clock.tick, &mut log);
@@ -326,6 +339,11 @@ fn choose_groups(
         log.push(tick, ids[0], EventKind::Note { source: NAME.into(), text });
     }
     last.groups.clone_from(&groups);
+    if !groups.is_empty() {
+        last.ticks += 1;
+        last.group_sum += groups.len() as u64;
+        last.multi_group_ticks += u64::from(groups.len() >= 2);
+    }
     groups
 }
 
@@ -531,8 +549,10 @@ fn brake(problem: &Problem, a: usize, m: &Member) -> (Vec<Control>, Vec<Pose>) {
 pub fn measure_mpc(
     physics: Res<crate::physics::PhysicsWorld>,
     mut metrics: ResMut<PlannerMetrics>,
+    groups: Res<FleetGroups>,
     mut q: Query<(&Uav, &Pose, &FlightStatus, &mut MpcPlanner)>,
 ) {
+    let planned = groups.ticks.max(1) as f64;
     let mut flying: Vec<Body> = q
         .iter()
         .filter(|f| *f.2 == FlightStatus::Flying)
@@ -574,6 +594,10 @@ pub fn measure_mpc(
         metrics.set(id, "max_violation", s.max_violation);
         metrics.set(id, "dropped_packets", s.dropped_packets as f64);
         metrics.set(id, "believed_obstacles", believed);
+        if groups.ticks > 0 {
+            metrics.set(id, "group_count_mean", groups.group_sum as f64 / planned);
+            metrics.set(id, "multi_group_fraction", groups.multi_group_ticks as f64 / planned);
+        }
         if s.centre_separation_min.is_finite() {
             metrics.set(id, "centre_separation_min", s.centre_separation_min);
         }
@@ -700,6 +724,8 @@ impl Planner for Mpc {
         MetricDecl::new("max_violation", "m", "largest constraint violation of an accepted plan").lower().max(),
         crate::planners::DROPPED_PACKETS,
         MetricDecl::new("believed_obstacles", "", "obstacles the UAV believes in at the end"),
+        MetricDecl::new("group_count_mean", "", "planning groups of the fleet, averaged over the ticks planned (Distributed: one per UAV)"),
+        MetricDecl::new("multi_group_fraction", "", "share of the ticks planned in two groups or more"),
         MetricDecl::new("centre_separation_min", "m", "least centre-to-centre distance to another UAV in flight")
             .higher()
             .min()
@@ -709,7 +735,7 @@ impl Planner for Mpc {
             .min()
             .flight(),
     ];
-    const CHANNELS: &'static [Channel] = &[BELIEFS];
+    const CHANNELS: &'static [Channel] = &[BELIEFS, GROUPS];
     const BUDGETS: &'static [Budget] = &[QP_VARIABLES, SOLVER_WORK];
     type Params = MpcParams;
 
