@@ -16,7 +16,10 @@ fn root() -> PathBuf {
 
 /// A fresh folder for one test.
 fn work(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("sortie-hostile-files-{}-{name}", std::process::id()));
+    // Under cargo's per-target scratch folder, not /tmp: the folders of a failed or aborted
+    // run stay where `cargo clean` removes them.
+    let dir =
+        Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("sortie-hostile-files-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
