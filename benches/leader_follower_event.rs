@@ -8,7 +8,7 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use glam::DVec2;
 use sortie_engine::components::Pose;
-use sortie_systems::planners::leader_follower::core::{Setup, Situation};
+use sortie_systems::planners::leader_follower::core::{Escape, Setup, Situation};
 use sortie_systems::planners::leader_follower::{LeaderFollowerParams, Method};
 use sortie_systems::risk::Threat;
 
@@ -42,7 +42,9 @@ fn leader_follower_event(c: &mut Criterion) {
     let m1 = Setup::m1(&LeaderFollowerParams::default(), 40_000.0, 50.0);
     let m2 = Setup::m2(&LeaderFollowerParams { method: Method::M2, ..Default::default() }, 40_000.0, 50.0);
     c.bench_function("leader_follower/m1_event_25_threats", |b| b.iter(|| m1.decide_m1(&situation)));
-    c.bench_function("leader_follower/m2_event_25_threats", |b| b.iter(|| m2.decide_m2(&situation)));
+    c.bench_function("leader_follower/m2_event_25_threats", |b| {
+        b.iter(|| m2.decide_m2(&situation, &mut Escape::default()))
+    });
 }
 
 criterion_group! {

@@ -90,13 +90,15 @@ pub enum Line {
     LongestLeg,
     /// M2: the greedy fixed-interval turn.
     Greedy,
+    /// M2 ([`Greedy::Escape`]): a boundary-following turn out of a dead end.
+    Follow,
     /// Nothing admissible: loiter if that is admissible, else the least risky short arc.
     NoAdmissible,
 }
 
 impl Line {
-    pub const ALL: [Line; 6] =
-        [Line::OneShot, Line::LeaderFollower, Line::TurnHard, Line::LongestLeg, Line::Greedy, Line::NoAdmissible];
+    pub const ALL: [Line; 7] =
+        [Line::OneShot, Line::LeaderFollower, Line::TurnHard, Line::LongestLeg, Line::Greedy, Line::Follow, Line::NoAdmissible];
 
     /// The metric that counts decisions of this line.
     pub fn metric(self) -> &'static str {
@@ -106,6 +108,7 @@ impl Line {
             Line::TurnHard => "line_turn_hard",
             Line::LongestLeg => "line_longest_leg",
             Line::Greedy => "line_greedy",
+            Line::Follow => "line_follow",
             Line::NoAdmissible => "no_admissible",
         }
     }
@@ -356,29 +359,160 @@ impl Setup {
     /// M2 at one planning event: the one-shot arc when the target is within one interval's
     /// flight, else the admissible turn over the interval that ends nearest the target
     /// ([`Greedy::Distance`]: straight-line distance; [`Greedy::RoundThreats`]: the shortest
-    /// way round the known threats), ties by |η|.
-    pub fn decide_m2(&self, s: &Situation) -> (Decision, Conditions) {
+    /// way round the known threats), ties by |η|. [`Greedy::Escape`] is the distance-greedy
+    /// step with `memory`'s boundary-following escape from dead ends ([`Escape`]).
+    pub fn decide_m2(&self, s: &Situation, memory: &mut Escape) -> (Decision, Conditions) {
         let c = self.conditions(s);
-        let interval = self.times.first().copied().unwrap_or(1.0);
+        let interval = self.interval();
         if let Some((omega, t)) = c.one_shot.filter(|&(_, t)| t <= interval) {
             return (Decision { omega, t, line: Line::OneShot }, c);
         }
+        let admissible: Vec<f64> =
+            self.yaw_rates.iter().copied().filter(|&w| self.arc_clear(s.threats, s.pose, w, 0.0, interval)).collect();
+        let decision = if self.greedy == Greedy::Escape {
+            self.escape(s, &admissible, memory)
+        } else {
+            self.greedy_turn(s, &admissible, true).map(|omega| Decision { omega, t: interval, line: Line::Greedy })
+        };
+        (decision.unwrap_or_else(|| self.fallback(s)), c)
+    }
+
+    /// M2's interval, s.
+    fn interval(&self) -> f64 {
+        self.times.first().copied().unwrap_or(1.0)
+    }
+
+    /// The admissible ω whose interval ends nearest the target (ties by |η|, then |ω|);
+    /// `loiter`: only among ends that leave a way to keep flying ([`Setup::can_loiter`]).
+    fn greedy_turn(&self, s: &Situation, admissible: &[f64], loiter: bool) -> Option<f64> {
+        let interval = self.interval();
         let field = (self.greedy == Greedy::RoundThreats).then(|| self.cost_field(s));
-        let best = self
-            .yaw_rates
+        admissible
             .iter()
-            .filter(|&&w| self.arc_clear(s.threats, s.pose, w, 0.0, interval))
             .map(|&w| {
                 let end = arc_end(s.pose, self.v, w, interval);
                 let to_go = field.as_ref().map_or_else(|| end.position.distance(s.target), |f| self.to_go(f, s.threats.len(), end.position));
                 (w, to_go, heading_error_to(end, s.target).abs(), end)
             })
-            .filter(|k| self.can_loiter(s.threats, k.3))
-            .min_by(|a, b| a.1.total_cmp(&b.1).then(a.2.total_cmp(&b.2)).then(a.0.abs().total_cmp(&b.0.abs())));
-        let decision = best
-            .map(|(omega, ..)| Decision { omega, t: interval, line: Line::Greedy })
-            .unwrap_or_else(|| self.fallback(s));
-        (decision, c)
+            .filter(|k| !loiter || self.can_loiter(s.threats, k.3))
+            .min_by(|a, b| a.1.total_cmp(&b.1).then(a.2.total_cmp(&b.2)).then(a.0.abs().total_cmp(&b.0.abs())))
+            .map(|k| k.0)
+    }
+
+    /// [`Greedy::Escape`]: greedy on the distance until [`STALL_EVENTS`] events in a row
+    /// bring the UAV no nearer than its best so far by a tenth of an interval's flight (a
+    /// dead end); then follow the admissible region's boundary, turning as hard toward the
+    /// blocking threats as the risk admits (the threat nearest the line to the target
+    /// picks the side), until the UAV is one interval's flight nearer the target than where
+    /// it began to follow and the greedy step gains again (the leaving rule of Bug2/DistBug,
+    /// Lumelsky & Stepanov 1987, Kamon & Rivlin 1997). A follow that comes back to where it
+    /// began swaps side; after two swaps it gives up and the greedy step starts over.
+    fn escape(&self, s: &Situation, admissible: &[f64], memory: &mut Escape) -> Option<Decision> {
+        let interval = self.interval();
+        let leg = self.v * interval;
+        let here = s.pose.position;
+        let d = here.distance(s.target);
+        let greedy = self.greedy_turn(s, admissible, true).or_else(|| self.greedy_turn(s, admissible, false));
+        let gains = |w: f64| arc_end(s.pose, self.v, w, interval).position.distance(s.target) < d;
+        if let Some(f) = memory.follow.as_mut() {
+            f.events += 1;
+            if d < f.hit - 0.1 * leg && greedy.is_some_and(gains) {
+                memory.follow = None;
+                memory.best = d;
+                memory.stalled = 0;
+            } else if f.events > LOOP_EVENTS && here.distance(f.start) < leg {
+                f.swaps += 1;
+                f.turn = -f.turn;
+                f.start = here;
+                f.events = 0;
+                if f.swaps > 2 {
+                    memory.follow = None;
+                    memory.best = d;
+                    memory.stalled = 0;
+                }
+            }
+        } else if d < memory.best - 0.1 * leg {
+            memory.best = d;
+            memory.stalled = 0;
+        } else {
+            memory.stalled += 1;
+            if memory.stalled >= STALL_EVENTS {
+                memory.follow = Some(Follow { turn: self.follow_side(s), hit: memory.best.min(d), start: here, events: 0, swaps: 0 });
+                memory.episodes += 1;
+            }
+        }
+        match memory.follow {
+            Some(f) => self.follow_turn(s, admissible, f.turn).map(|omega| Decision { omega, t: interval, line: Line::Follow }),
+            None => greedy.map(|omega| Decision { omega, t: interval, line: Line::Greedy }),
+        }
+    }
+
+    /// One boundary-following turn: the admissible ω (preferring ends that leave a way to
+    /// keep flying) whose heading after the interval is nearest the contour P = ρ/2 of
+    /// eq. (4)'s risk (so a gap the threats close together is followed round, not into):
+    /// the tangent with the threats on the `turn` side, tilted toward them when the risk
+    /// here is below ρ/2 and away when above (up to 60°). Where the risk has no slope to
+    /// follow (every threat far), the tangent of the nearest threat's circle at
+    /// [`Setup::standoff`] past its purview.
+    fn follow_turn(&self, s: &Situation, admissible: &[f64], turn: f64) -> Option<f64> {
+        let here = s.pose.position;
+        let (toward, tilt) = match self.risk_slope(s.threats, here) {
+            Some((risk, up)) => (up, (0.5 * self.rho - risk) / (0.5 * self.rho)),
+            None => {
+                let clearance = |t: &Threat| t.center.distance(here) - t.purview;
+                let Some(nearest) = s.threats.iter().min_by(|a, b| clearance(a).total_cmp(&clearance(b))) else {
+                    return self.greedy_turn(s, admissible, false);
+                };
+                let standoff = self.standoff();
+                ((nearest.center - here).normalize_or(DVec2::X), (clearance(nearest) - standoff) / standoff)
+            }
+        };
+        let tilt = tilt.clamp(-1.0, 1.0) * std::f64::consts::FRAC_PI_3;
+        // Threats on the left (turn +1): the tangent is `toward` turned clockwise by 90°.
+        let tangent = libm::atan2(-turn * toward.x, turn * toward.y);
+        let wanted = tangent + turn * tilt;
+        let interval = self.interval();
+        let off = |w: f64| libm::fabs(sortie_algorithms::kinematics::wrap_angle(s.pose.heading_rad + w * interval - wanted));
+        let pick = |keep: bool| {
+            admissible
+                .iter()
+                .copied()
+                .filter(|&w| !keep || self.can_loiter(s.threats, arc_end(s.pose, self.v, w, interval)))
+                .min_by(|a, b| off(*a).total_cmp(&off(*b)).then(a.abs().total_cmp(&b.abs())))
+        };
+        pick(true).or_else(|| pick(false))
+    }
+
+    /// Eq. (4)'s risk at `p` and the unit direction in which it rises fastest (central
+    /// differences [`SLOPE_STEP`] apart), or `None` where it is too flat to have one.
+    fn risk_slope(&self, threats: &[Threat], p: DVec2) -> Option<(f64, DVec2)> {
+        let at = |q: DVec2| self.risk(&self.model, threats, q);
+        let (dx, dy) = (DVec2::X * SLOPE_STEP, DVec2::Y * SLOPE_STEP);
+        let slope = DVec2::new(at(p + dx) - at(p - dx), at(p + dy) - at(p - dy)) / (2.0 * SLOPE_STEP);
+        // A risk that changes by less than ρ/1000 per kilometre has no contour worth following.
+        (slope.length() * 1000.0 > 1e-3 * self.rho).then(|| (at(p), slope.normalize()))
+    }
+
+    /// The clearance past a threat's purview a boundary follow keeps, m: where that threat
+    /// alone is at half of ρ's complement's edge (as [`Setup::cost_field`] grows its discs),
+    /// plus the planning margin and one least turning radius.
+    pub fn standoff(&self) -> f64 {
+        let edge = 1.0 - self.rho;
+        let beyond = (self.model.outer_softness * edge / libm::sqrt((1.0 - edge * edge).max(1e-12))).max(0.0);
+        beyond + self.model.distance_margin + self.v / self.omega_max
+    }
+
+    /// Which way a boundary follow turns toward its threats: +1 (left) when the known
+    /// threat nearest the UAV lies left of the line to the target, so the UAV goes round it
+    /// on its right; −1 otherwise.
+    fn follow_side(&self, s: &Situation) -> f64 {
+        let here = s.pose.position;
+        let to_target = s.target - here;
+        let nearest = s.threats.iter().min_by(|a, b| a.center.distance(here).total_cmp(&b.center.distance(here)));
+        match nearest {
+            Some(t) if to_target.perp_dot(t.center - here) < 0.0 => -1.0,
+            _ => 1.0,
+        }
     }
 
     /// Nothing admissible: the shortest arc whose worst point is least risky (it turns away
@@ -416,6 +550,44 @@ impl Setup {
 /// the defaults), but a turn past 3π/2 only loops back over itself; a full circle returns
 /// to the same pose, and repeating it is a livelock.
 pub const MAX_TURN: f64 = 1.5 * std::f64::consts::PI;
+
+/// [`Greedy::Escape`]: the step of the risk's central differences, m.
+pub const SLOPE_STEP: f64 = 50.0;
+/// [`Greedy::Escape`]: events in a row without gain before a boundary follow starts.
+pub const STALL_EVENTS: u32 = 3;
+/// [`Greedy::Escape`]: a follow back within one interval's flight of its start after more
+/// than this many events has gone round its threats.
+pub const LOOP_EVENTS: u32 = 8;
+
+/// M2's memory between planning events for [`Greedy::Escape`] (the only M2 with any).
+#[derive(Debug, Clone)]
+pub struct Escape {
+    /// The least distance to the target at a planning event so far, m.
+    best: f64,
+    /// Events in a row without gain on `best`.
+    stalled: u32,
+    follow: Option<Follow>,
+    /// Boundary follows started so far.
+    pub episodes: u64,
+}
+
+impl Default for Escape {
+    fn default() -> Self {
+        Self { best: f64::INFINITY, stalled: 0, follow: None, episodes: 0 }
+    }
+}
+
+/// A boundary follow in progress.
+#[derive(Debug, Clone, Copy)]
+struct Follow {
+    /// +1: hug with left turns, −1: with right turns.
+    turn: f64,
+    /// The distance to the target when the follow began, m.
+    hit: f64,
+    start: DVec2,
+    events: u32,
+    swaps: u32,
+}
 
 /// `steps` evenly spaced values over [−Ω, Ω], ascending (odd `steps` includes 0 exactly).
 pub fn yaw_rate_grid(omega_max: f64, steps: u32) -> Vec<f64> {
@@ -491,7 +663,7 @@ mod tests {
                 let sit = Situation { pose: *at, target: *target, threats };
                 let _ = match method {
                     super::super::params::Method::M1 => s.decide_m1(&sit),
-                    super::super::params::Method::M2 => s.decide_m2(&sit),
+                    super::super::params::Method::M2 => s.decide_m2(&sit, &mut Escape::default()),
                 };
                 let longest = range.max(at.position.distance(*target) + range);
                 let estimate = p.event_work(range, longest, threats.len() as f64);
@@ -601,13 +773,41 @@ mod tests {
         let s = Setup::m2(&p, 40_000.0, 0.0);
         let target = DVec2::new(0.0, 100_000.0);
         let sit = Situation { pose: pose(0.0, 0.0, 0.0), target, threats: &[] };
-        let (d, _) = s.decide_m2(&sit);
+        let (d, _) = s.decide_m2(&sit, &mut Escape::default());
         assert_eq!((d.line, d.t), (Line::Greedy, 22.0));
         assert_eq!(d.omega, s.omega_max, "hard left: the target is 90° to the left");
         let end = arc_end(sit.pose, s.v, d.omega, d.t);
         for &w in &s.yaw_rates {
             assert!(arc_end(sit.pose, s.v, w, d.t).position.distance(target) >= end.position.distance(target) - 1e-9);
         }
+    }
+
+    /// A dead end: a cup of threats open toward the start, the target behind its bottom.
+    /// Flying each decision exactly, the memoryless distance-greedy M2 is still in the cup
+    /// after 400 events; the escaping M2 follows the cup's rim out and reaches the target.
+    #[test]
+    fn the_escaping_m2_leaves_a_dead_end_the_greedy_one_cannot() {
+        let mut cup: Vec<Threat> = (-3..=3).map(|j| Threat { center: DVec2::new(25_000.0, 4_000.0 * j as f64), purview: 3_000.0 }).collect();
+        for y in [-12_000.0, 12_000.0] {
+            cup.extend([17_000.0, 21_000.0].map(|x| Threat { center: DVec2::new(x, y), purview: 3_000.0 }));
+        }
+        let target = DVec2::new(60_000.0, 0.0);
+        let fly = |greedy: Greedy| {
+            let p = LeaderFollowerParams { method: super::super::Method::M2, m2_greedy: greedy, threat_position_error: 0.0, ..Default::default() };
+            let s = Setup::m2(&p, 40_000.0, 0.0);
+            let (mut at, mut memory) = (pose(0.0, 0.0, 0.0), Escape::default());
+            for event in 0..400 {
+                let (d, _) = s.decide_m2(&Situation { pose: at, target, threats: &cup }, &mut memory);
+                at = arc_end(at, s.v, d.omega, d.t);
+                if at.position.distance(target) < 1.0 {
+                    return (Some(event), memory.episodes);
+                }
+            }
+            (None, memory.episodes)
+        };
+        assert_eq!(fly(Greedy::Distance), (None, 0), "no memory: the cup holds it");
+        let (arrived, episodes) = fly(Greedy::Escape);
+        assert!(arrived.is_some() && episodes >= 1, "escape: arrived at event {arrived:?} after {episodes} follows");
     }
 
     /// Definitions 1–2 on a hand-made sequence of decisions: ω = 0.01, 0.01, −0.02, 0 →

@@ -25,13 +25,18 @@ pub enum Method {
 /// What M2's greedy step minimises after its interval.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Greedy {
-    /// The distance to the target (Table II's M2, its ref. [5]): no memory and no map, so a
-    /// dead end can hold it until `end.max_ticks`.
-    #[default]
+    /// The distance to the target, with no memory and no map (an ablation: a dead end holds
+    /// it until `end.max_ticks`, which the paper's M2 escapes, Fig. 6).
     Distance,
     /// The shortest way to the target round the known threats (the same estimate M1's
     /// leader falls back on): a stronger baseline that no dead end traps.
     RoundThreats,
+    /// The distance to the target, and out of a dead end a boundary follow round the
+    /// blocking threats until the UAV is nearer than where it was caught (Bug2's leaving
+    /// rule; ours: the paper's ref. [5] is not described, but its Fig. 6 escapes both dead
+    /// ends of (X)). No "must be able to circle" rule: that is M1's (see `core::Escape`).
+    #[default]
+    Escape,
 }
 
 /// How M1's two levels score a waypoint.
@@ -97,7 +102,7 @@ impl Default for LeaderFollowerParams {
             sample_spacing: 250.0,
             threat_position_error: 100.0,
             interval: 22.0,
-            m2_greedy: Greedy::Distance,
+            m2_greedy: Greedy::Escape,
             m1_model: M1Model::Ours,
             m2_max_yaw_rate: PI / 40.0,
         }

@@ -17,7 +17,7 @@ use sortie_engine::metrics::{MetricDecl, FlightMetrics, PlannerMetrics, Planning
 use sortie_engine::rng::RandomStream;
 use sortie_engine::scenario::{Budget, Issues, ObstacleSpec, Scenario, SensorSpec, UavSpec};
 
-use super::core::{Decision, Line, Setup, Situation, Smoothness};
+use super::core::{Decision, Escape, Line, Setup, Situation, Smoothness};
 use super::params::{LeaderFollowerParams, MAX_TIME_STEPS, Method};
 use crate::kinematics::arc_end;
 use crate::planners::{Planner, PlannerBuilder, PlannerConfig, check_cruise_speed};
@@ -45,6 +45,8 @@ struct Flight {
     /// The decision being flown, the tick it was taken, and whether the line to the target
     /// was blocked then (b₂).
     current: Option<(Decision, u64, bool)>,
+    /// M2's memory between events (used by `Greedy::Escape` only).
+    escape: Escape,
     smoothness: Smoothness,
     lines: [u64; Line::ALL.len()],
     threat_replans: u64,
@@ -115,6 +117,7 @@ pub fn plan_leader_follower(
                 threats: Vec::new(),
                 errors: RandomStream::for_uav(seed.0, uav.id, "leader_follower/threat_error"),
                 current: None,
+                escape: Escape::default(),
                 smoothness: Smoothness::default(),
                 lines: [0; Line::ALL.len()],
                 threat_replans: 0,
@@ -144,7 +147,7 @@ pub fn plan_leader_follower(
             let watch = Stopwatch::start();
             let (decision, conditions) = match params.method {
                 Method::M1 => flight.setup.decide_m1(&situation),
-                Method::M2 => flight.setup.decide_m2(&situation),
+                Method::M2 => flight.setup.decide_m2(&situation, &mut flight.escape),
             };
             wall.add(watch.elapsed());
             flight.smoothness.record(decision.omega);
@@ -209,7 +212,7 @@ fn arc_points(pose: Pose, v: f64, d: &Decision) -> Vec<DVec2> {
 }
 
 /// The figures every `leader_follower` UAV reports.
-const FIGURES: [MetricDecl; 13] = [
+const FIGURES: [MetricDecl; 15] = [
     MetricDecl::new("flight_distance_km", "km", "Table II's flight distance: the distance flown").lower().flight(),
     MetricDecl::new("planning_times", "", "Table II's planning times: planning events (until arrival; censored when the run ends first)").lower().time_to_event("success"),
     MetricDecl::new("global_smoothness", "rad/s", "Definition 1, GS over the planned turn rates").lower().flight(),
@@ -221,7 +224,9 @@ const FIGURES: [MetricDecl; 13] = [
     MetricDecl::new("line_leader_follower", "", "events decided by Table I's leader-follower line"),
     MetricDecl::new("line_turn_hard", "", "events decided by Table I's turn-hard line"),
     MetricDecl::new("line_longest_leg", "", "events decided by Table I's longest-leg line"),
-    MetricDecl::new("line_greedy", "", "events decided by Table I's greedy line"),
+    MetricDecl::new("line_greedy", "", "M2 events decided by the greedy turn"),
+    MetricDecl::new("line_follow", "", "M2 (Escape) events decided by the boundary-following turn"),
+    MetricDecl::new("escape_episodes", "", "M2 (Escape) boundary follows started (dead ends met)"),
     MetricDecl::new("no_admissible", "", "events with no admissible decision").lower(),
 ];
 
@@ -233,6 +238,7 @@ fn report(id: u32, f: &Flight, metrics: &mut PlannerMetrics) {
     metrics.set(id, "peak_risk", f.peak_risk);
     metrics.set(id, "threat_replans", f.threat_replans as f64);
     metrics.set(id, "known_threats", f.known.len() as f64);
+    metrics.set(id, "escape_episodes", f.escape.episodes as f64);
     for (line, count) in Line::ALL.iter().zip(f.lines) {
         metrics.set(id, line.metric(), count as f64);
     }
