@@ -228,6 +228,29 @@ pub struct RunList {
     pub runs: Vec<RunSpec>,
 }
 
+impl RunList {
+    /// Every run's scenario with the command line's `--set`s applied (after the variant's
+    /// overrides: the command line wins), and the sets appended to the kept experiment text
+    /// as comments, so a folder resumed with other sets is refused. An error (a path that
+    /// matches nothing, a value of the wrong type) names the first run it failed on.
+    pub fn with_sets(mut self, sets: &[SetArg], limits: Limits) -> Result<Self, String> {
+        if sets.is_empty() {
+            return Ok(self);
+        }
+        for run in &mut self.runs {
+            if let Ok(source) = &run.source {
+                let set = apply_sets(source, sets, limits)
+                    .map_err(|why| format!("{} {} seed {}: {why}", run.scenario_path, run.variant, run.seed))?;
+                run.source = Ok(set);
+            }
+        }
+        for set in sets {
+            self.text.push_str(&format!("\n// sortie batch --set '{}'", set.text));
+        }
+        Ok(self)
+    }
+}
+
 /// The most scenario files one experiment may name, after expanding its globs; a glob that
 /// matches more is refused before any file is read.
 pub const MAX_SCENARIO_FILES: usize = 1000;
@@ -458,7 +481,7 @@ impl RunList {
         let mut runs = Vec::new();
         for ((display, _), base) in files.iter().zip(&bases) {
             for (label, choices) in &grid {
-                let source = apply_overrides(base, &experiment.variants, choices).map_err(|e| match e {
+                let source = apply_overrides(base, &experiment.variants, choices, limits).map_err(|e| match e {
                     OverrideError::NoMatch { axis, why } => ExperimentError::PathMatchesNothing {
                         origin: origin.to_owned(),
                         axis,
@@ -634,6 +657,66 @@ fn non_finite(value: &ron::Value) -> Option<f64> {
     }
 }
 
+/// One `--set path=value` of the command line (Hydra-style): `path` as an experiment's
+/// variant path, `value` as RON (a bare word such as `Hybrid` is a string, which names an
+/// enum variant).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SetArg {
+    pub path: String,
+    pub value: ron::Value,
+    /// The argument as given, for messages.
+    pub text: String,
+}
+
+impl std::str::FromStr for SetArg {
+    type Err = String;
+
+    fn from_str(arg: &str) -> Result<Self, String> {
+        let Some((path, value)) = arg.split_once('=') else {
+            return Err(format!("`{arg}` is not path=value (e.g. 'uavs[*].planner.Direct.cruise_speed=30')"));
+        };
+        let path = path.trim();
+        parse_path(path).map_err(|why| format!("`{arg}`: bad path: {why}"))?;
+        let text = value.trim();
+        if text.is_empty() {
+            return Err(format!("`{arg}`: no value after `=`"));
+        }
+        let value = match ron::from_str::<ron::Value>(text) {
+            Ok(ron::Value::Unit) | Err(_) => ron::Value::String(text.to_owned()),
+            Ok(v) => v,
+        };
+        if let Some(x) = non_finite(&value) {
+            return Err(format!("`{arg}`: {x} is not a finite number"));
+        }
+        Ok(SetArg { path: path.to_owned(), value, text: arg.to_owned() })
+    }
+}
+
+/// `base` with every `--set` applied in order (a later one wins on the same field), then
+/// validated as a scenario under `limits`. The error names the argument that failed and why:
+/// a path that matches nothing (with the nearest field names), a value of the wrong type, or
+/// the scenario check's findings by field.
+pub fn apply_sets(base: &Source, sets: &[SetArg], limits: Limits) -> Result<Source, String> {
+    if sets.is_empty() {
+        return Ok(base.clone());
+    }
+    let axes: Vec<Axis> = sets
+        .iter()
+        .map(|s| Axis { path: s.path.clone(), name: None, values: vec![s.value.clone()], labels: Vec::new() })
+        .collect();
+    let described = |i: usize| format!("--set '{}'", sets[i].text);
+    match apply_overrides(base, &axes, &vec![0; axes.len()], limits) {
+        Ok(Ok(source)) => Ok(source),
+        Ok(Err(why)) => {
+            Err(format!("{}: {why}", sets.iter().map(|s| format!("--set '{}'", s.text)).collect::<Vec<_>>().join(" ")))
+        }
+        Err(OverrideError::NoMatch { axis, why }) => {
+            Err(format!("{}: the path matches nothing in {}{why}", described(axis), base.origin))
+        }
+        Err(OverrideError::BadPath { axis, message }) => Err(format!("{}: {message}", described(axis))),
+    }
+}
+
 enum OverrideError {
     NoMatch { axis: usize, why: String },
     BadPath { axis: usize, message: String },
@@ -641,7 +724,12 @@ enum OverrideError {
 
 /// Applies one value of every axis. `Ok(Err(msg))`: the overrides apply but make the
 /// scenario invalid, which is a failing run, not a broken experiment.
-fn apply_overrides(base: &Source, axes: &[Axis], choice: &[usize]) -> Result<Result<Source, String>, OverrideError> {
+fn apply_overrides(
+    base: &Source,
+    axes: &[Axis],
+    choice: &[usize],
+    limits: Limits,
+) -> Result<Result<Source, String>, OverrideError> {
     if axes.is_empty() {
         return Ok(Ok(base.clone()));
     }
@@ -667,7 +755,7 @@ fn apply_overrides(base: &Source, axes: &[Axis], choice: &[usize]) -> Result<Res
         .extensions(ron::extensions::Extensions::IMPLICIT_SOME | ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES);
     let text = ron::ser::to_string_pretty(&scenario, config).expect("scenarios serialise to RON");
     let origin = format!("{} (overridden)", base.origin);
-    Ok(Source::from_text(origin, text).map_err(|e| match e {
+    Ok(Source::from_text_with(origin, text, limits).map_err(|e| match e {
         // One line per failure in results.jsonl: the field paths, not the file header.
         ScenarioError::Invalid { issues, .. } => issues.iter().map(ToString::to_string).collect::<Vec<_>>().join("; "),
         other => other.to_string(),
@@ -732,7 +820,8 @@ fn set_path(
             Some(v) => set_path(v, tail, value, hits, why),
             None => {
                 let keys: Vec<&str> = map.keys().map(String::as_str).collect();
-                miss(format!("no field `{name}` here; fields: {}", keys.join(", ")));
+                let nearest = crate::results::nearest(name, &keys);
+                miss(format!("no field `{name}` here; did you mean {nearest}? (fields: {})", keys.join(", ")));
             }
         },
         (Segment::Index(i), serde_json::Value::Array(items)) => match items.get_mut(*i) {

@@ -59,6 +59,13 @@ enum Command {
         /// records each such run as a failed line).
         #[arg(long)]
         allow_invalid_runs: bool,
+        /// Override a scenario field first: PATH=VALUE with an experiment's variant paths
+        /// (`uavs[*].planner.Direct.cruise_speed=30`, `end.max_ticks=500`,
+        /// `uavs[0].planner.Mpc.strategy=Hybrid`); repeat for more (a later one wins). VALUE is
+        /// RON; a bare word is a string (an enum variant's name). A path that matches nothing is
+        /// refused with the nearest field names.
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        set: Vec<sortie::experiment::SetArg>,
     },
     /// Re-simulate a replay from its embedded scenario and seed; exit 0 when the bytes match.
     Verify {
@@ -219,6 +226,13 @@ enum Format {
 struct BatchArgs {
     /// Experiment file (RON).
     experiment: PathBuf,
+    /// Override a field of every run's scenario (after its variant's overrides): PATH=VALUE with an experiment's variant paths
+    /// (`uavs[*].planner.Direct.cruise_speed=30`, `end.max_ticks=500`,
+    /// `uavs[0].planner.Mpc.strategy=Hybrid`); repeat for more (a later one wins). VALUE is
+    /// RON; a bare word is a string (an enum variant's name). A path that matches nothing is
+    /// refused with the nearest field names.
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    set: Vec<sortie::experiment::SetArg>,
     /// Output folder: results.jsonl, experiment.ron, replays/ [default: out/<experiment file stem>].
     #[arg(long)]
     out: Option<PathBuf>,
@@ -278,6 +292,13 @@ struct RunArgs {
     /// Print nothing but errors.
     #[arg(long, short)]
     quiet: bool,
+    /// Override a scenario field first: PATH=VALUE with an experiment's variant paths
+    /// (`uavs[*].planner.Direct.cruise_speed=30`, `end.max_ticks=500`,
+    /// `uavs[0].planner.Mpc.strategy=Hybrid`); repeat for more (a later one wins). VALUE is
+    /// RON; a bare word is a string (an enum variant's name). A path that matches nothing is
+    /// refused with the nearest field names.
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    set: Vec<sortie::experiment::SetArg>,
 }
 
 /// An error with its exit code.
@@ -310,10 +331,11 @@ fn main() -> ExitCode {
                 threads: 1,
                 no_replay: false,
                 quiet: false,
+                set: Vec::new(),
             },
         ),
         Some(Command::Run(args)) => run(limits, args),
-        Some(Command::Check { files, allow_invalid_runs }) => check(limits, &files, allow_invalid_runs),
+        Some(Command::Check { files, allow_invalid_runs, set }) => check(limits, &files, allow_invalid_runs, &set),
         Some(Command::Verify { replay, threads }) => verify(limits, &replay, threads),
         Some(Command::Info { replay }) => info(&replay),
         Some(Command::Batch(args)) => batch(limits, args),
@@ -367,7 +389,8 @@ fn load(limits: Limits, path: &Path) -> Result<Source> {
 }
 
 fn run(limits: Limits, args: RunArgs) -> Result<(), Failure> {
-    let src = load(limits, &args.scenario)?;
+    let src = sortie::experiment::apply_sets(&load(limits, &args.scenario)?, &args.set, limits)
+        .map_err(|why| Failure { code: 2, message: why })?;
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out").join(format!("{}.mcap", src.scenario.name)));
     let mut outputs = Vec::new();
     if !args.no_replay {
@@ -420,12 +443,25 @@ fn run(limits: Limits, args: RunArgs) -> Result<(), Failure> {
     }
 }
 
-fn check(limits: Limits, paths: &[PathBuf], allow_invalid_runs: bool) -> Result<(), Failure> {
+fn check(
+    limits: Limits,
+    paths: &[PathBuf],
+    allow_invalid_runs: bool,
+    sets: &[sortie::experiment::SetArg],
+) -> Result<(), Failure> {
     let mut bad = 0;
     for p in paths {
         if sortie::experiment::is_experiment_file(p, limits.scenario_bytes) {
             match sortie::experiment::RunList::load_with(p, limits) {
                 Ok(list) => {
+                    let list = match list.with_sets(sets, limits) {
+                        Ok(list) => list,
+                        Err(why) => {
+                            bad += 1;
+                            eprintln!("error: {}: {why}", p.display());
+                            continue;
+                        }
+                    };
                     let failing = list.runs.iter().filter(|r| r.source.is_err()).count();
                     if failing > 0 && !allow_invalid_runs {
                         bad += 1;
@@ -461,14 +497,17 @@ fn check(limits: Limits, paths: &[PathBuf], allow_invalid_runs: bool) -> Result<
             }
             continue;
         }
-        match Source::from_file_with(p, limits) {
+        let loaded = Source::from_file_with(p, limits).map_err(|e| e.report().trim_end().to_owned());
+        match loaded
+            .and_then(|src| sortie::experiment::apply_sets(&src, sets, limits).map_err(|why| format!("error: {why}")))
+        {
             Ok(src) => {
                 let n = src.scenario.uavs.len();
                 println!("ok   {} ({}, {n} UAV{})", p.display(), src.scenario.name, if n == 1 { "" } else { "s" });
             }
-            Err(e) => {
+            Err(message) => {
                 bad += 1;
-                eprintln!("{}", e.report().trim_end());
+                eprintln!("{message}");
             }
         }
     }
@@ -526,7 +565,9 @@ fn info(path: &Path) -> Result<(), Failure> {
 
 fn batch(limits: Limits, args: BatchArgs) -> Result<(), Failure> {
     let plan = sortie::experiment::RunList::load_with(&args.experiment, limits)
-        .map_err(|e| Failure { code: 2, message: e.report() })?;
+        .map_err(|e| Failure { code: 2, message: e.report() })?
+        .with_sets(&args.set, limits)
+        .map_err(|why| Failure { code: 2, message: format!("{}: {why}", args.experiment.display()) })?;
     let out = args.out.clone().unwrap_or_else(|| {
         PathBuf::from("out").join(args.experiment.file_stem().unwrap_or_else(|| std::ffi::OsStr::new("batch")))
     });
