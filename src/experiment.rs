@@ -681,15 +681,37 @@ impl std::str::FromStr for SetArg {
         if text.is_empty() {
             return Err(format!("`{arg}`: no value after `=`"));
         }
-        let value = match ron::from_str::<ron::Value>(text) {
-            Ok(ron::Value::Unit) | Err(_) => ron::Value::String(text.to_owned()),
-            Ok(v) => v,
+        let value = match (enum_with_fields(text), ron::from_str::<ron::Value>(text)) {
+            (Some(v), _) => v,
+            (None, Ok(ron::Value::Unit) | Err(_)) => ron::Value::String(text.to_owned()),
+            (None, Ok(v)) => v,
         };
         if let Some(x) = non_finite(&value) {
             return Err(format!("`{arg}`: {x} is not a finite number"));
         }
         Ok(SetArg { path: path.to_owned(), value, text: arg.to_owned() })
     }
+}
+
+/// `Name(field: value, …)` (an enum variant with fields, e.g. a planner with its
+/// parameters) as the map `{Name: {field: value, …}}` the scenario's serde reads: RON's own
+/// `Value` drops the name.
+fn enum_with_fields(text: &str) -> Option<ron::Value> {
+    let open = text.find('(')?;
+    let name = text[..open].trim();
+    let first = name.chars().next()?;
+    let is_name = first.is_ascii_uppercase() && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+    if !is_name || !text.ends_with(')') {
+        return None;
+    }
+    let fields = match ron::from_str::<ron::Value>(&text[open..]).ok()? {
+        ron::Value::Unit => ron::Value::Map(ron::Map::new()),
+        map @ ron::Value::Map(_) => map,
+        _ => return None,
+    };
+    let mut outer = ron::Map::new();
+    outer.insert(ron::Value::String(name.to_owned()), fields);
+    Some(ron::Value::Map(outer))
 }
 
 /// `base` with every `--set` applied in order (a later one wins on the same field), then
@@ -705,7 +727,26 @@ pub fn apply_sets(base: &Source, sets: &[SetArg], limits: Limits) -> Result<Sour
         .map(|s| Axis { path: s.path.clone(), name: None, values: vec![s.value.clone()], labels: Vec::new() })
         .collect();
     let described = |i: usize| format!("--set '{}'", sets[i].text);
-    match apply_overrides(base, &axes, &vec![0; axes.len()], limits) {
+    let mut outcome = apply_overrides(base, &axes, &vec![0; axes.len()], limits);
+    if matches!(&outcome, Ok(Err(why)) if why.contains("expected newtype variant")) {
+        // A bare `External` where the variant has parameters: the same as `External()`.
+        let axes: Vec<Axis> = axes
+            .into_iter()
+            .map(|mut a| {
+                if let ron::Value::String(name) = &a.values[0]
+                    && let Some(v) = enum_with_fields(&format!("{name}()"))
+                {
+                    a.values[0] = v;
+                }
+                a
+            })
+            .collect();
+        let retried = apply_overrides(base, &axes, &vec![0; axes.len()], limits);
+        if matches!(retried, Ok(Ok(_))) {
+            outcome = retried;
+        }
+    }
+    match outcome {
         Ok(Ok(source)) => Ok(source),
         Ok(Err(why)) => {
             Err(format!("{}: {why}", sets.iter().map(|s| format!("--set '{}'", s.text)).collect::<Vec<_>>().join(" ")))

@@ -62,8 +62,9 @@ enum Command {
         /// Override a scenario field first: PATH=VALUE with an experiment's variant paths
         /// (`uavs[*].planner.Direct.cruise_speed=30`, `end.max_ticks=500`,
         /// `uavs[0].planner.Mpc.strategy=Hybrid`); repeat for more (a later one wins). VALUE is
-        /// RON; a bare word is a string (an enum variant's name). A path that matches nothing is
-        /// refused with the nearest field names.
+        /// RON; a bare word is a string (an enum variant's name), `Name(field: value)` a variant
+        /// with fields (nested variant names quoted: `Mpc(strategy: "Hybrid")`). A path that
+        /// matches nothing is refused with the nearest field names.
         #[arg(long = "set", value_name = "PATH=VALUE")]
         set: Vec<sortie::experiment::SetArg>,
     },
@@ -229,8 +230,9 @@ struct BatchArgs {
     /// Override a field of every run's scenario (after its variant's overrides): PATH=VALUE with an experiment's variant paths
     /// (`uavs[*].planner.Direct.cruise_speed=30`, `end.max_ticks=500`,
     /// `uavs[0].planner.Mpc.strategy=Hybrid`); repeat for more (a later one wins). VALUE is
-    /// RON; a bare word is a string (an enum variant's name). A path that matches nothing is
-    /// refused with the nearest field names.
+    /// RON; a bare word is a string (an enum variant's name), `Name(field: value)` a variant
+    /// with fields (nested variant names quoted: `Mpc(strategy: "Hybrid")`). A path that
+    /// matches nothing is refused with the nearest field names.
     #[arg(long = "set", value_name = "PATH=VALUE")]
     set: Vec<sortie::experiment::SetArg>,
     /// Output folder: results.jsonl, experiment.ron, replays/ [default: out/<experiment file stem>].
@@ -295,8 +297,9 @@ struct RunArgs {
     /// Override a scenario field first: PATH=VALUE with an experiment's variant paths
     /// (`uavs[*].planner.Direct.cruise_speed=30`, `end.max_ticks=500`,
     /// `uavs[0].planner.Mpc.strategy=Hybrid`); repeat for more (a later one wins). VALUE is
-    /// RON; a bare word is a string (an enum variant's name). A path that matches nothing is
-    /// refused with the nearest field names.
+    /// RON; a bare word is a string (an enum variant's name), `Name(field: value)` a variant
+    /// with fields (nested variant names quoted: `Mpc(strategy: "Hybrid")`). A path that
+    /// matches nothing is refused with the nearest field names.
     #[arg(long = "set", value_name = "PATH=VALUE")]
     set: Vec<sortie::experiment::SetArg>,
 }
@@ -534,9 +537,9 @@ fn verify(limits: Limits, path: &Path, threads: usize) -> Result<(), Failure> {
     // The embedded scenario is untrusted too: validated with the same limits before it runs.
     let src = Source::from_text_with(origin, text, limits).map_err(anyhow::Error::from)?;
     let started = Instant::now();
+    let opts = RunOptions { seed: Some(seed), threads, record: true, replay_thread: true };
     let result =
-        simulate(&src, &RunOptions { seed: Some(seed), threads, record: true, replay_thread: true }, &mut |_, _| {})
-            .context("re-simulation failed")?;
+        sortie_systems::planners::external::resimulate(&src, &opts, &recorded).context("re-simulation failed")?;
     let fresh = result.replay.expect("recording was requested");
     if fresh == bytes {
         println!(

@@ -113,6 +113,17 @@ pub fn known_metrics() -> Vec<String> {
     names
 }
 
+/// Every metric's unit (empty for counts and ratios), by its name in results (`pm.<name>`
+/// for a planner's figures): what `sortie.load_results` attaches to its columns.
+pub fn metric_units() -> std::collections::BTreeMap<String, String> {
+    let mut units: std::collections::BTreeMap<String, String> =
+        RUN_METRICS.iter().map(|m| (m.name.to_owned(), m.unit.to_owned())).collect();
+    for d in sortie_systems::planners::all_metric_decls() {
+        units.insert(format!("pm.{}", d.name), d.unit.to_owned());
+    }
+    units
+}
+
 /// "unknown metric `pm.final_lenght`; did you mean `pm.final_length`? …".
 pub fn unknown_metric_message(name: &str) -> String {
     let known = known_metrics();

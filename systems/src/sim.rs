@@ -167,16 +167,38 @@ impl Simulation {
         let started = Stopwatch::start();
         self.bake()?;
         let bake_wall = started.elapsed();
-        let mut fault = self.world.resource_mut::<Fault>().0.take();
+        let mut fault = self.take_fault();
         while fault.is_none() && self.ticks < self.max_ticks {
             let finished = self.step()?;
             progress(self.ticks, self.max_ticks);
-            fault = self.world.resource_mut::<Fault>().0.take();
+            fault = self.take_fault();
             if finished {
                 break;
             }
         }
         let run_wall = started.elapsed() - bake_wall;
+        self.finish(fault, bake_wall, run_wall)
+    }
+
+    /// The fault that stopped the run, if one did since the last call.
+    pub fn take_fault(&mut self) -> Option<FaultKind> {
+        self.world.resource_mut::<Fault>().0.take()
+    }
+
+    /// Ticks run so far, and the scenario's cap.
+    pub fn ticks(&self) -> (u64, u64) {
+        (self.ticks, self.max_ticks)
+    }
+
+    /// Ends a run stepped by hand ([`Simulation::bake`], then [`Simulation::step`] until it
+    /// returns true, faults or reaches the cap): the report and the finished replay, as
+    /// [`Simulation::run`] gives them.
+    pub fn finish(
+        mut self,
+        fault: Option<FaultKind>,
+        bake_wall: Duration,
+        run_wall: Duration,
+    ) -> Result<RunResult, SimError> {
         let ticks = self.ticks;
         let end_ns = ticks * self.world.resource::<SimClock>().dt_ns;
         let outcome = fault.as_ref().map_or_else(|| "complete".to_owned(), |f| format!("fault: {f}"));
@@ -195,6 +217,13 @@ impl Simulation {
             .zip(planning.quantile_s(0.95))
             .map(|(median, p95)| (median, p95, planning.longest.as_secs_f64()));
         Ok(RunResult { report, replay, fault, curves, bake_wall, run_wall, plan_wall, plans, plan_wall_quantiles })
+    }
+
+    /// An input resource a planner reads between ticks (`external`'s commands), for whoever
+    /// steps the run; `None` when no planner of the run has it. What is put here is the run's
+    /// input and must be recorded by the planner that reads it, or replays stop verifying.
+    pub fn input_mut<R: Resource<Mutability = bevy_ecs::component::Mutable>>(&mut self) -> Option<Mut<'_, R>> {
+        self.world.get_resource_mut::<R>()
     }
 
     /// The world as it stands, for tests and tools that inspect a run between ticks (the

@@ -186,6 +186,9 @@ planners! {
     LeaderFollower => leader_follower::LeaderFollower,
     /// Khatib (1986): artificial potential field on sensed obstacles, the reactive baseline.
     PotentialField => potential_field::PotentialField,
+    /// Commands from outside the simulation each tick (Python's `sortie.Sim`), recorded so a
+    /// replay re-simulates without them.
+    External => external::External,
     /// A test-only planner that shows what adding a planner takes: its folder and this line.
     #[cfg(test)]
     TestCircler => test_circler::TestCircler,
