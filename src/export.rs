@@ -36,7 +36,7 @@ CREATE TABLE runs (
     run_id INTEGER PRIMARY KEY,      -- position in run-key order
     scenario TEXT NOT NULL,          -- path relative to the experiment file
     scenario_name TEXT NOT NULL,
-    variant TEXT NOT NULL,           -- `base` or `axis=value,...`
+    variant TEXT NOT NULL,           -- `base` or `axis=value,...`; then (added) one column per axis
     seed INTEGER NOT NULL,
     status TEXT NOT NULL,            -- ok | fault | failed
     error TEXT,
@@ -146,10 +146,35 @@ pub fn metrics_csv() -> String {
     s
 }
 
-/// `runs.csv`.
+/// The variant axes of `lines`, in first-seen order, each with the column it gets in
+/// `runs.csv` and the SQLite `runs` table: its own name, or `axis.<name>` where that name is
+/// already a column (`seed`, a metric).
+pub fn axis_columns(lines: &[ResultLine], taken: &BTreeSet<&str>) -> Vec<(String, String)> {
+    let mut axes: Vec<(String, String)> = Vec::new();
+    for l in lines {
+        for (axis, _) in crate::tables::parse_variant(&l.variant) {
+            if !axes.iter().any(|(a, _)| *a == axis) {
+                let column = if taken.contains(axis.as_str()) { format!("axis.{axis}") } else { axis.clone() };
+                axes.push((axis, column));
+            }
+        }
+    }
+    axes
+}
+
+/// The fixed columns of `runs.csv` before the axes.
+const RUN_COLUMNS: [&str; 7] = ["scenario", "scenario_name", "variant", "seed", "status", "error", "failure"];
+
+/// `runs.csv`: the run's key and status, one column per variant axis (its value in the
+/// run's label; empty where the run's variant has no such axis), then one per metric.
 pub fn runs_csv(lines: &[ResultLine]) -> String {
     let metrics: BTreeSet<&String> = lines.iter().flat_map(|l| l.metrics.keys()).collect();
-    let mut s = String::from("scenario,scenario_name,variant,seed,status,error,failure");
+    let taken: BTreeSet<&str> = RUN_COLUMNS.iter().copied().chain(metrics.iter().map(|m| m.as_str())).collect();
+    let axes = axis_columns(lines, &taken);
+    let mut s = RUN_COLUMNS.join(",");
+    for (_, column) in &axes {
+        let _ = write!(s, ",{}", csv_field(column));
+    }
     for m in &metrics {
         let _ = write!(s, ",{}", csv_field(m));
     }
@@ -158,6 +183,11 @@ pub fn runs_csv(lines: &[ResultLine]) -> String {
         let failure = l.failure_kind().map(|k| k.to_string()).unwrap_or_default();
         let _ =
             write!(s, "{},{},{},{failure}", key_fields(l), status_name(l), csv_field(l.error.as_deref().unwrap_or("")));
+        let values = crate::tables::parse_variant(&l.variant);
+        for (axis, _) in &axes {
+            let v = values.iter().find(|(a, _)| a == axis).map_or("", |(_, v)| v.as_str());
+            let _ = write!(s, ",{}", csv_field(v));
+        }
         for m in &metrics {
             let _ = write!(s, ",{}", csv_value(l.metrics.get(*m).copied().flatten()));
         }
@@ -217,6 +247,13 @@ pub fn sqlite(lines: &[ResultLine], experiment_name: &str, experiment_text: &str
     db.execute_batch(SCHEMA)?;
     let tx = db.transaction()?;
     tx.execute("INSERT INTO experiment VALUES (?1, ?2)", params![experiment_name, experiment_text])?;
+    // One column per variant axis, as in runs.csv: a number where the label's value is one.
+    let fixed: BTreeSet<&str> =
+        ["run_id", "scenario", "scenario_name", "variant", "seed", "status", "error", "failure", "sortie_version"].into();
+    let axes = axis_columns(lines, &fixed);
+    for (_, column) in &axes {
+        tx.execute(&format!("ALTER TABLE runs ADD COLUMN \"{}\"", column.replace('"', "\"\"")), [])?;
+    }
     for (name, d) in crate::results::all_decls() {
         tx.execute(
             "INSERT INTO metrics VALUES (?1, ?2, ?3, ?4, ?5, ?6)",
@@ -226,7 +263,8 @@ pub fn sqlite(lines: &[ResultLine], experiment_name: &str, experiment_text: &str
     for (run_id, l) in lines.iter().enumerate() {
         let run_id = run_id as i64;
         tx.execute(
-            "INSERT INTO runs VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)",
+            "INSERT INTO runs (run_id, scenario, scenario_name, variant, seed, status, error, failure, sortie_version) \
+             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)",
             params![
                 run_id,
                 l.scenario,
@@ -239,6 +277,15 @@ pub fn sqlite(lines: &[ResultLine], experiment_name: &str, experiment_text: &str
                 l.sortie_version
             ],
         )?;
+        let values = crate::tables::parse_variant(&l.variant);
+        for (axis, column) in &axes {
+            let Some((_, v)) = values.iter().find(|(a, _)| a == axis) else { continue };
+            let sql = format!("UPDATE runs SET \"{}\" = ?1 WHERE run_id = ?2", column.replace('"', "\"\""));
+            match v.parse::<f64>() {
+                Ok(x) if x.is_finite() => tx.execute(&sql, params![x, run_id])?,
+                _ => tx.execute(&sql, params![v, run_id])?,
+            };
+        }
         for (metric, value) in &l.metrics {
             tx.execute("INSERT INTO run_metrics VALUES (?1, ?2, ?3)", params![run_id, metric, value])?;
         }

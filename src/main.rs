@@ -180,7 +180,8 @@ enum Command {
         OUT (default: <first folder>/export) is one set, replaced as a whole: the files are written \
         into a fresh folder beside it that is swapped in at the end, so OUT never holds parts of \
         two exports; a folder holding anything else is refused. OUT/runs.csv: one row per run \
-        (key, status, every run metric); OUT/uavs.csv: one row per \
+        (key, status, one column per variant axis, every run metric; the SQLite runs table has \
+        the same axis columns); OUT/uavs.csv: one row per \
         run and UAV (flight metrics and every planner figure as pm.<name>); OUT/metrics.csv: \
         every metric's unit, meaning, better direction, aggregation over UAVs and whether it is a \
         flight metric (empty for runs that faulted or failed); OUT/results.sqlite: tables \

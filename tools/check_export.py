@@ -44,6 +44,12 @@ def main():
         got = row["failure"] if isinstance(row["failure"], str) else ""
         if got != want:
             failures.append(f"runs.csv failure {got!r} != {want!r} for {key(line)}")
+        # One column per variant axis, holding the value of the run's label.
+        for part in [p for p in line["variant"].split(",") if "=" in p]:
+            axis, value = part.split("=", 1)
+            column = axis if axis in runs.columns else "axis." + axis
+            if column not in runs.columns or str(row[column]) != value and not close(float(value), float(row[column])):
+                failures.append(f"runs.csv {key(line)}: axis {axis} = {value}, column {column!r} has {row.get(column)!r}")
         for metric, value in line["metrics"].items():
             got = row[metric]
             if not close(value, None if pd.isna(got) else float(got)):
@@ -76,6 +82,19 @@ def main():
         line = by_key.get((scenario, variant, seed))
         if line is None or not close(line["metrics"].get(metric), value):
             failures.append(f"database {scenario} {variant} {seed} {metric}: {value}")
+    columns = {c[1] for c in db.execute("PRAGMA table_info(runs)")}
+    for line in lines:
+        for part in [p for p in line["variant"].split(",") if "=" in p]:
+            axis, value = part.split("=", 1)
+            if axis not in columns:
+                failures.append(f"the database's runs table has no column for axis {axis}")
+                continue
+            (got,) = db.execute(
+                f'SELECT "{axis}" FROM runs WHERE scenario = ? AND variant = ? AND seed = ?',
+                (line["scenario"], line["variant"], line["seed"]),
+            ).fetchone()
+            if str(got) != value and not (isinstance(got, float) and close(float(value), got)):
+                failures.append(f"database {key(line)}: axis {axis} = {value}, column has {got!r}")
     (n_uavs,) = db.execute("SELECT count(*) FROM uavs").fetchone()
     if n_uavs != expected_uavs:
         failures.append(f"the database has {n_uavs} UAV rows for {expected_uavs}")

@@ -223,32 +223,42 @@ def load_results(out_dir: PathLike) -> pd.DataFrame:
     """A batch folder's ``results.jsonl`` as a DataFrame, one row per run.
 
     Columns: ``experiment``, ``scenario``, ``scenario_name``, ``variant`` (the label),
-    **one column per variant axis** (``speed``, ``method``, … with numbers as numbers),
-    ``seed``, ``status``, ``error``, then one column per metric. ``df.attrs["units"]`` maps
+    ``seed``, ``status``, ``error``, **one column per variant axis** (``speed``, ``method``, …
+    with numbers as numbers; ``axis.<name>`` where the name is already a column, as in
+    ``sortie export``'s runs.csv and SQLite ``runs`` table), then one column per metric. ``df.attrs["units"]`` maps
     each metric column to its unit, ``df.attrs["axes"]`` lists the axis columns.
     """
     path = Path(out_dir) / "results.jsonl"
-    rows, axes = [], []
+    lines = []
     with open(path, encoding="utf-8") as f:
         for n, line in enumerate(f, 1):
-            if not line.strip():
-                continue
-            try:
-                r = json.loads(line)
-            except json.JSONDecodeError as e:
-                raise ValueError(f"{path}:{n}: not a JSON line ({e})") from None
-            row = {k: r.get(k) for k in ("experiment", "scenario", "scenario_name", "variant", "seed", "status", "error")}
-            for part in _split_top_level(r.get("variant") or ""):
-                name, _, value = part.partition("=")
-                if name not in axes:
-                    axes.append(name)
-                row[name] = _axis_value(value)
-            row.update(r.get("metrics") or {})
-            rows.append(row)
-    df = pd.DataFrame(rows)
+            if line.strip():
+                try:
+                    lines.append(json.loads(line))
+                except json.JSONDecodeError as e:
+                    raise ValueError(f"{path}:{n}: not a JSON line ({e})") from None
+    fixed = ["experiment", "scenario", "scenario_name", "variant", "seed", "status", "error"]
+    metric_names = {m for r in lines for m in (r.get("metrics") or {})}
+    # As runs.csv names them: the axis's own name, or `axis.<name>` where that is a column.
+    axes: dict[str, str] = {}
+    for r in lines:
+        for part in _split_top_level(r.get("variant") or ""):
+            name = part.partition("=")[0]
+            if "=" in part and name not in axes:
+                axes[name] = f"axis.{name}" if name in fixed or name in metric_names else name
+    rows = []
+    for r in lines:
+        row = {k: r.get(k) for k in fixed}
+        for part in _split_top_level(r.get("variant") or ""):
+            name, _, value = part.partition("=")
+            if name in axes:
+                row[axes[name]] = _axis_value(value)
+        row.update(r.get("metrics") or {})
+        rows.append(row)
+    df = pd.DataFrame(rows, columns=fixed + list(axes.values()) + sorted(metric_names))
     units = metric_units()
     df.attrs["units"] = {c: units[c] for c in df.columns if c in units}
-    df.attrs["axes"] = axes
+    df.attrs["axes"] = list(axes.values())
     return df
 
 

@@ -72,6 +72,15 @@ def test_load_results_has_one_column_per_variant_axis(tmp_path):
     assert df.attrs["axes"] == ["speed"]
     assert df.attrs["units"]["path_length"] == "m"
     assert (df["sim_time_s"] <= 5.0 + 1e-9).all()
+    out = cli("export", str(tmp_path / "out"), "--out", str(tmp_path / "export"))
+    assert out.returncode == 0, out.stderr
+    import pandas as pd
+    import sqlite3
+
+    csv = pd.read_csv(tmp_path / "export" / "runs.csv")
+    assert "speed" in csv.columns and sorted(csv["speed"].unique()) == [20.0, 30.0], "runs.csv has the same axis column"
+    with sqlite3.connect(tmp_path / "export" / "results.sqlite") as db:
+        assert sorted(v for (v,) in db.execute("SELECT DISTINCT speed FROM runs")) == [20.0, 30.0]
 
 
 def test_replay_arrays_match_what_the_official_reader_sees(tmp_path):
