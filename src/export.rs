@@ -249,7 +249,8 @@ pub fn sqlite(lines: &[ResultLine], experiment_name: &str, experiment_text: &str
     tx.execute("INSERT INTO experiment VALUES (?1, ?2)", params![experiment_name, experiment_text])?;
     // One column per variant axis, as in runs.csv: a number where the label's value is one.
     let fixed: BTreeSet<&str> =
-        ["run_id", "scenario", "scenario_name", "variant", "seed", "status", "error", "failure", "sortie_version"].into();
+        ["run_id", "scenario", "scenario_name", "variant", "seed", "status", "error", "failure", "sortie_version"]
+            .into();
     let axes = axis_columns(lines, &fixed);
     for (_, column) in &axes {
         tx.execute(&format!("ALTER TABLE runs ADD COLUMN \"{}\"", column.replace('"', "\"\"")), [])?;
