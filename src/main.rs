@@ -33,12 +33,12 @@ const DEMO: &str = include_str!("../scenarios/demo.ron");
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
-    /// Raise every scenario limit (ticks, UAVs, rays, obstacles, grid cells, optimiser
-    /// evaluations, RRT samples, …) ×100, for runs meant to be large. Without it, a scenario
-    /// past a limit is refused before it starts, naming the field and the limit.
-    #[arg(long, global = true)]
-    allow_large: bool,
 }
+
+/// `--allow-large`, on the commands that load a scenario (run, check, verify, batch).
+const ALLOW_LARGE: &str = "Raise every scenario limit (ticks, UAVs, rays, obstacles, grid cells, optimiser \
+    evaluations, RRT samples, …) ×100, for runs meant to be large. Without it, a scenario past a limit is \
+    refused before it starts, naming the field and the limit";
 
 #[derive(Subcommand)]
 enum Command {
@@ -59,6 +59,8 @@ enum Command {
         /// records each such run as a failed line).
         #[arg(long)]
         allow_invalid_runs: bool,
+        #[arg(long, help = ALLOW_LARGE)]
+        allow_large: bool,
         /// Override a scenario field first: PATH=VALUE with an experiment's variant paths
         /// (`uavs[*].planner.Direct.cruise_speed=30`, `end.max_ticks=500`,
         /// `uavs[0].planner.Mpc.strategy=Hybrid`); repeat for more (a later one wins). VALUE is
@@ -75,6 +77,8 @@ enum Command {
         /// Threads for the re-simulation (the bytes must not depend on it).
         #[arg(long, default_value_t = 1)]
         threads: usize,
+        #[arg(long, help = ALLOW_LARGE)]
+        allow_large: bool,
     },
     /// Describe a replay: header, run metadata, channels, attachments, digests.
     Info {
@@ -228,6 +232,8 @@ enum Format {
 struct BatchArgs {
     /// Experiment file (RON).
     experiment: PathBuf,
+    #[arg(long, help = ALLOW_LARGE)]
+    allow_large: bool,
     /// Override a field of every run's scenario (after its variant's overrides): PATH=VALUE with an experiment's variant paths
     /// (`uavs[*].planner.Direct.cruise_speed=30`, `end.max_ticks=500`,
     /// `uavs[0].planner.Mpc.strategy=Hybrid`); repeat for more (a later one wins). VALUE is
@@ -295,6 +301,8 @@ struct RunArgs {
     /// Print nothing but errors.
     #[arg(long, short)]
     quiet: bool,
+    #[arg(long, help = ALLOW_LARGE)]
+    allow_large: bool,
     /// Override a scenario field first: PATH=VALUE with an experiment's variant paths
     /// (`uavs[*].planner.Direct.cruise_speed=30`, `end.max_ticks=500`,
     /// `uavs[0].planner.Mpc.strategy=Hybrid`); repeat for more (a later one wins). VALUE is
@@ -323,10 +331,9 @@ impl From<anyhow::Error> for Failure {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let limits = Limits::new(cli.allow_large);
     let result = match cli.command {
         None => run(
-            limits,
+            Limits::default(),
             RunArgs {
                 scenario: PathBuf::from("demo"),
                 seed: None,
@@ -335,14 +342,17 @@ fn main() -> ExitCode {
                 threads: 1,
                 no_replay: false,
                 quiet: false,
+                allow_large: false,
                 set: Vec::new(),
             },
         ),
-        Some(Command::Run(args)) => run(limits, args),
-        Some(Command::Check { files, allow_invalid_runs, set }) => check(limits, &files, allow_invalid_runs, &set),
-        Some(Command::Verify { replay, threads }) => verify(limits, &replay, threads),
+        Some(Command::Run(args)) => run(Limits::new(args.allow_large), args),
+        Some(Command::Check { files, allow_invalid_runs, allow_large, set }) => {
+            check(Limits::new(allow_large), &files, allow_invalid_runs, &set)
+        }
+        Some(Command::Verify { replay, threads, allow_large }) => verify(Limits::new(allow_large), &replay, threads),
         Some(Command::Info { replay }) => info(&replay),
-        Some(Command::Batch(args)) => batch(limits, args),
+        Some(Command::Batch(args)) => batch(Limits::new(args.allow_large), args),
         Some(Command::Export { dirs, out }) => export(&dirs, out),
         Some(Command::RunWorker) => sortie::worker::serve().map_err(|message| Failure { code: 2, message }),
         Some(Command::Report { dirs, format, plots }) => report(&dirs, format, plots),

@@ -484,10 +484,21 @@ pub fn markdown(r: &Report) -> String {
     s
 }
 
-/// `mean ± half-width` of the 95 % CI (the mean alone for one run).
+/// `mean ± half-width` of the 95 % CI (the mean alone for one run), both to the precision
+/// the CI supports: the half-width to two significant digits and the mean to the same
+/// decimal place (`70.99 ± 0.26`, `836.9 ± 51.7`, `1470 ± 120`); a CI of zero width (every
+/// run the same) prints `± 0`.
 fn mean_ci(x: &Summary) -> String {
     match x.ci95_half() {
-        Some(h) => format!("{} ± {}", num(x.mean), num(h)),
+        Some(h) if h.is_finite() && h > 1e-9 * x.mean.abs().max(1.0) => {
+            let decimals = (1.0 - libm::floor(libm::log10(h))).clamp(0.0, 6.0) as usize;
+            if x.mean.abs() >= 1e6 || (decimals == 6 && h < 1e-5) {
+                format!("{} ± {}", num(x.mean), num(h))
+            } else {
+                format!("{:.decimals$} ± {:.decimals$}", x.mean + 0.0, h)
+            }
+        }
+        Some(_) => format!("{} ± 0", num(x.mean)),
         None => num(x.mean),
     }
 }
@@ -647,4 +658,23 @@ pub fn csv(r: &Report) -> String {
         );
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::mean_ci;
+    use crate::stats::Summary;
+
+    /// The mean is printed to the decimal place of the CI's second significant digit, and a
+    /// zero-width CI (float noise of equal values) as `± 0`, never `± 3.553e-15`.
+    #[test]
+    fn a_mean_is_printed_to_the_precision_its_interval_supports() {
+        let of = |v: &[f64]| mean_ci(&Summary::of(v).expect("values"));
+        assert_eq!(of(&[30.0; 30]), "30.000 ± 0");
+        assert_eq!(of(&[0.1 + 0.2, 0.3, 0.30000000000000004]), "0.300 ± 0");
+        assert_eq!(of(&[70.0, 71.0, 72.0, 71.5]), "71.1 ± 1.4", "t(3) · 0.854 / 2 = 1.36");
+        assert_eq!(of(&[0.0101, 0.0102, 0.0103]), "0.01020 ± 0.00025");
+        assert_eq!(of(&[1000.0, 1400.0, 1800.0]), "1400 ± 994", "no decimals past the units");
+        assert_eq!(of(&[5.0]), "5.000");
+    }
 }

@@ -29,7 +29,7 @@ pub use pso::Pso;
 pub use woa::Woa;
 pub use wpa::Wpa;
 
-/// The population optimisers by name: what a scenario's `optimizer:` and the benchmark
+/// The population optimisers by name: what a scenario's `optimiser:` and the benchmark
 /// command's `--optimisers` choose from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
 pub enum Method {

@@ -547,7 +547,7 @@ mod tests {
             let outcome = cooperative_search(&p, method, &mut streams).unwrap();
             let counted = 3.0 * method.max_evaluations(p.params.population, p.params.iterations);
             assert!(outcome.evaluations as f64 <= counted, "{}: {} evaluations, the estimate counts {counted}", method.label(), outcome.evaluations);
-            let params = CachhoParams { optimizer: method, ..p.params.clone() };
+            let params = CachhoParams { optimiser: method, ..p.params.clone() };
             let per_evaluation = params.search_work(3.0, 1.0) / counted;
             assert!(per_evaluation >= 3.0 * (20.0 * 2.0 + 5.0 * 3.0 * 4.0), "an evaluation's tests are all counted: {per_evaluation}");
         }

@@ -69,8 +69,10 @@ pub enum Search {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CachhoParams {
-    /// The optimiser of the cooperative search: `Cachho` (the paper's) or a baseline.
-    pub optimizer: Method,
+    /// The optimiser of the cooperative search: `Cachho` (the paper's) or a baseline. The
+    /// American spelling `optimizer` is accepted as an alias.
+    #[serde(alias = "optimizer")]
+    pub optimiser: Method,
     /// How the search moves the swarm (see [`Search`]; default `PerUav`, the paper's).
     pub search: Search,
     /// N: waypoints per UAV, start and goal included (10: D = 16 free coordinates).
@@ -111,7 +113,7 @@ pub struct CachhoParams {
 impl Default for CachhoParams {
     fn default() -> Self {
         Self {
-            optimizer: Method::Cachho,
+            optimiser: Method::Cachho,
             search: Search::PerUav,
             waypoints: 10,
             encoding: Encoding::Offsets,
@@ -157,7 +159,7 @@ impl CachhoParams {
         let per_evaluation = segments * (risk * regions + division * uavs * link);
         let instants = segments * (division - 1.0).max(1.0) + 1.0;
         let links_rebuilt = instants * uavs * uavs * link;
-        let evaluations = self.optimizer.max_evaluations(self.population, self.iterations);
+        let evaluations = self.optimiser.max_evaluations(self.population, self.iterations);
         match self.search {
             // Every evaluation scores the whole swarm, the others' links rebuilt per UAV.
             Search::Joint => evaluations * uavs * (per_evaluation + links_rebuilt),
@@ -221,5 +223,19 @@ impl CachhoParams {
         if !(p.transmit_dbm.is_finite() && p.noise_dbm.is_finite()) {
             is.push(at("comm"), "expected finite transmit_dbm and noise_dbm");
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One spelling in the docs and CLI (`optimiser`), the other accepted.
+    #[test]
+    fn optimizer_is_an_alias_of_optimiser() {
+        let british: CachhoParams = ron::from_str("(optimiser: Hho)").expect("the field");
+        let american: CachhoParams = ron::from_str("(optimizer: Hho)").expect("its alias");
+        assert_eq!(british, american);
+        assert_eq!(british.optimiser, Method::Hho);
     }
 }

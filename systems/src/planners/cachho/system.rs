@@ -71,7 +71,7 @@ pub fn bake_cachho(
     };
     let mut streams: Vec<RandomStream> = fleet.iter().map(|f| RandomStream::for_uav(seed.0, f.0.id, NAME)).collect();
     let mut joint = RandomStream::new(seed.0, JOINT_STREAM);
-    let outcome = match search(&problem, params.optimizer, &mut joint, &mut streams) {
+    let outcome = match search(&problem, params.optimiser, &mut joint, &mut streams) {
         Ok(o) => o,
         Err(status) => {
             let first = fleet[0].0.id;
@@ -122,7 +122,7 @@ pub fn bake_cachho(
             EventKind::PlanStatus {
                 planner: NAME.into(),
                 status: status.into(),
-                detail: format!("{:?}: F_obj {objective:.3}, own {:.2} km, {} violations", params.optimizer, b.length_m / 1000.0, b.turn + b.separation + b.risk + b.communication),
+                detail: format!("{:?}: F_obj {objective:.3}, own {:.2} km, {} violations", params.optimiser, b.length_m / 1000.0, b.turn + b.separation + b.risk + b.communication),
             },
         );
         plan.replace(path.clone());
