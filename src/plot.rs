@@ -109,7 +109,34 @@ struct Recorded {
     /// Cost-map cells as the planners learned them, the latest shade of each (keyed by the
     /// cell's centre in 1/1000 units, so equal cells meet): (centre, edge, alpha).
     cells: BTreeMap<(i64, i64), (DVec2, f64, f64)>,
+    /// Every other scene channel a service or planner records (`/links`, `/beliefs`, …), as
+    /// its updates in time order: (log time, deletions, world-frame entities' lines), drawn as
+    /// recorded (colours, opacities, widths), so the recorder decides its layer's look and this
+    /// file names no planner's channel.
+    scenes: BTreeMap<String, Vec<SceneChange>>,
 }
+
+/// One update of a layer channel.
+struct SceneChange {
+    time_ns: u64,
+    /// `None`: delete every entity; `Some(id)`: that one.
+    deletions: Vec<Option<String>>,
+    entities: Vec<(String, Vec<SceneLine>)>,
+}
+
+/// One recorded line of a scene channel, in world coordinates.
+struct SceneLine {
+    points: Vec<DVec2>,
+    closed: bool,
+    /// `rgb(…)` and the opacity, from the recorded colour.
+    colour: String,
+    opacity: f64,
+    /// Pixels (the recorders' thicknesses are scale-invariant pixels).
+    width: f64,
+}
+
+/// The scene channels this file draws itself (the engine's own); any other is a layer.
+const OWN_SCENES: [&str; 7] = ["/world", "/uavs", "/plans", "/plans/stages", "/maps", "/trails", "/detections"];
 
 impl Recorded {
     fn read(replay: &Replay) -> Result<Self, PlotError> {
@@ -143,6 +170,13 @@ impl Recorded {
                         r.crashes.push((ev.tick, ev.uav_id));
                     }
                 }
+                topic
+                    if !OWN_SCENES.contains(&topic)
+                        && replay.channels.get(topic).is_some_and(|s| s == "foxglove.SceneUpdate")
+                        && replay.encodings.get(topic).is_some_and(|e| e == "json") =>
+                {
+                    r.add_scene(topic, m.log_time, parse(m)?)
+                }
                 _ => {}
             }
         }
@@ -173,6 +207,55 @@ impl Recorded {
             }
         }
         self.stages.extend(fresh);
+    }
+
+    /// A scene update on a layer channel, kept for [`Recorded::layer_at`].
+    fn add_scene(&mut self, topic: &str, time_ns: u64, scene: SceneUpdate) {
+        let deletions = scene.deletions.iter().map(|d| (d.kind != 1).then(|| d.id.clone())).collect();
+        let entities = scene
+            .entities
+            .into_iter()
+            .filter(|e| e.frame_id == sortie_engine::replay::record::WORLD_FRAME)
+            .map(|e| {
+                let lines = e
+                    .lines
+                    .iter()
+                    .filter(|l| l.points.iter().all(|p| p.x.is_finite() && p.y.is_finite()))
+                    .map(|l| {
+                        let c = &l.color;
+                        let byte = |v: f64| (v.clamp(0.0, 1.0) * 255.0).round() as u8;
+                        SceneLine {
+                            points: points(l),
+                            closed: l.kind == sortie_engine::replay::foxglove::LineType::Loop,
+                            colour: format!("rgb({},{},{})", byte(c.r), byte(c.g), byte(c.b)),
+                            opacity: if c.a.is_finite() { c.a.clamp(0.05, 1.0) } else { 1.0 },
+                            width: if l.thickness.is_finite() { l.thickness.clamp(0.5, 4.0) } else { 1.0 },
+                        }
+                    })
+                    .collect();
+                (e.id, lines)
+            })
+            .collect();
+        self.scenes.entry(topic.to_owned()).or_default().push(SceneChange { time_ns, deletions, entities });
+    }
+
+    /// A layer's entities as they stood at `time_ns` (every update up to it applied).
+    fn layer_at(changes: &[SceneChange], time_ns: u64) -> BTreeMap<&str, &[SceneLine]> {
+        let mut state: BTreeMap<&str, &[SceneLine]> = BTreeMap::new();
+        for change in changes.iter().take_while(|c| c.time_ns <= time_ns) {
+            for d in &change.deletions {
+                match d {
+                    None => state.clear(),
+                    Some(id) => {
+                        state.remove(id.as_str());
+                    }
+                }
+            }
+            for (id, lines) in &change.entities {
+                state.insert(id, lines);
+            }
+        }
+        state
     }
 
     /// Stage names in the order planners list them (first appearance), for styles and legend.
@@ -325,6 +408,9 @@ pub fn plot_replay(replay: &Replay, at_ticks: Option<&[u64]>) -> Result<String, 
     draw_obstacles(&mut svg, &v, &obstacles);
     draw_cost_map(&mut svg, &v, &rec);
     draw_footprints(&mut svg, &v, s, &rec, &ticks, &color);
+    let dt_ns = replay.dt_ns()?;
+    let times_ns: Vec<u64> = ticks.iter().map(|t| t * dt_ns).collect();
+    draw_scene_layers(&mut svg, &v, &rec, &times_ns);
     draw_flights(&mut svg, &v, s, &rec, &color);
     svg.end_group();
     draw_axes(&mut svg, &v, (plot_w, plot_h), &s.world.length_unit);
@@ -337,6 +423,9 @@ pub fn plot_replay(replay: &Replay, at_ticks: Option<&[u64]>) -> Result<String, 
 /// World coordinates on both axes at round values, their unit, and a scale bar of a round
 /// length in the lower right corner.
 fn draw_axes(svg: &mut Svg, v: &View, (plot_w, plot_h): (f64, f64), unit: &str) {
+    // A world past 10 km in metres is labelled in km (`100`, not `100000`).
+    let (factor, unit) =
+        if unit == "m" && (v.max.x - v.min.x).max(v.max.y - v.min.y) > 10_000.0 { (1000.0, "km") } else { (1.0, unit) };
     let bottom = v.top + plot_h;
     let xs = nice_ticks(v.min.x, v.max.x, 8);
     let ys = nice_ticks(v.min.y, v.max.y, 8);
@@ -345,12 +434,12 @@ fn draw_axes(svg: &mut Svg, v: &View, (plot_w, plot_h): (f64, f64), unit: &str) 
     for &x in &xs {
         let (px, _) = v.p(DVec2::new(x, v.min.y));
         svg.line((px, bottom), (px, bottom + 5.0), Style::stroke("#444", 1.0));
-        svg.text((px, bottom + 17.0), 10.0, "middle", "#444", &axis_label(x, xspan));
+        svg.text((px, bottom + 17.0), 10.0, "middle", "#444", &axis_label(x / factor, xspan / factor));
     }
     for &y in &ys {
         let (_, py) = v.p(DVec2::new(v.min.x, y));
         svg.line((v.left - 5.0, py), (v.left, py), Style::stroke("#444", 1.0));
-        svg.text((v.left - 7.0, py + 4.0), 10.0, "end", "#444", &axis_label(y, yspan));
+        svg.text((v.left - 7.0, py + 4.0), 10.0, "end", "#444", &axis_label(y / factor, yspan / factor));
     }
     svg.text((v.left + plot_w / 2.0, bottom + 30.0), 11.0, "middle", "#333", &format!("x ({unit})"));
     svg.text_rotated((v.left - 42.0, v.top + plot_h / 2.0), 11.0, -90.0, &format!("y ({unit})"));
@@ -364,13 +453,31 @@ fn draw_axes(svg: &mut Svg, v: &View, (plot_w, plot_h): (f64, f64), unit: &str) 
     for x in [x0, x1] {
         svg.line((x, y1 - 5.0), (x, y1 + 5.0), Style::stroke("#111", 1.5));
     }
-    svg.text(
-        ((x0 + x1) / 2.0, y1 - 7.0),
-        10.0,
-        "middle",
-        "#111",
-        &format!("{} {unit}", if bar.fract() == 0.0 { format!("{bar:.0}") } else { axis_label(bar, bar) }),
-    );
+    svg.text(((x0 + x1) / 2.0, y1 - 7.0), 10.0, "middle", "#111", &{
+        let bar = bar / factor;
+        format!("{} {unit}", if bar.fract() == 0.0 { format!("{bar:.0}") } else { axis_label(bar, bar) })
+    });
+}
+
+/// Each layer channel as it stood at each of `times_ns` (the ticks the sensor footprints are
+/// drawn at), dashed (solid lines are the flights and plans), in the recorded colours: `/links`
+/// the radio's live links then, `/beliefs` each UAV's believed obstacles, and whatever else a
+/// planner records. Earlier states are fainter.
+fn draw_scene_layers(svg: &mut Svg, v: &View, rec: &Recorded, times_ns: &[u64]) {
+    for (topic, changes) in &rec.scenes {
+        svg.begin_group(&format!("layer {topic}"));
+        for (k, &t) in times_ns.iter().enumerate() {
+            let fade = (k + 1) as f64 / times_ns.len() as f64;
+            for line in Recorded::layer_at(changes, t).values().flat_map(|lines| lines.iter()) {
+                let mut pts = v.pts(&line.points);
+                if line.closed && pts.len() > 2 {
+                    pts.push(pts[0]);
+                }
+                svg.polyline(&pts, Style::stroke(&line.colour, line.width).opacity(line.opacity * fade).dashed("5 3"));
+            }
+        }
+        svg.end_group();
+    }
 }
 
 fn draw_obstacles(svg: &mut Svg, v: &View, obstacles: &[ObstacleShape]) {
@@ -504,6 +611,9 @@ fn draw_legend(
     if s.uavs.iter().any(|u| !u.sensors.is_empty()) {
         let at = ticks.iter().map(u64::to_string).collect::<Vec<_>>().join(", ");
         entry(svg, Some(Style::stroke("#888", 6.0).opacity(0.3)), &format!("sensors at ticks {at}"));
+    }
+    for topic in rec.scenes.iter().filter(|(_, c)| c.iter().any(|c| !c.entities.is_empty())).map(|(t, _)| t) {
+        entry(svg, Some(Style::stroke("#555", 1.5).dashed("5 3")), &format!("{topic} at the same ticks"));
     }
     if !rec.crashes.is_empty() {
         entry(svg, None, "✕ crash");

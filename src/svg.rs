@@ -144,6 +144,12 @@ impl Svg {
         );
     }
 
+    /// Starts a group named for what it draws (`class`, escaped); close it with
+    /// [`Svg::end_group`].
+    pub fn begin_group(&mut self, class: &str) {
+        let _ = writeln!(self.body, r#"<g class="{}">"#, esc(class));
+    }
+
     pub fn end_group(&mut self) {
         self.body.push_str("</g>\n");
     }

@@ -210,3 +210,37 @@ fn report_plots_replace_the_earlier_figures_as_a_set() {
     let names: Vec<String> = snapshot(&plots).into_keys().collect();
     assert_eq!(names, [".sortie-set", "success.svg"], "none of the earlier figures is left");
 }
+
+/// Issue 37, part 1: a world plot draws the channels services and planners record, from the
+/// replay alone: a cachho replay its radio links, an MPC replay its believed circles (each a
+/// dashed layer group with lines in it), and a 100 km world gets km axes, not `100000`.
+#[test]
+fn world_plots_draw_the_recorded_layers_and_km_axes() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("sortie-layers-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    for (replay, layer) in [("paper001_cachho", "/links"), ("paper000_mpc_cross", "/beliefs")] {
+        let svg = dir.join(format!("{replay}.svg"));
+        sortie(&[
+            "plot",
+            root().join("replays").join(format!("{replay}.mcap")).to_str().unwrap(),
+            "--out",
+            svg.to_str().unwrap(),
+        ]);
+        let text = std::fs::read_to_string(&svg).unwrap();
+        let group = text
+            .split(&format!("<g class=\"layer {layer}\">"))
+            .nth(1)
+            .unwrap_or_else(|| panic!("{replay}: no {layer} layer"));
+        let group = group.split("</g>").next().unwrap();
+        assert!(group.matches("<polyline").count() >= 3, "{replay}: the {layer} layer has lines:\n{group:.300}");
+        assert!(group.contains("stroke-dasharray"), "{replay}: layers are dashed");
+        assert!(text.contains(&format!("{layer} at the same ticks")), "{replay}: the legend names the layer");
+        let share = render(&svg, &dir.join(format!("{replay}.png")));
+        assert!(share > 0.01, "{replay}: something is drawn");
+    }
+    let cachho = std::fs::read_to_string(dir.join("paper001_cachho.svg")).unwrap();
+    assert!(cachho.contains("x (km)") && !cachho.contains(">100000<"), "a 100 km world is labelled in km");
+    let mpc = std::fs::read_to_string(dir.join("paper000_mpc_cross.svg")).unwrap();
+    assert!(mpc.contains("x (m)"), "a 1 km world stays in m");
+}
