@@ -696,25 +696,58 @@ fn box_plot(report: &Report, metric: &str, rows: &[&crate::report::Row]) -> Stri
     let pad = if hi > lo { (hi - lo) * 0.08 } else { lo.abs().max(1.0) * 0.1 };
     (lo, hi) = (lo - pad, hi + pad);
     let ticks = nice_ticks(lo, hi, 6);
-    let label_px = rows.iter().map(|r| label(r).chars().count()).max().unwrap_or(0) as f64 * 5.6;
+    let tick_label = |r: &crate::report::Row| {
+        let n = r.stats.as_ref().map_or(0, |s| s.n);
+        let failed = if r.failed > 0 { format!(", {} failed", r.failed) } else { String::new() };
+        let success =
+            if r.success_rate < 1.0 { format!(", success {:.0} %", r.success_rate * 100.0) } else { String::new() };
+        format!("{}  (n={n}{failed}{success})", label(r))
+    };
+    let label_px = rows.iter().map(|r| tick_label(r).chars().count()).max().unwrap_or(0) as f64 * 6.0;
     let (sin, cos) = (0.574, 0.819);
     let (left, top, slot) = (90.0, 64.0, 70.0);
-    let bottom = 40.0 + label_px * sin;
+    // The colour legend (one entry per value of the last axis) gets its own rows below the labels.
+    let coloured = keys.len() > 1;
+    let legend_rows = if coloured { keys.len().div_ceil(4) } else { 0 };
+    let bottom = 40.0 + label_px * sin + 18.0 * legend_rows as f64;
     let (human, unit) = crate::results::metric_label(metric);
     let title = if one_scenario { format!("{} — {}", rows[0].scenario, human) } else { human.clone() };
+    let has_paper = rows.iter().any(|r| r.paper.is_some());
+    let subtitle = format!(
+        "{} · box: quartiles and median, whiskers: min–max, ○: runs{}",
+        report.experiment,
+        if has_paper { ", ◆: paper" } else { "" }
+    );
+    // Wide enough for the title, the subtitle, every slot, the last rotated label and the legend.
     let w = (left + 30.0 + slot * rows.len() as f64 + (label_px * cos - slot * 0.5).max(0.0))
-        .max(title.chars().count() as f64 * 8.5 + 60.0);
+        .max(title.chars().count() as f64 * 9.0 + 60.0)
+        .max(subtitle.chars().count() as f64 * 6.0 + 40.0)
+        .max(if coloured { left + 4.0 * 150.0 } else { 0.0 });
     let h = 320.0 + top + bottom;
     let y = |v: f64| top + (h - top - bottom) * (1.0 - (v - lo) / (hi - lo));
     let mut svg = Svg::new(w, h);
     svg.text((w / 2.0, 24.0), 15.0, "middle", "#222", &title);
-    svg.text(
-        (w / 2.0, 42.0),
-        10.0,
-        "middle",
-        "#555",
-        &format!("{} · box: quartiles and median, whiskers: min–max, ○: runs, ◆: paper", report.experiment),
-    );
+    svg.text((w / 2.0, 42.0), 10.0, "middle", "#555", &subtitle);
+    if coloured {
+        let axis = rows[0].variant.rsplit(',').next().and_then(|v| v.split_once('=')).map_or("", |(a, _)| a).to_owned();
+        for (k, key) in keys.iter().enumerate() {
+            let (col, row) = ((k % 4) as f64, (k / 4) as f64);
+            let (x, ly) = (left + col * 150.0, h - 18.0 * (legend_rows as f64 - row) + 4.0);
+            svg.rect(
+                x,
+                ly - 9.0,
+                12.0,
+                10.0,
+                Style::stroke("#333", 0.8).with_fill(OKABE_ITO[k % OKABE_ITO.len()]).opacity(0.55),
+            );
+            let text = if axis.is_empty() {
+                key.clone()
+            } else {
+                format!("{axis}={}", key.split_once('=').map_or(key.as_str(), |(_, v)| v))
+            };
+            svg.text((x + 16.0, ly), 10.0, "start", "#333", &text);
+        }
+    }
     svg.line((left, top), (left, h - bottom), Style::stroke("#333", 1.0));
     svg.line((left, h - bottom), (w - 20.0, h - bottom), Style::stroke("#333", 1.0));
     let span = ticks.last().copied().unwrap_or(hi) - ticks.first().copied().unwrap_or(lo);
@@ -754,8 +787,11 @@ fn box_plot(report: &Report, metric: &str, rows: &[&crate::report::Row]) -> Stri
                 Style::stroke("#000", 1.0).with_fill("#000000"),
             );
         }
-        let n = st.n;
-        svg.text_rotated_at((cx - 4.0, h - bottom + 14.0), 10.0, 35.0, "start", &format!("{}  (n={n})", label(r)));
+        if r.failed > 0 || r.success_rate < 1.0 {
+            // Runs that failed, faulted or did not succeed (a crash, no arrival): said at the slot.
+            svg.text((cx, h - bottom - 6.0), 11.0, "middle", "#c0392b", "✕");
+        }
+        svg.text_rotated_at((cx - 4.0, h - bottom + 14.0), 10.0, 35.0, "start", &tick_label(r));
     }
     svg.finish()
 }

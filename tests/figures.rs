@@ -244,3 +244,104 @@ fn world_plots_draw_the_recorded_layers_and_km_axes() {
     let mpc = std::fs::read_to_string(dir.join("paper000_mpc_cross.svg")).unwrap();
     assert!(mpc.contains("x (m)"), "a 1 km world stays in m");
 }
+
+/// Every `<text>` of an SVG as (x, y, font size, anchor, rotation in degrees, text), for the
+/// fit check below (sortie's own SVG writer puts each text element on one line).
+fn texts(svg: &str) -> Vec<(f64, f64, f64, String, f64, String)> {
+    let attr = |el: &str, name: &str| -> Option<String> {
+        let start = el.find(&format!(" {name}=\""))? + name.len() + 3;
+        Some(el[start..].split('"').next()?.to_owned())
+    };
+    svg.lines()
+        .filter(|l| l.trim_start().starts_with("<text"))
+        .map(|l| {
+            let num = |name: &str| attr(l, name).and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
+            let rotation = attr(l, "transform")
+                .and_then(|t| t.strip_prefix("rotate(").and_then(|r| r.split(' ').next().and_then(|d| d.parse().ok())))
+                .unwrap_or(0.0);
+            let body = l.split_once('>').map_or("", |(_, rest)| rest).rsplit_once("</text>").map_or("", |(b, _)| b);
+            let text = body.replace("&amp;", "&").replace("&lt;", "<").replace("&gt;", ">");
+            (
+                num("x"),
+                num("y"),
+                num("font-size"),
+                attr(l, "text-anchor").unwrap_or_else(|| "start".into()),
+                rotation,
+                text,
+            )
+        })
+        .collect()
+}
+
+/// The texts whose box (0.6 em a character, DejaVu Sans' mean advance being ~0.55 em, one em
+/// high, rotated as drawn) leaves the view box.
+fn texts_outside(svg: &str) -> Vec<String> {
+    let dims = |name: &str| {
+        let head = svg.split_once("<svg").map_or("", |(_, r)| r).split_once('>').map_or("", |(h, _)| h);
+        head.split(&format!(" {name}=\""))
+            .nth(1)
+            .and_then(|v| v.split('"').next())
+            .and_then(|v| v.parse::<f64>().ok())
+            .unwrap()
+    };
+    let (w, h) = (dims("width"), dims("height"));
+    let mut out = Vec::new();
+    for (x, y, size, anchor, deg, text) in texts(svg) {
+        let len = 0.6 * size * text.chars().count() as f64;
+        let x0 = match anchor.as_str() {
+            "middle" => -len / 2.0,
+            "end" => -len,
+            _ => 0.0,
+        };
+        let (s, c) = (libm::sin(deg.to_radians()), libm::cos(deg.to_radians()));
+        let corners = [(x0, 0.0), (x0 + len, 0.0), (x0, -size), (x0 + len, -size)];
+        for (dx, dy) in corners {
+            let (px, py) = (x + dx * c - dy * s, y + dx * s + dy * c);
+            if !(-0.5..=w + 0.5).contains(&px) || !(-0.5..=h + 0.5).contains(&py) {
+                out.push(format!("{text:?} at ({x:.0}, {y:.0}) reaches ({px:.0}, {py:.0}) outside {w:.0} × {h:.0}"));
+                break;
+            }
+        }
+    }
+    out
+}
+
+/// Issue 37, part 4: a report's box plots keep every text inside the picture with 2 and with
+/// 12 groups, name the colours in a legend, list "◆: paper" only where a paper value exists,
+/// and mark groups with runs that did not succeed; rendered to PNG by resvg.
+#[test]
+fn box_plots_fit_their_text_at_2_and_12_groups_with_a_colour_legend() {
+    let work = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("sortie-boxes-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&work);
+    std::fs::create_dir_all(&work).unwrap();
+    std::fs::copy(root().join("scenarios/demo.ron"), work.join("demo.ron")).unwrap();
+    for groups in [2usize, 12] {
+        let speeds: Vec<String> = (0..groups).map(|k| format!("{:.1}", 11.0 + 3.0 * k as f64)).collect();
+        let exp = work.join(format!("g{groups}.ron"));
+        std::fs::write(
+            &exp,
+            format!(
+                r#"(name: "groups{groups}", scenarios: ["demo.ron"], seeds: List([1, 2]),
+                    variants: [(path: "uavs[*].planner.Direct.cruise_speed", name: Some("speed"), values: [{}])],
+                    metrics: ["path_length", "success"])"#,
+                speeds.join(", ")
+            ),
+        )
+        .unwrap();
+        let (out, plots) = (work.join(format!("out{groups}")), work.join(format!("plots{groups}")));
+        sortie(&["batch", exp.to_str().unwrap(), "--out", out.to_str().unwrap(), "--jobs", "2"]);
+        sortie(&["report", out.to_str().unwrap(), &format!("--plots={}", plots.display())]);
+        let svg = std::fs::read_to_string(plots.join("path_length.svg")).unwrap();
+        let outside = texts_outside(&svg);
+        assert!(outside.is_empty(), "{groups} groups: {outside:#?}");
+        let labels = texts(&svg);
+        for speed in &speeds {
+            assert!(
+                labels.iter().any(|t| t.5 == format!("speed={speed}")),
+                "{groups} groups: legend entry speed={speed}"
+            );
+        }
+        assert!(!svg.contains("◆: paper"), "no paper value, no paper marker in the key");
+        render(&plots.join("path_length.svg"), &work.join(format!("boxes{groups}.png")));
+    }
+}
