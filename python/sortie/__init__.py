@@ -368,6 +368,9 @@ class Sim:
     def step(self, actions: Optional[Mapping[int, tuple[float, float]]] = None) -> bool:
         """One tick; ``actions`` maps external UAV ids to (speed, turn rate). True when ended."""
         commands = {int(k): (float(v[0]), float(v[1])) for k, v in (actions or {}).items()}
+        strangers = sorted(set(commands) - set(self.external_ids))
+        if strangers:
+            raise ValueError(f"UAVs {strangers} are not flown by External (these are: {self.external_ids})")
         return self._live().step(commands)
 
     def observe(self) -> list[dict]:

@@ -149,6 +149,8 @@ def test_observations_carry_sensors_and_radio():
     assert all(set(o) >= {"x", "y", "heading", "goal", "detections", "neighbours"} for o in obs.values())
     with pytest.raises(ValueError):
         sim.step({1: (float("nan"), 0.0)})
+    with pytest.raises(ValueError, match="not flown by External"):
+        sim.step({2: (20.0, 0.0)})
 
 
 def test_gymnasium_and_pettingzoo_checkers_pass():
