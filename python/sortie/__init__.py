@@ -229,6 +229,9 @@ def load_results(out_dir: PathLike) -> pd.DataFrame:
     each metric column to its unit, ``df.attrs["axes"]`` lists the axis columns.
     """
     path = Path(out_dir) / "results.jsonl"
+    # A FIFO or device named results.jsonl would block or never end: only a regular file is read.
+    if not path.is_file():
+        raise ValueError(f"{path}: not a regular file (a batch folder written by `sortie batch` holds results.jsonl)")
     lines = []
     with open(path, encoding="utf-8") as f:
         for n, line in enumerate(f, 1):

@@ -180,7 +180,7 @@ fn write_atomically(path: PathBuf, data: &[u8]) -> PyResult<()> {
 /// Reads a replay through the same integrity checks as `sortie verify`.
 fn read_checked(path: &std::path::Path) -> PyResult<(Vec<u8>, ReadReplay)> {
     let bytes = sortie_engine::input::read_bounded(path, MAX_REPLAY_BYTES as u64, "a replay")
-        .map_err(|e| ReplayError::new_err(format!("{}: {e}", path.display())))?;
+        .map_err(|e| ReplayError::new_err(e.to_string()))?;
     let replay = ReadReplay::parse(&bytes)
         .map_err(|e| ReplayError::new_err(format!("{} is not a readable sortie replay: {e}", path.display())))?;
     Ok((bytes, replay))

@@ -106,6 +106,19 @@ def test_replay_arrays_match_what_the_official_reader_sees(tmp_path):
     assert r.verify()[0]
 
 
+def test_special_files_are_refused_not_read(tmp_path):
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    with pytest.raises(sortie.ScenarioError, match="FIFO"):
+        sortie.Scenario.load(fifo)
+    with pytest.raises(sortie.ReplayError, match="FIFO"):
+        sortie.Replay(fifo)
+    (tmp_path / "out").mkdir()
+    os.mkfifo(tmp_path / "out" / "results.jsonl")
+    with pytest.raises(ValueError, match="not a regular file"):
+        sortie.load_results(tmp_path / "out")
+
+
 def test_a_broken_replay_is_refused(tmp_path):
     path = tmp_path / "demo.mcap"
     sortie.run(sortie.Scenario.load(DEMO), seed=1, replay=path)
