@@ -332,13 +332,31 @@ pub fn sqlite(lines: &[ResultLine], experiment_name: &str, experiment_text: &str
     Ok(db.serialize(rusqlite::MAIN_DB)?.to_vec())
 }
 
+/// Seconds since the Unix epoch as a UTC `YYYY-MM-DD HH:MM:SS` (the proleptic Gregorian
+/// calendar; Howard Hinnant's days-to-civil algorithm).
+pub fn utc_timestamp(unix_s: u64) -> String {
+    let (days, secs) = ((unix_s / 86_400) as i64, unix_s % 86_400);
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!("{year:04}-{month:02}-{day:02} {:02}:{:02}:{:02}", secs / 3600, secs / 60 % 60, secs % 60)
+}
+
 /// The experiment as OMPL benchmark logs, one per scenario (an OMPL "experiment"), each
 /// variant a planner configuration and each seed a run, so that OMPL's own
 /// `ompl_benchmark_statistics` turns them into the database Planner Arena loads. Every run
 /// metric is a REAL property (dots become underscores); `time` is the planning wall time
 /// (bake + replans) and `solved` is `success`. Undefined values are written `nan`, which the
 /// script stores as NULL.
-pub fn ompl_logs(lines: &[ResultLine], experiment: &str) -> Vec<(String, String)> {
+/// `started`: when the batch began (UTC, `YYYY-MM-DD HH:MM:SS`), for the logs' "Starting at"
+/// line; unknown, the epoch.
+pub fn ompl_logs(lines: &[ResultLine], experiment: &str, started: Option<&str>) -> Vec<(String, String)> {
     let mut scenarios: Vec<&str> = lines.iter().map(|l| l.scenario_name.as_str()).collect();
     scenarios.sort_unstable();
     scenarios.dedup();
@@ -354,7 +372,7 @@ pub fn ompl_logs(lines: &[ResultLine], experiment: &str) -> Vec<(String, String)
         let _ = writeln!(s, "sortie version {}", env!("CARGO_PKG_VERSION"));
         let _ = writeln!(s, "Experiment {}", token(&format!("{experiment}/{scenario}")));
         let _ = writeln!(s, "Running on sortie");
-        let _ = writeln!(s, "Starting at 1970-01-01 00:00:00");
+        let _ = writeln!(s, "Starting at {}", started.unwrap_or("1970-01-01 00:00:00"));
         let _ = writeln!(s, "<<<|\nsortie experiment {experiment}, scenario {scenario}\n|>>>");
         let _ = writeln!(s, "0 is the random seed");
         let _ = writeln!(s, "0 seconds per run");
@@ -398,4 +416,17 @@ pub fn ompl_logs(lines: &[ResultLine], experiment: &str) -> Vec<(String, String)
         out.push((format!("{}.log", token(scenario)), s));
     }
     out
+}
+
+#[cfg(test)]
+mod timestamp_tests {
+    use super::utc_timestamp;
+
+    #[test]
+    fn unix_seconds_become_utc_dates() {
+        assert_eq!(utc_timestamp(0), "1970-01-01 00:00:00");
+        assert_eq!(utc_timestamp(951_782_400), "2000-02-29 00:00:00");
+        assert_eq!(utc_timestamp(1_700_000_000), "2023-11-14 22:13:20");
+        assert_eq!(utc_timestamp(4_107_542_399), "2100-02-28 23:59:59");
+    }
 }

@@ -731,7 +731,15 @@ fn export(dirs: &[PathBuf], out: Option<PathBuf>) -> Result<(), Failure> {
     put("metrics.csv", sortie::export::metrics_csv().as_bytes())?;
     let db = sortie::export::sqlite(&lines, &name, &text).context("building the SQLite database")?;
     put("results.sqlite", &db)?;
-    let logs = sortie::export::ompl_logs(&lines, &name);
+    // When the batch began: its folder's experiment.ron is written before its first run (the
+    // earliest of the merged folders'; a file's time, not the clock).
+    let started = dirs
+        .iter()
+        .filter_map(|d| std::fs::metadata(d.join("experiment.ron")).and_then(|m| m.modified()).ok())
+        .filter_map(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
+        .min()
+        .map(|d| sortie::export::utc_timestamp(d.as_secs()));
+    let logs = sortie::export::ompl_logs(&lines, &name, started.as_deref());
     for (file, log) in &logs {
         put(&format!("ompl/{file}"), log.as_bytes())?;
     }

@@ -49,6 +49,9 @@ fn csv_and_sqlite_exports_agree_with_the_results_file() {
     let said = String::from_utf8_lossy(&check.stdout);
     assert!(check.status.success(), "{said}{}", String::from_utf8_lossy(&check.stderr));
     assert!(said.contains("8 runs, 8 UAV rows"), "4 good runs (demo: 3 UAVs, table3: 1) and 4 failed: {said}");
+    let log = std::fs::read_to_string(out.join("export/ompl/demo.log")).unwrap();
+    let started = log.lines().find_map(|l| l.strip_prefix("Starting at ")).expect("a Starting at line");
+    assert!(!started.starts_with("1970") && started.len() == 19, "the batch's real start date: {started}");
 }
 
 /// The OMPL round trip: sortie's benchmark logs through OMPL's own `ompl_benchmark_statistics`

@@ -135,7 +135,7 @@ fn a_failed_run_has_no_flight_values_in_csv_sqlite_or_ompl_logs() {
     let i = header.iter().position(|h| *h == "pm.rrt_waypoints").unwrap();
     assert_eq!(row[i], "0", "a figure of the bake (not a flight metric) is kept");
 
-    let logs = sortie::export::ompl_logs(&lines, "exp");
+    let logs = sortie::export::ompl_logs(&lines, "exp", None);
     let log = &logs[0].1;
     let properties: Vec<&str> =
         log.lines().skip_while(|l| *l != "seed INTEGER").skip(1).take_while(|l| l.ends_with(" REAL")).collect();
