@@ -411,16 +411,19 @@ const parts = data.uavs.map(u => {{
   cross.setAttribute("text-anchor", "middle"); cross.setAttribute("class", "crashed"); cross.dataset.uav = u.id;
   live.appendChild(trail); live.appendChild(dot); live.appendChild(cross); return {{u, trail, dot, cross}};
 }});
-// A layer's entities as they stand at recorded tick index k.
+// A layer's entities as they stand at recorded tick index k: applied forward from the last
+// call while playing (each change once), from the start only when the slider goes back.
 function layerAt(layer, k) {{
-  const state = new Map();
-  for (const c of layer.changes) {{
-    if (c.k > k) break;
-    if (c.clear) state.clear();
-    for (const id of c.deleted) state.delete(id);
-    for (const [id, lines] of c.entities) state.set(id, lines);
+  if (!layer.cache || layer.cache.k > k) layer.cache = {{k: -1, next: 0, state: new Map()}};
+  const c = layer.cache;
+  while (c.next < layer.changes.length && layer.changes[c.next].k <= k) {{
+    const change = layer.changes[c.next++];
+    if (change.clear) c.state.clear();
+    for (const id of change.deleted) c.state.delete(id);
+    for (const [id, lines] of change.entities) c.state.set(id, lines);
   }}
-  return state;
+  c.k = k;
+  return c.state;
 }}
 const slider = document.getElementById("tick"), label = document.getElementById("label");
 function show(k) {{

@@ -124,7 +124,6 @@ impl Scenario {
 type Finished<'py> = (String, String, Vec<String>, Option<Bound<'py, PyBytes>>);
 
 fn finished<'py>(py: Python<'py>, result: sortie_systems::RunResult) -> PyResult<Finished<'py>> {
-    let to_json = |v: &dyn erased::Json| v.json().map_err(|e| PyRuntimeError::new_err(e.to_string()));
     let timing = sortie::results::RunTiming {
         bake_wall_s: result.bake_wall.as_secs_f64(),
         run_wall_s: result.run_wall.as_secs_f64(),
@@ -143,19 +142,12 @@ fn finished<'py>(py: Python<'py>, result: sortie_systems::RunResult) -> PyResult
             .collect(),
         None => Vec::new(),
     };
-    Ok((to_json(&result.report)?, to_json(&metrics)?, events, result.replay.map(|b| PyBytes::new(py, &b))))
+    Ok((json(&result.report)?, json(&metrics)?, events, result.replay.map(|b| PyBytes::new(py, &b))))
 }
 
-mod erased {
-    /// Serialises any `Serialize` behind a `dyn` (for one closure over two types).
-    pub trait Json {
-        fn json(&self) -> serde_json::Result<String>;
-    }
-    impl<T: serde::Serialize> Json for T {
-        fn json(&self) -> serde_json::Result<String> {
-            serde_json::to_string(self)
-        }
-    }
+/// `value` as JSON text.
+fn json(value: &impl serde::Serialize) -> PyResult<String> {
+    serde_json::to_string(value).map_err(|e| PyRuntimeError::new_err(e.to_string()))
 }
 
 /// Runs a scenario to its end, as `sortie run` does (the replay is always built: the events

@@ -275,9 +275,7 @@ impl Setup {
     /// least turning radius v/Ω (a passage the UAV cannot turn round in is no way through);
     /// [`COST_FIELD_SIDES`] corners each.
     pub fn cost_field(&self, s: &Situation) -> CostToGo {
-        let edge = 1.0 - self.rho;
-        let beyond = (self.model.outer_softness * edge / libm::sqrt((1.0 - edge * edge).max(1e-12))).max(0.0);
-        let grown = beyond + self.model.distance_margin + self.v / self.omega_max;
+        let grown = self.standoff();
         let discs: Vec<Disc> = s.threats.iter().map(|t| t.disc().grown(grown)).collect();
         let (corners, m) = ((COST_FIELD_SIDES * discs.len()) as u64, discs.len().max(1) as u64);
         self.count((corners + 1) * (corners + 1) * m);
@@ -401,10 +399,10 @@ impl Setup {
 
     /// [`Greedy::Escape`]: greedy on the distance until [`STALL_EVENTS`] events in a row
     /// bring the UAV no nearer than its best so far by a tenth of an interval's flight (a
-    /// dead end); then follow the admissible region's boundary, turning as hard toward the
-    /// blocking threats as the risk admits (the threat nearest the line to the target
-    /// picks the side), until the UAV is one interval's flight nearer the target than where
-    /// it began to follow and the greedy step gains again (the leaving rule of Bug2/DistBug,
+    /// dead end); then follow the risk contour round the blocking threats
+    /// ([`Setup::follow_turn`]; the threat nearest the line to the target picks the side),
+    /// until the UAV is a tenth of an interval's flight nearer the target than where it began
+    /// to follow and the greedy step gains again (the leaving rule of Bug2/DistBug,
     /// Lumelsky & Stepanov 1987, Kamon & Rivlin 1997). A follow that comes back to where it
     /// began swaps side; after two swaps it gives up and the greedy step starts over.
     fn escape(&self, s: &Situation, admissible: &[f64], memory: &mut Escape) -> Option<Decision> {
@@ -417,23 +415,18 @@ impl Setup {
         if let Some(f) = memory.follow.as_mut() {
             f.events += 1;
             if d < f.hit - 0.1 * leg && greedy.is_some_and(gains) {
-                memory.follow = None;
-                memory.best = d;
-                memory.stalled = 0;
+                memory.restart(d);
             } else if f.events > LOOP_EVENTS && here.distance(f.start) < leg {
                 f.swaps += 1;
                 f.turn = -f.turn;
                 f.start = here;
                 f.events = 0;
                 if f.swaps > 2 {
-                    memory.follow = None;
-                    memory.best = d;
-                    memory.stalled = 0;
+                    memory.restart(d);
                 }
             }
         } else if d < memory.best - 0.1 * leg {
-            memory.best = d;
-            memory.stalled = 0;
+            memory.restart(d);
         } else {
             memory.stalled += 1;
             if memory.stalled >= STALL_EVENTS {
@@ -493,9 +486,9 @@ impl Setup {
         (slope.length() * 1000.0 > 1e-3 * self.rho).then(|| (at(p), slope.normalize()))
     }
 
-    /// The clearance past a threat's purview a boundary follow keeps, m: where that threat
-    /// alone is at half of ρ's complement's edge (as [`Setup::cost_field`] grows its discs),
-    /// plus the planning margin and one least turning radius.
+    /// How far past a threat's purview the known threats are kept, m: where that threat alone
+    /// reaches ρ/2, plus the planning margin and one least turning radius. What
+    /// [`Setup::cost_field`] grows its discs by, and the clearance a boundary follow keeps.
     pub fn standoff(&self) -> f64 {
         let edge = 1.0 - self.rho;
         let beyond = (self.model.outer_softness * edge / libm::sqrt((1.0 - edge * edge).max(1e-12))).max(0.0);
@@ -574,6 +567,15 @@ pub struct Escape {
 impl Default for Escape {
     fn default() -> Self {
         Self { best: f64::INFINITY, stalled: 0, follow: None, episodes: 0 }
+    }
+}
+
+impl Escape {
+    /// Back to the greedy step, with `distance` (m) as the best so far.
+    fn restart(&mut self, distance: f64) {
+        self.follow = None;
+        self.best = distance;
+        self.stalled = 0;
     }
 }
 
