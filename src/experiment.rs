@@ -777,8 +777,14 @@ fn apply_overrides(
     let mut doc = serde_json::to_value(&base.scenario).expect("scenarios serialise to JSON");
     for (axis, (a, &i)) in axes.iter().zip(choice).enumerate() {
         let path = parse_path(&a.path).map_err(|message| OverrideError::BadPath { axis, message })?;
-        let value =
-            serde_json::to_value(&a.values[i]).map_err(|e| OverrideError::BadPath { axis, message: e.to_string() })?;
+        // A string `Name(field: value, …)` names an enum variant with fields (RON's `Value`
+        // cannot hold one), as in `--set`.
+        let variant = match &a.values[i] {
+            ron::Value::String(text) => enum_with_fields(text),
+            _ => None,
+        };
+        let value = serde_json::to_value(variant.as_ref().unwrap_or(&a.values[i]))
+            .map_err(|e| OverrideError::BadPath { axis, message: e.to_string() })?;
         let mut hits = 0;
         let mut why = String::new();
         set_path(&mut doc, &path, &value, &mut hits, &mut why);
@@ -1029,5 +1035,20 @@ mod tests {
         let ok = RunList::from_text("x.ron", &with(r#"["slow", "fast"]"#), &dir, None).expect("valid labels");
         let variants: Vec<&str> = ok.runs.iter().map(|r| r.variant.as_str()).collect();
         assert_eq!(variants, ["cruise_speed=slow", "cruise_speed=fast"]);
+    }
+
+    /// An axis value written as a string `Name(field: …)` is an enum variant with fields, as in
+    /// `--set` (RON's `Value` cannot hold one in the experiment file).
+    #[test]
+    fn a_string_value_names_an_enum_variant_with_fields() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+        let text = r#"(name: "x", scenarios: ["paper002/aswoa.ron"], seeds: List([1]),
+            variants: [(path: "uavs[*].planner.Woa.target", values: ["Goal", "Drawn(within_moves: Some(3))"], labels: ["goal", "near"])])"#;
+        let list = RunList::from_text("x.ron", text, &dir, None).expect("a valid experiment");
+        let texts: Vec<String> =
+            list.runs.iter().map(|r| r.source.as_ref().expect("a valid override").text.clone()).collect();
+        assert_eq!(texts.len(), 2);
+        assert!(!texts[0].contains("Drawn"), "Goal is the default");
+        assert!(texts[1].contains("Drawn") && texts[1].contains("within_moves"), "{}", texts[1]);
     }
 }

@@ -36,6 +36,17 @@ pub type Cell = (i32, i32);
 /// Fig. 2's eight moves, ① … ⑧.
 pub const MOVES: [(i32, i32); 8] = [(-1, 1), (0, 1), (1, 1), (-1, 0), (1, 0), (-1, -1), (0, -1), (1, -1)];
 
+/// The cells a `Target::Drawn` target may be drawn from, in row-major order: free, no
+/// UAV's start cell, and within `within_moves` moves of the nearest start cell when set.
+pub fn target_candidates(w: i32, h: i32, blocked: &[bool], starts: &[Cell], within_moves: Option<u32>) -> Vec<Cell> {
+    let moves = |c: Cell| starts.iter().map(|s| (c.0 - s.0).abs().max((c.1 - s.1).abs())).min().unwrap_or(0);
+    (0..h)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .filter(|&c| !blocked[(c.1 * w + c.0) as usize] && !starts.contains(&c))
+        .filter(|&c| within_moves.is_none_or(|k| i64::from(moves(c)) <= i64::from(k)))
+        .collect()
+}
+
 /// The mission area: w × h cells, the obstacle cells, the target.
 #[derive(Debug, Clone)]
 pub struct Area {
@@ -509,5 +520,19 @@ mod tests {
         let (aswoa, woa) = (first(SearchMethod::Aswoa), first(SearchMethod::Woa));
         assert!(aswoa.iter().filter(|&&t| t < 300).count() >= 4, "ASWOA found it on too few seeds: {aswoa:?}");
         assert!(aswoa.iter().sum::<u32>() < woa.iter().sum::<u32>(), "{aswoa:?} vs WOA {woa:?}");
+    }
+
+    #[test]
+    fn drawn_targets_are_free_cells_off_the_starts_within_the_moves() {
+        // 6 × 4 area, column 2 blocked, starts at (0, 0) and (1, 0).
+        let (w, h) = (6, 4);
+        let blocked: Vec<bool> = (0..h).flat_map(|_| (0..w).map(|x| x == 2)).collect();
+        let starts = [(0, 0), (1, 0)];
+        let anywhere = target_candidates(w, h, &blocked, &starts, None);
+        assert_eq!(anywhere.len(), 6 * 4 - 4 - 2, "free cells less the starts");
+        assert!(anywhere.iter().all(|c| c.0 != 2 && !starts.contains(c)));
+        let near = target_candidates(w, h, &blocked, &starts, Some(1));
+        assert_eq!(near, vec![(0, 1), (1, 1)], "one move from a start, (2, ·) blocked");
+        assert!(target_candidates(w, h, &blocked, &starts, Some(0)).is_empty());
     }
 }

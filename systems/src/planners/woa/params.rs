@@ -38,6 +38,25 @@ pub enum Fitness {
     Normalised,
 }
 
+/// Where the target the UAVs search for lies (issue 34).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Target {
+    /// The UAVs' common `goal`: one fixed cell for every seed (the paper's Fig. 7 setting as
+    /// we read it; kept as the regression case).
+    #[default]
+    Goal,
+    /// One cell drawn per run seed (the `woa/target` stream), uniformly over the free cells
+    /// no UAV starts in; with `within_moves: Some(k)`, only cells at most k moves (Chebyshev
+    /// distance, Fig. 2's eight moves) from a start cell, so a first find at step k is
+    /// possible. The drawn cell's centre becomes every `woa` UAV's goal before tick 0 (the
+    /// replay's goals are the drawn ones).
+    Drawn {
+        /// Largest distance from the nearest start cell, moves (`None`: anywhere).
+        #[serde(default)]
+        within_moves: Option<u32>,
+    },
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct WoaParams {
@@ -57,6 +76,9 @@ pub struct WoaParams {
     pub altitude: f64,
     /// θ: the detector's cone half angle, rad (π/9).
     pub detector_half_angle: f64,
+    /// The target: the UAVs' common goal (`Goal`, default) or a cell drawn per seed
+    /// (`Drawn(within_moves: None)`; see [`Target`]).
+    pub target: Target,
 }
 
 impl Default for WoaParams {
@@ -69,6 +91,7 @@ impl Default for WoaParams {
             spiral: 1.0,
             altitude: 150.0,
             detector_half_angle: core::f64::consts::PI / 9.0,
+            target: Target::Goal,
         }
     }
 }

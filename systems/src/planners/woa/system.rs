@@ -14,8 +14,8 @@ use sortie_engine::metrics::{MetricDecl, PlannerMetrics};
 use sortie_engine::rng::RandomStream;
 use sortie_engine::scenario::{Issues, Scenario};
 
-use super::core::{Area, Cell, Search};
-use super::params::WoaParams;
+use super::core::{Area, Cell, Search, target_candidates};
+use super::params::{Target, WoaParams};
 use crate::comms::{Network, Radio};
 use crate::grid::GridFrame;
 use crate::planner_channels::{COST_MAPS, CostMapChanges};
@@ -47,6 +47,29 @@ pub struct FleetSearch {
 /// Largest area, cells.
 pub const MAX_CELLS: u64 = 4_000_000;
 
+/// The search grid over the world: 2R cells; a cell is an obstacle cell when any part of it,
+/// grown by the UAV's radius, touches an obstacle (then a move between two free cells'
+/// centres, inside their union, is clear). Returns the frame and the blocked flags, row-major.
+fn search_grid(params: &WoaParams, bounds: &WorldBounds, obstacles: &[&Obstacle], body_radius: f64) -> (GridFrame, Vec<bool>) {
+    let cell = 2.0 * params.coverage_radius();
+    let frame = GridFrame::covering(bounds.min, bounds.max, cell);
+    let (w, h) = (frame.w as i32, frame.h as i32);
+    let reach = cell * core::f64::consts::FRAC_1_SQRT_2 + body_radius;
+    let blocked: Vec<bool> = (0..h)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .map(|c| obstacles.iter().any(|o| o.shape.signed_distance(cell_centre(&frame, c)) < reach))
+        .collect();
+    (frame, blocked)
+}
+
+fn cell_centre(frame: &GridFrame, c: Cell) -> DVec2 {
+    frame.origin + (DVec2::new(f64::from(c.0), f64::from(c.1)) + 0.5) * frame.cell
+}
+
+fn cell_of(frame: &GridFrame, p: DVec2) -> Cell {
+    frame.cell_of(p).map_or((0, 0), |(x, y)| (x as i32, y as i32))
+}
+
 fn build_search(
     params: &WoaParams,
     bounds: &WorldBounds,
@@ -55,20 +78,10 @@ fn build_search(
     body_radius: f64,
     seed: u64,
 ) -> FleetSearch {
-    let cell = 2.0 * params.coverage_radius();
-    let frame = GridFrame::covering(bounds.min, bounds.max, cell);
-    let centre = |c: Cell| frame.origin + (DVec2::new(f64::from(c.0), f64::from(c.1)) + 0.5) * cell;
+    let (frame, blocked) = search_grid(params, bounds, obstacles, body_radius);
     let (w, h) = (frame.w as i32, frame.h as i32);
-    // A cell is an obstacle cell when any part of it, grown by the UAV's radius, touches an
-    // obstacle: then a move between two free cells' centres (inside their union) is clear.
-    let reach = cell * core::f64::consts::FRAC_1_SQRT_2 + body_radius;
-    let blocked: Vec<bool> = (0..h)
-        .flat_map(|y| (0..w).map(move |x| (x, y)))
-        .map(|c| obstacles.iter().any(|o| o.shape.signed_distance(centre(c)) < reach))
-        .collect();
-    let to_cell = |p: DVec2| frame.cell_of(p).map_or((0, 0), |(x, y)| (x as i32, y as i32));
-    let target = fleet.first().map_or((0, 0), |f| to_cell(f.2));
-    let starts: Vec<Cell> = fleet.iter().map(|f| to_cell(f.1)).collect();
+    let target = fleet.first().map_or((0, 0), |f| cell_of(&frame, f.2));
+    let starts: Vec<Cell> = fleet.iter().map(|f| cell_of(&frame, f.1)).collect();
     let n = fleet.len();
     FleetSearch {
         search: Search::new(Area { w, h, blocked, target }, &starts, params.clone()),
@@ -77,6 +90,40 @@ fn build_search(
         rng: RandomStream::new(seed, "woa/search"),
         reported: vec![false; n],
     }
+}
+
+/// Bake phase, for [`Target::Drawn`]: one cell drawn from the `woa/target` stream (uniform
+/// over [`target_candidates`]) becomes every `woa` UAV's goal (its centre), before the world
+/// is recorded; no candidate is a planner fault.
+pub fn draw_woa_target(
+    seed: Res<RunSeed>,
+    bounds: Res<WorldBounds>,
+    obstacles: Query<&Obstacle>,
+    mut log: ResMut<EventLog>,
+    mut fault: ResMut<Fault>,
+    mut q: Query<(&Uav, &StartPose, &WoaPlanner, &mut Goal)>,
+) {
+    let Some((first_id, params)) = q.iter().min_by_key(|(u, ..)| u.id).map(|(u, _, p, _)| (u.id, p.params.clone())) else { return };
+    let Target::Drawn { within_moves } = params.target else { return };
+    let mut shapes: Vec<&Obstacle> = obstacles.iter().collect();
+    shapes.sort_by_key(|o| o.id);
+    let body_radius = q.iter().map(|(u, ..)| u.radius).fold(0.0, f64::max);
+    let (frame, blocked) = search_grid(&params, &bounds, &shapes, body_radius);
+    let mut starts: Vec<(u32, Cell)> = q.iter().map(|(u, s, ..)| (u.id, cell_of(&frame, s.0.position))).collect();
+    starts.sort_unstable();
+    let starts: Vec<Cell> = starts.into_iter().map(|s| s.1).collect();
+    let candidates = target_candidates(frame.w as i32, frame.h as i32, &blocked, &starts, within_moves);
+    if candidates.is_empty() {
+        fault.raise(FaultKind::Planner { uav_id: first_id, planner: NAME, message: "no free cell to draw the target from (within_moves too small, or the area is full)".into() });
+        return;
+    }
+    let mut rng = RandomStream::new(seed.0, "woa/target");
+    let cell = candidates[rng.below(candidates.len() as u64) as usize];
+    let centre = cell_centre(&frame, cell);
+    for (.., mut goal) in &mut q {
+        goal.position = centre;
+    }
+    log.push(0, first_id, EventKind::PlanStatus { planner: NAME.into(), status: "target".into(), detail: format!("target drawn at cell ({}, {}) of {} candidates", cell.0, cell.1, candidates.len()) });
 }
 
 /// Plan phase: one search iteration, then every UAV's pose pinned to its cell's centre.
@@ -135,14 +182,13 @@ pub fn plan_woa(
     }
     record_map(fs, &mut maps);
     let dt = clock.dt_s();
-    let cell = fs.frame.cell;
     for (uav, _, _, _, status, mut cmd, mut pinned, mut plan) in &mut q {
         let Some(k) = fs.ids.iter().position(|&id| id == uav.id) else { continue };
         if *status != FlightStatus::Flying {
             continue;
         }
         let u = &fs.search.uavs[k];
-        let at = |c: Cell| fs.frame.origin + (DVec2::new(f64::from(c.0), f64::from(c.1)) + 0.5) * cell;
+        let at = |c: Cell| cell_centre(&fs.frame, c);
         let here = at(u.cell);
         let before = u.path.len().checked_sub(2).map_or(here, |p| at(u.path[p]));
         let d = here - before;
@@ -282,6 +328,6 @@ impl Planner for Woa {
     }
 
     fn build(builder: &mut PlannerBuilder) {
-        builder.plan(plan_woa).init_resource::<WoaSearch>();
+        builder.bake(draw_woa_target).plan(plan_woa).init_resource::<WoaSearch>();
     }
 }
