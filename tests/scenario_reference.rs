@@ -33,12 +33,13 @@ const BARE: &str = r#"(
 )"#;
 
 /// The same with the optional parts that have defaults of their own inside them filled in:
-/// where `BARE` has no value at a path (`random_obstacles` is `None`, `radio.link` is
+/// where `BARE` has no value at a path (`random_obstacles` and `obstacle_jitter` are `None`, `radio.link` is
 /// `Complete`), the defaults inside it are read from here.
 const FILLED: &str = r#"(
     name: "reference",
     world: (min: (0, 0), max: (100, 100)),
     random_obstacles: (count: 1, radius: (1, 2)),
+    obstacle_jitter: (),
     uavs: [(id: 1, start: (x: 10, y: 10), goal: (x: 90, y: 90), planner: Direct())],
     radio: (link: PathLoss()),
 )"#;

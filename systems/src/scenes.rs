@@ -59,6 +59,7 @@ pub fn benchmark_fleet_recorded(
             attempts_per_obstacle: 1000,
             on_line: 0,
         }),
+        obstacle_jitter: None,
         uavs: fleet,
         radio: Default::default(),
         recording: RecordingSpec { layout, ..RecordingSpec::default() },

@@ -38,6 +38,10 @@ pub struct Scenario<P> {
     /// Circular obstacles placed from the scenario seed (stream `obstacles/random`).
     #[serde(default)]
     pub random_obstacles: Option<RandomObstacles>,
+    /// Hand-placed obstacles moved (and circles resized) per run seed (stream
+    /// `obstacles/jitter`), so that seeds vary a fixed layout within its class.
+    #[serde(default)]
+    pub obstacle_jitter: Option<ObstacleJitter>,
     /// The fleet.
     pub uavs: Vec<UavSpec<P>>,
     /// How the UAVs' radios reach each other (for planners that talk).
@@ -119,6 +123,25 @@ pub struct RandomObstacles {
     /// crosses its inner half. They are placed first, under the same clearance rules.
     #[serde(default)]
     pub on_line: u32,
+}
+
+/// How far the run seed moves each hand-placed obstacle: every obstacle, in file order, is
+/// translated by a uniform draw in ±`position` on each axis and, when a circle, its radius
+/// scaled by a uniform factor in 1 ± `radius`. A draw whose obstacle would cover a UAV's start
+/// or goal is drawn again (at most 100 times, then the scenario is refused).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ObstacleJitter {
+    /// Largest move on each axis, m (default 0).
+    pub position: f64,
+    /// Largest relative change of a circle's radius, in [0, 0.9) (default 0: radii kept).
+    pub radius: f64,
+}
+
+impl Default for ObstacleJitter {
+    fn default() -> Self {
+        Self { position: 0.0, radius: 0.0 }
+    }
 }
 
 /// A pose `(x, y, heading)`, heading in radians counter-clockwise from +x.

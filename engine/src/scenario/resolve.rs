@@ -7,18 +7,73 @@ use super::model::Scenario;
 use crate::geometry::ObstacleShape;
 use crate::rng::RandomStream;
 
-/// Random placement ran out of attempts.
+/// Placement ran out of attempts.
 #[derive(Debug, Clone, thiserror::Error, PartialEq)]
-#[error(
-    "could place only {placed} of {count} random obstacles ({attempts} attempts each): the world is too crowded for the radius and clearance asked"
-)]
-pub struct PlacementError {
-    pub placed: u32,
-    pub count: u32,
-    pub attempts: u32,
+pub enum PlacementError {
+    #[error(
+        "could place only {placed} of {count} random obstacles ({attempts} attempts each): the world is too crowded for the radius and clearance asked"
+    )]
+    Random { placed: u32, count: u32, attempts: u32 },
+    #[error(
+        "obstacles[{index}] covers a UAV's start or goal in each of {attempts} jittered draws: lower obstacle_jitter or move the obstacle"
+    )]
+    Jitter { index: usize, attempts: u32 },
 }
 
-/// Hand-placed obstacles first, in file order, then the random circles in draw order.
+impl PlacementError {
+    /// The scenario field the failure is about.
+    pub fn field(&self) -> &'static str {
+        match self {
+            Self::Random { .. } => "random_obstacles",
+            Self::Jitter { .. } => "obstacle_jitter",
+        }
+    }
+}
+
+/// Draws per obstacle before a jitter is declared impossible.
+pub const JITTER_ATTEMPTS: u32 = 100;
+
+/// The hand-placed obstacles moved by `obstacle_jitter` (see [`super::model::ObstacleJitter`]).
+fn jittered<P>(s: &Scenario<P>, seed: u64, shapes: Vec<ObstacleShape>) -> Result<Vec<ObstacleShape>, PlacementError> {
+    let Some(j) = &s.obstacle_jitter else { return Ok(shapes) };
+    if j.position == 0.0 && j.radius == 0.0 {
+        return Ok(shapes);
+    }
+    let mut rng = RandomStream::new(seed, "obstacles/jitter");
+    let ends: Vec<(DVec2, f64)> = s
+        .uavs
+        .iter()
+        .flat_map(|u| [(DVec2::new(u.start.x, u.start.y), u.radius), (DVec2::new(u.goal.x, u.goal.y), u.radius)])
+        .collect();
+    shapes
+        .into_iter()
+        .enumerate()
+        .map(|(index, shape)| {
+            for _ in 0..JITTER_ATTEMPTS {
+                let offset = DVec2::new(rng.uniform(-j.position, j.position), rng.uniform(-j.position, j.position));
+                let scale = 1.0 + rng.uniform(-j.radius, j.radius);
+                let moved = match &shape {
+                    ObstacleShape::Circle { center, radius } => {
+                        ObstacleShape::Circle { center: *center + offset, radius: radius * scale }
+                    }
+                    ObstacleShape::Rect { center, half_extents, angle } => {
+                        ObstacleShape::Rect { center: *center + offset, half_extents: *half_extents, angle: *angle }
+                    }
+                    ObstacleShape::Polygon { points } => {
+                        ObstacleShape::Polygon { points: points.iter().map(|p| *p + offset).collect() }
+                    }
+                };
+                if ends.iter().all(|(p, body)| moved.signed_distance(*p) >= *body) {
+                    return Ok(moved);
+                }
+            }
+            Err(PlacementError::Jitter { index, attempts: JITTER_ATTEMPTS })
+        })
+        .collect()
+}
+
+/// Hand-placed obstacles first, in file order (moved by `obstacle_jitter` when set), then the
+/// random circles in draw order.
 ///
 /// Random circles: radius uniform in the range; centre uniform in the bounds shrunk by the
 /// radius, except for the first `on_line`, whose centre is on the first UAV's start–goal
@@ -27,7 +82,7 @@ pub struct PlacementError {
 /// within `clearance` of a UAV start or goal (plus the UAV's body radius) or of an obstacle
 /// already placed, or leaves the bounds.
 pub fn resolve_obstacles<P>(s: &Scenario<P>, seed: u64) -> Result<Vec<ObstacleShape>, PlacementError> {
-    let mut out: Vec<ObstacleShape> = s.obstacles.iter().map(ObstacleShape::from_spec).collect();
+    let mut out = jittered(s, seed, s.obstacles.iter().map(ObstacleShape::from_spec).collect())?;
     let Some(r) = &s.random_obstacles else {
         return Ok(out);
     };
@@ -63,7 +118,7 @@ pub fn resolve_obstacles<P>(s: &Scenario<P>, seed: u64) -> Result<Vec<ObstacleSh
             }
         }
         if !ok {
-            return Err(PlacementError { placed, count: r.count, attempts: r.attempts_per_obstacle });
+            return Err(PlacementError::Random { placed, count: r.count, attempts: r.attempts_per_obstacle });
         }
     }
     Ok(out)

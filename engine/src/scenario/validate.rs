@@ -202,6 +202,25 @@ impl<P: PlannerChoice> Scenario<P> {
                 is.push("random_obstacles.on_line", "expected a UAV whose start–goal line the circles block");
             }
         }
+        if let Some(j) = &self.obstacle_jitter {
+            is.non_negative("obstacle_jitter.position", j.position);
+            if j.position.is_finite() && j.position > self.world.diagonal() {
+                is.push(
+                    "obstacle_jitter.position",
+                    format!(
+                        "expected at most the world's diagonal ({} m), found {}",
+                        number(self.world.diagonal()),
+                        number(j.position)
+                    ),
+                );
+            }
+            if !(j.radius >= 0.0 && j.radius < 0.9) {
+                is.push(
+                    "obstacle_jitter.radius",
+                    format!("expected a fraction in [0, 0.9), found {}", number(j.radius)),
+                );
+            }
+        }
         self.recording.validate("recording", is);
         self.radio.validate("radio", is);
 
@@ -229,7 +248,7 @@ impl<P: PlannerChoice> Scenario<P> {
         // empty list says all of them held.
         if is.is_empty() {
             match resolve_obstacles(self, self.seed) {
-                Err(e) => is.push("random_obstacles", e.to_string()),
+                Err(e) => is.push(e.field(), e.to_string()),
                 Ok(obstacles) => self.check_clear_of_obstacles(&obstacles, is),
             }
             self.check_obstacles_reach_the_world(is);
