@@ -5,6 +5,7 @@ pub mod batch;
 pub mod experiment;
 pub mod export;
 pub mod job;
+pub mod live;
 pub mod output;
 pub mod plot;
 pub mod report;

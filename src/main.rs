@@ -311,6 +311,24 @@ struct RunArgs {
     /// matches nothing is refused with the nearest field names.
     #[arg(long = "set", value_name = "PATH=VALUE")]
     set: Vec<sortie::experiment::SetArg>,
+    /// Stream the run to Foxglove while it runs, over Foxglove's WebSocket protocol on
+    /// HOST:PORT (`--live` alone: 127.0.0.1:8765; port 0 picks a free one, printed). In
+    /// Foxglove: Open connection → Foxglove WebSocket → ws://HOST:PORT. The run waits for
+    /// the first subscription, then runs at `--live-speed`. The replay is written as
+    /// without it.
+    #[arg(long, value_name = "HOST:PORT", num_args = 0..=1, default_missing_value = "127.0.0.1:8765")]
+    live: Option<String>,
+    /// With --live: simulated seconds per wall-clock second (0: as fast as it runs).
+    #[arg(long, default_value_t = 1.0, value_name = "SPEED", requires = "live", value_parser = live_speed)]
+    live_speed: f64,
+}
+
+/// `--live-speed`: a finite, non-negative factor.
+fn live_speed(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("expected a finite number ≥ 0 (sim seconds per wall second), found `{text}`")),
+    }
 }
 
 /// An error with its exit code.
@@ -344,6 +362,8 @@ fn main() -> ExitCode {
                 quiet: false,
                 allow_large: false,
                 set: Vec::new(),
+                live: None,
+                live_speed: 1.0,
             },
         ),
         Some(Command::Run(args)) => run(Limits::new(args.allow_large), args),
@@ -417,13 +437,19 @@ fn run(limits: Limits, args: RunArgs) -> Result<(), Failure> {
     let opts = RunOptions {
         seed: args.seed,
         threads: usize::from(args.threads),
-        record: !args.no_replay,
+        record: !args.no_replay || args.live.is_some(),
         replay_thread: true,
     };
     let max_ticks = src.scenario.end.max_ticks;
     let mut bar = output::LazyProgress::new(max_ticks, !args.quiet && std::io::stderr().is_terminal());
-    let result = simulate(&src, &opts, &mut |done, _| bar.update(done)).context("simulation failed")?;
+    let mut result = match &args.live {
+        None => simulate(&src, &opts, &mut |done, _| bar.update(done)).context("simulation failed")?,
+        Some(addr) => run_live(&src, &opts, addr, args.live_speed, &mut bar)?,
+    };
     bar.finish();
+    if args.no_replay {
+        result.replay = None;
+    }
 
     if let Some(bytes) = &result.replay {
         output::write_atomically(&out, bytes).with_context(|| format!("cannot write replay {}", out.display()))?;
@@ -455,6 +481,40 @@ fn run(limits: Limits, args: RunArgs) -> Result<(), Failure> {
         None => Ok(()),
         Some(f) => Err(Failure { code: 1, message: format!("run stopped: {f} (the replay is marked incomplete)") }),
     }
+}
+
+/// `run --live`: the simulation with its messages streamed to Foxglove (see `sortie::live`).
+fn run_live(
+    src: &Source,
+    opts: &RunOptions,
+    addr: &str,
+    speed: f64,
+    bar: &mut output::LazyProgress,
+) -> Result<sortie_systems::RunResult, Failure> {
+    let mut sim = sortie_systems::Simulation::new(src, opts).context("simulation failed")?;
+    let stream =
+        sortie::live::LiveStream::start(addr, sim.topics()).map_err(|e| Failure { code: 2, message: e.to_string() })?;
+    let host = addr.rsplit_once(':').map_or(addr, |(h, _)| h);
+    eprintln!(
+        "streaming on ws://{host}:{}: in Foxglove, Open connection → Foxglove WebSocket → that URL; the run starts at the first subscription",
+        stream.port()
+    );
+    stream.wait_for_viewer();
+    let stream = std::rc::Rc::new(std::cell::RefCell::new(stream));
+    let publisher = stream.clone();
+    sim.observe_messages(Box::new(move |messages| publisher.borrow_mut().publish(messages)));
+    let pacer = sortie::live::Pacer::new(speed);
+    let dt_s = src.scenario.dt;
+    let result = sim
+        .run(&mut |done, _| {
+            bar.update(done);
+            pacer.wait_until(done as f64 * dt_s);
+        })
+        .context("simulation failed")?;
+    if let Ok(stream) = std::rc::Rc::try_unwrap(stream) {
+        stream.into_inner().stop();
+    }
+    Ok(result)
 }
 
 fn check(

@@ -12,7 +12,7 @@ use sortie_engine::metrics::PlanningWallTime;
 use sortie_engine::metrics::{FlightMetrics, PlannerMetrics, RunReport, UavReport};
 use sortie_engine::replay::pipe::ReplaySink;
 use sortie_engine::replay::record::{ReplayBuffer, record_initial_state, record_tick, record_world};
-use sortie_engine::replay::{Channel, OutMessage, ReplayError, ReplayWriter, RunInfo, Topic};
+use sortie_engine::replay::{Channel, OutMessage, ReplayError, ReplayWriter, RunInfo, Topic, registered_topics};
 use sortie_engine::scenario::{
     LinkSpec, PlacementError, PlannerChoice, ScenarioSource, SensorSpec, UavSpec, resolve_obstacles,
 };
@@ -101,6 +101,9 @@ pub struct Simulation {
     seed: u64,
     max_ticks: u64,
     ticks: u64,
+    topics: Vec<Topic>,
+    /// A live viewer of the recorded messages ([`Simulation::observe_messages`]).
+    observer: Option<Box<dyn FnMut(&[OutMessage])>>,
 }
 
 impl Simulation {
@@ -135,6 +138,7 @@ impl Simulation {
             }
         }
 
+        let topics = registered_topics(&declared_channels(s), world.resource::<ReplayBuffer>().layout());
         let writer = if opts.record {
             Some(ReplaySink::new(
                 ReplayWriter::new(&RunInfo {
@@ -159,7 +163,21 @@ impl Simulation {
             seed,
             max_ticks: s.end.max_ticks,
             ticks: 0,
+            topics,
+            observer: None,
         })
+    }
+
+    /// The channels this run's replay registers (see [`registered_topics`]).
+    pub fn topics(&self) -> &[Topic] {
+        &self.topics
+    }
+
+    /// Hands every message the run records, as it is recorded (after the bake and after each
+    /// tick, before the replay writer gets it), to `observer`: a live viewer. It sees the
+    /// messages only; the run and its replay are the same with or without one.
+    pub fn observe_messages(&mut self, observer: Box<dyn FnMut(&[OutMessage])>) {
+        self.observer = Some(observer);
     }
 
     /// Runs the bake and the ticks. `progress(ticks_done, max_ticks)` is called after each tick.
@@ -272,6 +290,9 @@ impl Simulation {
 
     fn drain(&mut self) -> Result<(), ReplayError> {
         let messages = self.world.resource_mut::<ReplayBuffer>().take();
+        if let Some(observe) = self.observer.as_mut() {
+            observe(&messages);
+        }
         match self.writer.as_mut() {
             Some(w) => w.send(messages),
             None => Ok(()),

@@ -325,6 +325,19 @@ pub enum ReplayError {
     OtherFormat { found: u32, expected: u32 },
 }
 
+/// The channels a replay registers, in order: [`Topic::ALL`], then the declared channels in
+/// name order (each once), then the fleet layout's. The writer and the live stream use it.
+pub fn registered_topics(declared: &[Channel], layout: ReplayLayout) -> Vec<Topic> {
+    let fleet: &[Topic] = match layout {
+        ReplayLayout::PerUav => &[],
+        ReplayLayout::Fleet => &[Topic::Fleet, Topic::FleetPoints],
+    };
+    let mut declared = declared.to_vec();
+    declared.sort_unstable_by_key(|c| c.name);
+    declared.dedup_by_key(|c| c.name);
+    Topic::ALL.into_iter().chain(declared.into_iter().map(Topic::Extra)).chain(fleet.iter().copied()).collect()
+}
+
 /// Writes one replay into memory; the caller puts the bytes on disk atomically.
 pub struct ReplayWriter {
     writer: Writer<Cursor<Vec<u8>>>,
@@ -348,15 +361,7 @@ impl ReplayWriter {
             .chunk_size(Some(CHUNK_SIZE));
         let mut writer = options.create(Cursor::new(Vec::new()))?;
         let mut channels = BTreeMap::new();
-        let fleet: &[Topic] = match info.layout {
-            ReplayLayout::PerUav => &[],
-            ReplayLayout::Fleet => &[Topic::Fleet, Topic::FleetPoints],
-        };
-        let mut declared = info.channels.clone();
-        declared.sort_unstable_by_key(|c| c.name);
-        declared.dedup_by_key(|c| c.name);
-        let extras = declared.into_iter().map(Topic::Extra);
-        for topic in Topic::ALL.into_iter().chain(extras).chain(fleet.iter().copied()) {
+        for topic in registered_topics(&info.channels, info.layout) {
             let schema = topic.schema();
             let schema_id = writer.add_schema(schema.name, schema.encoding, schema.data)?;
             let id = writer.add_channel(schema_id, topic.name(), schema.message_encoding, &BTreeMap::new())?;
