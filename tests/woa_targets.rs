@@ -56,3 +56,20 @@ fn finders_arrive_at_the_drawn_target() {
     let (_, events) = (0..10).map(drawn).find(|(_, e)| e.contains("\"found\"")).expect("a find on one of ten seeds");
     assert!(events.contains("\"arrived\""), "a finder arrived at the drawn target: {events}");
 }
+
+#[test]
+fn a_target_zero_moves_from_the_starts_is_refused_before_the_run() {
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper002/aswoa_six_near.ron"),
+    )
+    .unwrap();
+    assert!(text.contains("within_moves: Some(20)"), "the scenario changed shape");
+    let err = match Source::from_text("zero moves", text.replace("within_moves: Some(20)", "within_moves: Some(0)")) {
+        Err(sortie_engine::scenario::ScenarioError::Invalid { issues, .. }) => {
+            issues.iter().map(ToString::to_string).collect::<Vec<_>>().join("; ")
+        }
+        Err(other) => other.to_string(),
+        Ok(_) => String::new(),
+    };
+    assert!(err.contains("target.Drawn.within_moves") && err.contains("at least 1 move"), "{err}");
+}

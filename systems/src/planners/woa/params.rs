@@ -107,6 +107,9 @@ impl WoaParams {
 
     pub fn validate(&self, path: &str, is: &mut Issues) {
         let at = |f: &str| format!("{path}.{f}");
+        if let Target::Drawn { within_moves: Some(0) } = self.target {
+            is.push(at("target.Drawn.within_moves"), "expected at least 1 move: a cell 0 moves from a start is a start cell, where no target is drawn");
+        }
         if !(self.lambda1 >= 0.0 && self.lambda1 <= 1.0) {
             is.push(at("lambda1"), format!("expected λ₁ in [0, 1] (λ₂ = 1 − λ₁), found {}", sortie_engine::scenario::number(self.lambda1)));
         }
