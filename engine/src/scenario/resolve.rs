@@ -30,6 +30,14 @@ impl PlacementError {
     }
 }
 
+/// Every UAV's start and goal with its body radius: the points obstacles must keep clear of.
+fn uav_ends<P>(s: &Scenario<P>) -> Vec<(DVec2, f64)> {
+    s.uavs
+        .iter()
+        .flat_map(|u| [(DVec2::new(u.start.x, u.start.y), u.radius), (DVec2::new(u.goal.x, u.goal.y), u.radius)])
+        .collect()
+}
+
 /// Draws per obstacle before a jitter is declared impossible.
 pub const JITTER_ATTEMPTS: u32 = 100;
 
@@ -40,11 +48,7 @@ fn jittered<P>(s: &Scenario<P>, seed: u64, shapes: Vec<ObstacleShape>) -> Result
         return Ok(shapes);
     }
     let mut rng = RandomStream::new(seed, "obstacles/jitter");
-    let ends: Vec<(DVec2, f64)> = s
-        .uavs
-        .iter()
-        .flat_map(|u| [(DVec2::new(u.start.x, u.start.y), u.radius), (DVec2::new(u.goal.x, u.goal.y), u.radius)])
-        .collect();
+    let ends = uav_ends(s);
     shapes
         .into_iter()
         .enumerate()
@@ -87,11 +91,7 @@ pub fn resolve_obstacles<P>(s: &Scenario<P>, seed: u64) -> Result<Vec<ObstacleSh
         return Ok(out);
     };
     let mut rng = RandomStream::new(seed, "obstacles/random");
-    let keep_clear: Vec<(DVec2, f64)> = s
-        .uavs
-        .iter()
-        .flat_map(|u| [(DVec2::new(u.start.x, u.start.y), u.radius), (DVec2::new(u.goal.x, u.goal.y), u.radius)])
-        .collect();
+    let keep_clear = uav_ends(s);
     let (lo, hi) = (DVec2::new(s.world.min.0, s.world.min.1), DVec2::new(s.world.max.0, s.world.max.1));
     let line = s.uavs.first().map(|u| (DVec2::new(u.start.x, u.start.y), DVec2::new(u.goal.x, u.goal.y)));
     for placed in 0..r.count {
