@@ -28,7 +28,7 @@
 
 use sortie_engine::rng::RandomStream;
 
-use super::params::{Fitness, SearchMethod, WoaParams};
+use super::params::{Fitness, PsoMemory, SearchMethod, WoaParams};
 
 /// A cell (column, row).
 pub type Cell = (i32, i32);
@@ -159,11 +159,15 @@ impl Search {
         if u.cell == self.area.target {
             return 0.0;
         }
-        let adaptive = self.params.method == SearchMethod::Aswoa;
-        let omega = if adaptive { 2.0 * f64::from(self.params.horizon) / (f64::from(self.t) + 1.0) } else { 1.0 };
+        let omega = self.omega();
         let eta = if self.area.inside(u.cell) { u.eta[self.area.index(u.cell)] } else { 0 };
         let (l1, l2) = (self.params.lambda1, 1.0 - self.params.lambda1);
         l1 * self.coverage_term(i, omega, eta) + l2 * libm::log2(f64::from(u.repeated) / (f64::from(u.searched) + 1.0) + 1.0)
+    }
+
+    /// Eq. (8)'s ω = 2τ/(t + 1) for ASWOA; 1 for the baselines.
+    fn omega(&self) -> f64 {
+        if self.params.method == SearchMethod::Aswoa { 2.0 * f64::from(self.params.horizon) / (f64::from(self.t) + 1.0) } else { 1.0 }
     }
 
     /// Eq. (7)'s first term without λ₁: ω e^{η+1} as printed, or normalised to (0, 1] as
@@ -186,7 +190,7 @@ impl Search {
             return 0.0;
         }
         let k = self.area.index(c);
-        let omega = 2.0 * f64::from(self.params.horizon) / (f64::from(self.t) + 1.0);
+        let omega = self.omega();
         let (l1, l2) = (self.params.lambda1, 1.0 - self.params.lambda1);
         let repeated = u.repeated + u32::from(u.visited[k]);
         l1 * self.coverage_term(i, omega, u.eta[k]) + l2 * libm::log2(f64::from(repeated) / (f64::from(u.searched + 1) + 1.0) + 1.0)
@@ -374,6 +378,10 @@ impl Search {
         }
         self.mark(i, group);
         let f = self.fitness(i);
+        if self.params.method == SearchMethod::Pso && self.params.pso_memory == PsoMemory::Reevaluated {
+            let p = self.uavs[i].personal.0;
+            self.uavs[i].personal.1 = if p == next { f } else { self.fitness_after(i, p) };
+        }
         let u = &mut self.uavs[i];
         if f < u.personal.1 {
             u.personal = (next, f);
@@ -494,6 +502,24 @@ mod tests {
         };
         assert_eq!((choice(Fitness::Printed, 0.1), choice(Fitness::Printed, 0.9)), ("revisit", "revisit"));
         assert_eq!((choice(Fitness::Normalised, 0.1), choice(Fitness::Normalised, 0.9)), ("fresh", "revisit"));
+    }
+
+    /// PSO's personal best goes stale as the map changes: kept, it stays on the first fresh
+    /// cell (nothing later is strictly lower); re-evaluated, it moves on to each fresh cell,
+    /// because coming back to a visited cell would add a repeat (RP) at an η no lower.
+    #[test]
+    fn pso_re_evaluates_its_personal_best_on_the_current_map() {
+        let personal_after = |pso_memory: PsoMemory| {
+            let params = WoaParams { method: SearchMethod::Pso, pso_memory, ..WoaParams::default() };
+            let mut s = Search::new(area(), &[(5, 5)], params);
+            for next in [(6, 5), (7, 5), (8, 5)] {
+                s.move_to(0, next, &[]);
+            }
+            let stale = s.fitness_after(0, s.uavs[0].personal.0) > s.uavs[0].personal.1;
+            (s.uavs[0].personal.0, stale)
+        };
+        assert_eq!(personal_after(PsoMemory::Kept), ((6, 5), true), "kept: the first fresh cell, its value stale");
+        assert_eq!(personal_after(PsoMemory::Reevaluated).0, (8, 5), "re-evaluated: the latest fresh cell");
     }
 
     #[test]

@@ -38,6 +38,23 @@ pub enum Fitness {
     Normalised,
 }
 
+/// How PSO's personal best is kept (issue 34). Eq. (7)'s fitness is not fixed: a cell's η
+/// grows as the swarm searches it and RP grows when a UAV comes back, so the value a cell had
+/// when the particle stood there goes stale.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum PsoMemory {
+    /// Every step the personal best is re-evaluated as the fitness UAV i would have were it to
+    /// move there now (its map's η and RP, SN as that move would leave them), before it is
+    /// compared with the current cell: the memory re-evaluation of PSO for changing
+    /// landscapes (Hu & Eberhart 2002, Carlisle & Dozier 2002).
+    #[default]
+    Reevaluated,
+    /// The fitness stored when the cell was reached, never updated (literal PSO): the first
+    /// fresh cell keeps the lowest value, so every particle is pulled back toward where it
+    /// started (the ablation).
+    Kept,
+}
+
 /// Where the target the UAVs search for lies (issue 34).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Target {
@@ -79,6 +96,10 @@ pub struct WoaParams {
     /// The target: the UAVs' common goal (`Goal`, default) or a cell drawn per seed
     /// (`Drawn(within_moves: None)`; see [`Target`]).
     pub target: Target,
+    /// PSO only: its personal best re-evaluated on the current map every step
+    /// (`Reevaluated`, default) or kept at the value it had when found (`Kept`, the ablation;
+    /// see [`PsoMemory`]).
+    pub pso_memory: PsoMemory,
 }
 
 impl Default for WoaParams {
@@ -92,6 +113,7 @@ impl Default for WoaParams {
             altitude: 150.0,
             detector_half_angle: core::f64::consts::PI / 9.0,
             target: Target::Goal,
+            pso_memory: PsoMemory::Reevaluated,
         }
     }
 }
