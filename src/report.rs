@@ -137,9 +137,16 @@ pub struct SurvivalRow {
 /// Whether `metric` is a censored time to an event, and then the metric that says a run saw
 /// it, as the results name it: a planner metric's flag is its planner's (`pm.<flag>`) or, if
 /// the run has none, the run metric `<flag>` (e.g. `success`).
-fn event_flag(metric: &str) -> Option<Vec<String>> {
+pub(crate) fn event_flag(metric: &str) -> Option<Vec<String>> {
     let flag = crate::results::metric_decl(metric)?.event?;
     Some(if metric.starts_with("pm.") { vec![format!("pm.{flag}"), flag.to_owned()] } else { vec![flag.to_owned()] })
+}
+
+/// One run's (time, event seen) for a censored `metric` whose event `flag` is [`event_flag`]'s.
+pub(crate) fn event_sample(line: &ResultLine, metric: &str, flag: &[String]) -> Option<(f64, bool)> {
+    let t = line.metrics.get(metric).copied().flatten()?;
+    let seen = flag.iter().find_map(|f| line.metrics.get(f).copied().flatten());
+    Some((t, seen.is_some_and(|v| v > 0.0)))
 }
 
 /// The survival summary of every censored metric of `metrics`, per group in `order`.
@@ -152,14 +159,7 @@ fn survival_rows(
     for metric in metrics {
         let Some(flag) = event_flag(metric) else { continue };
         let sample_of = |key: &(String, String)| -> Vec<(f64, bool)> {
-            groups[key]
-                .iter()
-                .filter_map(|l| {
-                    let t = l.metrics.get(metric).copied().flatten()?;
-                    let seen = flag.iter().find_map(|f| l.metrics.get(f).copied().flatten());
-                    Some((t, seen.is_some_and(|v| v > 0.0)))
-                })
-                .collect()
+            groups[key].iter().filter_map(|l| event_sample(l, metric, &flag)).collect()
         };
         for &key in order {
             let sample = sample_of(key);
@@ -506,7 +506,18 @@ fn mean_ci(x: &Summary) -> String {
 fn laid_out_markdown(s: &mut String, t: &LaidOut) {
     let title = if t.title.is_empty() { t.metric.clone() } else { format!("{} — {}", t.title, t.metric) };
     let _ = writeln!(s, "\n## {title} ({})\n", t.scenario);
-    let _ = writeln!(s, "Each cell: mean ± 95 % CI half-width (n); beneath, the paper's value and sortie / paper.\n");
+    let censored = t.cells.iter().flatten().any(|c| c.survival.is_some());
+    if censored {
+        let _ = writeln!(
+            s,
+            "A censored time to an event: each cell is the Kaplan–Meier median [95 % CI] (\"> τ\" beyond the last time \
+             seen) and how many of the runs saw the event, never a mean over censored values; beneath, the \
+             paper's value and sortie's median / paper.\n"
+        );
+    } else {
+        let _ =
+            writeln!(s, "Each cell: mean ± 95 % CI half-width (n); beneath, the paper's value and sortie / paper.\n");
+    }
     let _ = write!(s, "| {} \\ {} |", t.row_axis, t.column_axis);
     for c in &t.columns {
         let _ = write!(s, " {c} |");
@@ -515,10 +526,24 @@ fn laid_out_markdown(s: &mut String, t: &LaidOut) {
     for (r, cells) in t.rows.iter().zip(&t.cells) {
         let _ = write!(s, "| {r} |");
         for cell in cells {
-            let ours =
-                cell.summary.as_ref().map_or_else(|| "—".to_owned(), |x| format!("{} (n = {})", mean_ci(x), x.n));
-            let paper = match (cell.paper, &cell.summary) {
-                (Some(p), Some(x)) if p != 0.0 => format!("<br>paper {}, ×{:.3}", num(p), x.mean / p),
+            let (ours, central) = match (&cell.survival, &cell.summary) {
+                (Some(v), _) => {
+                    let at = |t: Option<f64>| t.map_or_else(|| format!("> {}", num(v.tau)), num);
+                    let text = format!(
+                        "{} [{}, {}] ({} of {})",
+                        at(v.median),
+                        at(v.median_ci95.0),
+                        at(v.median_ci95.1),
+                        v.events,
+                        v.n
+                    );
+                    (text, v.median)
+                }
+                (None, Some(x)) => (format!("{} (n = {})", mean_ci(x), x.n), Some(x.mean)),
+                (None, None) => ("—".to_owned(), None),
+            };
+            let paper = match (cell.paper, central) {
+                (Some(p), Some(x)) if p != 0.0 => format!("<br>paper {}, ×{:.3}", num(p), x / p),
                 (Some(p), _) => format!("<br>paper {}", num(p)),
                 _ => String::new(),
             };

@@ -8,7 +8,7 @@ use serde::Serialize;
 
 use crate::experiment::{Experiment, Reference, SCENARIO_AXIS, TableLayout};
 use crate::results::ResultLine;
-use crate::stats::{Paired, Summary};
+use crate::stats::{Paired, Summary, Survival};
 
 /// A variant label `a=1,b=x` as (axis, value) pairs; `base` has none.
 pub fn parse_variant(label: &str) -> Vec<(String, String)> {
@@ -140,10 +140,12 @@ pub fn paired_rows(
     out
 }
 
-/// One cell of a laid-out table.
+/// One cell of a laid-out table: a measurement's summary, or for a censored time to an event
+/// (a metric declared `time_to_event`) its survival summary, never a mean over censored values.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Cell {
     pub summary: Option<Summary>,
+    pub survival: Option<Survival>,
     pub paper: Option<f64>,
 }
 
@@ -187,13 +189,18 @@ pub fn lay_out(
             let vals: BTreeMap<String, String> = parse_variant(v).into_iter().collect();
             s == scenario && wanted.iter().chain(&only).all(|(axis, value)| vals.get(*axis).is_some_and(|x| x == value))
         });
-        let Some(((_, variant), runs)) = hit else { return Cell { summary: None, paper: None } };
-        let values: Vec<f64> = runs.iter().filter_map(|l| l.metrics.get(&layout.metric).copied().flatten()).collect();
+        let Some(((_, variant), runs)) = hit else { return Cell { summary: None, survival: None, paper: None } };
         let paper = references
             .iter()
             .find(|p| p.scenario == scenario && &p.variant == variant && p.metric == layout.metric)
             .map(|p| p.value);
-        Cell { summary: Summary::of(&values), paper }
+        if let Some(flag) = crate::report::event_flag(&layout.metric) {
+            let sample: Vec<(f64, bool)> =
+                runs.iter().filter_map(|l| crate::report::event_sample(l, &layout.metric, &flag)).collect();
+            return Cell { summary: None, survival: Survival::of(&sample, None), paper };
+        }
+        let values: Vec<f64> = runs.iter().filter_map(|l| l.metrics.get(&layout.metric).copied().flatten()).collect();
+        Cell { summary: Summary::of(&values), survival: None, paper }
     };
     let table = |scenario: &str, cells: Vec<Vec<Cell>>| LaidOut {
         title: layout.title.clone(),

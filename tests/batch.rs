@@ -528,3 +528,28 @@ fn a_mixed_fleet_is_reported_per_planner() {
     assert!(md.contains("| mixed | base | direct | path_length | 2 |"), "{md}");
     assert!(md.contains("| mixed | base | pso_dubins | path_length | 2 |"), "{md}");
 }
+
+/// A laid-out table of a censored time to an event (woa's first find, censored at τ when no
+/// UAV finds) gives the Kaplan–Meier median and the runs that saw the event, never a mean
+/// over censored values: WOA from one start never finds within τ = 300 here.
+#[test]
+fn a_table_of_a_censored_metric_shows_medians_and_events_not_means() {
+    let (work, exp) = experiment(
+        "censored_table",
+        r#"(name: "km", scenarios: ["aswoa.ron"], seeds: Range(start: 0, count: 4),
+            variants: [(path: "uavs[*].planner.Woa.method", name: Some("method"), values: ["Aswoa", "Woa"])],
+            metrics: ["pm.n_iteration"],
+            tables: [(title: "First find", metric: "pm.n_iteration", rows: "scenario", columns: "method")])"#,
+    );
+    std::fs::copy(root().join("scenarios/paper002/aswoa.ron"), work.join("aswoa.ron")).unwrap();
+    let out = work.join("out");
+    let o = sortie(&["batch", s(&exp), "--out", s(&out), "--jobs", "2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let md = report(&[&out]);
+    let at = md.find("## First find — pm.n_iteration (all scenarios)").expect("the table");
+    assert!(md[at..].lines().nth(2).is_some_and(|l| l.contains("Kaplan–Meier median")), "{md}");
+    let row = md[at..].lines().find(|l| l.starts_with("| paper002_aswoa |")).expect("a row");
+    let cells: Vec<&str> = row.split(" | ").collect();
+    assert!(cells[2].starts_with("> 300") && cells[2].contains("(0 of 4)"), "WOA never finds: {row}");
+    assert!(cells[1].contains(" of 4)") && !row.contains('±'), "no mean over censored values: {row}");
+}

@@ -213,7 +213,7 @@ fn arc_points(pose: Pose, v: f64, d: &Decision) -> Vec<DVec2> {
 
 /// The figures every `leader_follower` UAV reports.
 const FIGURES: [MetricDecl; 15] = [
-    MetricDecl::new("flight_distance_km", "km", "Table II's flight distance: the distance flown").lower().flight(),
+    MetricDecl::new("flight_distance_km", "km", "Table II's flight distance: the distance flown (until arrival; censored when the run ends first)").lower().flight().time_to_event("success"),
     MetricDecl::new("planning_times", "", "Table II's planning times: planning events (until arrival; censored when the run ends first)").lower().time_to_event("success"),
     MetricDecl::new("global_smoothness", "rad/s", "Definition 1, GS over the planned turn rates").lower().flight(),
     MetricDecl::new("local_smoothness", "rad/s", "Definition 2, LS: the largest planned turn-rate change").lower().max().flight(),
