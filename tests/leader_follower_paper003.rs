@@ -96,3 +96,28 @@ fn the_threat_position_error_is_the_only_random_input() {
     };
     assert_eq!(exact(3), exact(4));
 }
+
+/// Scenario (V)'s cluster: the escaping M2 chooses its way round by flying both sides ahead
+/// and arrives on every seed tried; with the fixed nearest-threat side (the ablation) it turns
+/// back along the whole cluster at an inner gap and fewer runs arrive before the cap.
+#[test]
+fn the_escaping_m2_gets_round_scenario_five_s_cluster() {
+    let arrived = |side: &str| {
+        (0..6)
+            .filter(|&seed| {
+                let text = scenario("s05.ron").replacen(
+                    "planner: LeaderFollower()",
+                    &format!("planner: LeaderFollower(method: M2, m2_follow_side: {side})"),
+                    1,
+                );
+                let src = Source::from_text("s05.ron", &text).unwrap_or_else(|e| panic!("{}", e.report()));
+                let r = simulate(&src, &RunOptions { seed: Some(seed), ..RunOptions::default() }, &mut |_, _| {})
+                    .expect("runs");
+                r.report.uavs[0].arrived && r.report.uavs[0].metrics.crashes == 0
+            })
+            .count()
+    };
+    let (lookahead, nearest) = (arrived("Lookahead"), arrived("NearestThreat"));
+    assert_eq!(lookahead, 6, "every seed arrives");
+    assert!(nearest < lookahead, "the fixed side rule arrives on {nearest} of 6");
+}

@@ -11,7 +11,7 @@ use glam::DVec2;
 use sortie_algorithms::Disc;
 use sortie_engine::components::Pose;
 
-use super::params::{COST_FIELD_SIDES, Greedy, LeaderFollowerParams, M1Model, TURN_HARD_STEPS};
+use super::params::{COST_FIELD_SIDES, FOLLOW_LOOKAHEAD, FollowSide, Greedy, LeaderFollowerParams, M1Model, STRAIGHT_OUT_LEGS, TURN_HARD_STEPS};
 use crate::kinematics::{arc_end, arc_through, heading_error_to};
 use crate::regions::CostToGo;
 use crate::risk::{RiskModel, Threat};
@@ -41,6 +41,8 @@ pub struct Setup {
     pub fallback_model: RiskModel,
     /// What M2's greedy step minimises.
     pub greedy: Greedy,
+    /// Which way the escaping M2 follows round.
+    pub follow_side: FollowSide,
     /// M1's scoring: ours or the paper's eqs. (5)–(6) as printed.
     pub m1_model: M1Model,
     /// The work done so far, in [`LeaderFollowerParams::event_work`]'s units (risk terms,
@@ -84,7 +86,8 @@ pub enum Line {
     OneShot,
     /// b₁ ∧ b₂ ∧ ¬b₃, or ¬b₁ ∧ b₂: the full leader-follower solve (Steps 4–7).
     LeaderFollower,
-    /// b₁ ∧ ¬b₂ ∧ ¬b₃: turn at ±Ω toward the target.
+    /// b₁ ∧ ¬b₂ ∧ ¬b₃: turn at ±Ω toward the target (or, with the target inside that turn's
+    /// circle, a straight leg out of it first).
     TurnHard,
     /// ¬b₁ ∧ ¬b₂: t = R/v, the leader picks ω.
     LongestLeg,
@@ -162,6 +165,7 @@ impl Setup {
             model: p.planning_model(2.0 * flown_error),
             fallback_model: p.planning_model(flown_error),
             greedy: p.m2_greedy,
+            follow_side: p.m2_follow_side,
             m1_model: p.m1_model,
             work: WorkCounter::default(),
         }
@@ -317,7 +321,7 @@ impl Setup {
         let c = self.conditions(s);
         let decision = match (c.b1, c.b2, c.one_shot) {
             (true, _, Some((omega, t))) => Some(Decision { omega, t, line: Line::OneShot }),
-            (true, false, None) => self.turn_hard(s),
+            (true, false, None) => self.turn_hard(s).or_else(|| self.straight_out(s)),
             (false, false, _) => {
                 let longest = [*self.times.last().unwrap_or(&0.0)];
                 self.leader_follower(s, &longest).map(|k| Decision { omega: k.omega, t: k.t, line: Line::LongestLeg })
@@ -349,6 +353,29 @@ impl Setup {
             let at_end = Situation { pose: arc_end(s.pose, self.v, omega, t), ..*s };
             if at_end.pose.position.distance(s.target) <= self.sensor_range && self.one_shot(&at_end).is_some() {
                 return Some(Decision { omega, t, line: Line::TurnHard });
+            }
+        }
+        None
+    }
+
+    /// Line 3 when the target lies inside the hard turn's circle (ours): turning hard toward
+    /// it only circles it, and every event then finds no hard turn either (seen: scenario
+    /// (V) jittered, seed 16, 270 events round the target at ~925 m, the turning radius
+    /// 955 m). Fly straight for the least of [`STRAIGHT_OUT_LEGS`] multiples of 1/Ω (one
+    /// turning radius's flight) after which the one-shot arc or the hard turn works, as a
+    /// Dubins path leaves a goal inside its turning circle; `None` when none does.
+    fn straight_out(&self, s: &Situation) -> Option<Decision> {
+        let horizon = self.sensor_range / self.v;
+        let mut reached = 0.0;
+        for k in 1..=STRAIGHT_OUT_LEGS {
+            let t = k as f64 / self.omega_max;
+            if t > horizon || !self.arc_clear(s.threats, s.pose, 0.0, reached, t) {
+                return None;
+            }
+            reached = t;
+            let at_end = Situation { pose: arc_end(s.pose, self.v, 0.0, t), ..*s };
+            if self.one_shot(&at_end).is_some() || self.turn_hard(&at_end).is_some() {
+                return Some(Decision { omega: 0.0, t, line: Line::TurnHard });
             }
         }
         None
@@ -414,27 +441,28 @@ impl Setup {
         let gains = |w: f64| arc_end(s.pose, self.v, w, interval).position.distance(s.target) < d;
         if let Some(f) = memory.follow.as_mut() {
             f.events += 1;
-            if d < f.hit - 0.1 * leg && greedy.is_some_and(gains) {
-                memory.restart(d);
-            } else if f.events > LOOP_EVENTS && here.distance(f.start) < leg {
+            let mut over = d < f.hit - 0.1 * leg && greedy.is_some_and(gains);
+            if !over && f.looped(here, leg) {
                 f.swaps += 1;
                 f.turn = -f.turn;
-                f.start = here;
+                f.trail.clear();
                 f.events = 0;
-                if f.swaps > 2 {
-                    memory.restart(d);
-                }
+                over = f.swaps > 2;
+            }
+            f.visit(here);
+            if over {
+                memory.restart(d);
             }
         } else if d < memory.best - 0.1 * leg {
             memory.restart(d);
         } else {
             memory.stalled += 1;
             if memory.stalled >= STALL_EVENTS {
-                memory.follow = Some(Follow { turn: self.follow_side(s), hit: memory.best.min(d), start: here, events: 0, swaps: 0 });
+                memory.follow = Some(Follow { turn: self.follow_side(s), hit: memory.best.min(d), trail: vec![here], events: 0, swaps: 0 });
                 memory.episodes += 1;
             }
         }
-        match memory.follow {
+        match memory.follow.as_ref() {
             Some(f) => self.follow_turn(s, admissible, f.turn).map(|omega| Decision { omega, t: interval, line: Line::Follow }),
             None => greedy.map(|omega| Decision { omega, t: interval, line: Line::Greedy }),
         }
@@ -495,10 +523,39 @@ impl Setup {
         beyond + self.model.distance_margin + self.v / self.omega_max
     }
 
-    /// Which way a boundary follow turns toward its threats: +1 (left) when the known
-    /// threat nearest the UAV lies left of the line to the target, so the UAV goes round it
-    /// on its right; −1 otherwise.
+    /// Which way a boundary follow turns toward its threats (+1: left turns, −1: right), by
+    /// [`FollowSide`]: `Lookahead` flies each way [`FOLLOW_LOOKAHEAD`] events ahead with
+    /// [`Setup::follow_turn`] over the known threats and takes the one that ends nearer the
+    /// target (seen: in (V)'s cluster the nearest-threat rule turned back west along the
+    /// whole cluster at each of its two inner gaps, 19 of 30 runs capped at 900 km).
     fn follow_side(&self, s: &Situation) -> f64 {
+        if self.follow_side == FollowSide::NearestThreat {
+            return self.nearest_threat_side(s);
+        }
+        let interval = self.interval();
+        let rollout = |turn: f64| -> Option<f64> {
+            let mut pose = s.pose;
+            for _ in 0..FOLLOW_LOOKAHEAD {
+                let at = Situation { pose, ..*s };
+                let admissible: Vec<f64> =
+                    self.yaw_rates.iter().copied().filter(|&w| self.arc_clear(s.threats, pose, w, 0.0, interval)).collect();
+                let w = self.follow_turn(&at, &admissible, turn)?;
+                pose = arc_end(pose, self.v, w, interval);
+            }
+            Some(pose.position.distance(s.target))
+        };
+        match (rollout(1.0), rollout(-1.0)) {
+            (Some(left), Some(right)) if left != right => return if left < right { 1.0 } else { -1.0 },
+            (Some(_), None) => return 1.0,
+            (None, Some(_)) => return -1.0,
+            _ => {}
+        }
+        self.nearest_threat_side(s)
+    }
+
+    /// `NearestThreat`: +1 (left) when the known threat nearest the UAV lies left of the line
+    /// to the target, so the UAV goes round it on its right; −1 otherwise.
+    fn nearest_threat_side(&self, s: &Situation) -> f64 {
         let here = s.pose.position;
         let to_target = s.target - here;
         let nearest = s.threats.iter().min_by(|a, b| a.center.distance(here).total_cmp(&b.center.distance(here)));
@@ -552,6 +609,7 @@ pub const STALL_EVENTS: u32 = 3;
 /// than this many events has gone round its threats.
 pub const LOOP_EVENTS: u32 = 8;
 
+
 /// M2's memory between planning events for [`Greedy::Escape`] (the only M2 with any).
 #[derive(Debug, Clone)]
 pub struct Escape {
@@ -580,16 +638,38 @@ impl Escape {
 }
 
 /// A boundary follow in progress.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 struct Follow {
     /// +1: hug with left turns, −1: with right turns.
     turn: f64,
     /// The distance to the target when the follow began, m.
     hit: f64,
-    start: DVec2,
+    /// Where the UAV was at each event of this follow (since it began or last swapped side),
+    /// the first [`FOLLOW_TRAIL`] kept.
+    trail: Vec<DVec2>,
     events: u32,
     swaps: u32,
 }
+
+impl Follow {
+    /// Whether the UAV has come back within one interval's flight (`leg`) of where it was
+    /// more than [`LOOP_EVENTS`] events ago: round its threats, or circling on the spot
+    /// away from where it began (seen: (V) jittered, seed 21, 740 events circling 3 km from
+    /// the follow's start, which the start alone never saw).
+    fn looped(&self, here: DVec2, leg: f64) -> bool {
+        let old = self.trail.len().saturating_sub(LOOP_EVENTS as usize);
+        self.events > LOOP_EVENTS && self.trail[..old].iter().any(|p| p.distance(here) < leg)
+    }
+
+    fn visit(&mut self, here: DVec2) {
+        if self.trail.len() < FOLLOW_TRAIL {
+            self.trail.push(here);
+        }
+    }
+}
+
+/// [`Follow::trail`]'s length at most.
+const FOLLOW_TRAIL: usize = 4096;
 
 /// `steps` evenly spaced values over [−Ω, Ω], ascending (odd `steps` includes 0 exactly).
 pub fn yaw_rate_grid(omega_max: f64, steps: u32) -> Vec<f64> {
@@ -653,6 +733,7 @@ mod tests {
             (pose(0.0, 0.0, 0.3), DVec2::new(90_000.0, 0.0), crowd),
             (pose(0.0, 0.0, 0.0), DVec2::new(60_000.0, 0.0), wall.to_vec()),
             (pose(30_000.0, 0.0, 0.0), DVec2::new(90_000.0, 0.0), vec![threat(30_000.0, 0.0, 10_000.0)]),
+            (pose(0.0, 0.0, 0.0), DVec2::new(0.0, 900.0), vec![]),
         ];
         for method in [super::super::params::Method::M1, super::super::params::Method::M2] {
             let p = LeaderFollowerParams { method, threat_position_error: 0.0, ..Default::default() };
@@ -663,10 +744,18 @@ mod tests {
                     super::super::params::Method::M2 => Setup::m2(&p, range, 0.0),
                 };
                 let sit = Situation { pose: *at, target: *target, threats };
+                // M2 twice: greedy, and with a stalled memory, so this event starts a boundary
+                // follow and flies both sides ahead.
+                let stalled = Escape { best: 0.0, stalled: STALL_EVENTS - 1, ..Escape::default() };
                 let _ = match method {
                     super::super::params::Method::M1 => s.decide_m1(&sit),
                     super::super::params::Method::M2 => s.decide_m2(&sit, &mut Escape::default()),
                 };
+                if method == super::super::params::Method::M2 {
+                    let mut memory = stalled;
+                    let _ = s.decide_m2(&sit, &mut memory);
+                    assert!(memory.follow.is_some(), "case {k}: a follow started");
+                }
                 let longest = range.max(at.position.distance(*target) + range);
                 let estimate = p.event_work(range, longest, threats.len() as f64);
                 let measured = s.work.get() as f64;
@@ -730,6 +819,50 @@ mod tests {
         assert_eq!(d.omega, s.omega_max, "the target is to the left");
         let next = Situation { pose: arc_end(sit.pose, s.v, d.omega, d.t), ..sit };
         assert_eq!(s.decide_m1(&next).0.line, Line::OneShot);
+    }
+
+    /// A follow that circles on the spot away from where it began has looped (it swaps
+    /// side), though it never comes back to its start; a follow still moving on has not.
+    #[test]
+    fn a_follow_circling_away_from_its_start_has_looped() {
+        let leg = 50.0 * 22.0;
+        let on_circle = |k: usize| DVec2::new(libm::cos(1.7 * k as f64), libm::sin(1.7 * k as f64)) * 637.0;
+        let mut f = Follow { turn: 1.0, hit: 0.0, trail: vec![DVec2::new(3_000.0, 0.0)], events: 0, swaps: 0 };
+        let mut straight = f.clone();
+        for k in 0..LOOP_EVENTS as usize + 6 {
+            f.events += 1;
+            f.visit(on_circle(k));
+            straight.events += 1;
+            straight.visit(DVec2::new(3_000.0 + leg * (k + 1) as f64, 0.0));
+        }
+        let here = on_circle(LOOP_EVENTS as usize + 6);
+        assert!(here.distance(f.trail[0]) > leg, "far from where it began");
+        assert!(f.looped(here, leg), "circling on the spot");
+        assert!(!straight.looped(DVec2::new(3_000.0 + leg * (LOOP_EVENTS + 7) as f64, 0.0), leg), "moving on");
+    }
+
+    /// Line 3 with the target inside the hard turn's circle (radius v/Ω = 955 m; the target
+    /// 900 m to the left): a hard turn toward it only circles it, so the UAV first flies
+    /// straight out of the circle, then turns, then flies the one-shot arc onto the target.
+    #[test]
+    fn a_target_inside_the_turning_circle_is_reached_by_a_straight_leg_first() {
+        let s = setup();
+        let target = DVec2::new(0.0, 900.0);
+        let mut sit = Situation { pose: pose(0.0, 0.0, 0.0), target, threats: &[] };
+        assert!(s.turn_hard(&sit).is_none(), "a hard turn toward it circles it");
+        let (first, _) = s.decide_m1(&sit);
+        assert_eq!((first.line, first.omega), (Line::TurnHard, 0.0), "a straight leg first: {first:?}");
+        let mut lines = Vec::new();
+        for _ in 0..4 {
+            let (d, _) = s.decide_m1(&sit);
+            lines.push(d.line);
+            sit.pose = arc_end(sit.pose, s.v, d.omega, d.t);
+            if d.line == Line::OneShot {
+                break;
+            }
+        }
+        assert_eq!(lines.last(), Some(&Line::OneShot), "{lines:?}");
+        assert!(sit.pose.position.distance(target) < 1.0, "on the target: {:?}", sit.pose);
     }
 
     /// Table I, line 4: a threat on the line → the leader-follower solve; every point of the

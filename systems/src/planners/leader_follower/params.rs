@@ -39,6 +39,20 @@ pub enum Greedy {
     Escape,
 }
 
+/// Which way the escaping M2's boundary follow goes round its threats ([`Greedy::Escape`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum FollowSide {
+    /// Ours: both ways followed ahead over the known threats (`core::FOLLOW_LOOKAHEAD`
+    /// events each) and the one that ends nearer the target taken, as TangentBug chooses its
+    /// way round by what its range sensor shows (Kamon, Rivlin & Rimon 1998); the nearest
+    /// threat's side on a tie or when neither can be flown.
+    #[default]
+    Lookahead,
+    /// Round the nearest known threat on the side away from the line to the target (the
+    /// ablation; a fixed rule as in Bug2): in a cluster it often picks the way back.
+    NearestThreat,
+}
+
 /// How M1's two levels score a waypoint.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub enum M1Model {
@@ -86,6 +100,9 @@ pub struct LeaderFollowerParams {
     /// M2: its largest yaw rate, rad/s. Table II's M2 local smoothness tops out at 0.1571 =
     /// 2·π/40 (a full reversal) in four scenarios and is π/40 in (V), so π/40.
     pub m2_max_yaw_rate: f64,
+    /// M2 with `Escape`: which way a boundary follow goes round (`Lookahead`, default, or
+    /// `NearestThreat`, the ablation; see [`FollowSide`]).
+    pub m2_follow_side: FollowSide,
 }
 
 impl Default for LeaderFollowerParams {
@@ -105,6 +122,7 @@ impl Default for LeaderFollowerParams {
             m2_greedy: Greedy::Escape,
             m1_model: M1Model::Ours,
             m2_max_yaw_rate: PI / 40.0,
+            m2_follow_side: FollowSide::Lookahead,
         }
     }
 }
@@ -118,6 +136,13 @@ pub const MAX_TIME_STEPS: f64 = 100_000.0;
 pub const COST_FIELD_SIDES: usize = 16;
 /// Line 3 tries at most this many turn lengths (`Setup::turn_hard`).
 pub const TURN_HARD_STEPS: usize = 1000;
+/// When the target lies inside the hard turn's circle, line 3 first tries at most this many
+/// straight legs (one turning radius's flight each, `Setup::straight_out`), each followed by
+/// a hard turn.
+pub const STRAIGHT_OUT_LEGS: usize = 4;
+/// [`Greedy::Escape`] with [`FollowSide::Lookahead`]: events each side of a boundary follow
+/// is flown ahead (over the known threats) to choose the side.
+pub const FOLLOW_LOOKAHEAD: u32 = 20;
 
 impl LeaderFollowerParams {
     /// An upper bound on the work of one planning event, in risk terms (one threat's term of
@@ -138,13 +163,21 @@ impl LeaderFollowerParams {
             + std::f64::consts::TAU * self.speed / omega
             + self.speed * interval)
             / self.sample_spacing;
-        let candidates = f64::from(self.yaw_rate_steps) + TURN_HARD_STEPS as f64;
+        let candidates = f64::from(self.yaw_rate_steps) + ((1 + STRAIGHT_OUT_LEGS) * (1 + TURN_HARD_STEPS)) as f64;
         let corners = COST_FIELD_SIDES as f64 * threats;
         let times = (sensor_range / self.speed / self.time_step).ceil().max(1.0);
         let m = threats.max(1.0);
         let loiter = 2.0 * std::f64::consts::TAU * self.speed / omega / self.sample_spacing + 2.0;
         let pairs = f64::from(self.yaw_rate_steps) * times;
-        candidates * points * m + pairs * loiter * m + (corners + 1.0) * (corners + 1.0) * m + pairs * (corners + 1.0) * m
+        // The escaping M2's side choice: both sides flown ahead, each event every yaw rate's
+        // interval arc and loiter check.
+        let lookahead = if self.method == Method::M2 && self.m2_greedy == Greedy::Escape && self.m2_follow_side == FollowSide::Lookahead {
+            let interval_points = self.speed * self.interval / self.sample_spacing + 1.0;
+            2.0 * f64::from(FOLLOW_LOOKAHEAD) * f64::from(self.yaw_rate_steps) * (interval_points + loiter + 1.0) * m
+        } else {
+            0.0
+        };
+        candidates * points * m + pairs * loiter * m + (corners + 1.0) * (corners + 1.0) * m + pairs * (corners + 1.0) * m + lookahead
     }
 
 
