@@ -240,6 +240,13 @@ pub struct SceneEntityDeletion {
     pub id: String,
 }
 
+impl SceneEntityDeletion {
+    /// Deletes every entity of the channel (applied before the update's entities).
+    pub fn all(timestamp_ns: u64) -> Self {
+        Self { timestamp: Time::from_ns(timestamp_ns), kind: 1, id: String::new() }
+    }
+}
+
 /// `foxglove.SceneUpdate`.
 #[derive(Debug, Clone, Serialize, Deserialize, Default)]
 pub struct SceneUpdate {

@@ -1,20 +1,26 @@
 //! `/beliefs`: what each `mpc` UAV believes of the obstacles (the circles it fitted to what
 //! its sensors saw, §4.2), coloured by its planning group, recorded at the recording rate
 //! when they change; `/mpc/groups`: the fleet's planning groups at the recording rate (their
-//! count, for Foxglove's Plot panel, and their members). The planner's own channels:
-//! declared in `Mpc::CHANNELS`, recorded in its record slot.
+//! count, for Foxglove's Plot panel, and their members); `/mpc/group_links`: the same groups
+//! drawn, a line from each group's centre to each member in the group's colour (what
+//! `sortie plot`, the animation and Foxglove's 3D panel show, as for any scene channel).
+//! The planner's own channels: declared in `Mpc::CHANNELS`, recorded in its record slot.
 
 use std::collections::BTreeMap;
 
 use bevy_ecs::prelude::*;
 use sortie_algorithms::geometry::Disc;
-use sortie_engine::components::Uav;
+use glam::DVec2;
+use sortie_engine::components::{Pose, Uav};
 use sortie_engine::replay::{Channel, ChannelSchema};
 use sortie_engine::replay::foxglove::*;
 use sortie_engine::replay::record::{ReplayBuffer, WORLD_FRAME, circle};
 
 /// The channel.
 pub const BELIEFS: Channel = Channel::scene("/beliefs");
+
+/// The planning groups drawn: one entity per group of two or more, `groups/<index>`.
+pub const GROUP_LINKS: Channel = Channel::scene("/mpc/group_links");
 
 /// The groups of the last tick (by UAV id), for `Hybrid`'s re-grouping interval: fleet
 /// state as a resource (registered by the planner's `build`; here, beside its recorder, because the plan, measure
@@ -89,15 +95,44 @@ const UNGROUPED: Color = Color::rgba(1.0, 0.4, 0.8, 0.7);
 #[derive(Resource, Debug, Default)]
 pub struct PublishedBeliefs(BTreeMap<u32, u32>);
 
-/// Record phase, at the recording rate: the groups, then one entity per UAV whose beliefs changed,
-/// `beliefs/<uav>`, replaced each time.
+/// The groups drawn at the recording rate: every entity replaced, one per group of two or
+/// more UAVs, a line from the members' centroid to each member (singletons draw nothing).
+fn record_group_links(buffer: &mut ReplayBuffer, groups: &FleetGroups, poses: &BTreeMap<u32, DVec2>) {
+    let now = buffer.now();
+    if !now.on_rate || groups.groups().is_empty() {
+        return;
+    }
+    let mut update = SceneUpdate::default();
+    update.deletions.push(SceneEntityDeletion::all(now.time_ns));
+    for (g, members) in groups.groups().iter().enumerate() {
+        let at: Vec<DVec2> = members.iter().filter_map(|id| poses.get(id).copied()).collect();
+        if at.len() < 2 {
+            continue;
+        }
+        let centre = at.iter().copied().sum::<DVec2>() / at.len() as f64;
+        let colour = GROUP_COLOURS[g % GROUP_COLOURS.len()];
+        let mut e = SceneEntity::new(now.time_ns, WORLD_FRAME, format!("groups/{g}"));
+        for p in &at {
+            e.lines.push(LinePrimitive::planar(LineType::Strip, &[centre, *p], 0.2, 1.5, colour));
+        }
+        e.metadata.push(KeyValuePair { key: "group".to_owned(), value: g.to_string() });
+        update.entities.push(e);
+    }
+    buffer.push_json(GROUP_LINKS, now.time_ns, &update);
+}
+
+/// Record phase, at the recording rate: the groups and their drawing, then one entity per UAV
+/// whose beliefs changed, `beliefs/<uav>`, replaced each time.
 pub fn record_beliefs(
     mut buffer: ResMut<ReplayBuffer>,
     mut published: ResMut<PublishedBeliefs>,
     groups: Res<FleetGroups>,
     believed: Query<(&Uav, &BelievedObstacles)>,
+    poses: Query<(&Uav, &Pose)>,
 ) {
     record_groups(&mut buffer, &groups);
+    let at: BTreeMap<u32, DVec2> = poses.iter().map(|(u, p)| (u.id, p.position)).collect();
+    record_group_links(&mut buffer, &groups, &at);
     let now = buffer.now();
     if !now.on_rate {
         return;

@@ -44,7 +44,7 @@ use crate::comms::Radio;
 use crate::kinematics::heading_error_to;
 use crate::perception::{Circle, ObstacleBeliefs};
 use sortie_algorithms::geometry::Disc;
-use super::record::{BELIEFS, BelievedObstacles, FleetGroups, GROUPS, PublishedBeliefs, record_beliefs};
+use super::record::{BELIEFS, BelievedObstacles, FleetGroups, GROUP_LINKS, GROUPS, PublishedBeliefs, record_beliefs};
 use crate::planners::{FleetMember, Planner, PlannerBuilder, PlannerConfig, require_same_params};
 use crate::sensing::radar_target_world;
 use crate::wall_time::Stopwatch;
@@ -735,7 +735,7 @@ impl Planner for Mpc {
             .min()
             .flight(),
     ];
-    const CHANNELS: &'static [Channel] = &[BELIEFS, GROUPS];
+    const CHANNELS: &'static [Channel] = &[BELIEFS, GROUPS, GROUP_LINKS];
     const BUDGETS: &'static [Budget] = &[QP_VARIABLES, SOLVER_WORK];
     type Params = MpcParams;
 
