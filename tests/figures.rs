@@ -213,13 +213,17 @@ fn report_plots_replace_the_earlier_figures_as_a_set() {
 
 /// Issue 37, part 1: a world plot draws the channels services and planners record, from the
 /// replay alone: a cachho replay its radio links, an MPC replay its believed circles (each a
-/// dashed layer group with lines in it), and a 100 km world gets km axes, not `100000`.
+/// dashed layer group with lines in it; MPC's groups too), and a 100 km world gets km axes, not `100000`.
 #[test]
 fn world_plots_draw_the_recorded_layers_and_km_axes() {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("sortie-layers-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    for (replay, layer) in [("paper001_cachho", "/links"), ("paper000_mpc_cross", "/beliefs")] {
+    for (replay, layer) in [
+        ("paper001_cachho", "/links"),
+        ("paper000_mpc_cross", "/beliefs"),
+        ("paper000_mpc_two_flights", "/mpc/group_links"),
+    ] {
         let svg = dir.join(format!("{replay}.svg"));
         sortie(&[
             "plot",
