@@ -102,3 +102,32 @@ fn field_dstar_needs_a_radar_and_one_byte_ids() {
         ],
     );
 }
+
+/// Issue 37, part 6: a `FieldDStar` UAV that writes no `limits` takes paper 004's UAV (Table
+/// 6's would be refused: its tracker needs turn_accel_max ≥ 2.4), and it flies; a field it
+/// does write is its own, the rest still the planner's (here too slow a turn: refused, naming
+/// the field).
+#[test]
+fn a_planner_declares_the_limits_its_uavs_default_to() {
+    let minimal = r#"(name: "minimal", world: (min: (0, 0), max: (200, 200)),
+        uavs: [(id: 1, start: (x: 10, y: 10), goal: (x: 190, y: 190),
+                sensors: [Radar(range: 40, fov: 1.6, beams: 33)], planner: FieldDStar())])"#;
+    let (code, stderr, wrote) = run_text("field_dstar_minimal", minimal);
+    assert_eq!(code, Some(0), "{stderr}");
+    assert!(wrote, "it flies");
+    let src = sortie_systems::Source::from_text("minimal", minimal).unwrap();
+    let limits = src.scenario.uavs[0].limits;
+    assert_eq!((limits.speed_max, limits.turn_rate_max, limits.turn_accel_max), (12.0, 1.2, 3.0), "paper 004's UAV");
+    let partial = minimal.replacen("sensors:", "limits: (turn_accel_max: 0.5), sensors:", 1);
+    let (code, stderr, wrote) = run_text("field_dstar_partial", &partial);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(!wrote);
+    assert!(
+        stderr.contains("uavs[0].limits.turn_accel_max: expected at least heading_gain × turn_rate_max = 2 × 1.2"),
+        "{stderr}"
+    );
+    // Other planners keep Table 6's.
+    let direct = minimal.replacen("planner: FieldDStar()", "planner: Direct()", 1);
+    let limits = sortie_systems::Source::from_text("direct", &direct).unwrap().scenario.uavs[0].limits;
+    assert_eq!(limits, sortie_engine::scenario::LimitsSpec::TABLE_6);
+}

@@ -112,6 +112,45 @@ pub fn parse_ron<T: DeserializeOwned>(origin: &str, text: &str) -> Result<T, Sce
     })
 }
 
+/// Gives each UAV whose planner declares default limits those defaults for every `limits`
+/// field its scenario text does not write (the text already parsed as a scenario).
+fn apply_planner_limits<P: PlannerChoice>(scenario: &mut Scenario<P>, text: &str) {
+    if scenario.uavs.iter().all(|u| u.planner.default_limits().is_none()) {
+        return;
+    }
+    let written = written_limit_fields(text);
+    for (i, uav) in scenario.uavs.iter_mut().enumerate() {
+        if let Some(defaults) = uav.planner.default_limits() {
+            let fields = written.get(i).map_or(&[][..], Vec::as_slice);
+            uav.limits = uav.limits.unwritten_from(fields, &defaults);
+        }
+    }
+}
+
+/// For each UAV in the text, the `limits` fields it writes (none when it writes no `limits`).
+fn written_limit_fields(text: &str) -> Vec<Vec<String>> {
+    let field = |map: &ron::Map, name: &str| {
+        map.iter().find(|(k, _)| **k == ron::Value::String(name.to_owned())).map(|(_, v)| v.clone())
+    };
+    let Ok(ron::Value::Map(top)) = ron_options().from_str::<ron::Value>(text) else { return Vec::new() };
+    let Some(ron::Value::Seq(uavs)) = field(&top, "uavs") else { return Vec::new() };
+    uavs.iter()
+        .map(|u| match u {
+            ron::Value::Map(u) => match field(u, "limits") {
+                Some(ron::Value::Map(l)) => l
+                    .keys()
+                    .filter_map(|k| match k {
+                        ron::Value::String(s) => Some(s.clone()),
+                        _ => None,
+                    })
+                    .collect(),
+                _ => Vec::new(),
+            },
+            _ => Vec::new(),
+        })
+        .collect()
+}
+
 /// The offending line with a caret under the column, like a compiler's.
 fn excerpt(text: &str, line: usize, col: usize) -> String {
     let Some(src) = text.lines().nth(line.saturating_sub(1)) else {
@@ -150,7 +189,8 @@ impl<P: PlannerChoice> ScenarioSource<P> {
         if text.len() as u64 > limits.scenario_bytes {
             return Err(ScenarioError::TooLarge { origin, bytes: text.len() as u64, limit: limits.scenario_bytes });
         }
-        let scenario: Scenario<P> = parse_ron(&origin, &text)?;
+        let mut scenario: Scenario<P> = parse_ron(&origin, &text)?;
+        apply_planner_limits(&mut scenario, &text);
         let issues = validate_with(&scenario, limits);
         if !issues.is_empty() {
             return Err(ScenarioError::Invalid { origin, issues });

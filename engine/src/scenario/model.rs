@@ -176,7 +176,8 @@ pub struct UavSpec<P> {
     /// Speed at tick 0, m/s; defaults to `limits.speed_min`.
     #[serde(default)]
     pub initial_speed: Option<f64>,
-    /// Kinematic limits, clamped every tick.
+    /// Kinematic limits, clamped every tick. A field not written takes the planner's own
+    /// default when it declares one (`field_dstar`: paper 004's UAV), else Table 6's.
     #[serde(default)]
     pub limits: LimitsSpec,
     /// Sensors mounted on this UAV.
@@ -206,13 +207,32 @@ pub struct LimitsSpec {
 
 impl Default for LimitsSpec {
     fn default() -> Self {
+        Self::TABLE_6
+    }
+}
+
+impl LimitsSpec {
+    /// Paper 000's Table 6, the limits of a UAV whose planner declares none of its own.
+    pub const TABLE_6: Self = Self {
+        speed_min: 10.0,
+        speed_max: 80.0,
+        turn_rate_max: 0.6,
+        accel_max: 20.0,
+        turn_accel_max: 0.3,
+        bank_max: None,
+    };
+
+    /// These limits with every field the scenario did not write (not in `written`) taken from
+    /// `defaults` (a planner's own, `PlannerChoice::default_limits`).
+    pub fn unwritten_from(self, written: &[String], defaults: &LimitsSpec) -> Self {
+        let keep = |field: &str| written.iter().any(|w| w == field);
         Self {
-            speed_min: 10.0,
-            speed_max: 80.0,
-            turn_rate_max: 0.6,
-            accel_max: 20.0,
-            turn_accel_max: 0.3,
-            bank_max: None,
+            speed_min: if keep("speed_min") { self.speed_min } else { defaults.speed_min },
+            speed_max: if keep("speed_max") { self.speed_max } else { defaults.speed_max },
+            turn_rate_max: if keep("turn_rate_max") { self.turn_rate_max } else { defaults.turn_rate_max },
+            accel_max: if keep("accel_max") { self.accel_max } else { defaults.accel_max },
+            turn_accel_max: if keep("turn_accel_max") { self.turn_accel_max } else { defaults.turn_accel_max },
+            bank_max: if keep("bank_max") { self.bank_max } else { defaults.bank_max },
         }
     }
 }

@@ -166,6 +166,11 @@ pub trait PlannerChoice: Clone + std::fmt::Debug + Send + Sync + Serialize + Des
     /// the fleet, the size of the fleet's problem): called once per scenario, so a fleet rule
     /// costs O(UAVs) and says each thing once.
     fn validate_fleets(_scenario: &Scenario<Self>, _issues: &mut Issues) {}
+    /// The limits a UAV flying this planner takes for the `limits` fields its scenario does
+    /// not write (`None`: Table 6's, [`super::model::LimitsSpec::TABLE_6`]).
+    fn default_limits(&self) -> Option<super::model::LimitsSpec> {
+        None
+    }
 }
 
 /// Validates a parsed scenario against the default [`Limits`]. An empty list means valid.

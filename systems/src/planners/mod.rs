@@ -12,7 +12,7 @@ use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
 use sortie_engine::metrics::{MetricDecl, RunReport};
 use sortie_engine::replay::Channel;
-use sortie_engine::scenario::{Budget, Issues, PlannerChoice, Scenario, UavSpec};
+use sortie_engine::scenario::{Budget, Issues, LimitsSpec, PlannerChoice, Scenario, UavSpec};
 use sortie_engine::schedule::configure_planner_sets;
 
 pub use registry::{FleetMember, Planner, PlannerBuilder, check_cruise_speed, require_same_params};
@@ -52,6 +52,12 @@ macro_rules! planners {
                     $( $(#[cfg($cfg)])? PlannerConfig::$variant(params) => {
                         <$module::$planner as Planner>::validate_uav(params, scenario, uav, path, issues)
                     } )+
+                }
+            }
+
+            fn default_limits(&self) -> Option<LimitsSpec> {
+                match self {
+                    $( $(#[cfg($cfg)])? PlannerConfig::$variant(_) => <$module::$planner as Planner>::DEFAULT_LIMITS, )+
                 }
             }
 

@@ -20,7 +20,7 @@ use serde::Serialize;
 use serde::de::DeserializeOwned;
 use sortie_engine::metrics::MetricDecl;
 use sortie_engine::replay::Channel;
-use sortie_engine::scenario::{Budget, Issues, Scenario, UavSpec};
+use sortie_engine::scenario::{Budget, Issues, LimitsSpec, Scenario, UavSpec};
 use sortie_engine::schedule::PlannerSet;
 
 use super::PlannerConfig;
@@ -43,6 +43,10 @@ pub trait Planner: 'static {
     /// [`PlannerBuilder::record`]. A replay message on a channel no planner of the run
     /// declared is refused by the writer.
     const CHANNELS: &'static [Channel] = &[];
+    /// The kinematic limits its UAVs take for the `limits` fields a scenario does not write
+    /// (`None`: Table 6's): a planner whose paper flies another airframe declares it, so a
+    /// scenario that names the planner and leaves `limits` out passes `check`.
+    const DEFAULT_LIMITS: Option<LimitsSpec> = None;
     /// The parameters a scenario gives: `serde(default, deny_unknown_fields)`, `Default` =
     /// the paper's table.
     type Params: Clone + std::fmt::Debug + PartialEq + Default + Send + Sync + Serialize + DeserializeOwned + 'static;

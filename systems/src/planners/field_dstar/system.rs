@@ -18,7 +18,7 @@ use sortie_engine::components::*;
 use sortie_engine::events::{EventKind, EventLog};
 use sortie_engine::metrics::{MetricDecl, PlannerMetrics, PlanningWallTime};
 use sortie_engine::scenario::limits::count;
-use sortie_engine::scenario::{Issues, Scenario, SensorSpec, UavSpec};
+use sortie_engine::scenario::{Issues, LimitsSpec, Scenario, SensorSpec, UavSpec};
 
 use super::cost_map::{GridRoute, RadarMap};
 use super::params::{FieldDStarParams, LeaderLoss, MAX_BUFFER_CELLS};
@@ -477,7 +477,7 @@ fn check_tracker_fits_limits(params: &FieldDStarParams, uav: &UavSpec<PlannerCon
         issues.push(
             format!("{path}.limits.turn_accel_max"),
             format!(
-                "expected at least heading_gain × turn_rate_max = {} × {} = {} rad/s² for field_dstar's heading tracker, found {}: the UAV would weave behind its own corrections; raise turn_accel_max (paper 004's UAV: limits: (speed_min: 2, speed_max: 12, turn_rate_max: 1.2, accel_max: 4, turn_accel_max: 3))",
+                "expected at least heading_gain × turn_rate_max = {} × {} = {} rad/s² for field_dstar's heading tracker, found {}: the UAV would weave behind its own corrections; raise turn_accel_max, or leave the fields out for field_dstar's own (paper 004's UAV: limits: (speed_min: 2, speed_max: 12, turn_rate_max: 1.2, accel_max: 4, turn_accel_max: 3))",
                 sortie_engine::scenario::number(gain),
                 sortie_engine::scenario::number(omega),
                 sortie_engine::scenario::number(needed),
@@ -626,6 +626,11 @@ pub struct FieldDStar;
 
 impl Planner for FieldDStar {
     const NAME: &'static str = NAME;
+    /// Paper 004's UAV as `scenarios/paper004/` flies it (2–12 m/s, and the turn limits its
+    /// heading tracker needs: `check_tracker_fits_limits`), for the `limits` fields a
+    /// scenario does not write.
+    const DEFAULT_LIMITS: Option<LimitsSpec> =
+        Some(LimitsSpec { speed_min: 2.0, speed_max: 12.0, turn_rate_max: 1.2, accel_max: 4.0, turn_accel_max: 3.0, bank_max: None });
     const METRICS: &'static [MetricDecl] = &[
         MetricDecl::new("replans", "", "plans after the first (the map changed on the path)"),
         MetricDecl::new("expanded_nodes", "", "search nodes expanded over every plan").lower(),
