@@ -14,6 +14,7 @@ use serde::Serialize;
 
 use crate::experiment::{Experiment, Reference};
 use crate::results::{RUN_METRICS, ResultLine, RunKey, RunStatus, read_results_file};
+use crate::results::{event_flag, event_sample};
 pub use crate::stats::Summary;
 use crate::tables::{LaidOut, PairedRow, lay_out, paired_rows, variant_key};
 
@@ -132,21 +133,6 @@ pub struct SurvivalRow {
     pub variant: String,
     pub metric: String,
     pub survival: crate::stats::Survival,
-}
-
-/// Whether `metric` is a censored time to an event, and then the metric that says a run saw
-/// it, as the results name it: a planner metric's flag is its planner's (`pm.<flag>`) or, if
-/// the run has none, the run metric `<flag>` (e.g. `success`).
-pub(crate) fn event_flag(metric: &str) -> Option<Vec<String>> {
-    let flag = crate::results::metric_decl(metric)?.event?;
-    Some(if metric.starts_with("pm.") { vec![format!("pm.{flag}"), flag.to_owned()] } else { vec![flag.to_owned()] })
-}
-
-/// One run's (time, event seen) for a censored `metric` whose event `flag` is [`event_flag`]'s.
-pub(crate) fn event_sample(line: &ResultLine, metric: &str, flag: &[String]) -> Option<(f64, bool)> {
-    let t = line.metrics.get(metric).copied().flatten()?;
-    let seen = flag.iter().find_map(|f| line.metrics.get(f).copied().flatten());
-    Some((t, seen.is_some_and(|v| v > 0.0)))
 }
 
 /// The survival summary of every censored metric of `metrics`, per group in `order`.

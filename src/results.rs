@@ -558,3 +558,18 @@ pub fn read_results_file(path: &Path) -> std::io::Result<ResultsFile> {
     }
     Ok(out)
 }
+
+/// Whether `metric` is a censored time to an event, and then the metric that says a run saw
+/// it, as the results name it: a planner metric's flag is its planner's (`pm.<flag>`) or, if
+/// the run has none, the run metric `<flag>` (e.g. `success`).
+pub fn event_flag(metric: &str) -> Option<Vec<String>> {
+    let flag = metric_decl(metric)?.event?;
+    Some(if metric.starts_with("pm.") { vec![format!("pm.{flag}"), flag.to_owned()] } else { vec![flag.to_owned()] })
+}
+
+/// One run's (time, event seen) for a censored `metric` whose event `flag` is [`event_flag`]'s.
+pub fn event_sample(line: &ResultLine, metric: &str, flag: &[String]) -> Option<(f64, bool)> {
+    let t = line.metrics.get(metric).copied().flatten()?;
+    let seen = flag.iter().find_map(|f| line.metrics.get(f).copied().flatten());
+    Some((t, seen.is_some_and(|v| v > 0.0)))
+}

@@ -194,9 +194,9 @@ pub fn lay_out(
             .iter()
             .find(|p| p.scenario == scenario && &p.variant == variant && p.metric == layout.metric)
             .map(|p| p.value);
-        if let Some(flag) = crate::report::event_flag(&layout.metric) {
+        if let Some(flag) = crate::results::event_flag(&layout.metric) {
             let sample: Vec<(f64, bool)> =
-                runs.iter().filter_map(|l| crate::report::event_sample(l, &layout.metric, &flag)).collect();
+                runs.iter().filter_map(|l| crate::results::event_sample(l, &layout.metric, &flag)).collect();
             return Cell { summary: None, survival: Survival::of(&sample, None), paper };
         }
         let values: Vec<f64> = runs.iter().filter_map(|l| l.metrics.get(&layout.metric).copied().flatten()).collect();
