@@ -12,7 +12,9 @@ systems/src/planners/mpc/crosscheck.rs), builds the same nonlinear program for e
              |v_k - v_{k-1}| <= dv, |w_k - w_{k-1}| <= dw,
              |p - c_m| >= r_m + r_safe and |p_i - p_j| >= d_safe at every step and at the
              terminal extension points (flying on at v_{N-1}, the turn rate unwound to zero
-             at the rate limit), and |p - c_m| >= r_m + r_safe at the stopping point;
+             at the rate limit), and |p - c_m| >= r_m + r_safe at 8 points along the stopping
+             line (each obstacle row as |p - c_m|^2 - h^2 >= (r_m + r_safe)^2, h half the
+             longer chord to the sample's neighbours, so the chords keep clear too);
              for problems logged in flight also |p_i - q_j(k)| >= d_safe from the predicted
              positions q_j of the UAVs outside the group, and the world's rectangle on the
              horizon and the stopping point,
@@ -103,9 +105,10 @@ def build(p, ca, ipopt_options=None):
         e0 = math.remainder(a["start"][2] - tth, 2 * math.pi)
         heading = e0 + (pth - a["start"][2])
         cost += w["terminal"] * ((px - tx) ** 2 + (py - ty) ** 2) / reach**2 + w["heading"] * heading**2 + running / n
+        chords = half_chords_squared(ca.fmax, a["start"], pts, n)
         for c in a["obstacles"]:
-            for qx, qy, _ in pts:
-                constrain((qx - c[0]) ** 2 + (qy - c[1]) ** 2, (c[2] + p["r_safe"]) ** 2, inf)
+            for (qx, qy, _), h2 in zip(pts, chords):
+                constrain((qx - c[0]) ** 2 + (qy - c[1]) ** 2 - h2, (c[2] + p["r_safe"]) ** 2, inf)
         if p.get("arena"):
             # The world's edge binds the horizon and the stopping point (not the extension).
             x_lo, y_lo, x_hi, y_hi = p["arena"]
@@ -141,8 +144,8 @@ def build(p, ca, ipopt_options=None):
 def continuation(m, x, y, th, v, w, p):
     """The terminal extension and the stopping point, as sortie builds them (nmpc.rs):
     points every `stride` steps flying on at v with the turn rate unwound to zero at the rate
-    limit, then the point reached by braking to v_min plus the turning radius at v_min,
-    straight ahead (obstacles only: its step is None). `m` is casadi or math."""
+    limit, then 8 points along the line to where braking to v_min plus the turning radius at
+    v_min takes it, straight ahead (obstacles only: their step is None). `m` is casadi or math."""
     dt, b, ext = p["dt"], p["bounds"], p["extension"]
     n, out, held = p["steps"], [], 0
     qx, qy, qth = x, y, th
@@ -160,8 +163,37 @@ def continuation(m, x, y, th, v, w, p):
     if ext["samples"] > 0 and b["dv_max"] > 0 and b["w_max"] > 0:
         decel = b["dv_max"] / dt
         dist = fmax(v * v - b["v_min"] ** 2, 0) / (2 * decel) + b["v_min"] / b["w_max"]
-        out.append((x + dist * m.cos(th), y + dist * m.sin(th), None))
+        for j in range(1, STOP_SAMPLES + 1):
+            f = j / STOP_SAMPLES
+            out.append((x + f * dist * m.cos(th), y + f * dist * m.sin(th), None))
     return out
+
+
+# The stopping line is checked at this many points from p_N to its end (nmpc.rs STOP_SAMPLES).
+STOP_SAMPLES = 8
+
+
+def half_chords_squared(fmax, start, pts, n):
+    """h^2 per sample as sortie's `chord_halves`: half the longer chord to its neighbours
+    along its path (start -> horizon -> extension; p_N -> stopping samples). The obstacle
+    constraint is |q - c|^2 - h^2 >= (r + r_safe)^2, which keeps the chords outside too."""
+    quarter = [0.0] * len(pts)
+
+    def link(a, b):
+        (ax, ay) = (start[0], start[1]) if a is None else pts[a][:2]
+        d2 = ((pts[b][0] - ax) ** 2 + (pts[b][1] - ay) ** 2) / 4
+        if a is not None:
+            quarter[a] = fmax(quarter[a], d2)
+        quarter[b] = fmax(quarter[b], d2)
+
+    for b, (_, _, step) in enumerate(pts):
+        if b == 0:
+            link(None, 0)
+        elif step is None and pts[b - 1][2] is not None:
+            link(n - 1, b)
+        else:
+            link(b - 1, b)
+    return quarter
 
 
 def position_at(track, step):
@@ -213,9 +245,10 @@ def evaluate(p, controls):
         tx, ty, tth = a["target"]
         e = math.remainder(th - tth, 2 * math.pi)
         cost += w["terminal"] * ((x - tx) ** 2 + (y - ty) ** 2) / reach**2 + w["heading"] * e * e + running / n
+        chords = half_chords_squared(max, a["start"], [(qx, qy, s_) for (qx, qy), s_ in zip(pts, steps_of)], n)
         for c in a["obstacles"]:
-            for px, py in pts:
-                worst = max(worst, c[2] + p["r_safe"] - math.hypot(px - c[0], py - c[1]))
+            for (px, py), h2 in zip(pts, chords):
+                worst = max(worst, math.sqrt((c[2] + p["r_safe"]) ** 2 + h2) - math.hypot(px - c[0], py - c[1]))
         if p.get("arena"):
             x_lo, y_lo, x_hi, y_hi = p["arena"]
             for (px, py), step in zip(pts, steps_of):

@@ -222,6 +222,9 @@ struct Rollout {
     thetas: Vec<f64>,
     /// Unwrapped θ_N.
     theta_end: f64,
+    /// Per sample, half the longer chord to its neighbours on the path it lies on (the
+    /// horizon, then the extension; p_N, then the stopping samples): see [`chord_halves`].
+    half_chord: Vec<f64>,
 }
 
 /// Eq. (3) over the horizon: θ_{k+1} = θ_k + ω_k Δt, p_{k+1} = p_k + Δt v_k (cos θ_{k+1},
@@ -302,18 +305,55 @@ fn roll_out(start: Pose, controls: &[Control], dt: f64, ext: Extension, unwind: 
         let v = last.speed_mps;
         let brake = (v * v - stop.v_min * stop.v_min).max(0.0) / (2.0 * stop.decel);
         let dist = brake + stop.tail;
-        points.push(p + dir * dist);
-        steps.push(STOP);
-        let dv = if v > stop.v_min { dir * (v / stop.decel) } else { DVec2::ZERO };
-        forms.push((n, dv, perp * dist, DVec2::ZERO));
-        let mut r = row.clone();
-        r[2 * (n - 1)] += dv;
-        for j in 0..n {
-            r[2 * j + 1] += perp * (dist * dt);
+        let d_dist_dv = if v > stop.v_min { v / stop.decel } else { 0.0 };
+        for j in 1..=STOP_SAMPLES {
+            let f = j as f64 / STOP_SAMPLES as f64;
+            points.push(p + dir * (dist * f));
+            steps.push(STOP);
+            let dv = dir * (d_dist_dv * f);
+            forms.push((n, dv, perp * (dist * f), DVec2::ZERO));
+            let mut r = row.clone();
+            r[2 * (n - 1)] += dv;
+            for k in 0..n {
+                r[2 * k + 1] += perp * (dist * f * dt);
+            }
+            jac.push(r);
         }
-        jac.push(r);
     }
-    Rollout { poses, points, steps, jac, forms, thetas, theta_end: theta }
+    let half_chord = chord_halves(start.position, &points, &steps, n);
+    Rollout { poses, points, steps, jac, forms, thetas, theta_end: theta, half_chord }
+}
+
+/// The stopping line is checked at this many points, evenly spaced from p_N to its end.
+const STOP_SAMPLES: usize = 8;
+
+/// Per sample, h = half the longer of the chords joining it to its neighbours along its
+/// path: the horizon from the start through p_N and on along the extension, and the stopping
+/// line from p_N. A distance constraint ‖q − c‖² − h² ≥ ρ² at both ends of a chord of length
+/// 2h keeps the whole chord at ρ or more from c (the foot of the perpendicular from c lies
+/// within h of one end), so an obstacle cannot slip between two samples: at 80 m/s the
+/// extension's samples lie 40 m apart, and a chord skimming an inflated circle of radius 45 m
+/// dips 4.2 m into it at points that are each outside (issue 32: the `mpc_swap` trap).
+fn chord_halves(start: DVec2, points: &[DVec2], steps: &[usize], n: usize) -> Vec<f64> {
+    let mut half = vec![0.0f64; points.len()];
+    let link = |a: Option<usize>, from: DVec2, b: usize, half: &mut Vec<f64>| {
+        let h = 0.5 * from.distance(points[b]);
+        if let Some(a) = a {
+            half[a] = half[a].max(h);
+        }
+        half[b] = half[b].max(h);
+    };
+    let end = n.checked_sub(1);
+    for (b, &step) in steps.iter().enumerate() {
+        let a = match step {
+            _ if b == 0 => None,
+            STOP if steps[b - 1] != STOP => end,
+            _ => Some(b - 1),
+        };
+        let from = a.map_or(start, |a| points[a]);
+        link(a, from, b, &mut half);
+    }
+    half
 }
 
 /// The step index of the stopping sample (see [`roll_out`]).
@@ -502,7 +542,8 @@ fn unit_or_x(d: DVec2) -> DVec2 {
 }
 
 /// Per sample and believed obstacle of agent `a`: the outward normal of the half-plane that
-/// stands for the circle, and the gap g = nᵀ(p − c) − (r + r_safe) (violated when negative).
+/// stands for the circle, and the gap g = nᵀ(p − c) − √(ρ² + h²), ρ = r + r_safe, h the
+/// sample's half chord ([`chord_halves`]; violated when negative).
 /// Outside, or inside on the near side, n is the sample's own direction from the centre (the
 /// tangent half-plane: g is the distance to the inflated circle). Inside and past the centre,
 /// n is the direction at the last sample outside (the side the path came from): the
@@ -517,12 +558,14 @@ fn obstacle_gaps(p: &Problem, a: &Agent, r: &Rollout) -> Vec<Vec<(DVec2, f64)>> 
         .collect();
     r.points
         .iter()
-        .map(|&pos| {
+        .zip(&r.half_chord)
+        .map(|(&pos, &h)| {
             a.obstacles
                 .iter()
                 .zip(approach.iter_mut())
                 .map(|(c, approach)| {
-                    let (d, limit) = (pos - c.center, c.radius + p.r_safe);
+                    let rho = c.radius + p.r_safe;
+                    let (d, limit) = (pos - c.center, (rho * rho + h * h).sqrt());
                     let own = unit_or_x(d);
                     let normal = if d.length() >= limit {
                         *approach = Some(own);
@@ -1065,5 +1108,51 @@ mod tests {
         assert!(before > 30.0, "the guess flies through: {before}");
         let s = solve(&p, &SqpSettings { max_iterations: 60, tolerance: 1e-6, ..SqpSettings::default() });
         assert!(s.violation <= 0.5, "{:?} after {} iterations: violation {}", s.status, s.iterations, s.violation);
+    }
+
+    /// Issue 32's `mpc_swap` trap: at 80 m/s the extension's samples lie 40 m apart, and a
+    /// continuation skimming an obstacle with every sample outside r + r_safe cut 4 m into
+    /// it between two of them. With the chord term the samples' gaps see it.
+    #[test]
+    fn a_chord_between_two_samples_cannot_cut_into_an_obstacle() {
+        let start = pose(0.0, 0.0, 0.0);
+        let u = vec![Control { speed_mps: 80.0, turn_rate_radps: 0.0 }; 15];
+        let r = roll_out(start, &u, 0.1, Extension::default(), 0.03, None);
+        // The horizon ends at x = 120 and the extension's samples lie at x = 160, 200, 240,
+        // 280. A circle with r + r_safe = 45 centred 44 m below x = 220: the chord from 200 to
+        // 240 passes 1 m inside it, both its ends 48.3 m from the centre.
+        let rho = 45.0;
+        let centre = DVec2::new(220.0, -44.0);
+        let samples: Vec<usize> = (0..r.points.len()).filter(|&s| r.points[s].distance(centre) < rho + 30.0).collect();
+        assert!(samples.iter().all(|&s| r.points[s].distance(centre) > rho), "every sample is outside ρ by itself");
+        let a = agent(1, start, pose(600.0, 0.0, 0.0), vec![Circle { center: centre, radius: rho - 5.0 }]);
+        let mut p = problem(vec![a]);
+        p.extension = Extension::default();
+        let gaps = obstacle_gaps(&p, &p.agents[0], &r);
+        let worst = gaps.iter().map(|g| g[0].1).fold(f64::INFINITY, f64::min);
+        assert!(worst < -0.5, "the chord passing 44 m from the centre is seen: least gap {worst}");
+    }
+
+    /// The chord bound itself: two ends each with ‖q − c‖² − h² ≥ ρ² (2h their distance)
+    /// keep every point between them at ρ or more from c.
+    #[test]
+    fn ends_that_meet_the_chord_bound_keep_the_chord_clear() {
+        let rho = 45.0;
+        let mut checked = 0;
+        let grid: Vec<DVec2> = (-12..=12).flat_map(|i| (-12..=12).map(move |j| DVec2::new(f64::from(i) * 9.7, f64::from(j) * 10.3))).collect();
+        for (k, &a) in grid.iter().enumerate() {
+            for &b in grid.iter().skip(k + 1).step_by(7) {
+                let h2 = a.distance_squared(b) / 4.0;
+                if a.length_squared() - h2 < rho * rho || b.length_squared() - h2 < rho * rho {
+                    continue;
+                }
+                checked += 1;
+                for i in 0..=50 {
+                    let point = a.lerp(b, f64::from(i) / 50.0);
+                    assert!(point.length() >= rho - 1e-9, "{a} → {b} passes {} from the centre", point.length());
+                }
+            }
+        }
+        assert!(checked > 1_000, "only {checked} chords met the bound");
     }
 }
