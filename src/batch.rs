@@ -193,11 +193,16 @@ fn job_of(experiment: &str, run: &RunSpec, record_dir: Option<&Path>, allow_larg
 /// One run, where the options say: in this process, or in a child under limits.
 fn run_one(experiment: &str, run: &RunSpec, record_dir: Option<&Path>, opts: &BatchOptions) -> ResultLine {
     let job = job_of(experiment, run, record_dir, opts.allow_large);
-    match (&opts.isolation, &run.source) {
+    let mut line = match (&opts.isolation, &run.source) {
         (_, Err(e)) => job.failed(format!("invalid override: {e}")),
         (Isolation::InProcess, Ok(src)) => execute(&job, src),
         (Isolation::Process(limits), Ok(_)) => run_in_child(&job, limits),
-    }
+    };
+    line.time_limit_s = match &opts.isolation {
+        Isolation::Process(limits) => limits.timeout.map(|t| t.as_secs_f64()),
+        Isolation::InProcess => None,
+    };
+    line
 }
 
 /// An exclusive lock on the output folder, held for the batch: a second writer is refused.

@@ -375,7 +375,10 @@ pub fn ompl_logs(lines: &[ResultLine], experiment: &str, started: Option<&str>) 
         let _ = writeln!(s, "Starting at {}", started.unwrap_or("1970-01-01 00:00:00"));
         let _ = writeln!(s, "<<<|\nsortie experiment {experiment}, scenario {scenario}\n|>>>");
         let _ = writeln!(s, "0 is the random seed");
-        let _ = writeln!(s, "0 seconds per run");
+        // The runs' wall-time limit (`--run-timeout`); 0 where none is known (in-process runs,
+        // lines of earlier builds).
+        let limit = runs.iter().filter_map(|l| l.time_limit_s).fold(0.0, f64::max);
+        let _ = writeln!(s, "{limit} seconds per run");
         let _ = writeln!(s, "0 MB per run");
         let total: f64 = runs
             .iter()

@@ -186,6 +186,11 @@ pub struct ResultLine {
     /// Per-iteration series planners reported (e.g. `pso_best_length`), for convergence plots.
     #[serde(default)]
     pub curves: Vec<PlannerCurve>,
+    /// The wall-time limit the run had (`sortie batch --run-timeout`), s; absent for runs
+    /// without one (`--in-process`) and on lines of earlier builds. OMPL's logs print it as
+    /// "seconds per run".
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_limit_s: Option<f64>,
 }
 
 impl ResultLine {
@@ -205,6 +210,7 @@ impl ResultLine {
             metrics: BTreeMap::from([("success".to_owned(), Some(0.0))]),
             report: None,
             curves: Vec::new(),
+            time_limit_s: None,
         }
     }
 

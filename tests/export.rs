@@ -31,7 +31,8 @@ fn csv_and_sqlite_exports_agree_with_the_results_file() {
     .unwrap();
     let sortie = |args: &[&std::ffi::OsStr]| Command::new(env!("CARGO_BIN_EXE_sortie")).args(args).output().unwrap();
     let (exp, out) = (work.join("exp.ron"), work.join("out"));
-    let o = sortie(&["batch".as_ref(), exp.as_os_str(), "--out".as_ref(), out.as_os_str()]);
+    let o =
+        sortie(&["batch".as_ref(), exp.as_os_str(), "--out".as_ref(), out.as_os_str(), "--run-timeout=600".as_ref()]);
     assert_eq!(
         o.status.code(),
         Some(1),
@@ -52,6 +53,7 @@ fn csv_and_sqlite_exports_agree_with_the_results_file() {
     let log = std::fs::read_to_string(out.join("export/ompl/demo.log")).unwrap();
     let started = log.lines().find_map(|l| l.strip_prefix("Starting at ")).expect("a Starting at line");
     assert!(!started.starts_with("1970") && started.len() == 19, "the batch's real start date: {started}");
+    assert!(log.lines().any(|l| l == "600 seconds per run"), "each run's time limit (--run-timeout 600): {log}");
 }
 
 /// The OMPL round trip: sortie's benchmark logs through OMPL's own `ompl_benchmark_statistics`
