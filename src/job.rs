@@ -60,13 +60,7 @@ pub fn execute(job: &WorkerJob, src: &Source) -> ResultLine {
         }
         Ok(Err(e)) => line.error = Some(e.to_string()),
         Ok(Ok(result)) => {
-            let timing = RunTiming {
-                bake_wall_s: result.bake_wall.as_secs_f64(),
-                run_wall_s: result.run_wall.as_secs_f64(),
-                plan_wall_s: result.plan_wall.as_secs_f64(),
-                plans: result.plans,
-                plan_quantiles_s: result.plan_wall_quantiles,
-            };
+            let timing = RunTiming::of(&result);
             line.metrics = run_metrics(&result.report, timing);
             // The floor every path length has: the mean start-to-goal distance of the fleet.
             let uavs = &src.scenario.uavs;

@@ -52,6 +52,12 @@ pub const RUN_METRICS: &[MetricDecl] = &[
     MetricDecl::new("bake_wall_s", "s", "wall time of the planners' bake before tick 0").lower(),
     MetricDecl::new("run_wall_s", "s", "wall time of the ticks").lower(),
     MetricDecl::new("plan_wall_s", "s", "wall time planners spent planning during the ticks").lower(),
+    MetricDecl::new(
+        "plan_wall_critical_s",
+        "s",
+        "per tick the longest plan, summed: the planning time had each tick's plans (MPC groups, UAVs) run in parallel",
+    )
+    .lower(),
     MetricDecl::new("replan_mean_wall_s", "s", "wall time of one plan during the ticks, mean").lower(),
     MetricDecl::new("plan_wall_median_s", "s", "wall time of one plan during the ticks, median").lower(),
     MetricDecl::new("plan_wall_p95_s", "s", "wall time of one plan during the ticks, 95th percentile").lower(),
@@ -330,11 +336,27 @@ pub struct RunTiming {
     pub plans: u64,
     /// Single plans' median, 95th percentile and maximum wall time, s.
     pub plan_quantiles_s: Option<(f64, f64, f64)>,
+    /// Per tick the longest plan, summed, s (every plan of a tick in parallel).
+    pub plan_critical_s: f64,
+}
+
+impl RunTiming {
+    /// A finished run's wall times.
+    pub fn of(result: &sortie_systems::RunResult) -> Self {
+        Self {
+            bake_wall_s: result.bake_wall.as_secs_f64(),
+            run_wall_s: result.run_wall.as_secs_f64(),
+            plan_wall_s: result.plan_wall.as_secs_f64(),
+            plans: result.plans,
+            plan_quantiles_s: result.plan_wall_quantiles,
+            plan_critical_s: result.plan_critical.as_secs_f64(),
+        }
+    }
 }
 
 /// Aggregates a run's report into the run-level metrics.
 pub fn run_metrics(r: &RunReport, timing: RunTiming) -> BTreeMap<String, Option<f64>> {
-    let RunTiming { bake_wall_s, run_wall_s, plan_wall_s, plans, plan_quantiles_s } = timing;
+    let RunTiming { bake_wall_s, run_wall_s, plan_wall_s, plans, plan_quantiles_s, plan_critical_s } = timing;
     let n = r.uavs.len().max(1) as f64;
     let mean = |f: &dyn Fn(&UavReport) -> Option<f64>| {
         let v: Vec<f64> = r.uavs.iter().filter_map(f).collect();
@@ -359,6 +381,7 @@ pub fn run_metrics(r: &RunReport, timing: RunTiming) -> BTreeMap<String, Option<
     m.insert("bake_wall_s".into(), Some(bake_wall_s));
     m.insert("run_wall_s".into(), Some(run_wall_s));
     m.insert("plan_wall_s".into(), Some(plan_wall_s));
+    m.insert("plan_wall_critical_s".into(), Some(plan_critical_s));
     // Per plan timed during the ticks (summed over the fleet), for planners that replan.
     m.insert("replan_mean_wall_s".into(), (plans > 0).then(|| plan_wall_s / plans as f64));
     m.insert("plan_wall_median_s".into(), plan_quantiles_s.map(|q| q.0));

@@ -324,6 +324,11 @@ pub struct PlanningWallTime {
     /// Plans by duration in logarithmic bins ([`WALL_BIN_RATIO`] wide from
     /// [`WALL_BIN_FLOOR_NS`]): fixed memory whatever the run's length; quantiles within 2 %.
     bins: Vec<u64>,
+    /// The critical path of the ticks closed so far: per tick, its longest plan, summed (the
+    /// planning time if every plan of a tick ran in parallel: one per MPC group, one per UAV).
+    critical_closed: std::time::Duration,
+    /// The tick being planned and its longest plan so far.
+    open_tick: Option<(u64, std::time::Duration)>,
 }
 
 /// The lower edge of the first duration bin, ns (shorter plans count in it).
@@ -334,8 +339,16 @@ pub const WALL_BIN_RATIO: f64 = 1.02;
 const WALL_BINS: usize = 1400;
 
 impl PlanningWallTime {
-    /// Adds one timed plan.
-    pub fn add(&mut self, elapsed: std::time::Duration) {
+    /// Adds one timed plan, made at `tick`.
+    pub fn add(&mut self, tick: u64, elapsed: std::time::Duration) {
+        match &mut self.open_tick {
+            Some((open, longest)) if *open == tick => *longest = (*longest).max(elapsed),
+            open => {
+                if let Some((_, longest)) = open.replace((tick, elapsed)) {
+                    self.critical_closed += longest;
+                }
+            }
+        }
         self.total += elapsed;
         self.plans += 1;
         self.longest = self.longest.max(elapsed);
@@ -346,6 +359,11 @@ impl PlanningWallTime {
         let bin =
             if ns <= WALL_BIN_FLOOR_NS { 0.0 } else { libm::log(ns / WALL_BIN_FLOOR_NS) / libm::log(WALL_BIN_RATIO) };
         self.bins[(bin as usize).min(WALL_BINS - 1)] += 1;
+    }
+
+    /// The critical path: per tick, the longest plan made in it, summed over the ticks.
+    pub fn critical_path(&self) -> std::time::Duration {
+        self.critical_closed + self.open_tick.map_or(std::time::Duration::ZERO, |(_, longest)| longest)
     }
 
     /// The q-quantile of single plans' durations (geometric middle of its bin), seconds;
@@ -420,6 +438,19 @@ impl PlannerMetrics {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The critical path takes each tick's longest plan: plans of one tick count as parallel.
+    #[test]
+    fn the_critical_path_sums_each_ticks_longest_plan() {
+        let ms = std::time::Duration::from_millis;
+        let mut wall = PlanningWallTime::default();
+        assert_eq!(wall.critical_path(), ms(0));
+        for (tick, t) in [(0, 3), (0, 5), (0, 1), (1, 2), (3, 4), (3, 7)] {
+            wall.add(tick, ms(t));
+        }
+        assert_eq!(wall.total, ms(22));
+        assert_eq!(wall.critical_path(), ms(5 + 2 + 7));
+    }
 
     #[test]
     fn a_run_aggregates_its_uavs_as_declared() {

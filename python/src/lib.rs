@@ -124,13 +124,7 @@ impl Scenario {
 type Finished<'py> = (String, String, Vec<String>, Option<Bound<'py, PyBytes>>);
 
 fn finished<'py>(py: Python<'py>, result: sortie_systems::RunResult) -> PyResult<Finished<'py>> {
-    let timing = sortie::results::RunTiming {
-        bake_wall_s: result.bake_wall.as_secs_f64(),
-        run_wall_s: result.run_wall.as_secs_f64(),
-        plan_wall_s: result.plan_wall.as_secs_f64(),
-        plans: result.plans,
-        plan_quantiles_s: result.plan_wall_quantiles,
-    };
+    let timing = sortie::results::RunTiming::of(&result);
     let metrics = sortie::results::run_metrics(&result.report, timing);
     let events = match &result.replay {
         Some(bytes) => ReadReplay::parse(bytes)

@@ -88,6 +88,9 @@ pub struct RunResult {
     pub plans: u64,
     /// Single plans' wall time: median, 95th percentile and maximum, seconds.
     pub plan_wall_quantiles: Option<(f64, f64, f64)>,
+    /// Per tick the longest plan, summed: the planning time had every plan of a tick (each
+    /// MPC group, each replanning UAV) run in parallel.
+    pub plan_critical: Duration,
 }
 
 /// A built simulation, ready to run.
@@ -234,7 +237,19 @@ impl Simulation {
             .quantile_s(0.5)
             .zip(planning.quantile_s(0.95))
             .map(|(median, p95)| (median, p95, planning.longest.as_secs_f64()));
-        Ok(RunResult { report, replay, fault, curves, bake_wall, run_wall, plan_wall, plans, plan_wall_quantiles })
+        let plan_critical = planning.critical_path();
+        Ok(RunResult {
+            report,
+            replay,
+            fault,
+            curves,
+            bake_wall,
+            run_wall,
+            plan_wall,
+            plans,
+            plan_wall_quantiles,
+            plan_critical,
+        })
     }
 
     /// An input resource a planner reads between ticks (`external`'s commands), for whoever

@@ -521,7 +521,7 @@ fn lead(
         let changes: &[(usize, usize, f64)] = if reason == "initial plan" { &[] } else { changed };
         let clock = Stopwatch::start();
         let plan = route.plan(frame.nearest_node(pose.position), changes).map_err(|e| format!("no route: {e:?}"))?;
-        ctx.wall.add(clock.elapsed());
+        ctx.wall.add(ctx.tick, clock.elapsed());
         let s = &mut fd.stats;
         s.replans += 1;
         s.expanded += plan.expanded;

@@ -149,7 +149,7 @@ pub fn plan_leader_follower(
                 Method::M1 => flight.setup.decide_m1(&situation),
                 Method::M2 => flight.setup.decide_m2(&situation, &mut flight.escape),
             };
-            wall.add(watch.elapsed());
+            wall.add(clock.tick, watch.elapsed());
             flight.smoothness.record(decision.omega);
             flight.lines[decision.line as usize] += 1;
             if matches!(trigger, Trigger::ThreatOnArc | Trigger::ThreatOnLine) {

@@ -208,7 +208,7 @@ pub fn plan_mpc(
         let problem = group_problem(&params, &group_members, &fleet_plans(&fleet, &group_members), dt, arena);
         let watch = Stopwatch::start();
         let solution = solve(&problem, &params.sqp);
-        wall.add(watch.elapsed());
+        wall.add(clock.tick, watch.elapsed());
         if let Some(log) = problem_log.as_mut() {
             log.problems.push(LoggedProblem { tick: clock.tick, problem: problem.clone(), status: solution.status });
         }
