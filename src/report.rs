@@ -387,6 +387,7 @@ pub fn markdown(r: &Report) -> String {
     if !r.paired.is_empty() {
         paired_markdown(&mut s, &r.paired);
     }
+    overview_markdown(&mut s, &r.rows);
     if !r.by_planner.is_empty() {
         let _ = writeln!(s, "\n## By planner (groups whose UAVs fly several planners; over every run and UAV)\n");
         let _ = writeln!(s, "| scenario | variant | planner | metric | n | mean ± 95 % CI | median [IQR] |");
@@ -468,6 +469,44 @@ pub fn markdown(r: &Report) -> String {
         }
     }
     s
+}
+
+/// One table per metric across every group (scenario × variant), in the report's order: the
+/// comparison a reader looks for first, which the per-group tables below spread over
+/// sections. Only with two groups or more.
+fn overview_markdown(s: &mut String, rows: &[Row]) {
+    let groups: std::collections::BTreeSet<(&str, &str)> =
+        rows.iter().map(|r| (r.scenario.as_str(), r.variant.as_str())).collect();
+    if groups.len() < 2 {
+        return;
+    }
+    let mut metrics: Vec<&str> = Vec::new();
+    for row in rows {
+        if !metrics.contains(&row.metric.as_str()) {
+            metrics.push(&row.metric);
+        }
+    }
+    let _ = writeln!(s, "\n## Overview: each metric across the groups");
+    for metric in metrics {
+        let unit = crate::results::metric_label(metric).1;
+        let flight = if crate::results::is_flight_metric(metric) { " †" } else { "" };
+        let unit = if unit.is_empty() { String::new() } else { format!(", {unit}") };
+        let _ = writeln!(s, "\n### {metric}{flight}{unit}\n");
+        let _ = writeln!(s, "| scenario | variant | n | mean ± 95 % CI | median [IQR] |");
+        let _ = writeln!(s, "| --- | --- | ---: | ---: | ---: |");
+        for row in rows.iter().filter(|r| r.metric == metric) {
+            let st = row.stats.as_ref();
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} |",
+                row.scenario,
+                row.variant,
+                st.map_or(0, |x| x.n),
+                st.map_or_else(|| "—".to_owned(), mean_ci),
+                st.map_or_else(|| "—".to_owned(), |x| format!("{} [{}, {}]", num(x.median), num(x.q1), num(x.q3)))
+            );
+        }
+    }
 }
 
 /// `mean ± half-width` of the 95 % CI (the mean alone for one run), both to the precision
@@ -673,8 +712,50 @@ pub fn csv(r: &Report) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::mean_ci;
+    use super::{Row, mean_ci, overview_markdown};
     use crate::stats::Summary;
+
+    fn row(scenario: &str, variant: &str, metric: &str, values: &[f64]) -> Row {
+        Row {
+            scenario: scenario.into(),
+            variant: variant.into(),
+            metric: metric.into(),
+            runs: values.len(),
+            failed: 0,
+            success_rate: 1.0,
+            stats: Summary::of(values),
+            paper: None,
+            paper_source: None,
+            ratio: None,
+            paper_unreachable: None,
+        }
+    }
+
+    /// The overview has one table per metric, each listing every group with its statistics;
+    /// a single group gets none (its own table says it all).
+    #[test]
+    fn the_overview_has_one_table_per_metric_across_the_groups() {
+        let rows = vec![
+            row("a", "x=1", "success", &[1.0, 1.0]),
+            row("a", "x=1", "path_length", &[10.0, 12.0]),
+            row("a", "x=2", "success", &[0.0, 1.0]),
+            row("a", "x=2", "path_length", &[20.0, 22.0]),
+        ];
+        let mut s = String::new();
+        overview_markdown(&mut s, &rows);
+        let success = s.find("### success").expect("a success table");
+        let length = s.find("### path_length").expect("a path_length table");
+        assert!(success < length, "in the report's order: {s}");
+        let (first, second) = s.split_at(length);
+        assert!(first.contains("| a | x=1 | 2 |") && first.contains("| a | x=2 | 2 |"), "{first}");
+        assert!(
+            second.contains("| a | x=1 | 2 | 11 ± 13 |") && second.contains("| a | x=2 | 2 | 21 ± 13 |"),
+            "{second}"
+        );
+        let mut one = String::new();
+        overview_markdown(&mut one, &rows[..2]);
+        assert!(one.is_empty(), "one group: no overview");
+    }
 
     /// The mean is printed to the decimal place of the CI's second significant digit, and a
     /// zero-width CI (float noise of equal values) as `± 0`, never `± 3.553e-15`.
