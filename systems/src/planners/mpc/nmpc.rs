@@ -233,10 +233,11 @@ struct Rollout {
 /// The extension points continue the unicycle from the horizon's end at v_{N−1}, its turn
 /// rate unwinding to zero as fast as the rate limit allows (`unwind` per step).
 ///
-/// With `stop`, one more sample, at step [`STOP`]: where the UAV would be after braking from
-/// p_N at full deceleration to v_min and turning a quarter circle at v_min, straight ahead:
-/// p_N + (max(v² − v_min², 0) / 2a + v_min/ω_max) (cos θ_N, sin θ_N), v = v_{N−1}. Obstacles and
-/// the world's edge bind it ("can it still get clear?"); other UAVs do not.
+/// With `stop`, [`STOP_SAMPLES`] more samples, at step [`STOP`], evenly spaced along the line
+/// to where the UAV would be after braking from p_N at full deceleration to v_min and turning
+/// a quarter circle at v_min, straight ahead: p_N + f (max(v² − v_min², 0) / 2a + v_min/ω_max)
+/// (cos θ_N, sin θ_N), f = 1/8 … 1, v = v_{N−1}. Obstacles and the world's edge bind them
+/// ("can it still get clear?"); other UAVs do not.
 fn roll_out(start: Pose, controls: &[Control], dt: f64, ext: Extension, unwind: f64, stop: Option<StopModel>) -> Rollout {
     let n = controls.len();
     let mut poses = Vec::with_capacity(n + 1);
@@ -356,7 +357,7 @@ fn chord_halves(start: DVec2, points: &[DVec2], steps: &[usize], n: usize) -> Ve
     half
 }
 
-/// The step index of the stopping sample (see [`roll_out`]).
+/// The step index of the stopping line's samples (see [`roll_out`]).
 const STOP: usize = usize::MAX;
 
 /// How a UAV gets clear from the end of its horizon: decelerating at `decel` to `v_min`, then
