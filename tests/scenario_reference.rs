@@ -106,16 +106,6 @@ fn generate(root: &Path) -> String {
         "`planner: Variant(…)` picks a UAV's planner; every parameter is optional (`Direct()` flies \
          with the defaults below). The list is `systems/src/planners/mod.rs`'s `planners!`.\n\n",
     );
-    out.push_str(
-        "**Default speeds differ by planner**, so arrival times compared across planners compare \
-         their speeds too: `Direct`, `PsoDubins` and `PotentialField` fly `cruise_speed` (20 m/s); \
-         `FieldDStar` 10 m/s on straight legs (paper 004's UAV); `LeaderFollower` a constant \
-         `speed` of 50 m/s (paper 003); `Mpc`'s cost pulls toward the UAV's `speed_max` (80 m/s \
-         with Table 6's limits); `Cachho` flies each segment at the speed that keeps the swarm \
-         together, at most the fleet's slowest `speed_max`; `Woa` moves one grid cell a tick; \
-         `External` flies what it is sent. Set the speeds (or the limits) alike before comparing \
-         planners head to head.\n\n",
-    );
     let entries = g.src.planner_entries();
     let names = sortie_systems::planners::NAMES;
     assert_eq!(entries.len(), names.len(), "the planners! list as parsed does not match the registry: {names:?}");
