@@ -91,14 +91,7 @@ mod tests {
 
     #[test]
     fn clamp_respects_every_limit() {
-        let limits = Limits(LimitsSpec {
-            speed_min: 10.0,
-            speed_max: 80.0,
-            turn_rate_max: 0.6,
-            accel_max: 20.0,
-            turn_accel_max: 0.3,
-            bank_max: None,
-        });
+        let limits = Limits(LimitsSpec::TABLE_6);
         let prev = Control { speed_mps: 20.0, turn_rate_radps: 0.0 };
         let c = clamp_command(ControlCommand { speed_mps: 100.0, turn_rate_radps: 5.0 }, prev, &limits, 0.1);
         assert_eq!(c.speed_mps, 22.0); // +a_max·dt

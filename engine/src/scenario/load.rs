@@ -129,9 +129,9 @@ fn apply_planner_limits<P: PlannerChoice>(scenario: &mut Scenario<P>, text: &str
 
 /// For each UAV in the text, the `limits` fields it writes (none when it writes no `limits`).
 fn written_limit_fields(text: &str) -> Vec<Vec<String>> {
-    let field = |map: &ron::Map, name: &str| {
-        map.iter().find(|(k, _)| **k == ron::Value::String(name.to_owned())).map(|(_, v)| v.clone())
-    };
+    fn field<'a>(map: &'a ron::Map, name: &str) -> Option<&'a ron::Value> {
+        map.iter().find(|(k, _)| matches!(k, ron::Value::String(s) if s == name)).map(|(_, v)| v)
+    }
     let Ok(ron::Value::Map(top)) = ron_options().from_str::<ron::Value>(text) else { return Vec::new() };
     let Some(ron::Value::Seq(uavs)) = field(&top, "uavs") else { return Vec::new() };
     uavs.iter()

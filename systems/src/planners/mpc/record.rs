@@ -97,11 +97,12 @@ pub struct PublishedBeliefs(BTreeMap<u32, u32>);
 
 /// The groups drawn at the recording rate: every entity replaced, one per group of two or
 /// more UAVs, a line from the members' centroid to each member (singletons draw nothing).
-fn record_group_links(buffer: &mut ReplayBuffer, groups: &FleetGroups, poses: &BTreeMap<u32, DVec2>) {
+fn record_group_links(buffer: &mut ReplayBuffer, groups: &FleetGroups, poses: &Query<(&Uav, &Pose)>) {
     let now = buffer.now();
     if !now.on_rate || groups.groups().is_empty() {
         return;
     }
+    let poses: BTreeMap<u32, DVec2> = poses.iter().map(|(u, p)| (u.id, p.position)).collect();
     let mut update = SceneUpdate::default();
     update.deletions.push(SceneEntityDeletion::all(now.time_ns));
     for (g, members) in groups.groups().iter().enumerate() {
@@ -131,8 +132,7 @@ pub fn record_beliefs(
     poses: Query<(&Uav, &Pose)>,
 ) {
     record_groups(&mut buffer, &groups);
-    let at: BTreeMap<u32, DVec2> = poses.iter().map(|(u, p)| (u.id, p.position)).collect();
-    record_group_links(&mut buffer, &groups, &at);
+    record_group_links(&mut buffer, &groups, &poses);
     let now = buffer.now();
     if !now.on_rate {
         return;
