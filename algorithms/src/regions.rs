@@ -35,6 +35,20 @@ impl Region {
         }
     }
 
+    /// The closed axis-aligned box around the region, grown by `pad` on every side: a point
+    /// or segment outside it cannot touch the region (a cheap test before the exact one).
+    pub fn bounding_box(&self, pad: f64) -> (DVec2, DVec2) {
+        let (lo, hi) = match self {
+            Region::Disc(Disc { center, radius }) => (*center - DVec2::splat(*radius), *center + DVec2::splat(*radius)),
+            Region::Convex { vertices } => {
+                vertices.iter().fold((DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)), |(lo, hi), v| {
+                    (lo.min(*v), hi.max(*v))
+                })
+            }
+        };
+        (lo - DVec2::splat(pad), hi + DVec2::splat(pad))
+    }
+
     /// Whether `p` lies strictly inside.
     pub fn contains(&self, p: DVec2) -> bool {
         match self {

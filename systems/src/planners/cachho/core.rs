@@ -40,6 +40,31 @@ pub struct CooperativeProblem {
     pub bounds: (DVec2, DVec2),
     pub params: CachhoParams,
     pub radio: PathLoss,
+    /// The bounding boxes of `keep_out` and `blockers` ([`Boxes::of`]): the objective tests a
+    /// region exactly only where a segment's box meets the region's.
+    pub keep_out_boxes: Boxes,
+    pub blocker_boxes: Boxes,
+}
+
+/// Regions' bounding boxes, grown by [`BOX_PAD_M`] (far above the rounding of world
+/// coordinates), so skipping a region whose box a segment's box misses never changes an
+/// answer: a point inside a region lies in its box, and a segment through it meets the box.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Boxes(Vec<(DVec2, DVec2)>);
+
+/// The padding of [`Boxes`], m.
+pub const BOX_PAD_M: f64 = 1e-3;
+
+impl Boxes {
+    pub fn of(regions: &[Region]) -> Self {
+        Self(regions.iter().map(|r| r.bounding_box(BOX_PAD_M)).collect())
+    }
+
+    /// Whether region `i`'s box meets the box of the segment `a`–`b`.
+    fn near(&self, i: usize, a: DVec2, b: DVec2) -> bool {
+        let (lo, hi) = (a.min(b), a.max(b));
+        self.0.get(i).is_none_or(|(rlo, rhi)| lo.x <= rhi.x && rlo.x <= hi.x && lo.y <= rhi.y && rlo.y <= hi.y)
+    }
 }
 
 /// One UAV's objective and what it is made of.
@@ -177,8 +202,13 @@ impl CooperativeProblem {
         let along: usize = path
             .windows(2)
             .map(|w| {
-                let hits = (0..per).filter(|&k| inside(w[0].lerp(w[1], k as f64 / per as f64))).count();
-                if hits == 0 && self.keep_out.iter().any(|r| r.segment_hits(w[0], w[1])) { 1 } else { hits }
+                let near: Vec<&Region> =
+                    self.keep_out.iter().enumerate().filter(|(i, _)| self.keep_out_boxes.near(*i, w[0], w[1])).map(|(_, r)| r).collect();
+                if near.is_empty() {
+                    return 0;
+                }
+                let hits = (0..per).filter(|&k| near.iter().any(|r| r.contains(w[0].lerp(w[1], k as f64 / per as f64)))).count();
+                if hits == 0 && near.iter().any(|r| r.segment_hits(w[0], w[1])) { 1 } else { hits }
             })
             .sum();
         (along + path.last().is_some_and(|g| inside(*g)) as usize) as u32
@@ -199,7 +229,9 @@ impl CooperativeProblem {
     }
 
     fn linked(&self, a: DVec2, b: DVec2) -> bool {
-        self.radio.linked_between(a, b, || !self.blockers.iter().any(|r| r.segment_hits(a, b)))
+        self.radio.linked_between(a, b, || {
+            !self.blockers.iter().enumerate().any(|(i, r)| self.blocker_boxes.near(i, a, b) && r.segment_hits(a, b))
+        })
     }
 }
 
@@ -415,6 +447,8 @@ mod tests {
         CooperativeProblem {
             starts,
             goals,
+            keep_out_boxes: Boxes::of(&keep_out),
+            blocker_boxes: Boxes::of(&keep_out),
             blockers: keep_out.clone(),
             keep_out,
             bounds: (DVec2::ZERO, DVec2::splat(100_000.0)),

@@ -18,7 +18,7 @@ use sortie_engine::metrics::{MetricDecl, PlannerMetrics};
 use sortie_engine::rng::RandomStream;
 use sortie_engine::scenario::{Budget, Issues, Scenario, number};
 
-use super::core::{CooperativeProblem, PlanGate, gate_plan, search};
+use super::core::{Boxes, CooperativeProblem, PlanGate, gate_plan, search};
 use super::params::CachhoParams;
 use crate::comms::{PathLoss, Radio};
 use crate::planner_channels::{STAGES, StagePaths};
@@ -60,11 +60,15 @@ pub fn bake_cachho(
     let radius = fleet.iter().map(|f| f.0.radius).fold(0.0, f64::max);
     let mut shapes: Vec<&Obstacle> = obstacles.iter().collect();
     shapes.sort_by_key(|o| o.id);
+    let keep_out: Vec<Region> = shapes.iter().map(|o| Region::from_shape(&o.shape, params.obstacle_margin + radius)).collect();
+    let blockers: Vec<Region> = shapes.iter().map(|o| Region::from_shape(&o.shape, 0.0)).collect();
     let problem = CooperativeProblem {
         starts: fleet.iter().map(|f| f.1.0.position).collect(),
         goals: fleet.iter().map(|f| f.2.position).collect(),
-        keep_out: shapes.iter().map(|o| Region::from_shape(&o.shape, params.obstacle_margin + radius)).collect(),
-        blockers: shapes.iter().map(|o| Region::from_shape(&o.shape, 0.0)).collect(),
+        keep_out_boxes: Boxes::of(&keep_out),
+        blocker_boxes: Boxes::of(&blockers),
+        keep_out,
+        blockers,
         bounds: (bounds.min, bounds.max),
         params: params.clone(),
         radio: PathLoss::new(params.comm),
