@@ -4,24 +4,17 @@
 //!
 //! `cargo bench --bench cachho_bake`.
 
+mod common;
+
 use criterion::{Criterion, criterion_group, criterion_main};
-use sortie_systems::{RunOptions, Simulation, Source};
+use sortie_systems::Source;
 
 fn bake(c: &mut Criterion) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper001/cachho.ron");
     let src = Source::from_file(&path).expect("the paper 001 scenario loads");
     let mut group = c.benchmark_group("cachho_bake");
     group.sample_size(10);
-    group.bench_function("table4_per_uav", |b| {
-        b.iter_batched(
-            || {
-                Simulation::new(&src, &RunOptions { seed: None, threads: 1, record: false, replay_thread: false })
-                    .unwrap()
-            },
-            |mut sim| sim.bake().unwrap(),
-            criterion::BatchSize::PerIteration,
-        );
-    });
+    group.bench_function("table4_per_uav", |b| common::bench_bake(b, &src));
     group.finish();
 }
 

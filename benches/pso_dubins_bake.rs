@@ -5,10 +5,12 @@
 //!
 //! `cargo bench --bench pso_dubins_bake`.
 
+mod common;
+
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use sortie_systems::Source;
 use sortie_systems::planners::PlannerConfig;
 use sortie_systems::planners::pso_dubins::Method;
-use sortie_systems::{RunOptions, Simulation, Source};
 
 fn bake(c: &mut Criterion) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper000/table3.ron");
@@ -25,16 +27,7 @@ fn bake(c: &mut Criterion) {
         } else {
             group.throughput(Throughput::Elements(1));
         }
-        group.bench_function(format!("{method:?}"), |b| {
-            b.iter_batched(
-                || {
-                    Simulation::new(&src, &RunOptions { seed: None, threads: 1, record: false, replay_thread: false })
-                        .unwrap()
-                },
-                |mut sim| sim.bake().unwrap(),
-                criterion::BatchSize::PerIteration,
-            );
-        });
+        group.bench_function(format!("{method:?}"), |b| common::bench_bake(b, &src));
     }
     group.finish();
 }

@@ -40,23 +40,33 @@ pub struct CooperativeProblem {
     pub bounds: (DVec2, DVec2),
     pub params: CachhoParams,
     pub radio: PathLoss,
-    /// The bounding boxes of `keep_out` and `blockers` ([`Boxes::of`]): the objective tests a
-    /// region exactly only where a segment's box meets the region's.
-    pub keep_out_boxes: Boxes,
-    pub blocker_boxes: Boxes,
+    /// The bounding boxes of `keep_out` and `blockers`, derived by [`CooperativeProblem::new`]:
+    /// the objective tests a region exactly only where a segment's box meets the region's.
+    keep_out_boxes: Boxes,
+    blocker_boxes: Boxes,
+}
+
+impl CooperativeProblem {
+    /// The problem of UAVs flying `starts[i]` → `goals[i]` past `keep_out` (risk) and
+    /// `blockers` (line of sight) inside `bounds`, with the radio of `params.comm`.
+    pub fn new(starts: Vec<DVec2>, goals: Vec<DVec2>, keep_out: Vec<Region>, blockers: Vec<Region>, bounds: (DVec2, DVec2), params: CachhoParams) -> Self {
+        let (keep_out_boxes, blocker_boxes) = (Boxes::of(&keep_out), Boxes::of(&blockers));
+        let radio = PathLoss::new(params.comm);
+        Self { starts, goals, keep_out, blockers, bounds, params, radio, keep_out_boxes, blocker_boxes }
+    }
 }
 
 /// Regions' bounding boxes, grown by [`BOX_PAD_M`] (far above the rounding of world
 /// coordinates), so skipping a region whose box a segment's box misses never changes an
 /// answer: a point inside a region lies in its box, and a segment through it meets the box.
 #[derive(Debug, Clone, Default, PartialEq)]
-pub struct Boxes(Vec<(DVec2, DVec2)>);
+struct Boxes(Vec<(DVec2, DVec2)>);
 
 /// The padding of [`Boxes`], m.
-pub const BOX_PAD_M: f64 = 1e-3;
+const BOX_PAD_M: f64 = 1e-3;
 
 impl Boxes {
-    pub fn of(regions: &[Region]) -> Self {
+    fn of(regions: &[Region]) -> Self {
         Self(regions.iter().map(|r| r.bounding_box(BOX_PAD_M)).collect())
     }
 
@@ -202,13 +212,12 @@ impl CooperativeProblem {
         let along: usize = path
             .windows(2)
             .map(|w| {
-                let near: Vec<&Region> =
-                    self.keep_out.iter().enumerate().filter(|(i, _)| self.keep_out_boxes.near(*i, w[0], w[1])).map(|(_, r)| r).collect();
-                if near.is_empty() {
+                let near = || self.keep_out.iter().enumerate().filter(|(i, _)| self.keep_out_boxes.near(*i, w[0], w[1])).map(|(_, r)| r);
+                if near().next().is_none() {
                     return 0;
                 }
-                let hits = (0..per).filter(|&k| near.iter().any(|r| r.contains(w[0].lerp(w[1], k as f64 / per as f64)))).count();
-                if hits == 0 && near.iter().any(|r| r.segment_hits(w[0], w[1])) { 1 } else { hits }
+                let hits = (0..per).filter(|&k| near().any(|r| r.contains(w[0].lerp(w[1], k as f64 / per as f64)))).count();
+                if hits == 0 && near().any(|r| r.segment_hits(w[0], w[1])) { 1 } else { hits }
             })
             .sum();
         (along + path.last().is_some_and(|g| inside(*g)) as usize) as u32
@@ -441,20 +450,10 @@ mod tests {
     use super::*;
 
     use sortie_algorithms::Disc;
-    use sortie_engine::scenario::PathLossSpec;
 
     fn problem(starts: Vec<DVec2>, goals: Vec<DVec2>, keep_out: Vec<Region>) -> CooperativeProblem {
-        CooperativeProblem {
-            starts,
-            goals,
-            keep_out_boxes: Boxes::of(&keep_out),
-            blocker_boxes: Boxes::of(&keep_out),
-            blockers: keep_out.clone(),
-            keep_out,
-            bounds: (DVec2::ZERO, DVec2::splat(100_000.0)),
-            params: CachhoParams { waypoints: 4, ..CachhoParams::default() },
-            radio: PathLoss::new(PathLossSpec::default()),
-        }
+        let params = CachhoParams { waypoints: 4, ..CachhoParams::default() };
+        CooperativeProblem::new(starts, goals, keep_out.clone(), keep_out, (DVec2::ZERO, DVec2::splat(100_000.0)), params)
     }
 
     /// The gate passes a clear plan untouched; a plan whose segment cuts a zone between its

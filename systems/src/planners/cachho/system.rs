@@ -18,9 +18,9 @@ use sortie_engine::metrics::{MetricDecl, PlannerMetrics};
 use sortie_engine::rng::RandomStream;
 use sortie_engine::scenario::{Budget, Issues, Scenario, number};
 
-use super::core::{Boxes, CooperativeProblem, PlanGate, gate_plan, search};
+use super::core::{CooperativeProblem, PlanGate, gate_plan, search};
 use super::params::CachhoParams;
-use crate::comms::{PathLoss, Radio};
+use crate::comms::Radio;
 use crate::planner_channels::{STAGES, StagePaths};
 use crate::planners::{FleetMember, Planner, PlannerBuilder, PlannerConfig, require_same_params};
 use sortie_engine::replay::Channel;
@@ -62,17 +62,14 @@ pub fn bake_cachho(
     shapes.sort_by_key(|o| o.id);
     let keep_out: Vec<Region> = shapes.iter().map(|o| Region::from_shape(&o.shape, params.obstacle_margin + radius)).collect();
     let blockers: Vec<Region> = shapes.iter().map(|o| Region::from_shape(&o.shape, 0.0)).collect();
-    let problem = CooperativeProblem {
-        starts: fleet.iter().map(|f| f.1.0.position).collect(),
-        goals: fleet.iter().map(|f| f.2.position).collect(),
-        keep_out_boxes: Boxes::of(&keep_out),
-        blocker_boxes: Boxes::of(&blockers),
+    let problem = CooperativeProblem::new(
+        fleet.iter().map(|f| f.1.0.position).collect(),
+        fleet.iter().map(|f| f.2.position).collect(),
         keep_out,
         blockers,
-        bounds: (bounds.min, bounds.max),
-        params: params.clone(),
-        radio: PathLoss::new(params.comm),
-    };
+        (bounds.min, bounds.max),
+        params.clone(),
+    );
     let mut streams: Vec<RandomStream> = fleet.iter().map(|f| RandomStream::for_uav(seed.0, f.0.id, NAME)).collect();
     let mut joint = RandomStream::new(seed.0, JOINT_STREAM);
     let outcome = match search(&problem, params.optimiser, &mut joint, &mut streams) {

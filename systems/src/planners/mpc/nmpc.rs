@@ -337,22 +337,19 @@ const STOP_SAMPLES: usize = 8;
 /// dips 4.2 m into it at points that are each outside (issue 32: the `mpc_swap` trap).
 fn chord_halves(start: DVec2, points: &[DVec2], steps: &[usize], n: usize) -> Vec<f64> {
     let mut half = vec![0.0f64; points.len()];
-    let link = |a: Option<usize>, from: DVec2, b: usize, half: &mut Vec<f64>| {
-        let h = 0.5 * from.distance(points[b]);
+    for b in 0..points.len() {
+        // The sample before b on its path: none for the first (the start), p_N for the first
+        // stopping sample.
+        let a = match steps[b] {
+            _ if b == 0 => None,
+            STOP if steps[b - 1] != STOP => n.checked_sub(1),
+            _ => Some(b - 1),
+        };
+        let h = 0.5 * a.map_or(start, |a| points[a]).distance(points[b]);
         if let Some(a) = a {
             half[a] = half[a].max(h);
         }
         half[b] = half[b].max(h);
-    };
-    let end = n.checked_sub(1);
-    for (b, &step) in steps.iter().enumerate() {
-        let a = match step {
-            _ if b == 0 => None,
-            STOP if steps[b - 1] != STOP => end,
-            _ => Some(b - 1),
-        };
-        let from = a.map_or(start, |a| points[a]);
-        link(a, from, b, &mut half);
     }
     half
 }
