@@ -1,7 +1,8 @@
 //! Runs the benchmark fleet for a while, for profilers: `cargo run --release --example
 //! profile_fleet -- 1000 200` (UAVs, ticks). `RECORD=1` records the replay (in memory) in the
 //! default layout, `RECORD=per_uav` or `RECORD=fleet` in that one; its writer has a thread of
-//! its own unless `REPLAY_THREAD=0`.
+//! its own unless `REPLAY_THREAD=0`. Prints the throughput, the CPU time of every thread and
+//! the process's peak resident set (`docs/benchmarks.md`, "Memory per UAV").
 
 use sortie_engine::scenario::RecordingLayout;
 use sortie_systems::scenes::benchmark_fleet_recorded;
@@ -31,7 +32,19 @@ fn main() {
     sim.flush_replay().expect("records");
     let (s, cpu) = (t.elapsed().as_secs_f64(), cpu_time_s().zip(cpu).map(|(after, before)| after - before));
     let cpu = cpu.map_or_else(String::new, |c| format!(", {c:.6} s on CPU (every thread)"));
-    println!("{uavs} UAVs × {ticks} ticks in {s:.6} s{cpu}: {:.0} UAV-ticks/s", f64::from(uavs) * ticks as f64 / s);
+    let peak = peak_rss_kib().map_or_else(String::new, |kib| format!(", peak RSS {:.1} MiB", kib as f64 / 1024.0));
+    println!(
+        "{uavs} UAVs × {ticks} ticks in {s:.6} s{cpu}: {:.0} UAV-ticks/s{peak}",
+        f64::from(uavs) * ticks as f64 / s
+    );
+}
+
+/// The process's peak resident set (`VmHWM` of Linux's `/proc/self/status`), KiB; `None`
+/// where that is not readable.
+fn peak_rss_kib() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
 }
 
 /// Time this process's threads have run, from Linux's `/proc/self/task/*/schedstat` (the
