@@ -26,7 +26,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let (central, groups) = ring_problems(n, 4);
         let auto = |s: SqpSettings| SqpSettings { method: QpMethod::Auto, ..s };
         for (label, settings) in
-            [("per tick (4 SQP)", auto(SqpSettings::default())), ("converged", auto(converged_settings()))]
+            [("per tick (16 SQP)", auto(SqpSettings::default())), ("converged", auto(converged_settings()))]
         {
             let (c_ms, c_status) = timed(&central, &settings, repeats);
             let g: Vec<(f64, SqpStatus)> = groups.iter().map(|p| timed(p, &settings, repeats)).collect();

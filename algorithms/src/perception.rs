@@ -105,10 +105,18 @@ pub struct ObstacleEstimate {
 
 impl ObstacleEstimate {
     /// Whether `p` belongs to this obstacle: within `gap` of a kept point, or (once fitted)
-    /// within `gap / 4` of the fitted circle, so a full group still claims its boundary.
+    /// within `gap / 4` of the fitted circle and within the circle's radius of a kept point
+    /// (a fit extrapolated some 60° beyond its arc, no farther), so a full group still claims
+    /// its boundary. The second condition keeps a poor fit from
+    /// a few points of a short arc (a radius of 89 m fitted to five points of a 55 m circle)
+    /// from claiming another obstacle's boundary where its circle happens to pass 175 m
+    /// away: the two groups merged and refitted as one circle of radius 192 m over neither
+    /// obstacle, and a UAV flew into the one it no longer believed in (issue 32: `mpc_swap`,
+    /// Hybrid, seed 8027).
     fn claims(&self, p: DVec2, config: &BoundaryConfig) -> bool {
+        let near_point = |reach: f64| self.points.iter().any(|q| q.distance_squared(p) <= reach * reach);
         let on_circle = self.fitted && (p.distance(self.circle.center) - self.circle.radius).abs() <= config.gap / 4.0;
-        on_circle || self.points.iter().any(|q| q.distance_squared(p) <= config.gap * config.gap)
+        near_point(config.gap) || (on_circle && near_point(self.circle.radius.max(config.gap)))
     }
 }
 
@@ -250,9 +258,10 @@ mod tests {
         let (a, b) = (DVec2::new(0.0, 0.0), DVec2::new(200.0, 0.0));
         let mut beliefs = ObstacleBeliefs::default();
         let view = DVec2::new(100.0, 150.0);
-        // An arc of `a`, then a far-apart one on its fitted circle: one group; `b`: another.
+        // An arc of `a`, then one on its fitted circle farther than `gap` but within a radius
+        // (35 m) of it: one group; `b`: another.
         beliefs.observe(&on_circle(a, 40.0, 0.3, 0.6, 4), view, &config());
-        beliefs.observe(&on_circle(a, 40.0, 1.8, 2.1, 4), view, &config());
+        beliefs.observe(&on_circle(a, 40.0, 1.5, 1.8, 4), view, &config());
         beliefs.observe(&on_circle(b, 30.0, 2.0, 2.6, 5), view, &config());
         assert_eq!(beliefs.estimates.len(), 2);
         // Two groups of one obstacle seen before either could be fitted merge once a bridge
@@ -269,6 +278,34 @@ mod tests {
         assert!(circles[0].center.distance(a) < 1e-6 && (circles[0].radius - 40.0).abs() < 1e-6, "{circles:?}");
         assert!(circles[1].center.distance(b) < 1e-6 && (circles[1].radius - 30.0).abs() < 1e-6, "{circles:?}");
         assert!(beliefs.estimates.iter().all(|e| e.fitted));
+    }
+
+    /// A poor fit far away does not claim another obstacle's boundary: a point on obstacle A
+    /// that also lies on group B's (wrongly large) circle, 150 m from B's points, joins A
+    /// only, and both keep their own circles.
+    #[test]
+    fn a_far_fit_does_not_claim_another_obstacles_points() {
+        let config = config();
+        let a = DVec2::new(330.0, 600.0);
+        let mut beliefs = ObstacleBeliefs::default();
+        let view_a = DVec2::new(330.0, 520.0);
+        beliefs.observe(&on_circle(a, 45.0, -2.4, -0.7, 12), view_a, &config);
+        // B: five points of a 55 m circle about (180, 780), fitted as one circle of radius 90
+        // about (244, 651) by hand (as the noise made it in flight).
+        let b_circle = Circle { center: DVec2::new(244.0, 651.0), radius: 89.0 };
+        let b_points: Vec<DVec2> = on_circle(DVec2::new(180.0, 780.0), 55.0, -0.9, -0.5, 5);
+        beliefs.estimates.push(ObstacleEstimate { points: b_points.clone(), circle: b_circle, fitted: true });
+        // On A's circle, and 2 m from B's circle.
+        let p = a + DVec2::new(libm::cos(-2.6), libm::sin(-2.6)) * 45.0;
+        assert!(
+            (p.distance(b_circle.center) - b_circle.radius).abs() < config.gap / 4.0,
+            "the case: p is on B's circle too"
+        );
+        assert!(b_points.iter().all(|q| q.distance(p) > 100.0));
+        beliefs.observe(&[p], view_a, &config);
+        assert_eq!(beliefs.estimates.len(), 2, "{:?}", beliefs.estimates);
+        assert!((beliefs.estimates[0].circle.center - a).length() < 1.0);
+        assert_eq!(beliefs.estimates[1].points, b_points);
     }
 
     /// One point is believed as a small circle; a full group stops growing and counts drops.

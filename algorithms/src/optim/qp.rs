@@ -176,9 +176,15 @@ pub enum QpBackend {
 
 impl QpBackend {
     pub fn solve(self, qp: &QuadraticProgram) -> QpOutcome {
+        self.solve_within(qp, u32::MAX)
+    }
+
+    /// [`QpBackend::solve`] with the active-set method held to at most `max_steps` steps (and
+    /// [`dense_max_steps`]); Clarabel keeps its own iteration cap.
+    pub fn solve_within(self, qp: &QuadraticProgram, max_steps: u32) -> QpOutcome {
         match self {
             QpBackend::Clarabel => qp.solve(),
-            QpBackend::DenseActiveSet => qp.solve_dense(),
+            QpBackend::DenseActiveSet => qp.solve_dense_within(max_steps),
         }
     }
 }
@@ -196,6 +202,12 @@ impl QuadraticProgram {
     /// `iterations` counts the active-set steps (each adds or drops a row), at most
     /// [`dense_max_steps`].
     pub fn solve_dense(&self) -> QpOutcome {
+        self.solve_dense_within(u32::MAX)
+    }
+
+    /// [`QuadraticProgram::solve_dense`] stopping after `max_steps` active-set steps if
+    /// that is fewer than [`dense_max_steps`] (status `IterationLimit`).
+    pub fn solve_dense_within(&self, max_steps: u32) -> QpOutcome {
         use super::active_set::{ActiveSetStatus, Row, solve};
         let n = self.n;
         let mut p = vec![0.0; n * n];
@@ -218,7 +230,7 @@ impl QuadraticProgram {
             self.rows.iter().map(|(normal, b)| Row { normal, sign: -1.0, bound: -b }).collect();
         let equalities: Vec<Row> =
             self.equalities.iter().map(|(normal, b)| Row { normal, sign: 1.0, bound: *b }).collect();
-        let out = solve(n, &p, &self.q, &equalities, &inequalities, dense_max_steps(n));
+        let out = solve(n, &p, &self.q, &equalities, &inequalities, dense_max_steps(n).min(max_steps));
         let status = match out.status {
             ActiveSetStatus::Solved if out.x.iter().all(|v| v.is_finite()) => QpStatus::Solved,
             ActiveSetStatus::Solved | ActiveSetStatus::NotPositiveDefinite => QpStatus::Failed,
@@ -364,6 +376,22 @@ mod tests {
             again.x.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
             dense.x.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
         );
+    }
+
+    /// The step cap stops the active set early, as `IterationLimit`, and only then.
+    #[test]
+    fn a_step_cap_below_the_steps_needed_stops_the_dense_solve() {
+        // min (x−1)² + (y−1)² s.t. x ≤ 0, y ≤ 0: two rows to add, so two steps.
+        let mut qp = QuadraticProgram::new(2);
+        qp.add_square(1.0, -1.0, &[(0, 1.0)]);
+        qp.add_square(1.0, -1.0, &[(1, 1.0)]);
+        qp.less_equal(vec![(0, 1.0)], 0.0);
+        qp.less_equal(vec![(1, 1.0)], 0.0);
+        let full = qp.solve_dense();
+        assert_eq!((full.status, full.iterations), (QpStatus::Solved, 2));
+        assert_eq!(qp.solve_dense_within(1).status, QpStatus::IterationLimit);
+        assert_eq!(qp.solve_dense_within(2).status, QpStatus::Solved);
+        assert_eq!(QpBackend::DenseActiveSet.solve_within(&qp, 1).status, QpStatus::IterationLimit);
     }
 
     #[test]

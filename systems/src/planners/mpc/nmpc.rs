@@ -109,7 +109,8 @@ impl Default for Extension {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SqpSettings {
-    /// SQP iterations (QPs) per step at most.
+    /// SQP iterations (QPs) per step at most (default 16: 88–98 % of Table 7's steps
+    /// converge, against 55–78 % at 4; `docs/planners/mpc.md`, "The iteration budget").
     pub max_iterations: u32,
     /// Initial trust-region half-width on each v_k, m/s.
     pub trust_speed: f64,
@@ -125,7 +126,7 @@ pub struct SqpSettings {
     /// The penalty per metre inside r_obs + r_safe or outside the world, as a multiple of ρ:
     /// when not everything can hold, a UAV gives up separation before clearance.
     pub obstacle_penalty_factor: f64,
-    /// How each QP is solved (see [`QpMethod`]; default `InteriorPoint`).
+    /// How each QP is solved (see [`QpMethod`]; default `Auto`).
     pub method: QpMethod,
 }
 
@@ -133,20 +134,21 @@ pub struct SqpSettings {
 /// same optima on feasible problems); they differ in how they use its structure, and on an
 /// infeasible step (the elastic QP, whose optimum is nearly flat along the violated rows)
 /// in which of the near-optimal points they return: a vertex (active set) or a central one
-/// (interior point). In flight that difference matters (see `docs/planners/mpc.md`), so the
-/// default stays the interior point.
+/// (interior point). The default is `Auto` (with 16 SQP iterations: issue 32's convergence
+/// experiment, `docs/planners/mpc.md`).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub enum QpMethod {
     /// `ActiveSet` when the group's condensed QP has at most 120 ([`AUTO_ACTIVE_SET_INPUTS`])
     /// inputs (2 N_p × UAVs: 4 UAVs at N_p = 15), else `InteriorPoint`: a dense step
     /// costs O(n²) and a QP takes about n steps, so past a few UAVs the sparse method wins.
+    /// The default.
+    #[default]
     Auto,
     /// Condensed (states eliminated, 2 N_p inputs a UAV) and solved by the dense dual
     /// active-set method of Goldfarb & Idnani (`optim::active_set`).
     ActiveSet,
     /// Multiple shooting (inputs and states, dynamics as equality rows) solved by Clarabel's
-    /// sparse interior point: the reference, and the default.
-    #[default]
+    /// sparse interior point: the reference.
     InteriorPoint,
 }
 
@@ -167,14 +169,14 @@ impl QpMethod {
 impl Default for SqpSettings {
     fn default() -> Self {
         Self {
-            max_iterations: 4,
+            max_iterations: 16,
             trust_speed: 4.0,
             trust_turn: 0.08,
             tolerance: 1e-4,
             feasibility_tolerance: 0.5,
             penalty: 100.0,
             obstacle_penalty_factor: 100.0,
-            method: QpMethod::InteriorPoint,
+            method: QpMethod::Auto,
         }
     }
 }
@@ -204,6 +206,9 @@ pub struct Solution {
     pub violation: f64,
     pub iterations: u32,
     pub qp_iterations: u32,
+    /// The SQP stopped because its active-set step budget ([`qp_step_budget`]) was spent
+    /// (status `IterationLimit` or, if still violating, `Infeasible`).
+    pub step_budget_spent: bool,
 }
 
 /// The horizon of one agent under a control sequence: poses and the position Jacobians
@@ -850,15 +855,23 @@ fn sqp(p: &Problem, settings: &SqpSettings, layout: Layout, backend: QpBackend) 
     let mut trust = (settings.trust_speed, settings.trust_turn);
     let (mut iterations, mut qp_iterations) = (0u32, 0u32);
     let mut status = SqpStatus::IterationLimit;
+    let mut steps_left = qp_step_budget(p, settings, backend);
+    let mut step_budget_spent = false;
     while iterations < settings.max_iterations {
+        if steps_left == 0 {
+            step_budget_spent = true;
+            break;
+        }
         iterations += 1;
         let (qp, base) = build_qp(p, &controls, &rolls, trust, rho, layout);
-        let out = backend.solve(&qp);
+        let out = backend.solve_within(&qp, steps_left);
         qp_iterations += out.iterations;
+        steps_left = steps_left.saturating_sub(out.iterations);
         if !out.status.solved() {
             if iterations == 1 && out.status != QpStatus::IterationLimit {
                 status = SqpStatus::SolverFailed;
             }
+            step_budget_spent = out.status == QpStatus::IterationLimit && steps_left == 0;
             break;
         }
         let predicted = base - out.objective;
@@ -895,8 +908,28 @@ fn sqp(p: &Problem, settings: &SqpSettings, layout: Layout, backend: QpBackend) 
         status = SqpStatus::Infeasible;
     }
     let poses = rolls.into_iter().map(|r| r.poses).collect();
-    Solution { status, controls, poses, cost, violation: worst, iterations, qp_iterations }
+    Solution { status, controls, poses, cost, violation: worst, iterations, qp_iterations, step_budget_spent }
 }
+
+/// Active-set steps one SQP solve may take over all its QPs, on average
+/// [`QP_STEPS_PER_INPUT`] per input per iteration allowed: 3 × 2 N_p × UAVs ×
+/// `sqp.max_iterations`. A QP takes about n steps in flight (n = the inputs; p99 ≤ 4.2 n), so
+/// this rarely binds, but it makes the run's work bound (`mpc.solver_work`) a bound on what
+/// the solver can do rather than on what each QP's own cap (10 n + 50) would allow. Counted
+/// in steps, not time: the same problem stops at the same step on every machine. The
+/// interior point has no such budget (its QPs' iterations are capped one by one).
+pub fn qp_step_budget(p: &Problem, settings: &SqpSettings, backend: QpBackend) -> u32 {
+    match backend {
+        QpBackend::DenseActiveSet => {
+            let inputs = 2 * p.steps * p.agents.len();
+            u32::try_from(QP_STEPS_PER_INPUT as usize * inputs).unwrap_or(u32::MAX).saturating_mul(settings.max_iterations)
+        }
+        QpBackend::Clarabel => u32::MAX,
+    }
+}
+
+/// See [`qp_step_budget`].
+pub const QP_STEPS_PER_INPUT: u32 = 3;
 
 /// The problem's objective J and largest violation at given controls (for cross-checks).
 pub fn cost_and_violation(p: &Problem, controls: &[Vec<Control>]) -> (f64, f64) {
@@ -1033,8 +1066,9 @@ mod tests {
 
     /// `check`'s solver budget (`system::step_work`) counts `sqp.max_iterations` QPs a
     /// solve, each at most `QP_MAX_ITERATIONS` interior-point iterations or
-    /// `dense_max_steps(n)` active-set steps (n: the inputs and the slacks, here at most 64):
-    /// the solver's own counters never exceed either, on an easy, a crowded and an
+    /// `dense_max_steps(n)` active-set steps (n: the inputs and the slacks, here at most 64),
+    /// the active set's steps summed over the solve at most `qp_step_budget`:
+    /// the solver's own counters never exceed any, on an easy, a crowded and an
     /// impossible problem, at every cap, with either method.
     #[test]
     fn a_solve_spends_no_more_iterations_than_the_work_estimate_counts() {
@@ -1060,6 +1094,12 @@ mod tests {
                     s.iterations
                 );
                 assert!(s.qp_iterations >= s.iterations, "every QP counts an iteration: {s:?}");
+                let settings = SqpSettings { max_iterations: cap, method, ..SqpSettings::default() };
+                let backend = match method.resolve(p.steps, p.agents.len()) {
+                    QpMethod::InteriorPoint => QpBackend::Clarabel,
+                    _ => QpBackend::DenseActiveSet,
+                };
+                assert!(s.qp_iterations <= qp_step_budget(p, &settings, backend), "{s:?}");
             }
         }
     }

@@ -37,7 +37,7 @@ use sortie_engine::scenario::{Budget, Issues, Scenario, SensorSpec, UavSpec, num
 
 use super::grouping::form_groups;
 use super::messages::PredictedTrajectory;
-use super::nmpc::{Agent, InputBounds, Problem, QpMethod, Solution, SqpStatus, clearance_only, cost_and_violation, predict, solve};
+use super::nmpc::{Agent, InputBounds, Problem, QP_STEPS_PER_INPUT, QpMethod, Solution, SqpStatus, clearance_only, cost_and_violation, predict, solve};
 use super::params::{MpcParams, Strategy};
 use super::transition::{terminal_heading, transition_pose};
 use crate::comms::Radio;
@@ -71,6 +71,7 @@ struct MpcFigures {
     iteration_limit: u64,
     infeasible: u64,
     solver_failed: u64,
+    step_budget_spent: u64,
     fallback_shifted: u64,
     fallback_elastic: u64,
     fallback_clearance: u64,
@@ -432,6 +433,7 @@ fn choose_plan(
     s.sqp_iterations += u64::from(solution.iterations);
     s.qp_iterations += u64::from(solution.qp_iterations);
     s.max_violation = s.max_violation.max(solution.violation);
+    s.step_budget_spent += u64::from(solution.step_budget_spent);
     match solution.status {
         SqpStatus::Converged => s.converged += 1,
         SqpStatus::IterationLimit => s.iteration_limit += 1,
@@ -585,6 +587,7 @@ pub fn measure_mpc(
         metrics.set(id, "status_iteration_limit", s.iteration_limit as f64);
         metrics.set(id, "status_infeasible", s.infeasible as f64);
         metrics.set(id, "status_solver_failed", s.solver_failed as f64);
+        metrics.set(id, "step_budget_spent", s.step_budget_spent as f64);
         metrics.set(id, "fallback_shifted", s.fallback_shifted as f64);
         metrics.set(id, "fallback_elastic", s.fallback_elastic as f64);
         metrics.set(id, "fallback_clearance", s.fallback_clearance as f64);
@@ -618,34 +621,40 @@ pub const QP_VARIABLES: Budget = Budget {
 /// The run's real work: [`step_work`] a tick × `end.max_ticks`.
 pub const SOLVER_WORK: Budget = Budget {
     name: "mpc.solver_work",
-    unit: "solver work units (~150 ns each: end.max_ticks × sqp.max_iterations × (QP(2 × horizon × UAVs) + UAVs × QP(2 × horizon)), QP(n) = n² for the interior point and (10n + 50) n² / 68 for the active set; lower horizon, sqp.max_iterations or end.max_ticks)",
+    unit: "solver work units (~150 ns each: end.max_ticks × (QP work of the largest group + UAVs × QP work of one UAV), QP work of n = 2 × horizon × UAVs inputs = sqp.max_iterations × n² for the interior point and min(sqp.max_iterations × (10n + 50), 3n × sqp.max_iterations) × n² / 68 active-set steps for the active set; lower horizon, sqp.max_iterations or end.max_ticks)",
     limit: 2_000_000_000,
-    doc: "work of the run's SQP solves when every iteration is spent, some 5 minutes at the limit (paper 000's crossing, 4 UAVs × 1200 ticks Centralized, is 1.4·10⁹ by the active-set bound, 8.6·10⁷ by the interior point's)",
+    doc: "work of the run's SQP solves when every iteration and every active-set step allowed is spent, some 5 minutes at the limit (paper 000's crossing, 4 UAVs × 1200 ticks Centralized at the default 16 iterations, is 1.6·10⁹)",
 };
 
-/// One tick's work bound, in units of about 150 ns on the reference machine: each SQP
-/// iteration of the largest group's QP (every `mpc` UAV in one group, n = 2 N_p variables
-/// each), plus each UAV's clearance-only fallback solve, with every one of the
-/// `sqp.max_iterations` spent. A QP costs, by the method `sqp.method` gives that group:
-/// - interior point: n² units (the KKT factorisation and the constraint Jacobians grow with
-///   the variables squared: H 15 → 60 took 16× as long; measured, Centralized with 4 UAVs:
-///   9.1 ms a tick at N_p = 15, 158 ns a unit, and 142 ms at N_p = 60, 154 ns), each QP's
-///   own iterations capped at `QP_MAX_ITERATIONS`;
-/// - active set: its step cap (`dense_max_steps(n)` = 10n + 50) × n² / [`ACTIVE_SET_N2_PER_UNIT`]
-///   (a step updates n × n factors; measured 2.2 ns per n² at n ≈ 35). In flight a QP takes
-///   about n steps (p99 ≤ 4.2n, largest 6.6n over the Table 7 scenarios), so the bound is
-///   some ten times the typical cost. (n here leaves out the QP's slacks, one per
-///   constraint source within reach, a few beside 30 inputs a UAV.)
+/// One tick's work bound, in units of about 150 ns on the reference machine: the SQP of the
+/// largest group (every `mpc` UAV in one group, n = 2 N_p inputs each), plus each UAV's
+/// clearance-only fallback solve, with everything allowed spent. By the method `sqp.method`
+/// gives that group:
+/// - interior point: n² units a QP, `sqp.max_iterations` QPs (the KKT factorisation and the
+///   constraint Jacobians grow with the variables squared: H 15 → 60 took 16× as long;
+///   measured, Centralized with 4 UAVs: 9.1 ms a tick at N_p = 15, 158 ns a unit, and 142 ms
+///   at N_p = 60, 154 ns), each QP's own iterations capped at `QP_MAX_ITERATIONS`;
+/// - active set: n² / [`ACTIVE_SET_N2_PER_UNIT`] units a step (a step updates n × n
+///   factors; measured 2.2 ns per n² at n ≈ 35), and at most [`qp_step_budget`](super::nmpc::qp_step_budget) steps a
+///   solve (3n a QP on average; each QP also at most `dense_max_steps(n)` = 10n + 50). In
+///   flight a QP takes about n steps, so the bound is some three times the typical cost. (n
+///   here leaves out the QP's slacks, one per constraint source within reach, a few beside
+///   30 inputs a UAV.)
 pub fn step_work(params: &MpcParams, uavs: f64) -> f64 {
     let horizon = params.horizon as usize;
+    let iterations = f64::from(params.sqp.max_iterations);
     let qp = |agents: f64| {
         let n = 2.0 * f64::from(params.horizon) * agents;
         match params.sqp.method.resolve(horizon, agents as usize) {
-            QpMethod::ActiveSet => f64::from(crate::optim::qp::dense_max_steps(n as usize)) * n * n / ACTIVE_SET_N2_PER_UNIT,
-            _ => n * n,
+            QpMethod::ActiveSet => {
+                let per_qp_caps = iterations * f64::from(crate::optim::qp::dense_max_steps(n as usize));
+                let budget = f64::from(QP_STEPS_PER_INPUT) * n * iterations;
+                per_qp_caps.min(budget) * n * n / ACTIVE_SET_N2_PER_UNIT
+            }
+            _ => iterations * n * n,
         }
     };
-    f64::from(params.sqp.max_iterations) * (qp(uavs) + uavs * qp(1.0))
+    qp(uavs) + uavs * qp(1.0)
 }
 
 /// How many n² multiply-adds of an active-set step make one work unit (~150 ns at 2.2 ns).
@@ -715,6 +724,7 @@ impl Planner for Mpc {
         MetricDecl::new("status_iteration_limit", "", "steps stopped at the SQP iteration limit").lower().sum(),
         MetricDecl::new("status_infeasible", "", "steps whose QP was infeasible").lower().sum(),
         MetricDecl::new("status_solver_failed", "", "steps whose QP solver failed").lower().sum(),
+        MetricDecl::new("step_budget_spent", "", "steps whose SQP stopped on its active-set step budget (counted in status_iteration_limit or status_infeasible)").lower().sum(),
         MetricDecl::new("fallback_shifted", "", "steps flown on the previous plan, shifted").lower().sum(),
         MetricDecl::new("fallback_elastic", "", "steps flown on the elastic (slack) problem").lower().sum(),
         MetricDecl::new("fallback_clearance", "", "steps flown on the clearance fallback").lower().sum(),
