@@ -118,6 +118,14 @@ pub struct ObstacleQuery<'a> {
     pipeline: QueryPipeline<'a>,
 }
 
+/// An obstacle's bounding box (min, max corners) and, for a circle, its centre and radius.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Outline {
+    pub lo: DVec2,
+    pub hi: DVec2,
+    pub circle: Option<(DVec2, f64)>,
+}
+
 impl ObstacleQuery<'_> {
     fn owner(&self, h: ColliderHandle) -> Option<u32> {
         match self.pipeline.colliders.get(h).and_then(|c| Owner::decode(c.user_data)) {
@@ -237,6 +245,26 @@ impl ObstacleQuery<'_> {
         let proj = c.shape().project_point(c.position(), p, false);
         let d = signed_distance_to_shape(c.shape(), c.position(), p).max(0.0);
         (d, if proj.point.is_finite() { proj.point } else { p })
+    }
+
+    /// Every obstacle's outline for quick tests, in no set order; `None` when there are more
+    /// than `max` obstacles (a scan of that many would cost more than the BVH walk it saves).
+    pub fn outlines_if_at_most(&self, max: usize) -> Option<Vec<Outline>> {
+        let colliders = self.pipeline.colliders;
+        (colliders.len() <= max).then(|| {
+            colliders
+                .iter()
+                .map(|(_, c)| {
+                    let b = c.compute_aabb();
+                    let t = c.position().translation;
+                    Outline {
+                        lo: DVec2::new(b.mins.x, b.mins.y),
+                        hi: DVec2::new(b.maxs.x, b.maxs.y),
+                        circle: c.shape().as_ball().map(|ball| (DVec2::new(t.x, t.y), ball.radius)),
+                    }
+                })
+                .collect()
+        })
     }
 
     /// Whether the segment `a`→`b` is clear of every obstacle inflated by `margin`

@@ -5,22 +5,68 @@
 use glam::DVec2;
 pub use sortie_algorithms::space::{Clearance, FreeSpace};
 
-use crate::physics::ObstacleQuery;
+use crate::physics::{ObstacleQuery, Outline};
 
 /// The world's obstacles inflated by `margin` (e.g. safety distance + body radius), inside
 /// `lo`–`hi` (the bounds shrunk by the body radius).
 pub struct InflatedObstacles<'a> {
-    pub obstacles: ObstacleQuery<'a>,
-    pub margin: f64,
-    pub lo: DVec2,
-    pub hi: DVec2,
+    obstacles: ObstacleQuery<'a>,
+    margin: f64,
+    lo: DVec2,
+    hi: DVec2,
+    /// The obstacles' outlines when there are few (at most [`PREFILTER_MAX`]): a segment
+    /// whose swept box meets none of them, or only circles it keeps clear of, is clear
+    /// without the BVH walk.
+    outlines: Option<Vec<Outline>>,
 }
 
-impl InflatedObstacles<'_> {
+/// Up to this many obstacles, [`InflatedObstacles::segment_clear`] scans their outlines first.
+pub const PREFILTER_MAX: usize = 64;
+
+impl<'a> InflatedObstacles<'a> {
+    pub fn new(obstacles: ObstacleQuery<'a>, margin: f64, lo: DVec2, hi: DVec2) -> Self {
+        let outlines = obstacles.outlines_if_at_most(PREFILTER_MAX);
+        Self { obstacles, margin, lo, hi, outlines }
+    }
+
     /// Whether `p` is at least `extra` inside the bounds.
     fn inside(&self, p: DVec2, extra: f64) -> bool {
         p.x >= self.lo.x + extra && p.y >= self.lo.y + extra && p.x <= self.hi.x - extra && p.y <= self.hi.y - extra
     }
+
+    /// Whether the disc of radius `r` swept from `a` to `b` touches no obstacle, from the
+    /// outlines: `Some(true)` clear, `Some(false)` it touches a circle, `None` when only the
+    /// BVH query can tell (a polygon's box is in reach, or no outlines are kept). A circle
+    /// is touched when the segment comes within r + its radius of the centre, as the swept
+    /// disc's exact test has it.
+    fn quick_answer(&self, a: DVec2, b: DVec2, r: f64) -> Option<bool> {
+        let outlines = self.outlines.as_ref()?;
+        let (lo, hi) = (a.min(b) - DVec2::splat(r), a.max(b) + DVec2::splat(r));
+        let mut unsure = false;
+        for o in outlines {
+            if o.hi.x < lo.x || o.hi.y < lo.y || o.lo.x > hi.x || o.lo.y > hi.y {
+                continue;
+            }
+            match o.circle {
+                Some((c, radius)) => {
+                    let reach = r + radius;
+                    if segment_distance_squared(a, b, c) <= reach * reach {
+                        return Some(false);
+                    }
+                }
+                None => unsure = true,
+            }
+        }
+        (!unsure).then_some(true)
+    }
+}
+
+/// Squared distance from `p` to the segment `a`–`b`.
+fn segment_distance_squared(a: DVec2, b: DVec2, p: DVec2) -> f64 {
+    let d = b - a;
+    let len2 = d.length_squared();
+    let t = if len2 > 0.0 { ((p - a).dot(d) / len2).clamp(0.0, 1.0) } else { 0.0 };
+    (a + d * t).distance_squared(p)
 }
 
 impl FreeSpace for InflatedObstacles<'_> {
@@ -39,6 +85,49 @@ impl Clearance for InflatedObstacles<'_> {
     fn segment_clear(&self, a: DVec2, b: DVec2, extra: f64) -> bool {
         // `extra` (an arc chord's sagitta) widens the check on both sides: the arc may bulge
         // past its chord's ends toward the bounds as toward an obstacle.
-        self.inside(a, extra) && self.inside(b, extra) && self.obstacles.segment_clear(a, b, self.margin + extra)
+        let r = self.margin + extra;
+        self.inside(a, extra)
+            && self.inside(b, extra)
+            && self.quick_answer(a, b, r).unwrap_or_else(|| self.obstacles.segment_clear(a, b, r))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::DVec2;
+    use sortie_engine::geometry::ObstacleShape;
+
+    use super::*;
+    use crate::physics::PhysicsWorld;
+
+    /// The quick outline tests never change an answer: segments of every length and margin,
+    /// near, through and far from circles, rectangles and a polygon, answer as the BVH query
+    /// alone does (`outlines` dropped), and both kinds of answer occur.
+    #[test]
+    fn the_outline_tests_answer_as_the_exact_query() {
+        let obstacles = vec![
+            ObstacleShape::Circle { center: DVec2::new(300.0, 300.0), radius: 60.0 },
+            ObstacleShape::Rect { center: DVec2::new(700.0, 200.0), half_extents: DVec2::new(50.0, 20.0), angle: 0.6 },
+            ObstacleShape::Polygon {
+                points: vec![DVec2::new(500.0, 600.0), DVec2::new(620.0, 640.0), DVec2::new(540.0, 760.0)],
+            },
+        ];
+        let world = PhysicsWorld::new(&obstacles);
+        let (lo, hi) = (DVec2::ZERO, DVec2::splat(1000.0));
+        let fast = InflatedObstacles::new(world.obstacles(), 5.0, lo, hi);
+        assert!(fast.outlines.is_some());
+        let exact = InflatedObstacles { outlines: None, ..InflatedObstacles::new(world.obstacles(), 5.0, lo, hi) };
+        let mut rng = sortie_engine::rng::RandomStream::for_uav(7, 0, "prefilter-test");
+        let (mut clear, mut blocked) = (0, 0);
+        for _ in 0..20_000 {
+            let a = DVec2::new(rng.uniform(0.0, 1000.0), rng.uniform(0.0, 1000.0));
+            let reach = rng.uniform(0.0, 300.0);
+            let b = a + DVec2::new(rng.uniform(-reach, reach), rng.uniform(-reach, reach));
+            let extra = rng.uniform(0.0, 3.0);
+            let answer = exact.segment_clear(a, b, extra);
+            assert_eq!(fast.segment_clear(a, b, extra), answer, "{a} → {b}, extra {extra}");
+            if answer { clear += 1 } else { blocked += 1 }
+        }
+        assert!(clear > 1000 && blocked > 1000, "{clear} clear, {blocked} blocked");
     }
 }

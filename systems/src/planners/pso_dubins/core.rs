@@ -168,29 +168,43 @@ fn decode(
 }
 
 /// Counts the places a curve comes closer than the margin: straights by one swept segment,
-/// arcs by chords with the margin grown by the chord's sagitta.
+/// arcs by chords with the margin grown by the chord's sagitta. The curve is walked from its
+/// start pose segment by segment: a straight moves along the heading, an arc rotates the
+/// radius vector about its centre by the chord's angle (one sine and cosine an arc) and
+/// leaves the heading perpendicular to it, so the whole curve costs three sine–cosine pairs
+/// instead of a curve sample per chord.
 fn violations(space: &impl Clearance, path: &DubinsPath) -> u32 {
+    let rho = path.rho;
     let mut bad = 0;
-    let mut s0 = 0.0;
+    let mut p = DVec2::new(path.qi.x(), path.qi.y());
+    let mut dir = DVec2::new(libm::cos(path.qi.rot()), libm::sin(path.qi.rot()));
     for (i, seg) in path.path_type.to_segment_types().iter().enumerate() {
         let len = path.segment_length(i);
-        let (n, sagitta) = match seg {
-            dubins_paths::SegmentType::S => (1, 0.0),
-            _ => {
-                let angle = len / path.rho;
-                let n = (angle / CHORD_ANGLE).ceil().max(1.0);
-                (n as usize, path.rho * (1.0 - libm::cos(angle / n / 2.0)))
+        let side = match seg {
+            dubins_paths::SegmentType::S => {
+                let end = p + dir * len;
+                bad += u32::from(!space.segment_clear(p, end, 0.0));
+                p = end;
+                continue;
             }
+            dubins_paths::SegmentType::L => 1.0,
+            dubins_paths::SegmentType::R => -1.0,
         };
-        let mut a = super::dubins::pose_at(path, s0).position;
-        for k in 1..=n {
-            let b = super::dubins::pose_at(path, s0 + len * k as f64 / n as f64).position;
-            if !space.segment_clear(a, b, sagitta) {
-                bad += 1;
-            }
-            a = b;
+        let angle = len / rho;
+        let n = (angle / CHORD_ANGLE).ceil().max(1.0);
+        let (r_sin, r_cos) = (libm::sin(side * angle / n), libm::cos(side * angle / n));
+        // ρ(1 − cos(step/2)), cos(step/2) = √((1 + cos step) / 2) for a step ≤ CHORD_ANGLE < π.
+        let sagitta = rho * (1.0 - ((1.0 + r_cos) * 0.5).sqrt());
+        // The centre lies ρ to the left (L) or right (R) of the heading.
+        let centre = p + dir.perp() * (side * rho);
+        let mut radial = p - centre;
+        for _ in 0..n as usize {
+            radial = DVec2::new(r_cos * radial.x - r_sin * radial.y, r_sin * radial.x + r_cos * radial.y);
+            let b = centre + radial;
+            bad += u32::from(!space.segment_clear(p, b, sagitta));
+            p = b;
         }
-        s0 += len;
+        dir = radial.perp() * (side / rho);
     }
     bad
 }
@@ -289,4 +303,67 @@ fn dubins_pso(
         .map(|c| c.expect("best particle is feasible"))
         .collect();
     Ok((curves, result.curve, result.evaluations))
+}
+
+#[cfg(test)]
+mod tests {
+    use std::cell::RefCell;
+
+    use super::*;
+    use crate::planners::pso_dubins::dubins::pose_at;
+
+    /// A space with no obstacles that records every segment it is asked about.
+    #[derive(Default)]
+    struct Recorder {
+        segments: RefCell<Vec<(DVec2, DVec2, f64)>>,
+    }
+
+    impl Clearance for Recorder {
+        fn clearance(&self, _: DVec2) -> f64 {
+            f64::INFINITY
+        }
+        fn segment_clear(&self, a: DVec2, b: DVec2, extra: f64) -> bool {
+            self.segments.borrow_mut().push((a, b, extra));
+            true
+        }
+    }
+
+    /// The chords `violations` checks join points of the curve itself, in order from its
+    /// start to its end, CHORD_ANGLE or less of turn apart, each widened by its sagitta: for
+    /// every word, left and right turns, short and long arcs.
+    #[test]
+    fn the_checked_chords_lie_on_the_curve() {
+        let q = |x: f64, y: f64, h: f64| Pose { position: DVec2::new(x, y), heading_rad: h };
+        let cases = [
+            (q(0.0, 0.0, 0.0), q(300.0, 40.0, 2.5), PathType::LSL),
+            (q(0.0, 0.0, 0.3), q(-50.0, 20.0, -2.0), PathType::RSR),
+            (q(10.0, -20.0, 1.0), q(200.0, 150.0, -1.2), PathType::LSR),
+            (q(10.0, -20.0, -1.0), q(90.0, 10.0, 3.0), PathType::RSL),
+        ];
+        for (a, b, w) in cases {
+            let path = word(a, b, 35.0, w).expect("the word exists");
+            let space = Recorder::default();
+            assert_eq!(violations(&space, &path), 0);
+            let segments = space.segments.into_inner();
+            assert!(segments.len() >= 3, "{w:?}: {} segments", segments.len());
+            assert!(segments[0].0.distance(a.position) < 1e-9);
+            assert!(segments.last().unwrap().1.distance(b.position) < 1e-6, "{w:?} ends at the goal");
+            for pair in segments.windows(2) {
+                assert!(pair[0].1.distance(pair[1].0) < 1e-6, "{w:?}: consecutive chords meet");
+            }
+            for (from, to, sagitta) in &segments {
+                // Each end is on the curve: the nearest of 20 000 samples lies within 0.02 m.
+                let nearest = |p: DVec2| {
+                    (0..=20_000).map(|k| pose_at(&path, path.length() * f64::from(k) / 20_000.0).position.distance(p)).fold(f64::MAX, f64::min)
+                };
+                assert!(nearest(*from) < 0.02 && nearest(*to) < 0.02, "{w:?}: {from} → {to}");
+                if *sagitta > 0.0 {
+                    let chord = from.distance(*to);
+                    let turn = 2.0 * libm::asin((chord / 70.0).min(1.0));
+                    assert!(turn <= CHORD_ANGLE + 1e-9, "{w:?}: a chord turns {turn}");
+                    assert!((sagitta - 35.0 * (1.0 - libm::cos(turn / 2.0))).abs() < 1e-9);
+                }
+            }
+        }
+    }
 }

@@ -18,7 +18,7 @@ use crate::planner_channels::{STAGES, StagePaths};
 use crate::planners::{Planner, PlannerBuilder, PlannerConfig, check_cruise_speed};
 use sortie_engine::replay::Channel;
 use crate::kinematics::{pure_pursuit_turn_rate, wrap_angle};
-use crate::space::{Clearance, InflatedObstacles};
+use crate::space::{Clearance, FreeSpace, InflatedObstacles};
 
 /// Marks a UAV flown by `pso_dubins`: its parameters, and once baked, the curve and the arc
 /// length flown so far.
@@ -94,12 +94,12 @@ pub fn bake_pso_dubins(
         let r = uav.radius;
         // The paper plans offline on a known map: the bake reads the world's obstacles,
         // inflated by d_min + body radius, inside the bounds shrunk by the body radius.
-        let space = InflatedObstacles {
-            obstacles: physics.obstacles(),
-            margin: params.safety_distance + r,
-            lo: bounds.min + DVec2::splat(r),
-            hi: bounds.max - DVec2::splat(r),
-        };
+        let space = InflatedObstacles::new(
+            physics.obstacles(),
+            params.safety_distance + r,
+            bounds.min + DVec2::splat(r),
+            bounds.max - DVec2::splat(r),
+        );
         let (from, to) = (start.0, Pose { position: goal.position, heading_rad: goal.heading_rad });
         let mut rng = RandomStream::for_uav(seed.0, uav.id, "pso_dubins");
         match bake(&space, from, to, r_min, &params, &mut rng) {
@@ -193,7 +193,8 @@ fn bake_figures(
 fn plan_flaws(b: &Baked, space: &InflatedObstacles, figures: [(&'static str, f64); 14], r_min: f64) -> Vec<String> {
     let figure = |name: &str| figures.iter().find(|f| f.0 == name).map_or(f64::NAN, |f| f.1);
     let mut flaws = Vec::new();
-    if let Some(out) = b.track.sample(2.0).iter().map(|s| s.position).find(|p| p.x < space.lo.x || p.y < space.lo.y || p.x > space.hi.x || p.y > space.hi.y) {
+    let (lo, hi) = space.bounds();
+    if let Some(out) = b.track.sample(2.0).iter().map(|s| s.position).find(|p| p.x < lo.x || p.y < lo.y || p.x > hi.x || p.y > hi.y) {
         flaws.push(format!("leaves the world's bounds (less the body radius) at ({:.1}, {:.1})", out.x, out.y));
     }
     let clearance = figure("path_min_clearance");
