@@ -46,6 +46,9 @@ pub struct LiveStream {
     scratch: Vec<u8>,
 }
 
+/// How long connected viewers get, after the run, to receive the messages still queued.
+const DRAIN_GRACE: Duration = Duration::from_secs(2);
+
 /// How long a viewer gets, after its first subscription, to subscribe to the rest.
 const SUBSCRIBE_GRACE: Duration = Duration::from_millis(500);
 
@@ -102,8 +105,15 @@ impl LiveStream {
         }
     }
 
-    /// Stops the server (after the run: viewers keep what they received).
+    /// Stops the server (after the run: viewers keep what they received). foxglove's server
+    /// has no flush: stopping drops what is still queued for a viewer (seen: the last 13 of
+    /// 458 state messages, on a loaded machine). So a connected viewer gets up to
+    /// [`DRAIN_GRACE`] to take the queue first; a viewer that disconnects ends the wait.
     pub fn stop(self) {
+        let deadline = Instant::now() + DRAIN_GRACE;
+        while self.server.client_count() > 0 && Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(20));
+        }
         for channel in self.channels.values() {
             channel.close();
         }
