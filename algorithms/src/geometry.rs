@@ -22,6 +22,11 @@ impl Disc {
     }
 }
 
+/// Whether two closed axis-aligned boxes, each (min corner, max corner), share a point.
+pub fn boxes_meet(a: (DVec2, DVec2), b: (DVec2, DVec2)) -> bool {
+    a.0.x <= b.1.x && b.0.x <= a.1.x && a.0.y <= b.1.y && b.0.y <= a.1.y
+}
+
 /// An obstacle outline the algorithms can turn into a region: a disc, or a convex polygon
 /// (the engine's `ObstacleShape` implements it).
 pub trait Outline {
@@ -68,4 +73,19 @@ pub fn is_convex(points: &[DVec2]) -> bool {
         sign = cross.signum();
     }
     true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Closed boxes: overlapping and edge-touching boxes meet, boxes apart on either axis do not.
+    #[test]
+    fn boxes_meet_when_they_share_a_point() {
+        let unit = (DVec2::ZERO, DVec2::ONE);
+        assert!(boxes_meet(unit, (DVec2::splat(0.5), DVec2::splat(2.0))));
+        assert!(boxes_meet(unit, (DVec2::new(1.0, 0.5), DVec2::new(2.0, 0.6))), "touching edge");
+        assert!(!boxes_meet(unit, (DVec2::new(1.0 + 1e-12, 0.0), DVec2::new(2.0, 1.0))), "apart in x");
+        assert!(!boxes_meet(unit, (DVec2::new(0.0, -2.0), DVec2::new(1.0, -1e-12))), "apart in y");
+    }
 }

@@ -22,6 +22,7 @@ use sortie_engine::events::{CrashCause, EventKind, EventLog};
 use sortie_engine::geometry::{ObstacleShape, signed_distance_to_shape};
 
 use crate::neighbours::{Body, FleetGrid};
+use sortie_algorithms::geometry::Disc;
 
 /// What a collider stands for, stored in its `user_data`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -118,12 +119,13 @@ pub struct ObstacleQuery<'a> {
     pipeline: QueryPipeline<'a>,
 }
 
-/// An obstacle's bounding box (min, max corners) and, for a circle, its centre and radius.
+/// An obstacle's bounding box (min, max corners) and, for a circle, its disc: what quick
+/// tests before an exact query need.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Outline {
+pub struct Footprint {
     pub lo: DVec2,
     pub hi: DVec2,
-    pub circle: Option<(DVec2, f64)>,
+    pub disc: Option<Disc>,
 }
 
 impl ObstacleQuery<'_> {
@@ -247,9 +249,10 @@ impl ObstacleQuery<'_> {
         (d, if proj.point.is_finite() { proj.point } else { p })
     }
 
-    /// Every obstacle's outline for quick tests, in no set order; `None` when there are more
-    /// than `max` obstacles (a scan of that many would cost more than the BVH walk it saves).
-    pub fn outlines_if_at_most(&self, max: usize) -> Option<Vec<Outline>> {
+    /// Every obstacle's footprint for quick tests, in no set order; `None` when there are
+    /// more than `max` obstacles (a scan of that many would cost more than the BVH walk it
+    /// saves).
+    pub fn footprints_if_at_most(&self, max: usize) -> Option<Vec<Footprint>> {
         let colliders = self.pipeline.colliders;
         (colliders.len() <= max).then(|| {
             colliders
@@ -257,10 +260,10 @@ impl ObstacleQuery<'_> {
                 .map(|(_, c)| {
                     let b = c.compute_aabb();
                     let t = c.position().translation;
-                    Outline {
+                    Footprint {
                         lo: DVec2::new(b.mins.x, b.mins.y),
                         hi: DVec2::new(b.maxs.x, b.maxs.y),
-                        circle: c.shape().as_ball().map(|ball| (DVec2::new(t.x, t.y), ball.radius)),
+                        disc: c.shape().as_ball().map(|ball| Disc::new(DVec2::new(t.x, t.y), ball.radius)),
                     }
                 })
                 .collect()

@@ -5,7 +5,10 @@
 use glam::DVec2;
 pub use sortie_algorithms::space::{Clearance, FreeSpace};
 
-use crate::physics::{ObstacleQuery, Outline};
+use sortie_algorithms::geometry::boxes_meet;
+use sortie_algorithms::regions::distance_to_segment;
+
+use crate::physics::{Footprint, ObstacleQuery};
 
 /// The world's obstacles inflated by `margin` (e.g. safety distance + body radius), inside
 /// `lo`–`hi` (the bounds shrunk by the body radius).
@@ -14,19 +17,19 @@ pub struct InflatedObstacles<'a> {
     margin: f64,
     lo: DVec2,
     hi: DVec2,
-    /// The obstacles' outlines when there are few (at most [`PREFILTER_MAX`]): a segment
+    /// The obstacles' footprints when there are few (at most [`PREFILTER_MAX`]): a segment
     /// whose swept box meets none of them, or only circles it keeps clear of, is clear
     /// without the BVH walk.
-    outlines: Option<Vec<Outline>>,
+    footprints: Option<Vec<Footprint>>,
 }
 
-/// Up to this many obstacles, [`InflatedObstacles::segment_clear`] scans their outlines first.
+/// Up to this many obstacles, [`InflatedObstacles::segment_clear`] scans their footprints first.
 pub const PREFILTER_MAX: usize = 64;
 
 impl<'a> InflatedObstacles<'a> {
     pub fn new(obstacles: ObstacleQuery<'a>, margin: f64, lo: DVec2, hi: DVec2) -> Self {
-        let outlines = obstacles.outlines_if_at_most(PREFILTER_MAX);
-        Self { obstacles, margin, lo, hi, outlines }
+        let footprints = obstacles.footprints_if_at_most(PREFILTER_MAX);
+        Self { obstacles, margin, lo, hi, footprints }
     }
 
     /// Whether `p` is at least `extra` inside the bounds.
@@ -35,38 +38,22 @@ impl<'a> InflatedObstacles<'a> {
     }
 
     /// Whether the disc of radius `r` swept from `a` to `b` touches no obstacle, from the
-    /// outlines: `Some(true)` clear, `Some(false)` it touches a circle, `None` when only the
-    /// BVH query can tell (a polygon's box is in reach, or no outlines are kept). A circle
-    /// is touched when the segment comes within r + its radius of the centre, as the swept
-    /// disc's exact test has it.
+    /// footprints: `Some(true)` clear, `Some(false)` it touches a circle, `None` when only
+    /// the BVH query can tell (a polygon's box is in reach, or no footprints are kept). A
+    /// circle is touched when the segment comes within r + its radius of the centre, as the
+    /// swept disc's exact test has it.
     fn quick_answer(&self, a: DVec2, b: DVec2, r: f64) -> Option<bool> {
-        let outlines = self.outlines.as_ref()?;
-        let (lo, hi) = (a.min(b) - DVec2::splat(r), a.max(b) + DVec2::splat(r));
+        let swept = (a.min(b) - DVec2::splat(r), a.max(b) + DVec2::splat(r));
         let mut unsure = false;
-        for o in outlines {
-            if o.hi.x < lo.x || o.hi.y < lo.y || o.lo.x > hi.x || o.lo.y > hi.y {
-                continue;
-            }
-            match o.circle {
-                Some((c, radius)) => {
-                    let reach = r + radius;
-                    if segment_distance_squared(a, b, c) <= reach * reach {
-                        return Some(false);
-                    }
-                }
+        for f in self.footprints.as_ref()?.iter().filter(|f| boxes_meet(swept, (f.lo, f.hi))) {
+            match f.disc {
+                Some(d) if distance_to_segment(d.center, a, b) <= r + d.radius => return Some(false),
+                Some(_) => {}
                 None => unsure = true,
             }
         }
         (!unsure).then_some(true)
     }
-}
-
-/// Squared distance from `p` to the segment `a`–`b`.
-fn segment_distance_squared(a: DVec2, b: DVec2, p: DVec2) -> f64 {
-    let d = b - a;
-    let len2 = d.length_squared();
-    let t = if len2 > 0.0 { ((p - a).dot(d) / len2).clamp(0.0, 1.0) } else { 0.0 };
-    (a + d * t).distance_squared(p)
 }
 
 impl FreeSpace for InflatedObstacles<'_> {
@@ -100,11 +87,11 @@ mod tests {
     use super::*;
     use crate::physics::PhysicsWorld;
 
-    /// The quick outline tests never change an answer: segments of every length and margin,
-    /// near, through and far from circles, rectangles and a polygon, answer as the BVH query
-    /// alone does (`outlines` dropped), and both kinds of answer occur.
+    /// The quick footprint tests never change an answer: segments of every length and
+    /// margin, near, through and far from circles, rectangles and a polygon, answer as the
+    /// BVH query alone does (`footprints` dropped), and both kinds of answer occur.
     #[test]
-    fn the_outline_tests_answer_as_the_exact_query() {
+    fn the_footprint_tests_answer_as_the_exact_query() {
         let obstacles = vec![
             ObstacleShape::Circle { center: DVec2::new(300.0, 300.0), radius: 60.0 },
             ObstacleShape::Rect { center: DVec2::new(700.0, 200.0), half_extents: DVec2::new(50.0, 20.0), angle: 0.6 },
@@ -115,8 +102,8 @@ mod tests {
         let world = PhysicsWorld::new(&obstacles);
         let (lo, hi) = (DVec2::ZERO, DVec2::splat(1000.0));
         let fast = InflatedObstacles::new(world.obstacles(), 5.0, lo, hi);
-        assert!(fast.outlines.is_some());
-        let exact = InflatedObstacles { outlines: None, ..InflatedObstacles::new(world.obstacles(), 5.0, lo, hi) };
+        assert!(fast.footprints.is_some());
+        let exact = InflatedObstacles { footprints: None, ..InflatedObstacles::new(world.obstacles(), 5.0, lo, hi) };
         let mut rng = sortie_engine::rng::RandomStream::for_uav(7, 0, "prefilter-test");
         let (mut clear, mut blocked) = (0, 0);
         for _ in 0..20_000 {

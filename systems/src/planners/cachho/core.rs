@@ -26,6 +26,7 @@ use super::params::{CachhoParams, Encoding, Search};
 use crate::comms::PathLoss;
 use crate::optim::{BoxProblem, Method, Progress, Swarm};
 use crate::regions::{Region, clear_path};
+use sortie_algorithms::geometry::boxes_meet;
 use sortie_engine::rng::RandomStream;
 
 /// The swarm's planning problem.
@@ -72,8 +73,7 @@ impl Boxes {
 
     /// Whether region `i`'s box meets the box of the segment `a`–`b`.
     fn near(&self, i: usize, a: DVec2, b: DVec2) -> bool {
-        let (lo, hi) = (a.min(b), a.max(b));
-        self.0.get(i).is_none_or(|(rlo, rhi)| lo.x <= rhi.x && rlo.x <= hi.x && lo.y <= rhi.y && rlo.y <= hi.y)
+        self.0.get(i).is_none_or(|region| boxes_meet((a.min(b), a.max(b)), *region))
     }
 }
 
