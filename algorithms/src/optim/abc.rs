@@ -143,4 +143,8 @@ impl Swarm for Colony {
     fn evaluations(&self) -> u64 {
         self.evaluations
     }
+
+    fn rescore_best(&mut self, value: f64) {
+        self.best.1 = value;
+    }
 }

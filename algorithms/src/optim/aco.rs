@@ -129,4 +129,11 @@ impl Swarm for Archive {
     fn evaluations(&self) -> u64 {
         self.evaluations
     }
+
+    fn rescore_best(&mut self, value: f64) {
+        if let Some(best) = self.archive.first_mut() {
+            best.1 = value;
+        }
+        sort_archive(&mut self.archive);
+    }
 }

@@ -100,4 +100,12 @@ impl Swarm for Pack {
     fn evaluations(&self) -> u64 {
         self.evaluations
     }
+
+    fn rescore_best(&mut self, value: f64) {
+        if let Some(alpha) = self.leaders.first_mut() {
+            alpha.1 = value;
+        }
+        // Stable: equal leaders keep their order; a NaN goes last.
+        self.leaders.sort_by(|a, b| a.1.total_cmp(&b.1));
+    }
 }

@@ -279,6 +279,10 @@ impl Swarm for Hawks {
     fn evaluations(&self) -> u64 {
         self.evaluations
     }
+
+    fn rescore_best(&mut self, value: f64) {
+        self.rabbit_value = value;
+    }
 }
 
 #[cfg(test)]

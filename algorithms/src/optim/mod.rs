@@ -173,6 +173,10 @@ pub trait Swarm {
     fn best(&self) -> (&[f64], f64);
     /// Objective evaluations so far.
     fn evaluations(&self) -> u64;
+    /// The objective has changed (paper 001's per-UAV search: the other UAVs moved): the
+    /// best point is now worth `value`, and the best is whichever stored point is now least.
+    /// The other stored values are left as they are.
+    fn rescore_best(&mut self, value: f64);
 }
 
 /// A population optimiser over a box.
@@ -405,6 +409,49 @@ mod suite {
                 let got = run(method, function, 10, budget, 1).best_value;
                 assert!(got <= tolerance, "{} on {}: {got:e} > {tolerance:e}", method.label(), function.label());
             }
+        }
+    }
+
+    /// When the objective moves (paper 001's per-UAV search: the other UAVs moved), a best
+    /// kept at its old value blocks every candidate that does not beat that value; rescored,
+    /// the best is whatever the swarm holds that is least under the new objective. The sphere
+    /// shifts by 3 in every coordinate after 3 iterations: with the best's value rescored
+    /// every iteration, the swarm's best value stays the true value of its best point and
+    /// the swarm gets near the new optimum; a kept stale value (here the old optimum's, 0)
+    /// holds the old point.
+    #[test]
+    fn a_rescored_best_follows_a_moving_objective_and_a_kept_one_does_not() {
+        let bounds = vec![(-10.0, 10.0); 4];
+        let shifted = |x: &[f64]| x.iter().map(|v| (v - 3.0) * (v - 3.0)).sum::<f64>();
+        for method in Method::ALL.into_iter().chain(Method::ABLATIONS) {
+            let mut rescored_near = false;
+            for rescore in [true, false] {
+                let mut rng = RandomStream::new(7, "test/rescore");
+                let problem = BoxProblem { bounds: &bounds, seeds: &[] };
+                let mut sphere = |x: &[f64]| x.iter().map(|v| v * v).sum::<f64>();
+                let mut swarm =
+                    method.optimiser().start(&mut sphere, problem, 30, &mut rng).expect("a population of 30 fits");
+                for t in 0..3 {
+                    swarm.iterate(&mut sphere, Progress { t, total: 200 }, &mut rng);
+                }
+                swarm.rescore_best(0.0);
+                let mut moved = |x: &[f64]| shifted(x);
+                for t in 3..200 {
+                    if rescore {
+                        let value = shifted(swarm.best().0);
+                        swarm.rescore_best(value);
+                    }
+                    swarm.iterate(&mut moved, Progress { t, total: 200 }, &mut rng);
+                }
+                let (best, value) = swarm.best();
+                if rescore {
+                    assert_eq!(value, shifted(best), "{}: the best's value is its value now", method.label());
+                    rescored_near = shifted(best) < 1.0;
+                } else {
+                    assert_eq!(value, 0.0, "{}: the kept stale value is never beaten", method.label());
+                }
+            }
+            assert!(rescored_near, "{}: rescored, the swarm reaches the moved optimum", method.label());
         }
     }
 }

@@ -101,6 +101,11 @@ impl Swarm for PsoSwarm {
     fn evaluations(&self) -> u64 {
         self.evaluations
     }
+
+    fn rescore_best(&mut self, value: f64) {
+        self.fp[self.g] = value;
+        self.g = argmin(&self.fp);
+    }
 }
 
 #[cfg(test)]

@@ -101,4 +101,8 @@ impl Swarm for Pod {
     fn evaluations(&self) -> u64 {
         self.evaluations
     }
+
+    fn rescore_best(&mut self, value: f64) {
+        self.leader_value = value;
+    }
 }

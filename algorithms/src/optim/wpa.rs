@@ -167,4 +167,8 @@ impl Swarm for Pack {
     fn evaluations(&self) -> u64 {
         self.evaluations
     }
+
+    fn rescore_best(&mut self, value: f64) {
+        self.best.1 = value;
+    }
 }

@@ -22,7 +22,7 @@
 
 use glam::DVec2;
 
-use super::params::{CachhoParams, Encoding, Search};
+use super::params::{CachhoParams, Encoding, Incumbents, Search};
 use crate::comms::PathLoss;
 use crate::optim::{BoxProblem, Method, Progress, Swarm};
 use crate::regions::{Region, clear_path};
@@ -358,8 +358,10 @@ pub fn gate_plan(problem: &CooperativeProblem, i: usize, path: &[DVec2]) -> (Pla
 /// without a population yet is taken on its straight line); then, every iteration, each UAV
 /// in turn runs one iteration of `method` on its objective among the others' current bests,
 /// and its best becomes the one the UAVs after it read (Gauss–Seidel order, deterministic).
-/// A population's stored best keeps the value it had when found, as in the paper's scheme;
-/// the outcome re-scores the final bests together.
+/// Before each iteration a population's stored best is re-scored among the others' current
+/// bests (`incumbents: Rescored`, one evaluation), or keeps the value it had when found
+/// (`Kept`, the paper's scheme read literally); the outcome re-scores the final bests
+/// together.
 pub fn cooperative_search(problem: &CooperativeProblem, method: Method, streams: &mut [RandomStream]) -> Result<SearchOutcome, crate::optim::OptimStatus> {
     let m = problem.starts.len();
     let params = &problem.params;
@@ -378,10 +380,16 @@ pub fn cooperative_search(problem: &CooperativeProblem, method: Method, streams:
     }
     let total = params.iterations as usize;
     let mut curve = Vec::with_capacity(total);
+    let mut rescored = 0u64;
     for t in 0..total {
         for (i, swarm) in swarms.iter_mut().enumerate() {
             let others = problem.others(i, &instants);
             let mut f = |x: &[f64]| problem.evaluate(&problem.path(i, x), &others).objective;
+            if params.incumbents == Incumbents::Rescored {
+                let value = f(swarm.best().0);
+                swarm.rescore_best(value);
+                rescored += 1;
+            }
             swarm.iterate(&mut f, Progress { t, total }, &mut streams[i]);
             bests[i] = problem.path(i, swarm.best().0);
             instants[i] = problem.instants(&bests[i]);
@@ -390,7 +398,7 @@ pub fn cooperative_search(problem: &CooperativeProblem, method: Method, streams:
         curve.push(scores.iter().map(|b| b.objective).sum::<f64>() / m.max(1) as f64);
     }
     let breakdowns = judge(problem, &bests);
-    let evaluations = swarms.iter().map(|s| s.evaluations()).sum();
+    let evaluations = swarms.iter().map(|s| s.evaluations()).sum::<u64>() + rescored;
     let decisions = swarms.iter().map(|s| s.best().0.to_vec()).collect();
     Ok(SearchOutcome { paths: bests, decisions, breakdowns, curve, evaluations })
 }
@@ -564,7 +572,8 @@ mod tests {
     }
 
     /// `check`'s work budget ([`CachhoParams::search_work`]) counts each UAV's evaluations
-    /// as its optimiser's most: the search's own counter never exceeds it, for any method.
+    /// as its optimiser's most plus the rescored bests: the search's own counter never
+    /// exceeds it, for any method.
     #[test]
     fn the_search_spends_no_more_evaluations_than_its_work_estimate_counts() {
         let rock = Region::Disc(Disc::new(DVec2::new(50_000.0, 50_000.0), 6_000.0));
@@ -578,7 +587,8 @@ mod tests {
         for method in Method::ALL {
             let mut streams: Vec<_> = (0..3).map(|i| RandomStream::new(11, &format!("test/{i}"))).collect();
             let outcome = cooperative_search(&p, method, &mut streams).unwrap();
-            let counted = 3.0 * method.max_evaluations(p.params.population, p.params.iterations);
+            // The optimiser's most, and one rescoring of the stored best per iteration.
+            let counted = 3.0 * (method.max_evaluations(p.params.population, p.params.iterations) + f64::from(p.params.iterations));
             assert!(outcome.evaluations as f64 <= counted, "{}: {} evaluations, the estimate counts {counted}", method.label(), outcome.evaluations);
             let params = CachhoParams { optimiser: method, ..p.params.clone() };
             let per_evaluation = params.search_work(3.0, 1.0) / counted;

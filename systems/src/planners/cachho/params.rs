@@ -66,6 +66,19 @@ pub enum Search {
     Staged,
 }
 
+/// What the per-UAV search (`search: PerUav`, and `Staged`'s first half) does with a
+/// population's stored best when the other UAVs have moved (ours; Steps 1–4 do not say).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Incumbents {
+    /// Re-evaluated among the others' current bests before every iteration (one evaluation
+    /// per UAV and iteration): a best whose links the others have since broken no longer
+    /// keeps the value it had, which would block every candidate that restores them.
+    #[default]
+    Rescored,
+    /// Keeps the value it had when found: stale once the others move, and usually optimistic.
+    Kept,
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CachhoParams {
@@ -75,6 +88,9 @@ pub struct CachhoParams {
     pub optimiser: Method,
     /// How the search moves the swarm (see [`Search`]; default `PerUav`, the paper's).
     pub search: Search,
+    /// A stored best when the others move, in the per-UAV search (see [`Incumbents`];
+    /// default `Rescored`).
+    pub incumbents: Incumbents,
     /// N: waypoints per UAV, start and goal included (10: D = 16 free coordinates).
     pub waypoints: u32,
     /// What the decision coordinates mean (see [`Encoding`]).
@@ -115,6 +131,7 @@ impl Default for CachhoParams {
         Self {
             optimiser: Method::Cachho,
             search: Search::PerUav,
+            incumbents: Incumbents::Rescored,
             waypoints: 10,
             encoding: Encoding::Offsets,
             division_points: 5,
@@ -163,7 +180,9 @@ impl CachhoParams {
         match self.search {
             // Every evaluation scores the whole swarm, the others' links rebuilt per UAV.
             Search::Joint => evaluations * uavs * (per_evaluation + links_rebuilt),
-            Search::PerUav => uavs * (evaluations * per_evaluation + (f64::from(self.iterations) + 1.0) * links_rebuilt),
+            // Per UAV and iteration, the others' links rebuilt and (rescored) one more
+            // evaluation.
+            Search::PerUav => uavs * ((evaluations + f64::from(self.iterations)) * per_evaluation + (f64::from(self.iterations) + 1.0) * links_rebuilt),
             // Half of each, bounded by the dearer (joint) one.
             Search::Staged => evaluations * uavs * (per_evaluation + links_rebuilt),
         }
