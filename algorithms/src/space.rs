@@ -20,4 +20,10 @@ pub trait Clearance {
     fn clearance(&self, p: DVec2) -> f64;
     /// Whether `a`→`b` keeps the free-space margin plus `extra` from obstacles and bounds.
     fn segment_clear(&self, a: DVec2, b: DVec2, extra: f64) -> bool;
+    /// `true` only if every segment with both ends within `reach` of `centre` is
+    /// [`segment_clear`](Clearance::segment_clear) with `extra`: one test for all the chords
+    /// of an arc. `false` says nothing (the default: test the segments).
+    fn disc_clear(&self, _centre: DVec2, _reach: f64, _extra: f64) -> bool {
+        false
+    }
 }

@@ -77,7 +77,32 @@ impl Clearance for InflatedObstacles<'_> {
             && self.inside(b, extra)
             && self.quick_answer(a, b, r).unwrap_or_else(|| self.obstacles.segment_clear(a, b, r))
     }
+
+    /// From the footprints: the disc's box, grown by `extra`, inside the bounds, and every
+    /// obstacle beyond reach: a circle's centre farther than `reach` + margin + `extra` + its
+    /// radius (so [`quick_answer`](Self::quick_answer)'s distance test is false for every
+    /// such segment), a polygon's box apart from the disc's box grown by margin + `extra`
+    /// (so it meets no such segment's swept box). Both with [`DISC_SLACK`] to spare.
+    fn disc_clear(&self, centre: DVec2, reach: f64, extra: f64) -> bool {
+        let Some(footprints) = self.footprints.as_ref() else { return false };
+        let reach = reach * (1.0 + DISC_SLACK) + DISC_SLACK;
+        let r = self.margin + extra;
+        let (lo, hi) = (centre - DVec2::splat(reach), centre + DVec2::splat(reach));
+        if !(self.inside(lo, extra) && self.inside(hi, extra)) {
+            return false;
+        }
+        let grown = (lo - DVec2::splat(r), hi + DVec2::splat(r));
+        footprints.iter().all(|f| match f.disc {
+            Some(d) => centre.distance(d.center) > (reach + r + d.radius) * (1.0 + DISC_SLACK),
+            None => !boxes_meet(grown, (f.lo, f.hi)),
+        })
+    }
 }
+
+/// The relative (and, on the reach, absolute in metres) slack of
+/// [`InflatedObstacles::disc_clear`]: far above the rounding of the chord ends' rotation
+/// and of the distance tests, so its `true` never contradicts a chord's own answer.
+const DISC_SLACK: f64 = 1e-9;
 
 #[cfg(test)]
 mod tests {
@@ -116,5 +141,43 @@ mod tests {
             if answer { clear += 1 } else { blocked += 1 }
         }
         assert!(clear > 1000 && blocked > 1000, "{clear} clear, {blocked} blocked");
+    }
+
+    /// An arc's one test never contradicts its chords': wherever `disc_clear` says clear,
+    /// every chord between points on the circle (and on its rim, the rounding the rotation
+    /// leaves) is clear by the exact query, for circles passing near and far from circles,
+    /// a rectangle, a polygon and the bounds; and it does say clear for some of them.
+    #[test]
+    fn a_clear_disc_has_only_clear_chords() {
+        let obstacles = vec![
+            ObstacleShape::Circle { center: DVec2::new(300.0, 300.0), radius: 60.0 },
+            ObstacleShape::Rect { center: DVec2::new(700.0, 200.0), half_extents: DVec2::new(50.0, 20.0), angle: 0.6 },
+            ObstacleShape::Polygon {
+                points: vec![DVec2::new(500.0, 600.0), DVec2::new(620.0, 640.0), DVec2::new(540.0, 760.0)],
+            },
+        ];
+        let world = PhysicsWorld::new(&obstacles);
+        let (lo, hi) = (DVec2::ZERO, DVec2::splat(1000.0));
+        let fast = InflatedObstacles::new(world.obstacles(), 5.0, lo, hi);
+        let exact = InflatedObstacles { footprints: None, ..InflatedObstacles::new(world.obstacles(), 5.0, lo, hi) };
+        assert!(!exact.disc_clear(DVec2::splat(500.0), 1.0, 0.0), "without footprints it says nothing");
+        let mut rng = sortie_engine::rng::RandomStream::for_uav(7, 0, "disc-test");
+        let (mut said_clear, mut chords) = (0, 0);
+        for _ in 0..5_000 {
+            let centre = DVec2::new(rng.uniform(-50.0, 1050.0), rng.uniform(-50.0, 1050.0));
+            let rho = rng.uniform(1.0, 150.0);
+            let extra = rng.uniform(0.0, 3.0);
+            if !fast.disc_clear(centre, rho, extra) {
+                continue;
+            }
+            said_clear += 1;
+            for _ in 0..8 {
+                let at = |t: f64| centre + DVec2::new(libm::cos(t), libm::sin(t)) * rho * (1.0 + 1e-13);
+                let (a, b) = (at(rng.uniform(0.0, 6.3)), at(rng.uniform(0.0, 6.3)));
+                assert!(exact.segment_clear(a, b, extra), "disc {centre} ρ {rho}: chord {a} → {b} is not clear");
+                chords += 1;
+            }
+        }
+        assert!(said_clear > 500, "{said_clear} discs said clear ({chords} chords checked)");
     }
 }

@@ -120,6 +120,9 @@ fn bspline_track(
 struct DecisionLayout {
     inner: usize,
     pso_words: bool,
+    /// Inner waypoint i's base heading, toward the next pruned waypoint (the same for
+    /// every particle, so computed once).
+    headings: Vec<f64>,
 }
 
 impl DecisionLayout {
@@ -150,7 +153,7 @@ fn decode(
         let (r, phi, delta) = (x[3 * i], x[3 * i + 1], x[3 * i + 2]);
         let base = pruned[i + 1];
         let p = base + DVec2::new(libm::cos(phi), libm::sin(phi)) * r;
-        let heading = wrap_angle(heading_to(base, pruned[i + 2]) + delta);
+        let heading = wrap_angle(l.headings[i] + delta);
         poses.push(Pose { position: p, heading_rad: heading });
     }
     poses.push(goal);
@@ -198,10 +201,12 @@ fn violations(space: &impl Clearance, path: &DubinsPath) -> u32 {
         // The centre lies ρ to the left (L) or right (R) of the heading.
         let centre = p + dir.perp() * (side * rho);
         let mut radial = p - centre;
+        // Every chord's ends lie on the circle: one test for all of them when nothing is near.
+        let all_clear = space.disc_clear(centre, rho, sagitta);
         for _ in 0..n as usize {
             radial = DVec2::new(r_cos * radial.x - r_sin * radial.y, r_sin * radial.x + r_cos * radial.y);
             let b = centre + radial;
-            bad += u32::from(!space.segment_clear(p, b, sagitta));
+            bad += u32::from(!all_clear && !space.segment_clear(p, b, sagitta));
             p = b;
         }
         dir = radial.perp() * (side / rho);
@@ -221,7 +226,9 @@ fn dubins_pso(
     rng: &mut RandomStream,
 ) -> Result<DubinsOutcome, BakeFailure> {
     let words: Vec<PathType> = if params.allow_ccc { PathType::ALL.to_vec() } else { CSC.to_vec() };
-    let l = DecisionLayout { inner: pruned.len().saturating_sub(2), pso_words: params.word_choice == WordChoice::Pso };
+    let inner = pruned.len().saturating_sub(2);
+    let headings = (0..inner).map(|i| heading_to(pruned[i + 1], pruned[i + 2])).collect();
+    let l = DecisionLayout { inner, pso_words: params.word_choice == WordChoice::Pso, headings };
     let (rlo, rhi) = (params.radius_range.0 * r_min, params.radius_range.1 * r_min);
     let mut bounds = Vec::with_capacity(l.dims());
     for _ in 0..l.inner {
