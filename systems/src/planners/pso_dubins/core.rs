@@ -139,16 +139,18 @@ fn heading_to(a: DVec2, b: DVec2) -> f64 {
     libm::atan2(d.y, d.x)
 }
 
-/// Builds the curves a particle encodes; `None` marks an infeasible word.
-fn decode(
-    x: &[f64],
-    l: &DecisionLayout,
+/// The curves a particle encodes, in order; `None` marks an infeasible word. `poses` is
+/// scratch space (reused across particles: the fitness allocates nothing).
+fn decode<'a>(
+    x: &'a [f64],
+    l: &'a DecisionLayout,
     pruned: &[DVec2],
-    start: Pose,
-    goal: Pose,
-    words: &[PathType],
-) -> Vec<Option<DubinsPath>> {
-    let mut poses = vec![start];
+    (start, goal): (Pose, Pose),
+    words: &'a [PathType],
+    poses: &'a mut Vec<Pose>,
+) -> impl Iterator<Item = Option<DubinsPath>> + 'a {
+    poses.clear();
+    poses.push(start);
     for i in 0..l.inner {
         let (r, phi, delta) = (x[3 * i], x[3 * i + 1], x[3 * i + 2]);
         let base = pruned[i + 1];
@@ -158,16 +160,15 @@ fn decode(
     }
     poses.push(goal);
     let off = 3 * l.inner;
-    (0..=l.inner)
-        .map(|j| {
-            let v = &x[off + l.per_curve() * j..off + l.per_curve() * (j + 1)];
-            if l.pso_words {
-                word(poses[j], poses[j + 1], v[2], word_from_turns(v[0], v[1]))
-            } else {
-                shortest(poses[j], poses[j + 1], v[0], words)
-            }
-        })
-        .collect()
+    let poses = &*poses;
+    (0..=l.inner).map(move |j| {
+        let v = &x[off + l.per_curve() * j..off + l.per_curve() * (j + 1)];
+        if l.pso_words {
+            word(poses[j], poses[j + 1], v[2], word_from_turns(v[0], v[1]))
+        } else {
+            shortest(poses[j], poses[j + 1], v[0], words)
+        }
+    })
 }
 
 /// Counts the places a curve comes closer than the margin: straights by one swept segment,
@@ -244,16 +245,16 @@ fn dubins_pso(
         }
         bounds.push((rlo, rhi));
     }
+    let mut poses = Vec::with_capacity(l.inner + 2);
     let mut fitness = |x: &[f64]| -> f64 {
-        let curves = decode(x, &l, pruned, start, goal, &words);
         let mut bad = 0u32;
         let mut total = 0.0;
-        for c in &curves {
+        for c in decode(x, &l, pruned, (start, goal), &words, &mut poses) {
             match c {
                 None => bad += 1_000,
                 Some(c) => {
                     total += c.length();
-                    bad += violations(space, c);
+                    bad += violations(space, &c);
                 }
             }
         }
@@ -305,8 +306,8 @@ fn dubins_pso(
             ),
         });
     }
-    let curves: Vec<DubinsPath> = decode(&result.best, &l, pruned, start, goal, &words)
-        .into_iter()
+    let mut poses = Vec::new();
+    let curves: Vec<DubinsPath> = decode(&result.best, &l, pruned, (start, goal), &words, &mut poses)
         .map(|c| c.expect("best particle is feasible"))
         .collect();
     Ok((curves, result.curve, result.evaluations))
