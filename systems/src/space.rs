@@ -115,20 +115,31 @@ mod tests {
     /// The quick footprint tests never change an answer: segments of every length and
     /// margin, near, through and far from circles, rectangles and a polygon, answer as the
     /// BVH query alone does (`footprints` dropped), and both kinds of answer occur.
-    #[test]
-    fn the_footprint_tests_answer_as_the_exact_query() {
-        let obstacles = vec![
+    /// A circle, a rotated rectangle and a polygon in a 1 km square.
+    fn mixed_world() -> PhysicsWorld {
+        PhysicsWorld::new(&[
             ObstacleShape::Circle { center: DVec2::new(300.0, 300.0), radius: 60.0 },
             ObstacleShape::Rect { center: DVec2::new(700.0, 200.0), half_extents: DVec2::new(50.0, 20.0), angle: 0.6 },
             ObstacleShape::Polygon {
                 points: vec![DVec2::new(500.0, 600.0), DVec2::new(620.0, 640.0), DVec2::new(540.0, 760.0)],
             },
-        ];
-        let world = PhysicsWorld::new(&obstacles);
+        ])
+    }
+
+    /// The world's free space with a 5 m margin: with its footprints (fast) and without
+    /// (exact: the BVH query alone).
+    fn fast_and_exact(world: &PhysicsWorld) -> (InflatedObstacles<'_>, InflatedObstacles<'_>) {
         let (lo, hi) = (DVec2::ZERO, DVec2::splat(1000.0));
         let fast = InflatedObstacles::new(world.obstacles(), 5.0, lo, hi);
-        assert!(fast.footprints.is_some());
         let exact = InflatedObstacles { footprints: None, ..InflatedObstacles::new(world.obstacles(), 5.0, lo, hi) };
+        (fast, exact)
+    }
+
+    #[test]
+    fn the_footprint_tests_answer_as_the_exact_query() {
+        let world = mixed_world();
+        let (fast, exact) = fast_and_exact(&world);
+        assert!(fast.footprints.is_some());
         let mut rng = sortie_engine::rng::RandomStream::for_uav(7, 0, "prefilter-test");
         let (mut clear, mut blocked) = (0, 0);
         for _ in 0..20_000 {
@@ -149,17 +160,8 @@ mod tests {
     /// a rectangle, a polygon and the bounds; and it does say clear for some of them.
     #[test]
     fn a_clear_disc_has_only_clear_chords() {
-        let obstacles = vec![
-            ObstacleShape::Circle { center: DVec2::new(300.0, 300.0), radius: 60.0 },
-            ObstacleShape::Rect { center: DVec2::new(700.0, 200.0), half_extents: DVec2::new(50.0, 20.0), angle: 0.6 },
-            ObstacleShape::Polygon {
-                points: vec![DVec2::new(500.0, 600.0), DVec2::new(620.0, 640.0), DVec2::new(540.0, 760.0)],
-            },
-        ];
-        let world = PhysicsWorld::new(&obstacles);
-        let (lo, hi) = (DVec2::ZERO, DVec2::splat(1000.0));
-        let fast = InflatedObstacles::new(world.obstacles(), 5.0, lo, hi);
-        let exact = InflatedObstacles { footprints: None, ..InflatedObstacles::new(world.obstacles(), 5.0, lo, hi) };
+        let world = mixed_world();
+        let (fast, exact) = fast_and_exact(&world);
         assert!(!exact.disc_clear(DVec2::splat(500.0), 1.0, 0.0), "without footprints it says nothing");
         let mut rng = sortie_engine::rng::RandomStream::for_uav(7, 0, "disc-test");
         let (mut said_clear, mut chords) = (0, 0);
