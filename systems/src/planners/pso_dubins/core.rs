@@ -267,7 +267,7 @@ fn dubins_pso(
         seed.extend([0.0, 0.0, 0.0]);
     }
     let seed_poses: Vec<Pose> = std::iter::once(start)
-        .chain((0..l.inner).map(|i| Pose { position: pruned[i + 1], heading_rad: heading_to(pruned[i + 1], pruned[i + 2]) }))
+        .chain((0..l.inner).map(|i| Pose { position: pruned[i + 1], heading_rad: l.headings[i] }))
         .chain(std::iter::once(goal))
         .collect();
     for j in 0..=l.inner {
